@@ -1,0 +1,44 @@
+"""Pinhole camera intrinsics (numpy, torch-free).
+
+Pixel coordinates: x right, y down, origin at the top-left image corner, intrinsics in
+pixels of an image ``width`` x ``height``. Scaling an image by (sx, sy) scales fx, cx by sx
+and fy, cy by sy (the KITTI / monodepth convention).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Camera"]
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Intrinsics in pixels at resolution ``width`` x ``height``; ``source`` says where they came from."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+    source: str = "unspecified"
+
+    def scaled(self, width: int, height: int) -> "Camera":
+        """The same camera for the image resized to ``width`` x ``height``."""
+        sx = width / self.width
+        sy = height / self.height
+        return Camera(self.fx * sx, self.fy * sy, self.cx * sx, self.cy * sy, int(width), int(height),
+                      self.source)
+
+    @property
+    def matrix(self) -> np.ndarray:
+        """The 3x3 intrinsic matrix K (float64)."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    @property
+    def fx_over_width(self) -> float:
+        """f_x / W: resolution independent; metric depth Z = (f_x / W) * b / d for d in fraction of width."""
+        return self.fx / self.width
