@@ -1,0 +1,73 @@
+"""DispNet / PoseNet: shapes, output ranges, parameter counts at the paper's sizes."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from undemon.nets import DispNet, PoseNet
+
+
+def n_params(module: torch.nn.Module) -> int:
+    return sum(p.numel() for p in module.parameters())
+
+
+def test_paper_size_parameter_counts() -> None:
+    # Paper / DESIGN.md: DispNet 31.6M, PoseNet about 4.3M at 256x512, n = 3 (within 2%).
+    assert n_params(DispNet()) == pytest.approx(31.6e6, rel=0.02)
+    assert n_params(PoseNet(snippet=3, height=256, width=512)) == pytest.approx(4.3e6, rel=0.02)
+
+
+def test_dispnet_scales_shapes_and_range() -> None:
+    torch.manual_seed(0)
+    net = DispNet(width_mult=1 / 16, min_channels=4)
+    out = net(torch.rand(2, 3, 128, 256))
+    assert [tuple(o.shape) for o in out] == [(2, 2, 128 >> s, 256 >> s) for s in range(4)]
+    for o in out:
+        assert torch.all(o > 0) and torch.all(o <= 0.3)
+
+
+def test_dispnet_range_holds_for_extreme_inputs() -> None:
+    net = DispNet(width_mult=1 / 16, min_channels=4)
+    with torch.no_grad():
+        for p in net.parameters():
+            p.mul_(50.0)  # saturate the sigmoid both ways
+        out = net(torch.rand(1, 3, 128, 128) * 10 - 5)
+    assert torch.all(out[0] > 0) and torch.all(out[0] <= 0.3)
+
+
+def test_dispnet_finest_only_output() -> None:
+    full = DispNet(width_mult=1 / 16, min_channels=4)
+    finest = DispNet(width_mult=1 / 16, min_channels=4, num_outputs=1)
+    finest.load_state_dict(full.state_dict())
+    x = torch.rand(1, 3, 128, 128)
+    with torch.no_grad():
+        assert len(finest(x)) == 1
+        torch.testing.assert_close(finest(x)[0], full(x)[0])
+
+
+def test_dispnet_rejects_sizes_not_multiple_of_128() -> None:
+    with pytest.raises(ValueError, match="multiples of 128"):
+        DispNet(width_mult=1 / 16, min_channels=4)(torch.rand(1, 3, 100, 128))
+
+
+@pytest.mark.parametrize("snippet", [2, 3, 5])
+def test_posenet_output_shape(snippet: int) -> None:
+    net = PoseNet(snippet=snippet, height=128, width=256, width_mult=0.125)
+    out = net(torch.rand(2, 3 * snippet, 128, 256))
+    assert out.shape == (2, snippet - 1, 6)
+    assert torch.isfinite(out).all()
+
+
+def test_posenet_rejects_wrong_input() -> None:
+    net = PoseNet(snippet=3, height=128, width=256, width_mult=0.125)
+    with pytest.raises(ValueError, match="PoseNet expects"):
+        net(torch.rand(1, 6, 128, 256))
+    with pytest.raises(ValueError, match="snippet must be"):
+        PoseNet(snippet=4)
+
+
+def test_width_multiplier_keeps_channel_floor() -> None:
+    net = DispNet(width_mult=0.25)  # default floor 16: the 16-channel full-resolution stage stays 16
+    assert net.iconvs[-1][0].out_channels == 16
+    assert n_params(net) < n_params(DispNet(width_mult=0.5)) < n_params(DispNet())

@@ -1,0 +1,39 @@
+"""`import undemon` and `import undemon.runtime` work with torch made unimportable."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+BLOCK_TORCH = """
+import sys
+class BlockTorch:
+    def find_spec(self, name, path=None, target=None):
+        if name == "torch" or name.startswith("torch."):
+            raise ImportError("torch is blocked in this test")
+        return None
+sys.meta_path.insert(0, BlockTorch())
+"""
+
+
+def run_blocked(code: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-c", BLOCK_TORCH + code], capture_output=True, text=True, timeout=120)
+
+
+def test_import_undemon_without_torch() -> None:
+    proc = run_blocked("import undemon, undemon.errors, undemon.atomic, undemon.camera\n"
+                       "assert 'torch' not in sys.modules\nprint('ok')")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "ok"
+
+
+def test_import_runtime_without_torch() -> None:
+    proc = run_blocked("import undemon.runtime\nassert 'torch' not in sys.modules\nprint('ok')")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "ok"
+
+
+def test_blocker_really_blocks_torch() -> None:
+    # The check above could not fail if the blocker did nothing.
+    proc = run_blocked("import torch")
+    assert proc.returncode != 0 and "blocked" in proc.stderr

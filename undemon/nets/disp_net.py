@@ -1,0 +1,102 @@
+"""The UnDEMoN disparity network (paper section 3.4; DESIGN.md section 3).
+
+DispNet-style encoder-decoder, ReLU, no normalisation. Encoder: 7 conv pairs (first conv
+stride 2) with 32..512 channels; decoder: 7 upsampling stages with skips from the encoder
+and, at the 3 finest stages, the upsampled coarser disparity. Output: 4 scales, each
+[B, 2, H/2^s, W/2^s] (channel 0 = left disparity, 1 = right), as a fraction of image width in
+[1e-5, 0.3]. H and W must be multiples of 128.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from undemon.nets.layers import UpConv, conv_relu, scaled_channels
+
+__all__ = ["DispNet", "DISP_MAX", "DISP_MIN"]
+
+ENCODER_CHANNELS = (32, 64, 128, 256, 512, 512, 512)
+ENCODER_KERNELS = (7, 5, 3, 3, 3, 3, 3)
+DECODER_CHANNELS = (512, 512, 256, 128, 64, 32, 16)
+DISP_MAX = 0.3
+DISP_MIN = 1e-5
+NUM_SCALES = 4
+
+
+class _DispHead(nn.Module):
+    """3x3 conv to 2 channels, then DISP_MIN + (DISP_MAX - DISP_MIN) * sigmoid."""
+
+    def __init__(self, in_ch: int) -> None:
+        super().__init__()
+        self.conv = nn.Conv2d(in_ch, 2, 3, padding=1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return DISP_MIN + (DISP_MAX - DISP_MIN) * torch.sigmoid(self.conv(x))
+
+
+class DispNet(nn.Module):
+    """Image [B, 3, H, W] (RGB in [0, 1]) -> list of 4 disparities, finest first.
+
+    Args:
+        width_mult: channel multiplier (1.0 = the paper's 31.6M-parameter network).
+        min_channels: floor on every stage's channel count when narrowing.
+        num_outputs: scales returned (4 for training; 1 = finest only, for export).
+    """
+
+    def __init__(self, width_mult: float = 1.0, min_channels: int = 16, num_outputs: int = NUM_SCALES) -> None:
+        super().__init__()
+        if not 1 <= num_outputs <= NUM_SCALES:
+            raise ValueError(f"num_outputs must be 1..{NUM_SCALES}, got {num_outputs}")
+        self.width_mult = float(width_mult)
+        self.min_channels = int(min_channels)
+        self.num_outputs = int(num_outputs)
+        enc = [scaled_channels(c, width_mult, min_channels) for c in ENCODER_CHANNELS]
+        dec = [scaled_channels(c, width_mult, min_channels) for c in DECODER_CHANNELS]
+
+        self.encoder = nn.ModuleList()
+        in_ch = 3
+        for ch, k in zip(enc, ENCODER_KERNELS):
+            self.encoder.append(nn.Sequential(conv_relu(in_ch, ch, k, stride=2), conv_relu(ch, ch, k)))
+            in_ch = ch
+
+        # Decoder stage i upsamples to encoder level 5 - i (level -1 = input resolution).
+        self.upconvs = nn.ModuleList()
+        self.iconvs = nn.ModuleList()
+        self.disp_heads = nn.ModuleDict()
+        for i, ch in enumerate(dec):
+            skip_level = len(enc) - 2 - i
+            skip_ch = enc[skip_level] if skip_level >= 0 else 0
+            disp_ch = 2 if i >= 4 else 0  # stages 4, 5, 6 get the upsampled coarser disparity
+            self.upconvs.append(UpConv(in_ch, ch))
+            self.iconvs.append(conv_relu(ch + skip_ch + disp_ch, ch, 3))
+            if i >= 3:
+                self.disp_heads[str(i)] = _DispHead(ch)
+            in_ch = ch
+
+    def forward(self, image: torch.Tensor) -> list[torch.Tensor]:
+        h, w = image.shape[-2:]
+        if h % 128 or w % 128:
+            raise ValueError(f"DispNet input height and width must be multiples of 128, got {h}x{w}")
+        skips = []
+        x = image
+        for block in self.encoder:
+            x = block(x)
+            skips.append(x)
+        disps: list[torch.Tensor] = []
+        disp = None
+        for i, (upconv, iconv) in enumerate(zip(self.upconvs, self.iconvs)):
+            x = upconv(x)
+            parts = [x]
+            skip_level = len(skips) - 2 - i
+            if skip_level >= 0:
+                parts.append(skips[skip_level])
+            if disp is not None:
+                parts.append(F.interpolate(disp, scale_factor=2.0, mode="bilinear", align_corners=False))
+            x = iconv(torch.cat(parts, dim=1))
+            if str(i) in self.disp_heads:  # scale index 6 - i (0 = full resolution)
+                disp = self.disp_heads[str(i)](x)
+                if 6 - i < self.num_outputs:
+                    disps.append(disp)
+        return disps[::-1]

@@ -1,0 +1,33 @@
+"""Building blocks shared by the networks: same-padded conv + ReLU, nearest upsample + conv."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+__all__ = ["conv_relu", "UpConv", "scaled_channels"]
+
+
+def scaled_channels(channels: int, width_mult: float, min_channels: int) -> int:
+    """``channels * width_mult`` rounded, floored at ``min_channels`` (narrow ReLU stages can die)."""
+    return max(int(min_channels), int(round(channels * width_mult)))
+
+
+def conv_relu(in_ch: int, out_ch: int, kernel: int, stride: int = 1) -> nn.Sequential:
+    """Conv2d with zero 'same' padding (kernel // 2) followed by ReLU; stride 2 halves H and W."""
+    return nn.Sequential(nn.Conv2d(in_ch, out_ch, kernel, stride, padding=kernel // 2), nn.ReLU(inplace=True))
+
+
+class UpConv(nn.Module):
+    """x2 nearest upsampling then a 3x3 conv + ReLU: [B, C_in, H, W] -> [B, C_out, 2H, 2W].
+
+    Same parameter count as the authors' 3x3 transposed conv; nearest + conv quantises better
+    and fuses well in onnxruntime.
+    """
+
+    def __init__(self, in_ch: int, out_ch: int) -> None:
+        super().__init__()
+        self.conv = conv_relu(in_ch, out_ch, 3)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.conv(nn.functional.interpolate(x, scale_factor=2.0, mode="nearest"))
