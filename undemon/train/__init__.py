@@ -1,1 +1,1 @@
-"""Package."""
+"""Training: config, checkpoints, trainer (PyTorch)."""

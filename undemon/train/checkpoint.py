@@ -1,0 +1,92 @@
+"""Training checkpoints: plain containers only, safe to load with ``torch.load(weights_only=True)``.
+
+Layout (CONTRIBUTING.md): ``{"format": "undemon-checkpoint", "format_version": 1, "step", "config",
+"disp_net", "pose_net", "optimizer", "scheduler", "rng", "camera", "baseline_m"}``. Written
+atomically (temp file + rename), so an interrupted save never replaces a good checkpoint.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import pickle
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from undemon.atomic import atomic_path
+from undemon.errors import ModelError
+from undemon.nets import DispNet, PoseNet
+
+__all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "save_checkpoint", "load_checkpoint", "build_networks",
+           "file_sha256"]
+
+CHECKPOINT_FORMAT = "undemon-checkpoint"
+CHECKPOINT_VERSION = 1
+REQUIRED_KEYS = ("format", "format_version", "step", "config", "disp_net", "pose_net", "camera", "baseline_m")
+REQUIRED_CONFIG = ("height", "width", "width_mult", "snippet")
+
+
+def save_checkpoint(path: str | os.PathLike[str], state: dict[str, Any]) -> Path:
+    """Write ``state`` (plus the format tag) to ``path`` atomically; returns the path."""
+    payload = {"format": CHECKPOINT_FORMAT, "format_version": CHECKPOINT_VERSION, **state}
+    missing = [k for k in REQUIRED_KEYS if k not in payload]
+    if missing:
+        raise ValueError(f"checkpoint state lacks {missing}")
+    with atomic_path(path) as tmp:
+        torch.save(payload, tmp)
+    return Path(path)
+
+
+def load_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Load and validate a checkpoint without running any code from it (``weights_only=True``).
+
+    Raises:
+        ModelError: missing file, not a checkpoint, truncated, unsafe (pickle with code), wrong
+            format or a newer format version.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ModelError(f"{p}: checkpoint not found")
+    if p.stat().st_size == 0:
+        raise ModelError(f"{p}: checkpoint is empty (0 bytes)")
+    try:
+        state = torch.load(p, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ModelError(f"{p}: refused to load: the file holds objects other than weights "
+                         f"(a checkpoint may not run code): {first}") from None
+    except (RuntimeError, EOFError, zipfile.BadZipFile, ValueError, OSError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ModelError(f"{p}: not a readable undemon checkpoint (truncated or another format): {first}") from None
+    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+        raise ModelError(f"{p}: not an undemon checkpoint (no '{CHECKPOINT_FORMAT}' format tag)")
+    version = state.get("format_version")
+    if not isinstance(version, int) or version > CHECKPOINT_VERSION:
+        raise ModelError(f"{p}: checkpoint format version {version!r} is newer than this undemon "
+                         f"supports ({CHECKPOINT_VERSION}); upgrade undemon")
+    missing = [k for k in REQUIRED_KEYS if k not in state]
+    missing += [f"config.{k}" for k in REQUIRED_CONFIG if k not in state.get("config", {})]
+    if missing:
+        raise ModelError(f"{p}: checkpoint lacks {', '.join(missing)}")
+    return state
+
+
+def build_networks(config: dict[str, Any]) -> tuple[DispNet, PoseNet]:
+    """The DispNet and PoseNet that a checkpoint ``config`` describes (random weights)."""
+    disp = DispNet(width_mult=float(config["width_mult"]), min_channels=int(config.get("min_channels", 16)))
+    pose = PoseNet(snippet=int(config["snippet"]), height=int(config["height"]), width=int(config["width"]),
+                   width_mult=float(config.get("pose_width_mult", config["width_mult"])),
+                   min_channels=int(config.get("pose_min_channels", 8)))
+    return disp, pose
+
+
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    """Hex SHA-256 of a file (the export records the source checkpoint's hash)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
