@@ -1,0 +1,147 @@
+"""Trajectory metrics: snippet ATE (SfMLearner protocol), full ATE with Umeyama alignment, RPE,
+and the KITTI devkit errors, for camera-to-world poses [N, 4, 4] in metres (KITTI pose files).
+
+Both trajectories must list the same frames in the same order.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from undemon.errors import BadInputError
+from undemon.eval.alignment import as_poses, rotation_angle, umeyama
+from undemon.eval.kitti_devkit import DEVKIT_LENGTHS, kitti_devkit_errors, trajectory_distances
+
+__all__ = ["POSE_METRIC_KEYS", "snippet_ate", "snippet_rotation_error", "umeyama", "ate_rmse", "rpe",
+           "kitti_devkit_errors", "evaluate_trajectory"]
+
+#: The keys of :func:`evaluate_trajectory` that hold numbers, in table order.
+POSE_METRIC_KEYS: tuple[str, ...] = ("ate_snippet_m", "re_snippet_rad", "ate_se3_rmse_m", "ate_sim3_rmse_m",
+                                     "rpe_trans_rmse_m", "rpe_rot_rmse_deg", "t_err_pct",
+                                     "r_err_deg_per_100m")
+
+
+def _pair(gt: np.ndarray, pred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    G = as_poses(gt, "ground-truth poses")
+    P = as_poses(pred, "predicted poses")
+    if G.shape[0] != P.shape[0]:
+        raise BadInputError(f"{G.shape[0]} ground-truth poses but {P.shape[0]} predicted poses")
+    return G, P
+
+
+def _snippet_relative(poses: np.ndarray, n: int) -> np.ndarray:
+    """[S, n, 4, 4]: the poses of each n-frame window relative to the window's first frame."""
+    windows = np.lib.stride_tricks.sliding_window_view(poses, n, axis=0)  # [S, 4, 4, n]
+    windows = np.moveaxis(windows, -1, 1)  # [S, n, 4, 4]
+    return np.linalg.inv(windows[:, :1]) @ windows
+
+
+def _check_snippet(num: int, n: int) -> None:
+    if n < 2:
+        raise BadInputError(f"snippet length must be >= 2, got {n}")
+    if num < n:
+        raise BadInputError(f"trajectory has {num} poses, fewer than the snippet length {n}")
+
+
+def snippet_ate(gt_poses: np.ndarray, pred_poses: np.ndarray, n: int = 5, scale_align: bool = False) -> float:
+    """Mean ATE in metres over all n-frame snippets (every start frame, stride 1).
+
+    In each snippet both trajectories are taken relative to the snippet's first frame; the
+    error is sqrt(sum_j ||t_gt_j - s t_pred_j||^2) / n, with s = 1, or with ``scale_align`` the
+    SfMLearner least-squares scale s = sum(t_gt . t_pred) / sum(||t_pred||^2).
+    """
+    G, P = _pair(gt_poses, pred_poses)
+    _check_snippet(G.shape[0], n)
+    g = _snippet_relative(G, n)[:, :, :3, 3]  # [S, n, 3]
+    p = _snippet_relative(P, n)[:, :, :3, 3]
+    if scale_align:
+        num = np.sum(g * p, axis=(1, 2))
+        den = np.sum(p * p, axis=(1, 2))
+        s = np.where(den > 0, num / np.where(den > 0, den, 1.0), 1.0)
+        p = p * s[:, None, None]
+    err = np.sqrt(np.sum((g - p) ** 2, axis=(1, 2))) / n
+    return float(np.mean(err))
+
+
+def snippet_rotation_error(gt_poses: np.ndarray, pred_poses: np.ndarray, n: int = 5) -> float:
+    """Mean rotation error in radians over n-frame snippets (the "r_ate" of SfMLearner-style tables).
+
+    Per snippet: sum_j angle(R_gt_j @ R_pred_j^T) / n with poses relative to the first frame.
+    """
+    G, P = _pair(gt_poses, pred_poses)
+    _check_snippet(G.shape[0], n)
+    rg = _snippet_relative(G, n)[:, :, :3, :3]
+    rp = _snippet_relative(P, n)[:, :, :3, :3]
+    ang = rotation_angle(rg @ np.swapaxes(rp, -1, -2))  # [S, n]
+    return float(np.mean(np.sum(ang, axis=1) / n))
+
+
+def ate_rmse(gt: np.ndarray, pred: np.ndarray, mode: str = "se3") -> float:
+    """RMSE in metres of camera positions after aligning pred to gt over the whole trajectory.
+
+    mode: "se3" (rotation + translation, Umeyama), "sim3" (also scale) or "none" (positions as given).
+    """
+    G, P = _pair(gt, pred)
+    g = G[:, :3, 3]
+    p = P[:, :3, 3]
+    if mode in ("se3", "sim3"):
+        R, t, s = umeyama(p, g, with_scale=(mode == "sim3"))
+        p = s * p @ R.T + t
+    elif mode != "none":
+        raise BadInputError(f"unknown ATE alignment {mode!r}: use se3, sim3 or none")
+    return float(np.sqrt(np.mean(np.sum((g - p) ** 2, axis=1))))
+
+
+def rpe(gt: np.ndarray, pred: np.ndarray, delta: int = 1) -> tuple[float, float]:
+    """Relative pose error over frame pairs (i, i + delta): (translation RMSE m, rotation RMSE deg).
+
+    E_i = inv(inv(G_i) G_{i+d}) @ inv(P_i) P_{i+d}; translation error ||t(E_i)||, rotation
+    error angle(R(E_i)).
+    """
+    G, P = _pair(gt, pred)
+    if delta < 1 or delta >= G.shape[0]:
+        raise BadInputError(f"RPE: delta must be in 1..{G.shape[0] - 1}, got {delta}")
+    rel_g = np.linalg.inv(G[:-delta]) @ G[delta:]
+    rel_p = np.linalg.inv(P[:-delta]) @ P[delta:]
+    E = np.linalg.inv(rel_g) @ rel_p
+    trans = np.linalg.norm(E[:, :3, 3], axis=1)
+    rot = np.degrees(rotation_angle(E[:, :3, :3]))
+    return float(np.sqrt(np.mean(trans ** 2))), float(np.sqrt(np.mean(rot ** 2)))
+
+
+def evaluate_trajectory(gt: np.ndarray, pred: np.ndarray, snippet: int = 3,
+                        scale_align: bool = False) -> dict[str, Any]:
+    """All pose metrics of one sequence.
+
+    Returns the float keys of :data:`POSE_METRIC_KEYS` (ate_snippet_m, re_snippet_rad,
+    ate_se3_rmse_m, ate_sim3_rmse_m, rpe_trans_rmse_m, rpe_rot_rmse_deg [delta 1], t_err_pct,
+    r_err_deg_per_100m) plus num_frames, length_m (ground-truth path), snippet, scale_align and
+    notes (list of str). The devkit errors are NaN, with a note, when the ground-truth path is
+    not longer than 100 m.
+    """
+    G, P = _pair(gt, pred)
+    length = float(trajectory_distances(G)[-1])
+    notes: list[str] = []
+    t_err, r_err = kitti_devkit_errors(G, P)
+    if math.isnan(t_err):
+        notes.append(f"trajectory is {length:.1f} m long, not longer than {DEVKIT_LENGTHS[0]:.0f} m: "
+                     "no KITTI devkit segment, t_err / r_err are NaN")
+    rpe_t, rpe_r = rpe(G, P, 1)
+    return {
+        "ate_snippet_m": snippet_ate(G, P, snippet, scale_align),
+        "re_snippet_rad": snippet_rotation_error(G, P, snippet),
+        "ate_se3_rmse_m": ate_rmse(G, P, "se3"),
+        "ate_sim3_rmse_m": ate_rmse(G, P, "sim3"),
+        "rpe_trans_rmse_m": rpe_t,
+        "rpe_rot_rmse_deg": rpe_r,
+        "t_err_pct": t_err,
+        "r_err_deg_per_100m": r_err,
+        "num_frames": int(G.shape[0]),
+        "length_m": length,
+        "snippet": int(snippet),
+        "scale_align": bool(scale_align),
+        "notes": notes,
+    }
