@@ -1,0 +1,122 @@
+"""Metric depth from one image: disparity network -> disparity (px) and depth (m) at input size.
+
+Disparity d is a fraction of image width, so the network's d (at its own size) resized to the
+input image is still valid there: disparity_px = d * W_in and, with f_x in pixels of the input
+image and b the training rig's baseline (metres, from the model metadata),
+depth_m = f_x * b / disparity_px (DESIGN.md section 6).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from undemon.camera import Camera
+from undemon.errors import BadInputError, ModelError
+from undemon.runtime.bundle import ModelBundle, OnnxModel
+from undemon.runtime.image import ChannelOrder, resize, to_network_input
+
+__all__ = ["DepthResult", "DepthEstimator", "estimate_depth", "depth_from_disparity", "camera_for_image"]
+
+
+@dataclass(frozen=True)
+class DepthResult:
+    """Depth of one image at its own resolution (H, W); NaN marks invalid pixels.
+
+    Attributes:
+        disparity_px: (H, W) float32 disparity in pixels of the input image.
+        depth_m: (H, W) float32 metric depth in metres.
+        camera: the intrinsics used, at the input resolution (``camera.source`` says from where).
+        baseline_m: the stereo baseline the metric scale follows (metres).
+    """
+
+    disparity_px: np.ndarray
+    depth_m: np.ndarray
+    camera: Camera
+    baseline_m: float
+
+    @property
+    def valid(self) -> np.ndarray:
+        """(H, W) bool: pixels with a finite, positive depth."""
+        return np.isfinite(self.depth_m)
+
+    @property
+    def n_invalid(self) -> int:
+        """Number of invalid pixels (non-finite or non-positive disparity)."""
+        return int(self.depth_m.size - np.count_nonzero(self.valid))
+
+
+def camera_for_image(camera: Camera | None, fallback: Camera, width: int, height: int) -> Camera:
+    """``camera`` (or ``fallback`` scaled) at ``width`` x ``height``.
+
+    A camera given at another resolution of the same aspect ratio (within 1%) is scaled;
+    one that does not fit the image is refused with BadInputError.
+    """
+    cam = fallback if camera is None else camera
+    values = (cam.fx, cam.fy, cam.cx, cam.cy)
+    if not all(np.isfinite(values)) or cam.fx <= 0 or cam.fy <= 0 or cam.width <= 0 or cam.height <= 0:
+        raise BadInputError(f"camera ({cam.source}): intrinsics must be finite with fx, fy > 0, got "
+                            f"fx={cam.fx} fy={cam.fy} cx={cam.cx} cy={cam.cy} at {cam.width}x{cam.height}")
+    if (cam.width, cam.height) == (width, height):
+        return cam
+    if camera is not None and abs(cam.width / cam.height - width / height) > 0.01 * (width / height):
+        raise BadInputError(f"camera ({cam.source}) is for {cam.width}x{cam.height} images but the image is "
+                            f"{width}x{height} (another aspect ratio)")
+    return cam.scaled(width, height)
+
+
+class DepthEstimator:
+    """Runs a disparity model; ``estimator(image, camera)`` -> DepthResult.
+
+    Args:
+        model: a ``ModelBundle`` (its depth model is used) or an ``OnnxModel`` of kind "disp".
+    """
+
+    def __init__(self, model: ModelBundle | OnnxModel) -> None:
+        self.model = model.disp if isinstance(model, ModelBundle) else model
+        if self.model.metadata.kind != "disp":
+            raise ModelError(f"{self.model.path}: is a {self.model.metadata.kind} model, not a depth model")
+        self.metadata = self.model.metadata
+
+    def disparity_fraction(self, image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:
+        """Left disparity (fraction of width), (H_net, W_net) float32, at the network size."""
+        meta = self.metadata
+        x = to_network_input(image, meta.input_height, meta.input_width, order)
+        return self.model.run(x, ["disp"])["disp"][0, 0]
+
+    def __call__(self, image: np.ndarray, camera: Camera | None = None, order: ChannelOrder = "rgb") -> DepthResult:
+        """Depth of ``image`` (any supported size and dtype, see ``undemon.runtime.image``)."""
+        image = np.asarray(image)
+        if image.ndim < 2 or image.shape[0] < 1 or image.shape[1] < 1:
+            raise BadInputError(f"image must be (H, W[, C]), got shape {image.shape}")
+        height, width = image.shape[:2]
+        cam = camera_for_image(camera, self.metadata.camera, width, height)
+        disp = resize(self.disparity_fraction(image, order), width, height)
+        return depth_from_disparity(disp, cam, self.metadata.baseline_m)
+
+
+def depth_from_disparity(disp_fraction: np.ndarray, camera: Camera, baseline_m: float) -> DepthResult:
+    """DepthResult from a disparity map (H, W) in fraction of width at the camera's resolution."""
+    disparity_px = disp_fraction.astype(np.float32) * np.float32(camera.width)
+    bad = ~np.isfinite(disparity_px) | (disparity_px <= 0)
+    disparity_px[bad] = np.nan
+    with np.errstate(divide="ignore", invalid="ignore"):
+        depth = (np.float32(camera.fx * baseline_m) / disparity_px).astype(np.float32)
+    depth[~np.isfinite(depth)] = np.nan
+    return DepthResult(disparity_px, depth, camera, float(baseline_m))
+
+
+def estimate_depth(image: np.ndarray, camera: Camera | None = None, *, model: ModelBundle | OnnxModel | None = None,
+                   order: ChannelOrder = "rgb") -> DepthResult:
+    """Metric depth of one image (convenience; build a ``DepthEstimator`` once for many images).
+
+    Args:
+        image: RGB/gray/RGBA array, uint8, uint16 or float in [0, 1], any size.
+        camera: intrinsics of this image (None: the model's training camera scaled to the image).
+        model: bundle or disparity model (None: the bundled default model).
+        order: "bgr" for arrays straight from ``cv2.imread``.
+    """
+    if model is None:
+        model = ModelBundle.load(None, need=("disp",))
+    return DepthEstimator(model)(image, camera, order)

@@ -1,0 +1,106 @@
+"""Image reading and preprocessing to the networks' input convention (numpy + OpenCV).
+
+Arrays in this package are RGB (H, W, 3), gray (H, W) or (H, W, 1), or RGBA (H, W, 4), of dtype
+uint8 (0..255), uint16 (0..65535) or float (0..1). The networks take float32 RGB in [0, 1],
+NCHW. Resizing uses area interpolation when shrinking and bilinear when enlarging.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Literal
+
+import cv2
+import numpy as np
+
+from undemon.errors import BadInputError
+
+__all__ = ["IMAGE_SUFFIXES", "read_image", "to_rgb", "to_rgb8", "resize", "to_unit_float", "to_network_input",
+           "ChannelOrder"]
+
+ChannelOrder = Literal["rgb", "bgr"]
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".ppm", ".pgm", ".pnm")
+
+
+def read_image(path: str | os.PathLike[str]) -> np.ndarray:
+    """Read an image file as RGB (H, W, 3) or gray (H, W), uint8 or uint16, EXIF orientation applied.
+
+    Alpha is dropped. Raises BadInputError naming the file when it is missing, empty or not a
+    decodable image.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise BadInputError(f"{p}: image not found")
+    try:
+        data = np.fromfile(p, dtype=np.uint8)
+    except OSError as exc:
+        raise BadInputError(f"{p}: cannot read image: {exc.strerror or exc}") from None
+    if data.size == 0:
+        raise BadInputError(f"{p}: image file is empty (0 bytes)")
+    image = cv2.imdecode(data, cv2.IMREAD_ANYCOLOR | cv2.IMREAD_ANYDEPTH)
+    if image is None or image.size == 0:
+        raise BadInputError(f"{p}: not a readable image (unknown format, truncated or corrupt)")
+    if image.ndim == 3 and image.shape[2] == 4:
+        image = cv2.cvtColor(image, cv2.COLOR_BGRA2RGB)
+    elif image.ndim == 3 and image.shape[2] == 3:
+        image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+    return image
+
+
+def to_rgb(image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:
+    """Three-channel RGB view of ``image`` (gray replicated, alpha dropped, BGR swapped); dtype kept.
+
+    Raises BadInputError for empty arrays, unsupported shapes or dtypes.
+    """
+    image = np.asarray(image)
+    if image.size == 0 or image.ndim not in (2, 3):
+        raise BadInputError(f"image must be (H, W), (H, W, 1), (H, W, 3) or (H, W, 4), got shape {image.shape}")
+    if image.dtype == np.bool_ or not (np.issubdtype(image.dtype, np.floating) or image.dtype in (np.uint8, np.uint16)):
+        raise BadInputError(f"image dtype must be uint8, uint16 or float, got {image.dtype}")
+    if np.issubdtype(image.dtype, np.floating) and image.dtype != np.float32:
+        image = image.astype(np.float32)
+    if image.ndim == 2:
+        image = image[:, :, None]
+    channels = image.shape[2]
+    if channels == 1:
+        return np.repeat(image, 3, axis=2)
+    if channels not in (3, 4):
+        raise BadInputError(f"image must have 1, 3 or 4 channels, got {channels}")
+    rgb = image[:, :, :3]
+    return np.ascontiguousarray(rgb[:, :, ::-1] if order == "bgr" else rgb)
+
+
+def resize(image: np.ndarray, width: int, height: int) -> np.ndarray:
+    """Resize to ``width`` x ``height``: area interpolation when shrinking, bilinear otherwise."""
+    h, w = image.shape[:2]
+    if (w, h) == (width, height):
+        return image
+    shrink = width <= w and height <= h
+    return cv2.resize(image, (int(width), int(height)), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
+
+
+def to_unit_float(image: np.ndarray) -> np.ndarray:
+    """float32 in [0, 1]: uint8 / 255, uint16 / 65535, float clipped; non-finite values refused."""
+    if image.dtype == np.uint8:
+        return image.astype(np.float32) * np.float32(1.0 / 255.0)
+    if image.dtype == np.uint16:
+        return image.astype(np.float32) * np.float32(1.0 / 65535.0)
+    out = image.astype(np.float32)
+    if not np.isfinite(out).all():
+        raise BadInputError("image contains NaN or infinite values")
+    return np.clip(out, 0.0, 1.0)
+
+
+def to_network_input(image: np.ndarray, height: int, width: int, order: ChannelOrder = "rgb") -> np.ndarray:
+    """Network input [1, 3, height, width] float32 RGB in [0, 1] from any supported image."""
+    rgb = resize(to_rgb(image, order), width, height)
+    return np.ascontiguousarray(to_unit_float(rgb).transpose(2, 0, 1)[None])
+
+
+def to_rgb8(image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:
+    """RGB uint8 (H, W, 3) for display and point-cloud colours (16-bit and float rescaled)."""
+    rgb = to_rgb(image, order)
+    if rgb.dtype == np.uint8:
+        return rgb
+    return np.clip(np.rint(to_unit_float(rgb) * 255.0), 0, 255).astype(np.uint8)

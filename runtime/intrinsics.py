@@ -1,0 +1,94 @@
+"""Which camera intrinsics a run uses, in order of preference:
+
+1. a KITTI calibration file found next to the input (``calib.txt`` of an odometry sequence,
+   ``calib_cam_to_cam.txt`` of a raw drive; ``undemon.formats.find_calibration``), taken to be at
+   the input image's resolution;
+2. the flags ``--fx --fy --cx --cy`` (pixels of the input image; fy defaults to fx, cx / cy to the
+   image centre);
+3. the model's training camera scaled to the image.
+
+``Camera.source`` records the choice so that the run can print it.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from undemon.camera import Camera
+from undemon.errors import BadInputError
+
+__all__ = ["CameraFlags", "resolve_camera", "calibration_camera"]
+
+
+@dataclass(frozen=True)
+class CameraFlags:
+    """Intrinsics given on the command line (pixels at the input resolution); None = not given."""
+
+    fx: float | None = None
+    fy: float | None = None
+    cx: float | None = None
+    cy: float | None = None
+
+    @property
+    def given(self) -> bool:
+        """Whether any flag was given."""
+        return any(v is not None for v in (self.fx, self.fy, self.cx, self.cy))
+
+    def camera(self, width: int, height: int) -> Camera:
+        """The camera these flags describe for a ``width`` x ``height`` image.
+
+        Raises BadInputError when fx is missing, a value is not finite/positive, or the
+        principal point lies outside the image.
+        """
+        if self.fx is None:
+            raise BadInputError("--fy/--cx/--cy given without --fx")
+        fx = float(self.fx)
+        fy = float(self.fy) if self.fy is not None else fx
+        cx = float(self.cx) if self.cx is not None else width / 2.0
+        cy = float(self.cy) if self.cy is not None else height / 2.0
+        if not all(math.isfinite(v) for v in (fx, fy, cx, cy)) or fx <= 0 or fy <= 0:
+            raise BadInputError(f"--fx/--fy must be finite and > 0 (got fx={fx}, fy={fy})")
+        if not (0 <= cx <= width and 0 <= cy <= height):
+            raise BadInputError(f"principal point ({cx}, {cy}) lies outside the {width}x{height} image")
+        return Camera(fx, fy, cx, cy, int(width), int(height), source="flags --fx/--fy/--cx/--cy")
+
+
+@functools.lru_cache(maxsize=64)
+def calibration_camera(calib: Path, width: int, height: int) -> Camera:
+    """Left colour camera (P2 / P_rect_02) of a KITTI calibration file, for a ``width`` x ``height`` image."""
+    from undemon.formats.calib import camera_from_cam_to_cam, camera_from_odometry_calib
+
+    if calib.name == "calib_cam_to_cam.txt":
+        camera, _ = camera_from_cam_to_cam(calib, width, height)
+    else:
+        camera, _ = camera_from_odometry_calib(calib, width, height)
+    if not (0 <= camera.cx <= width and 0 <= camera.cy <= height):
+        raise BadInputError(f"{calib}: principal point ({camera.cx:.1f}, {camera.cy:.1f}) lies outside the "
+                            f"{width}x{height} image: the calibration does not fit these images")
+    return Camera(camera.fx, camera.fy, camera.cx, camera.cy, width, height, source=f"calibration file {calib}")
+
+
+def resolve_camera(input_path: str | Path | None, width: int, height: int, flags: CameraFlags | None,
+                   fallback: Camera) -> Camera:
+    """The camera for an image of ``width`` x ``height`` read from ``input_path``.
+
+    Args:
+        input_path: the image, video or sequence folder (calibration files are searched next to it);
+            None skips the search.
+        flags: command-line intrinsics, or None.
+        fallback: the model's training camera (any resolution; scaled to the image).
+    """
+    if input_path is not None:
+        from undemon.formats.calib import find_calibration
+
+        calib = find_calibration(input_path)
+        if calib is not None:
+            return calibration_camera(Path(calib).resolve(), int(width), int(height))
+    if flags is not None and flags.given:
+        return flags.camera(width, height)
+    cam = fallback.scaled(width, height)
+    return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height,
+                  source=f"model training camera scaled to {width}x{height}")

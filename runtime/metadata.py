@@ -1,0 +1,123 @@
+"""ONNX model metadata (``metadata_props``): the keys the exporter writes and the runtime checks.
+
+Every undemon ONNX file carries string key/value pairs describing its input convention, the
+training camera and rig, and its provenance. ``ModelMetadata.from_props`` validates them
+(missing keys, unparseable numbers, a newer format version) and raises ``ModelError`` naming
+the file.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from undemon.camera import Camera
+from undemon.errors import ModelError
+
+__all__ = ["FORMAT_VERSION", "INPUT_CONVENTION", "ROTATION_CONVENTION", "KINDS", "IO_NAMES", "ModelMetadata"]
+
+FORMAT_VERSION = 1
+INPUT_CONVENTION = "RGB float32 NCHW in [0,1]"
+ROTATION_CONVENTION = "euler_xyz R=Rz*Ry*Rx radians; T_target->source"
+KINDS = ("disp", "pose")
+#: graph input name and required output name per kind
+IO_NAMES = {"disp": ("image", "disp"), "pose": ("snippet", "poses")}
+
+_REQUIRED = ("undemon_format_version", "kind", "input_height", "input_width", "input_convention", "snippet",
+             "target_index", "rotation_convention", "baseline_m", "fx_px", "fy_px", "cx_px", "cy_px",
+             "checkpoint_sha256", "precision", "undemon_version")
+
+
+@dataclass(frozen=True)
+class ModelMetadata:
+    """Parsed metadata of one ONNX file; intrinsics in pixels at the network size."""
+
+    kind: str
+    format_version: int
+    input_height: int
+    input_width: int
+    snippet: int
+    target_index: int
+    baseline_m: float
+    fx_px: float
+    fy_px: float
+    cx_px: float
+    cy_px: float
+    checkpoint_sha256: str
+    precision: str
+    undemon_version: str
+    input_convention: str = INPUT_CONVENTION
+    rotation_convention: str = ROTATION_CONVENTION
+
+    @property
+    def camera(self) -> Camera:
+        """The training camera at the network input size."""
+        return Camera(self.fx_px, self.fy_px, self.cx_px, self.cy_px, self.input_width, self.input_height,
+                      source="model training camera")
+
+    def to_props(self) -> dict[str, str]:
+        """The ``metadata_props`` dictionary (all values strings)."""
+        return {
+            "undemon_format_version": str(self.format_version), "kind": self.kind,
+            "input_height": str(self.input_height), "input_width": str(self.input_width),
+            "input_convention": self.input_convention, "snippet": str(self.snippet),
+            "target_index": str(self.target_index), "rotation_convention": self.rotation_convention,
+            "baseline_m": repr(float(self.baseline_m)), "fx_px": repr(float(self.fx_px)),
+            "fy_px": repr(float(self.fy_px)), "cx_px": repr(float(self.cx_px)), "cy_px": repr(float(self.cy_px)),
+            "checkpoint_sha256": self.checkpoint_sha256, "precision": self.precision,
+            "undemon_version": self.undemon_version,
+        }
+
+    @classmethod
+    def from_props(cls, props: Mapping[str, str], source: str | Path) -> "ModelMetadata":
+        """Parse and validate ``metadata_props`` read from the file ``source``.
+
+        Raises:
+            ModelError: not an undemon model, missing keys, bad numbers, unknown kind, newer format.
+        """
+        if "undemon_format_version" not in props:
+            raise ModelError(f"{source}: not an undemon model (no 'undemon_format_version' in its metadata)")
+        version = _number(props, "undemon_format_version", int, source)
+        if version > FORMAT_VERSION:
+            raise ModelError(f"{source}: model metadata has a newer format (version {version}; this undemon "
+                             f"reads up to {FORMAT_VERSION}); upgrade undemon")
+        if version < 1:
+            raise ModelError(f"{source}: invalid model format version {version}")
+        missing = [k for k in _REQUIRED if k not in props]
+        if missing:
+            raise ModelError(f"{source}: model metadata lacks {', '.join(missing)}")
+        kind = props["kind"]
+        if kind not in KINDS:
+            raise ModelError(f"{source}: unknown model kind {kind!r} (expected one of {', '.join(KINDS)})")
+        meta = cls(
+            kind=kind, format_version=version,
+            input_height=_number(props, "input_height", int, source),
+            input_width=_number(props, "input_width", int, source),
+            snippet=_number(props, "snippet", int, source),
+            target_index=_number(props, "target_index", int, source),
+            baseline_m=_number(props, "baseline_m", float, source),
+            fx_px=_number(props, "fx_px", float, source), fy_px=_number(props, "fy_px", float, source),
+            cx_px=_number(props, "cx_px", float, source), cy_px=_number(props, "cy_px", float, source),
+            checkpoint_sha256=props["checkpoint_sha256"], precision=props["precision"],
+            undemon_version=props["undemon_version"], input_convention=props["input_convention"],
+            rotation_convention=props["rotation_convention"],
+        )
+        if meta.input_height <= 0 or meta.input_width <= 0:
+            raise ModelError(f"{source}: invalid input size {meta.input_height}x{meta.input_width} in metadata")
+        if not (meta.baseline_m > 0 and meta.fx_px > 0 and meta.fy_px > 0):
+            raise ModelError(f"{source}: metadata baseline_m and fx_px/fy_px must be positive")
+        if meta.snippet < 2 or not 0 <= meta.target_index < meta.snippet:
+            raise ModelError(f"{source}: invalid snippet {meta.snippet} / target_index {meta.target_index}")
+        return meta
+
+
+def _number(props: Mapping[str, str], key: str, kind: type, source: str | Path):  # noqa: ANN202
+    try:
+        value = kind(props[key])
+    except (KeyError, ValueError, TypeError):
+        raise ModelError(f"{source}: metadata {key}={props.get(key)!r} is not a valid "
+                         f"{'integer' if kind is int else 'number'}") from None
+    if kind is float and value != value:  # NaN
+        raise ModelError(f"{source}: metadata {key} is NaN")
+    return value

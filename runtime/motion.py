@@ -1,0 +1,67 @@
+"""Ego-motion from a snippet of frames with the pose network.
+
+For frames t_0..t_{n-1} in time order the target is c = (n - 1) // 2 (as in training); the
+network sees [target, sources...] stacked on channels and returns, per source in time order,
+T_{target->source} (maps points from the target camera into the source camera; metres).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from undemon.errors import BadInputError, ModelError
+from undemon.runtime.bundle import ModelBundle, OnnxModel
+from undemon.runtime.image import ChannelOrder, to_network_input
+from undemon.runtime.transforms import pose_vec_to_mat
+
+__all__ = ["PoseNetSource", "estimate_motion"]
+
+
+class PoseNetSource:
+    """Pose source backed by the ONNX pose model (see ``undemon.runtime.odometry.PoseSource``).
+
+    ``prepare(frame)`` turns an image into its network input [3, H, W] once, so that a frame
+    shared by n windows is resized only once; ``relative_poses(window)`` runs the network.
+    """
+
+    def __init__(self, model: ModelBundle | OnnxModel, order: ChannelOrder = "rgb") -> None:
+        self.model = model.pose if isinstance(model, ModelBundle) else model
+        if self.model.metadata.kind != "pose":
+            raise ModelError(f"{self.model.path}: is a {self.model.metadata.kind} model, not a pose model")
+        self.snippet = self.model.metadata.snippet
+        self.target_index = self.model.metadata.target_index
+        self.order = order
+
+    def prepare(self, frame: np.ndarray) -> np.ndarray:
+        """Network input of one frame, [3, H_net, W_net] float32."""
+        meta = self.model.metadata
+        return to_network_input(frame, meta.input_height, meta.input_width, self.order)[0]
+
+    def relative_poses(self, window: Sequence[Any]) -> np.ndarray:
+        """[n-1, 4, 4] T_{target->source} for the n prepared frames of ``window`` (time order)."""
+        if len(window) != self.snippet:
+            raise BadInputError(f"the pose model needs {self.snippet} frames, got {len(window)}")
+        c = self.target_index
+        order = [c] + [i for i in range(self.snippet) if i != c]
+        x = np.concatenate([window[i] for i in order], axis=0)[None]
+        vec = self.model.run(x, ["poses"])["poses"][0].astype(np.float64)
+        if not np.isfinite(vec).all():
+            raise ModelError(f"{self.model.path}: the pose model returned non-finite values")
+        return pose_vec_to_mat(vec)
+
+
+def estimate_motion(frames: Sequence[np.ndarray], *, model: ModelBundle | OnnxModel | None = None,
+                    order: ChannelOrder = "rgb") -> np.ndarray:
+    """Relative poses of one snippet: [n-1, 4, 4] T_{target->source}, sources in time order.
+
+    Args:
+        frames: n images in time order (n = the model's snippet length), any size.
+        model: bundle or pose model (None: the bundled default model).
+    """
+    if model is None:
+        model = ModelBundle.load(None, need=("pose",))
+    source = PoseNetSource(model, order)
+    return source.relative_poses([source.prepare(f) for f in frames])

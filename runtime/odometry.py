@@ -1,0 +1,134 @@
+"""Streaming visual odometry: chain the pose network's relative poses into a trajectory.
+
+Conventions (CONTRIBUTING.md): T_{t->s} maps points from camera t into camera s; camera-to-world
+poses chain as C_{t+1} = C_t @ inv(T_{t->t+1}) with C_0 = I (world = camera 0; x right, y down,
+z forward, metres).
+
+Which estimate is used for each consecutive pair. The model sees windows of n frames
+[k-c .. k-c+n-1] centred at k (c = target index, (n-1)//2) and returns T_{k->j} for the other
+frames j of the window.
+
+* Pair (k, k+1) for k >= c: T_{k->k+1} from the window centred at k.
+* The first c pairs (before any window is centred there): from the first window (centred at c),
+  C_c = T_{c->0} (so that C_0 = I) and C_j = T_{c->0} @ inv(T_{c->j}) for 0 < j < c. For n = 3
+  this is the pair (0, 1) from inv(T_{1->0}), i.e. C_1 = T_{1->0}.
+* The last pairs after the last window's centre k+1 (only when n >= 5): C_j = C_k @ inv(T_{k->j})
+  from that last window, emitted by ``finish()``.
+
+n = 2: windows [t, t+1], target t, T_{t->t+1} directly; n = 3: windows [t-1, t, t+1].
+Memory is constant: only the last n prepared frames and the last window's poses are kept.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Iterable, Iterator, Sequence
+from typing import Any, Protocol
+
+import numpy as np
+
+from undemon.errors import BadInputError
+from undemon.runtime.transforms import invert_transform
+
+__all__ = ["PoseSource", "Odometry", "chain_trajectory"]
+
+
+class PoseSource(Protocol):
+    """What ``Odometry`` needs from a pose estimator (``PoseNetSource``, or a stand-in in tests).
+
+    Attributes:
+        snippet: frames per window n.
+        target_index: index c of the target frame in a window.
+    """
+
+    snippet: int
+    target_index: int
+
+    def prepare(self, frame: Any) -> Any:
+        """Per-frame work done once (e.g. resize); the result is what windows hold."""
+
+    def relative_poses(self, window: Sequence[Any]) -> np.ndarray:
+        """[n-1, 4, 4] T_{target->source} for the window's sources in time order."""
+
+
+class Odometry:
+    """Feed frames one by one; get camera-to-world poses [4, 4] (float64) as they become known.
+
+    ``push`` returns the poses determined by this frame, in frame order (an empty list while
+    waiting for the first full window; two poses when the first window completes for n = 3);
+    ``finish`` returns the remaining ones. After ``finish`` exactly one pose per pushed frame has
+    been returned, frame 0 = identity.
+    """
+
+    def __init__(self, source: PoseSource) -> None:
+        self.source = source
+        self.n = int(source.snippet)
+        self.c = int(source.target_index)
+        if self.n < 2 or not 0 <= self.c < self.n:
+            raise BadInputError(f"invalid pose source: snippet {self.n}, target index {self.c}")
+        self._window: deque[Any] = deque(maxlen=self.n)
+        self.frames_pushed = 0
+        self.poses_emitted = 0
+        self._centre_pose: np.ndarray | None = None  # C_k of the last window's centre k
+        self._next_pose: np.ndarray | None = None  # C_{k+1}, the last pose emitted by a window
+        self._last_rel: dict[int, np.ndarray] = {}  # window index -> T_{k->j} of the last window
+        self._finished = False
+
+    def push(self, frame: Any) -> list[np.ndarray]:
+        """Add the next frame; returns the camera-to-world poses that became known."""
+        if self._finished:
+            raise RuntimeError("Odometry.push after finish")
+        self._window.append(self.source.prepare(frame))
+        self.frames_pushed += 1
+        out: list[np.ndarray] = []
+        if self.frames_pushed == 1:
+            out.append(np.eye(4))
+        if self.frames_pushed >= self.n:
+            out += self._process_window()
+        self.poses_emitted += len(out)
+        return out
+
+    def finish(self) -> list[np.ndarray]:
+        """Poses of the last frames that no window is centred before (n >= 5); ends the stream.
+
+        Raises:
+            BadInputError: more than one but fewer than n frames were pushed.
+        """
+        self._finished = True
+        if 1 < self.frames_pushed < self.n:
+            raise BadInputError(f"only {self.frames_pushed} frames: the pose model needs at least {self.n}")
+        out: list[np.ndarray] = []
+        if self.frames_pushed >= self.n:
+            assert self._centre_pose is not None
+            for j in range(self.c + 2, self.n):
+                out.append(self._centre_pose @ invert_transform(self._last_rel[j]))
+        self.poses_emitted += len(out)
+        return out
+
+    def _process_window(self) -> list[np.ndarray]:
+        rel_list = np.asarray(self.source.relative_poses(list(self._window)), dtype=np.float64)
+        if rel_list.shape != (self.n - 1, 4, 4):
+            raise BadInputError(f"pose source returned shape {rel_list.shape}, expected ({self.n - 1}, 4, 4)")
+        sources = [i for i in range(self.n) if i != self.c]
+        rel = {j: rel_list[s] for s, j in enumerate(sources)}
+        rel[self.c] = np.eye(4)
+        out: list[np.ndarray] = []
+        if self._centre_pose is None:  # first window, centred at frame c: frames 1..c from it
+            centre = rel[0] if self.c > 0 else np.eye(4)  # C_c = T_{c->0}
+            for j in range(1, self.c + 1):
+                out.append(centre @ invert_transform(rel[j]))
+        else:  # the centre moved by one; C_k was emitted by the previous window
+            centre = self._next_pose
+        self._next_pose = centre @ invert_transform(rel[self.c + 1])  # C_{k+1}
+        out.append(self._next_pose)
+        self._centre_pose = centre
+        self._last_rel = rel
+        return out
+
+
+def chain_trajectory(source: PoseSource, frames: Iterable[Any]) -> Iterator[np.ndarray]:
+    """All camera-to-world poses of ``frames`` (one per frame, frame 0 = identity), streamed."""
+    odo = Odometry(source)
+    for frame in frames:
+        yield from odo.push(frame)
+    yield from odo.finish()
