@@ -7,7 +7,6 @@ same resolution gives the same depth.
 
 from __future__ import annotations
 
-import torch
 from torch import Tensor
 
 from undemon.errors import BadInputError

@@ -6,7 +6,6 @@ Convention (KITTI / monodepth, as ``undemon.camera.Camera.scaled``): resizing an
 
 from __future__ import annotations
 
-import torch
 from torch import Tensor
 
 from undemon.errors import BadInputError
