@@ -1,5 +1,5 @@
 """Checkpoint -> ONNX export (torch, onnx): wrappers, metadata, equivalence check."""
 
-from undemon.export.exporter import ExportResult, check_output_dir, export_checkpoint
+from undemon.export.exporter import ExportResult, export_checkpoint
 
-__all__ = ["ExportResult", "export_checkpoint", "check_output_dir"]
+__all__ = ["ExportResult", "export_checkpoint"]

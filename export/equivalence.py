@@ -53,6 +53,8 @@ def compare_with_onnxruntime(name: str, module: nn.Module, model_bytes: bytes,
             ref = module(torch.from_numpy(np.ascontiguousarray(x, np.float32)))
         refs = [ref] if isinstance(ref, torch.Tensor) else list(ref)
         got = session.run(out_names, {in_name: np.ascontiguousarray(x, np.float32)})
+        if len(refs) != len(got):
+            raise ModelError(f"{name}: the graph has {len(got)} outputs {out_names}, the torch module {len(refs)}")
         max_abs, worst = 0.0, 0.0
         for out_name, r, g in zip(out_names, refs, got):
             r = r.numpy()

@@ -20,17 +20,18 @@ import onnx
 import torch
 
 import undemon
-from undemon.atomic import atomic_path, atomic_write_bytes, atomic_write_text
+from undemon.atomic import atomic_write_bytes, atomic_write_text
 from undemon.camera import Camera
-from undemon.errors import BadInputError, ModelError, OutputError
+from undemon.errors import BadInputError, ModelError
 from undemon.export.check_inputs import random_input, real_frames, stack_snippet
 from undemon.export.equivalence import ATOL, RTOL, CheckRecord, compare_with_onnxruntime
 from undemon.export.onnx_io import DEFAULT_OPSET, check_onnx, set_metadata, to_onnx
 from undemon.export.wrappers import DispExport, PoseExport
 from undemon.runtime.metadata import FORMAT_VERSION, ModelMetadata
+from undemon.runtime.writers import check_output_dir
 from undemon.train.checkpoint import build_networks, file_sha256, load_checkpoint
 
-__all__ = ["ExportResult", "export_checkpoint", "check_output_dir", "MODEL_JSON"]
+__all__ = ["ExportResult", "export_checkpoint", "MODEL_JSON"]
 
 MODEL_JSON = "model.json"
 
@@ -44,17 +45,6 @@ class ExportResult:
     metadata: dict[str, ModelMetadata]
     checks: list[CheckRecord] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
-
-
-def check_output_dir(out_dir: Path) -> None:
-    """Create ``out_dir`` and prove it writable before any work; OutputError (exit 3) otherwise."""
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        with atomic_path(out_dir / ".undemon-write-test") as tmp:
-            tmp.write_bytes(b"")
-        (out_dir / ".undemon-write-test").unlink()
-    except OSError as exc:
-        raise OutputError(f"{out_dir}: output folder cannot be written ({exc.strerror or exc})") from None
 
 
 def _camera(state: dict, path: Path) -> Camera:

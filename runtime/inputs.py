@@ -160,8 +160,8 @@ class FrameSequence:
 
 
 def open_sequence(path: str | os.PathLike[str]) -> FrameSequence:
-    """A KITTI odometry sequence folder (``image_2/`` used when present), a folder of frames
-    (natural sort) or a video file.
+    """A KITTI odometry sequence folder (``image_2/`` used when present), a KITTI raw drive folder
+    (``image_02/data/``), a folder of frames (natural sort) or a video file.
 
     Raises BadInputError when the path is missing or holds no frames.
     """
@@ -173,7 +173,7 @@ def open_sequence(path: str | os.PathLike[str]) -> FrameSequence:
         return FrameSequence(p, [], video, video.frame_count, p.parent)
     if not p.is_dir():
         raise BadInputError(f"{p}: sequence folder not found")
-    folder = p / "image_2" if (p / "image_2").is_dir() else p
+    folder = next((f for f in (p / "image_2", p / "image_02" / "data") if f.is_dir()), p)
     files = list_folder_images(folder)
     if not files:
         raise BadInputError(f"{folder}: folder holds no frames (images)")

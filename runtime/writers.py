@@ -14,13 +14,25 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from undemon.atomic import atomic_save_npy, atomic_write_bytes
+from undemon.atomic import atomic_path, atomic_save_npy, atomic_write_bytes
 from undemon.errors import OutputError
 from undemon.formats.depth_png import write_depth_png
 from undemon.runtime.depth import DepthResult
 from undemon.runtime.pointcloud import depth_to_points, write_ply
 
-__all__ = ["output_names", "colorize_disparity", "write_png", "write_depth_outputs"]
+__all__ = ["check_output_dir", "output_names", "colorize_disparity", "write_png", "write_depth_outputs"]
+
+
+def check_output_dir(out_dir: Path) -> None:
+    """Create ``out_dir`` and prove it writable before any work; OutputError (exit 3) otherwise."""
+    probe = out_dir / ".undemon-write-test"
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        with atomic_path(probe) as tmp:
+            tmp.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise OutputError(f"{out_dir}: output folder cannot be written ({exc.strerror or exc})") from None
 
 
 def output_names(stem: str, ply: bool = False) -> list[str]:

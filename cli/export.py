@@ -1,0 +1,56 @@
+"""`undemon-export`: a training checkpoint -> ONNX model folder for `undemon-infer` (needs torch)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from undemon.cli.common import run_cli
+
+__all__ = ["main"]
+
+EXAMPLES = """
+\b
+Examples:
+  undemon-export runs/small/last.pt --out export/
+  undemon-export runs/small/last.pt --out export/ --check-image frame.png
+  undemon-export runs/paper/last.pt --out export_hd/ --height 384 --width 1280 --with-right
+  undemon-infer depth frame.png --model export/      # then use it
+\b
+Writes OUT/disp.onnx (input 'image' [1,3,H,W] RGB float32 in [0,1]; output 'disp' [1,1,H,W],
+disparity as a fraction of the image width), OUT/pose.onnx (input 'snippet' [1,3n,H,W], the
+target frame first; output 'poses' [1,n-1,6] = tx ty tz rx ry rz of T_target->source, metres and
+radians, R = Rz Ry Rx) and OUT/model.json (a summary). The ONNX metadata holds the input size
+and convention, snippet length, training baseline and focal length, and the checkpoint's
+SHA-256. Each graph passes onnx.checker and must match torch in onnxruntime within rtol 1e-3 /
+atol 1e-5 on random and real inputs, or nothing is written. The checkpoint is loaded with
+torch.load(weights_only=True): it cannot run code.
+"""
+
+
+@click.command(epilog=EXAMPLES, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.argument("checkpoint", type=click.Path(path_type=Path))
+@click.option("--out", "out", type=click.Path(path_type=Path), default=Path("export"), show_default=True,
+              help="Output folder (created).")
+@click.option("--height", type=int, default=None, help="Depth network input height, multiple of 128 [training size].")
+@click.option("--width", type=int, default=None, help="Depth network input width, multiple of 128 [training size].")
+@click.option("--with-right", is_flag=True, default=False, help="Also output the right disparity 'disp_right'.")
+@click.option("--check-image", "check_images", multiple=True, type=click.Path(path_type=Path),
+              help="Image for the torch/onnxruntime check (repeatable) [synthetic street frames].")
+@click.option("--opset", type=click.IntRange(min=17), default=17, show_default=True, help="ONNX opset.")
+@run_cli
+def main(checkpoint: Path, out: Path, height: int | None, width: int | None, with_right: bool,
+         check_images: tuple[Path, ...], opset: int) -> None:
+    """Export an undemon training checkpoint to ONNX (fp32) for the torch-free runtime."""
+    from undemon.export.exporter import export_checkpoint
+
+    result = export_checkpoint(checkpoint, out, height=height, width=width, with_right=with_right,
+                               check_images=check_images, opset=opset, log=lambda m: click.echo(m, err=True))
+    for note in result.notes:
+        click.echo(f"note: {note}", err=True)
+    click.echo(f"exported {', '.join(p.name for p in result.files)} to {out}")
+
+
+if __name__ == "__main__":
+    main()

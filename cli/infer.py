@@ -1,0 +1,194 @@
+"""`undemon-infer`: metric depth maps and trajectories from images with the ONNX runtime (no torch)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from undemon.cli.common import progress, run_cli
+from undemon.errors import BadInputError
+
+__all__ = ["main", "DEFAULT_OUT"]
+
+CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
+DEFAULT_OUT = Path("undemon_out")
+
+GROUP_EXAMPLES = """
+\b
+Examples:
+  undemon-infer depth frame.png                       # -> undemon_out/frame_depth.npy, .png, _disp.png
+  undemon-infer depth photos/ --out depth/ --model export/
+  undemon-infer odometry kitti/sequences/09 --gt kitti/poses/09.txt --out run09/
+\b
+Models: --model DIR is a folder written by undemon-export (disp.onnx, pose.onnx); without it
+the bundled default model is used.
+"""
+
+DEPTH_EXAMPLES = """
+\b
+Examples:
+  undemon-infer depth frame.png
+  undemon-infer depth photos/ "more/*.jpg" --out depth/ --model export/
+  undemon-infer depth drive.mp4 --out frames/          # frames as drive_000000_depth.npy, ...
+  undemon-infer depth img.png --fx 721.5 --cy 172.8 --ply
+\b
+Outputs per image (STEM = the file name without extension), in --out [undemon_out/]:
+  STEM_depth.npy   float32 depth in metres, NaN where invalid
+  STEM_depth.png   uint16 depth in metres x 256 (KITTI), 0 where invalid
+  STEM_disp.png    colour (magma) disparity for viewing
+  STEM.ply         coloured point cloud in camera coordinates (with --ply)
+\b
+Camera intrinsics, in order of preference: a KITTI calib.txt / calib_cam_to_cam.txt next to
+the input, then --fx/--fy/--cx/--cy (pixels of the input image; fy defaults to fx, cx/cy to
+the image centre), then the model's training camera scaled to the image. The run prints
+which one it used. Depth = fx * baseline / disparity_px, baseline = the training rig's.
+Inputs are never overwritten: a run whose outputs would replace an input is refused.
+"""
+
+ODOMETRY_EXAMPLES = """
+\b
+Examples:
+  undemon-infer odometry kitti/sequences/09 --out run09/
+  undemon-infer odometry kitti/sequences/09 --gt kitti/poses/09.txt --map run09/map.ply --voxel 0.2
+  undemon-infer odometry frames/ --depth --out run/    # any folder of frames, natural order
+  undemon-infer odometry drive.mp4 --out run/
+\b
+Outputs in --out [undemon_out/]:
+  poses_kitti.txt  12 numbers a line (row-major 3x4 camera-to-world [R|t], metres), one line per
+                   frame, frame 0 = identity
+  poses_tum.txt    timestamp tx ty tz qx qy qz qw (times.txt beside the frames, else the video's
+                   frame rate, else frame index / 10 Hz)
+  trajectory.png   top view (x right, z forward, metres), ground truth overlaid with --gt
+  depth/           per-frame depth files (with --depth)
+\b
+The pose files are written as the run goes (poses_kitti.txt.partial, poses_tum.txt.partial,
+flushed every frame) and renamed at the end; an interrupted run (Ctrl-C) still renames them, so
+they hold every pose computed so far; after a hard kill the .partial files hold them.
+"""
+
+
+def _camera_flags(fx: float | None, fy: float | None, cx: float | None, cy: float | None):  # noqa: ANN202
+    from undemon.runtime.intrinsics import CameraFlags
+
+    flags = CameraFlags(fx, fy, cx, cy)
+    if flags.given and fx is None:
+        raise BadInputError("--fy/--cx/--cy need --fx")
+    return flags
+
+
+def camera_options(func):  # noqa: ANN001, ANN201
+    """--fx/--fy/--cx/--cy."""
+    for name, text in (("cy", "Principal point y in pixels [image centre]."),
+                       ("cx", "Principal point x in pixels [image centre]."),
+                       ("fy", "Focal length y in pixels [= fx]."),
+                       ("fx", "Focal length x in pixels of the input image (used when no KITTI calibration "
+                              "file is found next to the input).")):
+        func = click.option(f"--{name}", name, type=float, default=None, help=text)(func)
+    return func
+
+
+@click.group(epilog=GROUP_EXAMPLES, context_settings=CONTEXT)
+def main() -> None:
+    """Metric depth and ego-motion from monocular images (UnDEMoN, ONNX runtime, no torch)."""
+
+
+@main.command(epilog=DEPTH_EXAMPLES, context_settings=CONTEXT)
+@click.argument("paths", nargs=-1, required=True)
+@click.option("--out", "out", type=click.Path(path_type=Path), default=DEFAULT_OUT, show_default=True,
+              help="Output folder (created).")
+@click.option("--model", type=click.Path(path_type=Path), default=None,
+              help="Model folder from undemon-export (or its disp.onnx) [the bundled model].")
+@camera_options
+@click.option("--ply", is_flag=True, default=False, help="Also write a coloured point cloud STEM.ply per image.")
+@click.option("--threads", type=click.IntRange(min=1), default=None,
+              help="onnxruntime intra-op threads [all cores].")
+@run_cli
+def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | None, fy: float | None,
+          cx: float | None, cy: float | None, ply: bool, threads: int | None) -> None:
+    """Metric depth maps for images, folders of images, glob patterns or videos (PATHS...)."""
+    from undemon.runtime.bundle import ModelBundle
+    from undemon.runtime.depth import DepthEstimator
+    from undemon.runtime.depth_job import count_frames, plan_outputs, run_depth_job
+    from undemon.runtime.inputs import expand_inputs
+    from undemon.runtime.writers import check_output_dir
+
+    items = expand_inputs(paths)
+    flags = _camera_flags(fx, fy, cx, cy)
+    plan_outputs(items, out, ply)
+    check_output_dir(out)
+    estimator = DepthEstimator(ModelBundle.load(model, need=("disp",), threads=threads))
+    total = count_frames(items)
+    with progress(length=total, label="depth", min_items=2) as bar:
+        summary = run_depth_job(items, out, estimator, flags=flags, ply=ply, log=_log, advance=bar.update)
+    invalid = (f"; {summary.invalid_pixels} invalid pixels in {summary.images_with_invalid} images"
+               if summary.invalid_pixels else "; no invalid pixels")
+    click.echo(f"depth: {summary.images} images, mean {summary.mean_ms:.1f} ms per image (network "
+               f"{summary.mean_model_ms:.1f} ms){invalid}; outputs in {out}")
+
+
+@main.command(epilog=ODOMETRY_EXAMPLES, context_settings=CONTEXT)
+@click.argument("seq_dir", type=click.Path(path_type=Path))
+@click.option("--out", "out", type=click.Path(path_type=Path), default=DEFAULT_OUT, show_default=True,
+              help="Output folder (created).")
+@click.option("--model", type=click.Path(path_type=Path), default=None,
+              help="Model folder from undemon-export [the bundled model].")
+@click.option("--gt", "gt", type=click.Path(path_type=Path), default=None,
+              help="Ground-truth KITTI poses file to overlay on trajectory.png.")
+@click.option("--depth", "write_depth", is_flag=True, default=False,
+              help="Also write depth files per frame into OUT/depth/.")
+@click.option("--map", "map_path", type=click.Path(path_type=Path), default=None,
+              help="Fuse every frame's depth and pose into one coloured point cloud (.ply).")
+@click.option("--voxel", type=click.FloatRange(min=0, min_open=True), default=0.2, show_default=True,
+              help="Voxel edge of the --map point cloud in metres.")
+@click.option("--max-voxels", type=click.IntRange(min=1), default=1_000_000, show_default=True,
+              help="Cap on the --map voxels (bounded memory; later points beyond it are dropped).")
+@click.option("--map-max-depth", type=click.FloatRange(min=0, min_open=True), default=50.0, show_default=True,
+              help="Farthest depth (m) fused into the --map.")
+@camera_options
+@click.option("--threads", type=click.IntRange(min=1), default=None,
+              help="onnxruntime intra-op threads [all cores].")
+@run_cli
+def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, write_depth: bool,
+             map_path: Path | None, voxel: float, max_voxels: int, map_max_depth: float, fx: float | None,
+             fy: float | None, cx: float | None, cy: float | None, threads: int | None) -> None:
+    """6-DoF metric trajectory of an image sequence (KITTI sequence folder, frame folder or video)."""
+    from undemon.formats.poses import read_kitti_poses
+    from undemon.runtime.bundle import ModelBundle
+    from undemon.runtime.depth import DepthEstimator
+    from undemon.runtime.inputs import open_sequence
+    from undemon.runtime.motion import PoseNetSource
+    from undemon.runtime.odometry_job import KITTI_NAME, TUM_NAME, MapOptions, run_odometry_job
+    from undemon.runtime.writers import check_output_dir
+
+    seq = open_sequence(seq_dir)
+    flags = _camera_flags(fx, fy, cx, cy)
+    gt_positions = read_kitti_poses(gt)[:, :3, 3] if gt is not None else None
+    outputs = {(out / KITTI_NAME).resolve(), (out / TUM_NAME).resolve()}
+    if gt is not None and gt.resolve() in outputs:
+        raise BadInputError(f"{gt}: the ground truth would be overwritten by the outputs; choose another --out")
+    check_output_dir(out)
+    if map_path is not None:
+        check_output_dir(map_path.parent if str(map_path.parent) else Path("."))
+    need_depth = write_depth or map_path is not None
+    bundle = ModelBundle.load(model, need=("pose", "disp") if need_depth else ("pose",), threads=threads)
+    estimator = DepthEstimator(bundle) if need_depth else None
+    map_options = MapOptions(map_path, voxel, max_voxels, max_depth_m=map_max_depth) if map_path else None
+    with progress(length=seq.length, label="odometry", min_items=2) as bar:
+        summary = run_odometry_job(seq, out, PoseNetSource(bundle), depth=estimator, write_depth=write_depth,
+                                   map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
+                                   advance=bar.update)
+    _log(f"timestamps: {summary.timestamps_from}")
+    extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
+    if summary.map_dropped:
+        extra += f" ({summary.map_dropped} points dropped: outside the grid or over --max-voxels)"
+    click.echo(f"odometry: {summary.frames} frames, {summary.fps:.1f} frames/s, path length "
+               f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
+
+
+def _log(message: str) -> None:
+    click.echo(message, err=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,179 @@
+"""``undemon-infer odometry`` as a library call: a sequence -> trajectory files, plot, depth, map.
+
+Outputs in ``out_dir``: ``poses_kitti.txt`` (one line per frame, frame 0 = identity),
+``poses_tum.txt`` (timestamps from ``times.txt`` when present, else the video's frame rate, else
+frame index / 10 Hz), ``trajectory.png``; with ``write_depth`` the depth files of every frame in
+``out_dir/depth/``; with ``map_path`` one voxel-downsampled coloured point cloud of the drive.
+The pose files are written incrementally (``undemon.runtime.pose_log``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from undemon.camera import Camera
+from undemon.errors import BadInputError
+from undemon.runtime.depth import DepthEstimator
+from undemon.runtime.image import to_rgb8
+from undemon.runtime.inputs import FrameSequence
+from undemon.runtime.intrinsics import CameraFlags, resolve_camera
+from undemon.runtime.odometry import Odometry, PoseSource
+from undemon.runtime.plot import draw_trajectory
+from undemon.runtime.pointcloud import VoxelMap, depth_to_points, write_ply
+from undemon.runtime.pose_log import PoseLog
+from undemon.runtime.writers import write_depth_outputs, write_png
+
+__all__ = ["OdometrySummary", "MapOptions", "read_times", "sequence_timestamps", "run_odometry_job",
+           "KITTI_NAME", "TUM_NAME", "PLOT_NAME"]
+
+KITTI_NAME = "poses_kitti.txt"
+TUM_NAME = "poses_tum.txt"
+PLOT_NAME = "trajectory.png"
+DEFAULT_RATE_HZ = 10.0
+
+
+@dataclass(frozen=True)
+class MapOptions:
+    """Point-cloud map settings: voxel edge (m), voxel cap, pixel stride, farthest depth kept (m)."""
+
+    path: Path
+    voxel_m: float = 0.2
+    max_voxels: int = 1_000_000
+    stride: int = 4
+    max_depth_m: float = 50.0
+
+
+@dataclass
+class OdometrySummary:
+    """Totals of an odometry run."""
+
+    frames: int = 0
+    seconds: float = 0.0
+    pose_seconds: float = 0.0
+    path_length_m: float = 0.0
+    invalid_pixels: int = 0
+    camera: Camera | None = None
+    map_voxels: int = 0
+    map_dropped: int = 0
+    timestamps_from: str = ""
+
+    @property
+    def fps(self) -> float:
+        """Frames per second over the whole run."""
+        return self.frames / self.seconds if self.seconds > 0 else 0.0
+
+
+def read_times(path: Path) -> np.ndarray:
+    """KITTI ``times.txt``: one timestamp (seconds) per line -> float64 [N]."""
+    values = []
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise BadInputError(f"{path}: cannot read timestamps ({exc})") from None
+    for lineno, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            values.append(float(line.split()[0]))
+        except ValueError:
+            raise BadInputError(f"{path}: line {lineno}: not a timestamp: {line.strip()[:30]!r}") from None
+    arr = np.asarray(values, np.float64)
+    if not np.isfinite(arr).all():
+        raise BadInputError(f"{path}: non-finite timestamp")
+    return arr
+
+
+def sequence_timestamps(seq: FrameSequence) -> tuple[Callable[[int], float], str]:
+    """(index -> seconds, description): ``times.txt`` beside the frames, the video's rate, or 10 Hz."""
+    times = seq.root / "times.txt"
+    if seq.video is None and times.is_file():
+        values = read_times(times)
+        if len(values) < seq.length:
+            raise BadInputError(f"{times}: {len(values)} timestamps for {seq.length} frames")
+        return (lambda i: float(values[i])), str(times)
+    if seq.video is not None and seq.video.fps > 0:
+        rate = seq.video.fps
+        return (lambda i: i / rate), f"the video's frame rate ({rate:g} Hz)"
+    return (lambda i: i / DEFAULT_RATE_HZ), f"frame index / {DEFAULT_RATE_HZ:g} Hz"
+
+
+def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource, *,
+                     depth: DepthEstimator | None = None, write_depth: bool = False,
+                     map_options: MapOptions | None = None, flags: CameraFlags | None = None,
+                     gt_positions: np.ndarray | None = None, log: Callable[[str], None] = lambda _m: None,
+                     advance: Callable[[int], None] = lambda _n: None) -> OdometrySummary:
+    """Run the odometry over ``seq`` and write the outputs (see the module docstring).
+
+    Args:
+        pose_source: the pose network (``PoseNetSource``) or any ``PoseSource``.
+        depth: the depth estimator, needed for ``write_depth`` and ``map_options``.
+        flags: camera intrinsics from the command line (see ``undemon.runtime.intrinsics``).
+        gt_positions: [M, 3] ground-truth camera centres overlaid on the plot.
+    """
+    if (write_depth or map_options is not None) and depth is None:
+        raise ValueError("write_depth and map_options need a depth estimator")
+    stamp, summary_stamps = sequence_timestamps(seq)
+    summary = OdometrySummary(timestamps_from=summary_stamps)
+    depth_dir = out_dir / "depth"
+    voxels = VoxelMap(map_options.voxel_m, map_options.max_voxels) if map_options else None
+    pending: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # frame -> camera-frame points awaiting a pose
+    positions: list[np.ndarray] = []
+    odo = Odometry(pose_source)
+    size: tuple[int, int] | None = None
+    start = time.perf_counter()
+
+    def emit(poses: list[np.ndarray], log_file: PoseLog) -> None:
+        for pose in poses:
+            index = log_file.count
+            log_file.append(pose, stamp(index))
+            if positions:
+                summary.path_length_m += float(np.linalg.norm(pose[:3, 3] - positions[-1]))
+            positions.append(pose[:3, 3].copy())
+            if voxels is not None and index in pending:
+                xyz, rgb = pending.pop(index)
+                voxels.add(xyz @ pose[:3, :3].T + pose[:3, 3], rgb)
+
+    with PoseLog(out_dir / KITTI_NAME, out_dir / TUM_NAME) as log_file:
+        for index, frame in enumerate(seq):
+            h, w = frame.shape[:2]
+            if size is None:
+                size = (w, h)
+                if depth is not None:
+                    where = seq.files[0] if seq.files else seq.source
+                    summary.camera = resolve_camera(where, w, h, flags, depth.metadata.camera)
+                    log(f"camera: {summary.camera.source} (fx={summary.camera.fx:.2f} fy={summary.camera.fy:.2f} "
+                        f"cx={summary.camera.cx:.2f} cy={summary.camera.cy:.2f} px at {w}x{h})")
+            elif (w, h) != size:
+                raise BadInputError(f"{seq.frame_name(index)}: frame is {w}x{h} but the sequence started at "
+                                    f"{size[0]}x{size[1]} (mixed sizes)")
+            if depth is not None:
+                result = depth(frame, summary.camera)
+                summary.invalid_pixels += result.n_invalid
+                rgb = to_rgb8(frame)
+                if write_depth:
+                    write_depth_outputs(depth_dir, seq.frame_name(index), result)
+                if map_options is not None:
+                    pending[index] = depth_to_points(result.depth_m, result.camera, rgb, stride=map_options.stride,
+                                                     max_depth_m=map_options.max_depth_m)
+            t0 = time.perf_counter()
+            poses = odo.push(frame)
+            summary.pose_seconds += time.perf_counter() - t0
+            emit(poses, log_file)
+            summary.frames += 1
+            advance(1)
+        if summary.frames == 0:
+            raise BadInputError(f"{seq.source}: no frames")
+        emit(odo.finish(), log_file)
+    summary.seconds = time.perf_counter() - start
+    write_png(out_dir / PLOT_NAME, draw_trajectory(np.array(positions), gt_positions,
+                                                   title=f"{seq.source.name}: {summary.frames} frames (x-z, m)"))
+    if voxels is not None and map_options is not None:
+        xyz, rgb = voxels.points()
+        write_ply(map_options.path, xyz, rgb)
+        summary.map_voxels, summary.map_dropped = len(voxels), voxels.dropped
+    return summary
