@@ -1,0 +1,70 @@
+"""Camera intrinsics: calibration file next to the input, then flags, then the training camera."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from undemon.camera import Camera
+from undemon.errors import BadInputError
+from undemon.formats import write_cam_to_cam, write_odometry_calib
+from undemon.runtime.intrinsics import CameraFlags, resolve_camera
+
+TRAINING = Camera(180.0, 175.0, 127.0, 63.0, 256, 128, source="model training camera")
+
+
+def _projections(fx: float, cx: float, cy: float, baseline: float) -> tuple[np.ndarray, np.ndarray]:
+    P2 = np.array([[fx, 0, cx, 0.0], [0, fx, cy, 0], [0, 0, 1, 0]])
+    P3 = P2.copy()
+    P3[0, 3] = -fx * baseline
+    return P2, P3
+
+
+def _odometry_seq(root: Path, fx: float = 700.0) -> Path:
+    (root / "image_2").mkdir(parents=True)
+    P2, P3 = _projections(fx, 600.0, 180.0, 0.54)
+    write_odometry_calib(root / "calib.txt", P2, P2, P2, P3, np.eye(4))
+    return root / "image_2" / "000000.png"
+
+
+def test_order_of_preference(tmp_path: Path) -> None:
+    image = _odometry_seq(tmp_path / "seq")
+    flags = CameraFlags(fx=500.0)
+    cam = resolve_camera(image, 1242, 375, flags, TRAINING)  # the calibration file wins over flags
+    assert cam.fx == 700.0 and cam.cx == 600.0 and "calib.txt" in cam.source and (cam.width, cam.height) == (1242, 375)
+    loose = tmp_path / "loose.png"
+    cam = resolve_camera(loose, 1000, 500, flags, TRAINING)  # no calibration: the flags
+    assert (cam.fx, cam.fy, cam.cx, cam.cy) == (500.0, 500.0, 500.0, 250.0) and cam.source.startswith("flags")
+    cam = resolve_camera(loose, 512, 256, None, TRAINING)  # nothing: the training camera, scaled
+    assert (cam.fx, cam.fy, cam.cx, cam.cy) == (360.0, 350.0, 254.0, 126.0)
+    assert cam.source == "model training camera scaled to 512x256"
+
+
+def test_raw_drive_calibration(tmp_path: Path) -> None:
+    date = tmp_path / "2011_09_26"
+    frames = date / "2011_09_26_drive_0001_sync" / "image_02" / "data"
+    frames.mkdir(parents=True)
+    P2, P3 = _projections(721.5, 609.6, 172.9, 0.537)
+    write_cam_to_cam(date / "calib_cam_to_cam.txt", {"S_rect_02": np.array([1242.0, 375.0]), "P_rect_02": P2,
+                                                      "P_rect_03": P3})
+    cam = resolve_camera(frames / "0000000000.png", 1242, 375, CameraFlags(fx=1.0), TRAINING)
+    assert cam.fx == 721.5 and "calib_cam_to_cam.txt" in cam.source
+
+
+def test_bad_flags_and_bad_calibration(tmp_path: Path) -> None:
+    with pytest.raises(BadInputError, match="without --fx"):
+        resolve_camera(None, 100, 50, CameraFlags(cx=3.0), TRAINING)
+    with pytest.raises(BadInputError, match="outside the 100x50 image"):
+        resolve_camera(None, 100, 50, CameraFlags(fx=50.0, cx=300.0), TRAINING)
+    with pytest.raises(BadInputError, match="> 0"):
+        resolve_camera(None, 100, 50, CameraFlags(fx=-5.0), TRAINING)
+    seq = tmp_path / "seq"
+    seq.mkdir()
+    (seq / "calib.txt").write_text("P0: 1 2 3\nP2: a b c\n")
+    with pytest.raises(BadInputError, match="calib.txt"):
+        resolve_camera(seq / "x.png", 100, 50, None, TRAINING)
+    image = _odometry_seq(tmp_path / "other")
+    with pytest.raises(BadInputError, match="does not fit these images"):  # cx = 600 in a 300-px image
+        resolve_camera(image, 300, 100, None, TRAINING)

@@ -1,0 +1,87 @@
+"""Odometry: with known relative poses, chaining reproduces the ground-truth trajectory exactly.
+
+The stand-in pose source answers each window with the true T_{target->source} = inv(C_s) @ C_t
+computed from a ground-truth trajectory C. Any mistake in the composition order (C @ T instead
+of C @ inv(T), T_{t->s} vs T_{s->t}, which window serves which pair, the first pair for n = 3,
+the tail for n = 5) breaks the 1e-9 agreement.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pytest
+
+from undemon.errors import BadInputError
+from undemon.runtime.odometry import Odometry, chain_trajectory
+from undemon.runtime.transforms import invert_transform, pose_vec_to_mat
+
+
+def ground_truth(n: int, seed: int = 0) -> np.ndarray:
+    """[n, 4, 4] camera-to-world poses of a curving, bumpy drive (C_0 = I)."""
+    rng = np.random.default_rng(seed)
+    poses = [np.eye(4)]
+    for _ in range(n - 1):
+        step = pose_vec_to_mat(np.array([0.1, 0.02, 1.0, 0.01, 0.05, 0.01]) * rng.normal(1.0, 0.5, 6))
+        poses.append(poses[-1] @ step)
+    return np.array(poses)
+
+
+class KnownPoses:
+    """Pose source that returns exact relative poses; frames are frame indices."""
+
+    def __init__(self, gt: np.ndarray, snippet: int) -> None:
+        self.gt, self.snippet, self.target_index = gt, snippet, (snippet - 1) // 2
+        self.calls: list[list[int]] = []
+
+    def prepare(self, frame: int) -> int:
+        return frame
+
+    def relative_poses(self, window: Sequence[int]) -> np.ndarray:
+        self.calls.append(list(window))
+        t = window[self.target_index]
+        sources = [s for i, s in enumerate(window) if i != self.target_index]
+        return np.array([invert_transform(self.gt[s]) @ self.gt[t] for s in sources])  # T_{t->s}
+
+
+@pytest.mark.parametrize("snippet", [2, 3, 5])
+def test_chaining_reproduces_ground_truth(snippet: int) -> None:
+    gt = ground_truth(40)
+    source = KnownPoses(gt, snippet)
+    poses = np.array(list(chain_trajectory(source, range(len(gt)))))
+    assert poses.shape == gt.shape
+    np.testing.assert_allclose(poses, gt, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(poses[0], np.eye(4))
+    # windows are consecutive frames in time order, one per frame once full
+    assert source.calls == [list(range(k, k + snippet)) for k in range(len(gt) - snippet + 1)]
+
+
+def test_composition_order_is_not_symmetric() -> None:
+    """The check above would fail for the wrong order: C_t @ T (instead of inv) drifts away."""
+    gt = ground_truth(10)
+    wrong = [gt[0]]
+    for t in range(9):
+        wrong.append(wrong[-1] @ (invert_transform(gt[t + 1]) @ gt[t]))
+    assert np.abs(np.array(wrong) - gt).max() > 0.1
+
+
+def test_push_emits_poses_as_they_become_known() -> None:
+    gt = ground_truth(6)
+    odo = Odometry(KnownPoses(gt, 3))
+    counts = [len(odo.push(i)) for i in range(6)]
+    assert counts == [1, 0, 2, 1, 1, 1]  # frame 0 at once; frames 1 and 2 when [0, 1, 2] is complete
+    assert odo.finish() == [] and odo.poses_emitted == 6
+    assert len(odo._window) == 3  # constant memory: only the last n prepared frames
+    five = Odometry(KnownPoses(gt, 5))
+    assert sum(len(five.push(i)) for i in range(6)) == 5 and len(five.finish()) == 1
+
+
+def test_too_few_frames() -> None:
+    odo = Odometry(KnownPoses(ground_truth(3), 3))
+    odo.push(0)
+    odo.push(1)
+    with pytest.raises(BadInputError, match="only 2 frames"):
+        odo.finish()
+    single = Odometry(KnownPoses(ground_truth(3), 3))
+    assert len(single.push(0)) == 1 and single.finish() == []  # one frame: just the identity
