@@ -109,7 +109,7 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
     """Metric depth maps for images, folders of images, glob patterns or videos (PATHS...)."""
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.depth import DepthEstimator
-    from undemon.runtime.depth_job import count_frames, plan_outputs, run_depth_job
+    from undemon.runtime.depth_job import plan_outputs, run_depth_job
     from undemon.runtime.inputs import expand_inputs
     from undemon.runtime.writers import check_output_dir
 
@@ -118,9 +118,7 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
     plan_outputs(items, out, ply)
     check_output_dir(out)
     estimator = DepthEstimator(ModelBundle.load(model, need=("disp",), threads=threads))
-    total = count_frames(items)
-    with progress(length=total, label="depth", min_items=2) as bar:
-        summary = run_depth_job(items, out, estimator, flags=flags, ply=ply, log=_log, advance=bar.update)
+    summary = run_depth_job(items, out, estimator, flags=flags, ply=ply, log=_log, wrap=_bar("depth"))
     invalid = (f"; {summary.invalid_pixels} invalid pixels in {summary.images_with_invalid} images"
                if summary.invalid_pixels else "; no invalid pixels")
     click.echo(f"depth: {summary.images} images, mean {summary.mean_ms:.1f} ms per image (network "
@@ -174,16 +172,20 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     bundle = ModelBundle.load(model, need=("pose", "disp") if need_depth else ("pose",), threads=threads)
     estimator = DepthEstimator(bundle) if need_depth else None
     map_options = MapOptions(map_path, voxel, max_voxels, max_depth_m=map_max_depth) if map_path else None
-    with progress(length=seq.length, label="odometry", min_items=2) as bar:
-        summary = run_odometry_job(seq, out, PoseNetSource(bundle), depth=estimator, write_depth=write_depth,
-                                   map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
-                                   advance=bar.update)
+    summary = run_odometry_job(seq, out, PoseNetSource(bundle), depth=estimator, write_depth=write_depth,
+                               map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
+                               wrap=_bar("odometry"))
     _log(f"timestamps: {summary.timestamps_from}")
     extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
     if summary.map_dropped:
         extra += f" ({summary.map_dropped} points dropped: outside the grid or over --max-voxels)"
     click.echo(f"odometry: {summary.frames} frames, {summary.fps:.1f} frames/s, path length "
                f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
+
+
+def _bar(label: str):  # noqa: ANN202
+    """A progress-bar wrapper for runs of more than one frame."""
+    return lambda iterable, total: progress(iterable, total=total, label=label) if total > 1 else iterable
 
 
 def _log(message: str) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -85,17 +85,20 @@ def _frames(items: Sequence[InputItem]) -> Iterator[tuple[Path, str, np.ndarray]
 def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEstimator, *,
                   flags: CameraFlags | None = None, ply: bool = False, ply_stride: int = 1,
                   log: Callable[[str], None] = lambda _m: None,
-                  advance: Callable[[int], None] = lambda _n: None) -> DepthJobSummary:
+                  wrap: Callable[[Iterable, int], Iterable] | None = None) -> DepthJobSummary:
     """Estimate and write depth for every image and video frame of ``items`` into ``out_dir``.
 
     ``log`` gets a line the first time each camera source is used (and for images with invalid
-    pixels); ``advance(1)`` is called after each image.
+    pixels); ``wrap(iterable, total)`` may wrap the frame iterator (a progress bar).
     """
     plan_outputs(items, out_dir, ply)
     summary = DepthJobSummary()
     start = time.perf_counter()
     fallback = estimator.metadata.camera
-    for path, stem, image in _frames(items):
+    frames: Iterable = _frames(items)
+    if wrap is not None:
+        frames = wrap(frames, count_frames(items))
+    for path, stem, image in frames:
         h, w = image.shape[:2]
         camera = resolve_camera(path, w, h, flags, fallback)
         if camera.source not in summary.cameras:
@@ -111,6 +114,5 @@ def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEst
             summary.images_with_invalid += 1
             log(f"{path}: {result.n_invalid} invalid pixels (non-finite disparity) in {output_names(stem)[0]}")
         summary.images += 1
-        advance(1)
     summary.seconds = time.perf_counter() - start
     return summary

@@ -2,7 +2,9 @@
 
 Arrays in this package are RGB (H, W, 3), gray (H, W) or (H, W, 1), or RGBA (H, W, 4), of dtype
 uint8 (0..255), uint16 (0..65535) or float (0..1). The networks take float32 RGB in [0, 1],
-NCHW. Resizing uses area interpolation when shrinking and bilinear when enlarging.
+NCHW. Resizing uses area interpolation when shrinking and bilinear when enlarging, and runs in
+the input's dtype before the conversion to float (fast, and memory stays small for huge images;
+uint8 results round to whole levels).
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ The pose files are written incrementally (``undemon.runtime.pose_log``).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -106,7 +106,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                      depth: DepthEstimator | None = None, write_depth: bool = False,
                      map_options: MapOptions | None = None, flags: CameraFlags | None = None,
                      gt_positions: np.ndarray | None = None, log: Callable[[str], None] = lambda _m: None,
-                     advance: Callable[[int], None] = lambda _n: None) -> OdometrySummary:
+                     wrap: Callable[[Iterable, int], Iterable] | None = None) -> OdometrySummary:
     """Run the odometry over ``seq`` and write the outputs (see the module docstring).
 
     Args:
@@ -114,6 +114,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
         depth: the depth estimator, needed for ``write_depth`` and ``map_options``.
         flags: camera intrinsics from the command line (see ``undemon.runtime.intrinsics``).
         gt_positions: [M, 3] ground-truth camera centres overlaid on the plot.
+        wrap: ``wrap(iterable, total)`` may wrap the frame iterator (a progress bar).
     """
     if (write_depth or map_options is not None) and depth is None:
         raise ValueError("write_depth and map_options need a depth estimator")
@@ -139,7 +140,8 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                 voxels.add(xyz @ pose[:3, :3].T + pose[:3, 3], rgb)
 
     with PoseLog(out_dir / KITTI_NAME, out_dir / TUM_NAME) as log_file:
-        for index, frame in enumerate(seq):
+        frames: Iterable = seq if wrap is None else wrap(seq, seq.length)
+        for index, frame in enumerate(frames):
             h, w = frame.shape[:2]
             if size is None:
                 size = (w, h)
@@ -165,7 +167,6 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
             summary.pose_seconds += time.perf_counter() - t0
             emit(poses, log_file)
             summary.frames += 1
-            advance(1)
         if summary.frames == 0:
             raise BadInputError(f"{seq.source}: no frames")
         emit(odo.finish(), log_file)

@@ -1,0 +1,157 @@
+"""`undemon-infer odometry` end to end on a synthetic KITTI-layout sequence, and the chaining
+with known relative poses (the composition order) through the same code path the CLI runs."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from undemon.cli.infer import main
+from undemon.formats import read_kitti_poses, read_tum, write_kitti_poses, write_odometry_calib
+from undemon.runtime.inputs import open_sequence
+from undemon.runtime.odometry import chain_trajectory
+from undemon.runtime.odometry_job import run_odometry_job
+from undemon.runtime.transforms import invert_transform, pose_vec_to_mat
+
+FRAMES = 8
+
+
+def _run(*args: object) -> object:
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+@pytest.fixture(scope="module")
+def sequence(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """(sequence folder, ground-truth poses file) in the KITTI odometry layout."""
+    root = tmp_path_factory.mktemp("kitti")
+    seq = root / "sequences" / "00"
+    (seq / "image_2").mkdir(parents=True)
+    rng = np.random.default_rng(0)
+    base = cv2.resize(rng.integers(0, 256, (40, 400, 3), dtype=np.uint8), (1600, 160), interpolation=cv2.INTER_CUBIC)
+    gt = [np.eye(4)]
+    for i in range(FRAMES):
+        cv2.imwrite(str(seq / "image_2" / f"{i:06d}.png"), base[16:144, 40 * i:40 * i + 256])
+        gt.append(gt[-1] @ pose_vec_to_mat(np.array([0.05, 0.0, 1.0, 0.0, 0.02 * rng.normal(), 0.0])))
+    gt = np.array(gt[:FRAMES])
+    P2 = np.array([[180.0, 0, 128, 0], [0, 180, 64, 0], [0, 0, 1, 0]])
+    P3 = P2.copy()
+    P3[0, 3] = -180.0 * 0.54
+    write_odometry_calib(seq / "calib.txt", P2, P2, P2, P3, np.eye(4))
+    (seq / "times.txt").write_text("".join(f"{0.1036 * i:.6e}\n" for i in range(FRAMES)))
+    (root / "poses").mkdir()
+    write_kitti_poses(root / "poses" / "00.txt", gt)
+    return seq, root / "poses" / "00.txt"
+
+
+class KnownPoses:
+    """Pose source answering every window with the ground truth's T_{target->source}."""
+
+    def __init__(self, gt: np.ndarray, snippet: int = 3, stop_at: int | None = None) -> None:
+        self.gt, self.snippet, self.target_index = gt, snippet, (snippet - 1) // 2
+        self.count, self.stop_at = 0, stop_at
+
+    def prepare(self, frame: np.ndarray) -> int:
+        assert frame.ndim == 3  # the real frames flow through
+        if self.count == self.stop_at:
+            raise KeyboardInterrupt
+        self.count += 1
+        return self.count - 1
+
+    def relative_poses(self, window: Sequence[int]) -> np.ndarray:
+        t = window[self.target_index]
+        return np.array([invert_transform(self.gt[s]) @ self.gt[t] for i, s in enumerate(window)
+                         if i != self.target_index])
+
+
+def test_one_pose_per_frame_with_all_outputs(sequence: tuple[Path, Path], tiny_model_dir: Path,
+                                             tmp_path: Path) -> None:
+    seq, gt_file = sequence
+    out = tmp_path / "run"
+    res = _run("odometry", seq, "--out", out, "--model", tiny_model_dir, "--gt", gt_file, "--depth",
+               "--map", out / "map.ply", "--voxel", 0.5)
+    assert res.exit_code == 0, res.output
+    assert f"odometry: {FRAMES} frames" in res.output and "camera: calibration file" in res.output
+    poses = read_kitti_poses(out / "poses_kitti.txt")
+    assert poses.shape == (FRAMES, 4, 4) and np.isfinite(poses).all()
+    np.testing.assert_allclose(poses[0], np.eye(4), atol=1e-12)
+    np.testing.assert_allclose(poses[:, :3, :3] @ np.swapaxes(poses[:, :3, :3], 1, 2),
+                               np.tile(np.eye(3), (FRAMES, 1, 1)), atol=1e-7)  # rotations
+    stamps, tum = read_tum(out / "poses_tum.txt")
+    np.testing.assert_allclose(stamps, 0.1036 * np.arange(FRAMES), atol=1e-9)  # from times.txt
+    np.testing.assert_allclose(tum[:, :3, 3], poses[:, :3, 3], atol=1e-8)
+    plot = cv2.imread(str(out / "trajectory.png"))
+    assert plot is not None and plot.shape[0] >= 400
+    green = (plot[:, :, 1] > 120) & (plot[:, :, 0] < 100) & (plot[:, :, 2] < 100)
+    assert green.sum() > 50  # the ground truth is drawn
+    for i in range(FRAMES):
+        assert np.load(out / "depth" / f"{i:06d}_depth.npy").shape == (128, 256)
+    header = (out / "map.ply").read_bytes().split(b"end_header\n")[0].decode()
+    assert "element vertex" in header and int(header.split("element vertex ")[1].split()[0]) > 0
+    assert not list(out.rglob("*.partial"))
+
+
+def test_known_relative_poses_reproduce_ground_truth(sequence: tuple[Path, Path], tmp_path: Path) -> None:
+    seq, gt_file = sequence
+    gt = read_kitti_poses(gt_file)
+    frames = list(open_sequence(seq))
+    exact = np.array(list(chain_trajectory(KnownPoses(gt), frames)))
+    np.testing.assert_allclose(exact, gt, rtol=0, atol=1e-9)  # the composition order
+    summary = run_odometry_job(open_sequence(seq), tmp_path, KnownPoses(gt))
+    assert summary.frames == FRAMES
+    written = read_kitti_poses(tmp_path / "poses_kitti.txt")
+    np.testing.assert_allclose(written, gt, rtol=0, atol=1e-7)  # through the text file (10 digits)
+    assert summary.path_length_m == pytest.approx(np.linalg.norm(np.diff(gt[:, :3, 3], axis=0), axis=1).sum())
+
+
+def test_interrupted_run_keeps_the_poses_so_far(sequence: tuple[Path, Path], tmp_path: Path) -> None:
+    seq, gt_file = sequence
+    gt = read_kitti_poses(gt_file)
+    with pytest.raises(KeyboardInterrupt):
+        run_odometry_job(open_sequence(seq), tmp_path, KnownPoses(gt, stop_at=5))
+    kept = read_kitti_poses(tmp_path / "poses_kitti.txt")  # frames 0..4 were determined before the stop
+    assert len(kept) == 5
+    np.testing.assert_allclose(kept, gt[:5], atol=1e-7)
+    assert not list(tmp_path.glob("*.partial"))
+
+
+def test_folder_of_frames_video_and_bad_sequences(sequence: tuple[Path, Path], tiny_model_dir: Path,
+                                                  tmp_path: Path) -> None:
+    seq, _ = sequence
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    for i, f in enumerate(sorted((seq / "image_2").iterdir())[:5]):
+        (frames / f"frame{i * 5}.png").write_bytes(f.read_bytes())  # natural sort: frame5 < frame10
+    res = _run("odometry", frames, "--out", tmp_path / "o1", "--model", tiny_model_dir)
+    assert res.exit_code == 0, res.output
+    stamps, _ = read_tum(tmp_path / "o1" / "poses_tum.txt")
+    np.testing.assert_allclose(stamps, np.arange(5) / 10)  # no times.txt: 10 Hz
+    video = tmp_path / "drive.avi"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 5, (256, 128))
+    for f in sorted((seq / "image_2").iterdir())[:4]:
+        writer.write(cv2.imread(str(f)))
+    writer.release()
+    res = _run("odometry", video, "--out", tmp_path / "o2", "--model", tiny_model_dir)
+    assert res.exit_code == 0, res.output
+    assert len(read_kitti_poses(tmp_path / "o2" / "poses_kitti.txt")) == 4
+    short = tmp_path / "short"
+    short.mkdir()
+    for f in sorted((seq / "image_2").iterdir())[:2]:
+        (short / f.name).write_bytes(f.read_bytes())
+    res = _run("odometry", short, "--out", tmp_path / "o3", "--model", tiny_model_dir)
+    assert res.exit_code == 2 and "needs at least 3" in res.output
+    mixed = tmp_path / "mixed"
+    mixed.mkdir()
+    for i, f in enumerate(sorted((seq / "image_2").iterdir())[:3]):
+        (mixed / f.name).write_bytes(f.read_bytes())
+    cv2.imwrite(str(mixed / "000003.png"), np.zeros((64, 64, 3), np.uint8))
+    res = _run("odometry", mixed, "--out", tmp_path / "o4", "--model", tiny_model_dir)
+    assert res.exit_code == 2 and "000003: frame is 64x64" in res.output
+    res = _run("odometry", tmp_path / "nothing", "--out", tmp_path / "o5", "--model", tiny_model_dir)
+    assert res.exit_code == 2 and "sequence folder not found" in res.output
+    res = _run("odometry", frames, "--out", tmp_path / "o6", "--model", tiny_model_dir / "disp.onnx")
+    assert res.exit_code == 2 and "is a depth model" in res.output
