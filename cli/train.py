@@ -1,0 +1,67 @@
+"""`undemon-train`: the paper's recipe on a KITTI raw / odometry root (or the synthetic data)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from undemon.cli.common import run_cli
+
+EXAMPLES = """
+\b
+Examples:
+  undemon-synth data/synth --sequences 6 --frames 200
+  undemon-train --data data/synth --out runs/small --width-mult 0.25 --height 128 --width 256 --steps 5000
+  undemon-train --data data/synth --out runs/small --resume          # continue after a stop
+  torchrun --nproc_per_node 2 -m undemon.cli.train --data /kitti/raw --out runs/paper   # DDP
+"""
+
+
+@click.command(epilog=EXAMPLES, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.option("--data", "data", type=click.Path(path_type=Path), required=True,
+              help="KITTI raw root (DATE/..._sync) or KITTI odometry root (sequences/NN); the generator's output is both.")
+@click.option("--out", "out", type=click.Path(path_type=Path), required=True,
+              help="Run folder: checkpoints step_*.pt and last.pt, log.jsonl.")
+@click.option("--config", "config", type=click.Path(path_type=Path), default=None,
+              help="TOML file with training options (top level or a [train] table); flags override it.")
+@click.option("--steps", type=int, default=None, help="Total optimisation steps [paper: 200000].")
+@click.option("--batch-size", type=int, default=None, help="Images per step per process [4].")
+@click.option("--height", type=int, default=None, help="Training height, multiple of 128 [256].")
+@click.option("--width", type=int, default=None, help="Training width, multiple of 128 [512].")
+@click.option("--width-mult", type=float, default=None, help="Channel multiplier; 1.0 = paper size [1.0].")
+@click.option("--snippet", type=click.Choice(["2", "3", "5"]), default=None, help="Frames per snippet [3].")
+@click.option("--lr", type=float, default=None, help="Adam learning rate [1e-4].")
+@click.option("--device", type=str, default=None, help="auto (CUDA when present), cpu, cuda, cuda:1 [auto].")
+@click.option("--checkpoint-every", type=int, default=None, help="Steps between checkpoints [1000].")
+@click.option("--val-every", type=int, default=None, help="Steps between validations [1000].")
+@click.option("--stereo-only", is_flag=True, default=False, help="Drop the temporal (pose) loss.")
+@click.option("--time-budget", type=float, default=None,
+              help="Stop (with a checkpoint) after this many minutes; --resume continues.")
+@click.option("--resume", is_flag=True, default=False, help="Continue exactly from OUT/last.pt.")
+@run_cli
+def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_size: int | None,
+         height: int | None, width: int | None, width_mult: float | None, snippet: str | None, lr: float | None,
+         device: str | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
+         time_budget: float | None, resume: bool) -> None:
+    """Train DispNet + PoseNet without labels from stereo video (UnDEMoN).
+
+    Spatial (left-right) and temporal (snippet) SSIM + L1 reconstruction under a generalised
+    Charbonnier penalty, edge-aware smoothness, left-right consistency. Depth and poses are metric:
+    the scale comes from the stereo baseline in the calibration files.
+    """
+    from undemon.train.config import load_config
+    from undemon.train.trainer import Trainer
+
+    overrides = {"steps": steps, "batch_size": batch_size, "height": height, "width": width,
+                 "width_mult": width_mult, "snippet": int(snippet) if snippet else None, "lr": lr,
+                 "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,
+                 "use_temporal": False if stereo_only else None}
+    cfg = load_config(config, overrides)
+    last = Trainer(cfg, data, out, resume=resume).run(
+        time_budget_s=time_budget * 60 if time_budget else None)
+    click.echo(f"done: {last}", err=True)
+
+
+if __name__ == "__main__":  # torchrun -m undemon.cli.train
+    main()

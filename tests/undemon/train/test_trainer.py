@@ -1,0 +1,82 @@
+"""Trainer: real steps on tiny synthetic data lower the loss; resume equals an uninterrupted run."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+
+from undemon.data.kitti_layout import find_snippets
+from undemon.data.snippets import StereoSnippets
+from undemon.errors import BadInputError
+from undemon.train.checkpoint import load_checkpoint
+from undemon.train.config import TrainConfig
+from undemon.train.trainer import Trainer
+
+TINY = dict(height=128, width=256, width_mult=1 / 16, min_channels=4, batch_size=2, lr=1e-3, val_every=1000,
+            checkpoint_every=2, log_every=1, device="cpu", threads=1)
+
+
+def tiny_config(**kw) -> TrainConfig:
+    return TrainConfig(**{**TINY, **kw}).validate()
+
+
+def fixed_batch_loss(trainer: Trainer, batch: dict) -> float:
+    with torch.no_grad():
+        total, _ = trainer._forward_loss(batch)
+    return float(total)
+
+
+def test_training_steps_lower_the_loss(tiny_kitti_raw: Path, tmp_path: Path) -> None:
+    trainer = Trainer(tiny_config(steps=25, augment=False), tiny_kitti_raw, tmp_path / "run", log=lambda _: None)
+    data = StereoSnippets(find_snippets(tiny_kitti_raw, 3, "train"), 128, 256)
+    batch = {k: torch.stack([data[i][k] for i in range(2)]) for k in ("left", "right", "K", "baseline")}
+    disp0 = [p.detach().clone() for p in trainer.disp_net.parameters()]
+    pose0 = [p.detach().clone() for p in trainer.pose_net.parameters()]
+    before = fixed_batch_loss(trainer, batch)
+    trainer.run()
+    after = fixed_batch_loss(trainer, batch)
+    assert after < 0.97 * before, (before, after)
+    assert any(not torch.equal(a, b) for a, b in zip(disp0, trainer.disp_net.parameters()))
+    assert any(not torch.equal(a, b) for a, b in zip(pose0, trainer.pose_net.parameters()))
+    log = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
+    assert {"total", "spatial", "temporal", "smooth"} <= set(log[-1])
+    state = load_checkpoint(tmp_path / "run" / "last.pt")
+    assert state["step"] == 25 and state["baseline_m"] == pytest.approx(0.54, rel=1e-6)
+    assert state["camera"]["width"] == 256
+
+
+def test_resume_equals_uninterrupted_run(tiny_kitti_raw: Path, tmp_path: Path) -> None:
+    cfg = dict(steps=6, augment=True)
+    full = Trainer(tiny_config(**cfg), tiny_kitti_raw, tmp_path / "full", log=lambda _: None)
+    full.run()
+    first = Trainer(tiny_config(**cfg), tiny_kitti_raw, tmp_path / "split", log=lambda _: None)
+    first.run(stop_at=3)
+    assert load_checkpoint(tmp_path / "split" / "last.pt")["step"] == 3
+    resumed = Trainer(tiny_config(**cfg), tiny_kitti_raw, tmp_path / "split", resume=True, log=lambda _: None)
+    assert resumed.step == 3
+    resumed.run()
+    assert resumed.step == 6
+    assert resumed.optimizer.param_groups[0]["lr"] == full.optimizer.param_groups[0]["lr"]
+    for net in ("disp_net", "pose_net"):
+        a, b = getattr(full, net).state_dict(), getattr(resumed, net).state_dict()
+        for key in a:
+            torch.testing.assert_close(a[key], b[key], rtol=0, atol=1e-6)
+
+
+def test_lr_schedule_halves_at_three_and_four_fifths(tiny_kitti_raw: Path, tmp_path: Path) -> None:
+    trainer = Trainer(tiny_config(steps=10, lr=1e-3, checkpoint_every=100), tiny_kitti_raw, tmp_path / "r",
+                      log=lambda _: None)
+    lrs = []
+    for _ in range(10):
+        lrs.append(trainer.optimizer.param_groups[0]["lr"])
+        trainer.scheduler.step()
+    assert lrs[:6] == [1e-3] * 6 and lrs[6:8] == [5e-4] * 2 and lrs[8:] == [2.5e-4] * 2
+
+
+def test_not_a_kitti_folder_is_a_clear_error(tmp_path: Path) -> None:
+    (tmp_path / "photos").mkdir()
+    with pytest.raises(BadInputError, match="not a KITTI layout"):
+        Trainer(tiny_config(steps=2), tmp_path / "photos", tmp_path / "run", log=lambda _: None)

@@ -1,0 +1,97 @@
+"""Training configuration: the paper's recipe as defaults (DESIGN.md section 5), TOML file + overrides."""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from undemon.errors import BadInputError
+
+__all__ = ["TrainConfig", "load_config"]
+
+
+@dataclass
+class TrainConfig:
+    """Every knob of a training run. Units: pixels for sizes, steps for schedules."""
+
+    height: int = 256
+    width: int = 512
+    snippet: int = 3
+    width_mult: float = 1.0
+    min_channels: int = 16
+    pose_width_mult: float | None = None  # None: same as width_mult
+    batch_size: int = 4
+    steps: int = 200_000
+    lr: float = 1e-4  # the authors' code; the paper's 1e-3 collapsed the disparity in our trials
+    beta1: float = 0.9
+    beta2: float = 0.99
+    lr_milestones: tuple[float, ...] = (0.6, 0.8)  # halve at 3/5 and 4/5 of the steps
+    lr_gamma: float = 0.5
+    augment: bool = True
+    use_temporal: bool = True
+    use_lr_consistency: bool = True
+    appearance_weight: float = 1.0  # lambda_ap of the spatial (stereo) term
+    temporal_weight: float = 1.0
+    smoothness_weight: float = 0.1
+    lr_consistency_weight: float = 1.0
+    charbonnier_alpha: float = 0.45
+    charbonnier_eps: float = 1e-3
+    ssim_alpha: float = 0.85
+    seed: int = 0
+    num_workers: int = 0
+    checkpoint_every: int = 1000
+    keep_checkpoints: int = 3
+    val_every: int = 1000
+    val_max_samples: int = 64
+    log_every: int = 20
+    device: str = "auto"
+    amp: bool = True  # mixed precision on CUDA only
+    threads: int = 0  # torch intra-op threads on CPU; 0 = all cores
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def validate(self) -> "TrainConfig":
+        """Raise BadInputError on values that cannot train."""
+        if self.height % 128 or self.width % 128 or self.height <= 0 or self.width <= 0:
+            raise BadInputError(f"--height/--width must be positive multiples of 128, got {self.height}x{self.width}")
+        if self.snippet not in (2, 3, 5):
+            raise BadInputError(f"--snippet must be 2, 3 or 5, got {self.snippet}")
+        for name in ("batch_size", "steps", "checkpoint_every", "val_every", "log_every"):
+            if getattr(self, name) <= 0:
+                raise BadInputError(f"{name} must be positive, got {getattr(self, name)}")
+        if not self.width_mult > 0 or not self.lr > 0:
+            raise BadInputError("width_mult and lr must be positive")
+        return self
+
+    def to_dict(self) -> dict[str, Any]:
+        out = dataclasses.asdict(self)
+        out["lr_milestones"] = list(self.lr_milestones)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "config") -> "TrainConfig":
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise BadInputError(f"{source}: unknown training option(s): {', '.join(unknown)}")
+        values = dict(data)
+        if "lr_milestones" in values:
+            values["lr_milestones"] = tuple(values["lr_milestones"])
+        return cls(**values)
+
+
+def load_config(path: Path | None, overrides: dict[str, Any]) -> TrainConfig:
+    """Defaults, then the TOML file (top level or a ``[train]`` table), then non-None ``overrides``."""
+    data: dict[str, Any] = {}
+    if path is not None:
+        try:
+            parsed = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise BadInputError(f"{path}: config file not found") from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise BadInputError(f"{path}: not a valid TOML file: {exc}") from None
+        data.update(parsed.get("train", parsed))
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    return TrainConfig.from_dict(data, str(path) if path else "options").validate()

@@ -1,0 +1,264 @@
+"""The training loop: single process or DDP under torchrun, exact resume, atomic checkpoints.
+
+One step: DispNet on the left target frame -> 4-scale disparities; PoseNet on the snippet (target
+first) -> T_{target->source}; ``UndemonLoss`` (spatial + temporal + smoothness + LR consistency).
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import torch
+from torch.nn.parallel import DistributedDataParallel
+from torch.utils.data import DataLoader
+
+from undemon.atomic import atomic_path
+from undemon.data.kitti_layout import find_snippets
+from undemon.data.snippets import StereoSnippets
+from undemon.errors import BadInputError, DivergenceError, OutputError
+from undemon.losses import LossWeights, UndemonLoss
+from undemon.train.checkpoint import build_networks, load_checkpoint, save_checkpoint
+from undemon.train.config import TrainConfig
+from undemon.train.distributed import DistInfo, init_distributed, shutdown_distributed
+from undemon.train.sampler import ResumableDistributedSampler
+from undemon.train.validate import validate_depth
+
+__all__ = ["Trainer", "pick_device", "loss_weights"]
+
+LAST = "last.pt"
+
+
+def pick_device(name: str) -> torch.device:
+    """'auto' -> CUDA when present, else CPU."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name.startswith("cuda") and not torch.cuda.is_available():
+        raise BadInputError(f"--device {name}: CUDA is not available on this machine")
+    return torch.device(name)
+
+
+def loss_weights(cfg: TrainConfig) -> LossWeights:
+    """The loss configuration that a training config describes."""
+    return LossWeights(spatial=cfg.appearance_weight, temporal=cfg.temporal_weight,
+                       smoothness=cfg.smoothness_weight, lr_consistency=cfg.lr_consistency_weight,
+                       use_lr_consistency=cfg.use_lr_consistency, charbonnier_alpha=cfg.charbonnier_alpha,
+                       charbonnier_eps=cfg.charbonnier_eps, ssim_alpha=cfg.ssim_alpha)
+
+
+class Trainer:
+    """Train on a KITTI raw / odometry root into ``run_dir`` (``step_%07d.pt`` + ``last.pt``)."""
+
+    def __init__(self, cfg: TrainConfig, data_root: Path, run_dir: Path, resume: bool = False,
+                 log: Callable[[str], None] | None = None) -> None:
+        self.data_root, self.run_dir = Path(data_root), Path(run_dir)
+        self.device = pick_device(cfg.device)
+        self.dist: DistInfo = init_distributed(self.device.type)
+        if self.device.type == "cuda" and self.dist.enabled:
+            self.device = torch.device("cuda", self.dist.local_rank)
+        self.log = log if log is not None else (lambda msg: print(msg, file=sys.stderr, flush=True))
+        state = None
+        if resume:
+            last = self.run_dir / LAST
+            if not last.is_file():
+                raise BadInputError(f"{last}: nothing to resume (no checkpoint in {self.run_dir})")
+            state = load_checkpoint(last)
+            saved = TrainConfig.from_dict(state["config"], str(last))
+            saved.steps = cfg.steps if cfg.steps != saved.steps else saved.steps
+            saved.device = cfg.device
+            cfg = saved.validate()
+        self.cfg = cfg
+        if self.dist.is_main:
+            self._check_writable()
+        threads = cfg.threads or max(1, (torch.get_num_threads() if self.device.type == "cpu" else 1))
+        if self.device.type == "cpu":
+            torch.set_num_threads(max(1, threads // (self.dist.world_size if not cfg.threads else 1)))
+        torch.manual_seed(cfg.seed)
+
+        self.train_set = StereoSnippets(find_snippets(self.data_root, cfg.snippet, "train"), cfg.height, cfg.width,
+                                        augment=cfg.augment, seed=cfg.seed)
+        val_sources = find_snippets(self.data_root, cfg.snippet, "val")
+        self.val_set = (StereoSnippets(val_sources, cfg.height, cfg.width, with_depth=True)
+                        if val_sources and self.dist.is_main else None)
+        self.camera = self.train_set.camera_at_training_size()
+        self.baseline = float(self.train_set.sources[0].baseline_m)
+
+        disp, pose = build_networks(self._net_config())
+        self.disp_net, self.pose_net = disp.to(self.device), pose.to(self.device)
+        params = list(self.disp_net.parameters()) + (list(self.pose_net.parameters()) if cfg.use_temporal else [])
+        self.optimizer = torch.optim.Adam(params, lr=cfg.lr, betas=(cfg.beta1, cfg.beta2))
+        milestones = sorted({max(1, int(round(m * cfg.steps))) for m in cfg.lr_milestones})
+        self.scheduler = torch.optim.lr_scheduler.MultiStepLR(self.optimizer, milestones, gamma=cfg.lr_gamma)
+        self.step = 0
+        if state is not None:
+            self.disp_net.load_state_dict(state["disp_net"])
+            self.pose_net.load_state_dict(state["pose_net"])
+            self.optimizer.load_state_dict(state["optimizer"])
+            self.scheduler.load_state_dict(state["scheduler"])
+            torch.set_rng_state(state["rng"]["torch"])
+            self.step = int(state["step"])
+        self.loss_fn = UndemonLoss(loss_weights(cfg))
+        use_amp = cfg.amp and self.device.type == "cuda"
+        self.amp_dtype = (torch.bfloat16 if use_amp and torch.cuda.is_bf16_supported() else
+                          torch.float16 if use_amp else None)
+        self.scaler = torch.amp.GradScaler("cuda", enabled=self.amp_dtype == torch.float16)
+        self.disp_model: torch.nn.Module = self.disp_net
+        self.pose_model: torch.nn.Module = self.pose_net
+        if self.dist.enabled:
+            ids = [self.device.index] if self.device.type == "cuda" else None
+            self.disp_model = DistributedDataParallel(self.disp_net, device_ids=ids)
+            if cfg.use_temporal:
+                self.pose_model = DistributedDataParallel(self.pose_net, device_ids=ids)
+        self.sampler = ResumableDistributedSampler(len(self.train_set), cfg.batch_size, cfg.seed,
+                                                   self.dist.rank, self.dist.world_size)
+        self._stop_signal: int | None = None
+
+    def _net_config(self) -> dict[str, Any]:
+        cfg = self.cfg
+        return {"height": cfg.height, "width": cfg.width, "width_mult": cfg.width_mult, "snippet": cfg.snippet,
+                "min_channels": cfg.min_channels,
+                "pose_width_mult": cfg.pose_width_mult if cfg.pose_width_mult is not None else cfg.width_mult}
+
+    def _check_writable(self) -> None:
+        try:
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+            probe = self.run_dir / ".write-probe"
+            probe.write_bytes(b"")
+            probe.unlink()
+        except OSError as exc:
+            raise OutputError(f"{self.run_dir}: run folder cannot be written: {exc.strerror}") from None
+
+    # ------------------------------------------------------------------ steps
+    def _batches(self):
+        """Batches from the current step on, epoch after epoch, in a replayable order."""
+        bpe = self.sampler.batches_per_epoch
+        epoch, start = divmod(self.step, bpe)
+        while True:
+            self.sampler.set_position(epoch, start)
+            self.train_set.set_epoch(epoch)
+            loader = DataLoader(self.train_set, batch_size=self.cfg.batch_size, sampler=self.sampler,
+                                num_workers=self.cfg.num_workers, drop_last=True,
+                                pin_memory=self.device.type == "cuda",
+                                persistent_workers=False)
+            yield from loader
+            epoch, start = epoch + 1, 0
+
+    def _forward_loss(self, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        n = self.cfg.snippet
+        c = (n - 1) // 2
+        left = batch["left"]
+        with torch.autocast(self.device.type, dtype=self.amp_dtype or torch.float32,
+                            enabled=self.amp_dtype is not None):
+            disps = self.disp_model(left[:, c])
+            poses = None
+            if self.cfg.use_temporal:
+                order = [c] + [i for i in range(n) if i != c]
+                poses = self.pose_model(left[:, order].flatten(1, 2))
+        disps = [d.float() for d in disps]
+        poses = poses.float() if poses is not None else None
+        return self.loss_fn(disps, batch, poses)
+
+    def train_step(self, batch: dict[str, torch.Tensor]) -> dict[str, float]:
+        batch = {k: v.to(self.device, non_blocking=True) for k, v in batch.items()}
+        total, parts = self._forward_loss(batch)
+        if not torch.isfinite(total):
+            raise DivergenceError(f"training diverged at step {self.step + 1} (loss {float(total)}); "
+                                  f"the last good checkpoint is {self.run_dir / LAST}")
+        self.optimizer.zero_grad(set_to_none=True)
+        self.scaler.scale(total).backward()
+        self.scaler.step(self.optimizer)
+        self.scaler.update()
+        self.scheduler.step()
+        self.step += 1
+        return {k: float(v) for k, v in parts.items()}
+
+    # ------------------------------------------------------------- checkpoints
+    def state(self) -> dict[str, Any]:
+        cam = self.camera
+        return {"step": self.step, "config": self.cfg.to_dict(), "disp_net": self.disp_net.state_dict(),
+                "pose_net": self.pose_net.state_dict(), "optimizer": self.optimizer.state_dict(),
+                "scheduler": self.scheduler.state_dict(), "rng": {"torch": torch.get_rng_state()},
+                "camera": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "width": cam.width,
+                           "height": cam.height},
+                "baseline_m": self.baseline}
+
+    def save(self) -> Path | None:
+        """Write ``step_%07d.pt`` and ``last.pt`` atomically (rank 0 only); prune old step files."""
+        if not self.dist.is_main:
+            return None
+        path = save_checkpoint(self.run_dir / f"step_{self.step:07d}.pt", self.state())
+        with atomic_path(self.run_dir / LAST) as tmp:
+            tmp.write_bytes(path.read_bytes())
+        old = sorted(self.run_dir.glob("step_*.pt"))[:-self.cfg.keep_checkpoints]
+        for p in old:
+            p.unlink(missing_ok=True)
+        return path
+
+    def _append_log(self, record: dict[str, Any]) -> None:
+        if self.dist.is_main:
+            with open(self.run_dir / "log.jsonl", "a", encoding="utf-8") as handle:
+                handle.write(json.dumps(record) + "\n")
+
+    # -------------------------------------------------------------------- run
+    def _on_signal(self, signum: int, _frame: Any) -> None:
+        self._stop_signal = signum
+
+    def run(self, stop_at: int | None = None, time_budget_s: float | None = None) -> Path:
+        """Train to ``cfg.steps``; returns ``run_dir/last.pt``. SIGINT/SIGTERM: checkpoint, then stop.
+
+        ``stop_at`` (a step) and ``time_budget_s`` (seconds of this run) end the run early with a
+        checkpoint; ``--resume`` continues it on the same schedule.
+        """
+        cfg = self.cfg
+        started = time.perf_counter()
+        previous = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            if self.dist.is_main:
+                self.log(f"training {self.data_root} -> {self.run_dir}: {len(self.train_set)} snippets, "
+                         f"{cfg.height}x{cfg.width}, batch {cfg.batch_size} x {self.dist.world_size} process(es), "
+                         f"device {self.device}, from step {self.step} to {cfg.steps}")
+            t0, seen = time.perf_counter(), 0
+            batches = self._batches()
+            while self.step < cfg.steps:
+                parts = self.train_step(next(batches))
+                seen += cfg.batch_size * self.dist.world_size
+                if self.step % cfg.log_every == 0 or self.step == cfg.steps:
+                    rate = seen / max(time.perf_counter() - t0, 1e-9)
+                    lr = self.optimizer.param_groups[0]["lr"]
+                    self._append_log({"step": self.step, "learning_rate": lr, "images_per_s": rate, **parts})
+                    if self.dist.is_main:
+                        eta = (cfg.steps - self.step) * cfg.batch_size * self.dist.world_size / max(rate, 1e-9)
+                        detail = " ".join(f"{k} {v:.4f}" for k, v in parts.items() if k != "total")
+                        self.log(f"step {self.step}/{cfg.steps} [{100 * self.step / cfg.steps:5.1f}%] "
+                                 f"loss {parts['total']:.4f} ({detail}) {rate:.1f} img/s lr {lr:.2e} "
+                                 f"eta {eta / 60:.1f} min")
+                    t0, seen = time.perf_counter(), 0
+                if self.step % cfg.checkpoint_every == 0 or self.step == cfg.steps:
+                    self.save()
+                if self.val_set is not None and (self.step % cfg.val_every == 0 or self.step == cfg.steps):
+                    metrics = validate_depth(self.disp_net, self.val_set, self.device, cfg.val_max_samples)
+                    if metrics is not None:
+                        self._append_log({"step": self.step, "val": metrics})
+                        self.log(f"val step {self.step}: " + " ".join(f"{k} {v:.3f}" for k, v in metrics.items()))
+                out_of_time = time_budget_s is not None and time.perf_counter() - started >= time_budget_s
+                if (stop_at is not None and self.step >= stop_at) or out_of_time:
+                    if self.step % cfg.checkpoint_every:
+                        self.save()
+                    self.log(f"stopped at step {self.step} ({'time budget' if out_of_time else 'stop step'}); "
+                             f"continue with --resume")
+                    break
+                if self._stop_signal is not None:
+                    self.save()
+                    name = signal.Signals(self._stop_signal).name
+                    self.log(f"{name}: checkpoint saved at step {self.step}; continue with --resume")
+                    raise KeyboardInterrupt
+            return self.run_dir / LAST
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+            shutdown_distributed(self.dist)
