@@ -12,11 +12,11 @@ import pytest
 from click.testing import CliRunner
 
 from undemon.cli.infer import main
-from undemon.formats import read_kitti_poses, read_tum, write_kitti_poses, write_odometry_calib
+from undemon.formats import read_kitti_poses, read_tum
 from undemon.runtime.inputs import open_sequence
 from undemon.runtime.odometry import chain_trajectory
 from undemon.runtime.odometry_job import run_odometry_job
-from undemon.runtime.transforms import invert_transform, pose_vec_to_mat
+from undemon.runtime.transforms import invert_transform
 
 FRAMES = 8
 
@@ -27,24 +27,14 @@ def _run(*args: object) -> object:
 
 @pytest.fixture(scope="module")
 def sequence(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
-    """(sequence folder, ground-truth poses file) in the KITTI odometry layout."""
-    root = tmp_path_factory.mktemp("kitti")
+    """(sequence folder, ground-truth poses file) of a synthetic drive in the KITTI odometry layout."""
+    from undemon.data.synth import generate
+
+    root = tmp_path_factory.mktemp("synth")
+    generate(root, layout="odometry", sequences=1, frames=FRAMES, height=128, width=256, seed=3)
     seq = root / "sequences" / "00"
-    (seq / "image_2").mkdir(parents=True)
-    rng = np.random.default_rng(0)
-    base = cv2.resize(rng.integers(0, 256, (40, 400, 3), dtype=np.uint8), (1600, 160), interpolation=cv2.INTER_CUBIC)
-    gt = [np.eye(4)]
-    for i in range(FRAMES):
-        cv2.imwrite(str(seq / "image_2" / f"{i:06d}.png"), base[16:144, 40 * i:40 * i + 256])
-        gt.append(gt[-1] @ pose_vec_to_mat(np.array([0.05, 0.0, 1.0, 0.0, 0.02 * rng.normal(), 0.0])))
-    gt = np.array(gt[:FRAMES])
-    P2 = np.array([[180.0, 0, 128, 0], [0, 180, 64, 0], [0, 0, 1, 0]])
-    P3 = P2.copy()
-    P3[0, 3] = -180.0 * 0.54
-    write_odometry_calib(seq / "calib.txt", P2, P2, P2, P3, np.eye(4))
-    (seq / "times.txt").write_text("".join(f"{0.1036 * i:.6e}\n" for i in range(FRAMES)))
-    (root / "poses").mkdir()
-    write_kitti_poses(root / "poses" / "00.txt", gt)
+    assert len(list((seq / "image_2").glob("*.png"))) == FRAMES and (seq / "calib.txt").is_file()
+    (seq / "times.txt").write_text("".join(f"{0.1036 * i:.6e}\n" for i in range(FRAMES)))  # not 10 Hz
     return seq, root / "poses" / "00.txt"
 
 

@@ -70,7 +70,11 @@ def test_files_metadata_and_checker(tiny_model_dir: Path, tiny_checkpoint: Path,
         assert dims == expected[0] and [o.name for o in model.graph.output] == expected[1]
     summary = json.loads((tiny_model_dir / "model.json").read_text())
     assert summary["checkpoint_sha256"] == sha and summary["files"]["disp"]["outputs"] == {"disp": [1, 1, 128, 256]}
-    assert all(c["worst_ratio"] <= 1.0 for c in summary["equivalence"]["checks"])
+    checks = summary["equivalence"]["checks"]
+    assert all(c["worst_ratio"] <= 1.0 for c in checks)
+    for kind in ("disp.onnx", "pose.onnx"):  # random and real (generated street frames) inputs
+        inputs = [c["input"] for c in checks if c["model"] == kind]
+        assert "random" in inputs and any(i.startswith("synthetic street frame") for i in inputs)
 
 
 def test_onnxruntime_matches_torch_on_new_inputs(tiny_model_dir: Path, tiny_checkpoint: Path) -> None:
