@@ -121,7 +121,8 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
     summary = run_depth_job(items, out, estimator, flags=flags, ply=ply, log=_log, wrap=_bar("depth"))
     invalid = (f"; {summary.invalid_pixels} invalid pixels in {summary.images_with_invalid} images"
                if summary.invalid_pixels else "; no invalid pixels")
-    click.echo(f"depth: {summary.images} image{'s' if summary.images != 1 else ''}, mean {summary.mean_ms:.1f} ms per image (network "
+    plural = "s" if summary.images != 1 else ""
+    click.echo(f"depth: {summary.images} image{plural}, mean {summary.mean_ms:.1f} ms per image (network "
                f"{summary.mean_model_ms:.1f} ms){invalid}; outputs in {out}")
 
 

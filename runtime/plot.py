@@ -69,16 +69,18 @@ def draw_trajectory(positions: np.ndarray, gt_positions: np.ndarray | None = Non
     y0 = margin_t + plot - 12
     cv2.line(img, (margin_l + 10, y0), (margin_l + 10 + bar, y0), (0, 0, 0), 2)
     cv2.putText(img, f"{step:g} m", (margin_l + 10, y0 - 6), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
-    legend_y = margin_t + 18
     styles = list(zip(paths, (_EST, _GT), ("estimate", "ground truth")))
-    for path, colour, label in styles[::-1]:  # the estimate on top
+    for path, colour, _ in styles[::-1]:  # the estimate drawn last, on top
         finite = path[np.all(np.isfinite(path), axis=1)]
         if len(finite):
             pts = np.round(to_px(finite[:, [0, 2]])).astype(np.int32).reshape(-1, 1, 2)
             cv2.polylines(img, [pts], False, colour, 2, cv2.LINE_AA)
             cv2.circle(img, tuple(int(v) for v in pts[0, 0]), 5, colour, -1)
             cv2.rectangle(img, tuple(int(v) - 4 for v in pts[-1, 0]), tuple(int(v) + 4 for v in pts[-1, 0]), colour, -1)
-        cv2.line(img, (margin_l + plot - 140, legend_y - 4), (margin_l + plot - 115, legend_y - 4), colour, 2)
-        cv2.putText(img, label, (margin_l + plot - 108, legend_y), font, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
-        legend_y += 18
+    for i, (_, colour, label) in enumerate(styles):
+        y = margin_t + 18 + 18 * i
+        cv2.line(img, (margin_l + plot - 140, y - 4), (margin_l + plot - 115, y - 4), colour, 2)
+        cv2.putText(img, label, (margin_l + plot - 108, y), font, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
+    cv2.putText(img, "start: dot, end: square", (margin_l + 10, margin_t + 18), font, 0.4, (80, 80, 80), 1,
+                cv2.LINE_AA)
     return img

@@ -144,7 +144,8 @@ def test_bad_checkpoint_size_and_output(tiny_checkpoint: Path, tmp_path: Path, t
     from undemon.train.checkpoint import save_checkpoint
     state = load_checkpoint(tiny_checkpoint)
     state["config"] = {**tiny_spec["config"], "width_mult": 0.125}
-    mismatched = save_checkpoint(tmp_path / "mismatch.pt", {k: v for k, v in state.items() if k not in ("format", "format_version")})
+    body = {k: v for k, v in state.items() if k not in ("format", "format_version")}
+    mismatched = save_checkpoint(tmp_path / "mismatch.pt", body)
     with pytest.raises(ModelError, match="do not fit"):
         export_checkpoint(mismatched, tmp_path / "o3")
     assert not (tmp_path / "o3" / "disp.onnx").exists()
