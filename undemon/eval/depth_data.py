@@ -1,0 +1,208 @@
+"""Ground truth and saved predictions for the depth benchmarks (numpy, torch-free).
+
+Eigen split (KITTI raw, a split line = ``DATE/DATE_drive_NNNN_sync FRAME SIDE``):
+ground truth from ``DRIVE/velodyne_points/data/%010d.bin`` projected with ``DATE/calib_cam_to_cam.txt``
+and ``DATE/calib_velo_to_cam.txt`` (:func:`undemon.eval.velodyne_gt.velodyne_to_depth_map`),
+or from the 16-bit PNGs ``DRIVE/proj_depth/groundtruth/image_0X/%010d.png`` (metres x 256).
+
+KITTI split (KITTI stereo 2015, a split line = ``training/image_2/NNNNNN_10.png``): ground-truth
+disparity ``training/disp_noc_0/NNNNNN_10.png`` / 256 in pixels, depth = f_x b / disparity with
+f_x and b from ``training/calib_cam_to_cam/NNNNNN.txt`` (monodepth's focal table by image width
+and b = 0.54 m when that file is missing).
+
+Saved predictions (``.npy`` / ``.npz``), one map per split line, in split order:
+``.npy`` = [N, H, W] disparities as a fraction of the image width (the network's output;
+[N, 1, H, W] and [N, 2, H, W] use channel 0 = left); ``.npz`` holds either ``disp`` (the same)
+or ``depth`` ([N, H, W] metres), or a single array taken as ``disp``. A disparity map d is
+resized (bilinear) to the ground truth's size W x H and converted with that frame's camera:
+depth = f_x b / (d W), f_x in pixels at width W (DESIGN.md section 6).
+"""
+
+from __future__ import annotations
+
+import zipfile
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from undemon.errors import BadInputError
+from undemon.eval.velodyne_gt import velodyne_to_depth_map
+
+__all__ = ["DepthSample", "KITTI_STEREO_FOCAL_BY_WIDTH", "raw_depth_samples", "stereo2015_samples",
+           "load_predictions", "disparity_to_depth"]
+
+#: monodepth's fallback focal lengths (pixels) of KITTI stereo 2015 images by image width.
+KITTI_STEREO_FOCAL_BY_WIDTH: dict[int, float] = {1242: 721.5377, 1241: 718.856, 1224: 707.0493,
+                                                 1226: 708.2875, 1238: 718.3351}
+KITTI_BASELINE_M = 0.54
+
+
+@dataclass
+class DepthSample:
+    """One evaluation image: ground truth at its native size and the camera to convert disparities.
+
+    gt_depth: [H, W] float32 metres (0 = none); fx: pixels at width W; baseline: metres;
+    gt_disp_px: [H, W] ground-truth disparity in pixels (KITTI split only, 0 = none);
+    image: the input image of that frame (for running a model).
+    """
+
+    name: str
+    gt_depth: np.ndarray
+    fx: float
+    baseline: float
+    image: Path
+    gt_disp_px: np.ndarray | None = None
+
+    @property
+    def height(self) -> int:
+        return int(self.gt_depth.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.gt_depth.shape[1])
+
+
+def _require(path: Path, what: str) -> Path:
+    if not path.is_file():
+        raise BadInputError(f"{path}: {what} not found")
+    return path
+
+
+def _image_file(folder: Path, stem: str) -> Path:
+    for ext in (".png", ".jpg"):
+        p = folder / f"{stem}{ext}"
+        if p.is_file():
+            return p
+    return folder / f"{stem}.png"
+
+
+def _gt_png_path(root: Path, folder: str, cam: str, frame: int) -> Path:
+    """proj_depth PNG inside the drive folder, or in the KITTI depth-benchmark trees train/ val/."""
+    drive = folder.split("/")[-1]
+    candidates = [root / folder / "proj_depth" / "groundtruth" / cam / f"{frame:010d}.png"]
+    candidates += [root / sub / drive / "proj_depth" / "groundtruth" / cam / f"{frame:010d}.png"
+                   for sub in ("train", "val")]
+    for c in candidates:
+        if c.is_file():
+            return c
+    return candidates[0]
+
+
+def raw_depth_samples(root: Path, entries: Sequence, gt_source: str = "velodyne",
+                      pixel_offset: int = 1) -> Iterator[DepthSample]:
+    """Eigen-style samples of a KITTI raw ``root`` for split ``entries`` (``.folder``, ``.frame``, ``.side``).
+
+    gt_source: "velodyne" (projected scans) or "png" (proj_depth/groundtruth PNGs).
+    pixel_offset: of the velodyne projection, 1 = KITTI devkit / monodepth (published numbers),
+    0 = plain 0-based pixels (see :mod:`undemon.eval.velodyne_gt`).
+    """
+    from undemon.formats import read_cam_to_cam, read_depth_png, read_velo_to_cam, read_velodyne, \
+        stereo_from_projections
+
+    if gt_source not in ("velodyne", "png"):
+        raise BadInputError(f"unknown ground-truth source {gt_source!r}: use velodyne or png")
+    root = Path(root)
+    calibs: dict[str, tuple[dict, np.ndarray | None]] = {}
+    for e in entries:
+        folder, frame, side = str(e.folder), int(e.frame), str(getattr(e, "side", "l") or "l")
+        if side not in ("l", "r"):
+            raise BadInputError(f"split entry {folder} {frame}: side must be l or r, got {side!r}")
+        cam_id = "02" if side == "l" else "03"
+        date = folder.split("/")[0]
+        if date not in calibs:
+            c2c = read_cam_to_cam(_require(root / date / "calib_cam_to_cam.txt", "camera calibration"))
+            v2c = None
+            if gt_source == "velodyne":
+                v2c = read_velo_to_cam(_require(root / date / "calib_velo_to_cam.txt", "velodyne calibration"))
+            calibs[date] = (c2c, v2c)
+        c2c, v2c = calibs[date]
+        P = np.asarray(c2c[f"P_rect_{cam_id}"], dtype=np.float64)
+        _, _, _, _, baseline = stereo_from_projections(c2c["P_rect_02"], c2c["P_rect_03"],
+                                                       str(root / date / "calib_cam_to_cam.txt"))
+        name = f"{folder} {frame:010d} {side}"
+        if gt_source == "velodyne":
+            velo = read_velodyne(_require(root / folder / "velodyne_points" / "data" / f"{frame:010d}.bin",
+                                          "velodyne scan"))
+            width, height = (int(round(v)) for v in np.asarray(c2c[f"S_rect_{cam_id}"]).ravel()[:2])
+            gt = velodyne_to_depth_map(velo, P, c2c["R_rect_00"], v2c, height, width, pixel_offset)
+        else:
+            gt = read_depth_png(_require(_gt_png_path(root, folder, f"image_{cam_id}", frame),
+                                         "ground-truth depth PNG"))
+        image = _image_file(root / folder / f"image_{cam_id}" / "data", f"{frame:010d}")
+        yield DepthSample(name, gt.astype(np.float32), float(P[0, 0]), float(abs(baseline)), image)
+
+
+def stereo2015_samples(root: Path, entries: Sequence[str]) -> Iterator[DepthSample]:
+    """KITTI stereo 2015 samples for lines like ``training/image_2/000000_10.png``."""
+    from undemon.formats import read_cam_to_cam, read_disparity_png, stereo_from_projections
+
+    root = Path(root)
+    for line in entries:
+        rel = Path(str(line).strip())
+        stem = rel.stem  # 000000_10
+        base = rel.parent.parent  # training
+        disp = read_disparity_png(_require(root / base / "disp_noc_0" / f"{stem}.png", "ground-truth disparity"))
+        h, w = disp.shape
+        calib = root / base / "calib_cam_to_cam" / f"{stem.split('_')[0]}.txt"
+        if calib.is_file():
+            c2c = read_cam_to_cam(calib)
+            fx, _, _, _, baseline = stereo_from_projections(c2c["P_rect_02"], c2c["P_rect_03"], str(calib))
+            baseline = abs(baseline)
+        elif w in KITTI_STEREO_FOCAL_BY_WIDTH:
+            fx, baseline = KITTI_STEREO_FOCAL_BY_WIDTH[w], KITTI_BASELINE_M
+        else:
+            raise BadInputError(f"{calib}: calibration not found and no known focal length for width {w}")
+        with np.errstate(divide="ignore"):
+            depth = np.where(disp > 0, fx * baseline / np.maximum(disp, 1e-9), 0.0).astype(np.float32)
+        yield DepthSample(str(rel), depth, float(fx), float(baseline), root / rel, gt_disp_px=disp)
+
+
+def load_predictions(path: Path) -> tuple[np.ndarray, str]:
+    """([N, H, W] float32 maps, kind) from a ``.npy`` / ``.npz`` file; kind is "disp" or "depth"."""
+    path = Path(path)
+    if not path.is_file():
+        raise BadInputError(f"{path}: prediction file not found")
+    try:
+        if path.suffix == ".npz":
+            with np.load(path, allow_pickle=False) as data:
+                keys = list(data.keys())
+                if "depth" in keys:
+                    arr, kind = data["depth"], "depth"
+                elif "disp" in keys:
+                    arr, kind = data["disp"], "disp"
+                elif len(keys) == 1:
+                    arr, kind = data[keys[0]], "disp"
+                else:
+                    raise BadInputError(f"{path}: expected an array named disp or depth, found {keys}")
+        elif path.suffix == ".npy":
+            arr, kind = np.load(path, allow_pickle=False), "disp"
+        else:
+            raise BadInputError(f"{path}: predictions must be a .npy or .npz file")
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
+        raise BadInputError(f"{path}: cannot read predictions ({exc})") from exc
+    arr = np.asarray(arr)
+    if arr.ndim == 4 and arr.shape[1] in (1, 2):
+        arr = arr[:, 0]
+    if arr.ndim != 3:
+        raise BadInputError(f"{path}: expected [N, H, W] maps, got shape {arr.shape}")
+    if not np.issubdtype(arr.dtype, np.floating):
+        raise BadInputError(f"{path}: expected floating-point maps, got {arr.dtype}")
+    return arr.astype(np.float32, copy=False), kind
+
+
+def disparity_to_depth(disp: np.ndarray, sample: DepthSample) -> tuple[np.ndarray, np.ndarray]:
+    """(depth [H, W] metres, disparity [H, W] pixels) at the sample's size from a fraction-of-width map.
+
+    disp: [h, w] disparity as a fraction of width at any resolution; resized (bilinear) to W x H,
+    then depth = f_x b / (d W). Zero disparity gives +inf depth (clipped by the evaluation).
+    """
+    d = np.asarray(disp, dtype=np.float32)
+    if d.shape != (sample.height, sample.width):
+        d = cv2.resize(d, (sample.width, sample.height), interpolation=cv2.INTER_LINEAR)
+    disp_px = d * sample.width
+    with np.errstate(divide="ignore"):
+        depth = (sample.fx * sample.baseline) / disp_px
+    return depth.astype(np.float32), disp_px.astype(np.float32)
