@@ -130,6 +130,25 @@ def _poses_from_model(seq_dir: Path, model: Path | None) -> np.ndarray:
     return np.stack(list(chain_trajectory(source, frames)))
 
 
+def _save_plot(path: Path, panels: list[tuple[str, np.ndarray, np.ndarray]], size: int = 640) -> None:
+    """One top-view (x-z, metres) panel per (name, gt [N,4,4], pred [N,4,4]), side by side, atomically."""
+    import cv2
+
+    from undemon.atomic import atomic_path
+    from undemon.errors import OutputError
+    from undemon.runtime.plot import draw_trajectory
+
+    canvas = np.concatenate([draw_trajectory(P[:, :3, 3], G[:, :3, 3], size=size, title=f"sequence {name}")
+                             for name, G, P in panels], axis=1)
+    with atomic_path(path) as tmp:
+        try:
+            ok = cv2.imwrite(str(tmp), canvas)
+        except cv2.error:
+            ok = False
+        if not ok:
+            raise OutputError(f"{path}: cannot write the plot (use a .png or .jpg name in a writable folder)")
+
+
 @main.command(epilog=POSE_EXAMPLES, context_settings=CONTEXT)
 @click.option("--gt", "gts", multiple=True, required=True, type=click.Path(path_type=Path),
               help="Ground-truth KITTI pose file; repeat for several sequences.")
@@ -195,9 +214,7 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
         payload.update({"snippet": snippet, "scale_align": scale_align, "sequences": per_seq})
         _write_json(json_path, payload)
     if plot_path is not None:
-        from undemon.eval.trajectory_plot import save_trajectory_plot
-
-        save_trajectory_plot(plot_path, panels)
+        _save_plot(plot_path, panels)
         click.echo(f"wrote {plot_path}", err=True)
 
 

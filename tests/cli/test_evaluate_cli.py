@@ -53,8 +53,11 @@ def test_pose_several_sequences_and_short_trajectory_note(tmp_path):
     gt_a = _write_poses(tmp_path / "a.txt", _line(60, 1.0))  # 59 m: no devkit segment
     gt_b = _write_poses(tmp_path / "b.txt", _line(150, 1.0))
     res = _run(["pose", "--gt", gt_a, "--pred", gt_a, "--gt", gt_b, "--pred", _write_poses(tmp_path / "pb.txt", _line(150, 1.1)),
-                "--seq", "00", "--seq", "05", "--snippet", "5", "--json", tmp_path / "o.json"])
+                "--seq", "00", "--seq", "05", "--snippet", "5", "--json", tmp_path / "o.json",
+                "--plot", tmp_path / "two.png"])
     assert res.exit_code == 0, res.output
+    plot = cv2.imread(str(tmp_path / "two.png"))
+    assert plot.shape[1] == 2 * plot.shape[0]  # one square panel per sequence
     data = json.loads((tmp_path / "o.json").read_text())
     assert data["sequences"]["00"]["t_err_pct"] is None  # NaN -> null
     assert data["sequences"]["00"]["notes"]
@@ -74,6 +77,9 @@ def test_pose_errors_are_one_line_exit_2(tmp_path):
     assert res.exit_code == 2 and "missing.txt" in res.output
     res = _run(["pose", "--gt", gt])
     assert res.exit_code == 2 and "--pred" in res.output
+    res = _run(["pose", "--gt", gt, "--pred", gt, "--plot", tmp_path / "plot.nosuchformat"])
+    assert res.exit_code == 3 and "cannot write the plot" in res.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gt.txt", "short.txt"]  # no partial files
 
 
 # ------------------------------------------------------------------------------------------ depth

@@ -5,7 +5,7 @@ Depth: :mod:`~undemon.eval.depth_metrics` (metrics, Garg / Eigen crops, D1-all),
 :mod:`~undemon.eval.depth_data` (KITTI ground truth and saved predictions).
 Pose: :mod:`~undemon.eval.pose_metrics` (snippet ATE, Umeyama ATE, RPE),
 :mod:`~undemon.eval.kitti_devkit` (t_err / r_err over 100..800 m), :mod:`~undemon.eval.alignment`.
-Output: :mod:`~undemon.eval.tables`, :mod:`~undemon.eval.trajectory_plot`.
+Output: :mod:`~undemon.eval.tables` (the trajectory figure is ``undemon.runtime.plot``).
 """
 
 from undemon.eval.alignment import umeyama

@@ -1,16 +1,12 @@
-"""Tables in the paper's column order, the cv2 trajectory figure, and the torch-free import."""
+"""Tables in the paper's column order, and the torch-free import."""
 
 import math
 import subprocess
 import sys
 
-import cv2
-import numpy as np
 import pytest
 
-from undemon.errors import OutputError
 from undemon.eval.tables import format_depth_table, format_pose_table, mean_over_sequences
-from undemon.eval.trajectory_plot import draw_trajectory_panel, save_trajectory_plot
 
 
 def test_depth_table_column_order_and_values():
@@ -37,30 +33,8 @@ def test_pose_table_has_a_nan_aware_mean():
     assert len(format_pose_table({"09": per["09"]}).splitlines()) == 3  # no mean row for one sequence
 
 
-def test_trajectory_plot_draws_both_paths(tmp_path):
-    n = 100
-    gt = np.tile(np.eye(4), (n, 1, 1))
-    gt[:, 2, 3] = np.arange(n)  # straight ahead along z
-    pred = gt.copy()
-    pred[:, 0, 3] = 0.2 * np.arange(n)  # drifts right
-    img = draw_trajectory_panel(gt[:, [0, 2], 3], pred[:, [0, 2], 3], "09", size=400)
-    green = (img[:, :, 1] > 120) & (img[:, :, 0] < 100) & (img[:, :, 2] < 100)
-    red = (img[:, :, 2] > 180) & (img[:, :, 1] < 90)
-    assert green.sum() > 200 and red.sum() > 200
-    # ground truth is vertical (constant x): its pixels lie in a narrow column band (legend aside)
-    ys, xs = np.nonzero(green[100:])
-    assert xs.max() - xs.min() < 8
-    out = tmp_path / "traj.png"
-    save_trajectory_plot(out, [("09", gt, pred), ("10", gt, gt)], size=300)
-    saved = cv2.imread(str(out))
-    assert saved.shape == (300, 600, 3)
-    with pytest.raises(OutputError):
-        save_trajectory_plot(tmp_path / "traj.unknownext", [("09", gt, pred)])
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["traj.png"]  # no temporary file left
-
-
 def test_eval_does_not_import_torch():
-    code = ("import sys, undemon.eval, undemon.eval.depth_data, undemon.eval.trajectory_plot; "
+    code = ("import sys, undemon.eval, undemon.eval.depth_data, undemon.eval.tables; "
             "print('torch' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
