@@ -1,0 +1,77 @@
+"""``undemon-synth`` through click's CliRunner, and the shared ``run_cli`` / ``progress`` helpers."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+import pytest
+from click.testing import CliRunner
+
+from undemon.cli.common import progress, run_cli
+from undemon.cli.synth import main
+from undemon.errors import BadInputError, OutputError
+from undemon.formats import read_split
+
+
+def test_synth_cli_tiny_run(tmp_path: Path) -> None:
+    out = tmp_path / "synth"
+    result = CliRunner().invoke(main, [str(out), "--sequences", "2", "--frames", "4", "--height", "64",
+                                       "--width", "128", "--seed", "5"])
+    assert result.exit_code == 0, result.output
+    assert "wrote 2 sequences x 4 frames (128x64" in result.output and "frames/s" in result.output
+    for k in range(2):
+        assert (out / f"2000_01_01/2000_01_01_drive_{k:04d}_sync/image_03/data/0000000003.png").is_file()
+        assert (out / f"sequences/{k:02d}/image_2/000003.png").is_file()
+    assert [e.folder for e in read_split(out / "splits" / "test_files.txt")] == \
+        ["2000_01_01/2000_01_01_drive_0001_sync"] * 4
+
+
+def test_synth_cli_layout_option(tmp_path: Path) -> None:
+    result = CliRunner().invoke(main, [str(tmp_path), "--layout", "odometry", "--sequences", "1", "--frames", "1",
+                                       "--height", "32", "--width", "64"])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "sequences" / "00" / "calib.txt").is_file() and not (tmp_path / "2000_01_01").exists()
+
+
+def test_synth_cli_help_has_example() -> None:
+    result = CliRunner().invoke(main, ["--help"])
+    assert result.exit_code == 0
+    assert "Example:" in result.output and "--layout" in result.output and "--seed" in result.output
+
+
+def test_synth_cli_refuses_file_and_unwritable(tmp_path: Path) -> None:
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("x")
+    result = CliRunner().invoke(main, [str(a_file), "--frames", "1"])
+    assert result.exit_code == 2
+    assert result.output.strip().splitlines() == [f"error: {a_file}: output folder is an existing file"]
+    result = CliRunner().invoke(main, [str(a_file / "sub"), "--frames", "1"])
+    assert result.exit_code == 3
+    assert result.output.startswith("error: ") and "Traceback" not in result.output
+    result = CliRunner().invoke(main, [str(tmp_path / "x"), "--layout", "kitti"])
+    assert result.exit_code == 2 and "kitti" in result.output
+
+
+@pytest.mark.parametrize("exc, code, text", [
+    (BadInputError("in.png: not an image"), 2, "error: in.png: not an image"),
+    (OutputError("out/: not writable"), 3, "error: out/: not writable"),
+    (KeyboardInterrupt(), 130, "interrupted"),
+    (PermissionError(13, "Permission denied", "/root/x"), 1, "error: Permission denied: /root/x"),
+])
+def test_run_cli_one_line_errors(exc: BaseException, code: int, text: str) -> None:
+    @click.command()
+    @run_cli
+    def cmd() -> None:
+        raise exc
+
+    result = CliRunner().invoke(cmd, [])
+    assert result.exit_code == code
+    assert result.output.strip() == text
+
+
+def test_progress_yields_everything_without_tty(capsys) -> None:
+    assert list(progress(iter(range(5)), total=5, label="work")) == [0, 1, 2, 3, 4]
+    assert list(progress([1, 2], label="no total")) == [1, 2]
+    assert "work" in capsys.readouterr().err

@@ -1,0 +1,308 @@
+"""A random street scene: road layout, prisms (buildings, cars, poles, trees, boxes), lighting.
+
+Every solid is a vertical prism: a convex quadrilateral footprint in the (x, z) ground plane and
+a vertical extent [y_top, y_bottom] (world y is down; the road is y = +1.65). Buildings follow
+the street (their fronts sit at a setback of 6-16 m from the centre line, split into pieces of
+at most 4 m along it so the footprints stay convex and close to the curve); parked cars stand in
+parking lanes, poles, trees and boxes on the sidewalks. Materials are parameter rows that
+``shade`` turns into textures.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from undemon.data.synth.path import StreetPath
+from undemon.data.synth.rig import CAMERA_HEIGHT_M
+
+__all__ = ["Scene", "RoadLayout", "Lighting", "StreetUV", "make_scene",
+           "BUILDING", "CAR", "CABIN", "POLE", "TRUNK", "CROWN", "BOX", "GROUND", "SKY"]
+
+SKY, GROUND, BUILDING, CAR, CABIN, POLE, TRUNK, CROWN, BOX = -1, 0, 1, 2, 3, 4, 5, 6, 7
+N_PARAMS = 12
+
+_FACADE_COLOURS = np.array([[0.78, 0.70, 0.58], [0.62, 0.34, 0.26], [0.55, 0.55, 0.53], [0.85, 0.83, 0.78],
+                            [0.50, 0.56, 0.62], [0.72, 0.56, 0.40], [0.66, 0.62, 0.50], [0.45, 0.40, 0.38]])
+_CAR_COLOURS = np.array([[0.75, 0.75, 0.76], [0.10, 0.10, 0.11], [0.55, 0.05, 0.05], [0.12, 0.20, 0.45],
+                         [0.90, 0.90, 0.88], [0.35, 0.36, 0.38], [0.20, 0.35, 0.22], [0.70, 0.55, 0.15]])
+
+
+@dataclass(frozen=True)
+class RoadLayout:
+    """Lateral layout in street coordinates (metres, v > 0 right): curbs, lines, crossings."""
+
+    curb_left: float
+    curb_right: float
+    centre_line: float = -1.75
+    edge_lines: tuple[float, ...] = ()
+    crossings: tuple[float, ...] = ()  # u of the start of each 4 m zebra crossing
+
+
+@dataclass(frozen=True)
+class Lighting:
+    """Sun direction (unit, world, pointing to the sun), colours and exposure over time."""
+
+    sun_dir: np.ndarray
+    sun_rgb: np.ndarray
+    ambient_rgb: np.ndarray
+    sky_horizon: np.ndarray
+    sky_zenith: np.ndarray
+    cloudiness: float
+    exposure_amp: float
+    exposure_period_s: float
+    exposure_phase: float
+
+    def exposure(self, t: np.ndarray | float) -> np.ndarray:
+        """Global gain at times ``t`` (seconds): smooth, around 1."""
+        return 1.0 + self.exposure_amp * np.sin(2 * np.pi * np.asarray(t) / self.exposure_period_s
+                                                + self.exposure_phase)
+
+
+@dataclass(frozen=True)
+class StreetUV:
+    """Street coordinates (u, v) on a regular ground grid, for bilinear look-up at world (x, z)."""
+
+    x0: float
+    z0: float
+    res: float
+    u: np.ndarray  # [nz, nx] float32
+    v: np.ndarray  # [nz, nx] float32
+
+    def lookup(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(u, v) at world (x, z) (same shapes); points off the grid get the nearest edge value."""
+        nz, nx = self.u.shape
+        fx = np.clip((x - self.x0) / self.res, 0, nx - 1.001)
+        fz = np.clip((z - self.z0) / self.res, 0, nz - 1.001)
+        ix, iz = fx.astype(np.int64), fz.astype(np.int64)
+        wx, wz = (fx - ix).astype(np.float32), (fz - iz).astype(np.float32)
+
+        def interp(g: np.ndarray) -> np.ndarray:
+            a, b = g[iz, ix], g[iz, ix + 1]
+            c, d = g[iz + 1, ix], g[iz + 1, ix + 1]
+            return (a + (b - a) * wx) * (1 - wz) + (c + (d - c) * wx) * wz
+
+        return interp(self.u), interp(self.v)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything static about one sequence; arrays have one row per prism (N)."""
+
+    street: StreetPath
+    road: RoadLayout
+    lighting: Lighting
+    uv: StreetUV
+    corners: np.ndarray      # [N, 4, 2] footprint (x, z), metres
+    normals: np.ndarray      # [N, 4, 2] outward unit normal of edge corner[e] -> corner[e+1]
+    y_top: np.ndarray        # [N] world y of the top face
+    y_bottom: np.ndarray     # [N] world y of the bottom face (road: 1.65)
+    kind: np.ndarray         # [N] int (BUILDING, CAR, ...)
+    edge_a0: np.ndarray      # [N, 4] texture coordinate at the start of each edge, metres
+    edge_alen: np.ndarray    # [N, 4] texture length of each edge, metres
+    params: np.ndarray       # [N, N_PARAMS] float32 material parameters
+    texture_seed: int
+    ground_y: float = CAMERA_HEIGHT_M
+    extra: dict = field(default_factory=dict)
+
+
+def _normals(corners: np.ndarray) -> np.ndarray:
+    edges = np.roll(corners, -1, axis=1) - corners
+    n = np.stack([edges[..., 1], -edges[..., 0]], axis=-1)
+    n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
+    mid = corners + 0.5 * edges
+    centre = corners.mean(axis=1, keepdims=True)
+    flip = np.sum(n * (mid - centre), axis=-1, keepdims=True) < 0
+    return np.where(flip, -n, n)
+
+
+class _Builder:
+    def __init__(self, street: StreetPath) -> None:
+        self.street = street
+        self.rows: list[tuple] = []
+
+    def quad_street(self, u0: float, u1: float, v0: float, v1: float, y_top: float, y_bottom: float, kind: int,
+                    params: np.ndarray, front_is_u: bool = False) -> None:
+        """Footprint with corners at street coordinates (u0,v0) (u1,v0) (u1,v1) (u0,v1).
+
+        With ``front_is_u`` the texture coordinate along the first edge is the street's u.
+        """
+        pts = self.street.to_world(np.array([u0, u1, u1, u0]), np.array([v0, v0, v1, v1]))
+        self._add(pts, y_top, y_bottom, kind, params, (u0, u1) if front_is_u else None)
+
+    def box_at(self, uc: float, vc: float, length: float, width: float, y_top: float, y_bottom: float, kind: int,
+               params: np.ndarray, yaw_offset: float = 0.0) -> None:
+        """Rectangle of ``length`` along the street and ``width`` across, centred at (uc, vc)."""
+        c = self.street.to_world(uc, vc)
+        h = float(self.street.at(uc)[1]) + yaw_offset
+        f, r = np.array([np.sin(h), np.cos(h)]), np.array([np.cos(h), -np.sin(h)])
+        pts = np.stack([c - f * length / 2 - r * width / 2, c + f * length / 2 - r * width / 2,
+                        c + f * length / 2 + r * width / 2, c - f * length / 2 + r * width / 2])
+        self._add(pts, y_top, y_bottom, kind, params, None)
+
+    def _add(self, pts: np.ndarray, y_top: float, y_bottom: float, kind: int, params: np.ndarray,
+             front: tuple[float, float] | None) -> None:
+        lengths = np.linalg.norm(np.roll(pts, -1, axis=0) - pts, axis=1)
+        starts = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
+        alen = lengths.copy()
+        if front is not None:
+            starts[0], alen[0] = front[0], front[1] - front[0]
+        self.rows.append((pts, y_top, y_bottom, kind, starts, alen, np.asarray(params, np.float32)))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        if not self.rows:
+            raise ValueError("empty scene")
+        corners = np.stack([r[0] for r in self.rows])
+        return dict(corners=corners, normals=_normals(corners),
+                    y_top=np.array([r[1] for r in self.rows]), y_bottom=np.array([r[2] for r in self.rows]),
+                    kind=np.array([r[3] for r in self.rows], dtype=np.int16),
+                    edge_a0=np.stack([r[4] for r in self.rows]), edge_alen=np.stack([r[5] for r in self.rows]),
+                    params=np.stack([np.resize(r[6], N_PARAMS) for r in self.rows]).astype(np.float32))
+
+
+def _facade_params(rng: np.random.Generator, start_u: float) -> np.ndarray:
+    base = _FACADE_COLOURS[rng.integers(len(_FACADE_COLOURS))] * rng.uniform(0.85, 1.1, 3)
+    return np.array([*np.clip(base, 0.05, 0.95),
+                     rng.uniform(2.9, 3.6),      # 3 floor height
+                     rng.uniform(1.6, 3.2),      # 4 window spacing along the facade
+                     rng.uniform(0.45, 0.7),     # 5 window width as a fraction of spacing
+                     rng.uniform(0.4, 0.6),      # 6 window height as a fraction of the floor
+                     float(rng.random() < 0.35),  # 7 bricks
+                     start_u,                    # 8 pattern origin along the street
+                     rng.uniform(3.5, 4.5),      # 9 ground floor height
+                     float(rng.integers(1 << 20)),  # 10 per-building seed
+                     rng.uniform(0.0, 1.0)])     # 11 window tint
+
+
+def _buildings(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
+               y_ground: float) -> None:
+    u = u_lo
+    min_setback = max(6.0, abs(curb) + 2.0)
+    while u < u_hi:
+        if rng.random() < 0.12:  # an alley or a gap between buildings
+            u += rng.uniform(3.0, 10.0)
+            continue
+        length = rng.uniform(8.0, 30.0)
+        setback = rng.uniform(min_setback, min_setback + 8.0)
+        depth = rng.uniform(8.0, 14.0)
+        height = rng.uniform(5.0, 25.0)
+        params = _facade_params(rng, u)
+        pieces = max(1, int(np.ceil(length / 4.0)))
+        edges = np.linspace(u, u + length, pieces + 1)
+        for a, c in zip(edges[:-1], edges[1:]):
+            # Front edge first: texture coordinate along it is the street coordinate u.
+            b.quad_street(a, c, side * setback, side * (setback + depth), y_ground - height, y_ground,
+                          BUILDING, params, front_is_u=True)
+        u += length
+
+
+def _street_furniture(b: _Builder, rng: np.random.Generator, side: float, curb: float, parking: bool,
+                      u_lo: float, u_hi: float, y_ground: float) -> None:
+    a_curb = abs(curb)
+    if parking:
+        u = u_lo + rng.uniform(0.0, 6.0)
+        while u < u_hi:
+            if rng.random() < 0.25:
+                u += rng.uniform(4.0, 15.0)
+                continue
+            length, width = rng.uniform(3.8, 4.8), rng.uniform(1.65, 1.9)
+            vc = side * (a_curb - 0.25 - width / 2 - rng.uniform(0.0, 0.2))
+            colour = _CAR_COLOURS[rng.integers(len(_CAR_COLOURS))] * rng.uniform(0.85, 1.1)
+            params = np.array([*np.clip(colour, 0.02, 0.95), rng.uniform(0, 1000)])
+            yaw = rng.normal(0.0, 0.02)
+            body_h, cabin_h = rng.uniform(0.95, 1.1), rng.uniform(1.4, 1.6)
+            b.box_at(u + length / 2, vc, length, width, y_ground - body_h, y_ground, CAR, params, yaw)
+            cabin_len = length * rng.uniform(0.45, 0.6)
+            b.box_at(u + length / 2 - 0.1 * length, vc, cabin_len, width * 0.86, y_ground - cabin_h,
+                     y_ground - body_h + 0.01, CABIN, params, yaw)
+            u += length + rng.uniform(0.8, 3.0)
+    u = u_lo + rng.uniform(0.0, 10.0)
+    while u < u_hi:  # poles (street lights, signs) near the curb
+        size, height = rng.uniform(0.15, 0.28), rng.uniform(3.5, 8.0)
+        shade = rng.uniform(0.3, 0.7)
+        b.box_at(u, side * (a_curb + 0.5), size, size, y_ground - height, y_ground, POLE,
+                 np.array([shade, shade, shade * rng.uniform(0.95, 1.1), rng.uniform(0, 1000)]))
+        u += rng.uniform(12.0, 35.0)
+    u = u_lo + rng.uniform(0.0, 15.0)
+    while u < u_hi:  # trees: trunk + crown
+        if rng.random() < 0.5:
+            trunk_h, crown = rng.uniform(2.4, 3.2), rng.uniform(2.0, 3.5)
+            vc = side * (a_curb + 1.3)
+            tint = np.array([0.22, 0.38, 0.14]) * rng.uniform(0.7, 1.2, 3)
+            b.box_at(u, vc, 0.3, 0.3, y_ground - trunk_h - 0.3, y_ground, TRUNK,
+                     np.array([0.30, 0.22, 0.15, rng.uniform(0, 1000)]))
+            b.box_at(u, vc, crown, crown, y_ground - trunk_h - crown * rng.uniform(0.9, 1.4), y_ground - trunk_h,
+                     CROWN, np.array([*tint, rng.uniform(0, 1000)]), rng.uniform(-0.5, 0.5))
+        u += rng.uniform(10.0, 25.0)
+    u = u_lo + rng.uniform(0.0, 8.0)
+    while u < u_hi:  # boxes, bins, crates against the facades
+        size = rng.uniform(0.5, 1.3)
+        colour = rng.choice([[0.45, 0.32, 0.2], [0.15, 0.35, 0.2], [0.2, 0.25, 0.45], [0.5, 0.5, 0.48]])
+        b.box_at(u, side * (a_curb + 2.0 + size / 2 + rng.uniform(0.0, 0.3)), size, size * rng.uniform(0.7, 1.0),
+                 y_ground - size * rng.uniform(0.6, 1.1), y_ground, BOX,
+                 np.array([*(np.array(colour) * rng.uniform(0.8, 1.2)), rng.uniform(0, 1000)]),
+                 rng.normal(0.0, 0.1))
+        u += rng.uniform(6.0, 20.0)
+
+
+def _lighting(rng: np.random.Generator) -> Lighting:
+    elevation, azimuth = rng.uniform(np.deg2rad(15), np.deg2rad(60)), rng.uniform(0, 2 * np.pi)
+    sun_dir = np.array([np.cos(elevation) * np.sin(azimuth), -np.sin(elevation), np.cos(elevation) * np.cos(azimuth)])
+    overcast = rng.uniform(0.0, 1.0)
+    warm = rng.uniform(-0.08, 0.08)
+    sun = (1.0 - 0.6 * overcast) * rng.uniform(0.75, 0.95) * np.array([1.0 + warm, 1.0, 1.0 - warm])
+    ambient = rng.uniform(0.35, 0.5) * np.array([0.95 - warm / 2, 1.0, 1.05 + warm / 2]) * (1 + 0.3 * overcast)
+    zenith = np.array([0.25, 0.45, 0.85]) * (1 - overcast) + np.array([0.6, 0.62, 0.66]) * overcast
+    horizon = np.array([0.75, 0.82, 0.92]) * (1 - overcast) + np.array([0.82, 0.83, 0.85]) * overcast
+    return Lighting(sun_dir=sun_dir, sun_rgb=sun, ambient_rgb=ambient, sky_horizon=horizon, sky_zenith=zenith,
+                    cloudiness=float(0.3 + 0.6 * overcast), exposure_amp=float(rng.uniform(0.04, 0.15)),
+                    exposure_period_s=float(rng.uniform(6.0, 16.0)), exposure_phase=float(rng.uniform(0, 2 * np.pi)))
+
+
+def _street_uv(street: StreetPath, margin: float = 60.0, res: float = 0.5) -> StreetUV:
+    """Street coordinates on a ground grid via a labelled distance transform to the centre line."""
+    step = max(1, int(round(0.5 / street.ds)))
+    u_s, xz_s, h_s = street.u[::step], street.xz[::step], street.heading[::step]
+    x0, z0 = xz_s[:, 0].min() - margin, xz_s[:, 1].min() - margin
+    nx = int(np.ceil((xz_s[:, 0].max() + margin - x0) / res)) + 1
+    nz = int(np.ceil((xz_s[:, 1].max() + margin - z0) / res)) + 1
+    ix = np.clip(np.round((xz_s[:, 0] - x0) / res).astype(np.int64), 0, nx - 1)
+    iz = np.clip(np.round((xz_s[:, 1] - z0) / res).astype(np.int64), 0, nz - 1)
+    grid = np.ones((nz, nx), np.uint8)
+    grid[iz, ix] = 0
+    _, labels = cv2.distanceTransformWithLabels(grid, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
+    sample_of_label = np.zeros(int(labels.max()) + 1, np.int64)
+    sample_of_label[labels[iz, ix]] = np.arange(len(u_s))
+    k = sample_of_label[labels]
+    gx = x0 + np.arange(nx)[None, :] * res
+    gz = z0 + np.arange(nz)[:, None] * res
+    dx, dz = gx - xz_s[k, 0], gz - xz_s[k, 1]
+    h = h_s[k]
+    u = u_s[k] + dx * np.sin(h) + dz * np.cos(h)
+    v = dx * np.cos(h) - dz * np.sin(h)
+    return StreetUV(x0=float(x0), z0=float(z0), res=res, u=u.astype(np.float32), v=v.astype(np.float32))
+
+
+def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, texture_seed: int) -> Scene:
+    """Populate ``street`` with buildings and street furniture from u = -40 m to ``u_hi``."""
+    y_ground = CAMERA_HEIGHT_M
+    park_right, park_left = rng.random() < 0.75, rng.random() < 0.5
+    curb_right = 1.75 + (2.3 if park_right else 0.6)
+    curb_left = -(5.25 + (2.3 if park_left else 0.6))
+    crossings = []
+    u = rng.uniform(20.0, 80.0)
+    while u < u_hi:
+        crossings.append(float(u))
+        u += rng.uniform(60.0, 160.0)
+    road = RoadLayout(curb_left=curb_left, curb_right=curb_right,
+                      edge_lines=(1.75, -5.25) if park_right else (-5.25,), crossings=tuple(crossings))
+    u_lo = max(float(street.u[0]) + 5.0, -40.0)
+    u_hi = min(u_hi, float(street.u[-1]) - 5.0)
+    b = _Builder(street)
+    for side, curb, parking in ((1.0, curb_right, park_right), (-1.0, curb_left, park_left)):
+        _buildings(b, rng, side, curb, u_lo, u_hi, y_ground)
+        _street_furniture(b, rng, side, curb, parking, u_lo, u_hi, y_ground)
+    return Scene(street=street, road=road, lighting=_lighting(rng), uv=_street_uv(street),
+                 texture_seed=texture_seed, ground_y=y_ground, **b.arrays())

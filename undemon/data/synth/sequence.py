@@ -1,0 +1,84 @@
+"""One synthetic drive: scene, trajectory, rig and a per-frame renderer (numpy).
+
+Everything is a deterministic function of (seed, sequence index): the same arguments give the
+same scene, poses and pixels on any run (the image size only changes the camera).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from undemon.camera import Camera
+from undemon.data.synth.lidar import velodyne_points
+from undemon.data.synth.path import Trajectory, make_street, make_trajectory
+from undemon.data.synth.render import render_view, right_pose, to_uint8
+from undemon.data.synth.rig import BASELINE_M, synth_camera, velo_to_cam
+from undemon.data.synth.scene import Scene, make_scene
+
+__all__ = ["SynthSequence", "SynthFrame", "make_sequence", "render_sequence_frames"]
+
+NOISE_SIGMA = 0.8  # sensor noise, grey levels of 255
+
+
+@dataclass(frozen=True)
+class SynthFrame:
+    """One rendered frame: ``left``/``right`` uint8 RGB [H, W, 3], ``depth`` float32 [H, W] metres
+    (inf = sky), ``velodyne`` float32 [N, 4] (x, y, z, reflectance) in the velodyne frame."""
+
+    left: np.ndarray
+    right: np.ndarray
+    depth: np.ndarray
+    velodyne: np.ndarray
+
+
+@dataclass(frozen=True)
+class SynthSequence:
+    """A drive of ``frames`` frames at 10 Hz; ``trajectory.poses[i]`` is left camera i in frame 0's."""
+
+    seed: int
+    index: int
+    scene: Scene
+    trajectory: Trajectory
+    camera: Camera
+    baseline_m: float
+    velo_to_cam: np.ndarray
+    exposures: np.ndarray
+    supersample: int = 1
+
+    @property
+    def frames(self) -> int:
+        return int(self.trajectory.poses.shape[0])
+
+    def render(self, i: int) -> SynthFrame:
+        """Render frame ``i`` (left, right, left depth, velodyne scan)."""
+        pose = self.trajectory.poses[i]
+        rgb_l, hits, grey = render_view(self.scene, pose, self.camera, self.supersample)
+        rgb_r, _, _ = render_view(self.scene, right_pose(pose, self.baseline_m), self.camera, self.supersample)
+        rng = np.random.default_rng([self.seed, self.index, i, 1])
+        exposure = float(self.exposures[i])
+        left = to_uint8(rgb_l, exposure, rng, NOISE_SIGMA)
+        right = to_uint8(rgb_r, exposure, rng, NOISE_SIGMA)
+        depth = hits.depth.astype(np.float32)
+        scan = velodyne_points(depth, grey, self.camera, self.velo_to_cam, rng)
+        return SynthFrame(left=left, right=right, depth=depth, velodyne=scan)
+
+
+def make_sequence(seed: int, index: int, frames: int, height: int, width: int, supersample: int = 1) -> SynthSequence:
+    """The sequence ``index`` of generator seed ``seed``: ``frames`` frames at ``width`` x ``height``."""
+    rng = np.random.default_rng([int(seed), int(index)])
+    street = make_street(rng, length_ahead=1.5 * frames + 320.0)
+    trajectory = make_trajectory(rng, street, frames)
+    scene = make_scene(rng, street, u_hi=float(trajectory.u[-1]) + 250.0,
+                       texture_seed=int(rng.integers(1 << 30)))
+    camera = synth_camera(width, height)
+    return SynthSequence(seed=int(seed), index=int(index), scene=scene, trajectory=trajectory, camera=camera,
+                         baseline_m=BASELINE_M, velo_to_cam=velo_to_cam(),
+                         exposures=np.asarray(scene.lighting.exposure(trajectory.times)), supersample=supersample)
+
+
+def render_sequence_frames(count: int, height: int, width: int, seed: int = 0, index: int = 0) -> list[np.ndarray]:
+    """The left images (uint8 RGB [H, W, 3]) of the first ``count`` frames of a synthetic drive."""
+    seq = make_sequence(seed, index, count, height, width)
+    return [seq.render(i).left for i in range(count)]

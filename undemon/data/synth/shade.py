@@ -1,0 +1,291 @@
+"""Materials and lighting: procedural textures evaluated at the hit points (numpy).
+
+Textures are functions of surface coordinates in metres (world x, z on the road and on top
+faces; along-edge and height on vertical faces), so every view of a point sees the same albedo.
+Lighting is Lambertian (sun + ambient) and view independent, which keeps stereo and temporal
+views photo-consistent; only the global exposure changes over time. The sky depends on the ray
+direction only (it is at infinity).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from undemon.data.synth.noise import fbm, hash2, pulse_coverage, value_noise
+from undemon.data.synth.scene import (BOX, BUILDING, CABIN, CAR, CROWN, GROUND, POLE, SKY, TRUNK, Scene)
+from undemon.data.synth.trace import Hits
+
+__all__ = ["shade"]
+
+_F32 = np.float32
+
+
+def _box_coverage(x: np.ndarray, lo: float | np.ndarray, hi: float | np.ndarray, fp: np.ndarray) -> np.ndarray:
+    """Fraction of [x - fp/2, x + fp/2] inside [lo, hi] (box-filtered step pair)."""
+    fp = np.maximum(fp, _F32(1e-6))
+    half = fp * _F32(0.5)
+    return (np.maximum(np.minimum(x + half, hi) - np.maximum(x - half, lo), _F32(0)) / fp).astype(_F32, copy=False)
+
+
+def _mix(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
+    w = np.asarray(w, _F32)[..., None] if np.ndim(w) else _F32(w)
+    return a + (b - a) * w
+
+
+def _fade(fp: np.ndarray, size: float | np.ndarray) -> np.ndarray:
+    """1 while features of ``size`` metres span >= 4 pixels, 0 below 2 pixels."""
+    return np.clip(2.0 - 4.0 * fp / size, 0.0, 1.0).astype(_F32)
+
+
+def _facade(a, b, fa, fb, p, front, height, seed) -> np.ndarray:
+    """Facade albedo at (a along, b up) metres; ``fa``, ``fb``: pixel footprint along a and b."""
+    base = p[:, 0:3]
+    fiso = np.maximum(fa, fb)
+    grain = fbm(a, b, seed + 1, 0.5, 7, fiso, gain=0.7)
+    # Horizontal plaster strokes / courses: long along the facade, fine vertically, so they stay
+    # visible (and unaliased) when the facade is seen at a grazing angle.
+    courses = fbm(a * 0.06, b, seed + 2, 1.0, 6, np.maximum(fa * 0.06, fb), gain=0.75)
+    stains = fbm(a * 0.5, b * 0.15, seed + 3, 0.5, 3, fiso)  # weathering streaks running down the wall
+    albedo = base * ((0.35 + 1.3 * grain) * (0.55 + 0.9 * courses) * (0.75 + 0.5 * stains))[:, None]
+    bricks = p[:, 7] > 0.5
+    if np.any(bricks):
+        row = np.floor(b / 0.075)
+        a_off = a + 0.125 * (row % 2)
+        mortar = 1 - (1 - pulse_coverage(b, 0.075, 0.0, 0.012, fb)) * (1 - pulse_coverage(a_off, 0.25, 0.0, 0.012, fa))
+        tone = 0.85 + 0.3 * hash2(np.floor(a_off / 0.25), row, seed + 5) * _fade(fiso, 0.075)
+        brick = albedo * tone[:, None]
+        brick = _mix(brick, np.array([0.75, 0.73, 0.68], _F32) * (0.8 + 0.4 * grain[:, None]), mortar)
+        albedo = np.where(bricks[:, None], brick, albedo)
+    floor_h, spacing, win_w, win_h, origin, ground_floor = p[:, 3], p[:, 4], p[:, 5], p[:, 6], p[:, 8], p[:, 9]
+    rel = a - origin
+    wh = win_h * floor_h
+    sill = (floor_h - wh) * 0.55
+    upper = (b > ground_floor) & (b < height - 1.0)
+    cv = pulse_coverage(b, floor_h, ground_floor + sill, wh, fb) * upper
+    ch = pulse_coverage(rel, spacing, spacing * (1 - win_w) / 2, spacing * win_w, fa)
+    frame_v = pulse_coverage(b, floor_h, ground_floor + sill - 0.08, wh + 0.16, fb) * upper
+    frame_h = pulse_coverage(rel, spacing, spacing * (1 - win_w) / 2 - 0.08, spacing * win_w + 0.16, fa)
+    shop_v = _box_coverage(b, 0.5, ground_floor - 0.7, fb)
+    shop_h = pulse_coverage(rel, 2 * spacing, 0.3 * spacing, 1.4 * spacing, fa)
+    ledges = pulse_coverage(b, floor_h, ground_floor - 0.1, 0.14, fb) * (b < height - 0.8)  # floor ledges
+    glass_cells = hash2(np.floor(rel / spacing), np.floor((b - ground_floor) / floor_h), seed + 9)
+    glass = (np.array([0.10, 0.13, 0.18], _F32) * (1 - p[:, 11:12]) + np.array([0.16, 0.13, 0.10], _F32) * p[:, 11:12])
+    glass = glass * (0.6 + 1.4 * glass_cells)[:, None]
+    window = np.clip(cv * ch, 0, 1) * front
+    frame = np.clip(frame_v * frame_h - cv * ch, 0, 1) * front
+    shop = np.clip(shop_v * shop_h, 0, 1) * front
+    albedo = _mix(albedo, base * 0.7, ledges * front)
+    albedo = _mix(albedo, np.array([0.82, 0.80, 0.76], _F32), frame)
+    glass_w = np.maximum(window, shop)
+    on = np.flatnonzero(glass_w > 0)
+    if on.size:  # reflections on the glass
+        glass[on] *= (0.4 + 1.2 * fbm(a[on], b[on], seed + 11, 1.0, 5, fiso[on], gain=0.7))[:, None]
+    albedo = _mix(albedo, glass, glass_w)
+    cornice = _box_coverage(b, height - 0.6, height, fb)
+    plinth = _box_coverage(b, -1.0, 0.45, fb)
+    albedo = _mix(albedo, base * 0.55, np.maximum(cornice, plinth))
+    return albedo
+
+
+def _car(a, b, fp, p, alen, side, seed) -> np.ndarray:
+    body = p[:, 0:3] * (0.6 + 0.8 * fbm(a, b, seed + 21, 1.0, 6, fp, gain=0.7))[:, None]
+    long_side = (alen > 2.5) & side
+    wheels = (_box_coverage(a, 0.55, 1.25, fp) + _box_coverage(a, alen - 1.25, alen - 0.55, fp))
+    wheels = wheels * _box_coverage(b, -1.0, 0.68, fp) * long_side
+    sill = _box_coverage(b, -1.0, 0.3, fp)
+    seam = pulse_coverage(a, np.maximum(alen, 1.0) / 2, 0.0, 0.02, fp) * _box_coverage(b, 0.3, 0.95, fp) * long_side
+    lamp = (_box_coverage(b, 0.6, 0.8, fp) * (1 - long_side) * side)
+    albedo = _mix(body, body * 0.4, np.maximum(sill, seam))
+    albedo = _mix(albedo, np.array([0.85, 0.75, 0.55], _F32), lamp * (_box_coverage(a, 0.1, 0.45, fp)
+                                                                    + _box_coverage(a, alen - 0.45, alen - 0.1, fp)))
+    tyre = np.array([0.05, 0.05, 0.05], _F32) + np.array([0.25, 0.25, 0.26], _F32) * _box_coverage(
+        b, 0.2, 0.45, fp)[:, None]
+    return _mix(albedo, tyre, np.clip(wheels, 0, 1))
+
+
+def _cabin(a, b, fp, p, alen, side, seed) -> np.ndarray:
+    body = p[:, 0:3]
+    glass = np.array([0.08, 0.10, 0.13], _F32) * (0.3 + 1.6 * fbm(a, b, seed + 31, 0.8, 5, fp, gain=0.7))[:, None]
+    pillar = (_box_coverage(a, -1.0, 0.12, fp) + _box_coverage(a, alen - 0.12, alen + 1.0, fp)
+              + pulse_coverage(a, np.maximum(alen, 0.5) / 2, -0.04, 0.08, fp) * (alen > 1.5))
+    return _mix(glass, body, np.clip(pillar, 0, 1) * side)
+
+
+def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray:
+    """Road / sidewalk albedo at world (x, z).
+
+    ``fp_long``, ``fp_lat``: pixel footprint along and across the view direction (metres);
+    ``view_heading``: heading of the view ray (rad). Patterns in street coordinates (u, v) are
+    filtered with the footprint projected on the u and v axes.
+    """
+    u, v = scene.uv.lookup(x, z)
+    street_heading = scene.street.at(u)[1]
+    phi = view_heading - street_heading
+    c, s = np.abs(np.cos(phi)), np.abs(np.sin(phi))
+    fp_u = np.sqrt((fp_long * c) ** 2 + (fp_lat * s) ** 2).astype(_F32)
+    fp_v = np.sqrt((fp_long * s) ** 2 + (fp_lat * c) ** 2).astype(_F32)
+    road = scene.road
+    fp_n = np.maximum(fp_long, fp_lat)
+    grain = fbm(x, z, seed + 41, 0.3, 8, fp_n, gain=0.72)
+    # Longitudinal streaks (tyre polish, rolled aggregate): long along u, fine across v.
+    streaks = fbm(u * 0.05, v, seed + 45, 1.0, 6, np.maximum(fp_u * 0.05, fp_v), gain=0.75)
+    speckle = fbm(x, z, seed + 44, 6.0, 3, fp_n, gain=0.8)  # aggregate, visible close to the camera
+    asphalt = np.array([0.30, 0.30, 0.31], _F32) * (np.maximum(0.1 + 1.7 * grain, 0.1) * (0.3 + 1.4 * streaks)
+                                                    * (0.4 + 1.2 * speckle))[:, None]
+    patches = value_noise(x * 0.12, z * 0.12, seed + 43)
+    tracks = 1.0 - 0.08 * (_box_coverage(np.abs(v - 0.0), 0.45, 1.05, fp_v) + _box_coverage(
+        np.abs(v + 3.5), 0.45, 1.05, fp_v))  # darker tyre tracks in both lanes
+    asphalt = asphalt * ((0.75 + 0.5 * patches) * tracks)[:, None]
+    paint = _box_coverage(v, road.centre_line - 0.06, road.centre_line + 0.06, fp_v) * pulse_coverage(
+        u, 9.0, 0.0, 3.0, fp_u)
+    for line in road.edge_lines:
+        paint = np.maximum(paint, _box_coverage(v, line - 0.075, line + 0.075, fp_v))
+    for u0 in road.crossings:
+        zebra = _box_coverage(u, u0, u0 + 4.0, fp_u) * pulse_coverage(v, 1.0, 0.0, 0.5, fp_v)
+        paint = np.maximum(paint, zebra * _box_coverage(v, road.curb_left + 0.5, road.curb_right - 0.3, fp_v))
+    wear = 0.6 + 0.5 * grain
+    albedo = _mix(asphalt, np.array([0.85, 0.85, 0.82], _F32) * wear[:, None], paint)
+    # Curbs and sidewalks (paving tiles with dark joints), outside [curb_left, curb_right].
+    tile = 0.6
+    joints = 1 - (1 - pulse_coverage(u, tile, 0.0, 0.02, fp_u)) * (1 - pulse_coverage(v, tile, 0.0, 0.02, fp_v))
+    tone = 0.85 + 0.3 * hash2(np.floor(u / tile), np.floor(v / tile), seed + 49) * _fade(fp_n, tile)
+    pavement = np.array([0.62, 0.60, 0.56], _F32) * (tone * (0.4 + 1.2 * grain))[:, None]
+    pavement = _mix(pavement, pavement * 0.5, joints)
+    kerb = np.array([0.70, 0.70, 0.68], _F32) * (0.85 + 0.3 * grain)[:, None]
+    w_right = _box_coverage(v, road.curb_right, 1e6, fp_v)
+    w_left = _box_coverage(v, -1e6, road.curb_left, fp_v)
+    k_right = _box_coverage(v, road.curb_right, road.curb_right + 0.22, fp_v)
+    k_left = _box_coverage(v, road.curb_left - 0.22, road.curb_left, fp_v)
+    side = np.clip(w_right + w_left, 0, 1)
+    kerbs = np.clip(k_right + k_left, 0, 1)
+    out = _mix(albedo, pavement, side)
+    return _mix(out, kerb, kerbs)
+
+
+def _sky(ray: np.ndarray, pix: float, scene: Scene, seed: int) -> np.ndarray:
+    d = ray / np.linalg.norm(ray, axis=-1, keepdims=True)
+    up = np.clip(-d[:, 1], 0.0, 1.0)
+    light = scene.lighting
+    t = (1 - np.exp(-4.0 * up)).astype(_F32)[:, None]
+    rgb = light.sky_horizon.astype(_F32) + (light.sky_zenith - light.sky_horizon).astype(_F32) * t
+    denom = up + 0.08
+    cx, cz = d[:, 0] / denom, d[:, 2] / denom
+    fp = pix / denom ** 2
+    clouds = fbm(cx * 3.0, cz * 3.0, seed + 61, 0.6, 6, fp * 3.0)
+    cover = np.clip((clouds - (0.75 - 0.4 * light.cloudiness)) * 4.0, 0, 1) * np.clip(up * 8, 0, 1)
+    rgb = _mix(rgb, np.array([0.92, 0.92, 0.93], _F32) * (0.75 + 0.3 * clouds)[:, None], cover)
+    glow = np.clip(d @ light.sun_dir, 0, 1) ** 24
+    return rgb + (light.sun_rgb.astype(_F32) * 0.35)[None, :] * glow[:, None].astype(_F32)
+
+
+def _edge_table(scene: Scene) -> np.ndarray:
+    """[N * 4, 8] per (prism, edge): start x, z, edge vector x, z, outward normal x, z, a0, alen."""
+    table = scene.extra.get("edge_table")
+    if table is None:
+        start = scene.corners.reshape(-1, 2)
+        vec = (np.roll(scene.corners, -1, axis=1) - scene.corners).reshape(-1, 2)
+        table = np.concatenate([start, vec, scene.normals.reshape(-1, 2), scene.edge_a0.reshape(-1, 1),
+                                scene.edge_alen.reshape(-1, 1)], axis=1)
+        scene.extra["edge_table"] = table
+    return table
+
+
+def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float, fy_: float) -> tuple[np.ndarray, np.ndarray]:
+    """(albedo [n, 3], lighting [n, 3]) of the prism hits at flat pixel indices ``idx``."""
+    pix = max(1.0 / fx_, 1.0 / fy_)
+    obj = hits.obj.ravel()[idx]
+    face = hits.face.ravel()[idx]
+    ray = hits.ray(idx)
+    depth = hits.depth.ravel()[idx]
+    px = hits.origin[0] + depth * ray[:, 0]
+    py = hits.origin[1] + depth * ray[:, 1]
+    pz = hits.origin[2] + depth * ray[:, 2]
+    k = scene.kind[obj]
+    p = scene.params[obj]
+    side = face < 4
+    row = _edge_table(scene)[obj * 4 + np.where(side, face, 0)]
+    nx = np.where(side, row[:, 4], 0.0)
+    nz = np.where(side, row[:, 5], 0.0)
+    ny = np.where(side, 0.0, np.where(face == 4, -1.0, 1.0))
+    frac = ((px - row[:, 0]) * row[:, 2] + (pz - row[:, 1]) * row[:, 3]) / (row[:, 2] ** 2 + row[:, 3] ** 2)
+    alen = row[:, 7]
+    # Surface coordinates: (along the edge, height above the road) on sides, world (x, z) on tops.
+    along = np.where(side, row[:, 6] + frac * alen, px).astype(_F32)
+    local = np.where(side, frac * np.abs(alen), px).astype(_F32)
+    height = np.where(side, scene.ground_y - py, pz).astype(_F32)
+    alen = alen.astype(_F32)
+    cos = np.abs(nx * ray[:, 0] + ny * ray[:, 1] + nz * ray[:, 2]) / np.sqrt(np.einsum("ij,ij->i", ray, ray))
+    fp = (depth * pix / np.maximum(cos, 0.05)).astype(_F32)
+    # Pixel footprint on vertical faces: along the edge (foreshortened) and vertically.
+    ray_h = np.hypot(ray[:, 0], ray[:, 2])
+    cos_h = np.abs(nx * ray[:, 0] + nz * ray[:, 2]) / ray_h
+    fp_a = np.where(side, depth * ray_h / (fx_ * np.maximum(cos_h, 0.05)), fp).astype(_F32)
+    fp_b = np.where(side, depth / fy_, fp).astype(_F32)
+    albedo = np.zeros((len(idx), 3), _F32)
+    seed = scene.texture_seed
+    for cls in np.unique(k):
+        sel = np.flatnonzero(k == cls)
+        a, b, f, q, sd = along[sel], height[sel], fp[sel], p[sel], side[sel]
+        if cls == BUILDING:
+            top_h = scene.ground_y - scene.y_top[obj[sel]]
+            albedo[sel] = _facade(a, b, fp_a[sel], fp_b[sel], q, (face[sel] == 0).astype(_F32), top_h.astype(_F32),
+                                  seed + 100)
+        elif cls in (CAR, CABIN):
+            fn = _car if cls == CAR else _cabin
+            albedo[sel] = fn(local[sel], np.where(sd, b, 0.0), f, q, np.abs(alen[sel]), sd, seed + 200)
+        elif cls == POLE:
+            g = fbm(local[sel] * 4, b, seed + 301, 0.5, 5, f)
+            alb = q[:, 0:3] * (0.75 + 0.5 * g)[:, None]
+            albedo[sel] = _mix(alb, alb * 0.5, _box_coverage(b, -1, 0.35, f) * sd)
+        elif cls == TRUNK:
+            g = fbm(local[sel] * 3, b * 0.5, seed + 311, 1.0, 6, f)
+            albedo[sel] = q[:, 0:3] * (0.5 + 1.0 * g)[:, None]
+        elif cls == CROWN:
+            g = fbm(local[sel], b, seed + 321, 0.8, 6, f, gain=0.65)
+            albedo[sel] = q[:, 0:3] * np.clip((g - 0.3) * 2.5, 0.15, 1.3)[:, None]
+        elif cls == BOX:
+            planks = pulse_coverage(b, 0.15, 0.0, 0.015, f) * sd
+            g = fbm(local[sel], b, seed + 331, 1.0, 6, f)
+            albedo[sel] = _mix(q[:, 0:3] * (0.7 + 0.6 * g)[:, None], q[:, 0:3] * 0.4, planks)
+    light = scene.lighting
+    lambert = np.clip(nx * light.sun_dir[0] + ny * light.sun_dir[1] + nz * light.sun_dir[2], 0.0, 1.0)
+    ao = np.where(side, 1.0 - 0.35 * np.exp(-np.maximum(height, 0.0) / 0.6), 1.0)
+    lit = light.ambient_rgb[None, :] * ao[:, None] + light.sun_rgb[None, :] * lambert[:, None]
+    return albedo, lit.astype(_F32)
+
+
+def shade(scene: Scene, hits: Hits, fx: float, fy: float) -> tuple[np.ndarray, np.ndarray]:
+    """(linear RGB [H, W, 3] float32 before exposure, albedo grey level [H, W] float32 in [0, 1])."""
+    H, W = hits.depth.shape
+    rgb = np.zeros((H * W, 3), _F32)
+    grey = np.zeros(H * W, _F32)
+    pix = max(1.0 / fx, 1.0 / fy)
+    light = scene.lighting
+    kind = hits.kind.ravel()
+
+    idx = np.flatnonzero(kind == SKY)
+    if idx.size:
+        rgb[idx] = _sky(hits.ray(idx), pix, scene, scene.texture_seed)
+
+    idx = np.flatnonzero(kind == GROUND)
+    if idx.size:
+        ray = hits.ray(idx)
+        depth = hits.depth.ravel()[idx]
+        x = (hits.origin[0] + depth * ray[:, 0]).astype(_F32)
+        z = (hits.origin[2] + depth * ray[:, 2]).astype(_F32)
+        norm = np.linalg.norm(ray, axis=1)
+        cos = np.abs(ray[:, 1]) / norm
+        fp_lat = (depth * np.hypot(ray[:, 0], ray[:, 2]) / fx).astype(_F32)   # across the view, metres
+        fp_long = (depth * norm / (fy * np.maximum(cos, 1e-3))).astype(_F32)   # along the view (foreshortened)
+        heading = np.arctan2(ray[:, 0], ray[:, 2])
+        albedo = _road(x, z, fp_long, fp_lat, heading, scene, scene.texture_seed)
+        lit = light.ambient_rgb + light.sun_rgb * max(0.0, -float(light.sun_dir[1]))
+        rgb[idx] = albedo * lit.astype(_F32)
+        grey[idx] = albedo.mean(axis=1)
+
+    idx = np.flatnonzero(kind > 0)
+    if idx.size:
+        albedo, lit = _solids(scene, hits, idx, fx, fy)
+        rgb[idx] = albedo * lit
+        grey[idx] = albedo.mean(axis=1)
+    return rgb.reshape(H, W, 3), np.clip(grey, 0.0, 1.0).reshape(H, W)
