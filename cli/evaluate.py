@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +47,8 @@ Examples:
   undemon-eval depth --data /kitti/raw --split eigen --pred disps.npy
   undemon-eval depth --data /kitti/raw --split eigen --pred disps.npy --max-depth 50
   undemon-eval depth --data /kitti/raw --split eigen --pred disps.npy --crop eigen
-  undemon-eval depth --data data/synth --split data/synth/splits/test_files.txt --gt-source png --model models/m
+  undemon-eval depth --data data/synth --split data/synth/splits/test_files.txt --velodyne-offset 0 --model m/
+  undemon-eval depth --data data/synth --split data/synth/splits/test_files.txt --gt-source png --pred d.npy
   undemon-eval depth --data /kitti/stereo2015 --split kitti --pred disps.npz --json kitti.json
 \b
 Predictions: .npy [N, H, W] disparities as a fraction of image width (network output), one per
@@ -241,13 +243,36 @@ def _split_entries(split: str) -> tuple[str, list[Any]]:
     return "raw", list(read_split(path))
 
 
-def _model_depths(samples: list, model: Path | None, baseline: float | None) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(depth m, disparity px) per sample from the runtime's disparity model.
+Predictor = Callable[[int, Any], tuple[np.ndarray, np.ndarray]]
+
+
+def _file_predictor(pred_path: Path, count: int) -> Predictor:
+    """predict(i, sample) -> (depth m, disparity px) at the sample's size from a saved .npy / .npz."""
+    from undemon.eval.depth_data import disparity_to_depth, load_predictions
+
+    maps, kind = load_predictions(pred_path)
+    if maps.shape[0] != count:
+        raise BadInputError(f"{pred_path}: {maps.shape[0]} predictions, but the split has {count} images")
+
+    def predict(i: int, s: Any) -> tuple[np.ndarray, np.ndarray]:
+        m = np.asarray(maps[i], dtype=np.float32)
+        if kind == "disp":
+            return disparity_to_depth(m, s)
+        import cv2
+
+        d = m if m.shape == (s.height, s.width) else cv2.resize(m, (s.width, s.height))
+        with np.errstate(divide="ignore"):
+            return d, (s.fx * s.baseline / d).astype(np.float32)
+
+    return predict
+
+
+def _model_predictor(model: Path | None, baseline: float | None) -> Predictor:
+    """predict(i, sample) from the runtime's disparity model.
 
     The network's disparity (fraction of width) is resized to the ground truth and converted
     with the frame's f_x and the model's training baseline (or ``baseline``).
     """
-    from undemon.cli.common import progress
     from undemon.eval.depth_data import disparity_to_depth
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.depth import DepthEstimator
@@ -255,11 +280,12 @@ def _model_depths(samples: list, model: Path | None, baseline: float | None) -> 
 
     estimator = DepthEstimator(ModelBundle.load(model, need=("disp",)))
     b = baseline if baseline is not None else float(estimator.metadata.baseline_m)
-    out = []
-    for s in progress(samples, label="depth"):
+
+    def predict(i: int, s: Any) -> tuple[np.ndarray, np.ndarray]:
         s.baseline = b
-        out.append(disparity_to_depth(estimator.disparity_fraction(read_image(s.image)), s))
-    return out
+        return disparity_to_depth(estimator.disparity_fraction(read_image(s.image)), s)
+
+    return predict
 
 
 @main.command(epilog=DEPTH_EXAMPLES, context_settings=CONTEXT)
@@ -293,9 +319,9 @@ def depth(data: Path, split: str, pred_path: Path | None, model: Path | None, gt
           max_depth: float, crop: str, median_scaling: bool, baseline: float | None,
           json_path: Path | None) -> None:
     """Depth metrics (Abs Rel, Sq Rel, RMSE, RMSE log, delta < 1.25^k; D1-all on the KITTI split)."""
-    from undemon.eval.depth_data import disparity_to_depth, load_predictions, raw_depth_samples, \
-        stereo2015_samples
-    from undemon.eval.depth_metrics import d1_all, evaluate_depth_maps
+    from undemon.cli.common import progress
+    from undemon.eval.depth_data import raw_depth_samples, stereo2015_samples
+    from undemon.eval.depth_metrics import d1_all, evaluate_depth_map, mean_depth_metrics
     from undemon.eval.tables import format_depth_table
 
     if not Path(data).is_dir():
@@ -305,61 +331,44 @@ def depth(data: Path, split: str, pred_path: Path | None, model: Path | None, gt
     if baseline is not None and not baseline > 0:
         raise BadInputError(f"--baseline must be positive, got {baseline}")
     kind_split, entries = _split_entries(split)
-    if kind_split == "stereo2015":
-        samples = list(stereo2015_samples(data, entries))
-    else:
-        samples = list(raw_depth_samples(data, entries, gt_source, int(velodyne_offset)))
-    if baseline is not None:
-        for s in samples:
+    stereo = kind_split == "stereo2015"
+    predict = _file_predictor(pred_path, len(entries)) if pred_path is not None else _model_predictor(model, baseline)
+    samples = stereo2015_samples(data, entries) if stereo else \
+        raw_depth_samples(data, entries, gt_source, int(velodyne_offset))
+
+    # one image at a time: ground truth and prediction maps are not kept (697 x 375 x 1242 on KITTI)
+    per: list[dict[str, Any]] = []
+    for i, s in enumerate(progress(samples, total=len(entries), label="depth")):
+        if baseline is not None:
             s.baseline = baseline
-
-    if pred_path is not None:
-        maps, kind = load_predictions(pred_path)
-        if maps.shape[0] != len(samples):
-            raise BadInputError(f"{pred_path}: {maps.shape[0]} predictions, but the split has {len(samples)} images")
-        preds = []
-        for s, m in zip(samples, maps):
-            if kind == "disp":
-                preds.append(disparity_to_depth(m, s))
-            else:
-                import cv2
-
-                d = m if m.shape == (s.height, s.width) else cv2.resize(m, (s.width, s.height))
-                with np.errstate(divide="ignore"):
-                    preds.append((d, (s.fx * s.baseline / d).astype(np.float32)))
-    else:
-        preds = _model_depths(samples, model, baseline)
-
-    gt_list = [s.gt_depth for s in samples]
-    pred_depths = [p[0] for p in preds]
-    if kind_split == "stereo2015":
-        masks = [s.gt_disp_px > 0 for s in samples]
-        mean, per = evaluate_depth_maps(gt_list, pred_depths, min_depth, max_depth, crop=None,
-                                        median_scaling=median_scaling, masks=masks)
-        d1s = [d1_all(s.gt_disp_px, p[1]) for s, p in zip(samples, preds)]
-        for m, v in zip(per, d1s):
-            m["d1_all"] = v
-        mean["d1_all"] = float(np.mean(d1s))
-        row = f"kitti {max_depth:g} m"
-    else:
-        mean, per = evaluate_depth_maps(gt_list, pred_depths, min_depth, max_depth, crop=crop,
-                                        median_scaling=median_scaling)
-        row = f"{crop} {max_depth:g} m"
+        pred_depth, pred_disp_px = predict(i, s)
+        m: dict[str, Any] = {"name": s.name}
+        if stereo:
+            m.update(evaluate_depth_map(s.gt_depth, pred_depth, min_depth, max_depth, None, median_scaling,
+                                        mask=s.gt_disp_px > 0, name=s.name))
+            m["d1_all"] = d1_all(s.gt_disp_px, pred_disp_px)
+        else:
+            m.update(evaluate_depth_map(s.gt_depth, pred_depth, min_depth, max_depth, crop, median_scaling,
+                                        name=s.name))
+        per.append(m)
+    mean = mean_depth_metrics(per, max_depth)
+    if stereo:
+        mean["d1_all"] = float(np.mean([m["d1_all"] for m in per]))
+    row = f"kitti {max_depth:g} m" if stereo else f"{crop} {max_depth:g} m"
     if median_scaling:
         row += " (median)"
-    click.echo(f"depth: {len(samples)} images, split {split}, ground truth "
-               f"{'stereo 2015 disparity' if kind_split == 'stereo2015' else gt_source}")
+    click.echo(f"depth: {len(per)} images, split {split}, ground truth "
+               f"{'stereo 2015 disparity' if stereo else gt_source}")
     click.echo(format_depth_table({row: mean}))
     if median_scaling:
         scales = [m["scale"] for m in per if m["valid_px"] > 0]
         click.echo(f"median scale: mean {np.mean(scales):.4f}, std {np.std(scales):.4f}")
     if json_path is not None:
         payload: dict[str, Any] = dict(mean)
-        payload.update({"split": split, "crop": crop if kind_split == "raw" else "none",
-                        "min_depth": min_depth, "max_depth": max_depth, "median_scaling": median_scaling,
-                        "gt_source": "disparity" if kind_split == "stereo2015" else gt_source,
-                        "per_image": [{"name": s.name, **m} for s, m in zip(samples, per)]})
-        payload["num_images"] = int(payload.get("num_images", len(samples)))
+        payload.update({"split": split, "crop": "none" if stereo else crop, "min_depth": min_depth,
+                        "max_depth": max_depth, "median_scaling": median_scaling,
+                        "gt_source": "disparity" if stereo else gt_source, "per_image": per})
+        payload["num_images"] = int(payload["num_images"])
         _write_json(json_path, payload)
 
 

@@ -178,7 +178,7 @@ def load_predictions(path: Path) -> tuple[np.ndarray, str]:
                 else:
                     raise BadInputError(f"{path}: expected an array named disp or depth, found {keys}")
         elif path.suffix == ".npy":
-            arr, kind = np.load(path, allow_pickle=False), "disp"
+            arr, kind = np.load(path, mmap_mode="r", allow_pickle=False), "disp"  # read per image
         else:
             raise BadInputError(f"{path}: predictions must be a .npy or .npz file")
     except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:

@@ -14,7 +14,7 @@ import numpy as np
 from undemon.errors import BadInputError
 
 __all__ = ["DEPTH_METRIC_KEYS", "compute_depth_metrics", "garg_crop_mask", "eigen_crop_mask",
-           "crop_mask", "evaluate_depth_maps", "d1_all"]
+           "crop_mask", "evaluate_depth_map", "mean_depth_metrics", "evaluate_depth_maps", "d1_all"]
 
 #: The metric names in the paper's column order (errors, then accuracies).
 DEPTH_METRIC_KEYS: tuple[str, ...] = ("abs_rel", "sq_rel", "rmse", "rmse_log", "d1", "d2", "d3")
@@ -84,6 +84,59 @@ def _resize_to(pred: np.ndarray, h: int, w: int) -> np.ndarray:
     return cv2.resize(pred, (w, h), interpolation=cv2.INTER_LINEAR)
 
 
+def evaluate_depth_map(gt: np.ndarray, pred: np.ndarray, min_depth: float = 1e-3, max_depth: float = 80.0,
+                       crop: str | None = "garg", median_scaling: bool = False, mask: np.ndarray | None = None,
+                       name: str = "image") -> dict[str, float]:
+    """Metrics of one predicted depth map against its ground truth (see :func:`evaluate_depth_maps`).
+
+    gt: [H, W] metres (0 / non-finite = none); pred: [h, w] metres, resized (bilinear) to H x W.
+    Returns the metrics plus ``scale`` and ``valid_px``; NaN metrics when no pixel is valid.
+    """
+    gt = np.asarray(gt, dtype=np.float64)
+    pred = np.asarray(pred, dtype=np.float32)
+    if gt.ndim != 2 or pred.ndim != 2:
+        raise BadInputError(f"depth evaluation: {name}: expected 2-D maps, got gt {gt.shape}, pred {pred.shape}")
+    h, w = gt.shape
+    pred = _resize_to(pred, h, w).astype(np.float64)
+    with np.errstate(invalid="ignore"):
+        valid = np.isfinite(gt) & (gt > min_depth) & (gt < max_depth) & crop_mask(h, w, crop)
+    if mask is not None:
+        extra = np.asarray(mask, dtype=bool)
+        if extra.shape != (h, w):
+            raise BadInputError(f"depth evaluation: {name}: mask {extra.shape} vs gt {(h, w)}")
+        valid &= extra
+    if not valid.any():
+        return {**{k: float("nan") for k in DEPTH_METRIC_KEYS}, "scale": float("nan"), "valid_px": 0.0}
+    g = gt[valid]
+    p = pred[valid]
+    if np.isnan(p).any():
+        raise BadInputError(f"depth evaluation: {name}: the prediction has NaN depths")
+    p = np.where(np.isposinf(p), max_depth, p)  # zero disparity = far away
+    scale = 1.0
+    if median_scaling:
+        med = float(np.median(p))
+        if med <= 0:
+            raise BadInputError(f"depth evaluation: {name}: median prediction is {med}")
+        scale = float(np.median(g)) / med
+        p = p * scale
+    p = np.clip(p, min_depth, max_depth)
+    m = compute_depth_metrics(g, p)
+    m["scale"] = scale
+    m["valid_px"] = float(g.size)
+    return m
+
+
+def mean_depth_metrics(per_image: Sequence[dict[str, float]], max_depth: float = 80.0) -> dict[str, float]:
+    """Means over the images that had valid pixels, plus ``num_images`` (their count)."""
+    used = [m for m in per_image if m["valid_px"] > 0]
+    if not used:
+        raise BadInputError(f"depth evaluation: none of the {len(per_image)} images has a valid "
+                            f"ground-truth pixel below {max_depth} m")
+    mean = {k: float(np.mean([m[k] for m in used])) for k in (*DEPTH_METRIC_KEYS, "scale")}
+    mean["num_images"] = float(len(used))
+    return mean
+
+
 def evaluate_depth_maps(gt_list: Sequence[np.ndarray], pred_list: Sequence[np.ndarray],
                         min_depth: float = 1e-3, max_depth: float = 80.0, crop: str | None = "garg",
                         median_scaling: bool = False,
@@ -97,10 +150,10 @@ def evaluate_depth_maps(gt_list: Sequence[np.ndarray], pred_list: Sequence[np.nd
     split passes ``gt_disp > 0`` here with ``crop=None``). With ``median_scaling`` pred is
     multiplied by median(gt) / median(pred) over the valid pixels; then pred is clipped to
     [min_depth, max_depth] (monodepth's order; +inf predictions count as max_depth, NaN is an
-    error). Per-image dicts also hold ``scale`` (1.0
-    without median scaling) and ``valid_px``; an image without a valid pixel gets NaN metrics
-    and is left out of the mean. The mean dict holds the means of the metrics and of ``scale``
-    and ``num_images`` (the images that had valid pixels).
+    error). Per-image dicts also hold ``scale`` (1.0 without median scaling) and ``valid_px``;
+    an image without a valid pixel gets NaN metrics and is left out of the mean. The mean dict
+    holds the means of the metrics and of ``scale`` and ``num_images`` (the images that had
+    valid pixels).
     """
     if len(gt_list) != len(pred_list):
         raise BadInputError(f"depth evaluation: {len(gt_list)} ground-truth maps but {len(pred_list)} predictions")
@@ -108,52 +161,10 @@ def evaluate_depth_maps(gt_list: Sequence[np.ndarray], pred_list: Sequence[np.nd
         raise BadInputError("depth evaluation: no images")
     if masks is not None and len(masks) != len(gt_list):
         raise BadInputError(f"depth evaluation: {len(masks)} masks for {len(gt_list)} images")
-    per_image: list[dict[str, float]] = []
-    for i, (gt, pred) in enumerate(zip(gt_list, pred_list)):
-        gt = np.asarray(gt, dtype=np.float64)
-        pred = np.asarray(pred, dtype=np.float32)
-        if gt.ndim != 2 or pred.ndim != 2:
-            raise BadInputError(f"depth evaluation: image {i}: expected 2-D maps, got gt {gt.shape}, "
-                                f"pred {pred.shape}")
-        h, w = gt.shape
-        pred = _resize_to(pred, h, w).astype(np.float64)
-        with np.errstate(invalid="ignore"):
-            valid = np.isfinite(gt) & (gt > min_depth) & (gt < max_depth)
-        if masks is None or masks[i] is None:
-            valid &= crop_mask(h, w, crop)
-        else:
-            extra = np.asarray(masks[i], dtype=bool)
-            if extra.shape != (h, w):
-                raise BadInputError(f"depth evaluation: image {i}: mask {extra.shape} vs gt {(h, w)}")
-            valid &= extra & crop_mask(h, w, crop)
-        if not valid.any():
-            per_image.append({**{k: float("nan") for k in DEPTH_METRIC_KEYS}, "scale": float("nan"),
-                              "valid_px": 0.0})
-            continue
-        g = gt[valid]
-        p = pred[valid]
-        if np.isnan(p).any():
-            raise BadInputError(f"depth evaluation: prediction {i} has NaN depths")
-        p = np.where(np.isposinf(p), max_depth, p)  # zero disparity = far away
-        scale = 1.0
-        if median_scaling:
-            med = float(np.median(p))
-            if med <= 0:
-                raise BadInputError(f"depth evaluation: image {i}: median prediction is {med}")
-            scale = float(np.median(g)) / med
-            p = p * scale
-        p = np.clip(p, min_depth, max_depth)
-        m = compute_depth_metrics(g, p)
-        m["scale"] = scale
-        m["valid_px"] = float(g.size)
-        per_image.append(m)
-    used = [m for m in per_image if m["valid_px"] > 0]
-    if not used:
-        raise BadInputError(f"depth evaluation: none of the {len(per_image)} images has a valid "
-                            f"ground-truth pixel in ({min_depth}, {max_depth}) m")
-    mean = {k: float(np.mean([m[k] for m in used])) for k in (*DEPTH_METRIC_KEYS, "scale")}
-    mean["num_images"] = float(len(used))
-    return mean, per_image
+    per_image = [evaluate_depth_map(gt, pred, min_depth, max_depth, crop, median_scaling,
+                                    None if masks is None else masks[i], name=f"image {i}")
+                 for i, (gt, pred) in enumerate(zip(gt_list, pred_list))]
+    return mean_depth_metrics(per_image, max_depth), per_image
 
 
 def d1_all(gt_disp_px: np.ndarray, pred_disp_px: np.ndarray) -> float:
