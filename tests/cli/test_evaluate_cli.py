@@ -52,7 +52,8 @@ def test_pose_json_has_the_required_keys(tmp_path):
 def test_pose_several_sequences_and_short_trajectory_note(tmp_path):
     gt_a = _write_poses(tmp_path / "a.txt", _line(60, 1.0))  # 59 m: no devkit segment
     gt_b = _write_poses(tmp_path / "b.txt", _line(150, 1.0))
-    res = _run(["pose", "--gt", gt_a, "--pred", gt_a, "--gt", gt_b, "--pred", _write_poses(tmp_path / "pb.txt", _line(150, 1.1)),
+    pred_b = _write_poses(tmp_path / "pb.txt", _line(150, 1.1))
+    res = _run(["pose", "--gt", gt_a, "--pred", gt_a, "--gt", gt_b, "--pred", pred_b,
                 "--seq", "00", "--seq", "05", "--snippet", "5", "--json", tmp_path / "o.json",
                 "--plot", tmp_path / "two.png"])
     assert res.exit_code == 0, res.output
@@ -180,7 +181,8 @@ def test_depth_kitti_split_adds_d1_all(tmp_path):
     pred_px = np.full((h, w), 20.0, np.float32)
     pred_px[:, w // 2:] = 24.0  # 4 px and 20 % off: bad in half of the pixels
     np.save(tmp_path / "p.npy", (pred_px / w)[None])
-    res = _run(["depth", "--data", tmp_path, "--split", split, "--pred", tmp_path / "p.npy", "--json", tmp_path / "k.json"])
+    res = _run(["depth", "--data", tmp_path, "--split", split, "--pred", tmp_path / "p.npy",
+                "--json", tmp_path / "k.json"])
     assert res.exit_code == 0, res.output
     data = json.loads((tmp_path / "k.json").read_text())
     assert data["d1_all"] == pytest.approx(50.0)

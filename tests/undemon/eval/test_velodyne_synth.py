@@ -58,11 +58,13 @@ def test_cli_velodyne_ground_truth_of_the_rendered_depth(synth, tmp_path):
     v0 = json.loads((tmp_path / "v0.json").read_text())
     assert v0["abs_rel"] < 1e-3 and v0["d1"] == 1.0
     res = runner.invoke(main, ["depth", "--data", str(synth), "--split", str(synth / "splits" / "test_files.txt"),
-                               "--pred", str(tmp_path / "pred.npz"), "--crop", "none", "--json", str(tmp_path / "v1.json")])
+                               "--pred", str(tmp_path / "pred.npz"), "--crop", "none",
+                               "--json", str(tmp_path / "v1.json")])
     assert res.exit_code == 0, res.output
     v1 = json.loads((tmp_path / "v1.json").read_text())
     assert v1["abs_rel"] > v0["abs_rel"]  # one-pixel shift: errors at depth edges
     res = runner.invoke(main, ["depth", "--data", str(synth), "--split", str(synth / "splits" / "test_files.txt"),
-                               "--pred", str(tmp_path / "pred.npz"), "--gt-source", "png", "--json", str(tmp_path / "p.json")])
+                               "--pred", str(tmp_path / "pred.npz"), "--gt-source", "png",
+                               "--json", str(tmp_path / "p.json")])
     assert res.exit_code == 0, res.output
     assert json.loads((tmp_path / "p.json").read_text())["abs_rel"] == pytest.approx(0.0, abs=1e-6)
