@@ -38,8 +38,11 @@ Example:
 @click.option("--height", type=click.IntRange(min=8), default=256, show_default=True, help="Image height, pixels.")
 @click.option("--width", type=click.IntRange(min=8), default=512, show_default=True, help="Image width, pixels.")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Random seed.")
+@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Processes rendering frames in parallel (the output does not depend on it).")
 @run_cli
-def main(out_dir: Path, layout: str, sequences: int, frames: int, height: int, width: int, seed: int) -> None:
+def main(out_dir: Path, layout: str, sequences: int, frames: int, height: int, width: int, seed: int,
+         workers: int) -> None:
     from undemon.data.synth import generate
     from undemon.data.synth.writer import prepare_out_dir
 
@@ -47,7 +50,7 @@ def main(out_dir: Path, layout: str, sequences: int, frames: int, height: int, w
     total = sequences * frames
     with click.progressbar(length=total, label="rendering", file=sys.stderr, show_pos=True) as bar:
         summary = generate(out_dir, layout=layout, sequences=sequences, frames=frames, height=height, width=width,
-                           seed=seed, progress=lambda done, _total: bar.update(1))
+                           seed=seed, progress=lambda done, _total: bar.update(1), workers=workers)
     click.echo(f"wrote {summary.sequences} sequences x {summary.frames} frames ({summary.width}x{summary.height}, "
                f"{layout}) to {summary.out_dir}: {summary.files} files in {summary.seconds:.1f} s "
                f"({summary.frames_per_second:.1f} frames/s)")

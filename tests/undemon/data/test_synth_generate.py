@@ -154,9 +154,15 @@ def test_split_roles_small_counts() -> None:
 
 
 def test_deterministic_by_seed(out: Path, tmp_path: Path) -> None:
+    """Same seed: same bytes (also with 2 worker processes, and a shorter drive is a prefix)."""
     again = tmp_path / "again"
     generate(again, layout="both", sequences=K, frames=N, height=H, width=W, seed=3)
     assert _digest(again) == _digest(out)
+    parallel = tmp_path / "parallel"
+    generate(parallel, layout="odometry", sequences=1, frames=3, height=H, width=W, seed=3, workers=2)
+    odometry = {k: v for k, v in _digest(out).items() if k.startswith("sequences/00/")}
+    assert {k: v for k, v in _digest(parallel).items() if k.startswith("sequences/00/image")} == \
+        {k: v for k, v in odometry.items() if k.startswith("sequences/00/image") and int(k[-10:-4]) < 3}
     other = tmp_path / "other"
     generate(other, layout="raw", sequences=1, frames=2, height=H, width=W, seed=4)
     rel = f"{DRIVE.format(0)}/image_02/data/0000000001.png"

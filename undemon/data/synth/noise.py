@@ -38,15 +38,16 @@ def value_noise(x: np.ndarray, y: np.ndarray, seed: int) -> np.ndarray:
     """Smooth value noise in [0, 1) with unit lattice spacing (float32, shape of ``x``); period 256."""
     ox, oy = _offsets(seed)
     fx, fy = np.floor(x), np.floor(y)
-    tx = (x - fx).astype(np.float32)
-    ty = (y - fy).astype(np.float32)
-    ix = (fx.astype(np.int64) + ox) & (_N - 1)
-    iy = (fy.astype(np.int64) + oy) & (_N - 1)
+    tx = (x - fx).astype(np.float32, copy=False)
+    ty = (y - fy).astype(np.float32, copy=False)
+    ix = (fx.astype(np.int32) + ox) & (_N - 1)
+    iy = (fy.astype(np.int32) + oy) & (_N - 1)
     base = iy * _STRIDE + ix
     a = _FLAT[base]
     b = _FLAT[base + 1]
-    c = _FLAT[base + _STRIDE]
-    d = _FLAT[base + _STRIDE + 1]
+    base += _STRIDE
+    c = _FLAT[base]
+    d = _FLAT[base + 1]
     tx = tx * tx * (3 - 2 * tx)
     ty = ty * ty * (3 - 2 * ty)
     top = a + (b - a) * tx

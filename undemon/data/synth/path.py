@@ -109,7 +109,8 @@ def make_trajectory(rng: np.random.Generator, street: StreetPath, frames: int) -
     """Left-camera poses of ``frames`` frames at 10 Hz driving along ``street`` from u = 0."""
     dt = 1.0 / FRAME_RATE_HZ
     duration = (frames - 1) * dt
-    knot_t, knot_v = _speed_profile(rng, duration)
+    amp, freq, phase = rng.uniform(0.005, 0.02), rng.uniform(0.8, 1.8), rng.uniform(0, 2 * np.pi)
+    knot_t, knot_v = _speed_profile(rng, duration)  # drawn last: more frames only add knots at the end
     sub = 20
     t_fine = np.arange((frames - 1) * sub + 1) * (dt / sub)
     v_fine = _speed(t_fine, knot_t, knot_v)
@@ -117,7 +118,6 @@ def make_trajectory(rng: np.random.Generator, street: StreetPath, frames: int) -
     u = u_fine[::sub]
     times = np.arange(frames) * dt
     xz, heading = street.at(u)
-    amp, freq, phase = rng.uniform(0.005, 0.02), rng.uniform(0.8, 1.8), rng.uniform(0, 2 * np.pi)
     bounce = amp * (np.sin(2 * np.pi * freq * times + phase) - np.sin(phase))  # metres up
     poses = np.tile(np.eye(4), (frames, 1, 1))
     c, s = np.cos(heading), np.sin(heading)

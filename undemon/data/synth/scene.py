@@ -2,7 +2,7 @@
 
 Every solid is a vertical prism: a convex quadrilateral footprint in the (x, z) ground plane and
 a vertical extent [y_top, y_bottom] (world y is down; the road is y = +1.65). Buildings follow
-the street (their fronts sit at a setback of 6-16 m from the centre line, split into pieces of
+the street (their fronts sit at a setback of 6-17 m from the centre line, split into pieces of
 at most 4 m along it so the footprints stay convex and close to the curve); parked cars stand in
 parking lanes, poles, trees and boxes on the sidewalks. Materials are parameter rows that
 ``shade`` turns into textures.
@@ -179,13 +179,13 @@ def _facade_params(rng: np.random.Generator, start_u: float) -> np.ndarray:
 def _buildings(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
                y_ground: float) -> None:
     u = u_lo
-    min_setback = max(6.0, abs(curb) + 2.0)
+    min_setback = max(6.0, abs(curb) + 3.0)  # leaves room for poles, trees and boxes on the sidewalk
     while u < u_hi:
         if rng.random() < 0.12:  # an alley or a gap between buildings
             u += rng.uniform(3.0, 10.0)
             continue
         length = rng.uniform(8.0, 30.0)
-        setback = rng.uniform(min_setback, min_setback + 8.0)
+        setback = rng.uniform(min_setback, min_setback + 6.0)
         depth = rng.uniform(8.0, 14.0)
         height = rng.uniform(5.0, 25.0)
         params = _facade_params(rng, u)
@@ -198,49 +198,59 @@ def _buildings(b: _Builder, rng: np.random.Generator, side: float, curb: float, 
         u += length
 
 
-def _street_furniture(b: _Builder, rng: np.random.Generator, side: float, curb: float, parking: bool,
-                      u_lo: float, u_hi: float, y_ground: float) -> None:
-    a_curb = abs(curb)
-    if parking:
-        u = u_lo + rng.uniform(0.0, 6.0)
-        while u < u_hi:
-            if rng.random() < 0.25:
-                u += rng.uniform(4.0, 15.0)
-                continue
-            length, width = rng.uniform(3.8, 4.8), rng.uniform(1.65, 1.9)
-            vc = side * (a_curb - 0.25 - width / 2 - rng.uniform(0.0, 0.2))
-            colour = _CAR_COLOURS[rng.integers(len(_CAR_COLOURS))] * rng.uniform(0.85, 1.1)
-            params = np.array([*np.clip(colour, 0.02, 0.95), rng.uniform(0, 1000)])
-            yaw = rng.normal(0.0, 0.02)
-            body_h, cabin_h = rng.uniform(0.95, 1.1), rng.uniform(1.4, 1.6)
-            b.box_at(u + length / 2, vc, length, width, y_ground - body_h, y_ground, CAR, params, yaw)
-            cabin_len = length * rng.uniform(0.45, 0.6)
-            b.box_at(u + length / 2 - 0.1 * length, vc, cabin_len, width * 0.86, y_ground - cabin_h,
-                     y_ground - body_h + 0.01, CABIN, params, yaw)
-            u += length + rng.uniform(0.8, 3.0)
+def _parked_cars(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
+                 y_ground: float) -> None:
+    u = u_lo + rng.uniform(0.0, 6.0)
+    while u < u_hi:
+        if rng.random() < 0.25:
+            u += rng.uniform(4.0, 15.0)
+            continue
+        length, width = rng.uniform(3.8, 4.8), rng.uniform(1.65, 1.9)
+        vc = side * (abs(curb) - 0.25 - width / 2 - rng.uniform(0.0, 0.2))
+        colour = _CAR_COLOURS[rng.integers(len(_CAR_COLOURS))] * rng.uniform(0.85, 1.1)
+        params = np.array([*np.clip(colour, 0.02, 0.95), rng.uniform(0, 1000)])
+        yaw = rng.normal(0.0, 0.02)
+        body_h, cabin_h = rng.uniform(0.95, 1.1), rng.uniform(1.4, 1.6)
+        b.box_at(u + length / 2, vc, length, width, y_ground - body_h, y_ground, CAR, params, yaw)
+        cabin_len = length * rng.uniform(0.45, 0.6)
+        b.box_at(u + length / 2 - 0.1 * length, vc, cabin_len, width * 0.86, y_ground - cabin_h,
+                 y_ground - body_h + 0.01, CABIN, params, yaw)
+        u += length + rng.uniform(0.8, 3.0)
+
+
+def _poles(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
+           y_ground: float) -> None:
     u = u_lo + rng.uniform(0.0, 10.0)
-    while u < u_hi:  # poles (street lights, signs) near the curb
+    while u < u_hi:  # street lights and sign posts near the curb
         size, height = rng.uniform(0.15, 0.28), rng.uniform(3.5, 8.0)
         shade = rng.uniform(0.3, 0.7)
-        b.box_at(u, side * (a_curb + 0.5), size, size, y_ground - height, y_ground, POLE,
+        b.box_at(u, side * (abs(curb) + 0.5), size, size, y_ground - height, y_ground, POLE,
                  np.array([shade, shade, shade * rng.uniform(0.95, 1.1), rng.uniform(0, 1000)]))
         u += rng.uniform(12.0, 35.0)
+
+
+def _trees(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
+           y_ground: float) -> None:
     u = u_lo + rng.uniform(0.0, 15.0)
-    while u < u_hi:  # trees: trunk + crown
+    while u < u_hi:  # trunk + crown
         if rng.random() < 0.5:
-            trunk_h, crown = rng.uniform(2.4, 3.2), rng.uniform(2.0, 3.5)
-            vc = side * (a_curb + 1.3)
+            trunk_h, crown = rng.uniform(2.4, 3.2), rng.uniform(2.0, 2.8)
+            vc = side * (abs(curb) + 1.2)
             tint = np.array([0.22, 0.38, 0.14]) * rng.uniform(0.7, 1.2, 3)
             b.box_at(u, vc, 0.3, 0.3, y_ground - trunk_h - 0.3, y_ground, TRUNK,
                      np.array([0.30, 0.22, 0.15, rng.uniform(0, 1000)]))
             b.box_at(u, vc, crown, crown, y_ground - trunk_h - crown * rng.uniform(0.9, 1.4), y_ground - trunk_h,
-                     CROWN, np.array([*tint, rng.uniform(0, 1000)]), rng.uniform(-0.5, 0.5))
+                     CROWN, np.array([*tint, rng.uniform(0, 1000)]), rng.uniform(-0.3, 0.3))
         u += rng.uniform(10.0, 25.0)
+
+
+def _boxes(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
+           y_ground: float) -> None:
     u = u_lo + rng.uniform(0.0, 8.0)
-    while u < u_hi:  # boxes, bins, crates against the facades
+    while u < u_hi:  # boxes, bins, crates between the trees and the facades
         size = rng.uniform(0.5, 1.3)
         colour = rng.choice([[0.45, 0.32, 0.2], [0.15, 0.35, 0.2], [0.2, 0.25, 0.45], [0.5, 0.5, 0.48]])
-        b.box_at(u, side * (a_curb + 2.0 + size / 2 + rng.uniform(0.0, 0.3)), size, size * rng.uniform(0.7, 1.0),
+        b.box_at(u, side * (abs(curb) + 1.6 + size / 2 + rng.uniform(0.0, 0.3)), size, size * rng.uniform(0.7, 1.0),
                  y_ground - size * rng.uniform(0.6, 1.1), y_ground, BOX,
                  np.array([*(np.array(colour) * rng.uniform(0.8, 1.2)), rng.uniform(0, 1000)]),
                  rng.normal(0.0, 0.1))
@@ -265,7 +275,9 @@ def _street_uv(street: StreetPath, margin: float = 60.0, res: float = 0.5) -> St
     """Street coordinates on a ground grid via a labelled distance transform to the centre line."""
     step = max(1, int(round(0.5 / street.ds)))
     u_s, xz_s, h_s = street.u[::step], street.xz[::step], street.heading[::step]
-    x0, z0 = xz_s[:, 0].min() - margin, xz_s[:, 1].min() - margin
+    # Grid nodes on multiples of ``res``: the same world point gets the same value for any street length.
+    x0 = np.floor((xz_s[:, 0].min() - margin) / res) * res
+    z0 = np.floor((xz_s[:, 1].min() - margin) / res) * res
     nx = int(np.ceil((xz_s[:, 0].max() + margin - x0) / res)) + 1
     nz = int(np.ceil((xz_s[:, 1].max() + margin - z0) / res)) + 1
     ix = np.clip(np.round((xz_s[:, 0] - x0) / res).astype(np.int64), 0, nx - 1)
@@ -286,23 +298,33 @@ def _street_uv(street: StreetPath, margin: float = 60.0, res: float = 0.5) -> St
 
 
 def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, texture_seed: int) -> Scene:
-    """Populate ``street`` with buildings and street furniture from u = -40 m to ``u_hi``."""
+    """Populate ``street`` with buildings and street furniture from u = -40 m to ``u_hi``.
+
+    Each kind of object on each side draws from its own random stream, so a longer street
+    (larger ``u_hi``) only adds objects at its far end.
+    """
+    streams = [np.random.default_rng(int(x)) for x in rng.integers(0, 2 ** 63 - 1, size=12)]
+    layout, light = streams[0], streams[1]
     y_ground = CAMERA_HEIGHT_M
-    park_right, park_left = rng.random() < 0.75, rng.random() < 0.5
+    park_right, park_left = layout.random() < 0.75, layout.random() < 0.5
     curb_right = 1.75 + (2.3 if park_right else 0.6)
     curb_left = -(5.25 + (2.3 if park_left else 0.6))
     crossings = []
-    u = rng.uniform(20.0, 80.0)
+    u = layout.uniform(20.0, 80.0)
     while u < u_hi:
         crossings.append(float(u))
-        u += rng.uniform(60.0, 160.0)
+        u += layout.uniform(60.0, 160.0)
     road = RoadLayout(curb_left=curb_left, curb_right=curb_right,
                       edge_lines=(1.75, -5.25) if park_right else (-5.25,), crossings=tuple(crossings))
     u_lo = max(float(street.u[0]) + 5.0, -40.0)
     u_hi = min(u_hi, float(street.u[-1]) - 5.0)
     b = _Builder(street)
-    for side, curb, parking in ((1.0, curb_right, park_right), (-1.0, curb_left, park_left)):
-        _buildings(b, rng, side, curb, u_lo, u_hi, y_ground)
-        _street_furniture(b, rng, side, curb, parking, u_lo, u_hi, y_ground)
-    return Scene(street=street, road=road, lighting=_lighting(rng), uv=_street_uv(street),
+    for j, (side, curb, parking) in enumerate(((1.0, curb_right, park_right), (-1.0, curb_left, park_left))):
+        _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground)
+        if parking:
+            _parked_cars(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground)
+        _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)
+        _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground)
+        _boxes(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground)
+    return Scene(street=street, road=road, lighting=_lighting(light), uv=_street_uv(street),
                  texture_seed=texture_seed, ground_y=y_ground, **b.arrays())

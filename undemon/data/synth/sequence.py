@@ -1,7 +1,8 @@
 """One synthetic drive: scene, trajectory, rig and a per-frame renderer (numpy).
 
 Everything is a deterministic function of (seed, sequence index): the same arguments give the
-same scene, poses and pixels on any run (the image size only changes the camera).
+same scene, poses and pixels on any run. The image size only changes the camera, and a longer
+drive (more frames) starts with the same frames as a shorter one.
 """
 
 from __future__ import annotations
@@ -67,11 +68,12 @@ class SynthSequence:
 
 def make_sequence(seed: int, index: int, frames: int, height: int, width: int, supersample: int = 1) -> SynthSequence:
     """The sequence ``index`` of generator seed ``seed``: ``frames`` frames at ``width`` x ``height``."""
-    rng = np.random.default_rng([int(seed), int(index)])
-    street = make_street(rng, length_ahead=1.5 * frames + 320.0)
-    trajectory = make_trajectory(rng, street, frames)
-    scene = make_scene(rng, street, u_hi=float(trajectory.u[-1]) + 250.0,
-                       texture_seed=int(rng.integers(1 << 30)))
+    root = np.random.default_rng([int(seed), int(index)])
+    street_rng, path_rng, scene_rng = (np.random.default_rng(int(s)) for s in root.integers(0, 2 ** 63 - 1, size=3))
+    texture_seed = int(root.integers(1 << 30))
+    street = make_street(street_rng, length_ahead=1.5 * frames + 320.0)
+    trajectory = make_trajectory(path_rng, street, frames)
+    scene = make_scene(scene_rng, street, u_hi=float(trajectory.u[-1]) + 250.0, texture_seed=texture_seed)
     camera = synth_camera(width, height)
     return SynthSequence(seed=int(seed), index=int(index), scene=scene, trajectory=trajectory, camera=camera,
                          baseline_m=BASELINE_M, velo_to_cam=velo_to_cam(),

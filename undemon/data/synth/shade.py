@@ -41,10 +41,10 @@ def _facade(a, b, fa, fb, p, front, height, seed) -> np.ndarray:
     """Facade albedo at (a along, b up) metres; ``fa``, ``fb``: pixel footprint along a and b."""
     base = p[:, 0:3]
     fiso = np.maximum(fa, fb)
-    grain = fbm(a, b, seed + 1, 0.5, 7, fiso, gain=0.7)
+    grain = fbm(a, b, seed + 1, 0.5, 6, fiso, gain=0.7)
     # Horizontal plaster strokes / courses: long along the facade, fine vertically, so they stay
     # visible (and unaliased) when the facade is seen at a grazing angle.
-    courses = fbm(a * 0.06, b, seed + 2, 1.0, 6, np.maximum(fa * 0.06, fb), gain=0.75)
+    courses = fbm(a * 0.06, b, seed + 2, 1.0, 5, np.maximum(fa * 0.06, fb), gain=0.75)
     stains = fbm(a * 0.5, b * 0.15, seed + 3, 0.5, 3, fiso)  # weathering streaks running down the wall
     albedo = base * ((0.35 + 1.3 * grain) * (0.55 + 0.9 * courses) * (0.75 + 0.5 * stains))[:, None]
     bricks = p[:, 7] > 0.5
@@ -79,7 +79,7 @@ def _facade(a, b, fa, fb, p, front, height, seed) -> np.ndarray:
     glass_w = np.maximum(window, shop)
     on = np.flatnonzero(glass_w > 0)
     if on.size:  # reflections on the glass
-        glass[on] *= (0.4 + 1.2 * fbm(a[on], b[on], seed + 11, 1.0, 5, fiso[on], gain=0.7))[:, None]
+        glass[on] *= (0.4 + 1.2 * fbm(a[on], b[on], seed + 11, 1.0, 4, fiso[on], gain=0.7))[:, None]
     albedo = _mix(albedo, glass, glass_w)
     cornice = _box_coverage(b, height - 0.6, height, fb)
     plinth = _box_coverage(b, -1.0, 0.45, fb)
@@ -126,9 +126,9 @@ def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray
     fp_v = np.sqrt((fp_long * s) ** 2 + (fp_lat * c) ** 2).astype(_F32)
     road = scene.road
     fp_n = np.maximum(fp_long, fp_lat)
-    grain = fbm(x, z, seed + 41, 0.3, 8, fp_n, gain=0.72)
+    grain = fbm(x, z, seed + 41, 0.3, 7, fp_n, gain=0.72)
     # Longitudinal streaks (tyre polish, rolled aggregate): long along u, fine across v.
-    streaks = fbm(u * 0.05, v, seed + 45, 1.0, 6, np.maximum(fp_u * 0.05, fp_v), gain=0.75)
+    streaks = fbm(u * 0.05, v, seed + 45, 1.0, 5, np.maximum(fp_u * 0.05, fp_v), gain=0.75)
     speckle = fbm(x, z, seed + 44, 6.0, 3, fp_n, gain=0.8)  # aggregate, visible close to the camera
     asphalt = np.array([0.30, 0.30, 0.31], _F32) * (np.maximum(0.1 + 1.7 * grain, 0.1) * (0.3 + 1.4 * streaks)
                                                     * (0.4 + 1.2 * speckle))[:, None]

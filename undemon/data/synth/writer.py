@@ -29,9 +29,11 @@ Depth ground truth farther than 255 m (and the sky) is stored as 0.
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -204,41 +206,73 @@ class _Writer:
         return written
 
 
+_WORKER_CACHE: dict[tuple, SynthSequence] = {}
+
+
+def _frame_job(out: Path, layout: str, seed: int, index: int, frames: int, height: int, width: int, i: int) -> int:
+    """Render and write frame ``i`` of sequence ``index`` in a worker process; returns the files written."""
+    key = (seed, index, frames, height, width)
+    if key not in _WORKER_CACHE:
+        _WORKER_CACHE.clear()
+        _WORKER_CACHE[key] = make_sequence(seed, index, frames, height, width)
+    writer = _Writer(out, layout)
+    writer.frame(_WORKER_CACHE[key], i)
+    return writer.files
+
+
 def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: int = 4, frames: int = 100,
              height: int = 256, width: int = 512, seed: int = 0,
-             progress: Callable[[int, int], None] | None = None) -> SynthSummary:
+             progress: Callable[[int, int], None] | None = None, workers: int = 1) -> SynthSummary:
     """Render ``sequences`` drives of ``frames`` stereo frames at ``width`` x ``height`` into ``out_dir``.
 
-    ``progress(done, total)`` is called after each frame. Deterministic in ``seed``.
-    Raises BadInputError for bad arguments or an output path that is a file, OutputError when
-    the folder cannot be written.
+    ``progress(done, total)`` is called after each frame; ``workers`` > 1 renders frames in that
+    many processes (same bytes as one). Deterministic in ``seed``. Raises BadInputError for bad
+    arguments or an output path that is a file, OutputError when the folder cannot be written.
     """
     _check_args(layout, sequences, frames, height, width, seed)
+    if int(workers) != workers or workers < 1:
+        raise BadInputError(f"workers must be an integer >= 1, got {workers!r}")
     out = prepare_out_dir(out_dir)
     writer = _Writer(out, layout)
     total = sequences * frames
     start = time.perf_counter()
     done = 0
+    pool = None
+    if workers > 1:
+        methods = multiprocessing.get_all_start_methods()
+        ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+        pool = ProcessPoolExecutor(max_workers=int(workers), mp_context=ctx)
     try:
         for k in range(sequences):
             seq = make_sequence(seed, k, frames, height, width)
             writer.calibration(seq)
-            for i in range(frames):
-                writer.frame(seq, i)
-                done += 1
-                if progress is not None:
-                    progress(done, total)
+            if pool is None:
+                for i in range(frames):
+                    writer.frame(seq, i)
+                    done += 1
+                    if progress is not None:
+                        progress(done, total)
+            else:
+                jobs = [pool.submit(_frame_job, out, layout, seed, k, frames, height, width, i) for i in range(frames)]
+                for job in as_completed(jobs):
+                    writer.files += job.result()
+                    done += 1
+                    if progress is not None:
+                        progress(done, total)
             writer.trajectory(seq)
         splits = writer.splits(sequences, frames)
-        cam = make_sequence(seed, 0, 1, height, width).camera
+        cam = seq.camera
         info = {"generator": "undemon-synth", "format_version": 1, "seed": seed, "layout": layout,
                 "sequences": sequences, "frames": frames, "height": height, "width": width,
-                "frame_rate_hz": 10.0, "date": DATE, "baseline_m": 0.54,
+                "frame_rate_hz": 10.0, "date": DATE, "baseline_m": seq.baseline_m,
                 "camera": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "width": width, "height": height},
                 "splits": {name: [drive_folder(k) for k in ks] for name, ks in split_sequences(sequences).items()}}
         writer.text("synth.json", json.dumps(info, indent=2) + "\n")
     except OSError as exc:
         raise OutputError(f"{out}: cannot write ({exc.strerror or exc}: {exc.filename or ''})") from None
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
     seconds = time.perf_counter() - start
     return SynthSummary(out_dir=out, layout=layout, sequences=sequences, frames=frames, height=height, width=width,
                         seed=seed, seconds=seconds, frames_per_second=total / max(seconds, 1e-9),
