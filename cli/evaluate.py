@@ -306,7 +306,8 @@ def _model_predictor(model: Path | None, baseline: float | None) -> Predictor:
 @click.option("--min-depth", type=float, default=1e-3, show_default=True, help="Metres.")
 @click.option("--max-depth", type=float, default=80.0, show_default=True, help="Metres (the paper: 80 and 50).")
 @click.option("--crop", type=click.Choice(["garg", "eigen", "none"]), default="garg", show_default=True,
-              help="Evaluation crop of the raw split (the KITTI split uses every pixel with ground truth).")
+              help="Evaluation crop of the raw split (the KITTI split uses every pixel with a ground-truth "
+                   "disparity, not capped at --max-depth, as monodepth does).")
 @click.option("--median-scaling", is_flag=True, default=False,
               help="Scale each prediction by median(gt) / median(pred) (monocular comparisons).")
 @click.option("--baseline", type=float, default=None,
@@ -344,8 +345,9 @@ def depth(data: Path, split: str, pred_path: Path | None, model: Path | None, gt
         pred_depth, pred_disp_px = predict(i, s)
         m: dict[str, Any] = {"name": s.name}
         if stereo:
+            # monodepth's KITTI split: every pixel with a disparity, ground truth not capped
             m.update(evaluate_depth_map(s.gt_depth, pred_depth, min_depth, max_depth, None, median_scaling,
-                                        mask=s.gt_disp_px > 0, name=s.name))
+                                        mask=s.gt_disp_px > 0, name=s.name, cap_gt=False))
             m["d1_all"] = d1_all(s.gt_disp_px, pred_disp_px)
         else:
             m.update(evaluate_depth_map(s.gt_depth, pred_depth, min_depth, max_depth, crop, median_scaling,

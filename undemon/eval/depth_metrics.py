@@ -86,10 +86,12 @@ def _resize_to(pred: np.ndarray, h: int, w: int) -> np.ndarray:
 
 def evaluate_depth_map(gt: np.ndarray, pred: np.ndarray, min_depth: float = 1e-3, max_depth: float = 80.0,
                        crop: str | None = "garg", median_scaling: bool = False, mask: np.ndarray | None = None,
-                       name: str = "image") -> dict[str, float]:
+                       name: str = "image", cap_gt: bool = True) -> dict[str, float]:
     """Metrics of one predicted depth map against its ground truth (see :func:`evaluate_depth_maps`).
 
     gt: [H, W] metres (0 / non-finite = none); pred: [h, w] metres, resized (bilinear) to H x W.
+    ``cap_gt=False`` keeps ground truth beyond the depth range (only gt > 0 and ``mask``), as
+    monodepth does on the KITTI split; predictions are clipped to the range either way.
     Returns the metrics plus ``scale`` and ``valid_px``; NaN metrics when no pixel is valid.
     """
     gt = np.asarray(gt, dtype=np.float64)
@@ -99,7 +101,7 @@ def evaluate_depth_map(gt: np.ndarray, pred: np.ndarray, min_depth: float = 1e-3
     h, w = gt.shape
     pred = _resize_to(pred, h, w).astype(np.float64)
     with np.errstate(invalid="ignore"):
-        valid = np.isfinite(gt) & (gt > min_depth) & (gt < max_depth) & crop_mask(h, w, crop)
+        valid = np.isfinite(gt) & ((gt > min_depth) & (gt < max_depth) if cap_gt else gt > 0) & crop_mask(h, w, crop)
     if mask is not None:
         extra = np.asarray(mask, dtype=bool)
         if extra.shape != (h, w):

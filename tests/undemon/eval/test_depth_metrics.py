@@ -114,3 +114,15 @@ def test_bad_input_is_reported():
     bad[5, 5] = np.nan
     with pytest.raises(BadInputError, match="NaN"):
         evaluate_depth_maps([gt], [bad], crop=None)
+
+
+def test_uncapped_ground_truth_for_the_kitti_split():
+    from undemon.eval.depth_metrics import evaluate_depth_map
+
+    gt = np.full((4, 4), 100.0, np.float32)  # beyond 80 m
+    pred = np.full((4, 4), 50.0, np.float32)
+    assert evaluate_depth_map(gt, pred, crop=None)["valid_px"] == 0
+    m = evaluate_depth_map(gt, pred, crop=None, cap_gt=False)
+    assert m["valid_px"] == 16 and m["abs_rel"] == pytest.approx(0.5)
+    m = evaluate_depth_map(gt, np.full((4, 4), 120.0, np.float32), crop=None, cap_gt=False)
+    assert m["abs_rel"] == pytest.approx(0.2)  # the prediction is still clipped to 80 m
