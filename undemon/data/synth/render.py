@@ -2,11 +2,13 @@
 
 Pixel centres are at integer coordinates (x right, y down). Depth is the camera z of the
 first surface hit along each left pixel's ray (metres; inf for sky). Colours are averaged over
-``supersample`` x ``supersample`` rays per pixel; the depth is always taken at the pixel centre.
+``supersample`` x ``supersample`` rays per pixel and lightly blurred; the depth is always taken
+at the pixel centre.
 """
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from undemon.camera import Camera
@@ -15,11 +17,18 @@ from undemon.data.synth.scene import Scene
 from undemon.data.synth.shade import shade
 from undemon.data.synth.trace import Hits, trace
 
-__all__ = ["render_view", "render_frame", "right_pose", "to_uint8"]
+__all__ = ["render_view", "render_frame", "right_pose", "to_uint8", "BLUR_SIGMA_PX"]
+
+BLUR_SIGMA_PX = 0.5
 
 
-def render_view(scene: Scene, pose: np.ndarray, camera: Camera, supersample: int = 1) -> tuple[np.ndarray, Hits, np.ndarray]:
-    """(linear RGB [H, W, 3] float32, centre-ray hits, albedo grey [H, W]) of one camera (yaw-only pose)."""
+def render_view(scene: Scene, pose: np.ndarray, camera: Camera, supersample: int = 1,
+                blur_sigma: float = BLUR_SIGMA_PX) -> tuple[np.ndarray, Hits, np.ndarray]:
+    """(linear RGB [H, W, 3] float32, centre-ray hits, albedo grey [H, W]) of one camera (yaw-only pose).
+
+    The colours get a light Gaussian blur of ``blur_sigma`` pixels (lens blur; it also softens
+    the aliased silhouettes of thin objects).
+    """
     xs = np.arange(camera.width, dtype=np.float64)
     ys = np.arange(camera.height, dtype=np.float64)
     hits = trace(scene, pose, camera.fx, camera.fy, camera.cx, camera.cy, xs, ys)
@@ -32,6 +41,8 @@ def render_view(scene: Scene, pose: np.ndarray, camera: Camera, supersample: int
                 sub = trace(scene, pose, camera.fx, camera.fy, camera.cx, camera.cy, xs + ox, ys + oy)
                 acc += shade(scene, sub, camera.fx * supersample, camera.fy * supersample)[0]
         rgb = acc / np.float32(supersample * supersample)
+    if blur_sigma > 0:
+        rgb = cv2.GaussianBlur(rgb, (0, 0), blur_sigma, borderType=cv2.BORDER_REPLICATE)
     return rgb, hits, grey
 
 

@@ -41,11 +41,11 @@ def _facade(a, b, fa, fb, p, front, height, seed) -> np.ndarray:
     """Facade albedo at (a along, b up) metres; ``fa``, ``fb``: pixel footprint along a and b."""
     base = p[:, 0:3]
     fiso = np.maximum(fa, fb)
-    grain = fbm(a, b, seed + 1, 0.5, 6, fiso, gain=0.7)
+    grain = fbm(a, b, seed + 1, 0.5, 5, fiso, gain=0.7)
     # Horizontal plaster strokes / courses: long along the facade, fine vertically, so they stay
     # visible (and unaliased) when the facade is seen at a grazing angle.
-    courses = fbm(a * 0.06, b, seed + 2, 1.0, 5, np.maximum(fa * 0.06, fb), gain=0.75)
-    stains = fbm(a * 0.5, b * 0.15, seed + 3, 0.5, 3, fiso)  # weathering streaks running down the wall
+    courses = fbm(a * 0.06, b, seed + 2, 1.0, 4, np.maximum(fa * 0.06, fb), gain=0.75)
+    stains = fbm(a * 0.5, b * 0.15, seed + 3, 0.5, 2, fiso)  # weathering streaks running down the wall
     albedo = base * ((0.35 + 1.3 * grain) * (0.55 + 0.9 * courses) * (0.75 + 0.5 * stains))[:, None]
     bricks = p[:, 7] > 0.5
     if np.any(bricks):
@@ -79,7 +79,7 @@ def _facade(a, b, fa, fb, p, front, height, seed) -> np.ndarray:
     glass_w = np.maximum(window, shop)
     on = np.flatnonzero(glass_w > 0)
     if on.size:  # reflections on the glass
-        glass[on] *= (0.4 + 1.2 * fbm(a[on], b[on], seed + 11, 1.0, 4, fiso[on], gain=0.7))[:, None]
+        glass[on] *= (0.4 + 1.2 * fbm(a[on], b[on], seed + 11, 1.0, 3, fiso[on], gain=0.7))[:, None]
     albedo = _mix(albedo, glass, glass_w)
     cornice = _box_coverage(b, height - 0.6, height, fb)
     plinth = _box_coverage(b, -1.0, 0.45, fb)
@@ -190,68 +190,78 @@ def _edge_table(scene: Scene) -> np.ndarray:
     return table
 
 
-def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float, fy_: float) -> tuple[np.ndarray, np.ndarray]:
-    """(albedo [n, 3], lighting [n, 3]) of the prism hits at flat pixel indices ``idx``."""
+def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
+            fy_: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(pixel indices, albedo [n, 3], lighting [n, 3]) of the prism hits at flat pixel indices ``idx``.
+
+    The indices come back sorted by object class so that each class is one contiguous slice.
+    """
+    kind_all = scene.kind[hits.obj.ravel()[idx]]
+    order = np.argsort(kind_all, kind="stable")
+    idx, k = idx[order], kind_all[order]
     pix = max(1.0 / fx_, 1.0 / fy_)
     obj = hits.obj.ravel()[idx]
     face = hits.face.ravel()[idx]
     ray = hits.ray(idx)
     depth = hits.depth.ravel()[idx]
     px = hits.origin[0] + depth * ray[:, 0]
-    py = hits.origin[1] + depth * ray[:, 1]
     pz = hits.origin[2] + depth * ray[:, 2]
-    k = scene.kind[obj]
     p = scene.params[obj]
     side = face < 4
     row = _edge_table(scene)[obj * 4 + np.where(side, face, 0)]
-    nx = np.where(side, row[:, 4], 0.0)
-    nz = np.where(side, row[:, 5], 0.0)
-    ny = np.where(side, 0.0, np.where(face == 4, -1.0, 1.0))
     frac = ((px - row[:, 0]) * row[:, 2] + (pz - row[:, 1]) * row[:, 3]) / (row[:, 2] ** 2 + row[:, 3] ** 2)
     alen = row[:, 7]
     # Surface coordinates: (along the edge, height above the road) on sides, world (x, z) on tops.
     along = np.where(side, row[:, 6] + frac * alen, px).astype(_F32)
     local = np.where(side, frac * np.abs(alen), px).astype(_F32)
-    height = np.where(side, scene.ground_y - py, pz).astype(_F32)
-    alen = alen.astype(_F32)
-    cos = np.abs(nx * ray[:, 0] + ny * ray[:, 1] + nz * ray[:, 2]) / np.sqrt(np.einsum("ij,ij->i", ray, ray))
-    fp = (depth * pix / np.maximum(cos, 0.05)).astype(_F32)
-    # Pixel footprint on vertical faces: along the edge (foreshortened) and vertically.
+    height = np.where(side, scene.ground_y - (hits.origin[1] + depth * ray[:, 1]), pz).astype(_F32)
+    alen = np.abs(alen).astype(_F32)
+    ray = ray.astype(_F32)
+    depth32 = depth.astype(_F32)
+    nx = np.where(side, row[:, 4], 0.0).astype(_F32)
+    nz = np.where(side, row[:, 5], 0.0).astype(_F32)
+    ny = np.where(side, _F32(0.0), np.where(face == 4, _F32(-1.0), _F32(1.0)))
     ray_h = np.hypot(ray[:, 0], ray[:, 2])
-    cos_h = np.abs(nx * ray[:, 0] + nz * ray[:, 2]) / ray_h
-    fp_a = np.where(side, depth * ray_h / (fx_ * np.maximum(cos_h, 0.05)), fp).astype(_F32)
-    fp_b = np.where(side, depth / fy_, fp).astype(_F32)
+    dot_h = np.abs(nx * ray[:, 0] + nz * ray[:, 2])
+    cos = (dot_h + np.abs(ny * ray[:, 1])) / np.sqrt(ray_h * ray_h + ray[:, 1] * ray[:, 1])
+    fp = depth32 * _F32(pix) / np.maximum(cos, _F32(0.05))
+    # Pixel footprint on vertical faces: along the edge (foreshortened) and vertically.
+    fp_a = np.where(side, depth32 * ray_h / (_F32(fx_) * np.maximum(dot_h / ray_h, _F32(0.05))), fp)
+    fp_b = np.where(side, depth32 / _F32(fy_), fp)
     albedo = np.zeros((len(idx), 3), _F32)
     seed = scene.texture_seed
-    for cls in np.unique(k):
-        sel = np.flatnonzero(k == cls)
-        a, b, f, q, sd = along[sel], height[sel], fp[sel], p[sel], side[sel]
+    classes = np.unique(k)
+    starts = np.searchsorted(k, classes, side="left")
+    ends = np.searchsorted(k, classes, side="right")
+    for cls, i0, i1 in zip(classes, starts, ends):
+        sl = slice(i0, i1)
+        a, b, f, q, sd = along[sl], height[sl], fp[sl], p[sl], side[sl]
         if cls == BUILDING:
-            top_h = scene.ground_y - scene.y_top[obj[sel]]
-            albedo[sel] = _facade(a, b, fp_a[sel], fp_b[sel], q, (face[sel] == 0).astype(_F32), top_h.astype(_F32),
-                                  seed + 100)
+            top_h = (scene.ground_y - scene.y_top[obj[sl]]).astype(_F32)
+            albedo[sl] = _facade(a, b, fp_a[sl], fp_b[sl], q, (face[sl] == 0).astype(_F32), top_h, seed + 100)
         elif cls in (CAR, CABIN):
             fn = _car if cls == CAR else _cabin
-            albedo[sel] = fn(local[sel], np.where(sd, b, 0.0), f, q, np.abs(alen[sel]), sd, seed + 200)
+            albedo[sl] = fn(local[sl], np.where(sd, b, _F32(0.0)), f, q, alen[sl], sd, seed + 200)
         elif cls == POLE:
-            g = fbm(local[sel] * 4, b, seed + 301, 0.5, 5, f)
+            g = fbm(local[sl] * 4, b, seed + 301, 0.5, 5, f)
             alb = q[:, 0:3] * (0.75 + 0.5 * g)[:, None]
-            albedo[sel] = _mix(alb, alb * 0.5, _box_coverage(b, -1, 0.35, f) * sd)
+            albedo[sl] = _mix(alb, alb * 0.5, _box_coverage(b, -1, 0.35, f) * sd)
         elif cls == TRUNK:
-            g = fbm(local[sel] * 3, b * 0.5, seed + 311, 1.0, 6, f)
-            albedo[sel] = q[:, 0:3] * (0.5 + 1.0 * g)[:, None]
+            g = fbm(local[sl] * 3, b * 0.5, seed + 311, 1.0, 6, f)
+            albedo[sl] = q[:, 0:3] * (0.5 + 1.0 * g)[:, None]
         elif cls == CROWN:
-            g = fbm(local[sel], b, seed + 321, 0.8, 6, f, gain=0.65)
-            albedo[sel] = q[:, 0:3] * np.clip((g - 0.3) * 2.5, 0.15, 1.3)[:, None]
+            g = fbm(local[sl], b, seed + 321, 0.8, 6, f, gain=0.65)
+            albedo[sl] = q[:, 0:3] * np.clip((g - 0.3) * 2.5, 0.15, 1.3)[:, None]
         elif cls == BOX:
             planks = pulse_coverage(b, 0.15, 0.0, 0.015, f) * sd
-            g = fbm(local[sel], b, seed + 331, 1.0, 6, f)
-            albedo[sel] = _mix(q[:, 0:3] * (0.7 + 0.6 * g)[:, None], q[:, 0:3] * 0.4, planks)
+            g = fbm(local[sl], b, seed + 331, 1.0, 6, f)
+            albedo[sl] = _mix(q[:, 0:3] * (0.7 + 0.6 * g)[:, None], q[:, 0:3] * 0.4, planks)
     light = scene.lighting
-    lambert = np.clip(nx * light.sun_dir[0] + ny * light.sun_dir[1] + nz * light.sun_dir[2], 0.0, 1.0)
-    ao = np.where(side, 1.0 - 0.35 * np.exp(-np.maximum(height, 0.0) / 0.6), 1.0)
-    lit = light.ambient_rgb[None, :] * ao[:, None] + light.sun_rgb[None, :] * lambert[:, None]
-    return albedo, lit.astype(_F32)
+    sun = light.sun_dir.astype(_F32)
+    lambert = np.clip(nx * sun[0] + ny * sun[1] + nz * sun[2], 0.0, 1.0)
+    ao = np.where(side, 1.0 - 0.35 * np.exp(-np.maximum(height, 0.0) / _F32(0.6)), _F32(1.0))
+    lit = light.ambient_rgb.astype(_F32)[None, :] * ao[:, None] + light.sun_rgb.astype(_F32)[None, :] * lambert[:, None]
+    return idx, albedo, lit
 
 
 def shade(scene: Scene, hits: Hits, fx: float, fy: float) -> tuple[np.ndarray, np.ndarray]:
@@ -285,7 +295,7 @@ def shade(scene: Scene, hits: Hits, fx: float, fy: float) -> tuple[np.ndarray, n
 
     idx = np.flatnonzero(kind > 0)
     if idx.size:
-        albedo, lit = _solids(scene, hits, idx, fx, fy)
+        idx, albedo, lit = _solids(scene, hits, idx, fx, fy)
         rgb[idx] = albedo * lit
         grey[idx] = albedo.mean(axis=1)
     return rgb.reshape(H, W, 3), np.clip(grey, 0.0, 1.0).reshape(H, W)
