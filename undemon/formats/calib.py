@@ -128,7 +128,8 @@ def write_velo_to_cam(path: PathLike, Tr: np.ndarray, calib_time: str = _DEFAULT
     atomic_write_text(path, "\n".join(lines) + "\n")
 
 
-def stereo_from_projections(P2: np.ndarray, P3: np.ndarray, source: str = "") -> tuple[float, float, float, float, float]:
+def stereo_from_projections(P2: np.ndarray, P3: np.ndarray,
+                            source: str = "") -> tuple[float, float, float, float, float]:
     """(fx, fy, cx, cy, baseline_m) of a rectified pair from its 3x4 projections (pixels, metres)."""
     P2 = check_matrix(P2, (3, 4), "P2", source)
     P3 = check_matrix(P3, (3, 4), "P3", source)

@@ -123,27 +123,30 @@ def trace(scene: Scene, pose: np.ndarray, fx: float, fy: float, cx: float, cy: f
     H, W = yn.size, xn.size
     inv = (1.0 / np.where(np.abs(yn) < 1e-12, 1e-12, yn))[:, None]       # [H, 1]
     best = np.full((H, W), np.inf)
-    best_obj = np.full((H, W), -1, np.int64)
-    best_face = np.full((H, W), -1, np.int8)
+    best_k = np.full((H, W), -1, np.int16)
+    top_hit = np.zeros((H, W), bool)
     down = (yn > 0)[:, None]
     for k in range(z_in.shape[1]):
         cols = np.nonzero(obj[:, k] >= 0)[0]
         if cols.size == 0:
             continue
-        o = obj[cols, k]
+        sl = slice(int(cols[0]), int(cols[-1]) + 1)   # contiguous range; columns without a candidate have z_in = inf
+        o = np.maximum(obj[sl, k], 0)
         t1 = (scene.y_top[o] - C[1])[None, :] * inv
         t2 = (scene.y_bottom[o] - C[1])[None, :] * inv
         lo = np.minimum(t1, t2)
-        zin = z_in[cols, k][None, :]
+        zin = z_in[sl, k][None, :]
         zs = np.maximum(zin, lo)
-        cur = best[:, cols]
-        hit = (zs <= np.minimum(z_out[cols, k][None, :], np.maximum(t1, t2))) & (zs < cur)
-        if not hit.any():
-            continue
-        best[:, cols] = np.where(hit, zs, cur)
-        best_obj[:, cols] = np.where(hit, o[None, :], best_obj[:, cols])
-        face = np.where(lo > zin, np.where(down, 4, 5), edge[cols, k][None, :]).astype(np.int8)
-        best_face[:, cols] = np.where(hit, face, best_face[:, cols])
+        view = best[:, sl]
+        hit = (zs <= np.minimum(z_out[sl, k][None, :], np.maximum(t1, t2))) & (zs < view)
+        np.copyto(view, zs, where=hit)
+        np.copyto(best_k[:, sl], np.int16(k), where=hit)
+        np.copyto(top_hit[:, sl], lo > zin, where=hit)
+    cols_all = np.broadcast_to(np.arange(W)[None, :], (H, W))
+    kk = np.maximum(best_k, 0)
+    best_obj = np.where(best_k >= 0, obj[cols_all, kk], -1) if obj.shape[1] else np.full((H, W), -1)
+    edge_map = edge[cols_all, kk] if obj.shape[1] else np.zeros((H, W), np.int64)
+    best_face = np.where(best_k >= 0, np.where(top_hit, np.where(down, 4, 5), edge_map), -1).astype(np.int8)
     has = best_obj >= 0
     kind = np.where(has, scene.kind[np.maximum(best_obj, 0)], SKY).astype(np.int16)
     z_ground = np.broadcast_to(np.where(down, (scene.ground_y - C[1]) * inv, np.inf), (H, W))
