@@ -10,7 +10,8 @@ parking lanes, poles, trees and boxes on the sidewalks. Materials are parameter 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import functools
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -22,7 +23,7 @@ __all__ = ["Scene", "RoadLayout", "Lighting", "StreetUV", "make_scene",
            "BUILDING", "CAR", "CABIN", "POLE", "TRUNK", "CROWN", "BOX", "GROUND", "SKY"]
 
 SKY, GROUND, BUILDING, CAR, CABIN, POLE, TRUNK, CROWN, BOX = -1, 0, 1, 2, 3, 4, 5, 6, 7
-N_PARAMS = 12
+N_PARAMS = 12  # material parameters a prism: buildings see _facade_params; others r, g, b, texture offset
 
 _FACADE_COLOURS = np.array([[0.78, 0.70, 0.58], [0.62, 0.34, 0.26], [0.55, 0.55, 0.53], [0.85, 0.83, 0.78],
                             [0.50, 0.56, 0.62], [0.72, 0.56, 0.40], [0.66, 0.62, 0.50], [0.45, 0.40, 0.38]])
@@ -105,7 +106,14 @@ class Scene:
     params: np.ndarray       # [N, N_PARAMS] float32 material parameters
     texture_seed: int
     ground_y: float = CAMERA_HEIGHT_M
-    extra: dict = field(default_factory=dict)
+
+    @functools.cached_property
+    def edge_table(self) -> np.ndarray:
+        """[N * 4, 8] per (prism, edge), row 4 * prism + edge: start x, z, edge vector x, z,
+        outward normal x, z, edge_a0, edge_alen (one gather per hit when shading)."""
+        vec = np.roll(self.corners, -1, axis=1) - self.corners
+        return np.concatenate([self.corners.reshape(-1, 2), vec.reshape(-1, 2), self.normals.reshape(-1, 2),
+                               self.edge_a0.reshape(-1, 1), self.edge_alen.reshape(-1, 1)], axis=1)
 
 
 def _normals(corners: np.ndarray) -> np.ndarray:
@@ -159,7 +167,7 @@ class _Builder:
                     y_top=np.array([r[1] for r in self.rows]), y_bottom=np.array([r[2] for r in self.rows]),
                     kind=np.array([r[3] for r in self.rows], dtype=np.int16),
                     edge_a0=np.stack([r[4] for r in self.rows]), edge_alen=np.stack([r[5] for r in self.rows]),
-                    params=np.stack([np.resize(r[6], N_PARAMS) for r in self.rows]).astype(np.float32))
+                    params=np.stack([np.pad(r[6], (0, N_PARAMS - r[6].size)) for r in self.rows]))
 
 
 def _facade_params(rng: np.random.Generator, start_u: float) -> np.ndarray:
@@ -172,7 +180,7 @@ def _facade_params(rng: np.random.Generator, start_u: float) -> np.ndarray:
                      float(rng.random() < 0.35),  # 7 bricks
                      start_u,                    # 8 pattern origin along the street
                      rng.uniform(3.5, 4.5),      # 9 ground floor height
-                     float(rng.integers(1 << 20)),  # 10 per-building seed
+                     rng.uniform(0, 1000),       # 10 texture offset (noise differs between buildings)
                      rng.uniform(0.0, 1.0)])     # 11 window tint
 
 

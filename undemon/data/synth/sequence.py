@@ -1,8 +1,10 @@
 """One synthetic drive: scene, trajectory, rig and a per-frame renderer (numpy).
 
 Everything is a deterministic function of (seed, sequence index): the same arguments give the
-same scene, poses and pixels on any run. The image size only changes the camera, and a longer
-drive (more frames) starts with the same frames as a shorter one.
+same scene, poses and pixels on any run. The image size only changes the camera. A longer drive
+starts with the same poses as a shorter one, and with the same pixels while both fit the same
+street (its length grows in steps of 200 m; otherwise only the street's far end, 250 m or more
+ahead, can differ).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from undemon.data.synth.scene import Scene, make_scene
 __all__ = ["SynthSequence", "SynthFrame", "make_sequence", "render_sequence_frames"]
 
 NOISE_SIGMA = 0.8  # sensor noise, grey levels of 255
+_STREET_STEP_M = 200.0
 
 
 @dataclass(frozen=True)
@@ -71,9 +74,12 @@ def make_sequence(seed: int, index: int, frames: int, height: int, width: int, s
     root = np.random.default_rng([int(seed), int(index)])
     street_rng, path_rng, scene_rng = (np.random.default_rng(int(s)) for s in root.integers(0, 2 ** 63 - 1, size=3))
     texture_seed = int(root.integers(1 << 30))
-    street = make_street(street_rng, length_ahead=1.5 * frames + 320.0)
+    # At least 250 m of street beyond the last frame (at most 1.5 m a frame), in steps of 200 m so
+    # that drives of similar length share the very same street.
+    length = _STREET_STEP_M * np.ceil((1.5 * frames + 260.0) / _STREET_STEP_M)
+    street = make_street(street_rng, length_ahead=length + 10.0)
     trajectory = make_trajectory(path_rng, street, frames)
-    scene = make_scene(scene_rng, street, u_hi=float(trajectory.u[-1]) + 250.0, texture_seed=texture_seed)
+    scene = make_scene(scene_rng, street, u_hi=length, texture_seed=texture_seed)
     camera = synth_camera(width, height)
     return SynthSequence(seed=int(seed), index=int(index), scene=scene, trajectory=trajectory, camera=camera,
                          baseline_m=BASELINE_M, velo_to_cam=velo_to_cam(),

@@ -41,11 +41,12 @@ def _facade(a, b, fa, fb, p, front, height, seed) -> np.ndarray:
     """Facade albedo at (a along, b up) metres; ``fa``, ``fb``: pixel footprint along a and b."""
     base = p[:, 0:3]
     fiso = np.maximum(fa, fb)
-    grain = fbm(a, b, seed + 1, 0.5, 5, fiso, gain=0.7)
+    an = a + p[:, 10]  # per-building offset: facades facing each other do not share their noise
+    grain = fbm(an, b, seed + 1, 0.5, 5, fiso, gain=0.7)
     # Horizontal plaster strokes / courses: long along the facade, fine vertically, so they stay
     # visible (and unaliased) when the facade is seen at a grazing angle.
-    courses = fbm(a * 0.06, b, seed + 2, 1.0, 4, np.maximum(fa * 0.06, fb), gain=0.75)
-    stains = fbm(a * 0.5, b * 0.15, seed + 3, 0.5, 2, fiso)  # weathering streaks running down the wall
+    courses = fbm(an * 0.06, b, seed + 2, 1.0, 4, np.maximum(fa * 0.06, fb), gain=0.75)
+    stains = fbm(an * 0.5, b * 0.15, seed + 3, 0.5, 2, fiso)  # weathering streaks running down the wall
     albedo = base * ((0.35 + 1.3 * grain) * (0.55 + 0.9 * courses) * (0.75 + 0.5 * stains))[:, None]
     bricks = p[:, 7] > 0.5
     if np.any(bricks):
@@ -79,7 +80,7 @@ def _facade(a, b, fa, fb, p, front, height, seed) -> np.ndarray:
     glass_w = np.maximum(window, shop)
     on = np.flatnonzero(glass_w > 0)
     if on.size:  # reflections on the glass
-        glass[on] *= (0.4 + 1.2 * fbm(a[on], b[on], seed + 11, 1.0, 3, fiso[on], gain=0.7))[:, None]
+        glass[on] *= (0.4 + 1.2 * fbm(an[on], b[on], seed + 11, 1.0, 3, fiso[on], gain=0.7))[:, None]
     albedo = _mix(albedo, glass, glass_w)
     cornice = _box_coverage(b, height - 0.6, height, fb)
     plinth = _box_coverage(b, -1.0, 0.45, fb)
@@ -88,11 +89,12 @@ def _facade(a, b, fa, fb, p, front, height, seed) -> np.ndarray:
 
 
 def _car(a, b, fp, p, alen, side, seed) -> np.ndarray:
-    body = p[:, 0:3] * (0.6 + 0.8 * fbm(a, b, seed + 21, 1.0, 6, fp, gain=0.7))[:, None]
+    """Car body: on sides ``a`` is metres along the edge and ``b`` the height; tops use world (x, z)."""
+    body = p[:, 0:3] * (0.6 + 0.8 * fbm(a + p[:, 3], b, seed + 21, 1.0, 6, fp, gain=0.7))[:, None]
     long_side = (alen > 2.5) & side
     wheels = (_box_coverage(a, 0.55, 1.25, fp) + _box_coverage(a, alen - 1.25, alen - 0.55, fp))
     wheels = wheels * _box_coverage(b, -1.0, 0.68, fp) * long_side
-    sill = _box_coverage(b, -1.0, 0.3, fp)
+    sill = _box_coverage(b, -1.0, 0.3, fp) * side
     seam = pulse_coverage(a, np.maximum(alen, 1.0) / 2, 0.0, 0.02, fp) * _box_coverage(b, 0.3, 0.95, fp) * long_side
     lamp = (_box_coverage(b, 0.6, 0.8, fp) * (1 - long_side) * side)
     albedo = _mix(body, body * 0.4, np.maximum(sill, seam))
@@ -105,7 +107,8 @@ def _car(a, b, fp, p, alen, side, seed) -> np.ndarray:
 
 def _cabin(a, b, fp, p, alen, side, seed) -> np.ndarray:
     body = p[:, 0:3]
-    glass = np.array([0.08, 0.10, 0.13], _F32) * (0.3 + 1.6 * fbm(a, b, seed + 31, 0.8, 5, fp, gain=0.7))[:, None]
+    glass = np.array([0.08, 0.10, 0.13], _F32) * (0.3 + 1.6 * fbm(a + p[:, 3], b, seed + 31, 0.8, 5, fp,
+                                                                  gain=0.7))[:, None]
     pillar = (_box_coverage(a, -1.0, 0.12, fp) + _box_coverage(a, alen - 0.12, alen + 1.0, fp)
               + pulse_coverage(a, np.maximum(alen, 0.5) / 2, -0.04, 0.08, fp) * (alen > 1.5))
     return _mix(glass, body, np.clip(pillar, 0, 1) * side)
@@ -178,18 +181,6 @@ def _sky(ray: np.ndarray, pix: float, scene: Scene, seed: int) -> np.ndarray:
     return rgb + (light.sun_rgb.astype(_F32) * 0.35)[None, :] * glow[:, None].astype(_F32)
 
 
-def _edge_table(scene: Scene) -> np.ndarray:
-    """[N * 4, 8] per (prism, edge): start x, z, edge vector x, z, outward normal x, z, a0, alen."""
-    table = scene.extra.get("edge_table")
-    if table is None:
-        start = scene.corners.reshape(-1, 2)
-        vec = (np.roll(scene.corners, -1, axis=1) - scene.corners).reshape(-1, 2)
-        table = np.concatenate([start, vec, scene.normals.reshape(-1, 2), scene.edge_a0.reshape(-1, 1),
-                                scene.edge_alen.reshape(-1, 1)], axis=1)
-        scene.extra["edge_table"] = table
-    return table
-
-
 def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
             fy_: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(pixel indices, albedo [n, 3], lighting [n, 3]) of the prism hits at flat pixel indices ``idx``.
@@ -208,7 +199,7 @@ def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
     pz = hits.origin[2] + depth * ray[:, 2]
     p = scene.params[obj]
     side = face < 4
-    row = _edge_table(scene)[obj * 4 + np.where(side, face, 0)]
+    row = scene.edge_table[obj * 4 + np.where(side, face, 0)]
     frac = ((px - row[:, 0]) * row[:, 2] + (pz - row[:, 1]) * row[:, 3]) / (row[:, 2] ** 2 + row[:, 3] ** 2)
     alen = row[:, 7]
     # Surface coordinates: (along the edge, height above the road) on sides, world (x, z) on tops.
@@ -241,20 +232,20 @@ def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
             albedo[sl] = _facade(a, b, fp_a[sl], fp_b[sl], q, (face[sl] == 0).astype(_F32), top_h, seed + 100)
         elif cls in (CAR, CABIN):
             fn = _car if cls == CAR else _cabin
-            albedo[sl] = fn(local[sl], np.where(sd, b, _F32(0.0)), f, q, alen[sl], sd, seed + 200)
+            albedo[sl] = fn(local[sl], b, f, q, alen[sl], sd, seed + 200)
         elif cls == POLE:
-            g = fbm(local[sl] * 4, b, seed + 301, 0.5, 5, f)
+            g = fbm((local[sl] + q[:, 3]) * 4, b, seed + 301, 0.5, 5, f)
             alb = q[:, 0:3] * (0.75 + 0.5 * g)[:, None]
             albedo[sl] = _mix(alb, alb * 0.5, _box_coverage(b, -1, 0.35, f) * sd)
         elif cls == TRUNK:
-            g = fbm(local[sl] * 3, b * 0.5, seed + 311, 1.0, 6, f)
+            g = fbm((local[sl] + q[:, 3]) * 3, b * 0.5, seed + 311, 1.0, 6, f)
             albedo[sl] = q[:, 0:3] * (0.5 + 1.0 * g)[:, None]
         elif cls == CROWN:
-            g = fbm(local[sl], b, seed + 321, 0.8, 6, f, gain=0.65)
+            g = fbm(local[sl] + q[:, 3], b, seed + 321, 0.8, 6, f, gain=0.65)
             albedo[sl] = q[:, 0:3] * np.clip((g - 0.3) * 2.5, 0.15, 1.3)[:, None]
         elif cls == BOX:
             planks = pulse_coverage(b, 0.15, 0.0, 0.015, f) * sd
-            g = fbm(local[sl], b, seed + 331, 1.0, 6, f)
+            g = fbm(local[sl] + q[:, 3], b, seed + 331, 1.0, 6, f)
             albedo[sl] = _mix(q[:, 0:3] * (0.7 + 0.6 * g)[:, None], q[:, 0:3] * 0.4, planks)
     light = scene.lighting
     sun = light.sun_dir.astype(_F32)
