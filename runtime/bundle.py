@@ -22,16 +22,29 @@ from undemon.errors import ModelError
 from undemon.runtime.metadata import IO_NAMES, KINDS, ModelMetadata
 from undemon.runtime.session import open_session
 
-__all__ = ["OnnxModel", "ModelBundle", "default_model_dir", "MODEL_FILES"]
+__all__ = ["OnnxModel", "ModelBundle", "default_model_dir", "model_file", "MODEL_FILES", "INT8_FILES", "PRECISIONS"]
 
 #: file name of each kind of model inside a bundle folder
 MODEL_FILES = {"disp": "disp.onnx", "pose": "pose.onnx"}
+#: the int8 version of each (``undemon-export --int8``), beside the fp32 file
+INT8_FILES = {"disp": "disp_int8.onnx", "pose": "pose_int8.onnx"}
+#: "auto" = int8 when the folder has it, else fp32
+PRECISIONS = ("auto", "fp32", "int8")
 _PURPOSE = {"disp": "depth", "pose": "ego-motion"}
 
 
 def default_model_dir() -> Path:
     """Folder of the bundled default model (``undemon/models/default``); may not exist."""
     return Path(str(resources.files("undemon.models") / "default"))
+
+
+def model_file(folder: Path, kind: str, precision: str = "auto") -> Path:
+    """The ``kind`` model file of a bundle folder: ``INT8_FILES`` when ``precision`` is "int8",
+    or "auto" and that file exists; else ``MODEL_FILES``."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+    int8 = folder / INT8_FILES[kind]
+    return int8 if precision == "int8" or (precision == "auto" and int8.is_file()) else folder / MODEL_FILES[kind]
 
 
 @dataclass
@@ -85,13 +98,15 @@ class ModelBundle:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str] | None = None, *, need: Iterable[str] = ("disp", "pose"),
-             threads: int | None = None) -> "ModelBundle":
+             threads: int | None = None, precision: str = "auto") -> "ModelBundle":
         """Open the models a task needs.
 
         Args:
             path: a bundle folder, a single ``.onnx`` file, or None for the bundled default.
             need: kinds to open, a subset of ("disp", "pose"); each must be present.
             threads: intra-op threads per session (default: all cores).
+            precision: in a folder, "auto" opens ``disp_int8.onnx`` / ``pose_int8.onnx`` when
+                present and the fp32 file otherwise; "fp32" / "int8" ask for one.
 
         Raises:
             ModelError: a needed model is missing, unreadable, of the wrong kind or too new.
@@ -114,9 +129,9 @@ class ModelBundle:
             raise ModelError(f"{location}: model folder not found")
         models: dict[str, OnnxModel] = {}
         for kind in need:
-            file = location / MODEL_FILES[kind]
+            file = model_file(location, kind, precision)
             if not file.is_file():
-                raise ModelError(f"{location}: no {MODEL_FILES[kind]} in this model folder "
+                raise ModelError(f"{location}: no {file.name} in this model folder "
                                  f"(the {_PURPOSE[kind]} model is needed here)")
             model = OnnxModel.open(file, threads)
             if model.metadata.kind != kind:
