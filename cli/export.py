@@ -16,6 +16,7 @@ Examples:
   undemon-export runs/small/last.pt --out export/
   undemon-export runs/small/last.pt --out export/ --check-image frame.png
   undemon-export runs/paper/last.pt --out export_hd/ --height 384 --width 1280 --with-right
+  undemon-export runs/paper/last.pt --out export/ --int8 --calib kitti/sequences/00/image_2/
   undemon-infer depth frame.png --model export/      # then use it
 \b
 Writes OUT/disp.onnx (input 'image' [1,3,H,W] RGB float32 in [0,1]; output 'disp' [1,1,H,W],
@@ -26,6 +27,10 @@ and convention, snippet length, training baseline and focal length, and the chec
 SHA-256. Each graph passes onnx.checker and must match torch in onnxruntime within rtol 1e-3 /
 atol 1e-5 on random and real inputs, or nothing is written. The checkpoint is loaded with
 torch.load(weights_only=True): it cannot run code.
+
+--int8 --calib DIR also writes OUT/disp_int8.onnx (static QDQ int8, calibrated on the images
+under DIR, ~2.5x faster on CPUs with VNNI); undemon-infer uses it when present. The int8 vs
+fp32 difference on held-out frames is printed and kept in model.json.
 """
 
 
@@ -39,17 +44,35 @@ torch.load(weights_only=True): it cannot run code.
 @click.option("--check-image", "check_images", multiple=True, type=click.Path(path_type=Path),
               help="Image for the torch/onnxruntime check (repeatable) [synthetic street frames].")
 @click.option("--opset", type=click.IntRange(min=17), default=17, show_default=True, help="ONNX opset.")
+@click.option("--int8", "int8", is_flag=True, default=False, help="Also write an int8 depth model (needs --calib).")
+@click.option("--calib", "calib", type=click.Path(path_type=Path), default=None,
+              help="Folder of real frames (searched recursively) to calibrate --int8 on.")
+@click.option("--calib-frames", type=click.IntRange(min=1), default=16, show_default=True,
+              help="Calibration frames used by --int8 (4 more are held out to measure the int8 error).")
 @run_cli
 def main(checkpoint: Path, out: Path, height: int | None, width: int | None, with_right: bool,
-         check_images: tuple[Path, ...], opset: int) -> None:
-    """Export an undemon training checkpoint to ONNX (fp32) for the torch-free runtime."""
+         check_images: tuple[Path, ...], opset: int, int8: bool, calib: Path | None, calib_frames: int) -> None:
+    """Export an undemon training checkpoint to ONNX (fp32, optionally int8) for the torch-free runtime."""
+    from undemon.errors import BadInputError
     from undemon.export.exporter import export_checkpoint
 
+    if int8 != (calib is not None):
+        raise BadInputError("--int8 and --calib DIR go together (int8 needs real frames to calibrate on)")
+    if calib is not None:
+        from undemon.export.calibration import find_calibration_images
+
+        find_calibration_images(calib)  # fail before the export if there is nothing to calibrate on
     result = export_checkpoint(checkpoint, out, height=height, width=width, with_right=with_right,
                                check_images=check_images, opset=opset, log=lambda m: click.echo(m, err=True))
     for note in result.notes:
         click.echo(f"note: {note}", err=True)
-    click.echo(f"exported {', '.join(p.name for p in result.files)} to {out}")
+    files = [p.name for p in result.files]
+    if int8 and calib is not None:
+        from undemon.export.quantize import quantize_export
+
+        files += [r.path.name for r in quantize_export(out, calib, count=calib_frames,
+                                                       log=lambda m: click.echo(m, err=True))]
+    click.echo(f"exported {', '.join(files)} to {out}")
 
 
 if __name__ == "__main__":
