@@ -38,12 +38,14 @@ Examples:
 @click.option("--stereo-only", is_flag=True, default=False, help="Drop the temporal (pose) loss.")
 @click.option("--time-budget", type=float, default=None,
               help="Stop (with a checkpoint) after this many minutes; --resume continues.")
+@click.option("--stop-at", type=int, default=None,
+              help="Stop (with a checkpoint) at this step, keeping the schedule of --steps; --resume continues.")
 @click.option("--resume", is_flag=True, default=False, help="Continue exactly from OUT/last.pt.")
 @run_cli
 def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_size: int | None,
          height: int | None, width: int | None, width_mult: float | None, snippet: str | None, lr: float | None,
          device: str | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
-         time_budget: float | None, resume: bool) -> None:
+         time_budget: float | None, stop_at: int | None, resume: bool) -> None:
     """Train DispNet + PoseNet without labels from stereo video (UnDEMoN).
 
     Spatial (left-right) and temporal (snippet) SSIM + L1 reconstruction under a generalised
@@ -59,7 +61,7 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
                  "use_temporal": False if stereo_only else None}
     cfg = load_config(config, overrides)
     last = Trainer(cfg, data, out, resume=resume).run(
-        time_budget_s=time_budget * 60 if time_budget else None)
+        stop_at=stop_at, time_budget_s=time_budget * 60 if time_budget else None)
     click.echo(f"done: {last}", err=True)
 
 
