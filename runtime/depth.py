@@ -79,11 +79,23 @@ class DepthEstimator:
             raise ModelError(f"{self.model.path}: is a {self.model.metadata.kind} model, not a depth model")
         self.metadata = self.model.metadata
 
+    def network_input(self, image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:
+        """The network input [1, 3, H_net, W_net] float32 of ``image`` (no model call; thread-safe)."""
+        meta = self.metadata
+        return to_network_input(image, meta.input_height, meta.input_width, order)
+
+    def run_network(self, x: np.ndarray) -> np.ndarray:
+        """Left disparity (fraction of width), (H_net, W_net) float32, of a ``network_input``."""
+        return self.model.run(x, ["disp"])["disp"][0, 0]
+
     def disparity_fraction(self, image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:
         """Left disparity (fraction of width), (H_net, W_net) float32, at the network size."""
-        meta = self.metadata
-        x = to_network_input(image, meta.input_height, meta.input_width, order)
-        return self.model.run(x, ["disp"])["disp"][0, 0]
+        return self.run_network(self.network_input(image, order))
+
+    def result(self, disp_net: np.ndarray, width: int, height: int, camera: Camera | None = None) -> DepthResult:
+        """DepthResult at ``width`` x ``height`` (the input image's size) from ``run_network``'s output."""
+        cam = camera_for_image(camera, self.metadata.camera, width, height)
+        return depth_from_disparity(resize(disp_net, width, height), cam, self.metadata.baseline_m)
 
     def __call__(self, image: np.ndarray, camera: Camera | None = None, order: ChannelOrder = "rgb") -> DepthResult:
         """Depth of ``image`` (any supported size and dtype, see ``undemon.runtime.image``)."""
@@ -92,8 +104,7 @@ class DepthEstimator:
             raise BadInputError(f"image must be (H, W[, C]), got shape {image.shape}")
         height, width = image.shape[:2]
         cam = camera_for_image(camera, self.metadata.camera, width, height)
-        disp = resize(self.disparity_fraction(image, order), width, height)
-        return depth_from_disparity(disp, cam, self.metadata.baseline_m)
+        return self.result(self.disparity_fraction(image, order), width, height, cam)
 
 
 def depth_from_disparity(disp_fraction: np.ndarray, camera: Camera, baseline_m: float) -> DepthResult:

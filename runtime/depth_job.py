@@ -1,4 +1,8 @@
-"""``undemon-infer depth`` as a library call: many images / videos -> depth files in one folder."""
+"""``undemon-infer depth`` as a library call: many images / videos -> depth files in one folder.
+
+Decoding and preprocessing run on a prefetch thread and the output files are written on a writer
+thread (``undemon.runtime.pipeline``), so the network on the main thread is rarely kept waiting.
+"""
 
 from __future__ import annotations
 
@@ -11,10 +15,12 @@ from pathlib import Path
 import numpy as np
 
 from undemon.errors import BadInputError
-from undemon.runtime.depth import DepthEstimator
+from undemon.runtime.depth import DepthEstimator, DepthResult
 from undemon.runtime.image import read_image, to_rgb8
 from undemon.runtime.inputs import InputItem, VideoReader
 from undemon.runtime.intrinsics import CameraFlags, resolve_camera
+from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefetch, opencv_threads,
+                                      sigterm_as_interrupt)
 from undemon.runtime.writers import output_names, write_depth_outputs
 
 __all__ = ["DepthJobSummary", "plan_outputs", "count_frames", "run_depth_job"]
@@ -37,7 +43,7 @@ class DepthJobSummary:
 
     @property
     def mean_model_ms(self) -> float:
-        """Mean time in the network (with pre/post-processing) per image in milliseconds."""
+        """Mean time in the network (with post-processing) per image in milliseconds."""
         return 1000.0 * self.model_seconds / max(self.images, 1)
 
 
@@ -73,13 +79,19 @@ def count_frames(items: Sequence[InputItem]) -> int:
     return sum(VideoReader(i.path).frame_count if i.is_video else 1 for i in items)
 
 
-def _frames(items: Sequence[InputItem]) -> Iterator[tuple[Path, str, np.ndarray]]:
+def _frames(items: Sequence[InputItem]) -> Iterator[tuple[Path, str, np.ndarray | None]]:
+    """(input, output stem, frame) per image or video frame; frame None: an image file still to read."""
     for item in items:
         if item.is_video:
             for i, frame in enumerate(VideoReader(item.path)):
                 yield item.path, f"{item.path.stem}_{i:06d}", frame
         else:
-            yield item.path, item.path.stem, read_image(item.path)
+            yield item.path, item.path.stem, None
+
+
+def _write(out_dir: Path, stem: str, result: DepthResult, image: np.ndarray | None, ply: bool,
+           ply_stride: int) -> None:
+    write_depth_outputs(out_dir, stem, result, to_rgb8(image) if ply else None, ply, ply_stride)
 
 
 def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEstimator, *,
@@ -95,24 +107,32 @@ def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEst
     summary = DepthJobSummary()
     start = time.perf_counter()
     fallback = estimator.metadata.camera
-    frames: Iterable = _frames(items)
-    if wrap is not None:
-        frames = wrap(frames, count_frames(items))
-    for path, stem, image in frames:
-        h, w = image.shape[:2]
-        camera = resolve_camera(path, w, h, flags, fallback)
-        if camera.source not in summary.cameras:
-            log(f"camera: {camera.source} (fx={camera.fx:.2f} fy={camera.fy:.2f} cx={camera.cx:.2f} "
-                f"cy={camera.cy:.2f} px at {w}x{h})")
-        summary.cameras[camera.source] = summary.cameras.get(camera.source, 0) + 1
-        t0 = time.perf_counter()
-        result = estimator(image, camera)
-        summary.model_seconds += time.perf_counter() - t0
-        write_depth_outputs(out_dir, stem, result, to_rgb8(image) if ply else None, ply, ply_stride)
-        if result.n_invalid:
-            summary.invalid_pixels += result.n_invalid
-            summary.images_with_invalid += 1
-            log(f"{path}: {result.n_invalid} invalid pixels (non-finite disparity) in {output_names(stem)[0]}")
-        summary.images += 1
+    total = count_frames(items) if wrap is not None else 0
+
+    def load(key: tuple[Path, str, np.ndarray | None]) -> tuple[Path, str, np.ndarray, np.ndarray]:
+        path, stem, frame = key
+        image = read_image(path) if frame is None else frame
+        return path, stem, image, estimator.network_input(image)
+
+    with sigterm_as_interrupt(), opencv_threads(IO_OPENCV_THREADS), \
+            Prefetch(_frames(items), load, label=lambda k: str(k[0])) as prefetch, BackgroundWriter() as writer:
+        frames: Iterable = prefetch if wrap is None else wrap(prefetch, total)
+        for path, stem, image, x in frames:
+            h, w = image.shape[:2]
+            camera = resolve_camera(path, w, h, flags, fallback)
+            if camera.source not in summary.cameras:
+                log(f"camera: {camera.source} (fx={camera.fx:.2f} fy={camera.fy:.2f} cx={camera.cx:.2f} "
+                    f"cy={camera.cy:.2f} px at {w}x{h})")
+            summary.cameras[camera.source] = summary.cameras.get(camera.source, 0) + 1
+            t0 = time.perf_counter()
+            result = estimator.result(estimator.run_network(x), w, h, camera)
+            summary.model_seconds += time.perf_counter() - t0
+            writer.submit(_write, out_dir, stem, result, image if ply else None, ply, ply_stride,
+                          label=f"outputs of {path}")
+            if result.n_invalid:
+                summary.invalid_pixels += result.n_invalid
+                summary.images_with_invalid += 1
+                log(f"{path}: {result.n_invalid} invalid pixels (non-finite disparity) in {output_names(stem)[0]}")
+            summary.images += 1
     summary.seconds = time.perf_counter() - start
     return summary

@@ -4,15 +4,18 @@ Outputs in ``out_dir``: ``poses_kitti.txt`` (one line per frame, frame 0 = ident
 ``poses_tum.txt`` (timestamps from ``times.txt`` when present, else the video's frame rate, else
 frame index / 10 Hz), ``trajectory.png``; with ``write_depth`` the depth files of every frame in
 ``out_dir/depth/``; with ``map_path`` one voxel-downsampled coloured point cloud of the drive.
-The pose files are written incrementally (``undemon.runtime.pose_log``).
+The pose files are written incrementally (``undemon.runtime.pose_log``). Frames are decoded and
+preprocessed on a prefetch thread and depth files written on a writer thread
+(``undemon.runtime.pipeline``); the networks run on the main thread.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -23,6 +26,8 @@ from undemon.runtime.image import to_rgb8
 from undemon.runtime.inputs import FrameSequence
 from undemon.runtime.intrinsics import CameraFlags, resolve_camera
 from undemon.runtime.odometry import Odometry, PoseSource
+from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefetch, opencv_threads,
+                                      sigterm_as_interrupt)
 from undemon.runtime.plot import draw_trajectory
 from undemon.runtime.pointcloud import VoxelMap, depth_to_points, write_ply
 from undemon.runtime.pose_log import PoseLog
@@ -102,6 +107,21 @@ def sequence_timestamps(seq: FrameSequence) -> tuple[Callable[[int], float], str
     return (lambda i: i / DEFAULT_RATE_HZ), f"frame index / {DEFAULT_RATE_HZ:g} Hz"
 
 
+class _Prepared:
+    """``source`` for frames that ``source.prepare`` has already been applied to (on the prefetch thread)."""
+
+    def __init__(self, source: PoseSource) -> None:
+        self.source = source
+        self.snippet = source.snippet
+        self.target_index = source.target_index
+
+    def prepare(self, frame: Any) -> Any:
+        return frame
+
+    def relative_poses(self, window: Sequence[Any]) -> np.ndarray:
+        return self.source.relative_poses(window)
+
+
 def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource, *,
                      depth: DepthEstimator | None = None, write_depth: bool = False,
                      map_options: MapOptions | None = None, flags: CameraFlags | None = None,
@@ -124,9 +144,16 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
     voxels = VoxelMap(map_options.voxel_m, map_options.max_voxels) if map_options else None
     pending: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # frame -> camera-frame points awaiting a pose
     positions: list[np.ndarray] = []
-    odo = Odometry(pose_source)
+    odo = Odometry(_Prepared(pose_source))
     size: tuple[int, int] | None = None
+    need_frame = map_options is not None
     start = time.perf_counter()
+
+    def load(key: tuple[int, np.ndarray]) -> tuple[int, tuple[int, ...], Any, np.ndarray | None, np.ndarray | None]:
+        """(index, frame shape, pose input, depth input, frame when the map needs its colours)."""
+        index, frame = key
+        x_depth = depth.network_input(frame) if depth is not None else None
+        return index, frame.shape, pose_source.prepare(frame), x_depth, frame if need_frame else None
 
     def emit(poses: list[np.ndarray], log_file: PoseLog) -> None:
         for pose in poses:
@@ -139,10 +166,13 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                 xyz, rgb = pending.pop(index)
                 voxels.add(xyz @ pose[:3, :3].T + pose[:3, 3], rgb)
 
-    with PoseLog(out_dir / KITTI_NAME, out_dir / TUM_NAME) as log_file:
-        frames: Iterable = seq if wrap is None else wrap(seq, seq.length)
-        for index, frame in enumerate(frames):
-            h, w = frame.shape[:2]
+    with sigterm_as_interrupt(), opencv_threads(IO_OPENCV_THREADS), \
+            PoseLog(out_dir / KITTI_NAME, out_dir / TUM_NAME) as log_file, \
+            Prefetch(enumerate(seq), load, label=lambda k: seq.frame_name(k[0])) as prefetch, \
+            BackgroundWriter() as writer:
+        frames: Iterable = prefetch if wrap is None else wrap(prefetch, seq.length)
+        for index, shape, x_pose, x_depth, frame in frames:
+            h, w = shape[:2]
             if size is None:
                 size = (w, h)
                 if depth is not None:
@@ -154,16 +184,16 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                 raise BadInputError(f"{seq.frame_name(index)}: frame is {w}x{h} but the sequence started at "
                                     f"{size[0]}x{size[1]} (mixed sizes)")
             if depth is not None:
-                result = depth(frame, summary.camera)
+                result = depth.result(depth.run_network(x_depth), w, h, summary.camera)
                 summary.invalid_pixels += result.n_invalid
-                rgb = to_rgb8(frame)
                 if write_depth:
-                    write_depth_outputs(depth_dir, seq.frame_name(index), result)
+                    name = seq.frame_name(index)
+                    writer.submit(write_depth_outputs, depth_dir, name, result, label=f"depth outputs of {name}")
                 if map_options is not None:
-                    pending[index] = depth_to_points(result.depth_m, result.camera, rgb, stride=map_options.stride,
-                                                     max_depth_m=map_options.max_depth_m)
+                    pending[index] = depth_to_points(result.depth_m, result.camera, to_rgb8(frame),
+                                                     stride=map_options.stride, max_depth_m=map_options.max_depth_m)
             t0 = time.perf_counter()
-            poses = odo.push(frame)
+            poses = odo.push(x_pose)
             summary.pose_seconds += time.perf_counter() - t0
             emit(poses, log_file)
             summary.frames += 1
