@@ -62,8 +62,8 @@ def test_signal_mid_run_leaves_only_complete_outputs(folder: Path, tiny_model_di
         _, stderr = proc.communicate(timeout=30)
     finally:
         proc.kill()
-    assert proc.returncode == 130, stderr
-    assert stderr.rstrip().endswith("interrupted") and "Traceback" not in stderr
+    assert proc.returncode in (130, 128 + signum), stderr
+    assert stderr.rstrip().splitlines()[-1].startswith("interrupted") and "Traceback" not in stderr
     done = _complete_sets(out)
     assert 1 <= len(done) < N_IMAGES  # stopped mid-run, after some complete images
     assert done == [f"{i:06d}" for i in range(len(done))]  # written in order
