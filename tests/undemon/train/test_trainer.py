@@ -42,7 +42,9 @@ def test_training_steps_lower_the_loss(tiny_kitti_raw: Path, tmp_path: Path) -> 
     assert any(not torch.equal(a, b) for a, b in zip(disp0, trainer.disp_net.parameters()))
     assert any(not torch.equal(a, b) for a, b in zip(pose0, trainer.pose_net.parameters()))
     log = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
-    assert {"total", "spatial", "temporal", "smooth"} <= set(log[-1])
+    losses = [r for r in log if "total" in r]
+    assert [r["step"] for r in losses] == list(range(1, 26))
+    assert {"total", "spatial", "temporal", "smooth", "lr", "learning_rate"} <= set(losses[-1])
     state = load_checkpoint(tmp_path / "run" / "last.pt")
     assert state["step"] == 25 and state["baseline_m"] == pytest.approx(0.54, rel=1e-6)
     assert state["camera"]["width"] == 256
@@ -72,6 +74,7 @@ def test_lr_schedule_halves_at_three_and_four_fifths(tiny_kitti_raw: Path, tmp_p
     lrs = []
     for _ in range(10):
         lrs.append(trainer.optimizer.param_groups[0]["lr"])
+        trainer.optimizer.step()  # no gradients: changes nothing, keeps the step order torch expects
         trainer.scheduler.step()
     assert lrs[:6] == [1e-3] * 6 and lrs[6:8] == [5e-4] * 2 and lrs[8:] == [2.5e-4] * 2
 
