@@ -1,0 +1,107 @@
+"""`undemon-bench`: latency of the depth and pose networks side by side, end-to-end rates, memory."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from undemon.cli.common import run_cli
+
+__all__ = ["main"]
+
+EXAMPLES = """
+\b
+Examples:
+  undemon-bench --random-init                   # the paper-size network, random weights, 256x512
+  undemon-bench --model export/ --json bench.json
+  undemon-bench --model export/ --threads 1 --runs 50 --no-end-to-end
+  undemon-bench --random-init --work ~/.cache/undemon-bench   # keep and reuse the generated model
+  undemon-bench --model export/ --quick                       # a few seconds: smoke test
+\b
+What it measures, in this order:
+  * the machine (CPU, ISA flags), the networks' FLOPs (Conv/Gemm shapes of the ONNX graphs),
+    the fp32 GEMM rate (numpy 4096^3) and the int8 GEMM rate (onnxruntime MatMulInteger),
+    and the resulting floors (FLOPs / rate);
+  * latency of the depth (disp) and pose networks: warm-up, then --runs rounds in which every
+    runtime runs once in turn (round robin), so load changes hit them all alike: ort-fp32 and
+    ort-int8 (onnxruntime, the runtime's own session settings), torch-eager (the same weights,
+    when torch is installed) and opencv-dnn (cv2.dnn on the fp32 file; a model it cannot read
+    is reported, not fatal). p50 / p90 / min in milliseconds;
+  * onnxruntime's profiler on the int8 and fp32 depth networks: time by op type and node;
+  * `import undemon.runtime` time; end-to-end `undemon-infer depth` on a folder of 1242x375
+    PNGs (images/s including decoding and writing, start-up excluded) with its peak RSS and
+    RSS growth, and `undemon-infer odometry` (frames/s);
+  * the targets of the speed issue, met or missed and by how much.
+\b
+Models: --model DIR (an undemon-export folder: disp.onnx, pose.onnx, optional disp_int8.onnx),
+--random-init (the paper-size networks with random weights, exported to fp32 and int8
+calibrated on synthetic street frames; needs torch), or else the bundled default model.
+--json FILE writes a list of records; each has model, runtime, height, width, threads, p50_ms,
+p90_ms, min_ms, runs (null where a figure does not apply) and more fields per kind.
+Benchmark on a quiet machine: other processes inflate every figure (the ratios hold better).
+"""
+
+
+@click.command(epilog=EXAMPLES, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.option("--model", type=click.Path(path_type=Path), default=None,
+              help="Model folder from undemon-export [the bundled model].")
+@click.option("--random-init", is_flag=True, default=False,
+              help="Benchmark the paper-size networks with random weights (needs torch).")
+@click.option("--height", type=click.IntRange(min=128), default=256, show_default=True,
+              help="Input height of the --random-init networks (multiple of 128).")
+@click.option("--width", type=click.IntRange(min=128), default=512, show_default=True,
+              help="Input width of the --random-init networks (multiple of 128).")
+@click.option("--runs", type=click.IntRange(min=1), default=20, show_default=True, help="Timed runs per runtime.")
+@click.option("--warmup", type=click.IntRange(min=0), default=3, show_default=True, help="Untimed runs first.")
+@click.option("--threads", type=click.IntRange(min=1), default=None, help="Threads for every runtime [all cores].")
+@click.option("--runtime", "runtimes", multiple=True,
+              type=click.Choice(["ort-fp32", "ort-int8", "torch-eager", "opencv-dnn"]),
+              help="Only these runtimes (repeatable) [all].")
+@click.option("--end-to-end/--no-end-to-end", default=True, show_default=True,
+              help="Run undemon-infer depth / odometry on a folder of PNGs.")
+@click.option("--images", type=click.IntRange(min=2), default=1000, show_default=True,
+              help="Images of the end-to-end depth run (its peak RSS is reported).")
+@click.option("--frames", type=click.IntRange(min=4), default=200, show_default=True,
+              help="Frames of the end-to-end odometry run.")
+@click.option("--profile/--no-profile", default=True, show_default=True,
+              help="Run onnxruntime's profiler on the depth networks.")
+@click.option("--work", type=click.Path(path_type=Path), default=None,
+              help="Keep generated models and frames here and reuse them next time [a temporary folder].")
+@click.option("--json", "json_path", type=click.Path(path_type=Path), default=None, help="Write the records to FILE.")
+@click.option("--quick", is_flag=True, default=False,
+              help="Smoke test: 3 runs, 1 warm-up, small GEMMs, no profile, 4 images / 5 frames of 256x128 end "
+                   "to end (start-up included).")
+@run_cli
+def main(model: Path | None, random_init: bool, height: int, width: int, runs: int, warmup: int, threads: int | None,
+         runtimes: tuple[str, ...], end_to_end: bool, images: int, frames: int, profile: bool, work: Path | None,
+         json_path: Path | None, quick: bool) -> None:
+    """Benchmark the undemon networks: ORT fp32 / int8, PyTorch eager and OpenCV dnn side by side."""
+    from undemon.atomic import atomic_write_text
+    from undemon.bench.suite import BenchConfig, run_bench
+    from undemon.errors import BadInputError
+    from undemon.runtime.session import default_threads
+
+    if model is not None and random_init:
+        raise BadInputError("--model and --random-init exclude each other")
+    if height % 128 or width % 128:
+        raise BadInputError(f"--height/--width must be multiples of 128, got {height}x{width}")
+    config = BenchConfig(model=model, random_init=random_init, height=height, width=width, runs=runs, warmup=warmup,
+                         threads=threads or default_threads(), profile=profile, end_to_end=end_to_end,
+                         e2e_images=images, odometry_frames=frames, work=work)
+    if runtimes:
+        config.runtimes = tuple(runtimes)
+    if quick:
+        config.runs, config.warmup, config.gemm_n, config.profile = min(runs, 3), min(warmup, 1), 1024, False
+        config.e2e_images, config.odometry_frames, config.import_repeat = min(images, 4), min(frames, 5), 1
+        config.e2e_size, config.e2e_baseline = (256, 128), False
+    result = run_bench(config, log=lambda m: click.echo(m, err=True))
+    click.echo("\n".join(result.lines))
+    if json_path is not None:
+        atomic_write_text(json_path, json.dumps(result.records, indent=2) + "\n")
+        click.echo(f"records: {json_path}", err=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,91 @@
+"""Benchmark library: FLOP count vs the torch modules, round-robin timing, RSS sampling, targets."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from undemon.bench.flops import count_flops_file
+from undemon.bench.processes import run_measured
+from undemon.bench.runners import Skipped, opencv_runner, ort_runner
+from undemon.bench.stats import summarize, time_interleaved
+from undemon.bench.targets import Target
+
+
+def _torch_macs(module, x) -> int:  # noqa: ANN001
+    """MACs of every Conv2d / Linear in a forward pass, from torch's own shapes."""
+    import torch
+
+    total = 0
+
+    def hook(m, _inp, out) -> None:  # noqa: ANN001
+        nonlocal total
+        if isinstance(m, torch.nn.Conv2d):
+            total += out.numel() * (m.in_channels // m.groups) * m.kernel_size[0] * m.kernel_size[1]
+        else:
+            total += out.numel() * m.in_features
+
+    handles = [m.register_forward_hook(hook) for m in module.modules()
+               if isinstance(m, (torch.nn.Conv2d, torch.nn.Linear))]
+    with torch.no_grad():
+        module(x)
+    for h in handles:
+        h.remove()
+    return total
+
+
+def test_flops_match_the_torch_networks(tiny_model_dir: Path, tiny_checkpoint: Path) -> None:
+    import torch
+
+    from undemon.train.checkpoint import build_networks, load_checkpoint
+
+    disp, pose = build_networks(load_checkpoint(tiny_checkpoint)["config"])
+    macs_disp = _torch_macs(disp.eval(), torch.zeros(1, 3, 128, 256))
+    macs_pose = _torch_macs(pose.eval(), torch.zeros(1, 9, 128, 256))
+    layers = count_flops_file(tiny_model_dir / "disp.onnx")
+    assert sum(layer.macs for layer in layers) == macs_disp
+    assert sum(layer.flops for layer in count_flops_file(tiny_model_dir / "pose.onnx")) == 2 * macs_pose
+    assert all(layer.op == "Conv" for layer in layers) and len(layers) == 32  # 14 enc + 14 dec + 4 heads
+
+
+def test_round_robin_order_and_stats() -> None:
+    calls: list[str] = []
+    runners = {name: (lambda n=name: calls.append(n)) for name in ("a", "b", "c")}
+    stats = time_interleaved(runners, runs=4, warmup=2)
+    assert calls == ["a", "b", "c"] * 6  # warm-up rounds, then timed rounds, each runner once per round
+    assert set(stats) == {"a", "b", "c"} and all(s.runs == 4 for s in stats.values())
+    s = summarize([0.003, 0.001, 0.002, 0.010])
+    assert (s.min_ms, s.p50_ms, s.runs) == (pytest.approx(1.0), pytest.approx(2.5), 4)
+    assert s.p90_ms == pytest.approx(np.percentile([3, 1, 2, 10], 90))
+    with pytest.raises(ValueError):
+        summarize([])
+
+
+def test_rss_sampling_sees_a_child_allocate(tmp_path: Path) -> None:
+    code = "import time, numpy as np; a = np.ones(60_000_000 // 8); time.sleep(0.3); b = np.ones(60_000_000 // 8); time.sleep(0.3)"
+    run = run_measured([sys.executable, "-c", code])
+    assert run.peak_rss_mb > 120  # two 60 MB arrays
+    growth = run.rss_growth_mb()
+    assert growth is not None and growth > 30  # it grew in the second half
+    with pytest.raises(RuntimeError, match="exit 3"):
+        run_measured([sys.executable, "-c", "import sys; sys.exit(3)"])
+
+
+def test_unreadable_models_are_skipped_not_fatal(tmp_path: Path) -> None:
+    bad = tmp_path / "disp.onnx"
+    bad.write_bytes(b"not onnx")
+    x = np.zeros((1, 3, 128, 256), np.float32)
+    for make in (ort_runner, opencv_runner):
+        r = make("disp", bad, x, 1)
+        assert isinstance(r, Skipped) and r.reason
+
+
+def test_target_lines() -> None:
+    assert Target("x", 30.0, 35.0, "ms", True).line().startswith("[met]")
+    missed = Target("x", 42.0, 35.0, "ms", True).line()
+    assert missed.startswith("[missed]") and "by 7 ms (20%)" in missed
+    assert Target("y", 4.0, 5.0, "x", False).met is False
+    assert Target("z", float("nan"), 1.0, "s", True).line().startswith("[n/a]")

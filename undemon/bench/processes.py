@@ -1,0 +1,147 @@
+"""End-to-end runs of ``undemon-infer`` in subprocesses: throughput and memory.
+
+Throughput excludes interpreter start-up and model loading: each command runs twice, on a few
+and on many inputs, and the rate is (n_many - n_few) / (t_many - t_few); it includes reading
+and decoding the images, the network, and writing every output file. Memory: the child's
+resident set size is sampled from ``/proc/PID/status`` every 20 ms (peak and its growth over the
+second half of the run: "flat" means no growth); without ``/proc`` only the peak from
+``resource.getrusage`` is known.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = ["ProcessRun", "run_measured", "Throughput", "depth_throughput", "odometry_throughput", "frame_folder"]
+
+
+@dataclass
+class ProcessRun:
+    """A finished subprocess: wall time (s), peak RSS (MB), RSS samples (s since start, MB)."""
+
+    seconds: float
+    peak_rss_mb: float
+    samples: list[tuple[float, float]] = field(default_factory=list)
+    returncode: int = 0
+    stderr_tail: str = ""
+
+    def rss_growth_mb(self) -> float | None:
+        """RSS at the end minus RSS at half time (MB); None without samples."""
+        if len(self.samples) < 4:
+            return None
+        half = self.samples[-1][0] / 2
+        mid = next(mb for t, mb in self.samples if t >= half)
+        return max(mb for _, mb in self.samples[-3:]) - mid
+
+
+def _rss_mb(pid: int) -> float | None:
+    try:
+        with open(f"/proc/{pid}/status", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except (OSError, ValueError):
+        return None
+    return None
+
+
+def run_measured(cmd: Sequence[str], timeout: float = 1800, interval: float = 0.02) -> ProcessRun:
+    """Run ``cmd`` (no shell), sampling its RSS; RuntimeError when it fails or times out."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    start = time.perf_counter()
+    proc = subprocess.Popen(list(cmd), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    samples: list[tuple[float, float]] = []
+    try:
+        while proc.poll() is None:
+            mb = _rss_mb(proc.pid)
+            if mb is not None:
+                samples.append((time.perf_counter() - start, mb))
+            if time.perf_counter() - start > timeout:
+                proc.kill()
+                raise RuntimeError(f"{' '.join(cmd[:4])} ... timed out after {timeout:.0f} s")
+            time.sleep(interval)
+        _, err = proc.communicate()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    seconds = time.perf_counter() - start
+    peak = max((mb for _, mb in samples), default=0.0)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    if not samples and after > before:  # no /proc: the children's peak (kB on Linux)
+        peak = after / 1024.0
+    run = ProcessRun(seconds, peak, samples, proc.returncode, "\n".join(err.strip().splitlines()[-3:]))
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd[2:5])} ... failed (exit {proc.returncode}): {run.stderr_tail}")
+    return run
+
+
+@dataclass(frozen=True)
+class Throughput:
+    """Items per second of an ``undemon-infer`` command, and the big run's memory."""
+
+    command: str
+    items: int
+    per_second: float
+    big_run: ProcessRun
+
+
+def frame_folder(sources: Sequence[Path], folder: Path, count: int) -> Path:
+    """``folder`` with ``count`` frames ``%06d.png`` cycling through ``sources`` (hard links when
+    possible, else copies): many distinct files to decode without rendering each one."""
+    if folder.exists():
+        shutil.rmtree(folder)
+    folder.mkdir(parents=True)
+    for i in range(count):
+        src, dst = sources[i % len(sources)], folder / f"{i:06d}.png"
+        try:
+            os.link(src, dst)
+        except OSError:
+            shutil.copyfile(src, dst)
+    return folder
+
+
+def _infer(args: Sequence[str]) -> list[str]:
+    return [sys.executable, "-m", "undemon.cli.infer", *args]
+
+
+def _two_runs(label: str, make_args, sources: Sequence[Path], work: Path, few: int, many: int) -> Throughput:  # noqa: ANN001
+    """Rate from a run on ``few`` and one on ``many`` inputs (``few`` = 0: one run, start-up included)."""
+    runs = []
+    for n in ((few, many) if few > 0 else (many,)):
+        frames = frame_folder(sources, work / f"in_{n}", n)
+        out = work / f"out_{n}"
+        try:
+            runs.append(run_measured(_infer(make_args(frames, out))))
+        finally:
+            shutil.rmtree(out, ignore_errors=True)
+            shutil.rmtree(frames, ignore_errors=True)
+    extra = runs[-1].seconds - (runs[0].seconds if few > 0 else 0.0)
+    rate = (many - few) / extra if extra > 0 else float("inf")
+    return Throughput(label + ("" if few > 0 else " (start-up included)"), many, rate, runs[-1])
+
+
+def depth_throughput(model_dir: Path, sources: Sequence[Path], work: Path, images: int, threads: int,
+                     few: int = 4) -> Throughput:
+    """``undemon-infer depth FOLDER --model model_dir`` images/s (decode + network + writing)."""
+    def args(frames: Path, out: Path) -> list[str]:
+        return ["depth", str(frames), "--out", str(out), "--model", str(model_dir), "--threads", str(threads)]
+
+    return _two_runs("undemon-infer depth", args, sources, work, few, max(images, few + 1))
+
+
+def odometry_throughput(model_dir: Path, sources: Sequence[Path], work: Path, frames: int, threads: int,
+                        few: int = 3) -> Throughput:
+    """``undemon-infer odometry FOLDER --model model_dir`` frames/s (pose network only)."""
+    def args(folder: Path, out: Path) -> list[str]:
+        return ["odometry", str(folder), "--out", str(out), "--model", str(model_dir), "--threads", str(threads)]
+
+    return _two_runs("undemon-infer odometry", args, sources, work, few, max(frames, few + 1))
