@@ -1,8 +1,13 @@
 """Shared helpers of the command-line tools: one-line errors with exit codes, a progress bar.
 
-``run_cli`` turns ``undemon.errors.UndemonError`` into ``error: <message>`` on stderr and the
-error's ``exit_code`` (OSError: exit 1; Ctrl-C: ``interrupted``, exit 130), so users never see
-a traceback for a bad input or an interrupted run.
+``run_cli`` turns ``undemon.errors.UndemonError`` into ``error: <message>`` on stderr (one line)
+and the error's ``exit_code``, so users never see a traceback for a bad input or an interrupted
+run. Other cases: OSError exit 1; MemoryError exit 1; any other exception ``error: internal error
+...`` exit 1 (``UNDEMON_TRACEBACK=1`` shows the traceback instead). SIGINT (Ctrl-C) and SIGTERM
+both raise ``KeyboardInterrupt`` in the command, so that it stops the same clean way (``with``
+blocks and ``undemon.atomic`` remove partial files; odometry keeps the poses so far); the command
+then prints ``interrupted (SIGINT)`` / ``interrupted (SIGTERM)`` and exits 130 / 143 (128 + signal;
+a KeyboardInterrupt without a signal: ``interrupted``, 130).
 
 Example::
 
@@ -15,25 +20,61 @@ Example::
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import os
+import signal
 import sys
+import threading
 from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
+from types import FrameType
 from typing import Any, TypeVar
 
 import click
 
 from undemon.errors import UndemonError
 
-__all__ = ["run_cli", "progress", "fail"]
+__all__ = ["run_cli", "progress", "fail", "check_output_files"]
+
+# Native libraries print their own diagnostics on stderr (FFmpeg: "moov atom not found", OpenCV:
+# "[ WARN:0@...]") for problems that the commands report themselves in one line. Quiet by default
+# (read when OpenCV first uses them); set these variables in the environment to see them.
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # AV_LOG_QUIET
+os.environ.setdefault("OPENCV_LOG_LEVEL", "SILENT")
 
 T = TypeVar("T")
 F = TypeVar("F", bound=Callable[..., Any])
 
 
 def fail(message: str, exit_code: int) -> None:
-    """Print ``error: message`` on stderr and exit with ``exit_code``."""
-    click.echo(f"error: {message}", err=True)
+    """Print ``error: message`` on stderr (newlines folded into one line) and exit with ``exit_code``."""
+    text = " ".join(part.strip() for part in str(message).splitlines() if part.strip())
+    click.echo(f"error: {text}", err=True)
     sys.exit(exit_code)
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt(received: list[int]) -> Iterator[None]:
+    """Within the block, SIGTERM raises KeyboardInterrupt (main thread, default handler only);
+    ``received`` gets the number of each signal that stopped the command."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def handler(signum: int, _frame: FrameType | None) -> None:
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    for s, old in previous.items():
+        if old in (signal.SIG_DFL, signal.default_int_handler):  # leave handlers others installed
+            signal.signal(s, handler)
+    try:
+        yield
+    finally:
+        for s, old in previous.items():
+            signal.signal(s, old)
 
 
 def run_cli(fn: F) -> F:
@@ -41,18 +82,47 @@ def run_cli(fn: F) -> F:
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        received: list[int] = []
         try:
-            return fn(*args, **kwargs)
+            with _sigterm_as_interrupt(received):
+                return fn(*args, **kwargs)
         except UndemonError as exc:
             fail(str(exc), exc.exit_code)
         except KeyboardInterrupt:
-            click.echo("interrupted", err=True)
-            sys.exit(130)
+            signum = received[0] if received else signal.SIGINT
+            click.echo(f"interrupted ({signal.Signals(signum).name})" if received else "interrupted", err=True)
+            sys.exit(128 + int(signum))
         except OSError as exc:
             where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
             fail(f"{exc.strerror or exc}{where}", 1)
+        except MemoryError:
+            fail("out of memory (try smaller images or fewer threads)", 1)
+        except (click.exceptions.ClickException, click.exceptions.Abort, click.exceptions.Exit):
+            raise
+        except Exception as exc:  # a bug: one line unless asked for the traceback
+            if os.environ.get("UNDEMON_TRACEBACK"):
+                raise
+            fail(f"internal error ({type(exc).__name__}: {exc}); rerun with UNDEMON_TRACEBACK=1 for the "
+                 f"traceback and please report it", 1)
 
     return wrapper  # type: ignore[return-value]
+
+
+def check_output_files(*paths: Path | None) -> None:
+    """Prove, before any work, that each output file (None: not asked for) can be written.
+
+    Raises:
+        OutputError: (exit 3) a path is an existing folder, or its folder cannot be created or written.
+    """
+    from undemon.errors import OutputError
+    from undemon.runtime.writers import check_output_dir
+
+    for path in paths:
+        if path is None:
+            continue
+        if Path(path).is_dir():
+            raise OutputError(f"{path}: is a folder; give a file name for this output")
+        check_output_dir(Path(path).parent)
 
 
 def progress(iterable: Iterable[T], total: int | None = None, label: str = "") -> Iterator[T]:

@@ -12,7 +12,7 @@ from typing import Any
 import click
 import numpy as np
 
-from undemon.cli.common import run_cli
+from undemon.cli.common import check_output_files, run_cli
 from undemon.errors import BadInputError
 
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
@@ -183,6 +183,7 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
         raise BadInputError(f"{len(gts)} --gt file(s) but {len(preds)} --pred file(s): give one --pred per --gt")
     if names and len(names) != len(gts):
         raise BadInputError(f"{len(names)} --seq name(s) for {len(gts)} --gt file(s)")
+    check_output_files(json_path, plot_path)
     seq_names = list(names) if names else [Path(g).stem for g in gts]
     if len(set(seq_names)) != len(seq_names):
         seq_names = [f"{i}:{n}" for i, n in enumerate(seq_names)]
@@ -331,6 +332,7 @@ def depth(data: Path, split: str, pred_path: Path | None, model: Path | None, gt
         raise BadInputError(f"--min-depth {min_depth} and --max-depth {max_depth}: need 0 < min < max")
     if baseline is not None and not baseline > 0:
         raise BadInputError(f"--baseline must be positive, got {baseline}")
+    check_output_files(json_path)
     kind_split, entries = _split_entries(split)
     stereo = kind_split == "stereo2015"
     predict = _file_predictor(pred_path, len(entries)) if pred_path is not None else _model_predictor(model, baseline)

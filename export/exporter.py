@@ -65,8 +65,10 @@ def _load_networks(state: dict, path: Path) -> tuple[torch.nn.Module, torch.nn.M
         disp.load_state_dict(state["disp_net"])
         pose.load_state_dict(state["pose_net"])
     except (RuntimeError, ValueError, TypeError, KeyError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ModelError(f"{path}: weights do not fit the networks its config describes: {first}") from None
+        lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()] or [type(exc).__name__]
+        detail = " ".join(lines[:2])
+        detail = detail if len(detail) <= 200 else detail[:200] + "..."
+        raise ModelError(f"{path}: weights do not fit the networks its config describes: {detail}") from None
     return disp.eval(), pose.eval()
 
 

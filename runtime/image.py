@@ -17,9 +17,10 @@ import cv2
 import numpy as np
 
 from undemon.errors import BadInputError
+from undemon.formats.image_check import MAX_IMAGE_PIXELS, check_pixel_count, image_size_from_header
 
-__all__ = ["IMAGE_SUFFIXES", "read_image", "to_rgb", "to_rgb8", "resize", "to_unit_float", "to_network_input",
-           "ChannelOrder"]
+__all__ = ["IMAGE_SUFFIXES", "MAX_IMAGE_PIXELS", "read_image", "to_rgb", "to_rgb8", "resize", "to_unit_float",
+           "to_network_input", "ChannelOrder"]
 
 ChannelOrder = Literal["rgb", "bgr"]
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".ppm", ".pgm", ".pnm")
@@ -28,21 +29,24 @@ IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".p
 def read_image(path: str | os.PathLike[str]) -> np.ndarray:
     """Read an image file as RGB (H, W, 3) or gray (H, W), uint8 or uint16, EXIF orientation applied.
 
-    Alpha is dropped. Raises BadInputError naming the file when it is missing, empty or not a
-    decodable image.
+    Alpha is dropped. Raises BadInputError naming the file when it is missing, empty, not a
+    decodable image, a truncated or corrupt PNG / JPEG (checked before decoding, so that libpng
+    prints nothing) or larger than ``MAX_IMAGE_PIXELS`` (``undemon.formats.image_check``).
     """
     p = Path(path)
     if not p.is_file():
-        raise BadInputError(f"{p}: image not found")
+        raise BadInputError(f"{p}: image not found" if not p.exists() else f"{p}: not an image file (a folder?)")
     try:
-        data = np.fromfile(p, dtype=np.uint8)
+        data = p.read_bytes()
     except OSError as exc:
         raise BadInputError(f"{p}: cannot read image: {exc.strerror or exc}") from None
-    if data.size == 0:
+    if not data:
         raise BadInputError(f"{p}: image file is empty (0 bytes)")
-    image = cv2.imdecode(data, cv2.IMREAD_ANYCOLOR | cv2.IMREAD_ANYDEPTH)
+    image_size_from_header(data, p)  # truncated / corrupt PNG and JPEG, oversized images: before decoding
+    image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_ANYCOLOR | cv2.IMREAD_ANYDEPTH)
     if image is None or image.size == 0:
         raise BadInputError(f"{p}: not a readable image (unknown format, truncated or corrupt)")
+    check_pixel_count(image.shape[1], image.shape[0], p)
     if image.ndim == 3 and image.shape[2] == 4:
         image = cv2.cvtColor(image, cv2.COLOR_BGRA2RGB)
     elif image.ndim == 3 and image.shape[2] == 3:

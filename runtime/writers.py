@@ -26,6 +26,9 @@ __all__ = ["check_output_dir", "output_names", "colorize_disparity", "write_png"
 def check_output_dir(out_dir: Path) -> None:
     """Create ``out_dir`` and prove it writable before any work; OutputError (exit 3) otherwise."""
     probe = out_dir / ".undemon-write-test"
+    blocker = next((p for p in (out_dir, *out_dir.parents) if p.exists() and not p.is_dir()), None)
+    if blocker is not None:
+        raise OutputError(f"{out_dir}: output folder cannot be written: {blocker} is a file, not a folder")
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         with atomic_path(probe) as tmp:

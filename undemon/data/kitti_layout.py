@@ -16,6 +16,7 @@ import cv2
 from undemon.camera import Camera
 from undemon.data.snippets import SnippetSource
 from undemon.errors import BadInputError
+from undemon.formats.image_check import image_size_from_header
 
 __all__ = ["detect_layout", "raw_snippets", "odometry_snippets", "find_snippets", "default_split",
            "ODOMETRY_TEST_SEQUENCES"]
@@ -46,6 +47,9 @@ def _image(folder: Path, stem: str) -> Path | None:
 
 
 def _image_size(path: Path) -> tuple[int, int]:
+    size = image_size_from_header(path.read_bytes(), path)  # PNG / JPEG: checked, not decoded
+    if size is not None:
+        return size
     image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     if image is None:
         raise BadInputError(f"{path}: cannot read image")

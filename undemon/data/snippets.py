@@ -20,6 +20,7 @@ from torch.utils.data import Dataset
 from undemon.camera import Camera
 from undemon.data.augment import augment_snippet
 from undemon.errors import BadInputError
+from undemon.formats.image_check import image_size_from_header
 
 __all__ = ["SnippetSource", "StereoSnippets", "read_rgb"]
 
@@ -41,9 +42,14 @@ class SnippetSource:
 
 def read_rgb(path: Path) -> np.ndarray:
     """Read an image as RGB uint8 [H, W, 3]; BadInputError naming the file if unreadable."""
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise BadInputError(f"{path}: cannot read image ({exc.strerror or exc})") from None
+    image_size_from_header(data, path)  # truncated / corrupt PNG or JPEG: a message, nothing from libpng
+    image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR) if data else None
     if image is None:
-        raise BadInputError(f"{path}: cannot read image (missing, empty or not an image)")
+        raise BadInputError(f"{path}: cannot read image (empty or not an image)")
     return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
 
 

@@ -181,6 +181,8 @@ def load_predictions(path: Path) -> tuple[np.ndarray, str]:
             arr, kind = np.load(path, mmap_mode="r", allow_pickle=False), "disp"  # read per image
         else:
             raise BadInputError(f"{path}: predictions must be a .npy or .npz file")
+    except BadInputError:
+        raise
     except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
         raise BadInputError(f"{path}: cannot read predictions ({exc})") from exc
     arr = np.asarray(arr)

@@ -14,6 +14,7 @@ import numpy as np
 
 from undemon.atomic import atomic_write_bytes
 from undemon.errors import BadInputError, OutputError
+from undemon.formats.image_check import image_size_from_header
 
 __all__ = ["write_depth_png", "read_depth_png", "write_disparity_png", "read_disparity_png",
            "encode_png16", "SCALE"]
@@ -45,7 +46,9 @@ def read_depth_png(path: str | os.PathLike[str]) -> np.ndarray:
     p = Path(path)
     if not p.is_file():
         raise BadInputError(f"{p}: depth/disparity PNG not found")
-    img = cv2.imdecode(np.frombuffer(p.read_bytes(), np.uint8), cv2.IMREAD_UNCHANGED)
+    data = p.read_bytes()
+    image_size_from_header(data, p)  # truncated / corrupt PNG: a message, and nothing from libpng
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
     if img is None:
         raise BadInputError(f"{p}: not a readable image")
     if img.dtype != np.uint16 or img.ndim != 2:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import hashlib
 import os
 import pickle
-import zipfile
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +27,7 @@ CHECKPOINT_FORMAT = "undemon-checkpoint"
 CHECKPOINT_VERSION = 1
 REQUIRED_KEYS = ("format", "format_version", "step", "config", "disp_net", "pose_net", "camera", "baseline_m")
 REQUIRED_CONFIG = ("height", "width", "width_mult", "snippet")
+_ZIP_MAGIC = b"PK\x03\x04"  # torch.save's format; legacy files are pickles (first byte 0x80)
 
 
 def save_checkpoint(path: str | os.PathLike[str], state: dict[str, Any]) -> Path:
@@ -52,14 +53,22 @@ def load_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
         raise ModelError(f"{p}: checkpoint not found")
     if p.stat().st_size == 0:
         raise ModelError(f"{p}: checkpoint is empty (0 bytes)")
+    with open(p, "rb") as handle:
+        magic = handle.read(4)
+    if not (magic.startswith(_ZIP_MAGIC) or magic.startswith(b"\x80")):
+        hint = " (an ONNX model? checkpoints are the .pt files of undemon-train)" if p.suffix == ".onnx" else ""
+        raise ModelError(f"{p}: not a PyTorch checkpoint (neither a torch.save zip archive nor a pickle){hint}")
     try:
-        state = torch.load(p, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():  # torch warns about pickle protocols of foreign files
+            warnings.simplefilter("ignore")
+            state = torch.load(p, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise ModelError(f"{p}: refused to load: the file holds objects other than weights "
-                         f"(a checkpoint may not run code): {first}") from None
-    except (RuntimeError, EOFError, zipfile.BadZipFile, ValueError, OSError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                         f"(a checkpoint may not run code){_blocked(str(exc))}") from None
+    except Exception as exc:  # noqa: BLE001 - torch raises many types for foreign or truncated files
+        first = str(exc).strip().splitlines()[0].split(". ")[0] if str(exc).strip() else type(exc).__name__
+        if len(first) > 160:
+            first = first[:160] + "..."
         raise ModelError(f"{p}: not a readable undemon checkpoint (truncated or another format): {first}") from None
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
         raise ModelError(f"{p}: not an undemon checkpoint (no '{CHECKPOINT_FORMAT}' format tag)")
@@ -72,6 +81,13 @@ def load_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
     if missing:
         raise ModelError(f"{p}: checkpoint lacks {', '.join(missing)}")
     return state
+
+
+def _blocked(message: str) -> str:
+    """``: <what was blocked>`` from torch's weights-only refusal message (its useful line), or ""."""
+    lines = [ln.strip() for ln in message.splitlines() if ln.strip()]
+    useful = [ln for ln in lines if "GLOBAL" in ln or "Unsupported" in ln]
+    return f": {useful[0][:160]}" if useful else ""
 
 
 def build_networks(config: dict[str, Any]) -> tuple[DispNet, PoseNet]:

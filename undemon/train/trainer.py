@@ -102,6 +102,7 @@ class Trainer:
             self.scheduler.load_state_dict(state["scheduler"])
             torch.set_rng_state(state["rng"]["torch"])
             self.step = int(state["step"])
+        self._saved_step: int | None = self.step if state is not None else None  # step of run_dir/last.pt
         self.loss_fn = UndemonLoss(loss_weights(cfg))
         use_amp = cfg.amp and self.device.type == "cuda"
         self.amp_dtype = (torch.bfloat16 if use_amp and torch.cuda.is_bf16_supported() else
@@ -167,8 +168,7 @@ class Trainer:
         batch = {k: v.to(self.device, non_blocking=True) for k, v in batch.items()}
         total, parts = self._forward_loss(batch)
         if not torch.isfinite(total):
-            raise DivergenceError(f"training diverged at step {self.step + 1} (loss {float(total)}); "
-                                  f"the last good checkpoint is {self.run_dir / LAST}")
+            raise self._diverged(f"loss {float(total.detach())} at step {self.step + 1}")
         self.optimizer.zero_grad(set_to_none=True)
         self.scaler.scale(total).backward()
         self.scaler.step(self.optimizer)
@@ -187,8 +187,22 @@ class Trainer:
                            "height": cam.height},
                 "baseline_m": self.baseline}
 
+    def _diverged(self, what: str) -> DivergenceError:
+        """The error for a non-finite loss or weights; names the last good checkpoint (kept as it is)."""
+        last = self.run_dir / LAST
+        step = f" (step {self._saved_step})" if self._saved_step is not None else ""
+        kept = f"the last good checkpoint {last}{step} is kept" if last.is_file() else "no checkpoint was written"
+        return DivergenceError(f"training diverged: {what}; {kept}; lower --lr (now {self.cfg.lr:g}) and "
+                               f"resume or restart")
+
     def save(self) -> Path | None:
-        """Write ``step_%07d.pt`` and ``last.pt`` atomically (rank 0 only); prune old step files."""
+        """Write ``step_%07d.pt`` and ``last.pt`` atomically (rank 0 only); prune old step files.
+
+        Raises DivergenceError (and writes nothing) when a weight is not finite.
+        """
+        for name, net in (("disp_net", self.disp_net), ("pose_net", self.pose_net)):
+            if not all(bool(torch.isfinite(p).all()) for p in net.parameters()):
+                raise self._diverged(f"non-finite {name} weights at step {self.step}")
         if not self.dist.is_main:
             return None
         path = save_checkpoint(self.run_dir / f"step_{self.step:07d}.pt", self.state())
@@ -197,6 +211,7 @@ class Trainer:
         old = sorted(self.run_dir.glob("step_*.pt"))[:-self.cfg.keep_checkpoints]
         for p in old:
             p.unlink(missing_ok=True)
+        self._saved_step = self.step
         return path
 
     def _append_log(self, record: dict[str, Any]) -> None:
