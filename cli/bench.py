@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from undemon.cli.common import run_cli
+from undemon.cli.common import check_output_files, run_cli
 
 __all__ = ["main"]
 
@@ -87,6 +87,7 @@ def main(model: Path | None, random_init: bool, height: int, width: int, runs: i
         raise BadInputError("--model and --random-init exclude each other")
     if height % 128 or width % 128:
         raise BadInputError(f"--height/--width must be multiples of 128, got {height}x{width}")
+    check_output_files(json_path)  # before minutes of measurements
     config = BenchConfig(model=model, random_init=random_init, height=height, width=width, runs=runs, warmup=warmup,
                          threads=threads or default_threads(), profile=profile, end_to_end=end_to_end,
                          e2e_images=images, odometry_frames=frames, work=work)

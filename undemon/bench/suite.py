@@ -75,10 +75,13 @@ def _record(model: str, runtime: str, height: int | None, width: int | None, thr
     return rec
 
 
-def _metadata(path: Path) -> ModelMetadata:
+def _metadata(path: Path, kind: str | None = None) -> ModelMetadata:
     from undemon.runtime.bundle import OnnxModel
 
-    return OnnxModel.open(path, 1).metadata
+    meta = OnnxModel.open(path, 1).metadata
+    if kind is not None and meta.kind != kind:
+        raise ModelError(f"{path}: is a {meta.kind} model (kind={meta.kind} in its metadata), not a {kind} model")
+    return meta
 
 
 def _model_dir(config: BenchConfig, work: Path, log: Callable[[str], None]) -> tuple[Path, str]:
@@ -154,6 +157,9 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
     out = result.lines
     info = machine_info()
     folder, label = _model_dir(config, work, log)
+    for kind, name in MODEL_FILES.items():  # readable and of the right kind, before any measurement
+        if (folder / name).is_file():
+            _metadata(folder / name, kind)
     out += [f"undemon-bench, {datetime.datetime.now().astimezone():%Y-%m-%d %H:%M %Z}",
             f"machine: {info.describe()}", f"model: {label} ({folder})", f"threads: {t}"]
     result.records.append(_record("machine", "info", None, None, t, cpu=info.cpu, cores=info.cores,
