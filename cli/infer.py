@@ -44,6 +44,14 @@ the input, then --fx/--fy/--cx/--cy (pixels of the input image; fy defaults to f
 the image centre), then the model's training camera scaled to the image. The run prints
 which one it used. Depth = fx * baseline / disparity_px, baseline = the training rig's.
 Inputs are never overwritten: a run whose outputs would replace an input is refused.
+\b
+Bad input: a missing, empty, truncated or corrupt image (or one over 50 megapixels) stops the run
+with "error: FILE: problem" and exit code 2; the outputs of the images before it are complete.
+With --skip-bad it is skipped, reported ("skipped: FILE: problem") and counted in the summary;
+exit code 0 unless every input was skipped. Invalid pixels (non-finite or non-positive
+disparity) are NaN in .npy, 0 in .png and black in _disp.png, and counted in the summary.
+An unwritable --out is reported before any work (exit 3); Ctrl-C / SIGTERM stop cleanly (exit
+130 / 143): every file written is complete, none is partial.
 """
 
 ODOMETRY_EXAMPLES = """
@@ -63,8 +71,16 @@ Outputs in --out [undemon_out/]:
   depth/           per-frame depth files (with --depth)
 \b
 The pose files are written as the run goes (poses_kitti.txt.partial, poses_tum.txt.partial,
-flushed every frame) and renamed at the end; an interrupted run (Ctrl-C) still renames them, so
-they hold every pose computed so far; after a hard kill the .partial files hold them.
+flushed every frame) and renamed at the end; an interrupted run (Ctrl-C or SIGTERM, exit 130 /
+143) still renames them, so they hold every pose computed so far; after a hard kill the .partial
+files hold them.
+\b
+Bad input stops the run with "error: FILE: problem" and exit code 2, keeping the poses so far:
+an unreadable or truncated frame, a frame whose size differs from the first frame's (mixed
+sizes are refused, not resized: they mean another camera or crop, and the poses would not
+chain), a calibration file that is unparseable or does not fit the frames (checked before any
+output is written), a times.txt with too few or unparseable lines, or a pose model that returns
+non-finite values.
 """
 
 
@@ -101,11 +117,14 @@ def main() -> None:
               help="Model folder from undemon-export (or its disp.onnx) [the bundled model].")
 @camera_options
 @click.option("--ply", is_flag=True, default=False, help="Also write a coloured point cloud STEM.ply per image.")
+@click.option("--skip-bad", is_flag=True, default=False,
+              help="Skip unreadable images / videos (each reported as 'skipped: FILE: problem', counted in the "
+                   "summary) instead of stopping at the first one with exit code 2.")
 @click.option("--threads", type=click.IntRange(min=1), default=None,
               help="onnxruntime intra-op threads [all cores].")
 @run_cli
 def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | None, fy: float | None,
-          cx: float | None, cy: float | None, ply: bool, threads: int | None) -> None:
+          cx: float | None, cy: float | None, ply: bool, skip_bad: bool, threads: int | None) -> None:
     """Metric depth maps for images, folders of images, glob patterns or videos (PATHS...)."""
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.depth import DepthEstimator
@@ -118,12 +137,14 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
     plan_outputs(items, out, ply)
     check_output_dir(out)
     estimator = DepthEstimator(ModelBundle.load(model, need=("disp",), threads=threads))
-    summary = run_depth_job(items, out, estimator, flags=flags, ply=ply, log=_log, wrap=_bar("depth"))
+    summary = run_depth_job(items, out, estimator, flags=flags, ply=ply, skip_bad=skip_bad, log=_log,
+                            wrap=_bar("depth"))
     invalid = (f"; {summary.invalid_pixels} invalid pixels in {summary.images_with_invalid} images"
                if summary.invalid_pixels else "; no invalid pixels")
+    skipped = f"; {len(summary.skipped)} skipped (bad input)" if summary.skipped else ""
     plural = "s" if summary.images != 1 else ""
     click.echo(f"depth: {summary.images} image{plural}, mean {summary.mean_ms:.1f} ms per image (network "
-               f"{summary.mean_model_ms:.1f} ms){invalid}; outputs in {out}")
+               f"{summary.mean_model_ms:.1f} ms){invalid}{skipped}; outputs in {out}")
 
 
 @main.command(epilog=ODOMETRY_EXAMPLES, context_settings=CONTEXT)

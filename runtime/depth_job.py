@@ -35,6 +35,8 @@ class DepthJobSummary:
     invalid_pixels: int = 0
     images_with_invalid: int = 0
     cameras: dict[str, int] = field(default_factory=dict)
+    #: (input, problem) of each input skipped as bad input (``skip_bad``)
+    skipped: list[tuple[Path, str]] = field(default_factory=list)
 
     @property
     def mean_ms(self) -> float:
@@ -74,17 +76,35 @@ def plan_outputs(items: Sequence[InputItem], out_dir: Path, ply: bool) -> None:
                                     f"{item.path} in {out_dir}; choose another --out")
 
 
-def count_frames(items: Sequence[InputItem]) -> int:
-    """Images plus the (estimated) frames of the videos."""
-    return sum(VideoReader(i.path).frame_count if i.is_video else 1 for i in items)
+def count_frames(items: Sequence[InputItem], skip_bad: bool = False) -> int:
+    """Images plus the (estimated) frames of the videos (unreadable videos: 1 with ``skip_bad``)."""
+    total = 0
+    for item in items:
+        if not item.is_video:
+            total += 1
+            continue
+        try:
+            total += VideoReader(item.path).frame_count
+        except BadInputError:
+            if not skip_bad:
+                raise
+            total += 1
+    return total
 
 
-def _frames(items: Sequence[InputItem]) -> Iterator[tuple[Path, str, np.ndarray | None]]:
-    """(input, output stem, frame) per image or video frame; frame None: an image file still to read."""
+def _frames(items: Sequence[InputItem], skip_bad: bool = False
+            ) -> Iterator[tuple[Path, str, np.ndarray | BadInputError | None]]:
+    """(input, output stem, frame) per image or video frame; frame None: an image file still to read;
+    a BadInputError: a video that cannot be read (``skip_bad``)."""
     for item in items:
         if item.is_video:
-            for i, frame in enumerate(VideoReader(item.path)):
-                yield item.path, f"{item.path.stem}_{i:06d}", frame
+            try:
+                for i, frame in enumerate(VideoReader(item.path)):
+                    yield item.path, f"{item.path.stem}_{i:06d}", frame
+            except BadInputError as exc:
+                if not skip_bad:
+                    raise
+                yield item.path, item.path.stem, exc
         else:
             yield item.path, item.path.stem, None
 
@@ -96,30 +116,57 @@ def _write(out_dir: Path, stem: str, result: DepthResult, image: np.ndarray | No
 
 def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEstimator, *,
                   flags: CameraFlags | None = None, ply: bool = False, ply_stride: int = 1,
-                  log: Callable[[str], None] = lambda _m: None,
+                  skip_bad: bool = False, log: Callable[[str], None] = lambda _m: None,
                   wrap: Callable[[Iterable, int], Iterable] | None = None) -> DepthJobSummary:
     """Estimate and write depth for every image and video frame of ``items`` into ``out_dir``.
 
     ``log`` gets a line the first time each camera source is used (and for images with invalid
     pixels); ``wrap(iterable, total)`` may wrap the frame iterator (a progress bar).
+
+    Bad input (an unreadable, truncated or oversized image, an unreadable video, intrinsics that
+    do not fit an image) raises BadInputError naming the file; outputs already written stay. With
+    ``skip_bad`` such an input is skipped instead: logged as ``skipped: <file>: <problem>`` and
+    listed in ``summary.skipped``; BadInputError only when every input was skipped.
     """
     plan_outputs(items, out_dir, ply)
     summary = DepthJobSummary()
     start = time.perf_counter()
     fallback = estimator.metadata.camera
-    total = count_frames(items) if wrap is not None else 0
+    total = count_frames(items, skip_bad) if wrap is not None else 0
 
-    def load(key: tuple[Path, str, np.ndarray | None]) -> tuple[Path, str, np.ndarray, np.ndarray]:
+    def load(key: tuple[Path, str, np.ndarray | BadInputError | None]
+             ) -> tuple[Path, str, np.ndarray | BadInputError, np.ndarray | None]:
         path, stem, frame = key
-        image = read_image(path) if frame is None else frame
-        return path, stem, image, estimator.network_input(image)
+        if isinstance(frame, BadInputError):
+            return path, stem, frame, None
+        try:
+            image = read_image(path) if frame is None else frame
+            return path, stem, image, estimator.network_input(image)
+        except BadInputError as exc:
+            if not skip_bad:
+                raise
+            return path, stem, exc, None
+
+    def skip(path: Path, exc: BadInputError) -> None:
+        summary.skipped.append((path, str(exc)))
+        log(f"skipped: {exc}")
 
     with sigterm_as_interrupt(), opencv_threads(IO_OPENCV_THREADS), \
-            Prefetch(_frames(items), load, label=lambda k: str(k[0])) as prefetch, BackgroundWriter() as writer:
+            Prefetch(_frames(items, skip_bad), load, label=lambda k: str(k[0])) as prefetch, \
+            BackgroundWriter() as writer:
         frames: Iterable = prefetch if wrap is None else wrap(prefetch, total)
         for path, stem, image, x in frames:
+            if isinstance(image, BadInputError):
+                skip(path, image)
+                continue
             h, w = image.shape[:2]
-            camera = resolve_camera(path, w, h, flags, fallback)
+            try:
+                camera = resolve_camera(path, w, h, flags, fallback)
+            except BadInputError as exc:
+                if not skip_bad:
+                    raise
+                skip(path, exc)
+                continue
             if camera.source not in summary.cameras:
                 log(f"camera: {camera.source} (fx={camera.fx:.2f} fy={camera.fy:.2f} cx={camera.cx:.2f} "
                     f"cy={camera.cy:.2f} px at {w}x{h})")
@@ -135,4 +182,6 @@ def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEst
                 log(f"{path}: {result.n_invalid} invalid pixels (non-finite disparity) in {output_names(stem)[0]}")
             summary.images += 1
     summary.seconds = time.perf_counter() - start
+    if summary.images == 0 and summary.skipped:
+        raise BadInputError(f"no readable input: all {len(summary.skipped)} skipped (first: {summary.skipped[0][1]})")
     return summary

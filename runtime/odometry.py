@@ -27,7 +27,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from undemon.errors import BadInputError
+from undemon.errors import BadInputError, ModelError, UndemonError
 from undemon.runtime.transforms import invert_transform
 
 __all__ = ["PoseSource", "Odometry", "chain_trajectory"]
@@ -106,7 +106,15 @@ class Odometry:
         return out
 
     def _process_window(self) -> list[np.ndarray]:
-        rel_list = np.asarray(self.source.relative_poses(list(self._window)), dtype=np.float64)
+        try:
+            rel_list = np.asarray(self.source.relative_poses(list(self._window)), dtype=np.float64)
+        except UndemonError as exc:
+            first = self.frames_pushed - self.n
+            exc.args = (f"{exc} (window of frames {first}..{first + self.n - 1})",)
+            raise
+        if not np.isfinite(rel_list).all():
+            first = self.frames_pushed - self.n
+            raise ModelError(f"non-finite relative poses for the window of frames {first}..{first + self.n - 1}")
         if rel_list.shape != (self.n - 1, 4, 4):
             raise BadInputError(f"pose source returned shape {rel_list.shape}, expected ({self.n - 1}, 4, 4)")
         sources = [i for i in range(self.n) if i != self.c]

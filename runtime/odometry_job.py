@@ -22,7 +22,7 @@ import numpy as np
 from undemon.camera import Camera
 from undemon.errors import BadInputError
 from undemon.runtime.depth import DepthEstimator
-from undemon.runtime.image import to_rgb8
+from undemon.runtime.image import read_image, to_rgb8
 from undemon.runtime.inputs import FrameSequence
 from undemon.runtime.intrinsics import CameraFlags, resolve_camera
 from undemon.runtime.odometry import Odometry, PoseSource
@@ -166,6 +166,9 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                 xyz, rgb = pending.pop(index)
                 voxels.add(xyz @ pose[:3, :3].T + pose[:3, 3], rgb)
 
+    if depth is not None and seq.files:  # intrinsics that do not fit fail before any output file exists
+        first = read_image(seq.files[0])
+        resolve_camera(seq.files[0], first.shape[1], first.shape[0], flags, depth.metadata.camera)
     with sigterm_as_interrupt(), opencv_threads(IO_OPENCV_THREADS), \
             PoseLog(out_dir / KITTI_NAME, out_dir / TUM_NAME) as log_file, \
             Prefetch(enumerate(seq), load, label=lambda k: seq.frame_name(k[0])) as prefetch, \
