@@ -1,7 +1,8 @@
 """Exact rewrites of an exported disparity graph that make its int8 version fast and accurate (onnx).
 
-Both rewrites keep the float function (checked by ``export.quantize`` against the original,
-max relative difference ~1e-6) and only change how it is computed:
+The rewrites keep the float function (``export.quantize`` checks the rewritten fp32 graph
+against the original, rtol 1e-4; measured max relative difference ~1e-6) and only change how
+it is computed:
 
 * ``split_disparity_convs``: a decoder conv that reads ``concat(features, skip, up(disparity))``
   becomes ``conv(concat(features, skip)) + conv_d(up(disparity))``. The disparity (2 channels,
@@ -9,10 +10,16 @@ max relative difference ~1e-6) and only change how it is computed:
   into the features' uint8 scale (range ~1-10: a handful of steps), and the int8 conv gets
   16 / 64 / 128 input channels instead of 18 / 66 / 130, which onnxruntime's int8 kernels run
   about 2x faster (channel counts that are multiples of 4).
-* ``upsample_convs_to_depth_to_space``: ``conv3x3(nearest_upsample_x2(x))`` equals one 3x3 conv
-  on ``x`` with 4x the output channels (one group per output pixel phase, 4 of its 9 taps
-  non-zero) followed by ``DepthToSpace(2)``; this drops the ``Resize`` nodes, whose int8
-  kernel is slow, and the x4 larger upsampled tensor.
+* ``prune_sliced_head``: the output head computes left and right disparity and the graph
+  slices the left one out; the head's conv keeps only the channel used.
+* ``decompose_single_output_convs``: a 3x3 conv with one output channel becomes a 1x1 conv to
+  9 channels (one per tap), a depthwise one-hot 3x3 conv (the shifts) and a sum: onnxruntime's
+  conv kernels pad output channels to a block of 8-16, so the direct form costs as much as a
+  16-output conv (measured 7.3 -> 4.0 ms at 256x512, one thread).
+
+Measured and not used: ``conv3x3(nearest_up(x))`` as one conv with 4x outputs followed by
+``DepthToSpace`` (slower in int8: DepthToSpace runs in float), and rescaling the disparity
+before its concat (less accurate: per-channel weight scales then crush the disparity weights).
 """
 
 from __future__ import annotations
