@@ -199,6 +199,9 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
                                wrap=_bar("odometry"))
     _log(f"timestamps: {summary.timestamps_from}")
     extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
+    if need_depth:
+        extra += (f"; {summary.invalid_pixels} invalid depth pixels (non-finite disparity)" if summary.invalid_pixels
+                  else "; no invalid depth pixels")
     if summary.map_dropped:
         extra += f" ({summary.map_dropped} points dropped: outside the grid or over --max-voxels)"
     click.echo(f"odometry: {summary.frames} frames, {summary.fps:.1f} frames/s, path length "

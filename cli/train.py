@@ -40,7 +40,8 @@ Examples:
               help="Stop (with a checkpoint) after this many minutes; --resume continues.")
 @click.option("--stop-at", type=int, default=None,
               help="Stop (with a checkpoint) at this step, keeping the schedule of --steps; --resume continues.")
-@click.option("--resume", is_flag=True, default=False, help="Continue exactly from OUT/last.pt.")
+@click.option("--resume", is_flag=True, default=False,
+              help="Continue exactly from OUT/last.pt with its saved options (--steps may change the total).")
 @run_cli
 def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_size: int | None,
          height: int | None, width: int | None, width_mult: float | None, snippet: str | None, lr: float | None,
@@ -60,7 +61,7 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
                  "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,
                  "use_temporal": False if stereo_only else None}
     cfg = load_config(config, overrides)
-    last = Trainer(cfg, data, out, resume=resume).run(
+    last = Trainer(cfg, data, out, resume=resume, resume_steps=steps).run(
         stop_at=stop_at, time_budget_s=time_budget * 60 if time_budget else None)
     click.echo(f"done: {last}", err=True)
 

@@ -27,6 +27,7 @@ from undemon.export.check_inputs import random_input, real_frames, stack_snippet
 from undemon.export.equivalence import ATOL, RTOL, CheckRecord, compare_with_onnxruntime
 from undemon.export.onnx_io import DEFAULT_OPSET, check_onnx, set_metadata, to_onnx
 from undemon.export.wrappers import DispExport, PoseExport
+from undemon.runtime.image import read_image
 from undemon.runtime.metadata import FORMAT_VERSION, ModelMetadata
 from undemon.runtime.writers import check_output_dir
 from undemon.train.checkpoint import build_networks, file_sha256, load_checkpoint
@@ -113,6 +114,8 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
     if height <= 0 or width <= 0 or height % 128 or width % 128:
         raise BadInputError(f"--height/--width must be positive multiples of 128, got {height}x{width}")
     check_output_dir(out)
+    for image in check_images:  # a bad --check-image fails before the conversions
+        read_image(image)
     camera = _camera(state, ckpt)
     disp_net, pose_net = _load_networks(state, ckpt)
     sha = file_sha256(ckpt)

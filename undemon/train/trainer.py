@@ -55,7 +55,9 @@ class Trainer:
     """Train on a KITTI raw / odometry root into ``run_dir`` (``step_%07d.pt`` + ``last.pt``)."""
 
     def __init__(self, cfg: TrainConfig, data_root: Path, run_dir: Path, resume: bool = False,
-                 log: Callable[[str], None] | None = None) -> None:
+                 log: Callable[[str], None] | None = None, resume_steps: int | None = None) -> None:
+        """``resume``: continue from ``run_dir/last.pt`` with its saved config (``cfg`` gives only the
+        device); ``resume_steps`` changes the total number of steps of the resumed run (None: keep)."""
         self.data_root, self.run_dir = Path(data_root), Path(run_dir)
         self.device = pick_device(cfg.device)
         self.dist: DistInfo = init_distributed(self.device.type)
@@ -69,7 +71,8 @@ class Trainer:
                 raise BadInputError(f"{last}: nothing to resume (no checkpoint in {self.run_dir})")
             state = load_checkpoint(last)
             saved = TrainConfig.from_dict(state["config"], str(last))
-            saved.steps = cfg.steps if cfg.steps != saved.steps else saved.steps
+            if resume_steps is not None:
+                saved.steps = int(resume_steps)
             saved.device = cfg.device
             cfg = saved.validate()
         self.cfg = cfg

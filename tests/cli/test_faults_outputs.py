@@ -1,0 +1,100 @@
+"""Outputs that cannot be written are reported before any work starts, for every command: exit
+code 3, one line naming the place, nothing written, no temporary file left.
+
+How an unwritable place is made: the tests run as root, so ``chmod`` does not stop writes and a
+read-only bind mount needs privileges the suite does not have. A path *under a regular file*
+(``blocker.txt/out``) cannot be created by anyone, root included (ENOTDIR), which is what the
+tests use. An existing folder given where an output file is expected is the second case.
+
+"Before any work" is shown by giving each command an input that would fail later (a model or
+data folder that does not exist): the output error (exit 3) comes first.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from undemon.atomic import is_temp_file
+from undemon.cli.bench import main as bench_main
+from undemon.cli.evaluate import main as eval_main
+from undemon.cli.export import main as export_main
+from undemon.cli.infer import main as infer_main
+from undemon.cli.synth import main as synth_main
+from undemon.cli.train import main as train_main
+from undemon.formats import write_kitti_poses
+
+
+def _run(main, *args: object):  # noqa: ANN001, ANN202
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def _output_error(res, *needles: str) -> None:  # noqa: ANN001
+    assert res.exit_code == 3, res.output
+    errors = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+    assert len(errors) == 1 and "Traceback" not in res.output, res.output
+    for needle in needles:
+        assert needle in errors[0], (needle, errors[0])
+
+
+@pytest.fixture()
+def place(tmp_path: Path) -> dict[str, Path]:
+    """Inputs and unwritable places: ``blocked`` lies under a regular file."""
+    blocker = tmp_path / "blocker.txt"
+    blocker.write_text("a regular file")
+    image = tmp_path / "frames" / "000000.png"
+    image.parent.mkdir()
+    for i in range(3):
+        cv2.imwrite(str(image.with_name(f"{i:06d}.png")), np.full((32, 64, 3), 40 * (i + 1), np.uint8))
+    gt = tmp_path / "gt.txt"
+    write_kitti_poses(gt, np.tile(np.eye(4), (3, 1, 1)))
+    folder = tmp_path / "a_folder"
+    folder.mkdir()
+    return {"root": tmp_path, "blocker": blocker, "blocked": blocker / "out", "image": image, "frames": image.parent,
+            "gt": gt, "folder": folder, "nowhere": tmp_path / "no_such_model"}
+
+
+def _untouched(p: dict[str, Path]) -> None:
+    """Nothing was written anywhere in the test folder: only the inputs, no temporary files."""
+    names = sorted(str(f.relative_to(p["root"])) for f in p["root"].rglob("*") if f.is_file())
+    assert names == ["blocker.txt", "frames/000000.png", "frames/000001.png", "frames/000002.png", "gt.txt"], names
+    assert not [f for f in p["root"].rglob("*") if is_temp_file(f)]
+
+
+def test_infer_depth_and_odometry(place: dict[str, Path], tiny_model_dir: Path) -> None:
+    p = place
+    _output_error(_run(infer_main, "depth", p["image"], "--out", p["blocked"], "--model", p["nowhere"]),
+                  "blocker.txt/out", "blocker.txt is a file, not a folder")
+    _output_error(_run(infer_main, "odometry", p["frames"], "--out", p["blocked"], "--model", p["nowhere"]),
+                  "blocker.txt/out")
+    _output_error(_run(infer_main, "odometry", p["frames"], "--out", p["root"] / "odo", "--model", p["nowhere"],
+                       "--map", p["blocked"] / "map.ply"), "blocker.txt/out")
+    (p["root"] / "odo").rmdir()  # created by the --out check, left empty
+    _untouched(p)
+
+
+def test_export_train_synth(place: dict[str, Path], tiny_checkpoint: Path) -> None:
+    p = place
+    _output_error(_run(export_main, tiny_checkpoint, "--out", p["blocked"]), "blocker.txt/out")
+    _output_error(_run(train_main, "--data", p["nowhere"], "--out", p["blocked"], "--device", "cpu"),
+                  "blocker.txt/out", "run folder cannot be written")
+    _output_error(_run(synth_main, p["blocked"], "--frames", 1, "--sequences", 1), "blocker.txt/out")
+    _untouched(p)
+
+
+def test_eval_and_bench_output_files(place: dict[str, Path]) -> None:
+    p = place
+    pose = ("pose", "--gt", p["gt"], "--pred", p["gt"])
+    _output_error(_run(eval_main, *pose, "--json", p["blocked"] / "m.json"), "blocker.txt is a file")
+    _output_error(_run(eval_main, *pose, "--plot", p["blocked"] / "t.png"), "blocker.txt is a file")
+    _output_error(_run(eval_main, *pose, "--json", p["folder"]), "a_folder: is a folder")
+    _output_error(_run(eval_main, "depth", "--data", p["root"], "--split", p["root"] / "no_split.txt",
+                       "--json", p["blocked"] / "d.json"), "blocker.txt is a file")
+    _output_error(_run(bench_main, "--model", p["nowhere"], "--quick", "--json", p["blocked"] / "b.json"),
+                  "blocker.txt is a file")
+    p["folder"].rmdir()
+    _untouched(p)
