@@ -18,7 +18,7 @@ import torch
 from torch.nn.parallel import DistributedDataParallel
 from torch.utils.data import DataLoader
 
-from undemon.atomic import atomic_path
+from undemon.atomic import atomic_path, is_temp_file
 from undemon.data.kitti_layout import find_snippets
 from undemon.data.snippets import StereoSnippets
 from undemon.errors import BadInputError, DivergenceError, OutputError
@@ -136,6 +136,11 @@ class Trainer:
             probe.unlink()
         except OSError as exc:
             raise OutputError(f"{self.run_dir}: run folder cannot be written: {exc.strerror}") from None
+        stale = [p for p in self.run_dir.iterdir() if is_temp_file(p)]  # a save cut short by a hard kill
+        for p in stale:
+            p.unlink(missing_ok=True)
+        if stale:
+            self.log(f"removed {len(stale)} unfinished checkpoint file(s) of an earlier run that was killed")
 
     # ------------------------------------------------------------------ steps
     def _batches(self):
