@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import signal
 from pathlib import Path
 
 import click
@@ -79,7 +80,7 @@ def main(model: Path | None, random_init: bool, height: int, width: int, runs: i
          json_path: Path | None, quick: bool) -> None:
     """Benchmark the undemon networks: ORT fp32 / int8, PyTorch eager and OpenCV dnn side by side."""
     from undemon.atomic import atomic_write_text
-    from undemon.bench.suite import BenchConfig, run_bench
+    from undemon.bench.suite import BenchConfig, BenchResult, run_bench
     from undemon.errors import BadInputError
     from undemon.runtime.session import default_threads
 
@@ -97,11 +98,20 @@ def main(model: Path | None, random_init: bool, height: int, width: int, runs: i
         config.runs, config.warmup, config.gemm_n, config.profile = min(runs, 3), min(warmup, 1), 1024, False
         config.e2e_images, config.odometry_frames, config.import_repeat = min(images, 4), min(frames, 5), 1
         config.e2e_size, config.e2e_baseline = (256, 128), False
-    result = run_bench(config, log=lambda m: click.echo(m, err=True))
-    click.echo("\n".join(result.lines))
-    if json_path is not None:
-        atomic_write_text(json_path, json.dumps(result.records, indent=2) + "\n")
-        click.echo(f"records: {json_path}", err=True)
+    result = BenchResult(emit=click.echo)
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        run_bench(config, log=lambda m: click.echo(m, err=True), result=result)
+    finally:  # an interrupted or failed run still leaves the records measured so far
+        signal.signal(signal.SIGTERM, previous)
+        if json_path is not None and result.records:
+            atomic_write_text(json_path, json.dumps(result.records, indent=2) + "\n")
+            click.echo(f"records: {json_path}", err=True)
+
+
+def _interrupt(_signum: int, _frame: object) -> None:
+    """SIGTERM (e.g. from ``timeout``) ends the run like Ctrl-C, so the records are written."""
+    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":

@@ -56,13 +56,38 @@ class BenchConfig:
     work: Path | None = None
 
 
+class _Lines(list):
+    """A list of report lines that passes every line to ``emit`` as it is added."""
+
+    def __init__(self, emit: Callable[[str], None]) -> None:
+        super().__init__()
+        self.emit = emit
+
+    def append(self, line: str) -> None:  # type: ignore[override]
+        super().append(line)
+        self.emit(line)
+
+    def extend(self, lines) -> None:  # type: ignore[override]  # noqa: ANN001
+        for line in lines:
+            self.append(line)
+
+    def __iadd__(self, lines):  # type: ignore[override]  # noqa: ANN001, ANN204
+        self.extend(lines)
+        return self
+
+
 @dataclass
 class BenchResult:
-    """Records (JSON), report lines (text) and the targets' verdicts."""
+    """Records (JSON), report lines (text; each passed to ``emit`` as soon as it is known, so an
+    interrupted run keeps what it measured) and the targets' verdicts."""
 
     records: list[dict[str, object]] = field(default_factory=list)
-    lines: list[str] = field(default_factory=list)
+    emit: Callable[[str], None] = field(default=lambda _line: None, repr=False)
+    lines: list[str] = field(init=False)
     targets: list[Target] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.lines = _Lines(self.emit)
 
 
 def _record(model: str, runtime: str, height: int | None, width: int | None, threads: int,
@@ -129,14 +154,16 @@ def _runners(folder: Path, config: BenchConfig, modules: dict[str, object]) -> t
     return runners, skipped
 
 
-def run_bench(config: BenchConfig, log: Callable[[str], None] = lambda _m: None) -> BenchResult:
-    """Run every measurement of ``config``; ``log`` gets progress lines."""
+def run_bench(config: BenchConfig, log: Callable[[str], None] = lambda _m: None,
+              result: BenchResult | None = None) -> BenchResult:
+    """Run every measurement of ``config`` into ``result`` (a new one by default); ``log`` gets
+    progress lines. On an exception ``result`` holds everything measured before it."""
     if config.runs < 1 or config.threads < 1:
         raise BadInputError(f"--runs and --threads must be >= 1, got {config.runs}, {config.threads}")
     unknown = [r for r in config.runtimes if r not in RUNTIMES]
     if unknown:
         raise BadInputError(f"unknown runtime(s) {', '.join(unknown)}; choose from {', '.join(RUNTIMES)}")
-    result = BenchResult()
+    result = BenchResult() if result is None else result
     tmp = None
     if config.work is None:
         tmp = tempfile.mkdtemp(prefix="undemon-bench-")
