@@ -89,6 +89,10 @@ def main(model: Path | None, random_init: bool, height: int, width: int, runs: i
     if height % 128 or width % 128:
         raise BadInputError(f"--height/--width must be multiples of 128, got {height}x{width}")
     check_output_files(json_path)  # before minutes of measurements
+    if work is not None:
+        from undemon.runtime.writers import check_output_dir
+
+        check_output_dir(work)
     config = BenchConfig(model=model, random_init=random_init, height=height, width=width, runs=runs, warmup=warmup,
                          threads=threads or default_threads(), profile=profile, end_to_end=end_to_end,
                          e2e_images=images, odometry_frames=frames, work=work)

@@ -66,7 +66,8 @@ def nan_disp_model(path: Path) -> Path:
         helper.make_node("Mul", ["s", "zero"], ["z"]),
         helper.make_node("Add", ["a", "z"], ["disp"]),
     ]
-    graph = helper.make_graph(nodes, "nan_disp", [helper.make_tensor_value_info("image", TensorProto.FLOAT, [1, 3, H, W])],
+    graph = helper.make_graph(nodes, "nan_disp",
+                              [helper.make_tensor_value_info("image", TensorProto.FLOAT, [1, 3, H, W])],
                               [helper.make_tensor_value_info("disp", TensorProto.FLOAT, [1, 1, H, W])], inits)
     return _save(graph, "disp", path)
 

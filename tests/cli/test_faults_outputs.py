@@ -96,5 +96,6 @@ def test_eval_and_bench_output_files(place: dict[str, Path]) -> None:
                        "--json", p["blocked"] / "d.json"), "blocker.txt is a file")
     _output_error(_run(bench_main, "--model", p["nowhere"], "--quick", "--json", p["blocked"] / "b.json"),
                   "blocker.txt is a file")
+    _output_error(_run(bench_main, "--model", p["nowhere"], "--quick", "--work", p["blocked"]), "blocker.txt is a file")
     p["folder"].rmdir()
     _untouched(p)

@@ -102,5 +102,47 @@ def test_odometry_keeps_the_poses_so_far(frames: Path, tiny_model_dir: Path, tmp
     assert np.isfinite(poses).all() and np.allclose(poses[0], np.eye(4))
     np.testing.assert_allclose(stamps, np.arange(len(poses)) / 10.0)
     np.testing.assert_allclose(tum[:, :3, 3], poses[:, :3, 3], atol=1e-6)  # the two files agree
-    stems = _complete_depth_sets(out / "depth")
-    assert len(stems) >= len(poses) - 1  # a frame's depth is written before its pose is known
+    stems = _complete_depth_sets(out / "depth")  # depth files still queued at the signal are dropped, not cut
+    assert stems == [f"{i:06d}" for i in range(len(stems))] and len(stems) <= len(poses) + 1
+
+
+def test_run_cli_turns_sigterm_into_a_clean_stop_and_restores_the_handler(tmp_path: Path) -> None:
+    import os
+
+    import click
+    from click.testing import CliRunner
+
+    from undemon.atomic import atomic_open
+    from undemon.cli.common import run_cli
+
+    @click.command()
+    @run_cli
+    def cmd() -> None:
+        with atomic_open(tmp_path / "result.txt") as handle:
+            handle.write("half")
+            os.kill(os.getpid(), signal.SIGTERM)  # arrives mid-write
+            handle.write(" and the rest")
+
+    before = signal.getsignal(signal.SIGTERM)
+    res = CliRunner().invoke(cmd, [])
+    assert res.exit_code == 143 and res.output.strip() == "interrupted (SIGTERM)"
+    assert list(tmp_path.iterdir()) == []  # the partial file was removed, not left behind
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_run_cli_reports_a_bug_in_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
+    import click
+    from click.testing import CliRunner
+
+    from undemon.cli.common import run_cli
+
+    @click.command()
+    @run_cli
+    def cmd() -> None:
+        {}["missing"]  # noqa: B018 - a bug
+
+    res = CliRunner().invoke(cmd, [])
+    assert res.exit_code == 1 and len(res.output.strip().splitlines()) == 1
+    assert res.output.startswith("error: internal error (KeyError: 'missing'); rerun with UNDEMON_TRACEBACK=1")
+    monkeypatch.setenv("UNDEMON_TRACEBACK", "1")
+    assert isinstance(CliRunner().invoke(cmd, []).exception, KeyError)  # the traceback when asked for
