@@ -74,3 +74,12 @@ def test_truncated_empty_foreign_and_newer(tmp_path: Path) -> None:
         load_checkpoint(newer)
     with pytest.raises(ModelError, match="not found"):
         load_checkpoint(tmp_path / "missing.pt")
+
+
+def test_networks_from_a_training_config_with_default_pose_width() -> None:
+    from undemon.train.config import TrainConfig
+
+    config = TrainConfig(height=128, width=256, width_mult=0.0625, min_channels=4).to_dict()
+    assert config["pose_width_mult"] is None
+    disp, pose = build_networks(config)
+    assert pose(torch.rand(1, 9, 128, 256)).shape == (1, 2, 6)
