@@ -3,9 +3,9 @@
 Throughput excludes interpreter start-up and model loading: each command runs twice, on a few
 and on many inputs, and the rate is (n_many - n_few) / (t_many - t_few); it includes reading
 and decoding the images, the network, and writing every output file. Memory: the child's
-resident set size is sampled from ``/proc/PID/status`` every 20 ms (peak and its growth over the
-second half of the run: "flat" means no growth); without ``/proc`` only the peak from
-``resource.getrusage`` is known.
+resident set size is sampled from ``/proc/PID/status`` every 20 ms: its peak, and its growth from
+25-45% to 75-95% of the run (start-up and the final teardown left out; "flat" = no growth).
+Without ``/proc`` only the peak from ``resource.getrusage`` is known.
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 __all__ = ["ProcessRun", "run_measured", "Throughput", "depth_throughput", "odometry_throughput", "frame_folder"]
 
@@ -34,12 +36,17 @@ class ProcessRun:
     stderr_tail: str = ""
 
     def rss_growth_mb(self) -> float | None:
-        """RSS at the end minus RSS at half time (MB); None without samples."""
-        if len(self.samples) < 4:
+        """Median RSS over 75-95% of the run minus the median over 25-45% (MB): growth while
+        working, with start-up and the final teardown (which frees memory) left out; None
+        without enough samples."""
+        if len(self.samples) < 20:
             return None
-        half = self.samples[-1][0] / 2
-        mid = next(mb for t, mb in self.samples if t >= half)
-        return max(mb for _, mb in self.samples[-3:]) - mid
+        end = self.samples[-1][0]
+
+        def median(lo: float, hi: float) -> float:
+            return float(np.median([mb for t, mb in self.samples if lo * end <= t <= hi * end]))
+
+        return median(0.75, 0.95) - median(0.25, 0.45)
 
 
 def _rss_mb(pid: int) -> float | None:

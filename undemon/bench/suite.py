@@ -275,7 +275,7 @@ def _end_to_end(config: BenchConfig, folder: Path, work: Path, sizes: dict[str, 
                         f"(decode + network + writing .npy/.png/.png), the network alone {model_rate:.1f}/s at its p50: "
                         f"{100 * depth.per_second / model_rate:.0f}%")
     result.lines.append(f"peak RSS of undemon-infer depth over {depth.items} images: {depth.big_run.peak_rss_mb:.0f} MB "
-                        f"(growth over the second half: {'n/a' if growth is None else f'{growth:+.1f} MB'})")
+                        f"(growth from 25-45% to 75-95% of the run: {'n/a' if growth is None else f'{growth:+.1f} MB'})")
     result.records.append(_record("disp", "undemon-infer depth", h, w, t, runs=depth.items, kind="end-to-end",
                                   images_per_s=depth.per_second, model_images_per_s=model_rate, precision=used,
                                   peak_rss_mb=depth.big_run.peak_rss_mb, rss_growth_mb=growth))

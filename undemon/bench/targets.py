@@ -11,7 +11,7 @@ from undemon.bench.stats import LatencyStats
 
 __all__ = ["Target", "evaluate_targets", "FLAT_RSS_MB"]
 
-#: "flat" memory: the RSS grows by less than this over the second half of the run
+#: "flat" memory: the RSS grows by less than this from the early to the late part of the run
 FLAT_RSS_MB = 10.0
 
 
@@ -65,5 +65,5 @@ def evaluate_targets(stats: Mapping[str, LatencyStats], runners: Sequence[Runner
         Target("odometry (pose only)", e2e.get("odometry_fps", nan), 50.0, "frames/s", False),
         Target("import undemon.runtime", import_s, 0.5, "s", True),
         Target("peak RSS of undemon-infer depth", e2e.get("peak_rss_mb", nan), 400.0, "MB", True),
-        Target("RSS growth over the second half of the run", e2e.get("rss_growth_mb", nan), FLAT_RSS_MB, "MB", True),
+        Target("RSS growth of undemon-infer depth during the run", e2e.get("rss_growth_mb", nan), FLAT_RSS_MB, "MB", True),
     ]
