@@ -5,17 +5,16 @@ Outputs in ``out_dir``: ``poses_kitti.txt`` (one line per frame, frame 0 = ident
 frame index / 10 Hz), ``trajectory.png``; with ``write_depth`` the depth files of every frame in
 ``out_dir/depth/``; with ``map_path`` one voxel-downsampled coloured point cloud of the drive.
 The pose files are written incrementally (``undemon.runtime.pose_log``). Frames are decoded and
-preprocessed on a prefetch thread and depth files written on a writer thread
+preprocessed ahead on background threads and depth files written on a writer thread
 (``undemon.runtime.pipeline``); the networks run on the main thread.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -36,6 +35,8 @@ from undemon.runtime.writers import write_depth_outputs, write_png
 __all__ = ["OdometrySummary", "MapOptions", "read_times", "sequence_timestamps", "run_odometry_job",
            "KITTI_NAME", "TUM_NAME", "PLOT_NAME"]
 
+#: threads decoding a folder's frames (in order): with the pose network alone, decoding is the bottleneck
+DECODE_WORKERS = 2
 KITTI_NAME = "poses_kitti.txt"
 TUM_NAME = "poses_tum.txt"
 PLOT_NAME = "trajectory.png"
@@ -107,21 +108,6 @@ def sequence_timestamps(seq: FrameSequence) -> tuple[Callable[[int], float], str
     return (lambda i: i / DEFAULT_RATE_HZ), f"frame index / {DEFAULT_RATE_HZ:g} Hz"
 
 
-class _Prepared:
-    """``source`` for frames that ``source.prepare`` has already been applied to (on the prefetch thread)."""
-
-    def __init__(self, source: PoseSource) -> None:
-        self.source = source
-        self.snippet = source.snippet
-        self.target_index = source.target_index
-
-    def prepare(self, frame: Any) -> Any:
-        return frame
-
-    def relative_poses(self, window: Sequence[Any]) -> np.ndarray:
-        return self.source.relative_poses(window)
-
-
 def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource, *,
                      depth: DepthEstimator | None = None, write_depth: bool = False,
                      map_options: MapOptions | None = None, flags: CameraFlags | None = None,
@@ -144,16 +130,15 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
     voxels = VoxelMap(map_options.voxel_m, map_options.max_voxels) if map_options else None
     pending: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # frame -> camera-frame points awaiting a pose
     positions: list[np.ndarray] = []
-    odo = Odometry(_Prepared(pose_source))
+    odo = Odometry(pose_source)
     size: tuple[int, int] | None = None
-    need_frame = map_options is not None
     start = time.perf_counter()
 
-    def load(key: tuple[int, np.ndarray]) -> tuple[int, tuple[int, ...], Any, np.ndarray | None, np.ndarray | None]:
-        """(index, frame shape, pose input, depth input, frame when the map needs its colours)."""
+    def load(key: tuple[int, Path | np.ndarray]) -> tuple[int, np.ndarray, np.ndarray | None]:
+        """(index, frame, depth network input): a folder's frames are decoded here, on DECODE_WORKERS threads."""
         index, frame = key
-        x_depth = depth.network_input(frame) if depth is not None else None
-        return index, frame.shape, pose_source.prepare(frame), x_depth, frame if need_frame else None
+        image = read_image(frame) if isinstance(frame, Path) else frame
+        return index, image, depth.network_input(image) if depth is not None else None
 
     def emit(poses: list[np.ndarray], log_file: PoseLog) -> None:
         for pose in poses:
@@ -169,13 +154,15 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
     if depth is not None and seq.files:  # intrinsics that do not fit fail before any output file exists
         first = read_image(seq.files[0])
         resolve_camera(seq.files[0], first.shape[1], first.shape[0], flags, depth.metadata.camera)
+    keys = enumerate(seq.files) if seq.files else enumerate(seq)  # a video decodes in order, on one thread
+    workers = DECODE_WORKERS if seq.files else 1
     with sigterm_as_interrupt(), opencv_threads(IO_OPENCV_THREADS), \
             PoseLog(out_dir / KITTI_NAME, out_dir / TUM_NAME) as log_file, \
-            Prefetch(enumerate(seq), load, label=lambda k: seq.frame_name(k[0])) as prefetch, \
+            Prefetch(keys, load, workers=workers, label=lambda k: seq.frame_name(k[0])) as prefetch, \
             BackgroundWriter() as writer:
         frames: Iterable = prefetch if wrap is None else wrap(prefetch, seq.length)
-        for index, shape, x_pose, x_depth, frame in frames:
-            h, w = shape[:2]
+        for index, frame, x_depth in frames:
+            h, w = frame.shape[:2]
             if size is None:
                 size = (w, h)
                 if depth is not None:
@@ -196,7 +183,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                     pending[index] = depth_to_points(result.depth_m, result.camera, to_rgb8(frame),
                                                      stride=map_options.stride, max_depth_m=map_options.max_depth_m)
             t0 = time.perf_counter()
-            poses = odo.push(x_pose)
+            poses = odo.push(frame)
             summary.pose_seconds += time.perf_counter() - t0
             emit(poses, log_file)
             summary.frames += 1

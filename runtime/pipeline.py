@@ -38,6 +38,7 @@ import queue
 import signal
 import threading
 from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from types import FrameType, TracebackType
 from typing import Any, Generic, TypeVar
 
@@ -79,7 +80,9 @@ class Prefetch(Iterator[T], Generic[T]):
     """``load(key)`` for each key of ``keys``, computed on a background thread up to ``depth`` ahead.
 
     Iterating the prefetcher yields the results in the order of ``keys``. ``keys`` itself is also
-    iterated on the worker thread (a generator that decodes video frames runs there too).
+    iterated on the worker thread (a generator that decodes video frames runs there too). With
+    ``workers`` > 1, ``load`` runs on that many threads at once (it must be thread-safe; the
+    results still come out in order, at most ``depth`` + 1 keys are in flight).
 
     Args:
         keys: what to load (paths, frames, ...); any iterable.
@@ -87,15 +90,17 @@ class Prefetch(Iterator[T], Generic[T]):
         depth: results kept ready at most (>= 1); the worker blocks beyond that.
         label: ``label(key)`` names the key in error messages (a file name).
         error_class: the ``undemon.errors`` class for unexpected exceptions in ``load``.
+        workers: threads running ``load``.
     """
 
     def __init__(self, keys: Iterable[K], load: Callable[[K], T] | None = None, *, depth: int = DEFAULT_DEPTH,
                  label: Callable[[K], str] = str, error_class: type[UndemonError] = BadInputError,
-                 name: str = "undemon-prefetch") -> None:
-        if depth < 1:
-            raise ValueError(f"depth must be >= 1, got {depth}")
+                 workers: int = 1, name: str = "undemon-prefetch") -> None:
+        if depth < 1 or workers < 1:
+            raise ValueError(f"depth and workers must be >= 1, got {depth} and {workers}")
         self._keys = keys
         self._load = load
+        self._pool = ThreadPoolExecutor(workers, thread_name_prefix=name) if workers > 1 and load else None
         self._label = label
         self._error_class = error_class
         self._queue: queue.Queue[tuple[str, Any]] = queue.Queue(maxsize=depth)
@@ -123,12 +128,15 @@ class Prefetch(Iterator[T], Generic[T]):
                 if self._stop.is_set():
                     return
                 label = ""
-                if self._load is not None:
+                if self._pool is not None:
                     label = self._label(key)
-                    value = self._load(key)
+                    entry: tuple[str, Any] = ("future", (label, self._pool.submit(self._load, key)))
+                elif self._load is not None:
+                    label = self._label(key)
+                    entry = ("item", self._load(key))
                 else:
-                    value = key
-                if not self._put(("item", value)):
+                    entry = ("item", key)
+                if not self._put(entry):
                     return
             self._put(("end", None))
         except BaseException as exc:  # noqa: BLE001 - handed to the main thread
@@ -155,6 +163,13 @@ class Prefetch(Iterator[T], Generic[T]):
                     raise RuntimeError(f"{self._thread.name}: worker thread ended unexpectedly") from None
         if kind == "item":
             return value
+        if kind == "future":
+            label, future = value
+            error = future.exception()  # waits (Ctrl-C here is the main thread's own)
+            if error is None:
+                return future.result()
+            self._done = True
+            raise _surface(error, label, self._error_class)
         self._done = True
         if kind == "error":
             raise value
@@ -164,10 +179,18 @@ class Prefetch(Iterator[T], Generic[T]):
         """Stop the worker (it finishes the item in hand) and wait for it."""
         self._done = True
         self._stop.set()
+        self._drain()
+        self._thread.join()
+        self._drain()
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def _drain(self) -> None:
         with contextlib.suppress(queue.Empty):
             while True:
-                self._queue.get_nowait()
-        self._thread.join()
+                kind, value = self._queue.get_nowait()
+                if kind == "future":
+                    value[1].cancel()
 
     def __enter__(self) -> "Prefetch[T]":
         return self

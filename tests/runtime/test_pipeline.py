@@ -22,18 +22,27 @@ def _jitter(i: int) -> float:
     return ((i * 7919) % 5) * 0.002  # 0..8 ms, uneven, so a reordering would show
 
 
-def test_prefetch_keeps_order_and_runs_on_another_thread() -> None:
+@pytest.mark.parametrize("workers", [1, 3])
+def test_prefetch_keeps_order_and_runs_on_other_threads(workers: int) -> None:
     threads: set[str] = set()
+    running, most = [0], [0]
+    lock = threading.Lock()
 
     def load(i: int) -> int:
-        time.sleep(_jitter(i))
+        with lock:
+            running[0] += 1
+            most[0] = max(most[0], running[0])
+        time.sleep(_jitter(i) + 0.002)
         threads.add(threading.current_thread().name)
+        with lock:
+            running[0] -= 1
         return i * i
 
-    with Prefetch(range(40), load, depth=3) as items:
+    with Prefetch(range(40), load, depth=3, workers=workers) as items:
         got = list(items)
     assert got == [i * i for i in range(40)]
-    assert threads == {"undemon-prefetch"}
+    assert threading.current_thread().name not in threads and all(t.startswith("undemon-prefetch") for t in threads)
+    assert len(threads) == workers and most[0] == workers  # the loads overlapped, never more than `workers`
 
 
 def test_writer_runs_tasks_in_submission_order() -> None:
@@ -49,7 +58,8 @@ def test_writer_runs_tasks_in_submission_order() -> None:
     assert done == list(range(30)) and writer.completed == 30
 
 
-def test_prefetch_is_bounded_the_producer_blocks() -> None:
+@pytest.mark.parametrize("workers", [1, 2])
+def test_prefetch_is_bounded_the_producer_blocks(workers: int) -> None:
     produced: list[int] = []
 
     def keys():  # noqa: ANN202 - endless source
@@ -59,7 +69,7 @@ def test_prefetch_is_bounded_the_producer_blocks() -> None:
             yield i
             i += 1
 
-    with Prefetch(keys(), depth=2) as items:
+    with Prefetch(keys(), lambda i: i, depth=2, workers=workers) as items:
         time.sleep(0.3)
         assert len(produced) <= 2 + 1  # two waiting in the queue, one in the worker's hand
         assert [next(items) for _ in range(5)] == [0, 1, 2, 3, 4]
@@ -105,7 +115,8 @@ def test_writer_is_bounded_submit_blocks() -> None:
     assert started == [0, 1, 2, 3]
 
 
-def test_read_error_surfaces_after_the_good_items_with_the_file_name(tmp_path: Path) -> None:
+@pytest.mark.parametrize("workers", [1, 2])
+def test_read_error_surfaces_after_the_good_items_with_the_file_name(tmp_path: Path, workers: int) -> None:
     paths = []
     for i in range(4):
         p = tmp_path / f"f{i}.png"
@@ -114,7 +125,7 @@ def test_read_error_surfaces_after_the_good_items_with_the_file_name(tmp_path: P
     paths[2].write_bytes(b"not a png")
     seen = []
     with pytest.raises(BadInputError, match=r"f2\.png: not a readable image"):
-        with Prefetch(paths, read_image, label=str) as items:
+        with Prefetch(paths, read_image, label=str, workers=workers) as items:
             for image in items:
                 seen.append(int(image[0, 0, 0]))
     assert seen == [0, 1]
@@ -126,10 +137,11 @@ def test_unexpected_worker_errors_become_one_line_errors_naming_the_item(tmp_pat
             raise ZeroDivisionError("boom")
         return name
 
-    with pytest.raises(BadInputError, match=r"^b\.png: ZeroDivisionError: boom$"):
-        with Prefetch(["a.png", "b.png", "c.png"], load, label=str) as items:
-            assert next(items) == "a.png"
-            next(items)
+    for workers in (1, 2):
+        with pytest.raises(BadInputError, match=r"^b\.png: ZeroDivisionError: boom$"):
+            with Prefetch(["a.png", "b.png", "c.png"], load, label=str, workers=workers) as items:
+                assert next(items) == "a.png"
+                next(items)
 
     def fail(path: Path) -> None:
         raise PermissionError(13, "Permission denied", str(path))
