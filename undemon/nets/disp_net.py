@@ -9,11 +9,13 @@ and, at the 3 finest stages, the upsampled coarser disparity. Output: 4 scales, 
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torch import nn
 from torch.nn import functional as F
 
-from undemon.nets.layers import UpConv, conv_relu, scaled_channels
+from undemon.nets.layers import UpConv, conv_relu, init_relu_convs, scaled_channels
 
 __all__ = ["DispNet", "DISP_MAX", "DISP_MIN"]
 
@@ -23,17 +25,28 @@ DECODER_CHANNELS = (512, 512, 256, 128, 64, 32, 16)
 DISP_MAX = 0.3
 DISP_MIN = 1e-5
 NUM_SCALES = 4
+INITIAL_DISP = 0.01  # fraction of width at initialisation: in the plausible range (2.5 px at 256 wide)
 
 
 class _DispHead(nn.Module):
-    """3x3 conv to 2 channels, then DISP_MIN + (DISP_MAX - DISP_MIN) * sigmoid."""
+    """3x3 conv to 2 channels, then max(DISP_MAX * sigmoid, DISP_MIN) (exactly within [DISP_MIN, DISP_MAX])."""
 
     def __init__(self, in_ch: int) -> None:
         super().__init__()
         self.conv = nn.Conv2d(in_ch, 2, 3, padding=1)
 
+    def reset(self) -> None:
+        """Small weights and a bias that starts every pixel near INITIAL_DISP.
+
+        Starting at sigmoid(0) = 0.15 of the width (38 px at 256 wide) puts the photometric
+        loss far from any match, and the finest scale then barely learns.
+        """
+        p = INITIAL_DISP / DISP_MAX
+        nn.init.normal_(self.conv.weight, std=1e-3)
+        nn.init.constant_(self.conv.bias, math.log(p / (1.0 - p)))
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return DISP_MIN + (DISP_MAX - DISP_MIN) * torch.sigmoid(self.conv(x))
+        return (DISP_MAX * torch.sigmoid(self.conv(x))).clamp_min(DISP_MIN)
 
 
 class DispNet(nn.Module):
@@ -74,6 +87,9 @@ class DispNet(nn.Module):
             if i >= 3:
                 self.disp_heads[str(i)] = _DispHead(ch)
             in_ch = ch
+        init_relu_convs(self)
+        for head in self.disp_heads.values():
+            head.reset()
 
     def forward(self, image: torch.Tensor) -> list[torch.Tensor]:
         h, w = image.shape[-2:]

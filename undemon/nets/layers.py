@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-__all__ = ["conv_relu", "UpConv", "scaled_channels"]
+__all__ = ["conv_relu", "UpConv", "scaled_channels", "init_relu_convs"]
 
 
 def scaled_channels(channels: int, width_mult: float, min_channels: int) -> int:
@@ -31,3 +31,16 @@ class UpConv(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.conv(nn.functional.interpolate(x, scale_factor=2.0, mode="nearest"))
+
+
+def init_relu_convs(module: nn.Module) -> None:
+    """He (Kaiming) normal init for every conv, zero biases.
+
+    PyTorch's default init shrinks the signal by about 2x per ReLU layer; over DispNet's ~30
+    layers the outputs become near-constant and the finest disparity does not learn.
+    """
+    for m in module.modules():
+        if isinstance(m, nn.Conv2d):
+            nn.init.kaiming_normal_(m.weight, mode="fan_in", nonlinearity="relu")
+            if m.bias is not None:
+                nn.init.zeros_(m.bias)

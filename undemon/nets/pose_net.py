@@ -12,7 +12,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from undemon.nets.layers import conv_relu, scaled_channels
+from undemon.nets.layers import conv_relu, init_relu_convs, scaled_channels
 
 __all__ = ["PoseNet", "SUPPORTED_SNIPPETS"]
 
@@ -55,6 +55,7 @@ class PoseNet(nn.Module):
         self.fc = nn.Sequential(nn.Flatten(), nn.Linear(flat, fc), nn.ReLU(inplace=True))
         self.translation = nn.Linear(fc, 3 * (snippet - 1))
         self.rotation = nn.Linear(fc, 3 * (snippet - 1))
+        init_relu_convs(self)
 
     def forward(self, snippet: torch.Tensor) -> torch.Tensor:
         b, c, h, w = snippet.shape

@@ -30,10 +30,11 @@ def test_dispnet_scales_shapes_and_range() -> None:
 def test_dispnet_range_holds_for_extreme_inputs() -> None:
     net = DispNet(width_mult=1 / 16, min_channels=4)
     with torch.no_grad():
-        for p in net.parameters():
-            p.mul_(50.0)  # saturate the sigmoid both ways
+        for head in net.disp_heads.values():  # saturate the sigmoid both ways
+            head.conv.weight.normal_(std=1e4)
         out = net(torch.rand(1, 3, 128, 128) * 10 - 5)
     assert torch.all(out[0] > 0) and torch.all(out[0] <= 0.3)
+    assert float(out[0].min()) < 1e-4 and float(out[0].max()) > 0.2999  # both ends reached
 
 
 def test_dispnet_finest_only_output() -> None:
@@ -65,6 +66,16 @@ def test_posenet_rejects_wrong_input() -> None:
         net(torch.rand(1, 6, 128, 256))
     with pytest.raises(ValueError, match="snippet must be"):
         PoseNet(snippet=4)
+
+
+def test_initial_disparity_is_small_and_varies() -> None:
+    # He init keeps the signal alive through ~30 ReLU layers; the heads start near 1% of the width.
+    torch.manual_seed(0)
+    with torch.no_grad():
+        out = DispNet(width_mult=0.25)(torch.rand(2, 3, 128, 256))
+    for o in out:
+        assert 0.005 < float(o.median()) < 0.02
+        assert float(o.std()) > 1e-5
 
 
 def test_width_multiplier_keeps_channel_floor() -> None:
