@@ -12,9 +12,10 @@ import os
 import platform
 import subprocess
 import sys
+import time
 from dataclasses import dataclass
 
-__all__ = ["MachineInfo", "machine_info", "gemm_rate", "import_time"]
+__all__ = ["MachineInfo", "machine_info", "gemm_rate", "import_time", "LoadMeter"]
 
 
 @dataclass(frozen=True)
@@ -124,3 +125,37 @@ def import_time(module: str = "undemon.runtime", repeat: int = 3, timeout: float
             raise RuntimeError(f"import {module} failed: {proc.stderr.strip().splitlines()[-1:]}")
         best = min(best, float(proc.stdout.strip().splitlines()[-1]))
     return best
+
+
+def _busy_seconds() -> float | None:
+    """CPU time (s) all processes have spent busy since boot (``/proc/stat``), None without it."""
+    try:
+        with open("/proc/stat", encoding="ascii") as handle:
+            fields = handle.readline().split()[1:]
+    except OSError:
+        return None
+    ticks = [int(v) for v in fields]
+    idle = ticks[3] + (ticks[4] if len(ticks) > 4 else 0)  # idle + iowait
+    return (sum(ticks[:8]) - idle) / os.sysconf("SC_CLK_TCK")
+
+
+class LoadMeter:
+    """How many cores *other* processes kept busy between ``start()`` and ``cores()``: all busy
+    CPU time (``/proc/stat``) minus this process's and its children's (``os.times``), per second."""
+
+    def start(self) -> "LoadMeter":
+        self._busy, self._own, self._t = _busy_seconds(), self._own_seconds(), time.perf_counter()
+        return self
+
+    @staticmethod
+    def _own_seconds() -> float:
+        t = os.times()
+        return t.user + t.system + t.children_user + t.children_system
+
+    def cores(self) -> float:
+        """Mean number of cores used by other processes since ``start()`` (NaN without /proc)."""
+        busy = _busy_seconds()
+        if busy is None or self._busy is None:
+            return float("nan")
+        wall = max(time.perf_counter() - self._t, 1e-9)
+        return max(0.0, (busy - self._busy) - (self._own_seconds() - self._own)) / wall

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from undemon.bench.flops import count_flops_file
-from undemon.bench.machine import gemm_rate, import_time, machine_info
+from undemon.bench.machine import LoadMeter, gemm_rate, import_time, machine_info
 from undemon.bench.processes import depth_throughput, odometry_throughput
 from undemon.bench.profiling import profile_model
 from undemon.bench.runners import RUNTIMES, Runner, Skipped, opencv_runner, ort_runner, torch_runner
@@ -215,8 +215,13 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
     modules: dict[str, object] = {}
     runners, skipped = _runners(folder, config, modules)
     log(f"timing {len(runners)} network/runtime pairs: {config.warmup} warm-up + {config.runs} interleaved runs ...")
+    meter = LoadMeter().start()
     stats = time_interleaved({f"{r.model}/{r.runtime}": r.fn for r in runners}, config.runs, config.warmup)
+    others = meter.cores()
     out.append("")
+    out.append(f"latency (other processes kept {others:.2f} of {info.cores} cores busy meanwhile; "
+               f"p50 and p90 grow with that load, min less so):")
+    result.records.append(_record("machine", "load-during-latency", None, None, t, other_cores=others))
     out.append(f"{'model':6s} {'runtime':12s} {'p50 ms':>8s} {'p90 ms':>8s} {'min ms':>8s} {'runs':>5s}  vs ort-int8")
     best = {r.model: stats[f"{r.model}/{r.runtime}"].p50_ms for r in runners if r.runtime == "ort-int8"}
     for r in runners:
@@ -264,7 +269,9 @@ def _end_to_end(config: BenchConfig, folder: Path, work: Path, sizes: dict[str, 
     few = (4, 3) if config.e2e_baseline else (0, 0)
     e2e: dict[str, float] = {}
     log(f"end-to-end: undemon-infer depth on {config.e2e_images} {w}x{h} PNGs ...")
+    meter = LoadMeter().start()
     depth = depth_throughput(folder, sources, work, config.e2e_images, t, few=few[0])
+    others = meter.cores()
     used = "ort-int8" if (folder / INT8_FILES["disp"]).is_file() else "ort-fp32"
     own = stats.get(f"disp/{used}")
     model_rate = 1000.0 / own.p50_ms if own else float("nan")
@@ -273,17 +280,21 @@ def _end_to_end(config: BenchConfig, folder: Path, work: Path, sizes: dict[str, 
                rss_growth_mb=growth if growth is not None else float("nan"), images=depth.items)
     result.lines.append(f"{depth.command} ({used}): {depth.per_second:.1f} images/s on {depth.items} {w}x{h} PNGs "
                         f"(decode + network + writing .npy/.png/.png), the network alone {model_rate:.1f}/s at its p50: "
-                        f"{100 * depth.per_second / model_rate:.0f}%")
+                        f"{100 * depth.per_second / model_rate:.0f}% (other processes: {others:.2f} cores busy)")
     result.lines.append(f"peak RSS of undemon-infer depth over {depth.items} images: {depth.big_run.peak_rss_mb:.0f} MB "
                         f"(growth from 25-45% to 75-95% of the run: {'n/a' if growth is None else f'{growth:+.1f} MB'})")
     result.records.append(_record("disp", "undemon-infer depth", h, w, t, runs=depth.items, kind="end-to-end",
                                   images_per_s=depth.per_second, model_images_per_s=model_rate, precision=used,
-                                  peak_rss_mb=depth.big_run.peak_rss_mb, rss_growth_mb=growth))
+                                  peak_rss_mb=depth.big_run.peak_rss_mb, rss_growth_mb=growth, other_cores=others))
     if (folder / MODEL_FILES["pose"]).is_file():
         log(f"end-to-end: undemon-infer odometry on {config.odometry_frames} {w}x{h} PNGs ...")
+        meter = LoadMeter().start()
         odo = odometry_throughput(folder, sources, work, config.odometry_frames, t, few=few[1])
+        others = meter.cores()
         e2e["odometry_fps"] = odo.per_second
-        result.lines.append(f"{odo.command} (pose network only): {odo.per_second:.1f} frames/s on {odo.items} {w}x{h} PNGs")
+        result.lines.append(f"{odo.command} (pose network only): {odo.per_second:.1f} frames/s on {odo.items} {w}x{h} PNGs "
+                            f"(other processes: {others:.2f} cores busy)")
         result.records.append(_record("pose", "undemon-infer odometry", h, w, t, runs=odo.items, kind="end-to-end",
-                                      frames_per_s=odo.per_second, peak_rss_mb=odo.big_run.peak_rss_mb))
+                                      frames_per_s=odo.per_second, peak_rss_mb=odo.big_run.peak_rss_mb,
+                                      other_cores=others))
     return e2e
