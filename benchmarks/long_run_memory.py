@@ -51,6 +51,7 @@ class RunMemory:
     rss_second_half_mib: float
     samples: int
     exit_code: int
+    rss_deciles_mib: list[float]  # median RSS of each tenth of the run (a plateau, or a slope)
 
     @property
     def growth_mib(self) -> float:
@@ -124,7 +125,9 @@ def measure(args: list[str], items: int, started: Callable[[], bool] = lambda: T
                      peak_rss_mib=peak[0],
                      rss_first_half_mib=float(np.median(steady[:half])) if half else float("nan"),
                      rss_second_half_mib=float(np.median(steady[half:])) if steady else float("nan"),
-                     samples=len(samples), exit_code=proc.returncode)
+                     samples=len(samples), exit_code=proc.returncode,
+                     rss_deciles_mib=[round(float(np.median(part)), 1) for part in np.array_split(steady, 10)
+                                      if len(part)])
 
 
 def _tiny_model(folder: Path) -> Path:
@@ -173,7 +176,8 @@ def main(argv: list[str] | None = None) -> int:
                 results.append(run)
                 print(f"{run.command.replace(str(work), '$WORK')}: {count} in {run.seconds:.0f} s, peak RSS "
                       f"{run.peak_rss_mib:.0f} MiB, median RSS first/second half {run.rss_first_half_mib:.0f} / "
-                      f"{run.rss_second_half_mib:.0f} MiB (growth {run.growth_mib:+.1f} MiB)", flush=True)
+                      f"{run.rss_second_half_mib:.0f} MiB (growth {run.growth_mib:+.1f} MiB); RSS by tenths: "
+                      f"{' '.join(f'{v:.0f}' for v in run.rss_deciles_mib)}", flush=True)
                 shutil.rmtree(out)
             shutil.rmtree(subset)
     finally:
