@@ -19,7 +19,7 @@ Examples:
   undemon-bench --model export/ --json bench.json
   undemon-bench --model export/ --threads 1 --runs 50 --no-end-to-end
   undemon-bench --random-init --work ~/.cache/undemon-bench   # keep and reuse the generated model
-  undemon-bench --model export/ --quick                       # a few seconds: smoke test
+  undemon-bench --model export/ --quick                       # smoke test, seconds on a small model
 \b
 What it measures, in this order:
   * the machine (CPU, ISA flags), the networks' FLOPs (Conv/Gemm shapes of the ONNX graphs),
