@@ -4,12 +4,16 @@ The rewrites keep the float function (``export.quantize`` checks the rewritten f
 against the original, rtol 1e-4; measured max relative difference ~1e-6) and only change how
 it is computed:
 
-* ``split_disparity_convs``: a decoder conv that reads ``concat(features, skip, up(disparity))``
-  becomes ``conv(concat(features, skip)) + conv_d(up(disparity))``. The disparity (2 channels,
-  fraction of width in (0, 0.3]) then enters a float 2-channel conv instead of being squeezed
-  into the features' uint8 scale (range ~1-10: a handful of steps), and the int8 conv gets
-  16 / 64 / 128 input channels instead of 18 / 66 / 130, which onnxruntime's int8 kernels run
-  about 2x faster (channel counts that are multiples of 4).
+* ``pad_disparity_concats`` (used by default): the decoder convs that read
+  ``concat(features, skip, up(disparity))`` have 18 / 66 / 130 input channels, which
+  onnxruntime's int8 kernels run about 2x slower than multiples of 4 (one conv at 256x512:
+  19.9 vs 8.7 ms); two zero channels after the disparity (and zero weight columns) fix that.
+* ``split_disparity_convs`` (option): such a conv becomes
+  ``conv(concat(features, skip)) + conv_d(up(disparity))``, so the disparity (fraction of width
+  in (0, 0.3]) enters a float 2-channel conv instead of sharing the features' uint8 scale
+  (range ~1-10: a handful of steps). Faster still (16 / 64 / 128 channels), but the int8 conv's
+  output is then quantised before its ReLU, which cost more accuracy on the networks measured
+  than the disparity's resolution gained.
 * ``prune_sliced_head``: the output head computes left and right disparity and the graph
   slices the left one out; the head's conv keeps only the channel used.
 * ``decompose_single_output_convs``: a 3x3 conv with one output channel becomes a 1x1 conv to
@@ -28,7 +32,8 @@ import numpy as np
 import onnx
 from onnx import helper, numpy_helper
 
-__all__ = ["split_disparity_convs", "prune_sliced_head", "decompose_single_output_convs", "tensor_shapes"]
+__all__ = ["pad_disparity_concats", "split_disparity_convs", "prune_sliced_head", "decompose_single_output_convs",
+           "tensor_shapes"]
 
 
 def _consumers(model: onnx.ModelProto) -> dict[str, list[onnx.NodeProto]]:
@@ -184,9 +189,13 @@ def _slice_channels(model: onnx.ModelProto, node: onnx.NodeProto) -> tuple[int, 
     return int(starts[0]), int(ends[0])
 
 
+#: ops that act on each channel alone when their other inputs are scalars (a head's tail)
+_CHANNELWISE_OPS = ("Sigmoid", "Mul", "Add", "Sub", "Div", "Clip", "Max", "Min")
+
+
 def prune_sliced_head(model: onnx.ModelProto) -> list[str]:
     """A graph output that is a channel slice of ``f(Conv(x))``, with ``f`` a chain of Sigmoid and
-    scalar Mul/Add nodes used nowhere else, gets a Conv that computes only those channels (in
+    elementwise ops with scalar operands (scale, offset, clamp) used nowhere else, gets a Conv that computes only those channels (in
     place; the Slice is removed). Returns the names of the pruned convs."""
     producers, consumers = _producers(model), _consumers(model)
     outputs = {o.name for o in model.graph.output}
@@ -194,11 +203,15 @@ def prune_sliced_head(model: onnx.ModelProto) -> list[str]:
     for node in [n for n in model.graph.node if n.op_type == "Slice" and n.output[0] in outputs]:
         span = _slice_channels(model, node)
         chain, current = [], producers.get(node.input[0])
-        while current is not None and current.op_type in ("Sigmoid", "Mul", "Add"):
-            if current.op_type != "Sigmoid" and not any(_scalar(model, i, producers) for i in current.input):
+        while current is not None and current.op_type in _CHANNELWISE_OPS:
+            if current.op_type == "Clip":
+                if not all(_scalar(model, i, producers) for i in current.input[1:] if i):
+                    break
+            elif current.op_type != "Sigmoid" and not any(_scalar(model, i, producers) for i in current.input[1:]):
                 break
             chain.append(current)
-            current = producers.get(current.input[0])
+            data = [i for i in current.input[:2] if i and not _scalar(model, i, producers)]
+            current = producers.get(data[0]) if len(data) == 1 or current.op_type in ("Sigmoid", "Clip") else None
         if span is None or current is None or current.op_type != "Conv" or not chain:
             continue
         tensors = [current.output[0]] + [c.output[0] for c in chain]
@@ -273,3 +286,42 @@ def decompose_single_output_convs(model: onnx.ModelProto) -> list[str]:
         new_names += names
     _tidy(model)
     return new_names
+
+
+def pad_disparity_concats(model: onnx.ModelProto, multiple: int = 4) -> list[str]:
+    """Zero-pad the upsampled disparity entering a decoder concat so that the conv reading the
+    concat gets a multiple of ``multiple`` input channels (its weights get zero columns there).
+
+    Works in place; returns the names of the new Pad nodes.
+    """
+    producers, consumers = _producers(model), _consumers(model)
+    shapes = tensor_shapes(model)
+    added = []
+    for concat in [n for n in model.graph.node if n.op_type == "Concat"]:
+        users = consumers.get(concat.output[0], [])
+        if len(users) != 1 or users[0].op_type != "Conv" or int(_attr(users[0], "group", 1)) != 1:
+            continue
+        conv = users[0]
+        weight = _initializer(model, conv.input[1])
+        idx = [i for i, n in enumerate(concat.input) if n in producers and producers[n].op_type == "Resize"
+               and _resize_mode(producers[n]) == "linear"]
+        if len(idx) != 1 or weight is None or any(n not in shapes for n in concat.input):
+            continue
+        pad = -weight.shape[1] % multiple
+        if pad == 0:
+            continue
+        i = idx[0]
+        stop = sum(shapes[n][1] for n in concat.input[:i + 1])
+        zeros = np.zeros((weight.shape[0], pad) + weight.shape[2:], weight.dtype)
+        base = conv.name or conv.output[0]
+        conv.input[1] = _add_initializer(model, f"{base}/W_padded",
+                                         np.concatenate([weight[:, :stop], zeros, weight[:, stop:]], axis=1))
+        pads = _add_initializer(model, f"{base}/disparity_pads", np.array([0, 0, 0, 0, 0, pad, 0, 0], np.int64))
+        padded = f"{concat.input[i]}_padded"
+        name = f"{base}/PadDisparity"
+        node = helper.make_node("Pad", [concat.input[i], pads], [padded], name=name, mode="constant")
+        concat.input[i] = padded
+        model.graph.node.insert(list(model.graph.node).index(concat), node)
+        added.append(name)
+    _tidy(model)
+    return added

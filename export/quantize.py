@@ -3,14 +3,15 @@
 Recipe (each step measured on the paper-size network, see ``benchmarks/README.md``):
 
 * onnxruntime's ``quant_pre_process`` (shape inference + basic graph optimisation);
-* the exact lean-graph rewrites of ``export.lean_graph`` (upsampled disparity through its own
-  float conv; the output head pruned to the one channel used and decomposed);
+* the exact lean-graph rewrites of ``export.lean_graph``: the upsampled disparity zero-padded
+  so the decoder convs reading it get 20 / 68 / 132 input channels (multiples of 4: ~2x faster
+  int8 kernels than 18 / 66 / 130); the output head pruned to the one channel used and decomposed;
 * static QDQ quantisation (``quantize_static``): activations uint8 (asymmetric), weights int8
   per output channel, MinMax calibration on real frames (``export.calibration``);
-* kept in float: every ``sigmoid`` with its affine ``DISP_MIN + (DISP_MAX - DISP_MIN) * s``,
-  the bilinear disparity upsampling, the disparity convs and the output head's conv (uint8
-  steps of 0.3 / 255 would be ~10% of a far pixel's disparity). The coarse heads' convs are
-  int8: their logits only feed the next decoder stage.
+* kept in float: every ``sigmoid`` with what follows it (``DISP_MAX * s`` clamped at ``DISP_MIN``),
+  the bilinear disparity upsampling and the output head's conv (uint8 steps of 0.3 / 255 would
+  be ~10% of a far pixel's disparity; "split" also keeps the disparity convs float). The
+  coarse heads' convs are int8: their logits only feed the next decoder stage.
 
 An int8 file keeps the fp32 file's metadata with ``precision`` = ``int8`` (plus
 ``quantization`` and ``calibration`` descriptions), passes ``onnx.checker`` and is compared with
@@ -35,15 +36,19 @@ import onnxruntime as ort
 from undemon.atomic import atomic_write_bytes, atomic_write_text
 from undemon.errors import ModelError
 from undemon.export.calibration import calibration_set
-from undemon.export.lean_graph import decompose_single_output_convs, prune_sliced_head, split_disparity_convs
+from undemon.export.lean_graph import (decompose_single_output_convs, pad_disparity_concats, prune_sliced_head,
+                                      split_disparity_convs)
 from undemon.export.onnx_io import check_onnx, set_metadata
 from undemon.runtime.bundle import INT8_FILES, MODEL_FILES
 from undemon.runtime.metadata import ModelMetadata
 from undemon.runtime.session import session_options
 
 __all__ = ["QuantizeOptions", "ErrorStats", "QuantizeResult", "float_head_nodes", "quantize_model",
-           "compare_outputs", "quantize_export", "DEFAULT_CALIB_FRAMES", "DEFAULT_HELD_OUT"]
+           "compare_outputs", "depth_differences", "quantize_export", "MAX_DEPTH_M", "DEFAULT_CALIB_FRAMES",
+           "DEFAULT_HELD_OUT"]
 
+#: depth cap of the error statistics (the evaluation's 80 m)
+MAX_DEPTH_M = 80.0
 DEFAULT_CALIB_FRAMES = 16
 DEFAULT_HELD_OUT = 4
 MODEL_JSON = "model.json"
@@ -57,9 +62,12 @@ class QuantizeOptions:
         activations, weights: "u8" or "s8" (U8S8 runs 1.5-2x faster than S8S8 on this CPU).
         per_channel: per-output-channel weight scales.
         method: calibration "minmax", "percentile" (99.999%) or "entropy".
-        float_heads: keep sigmoid, its affine, the bilinear upsampling and the output head's
-            conv in float (the coarse heads' convs are int8).
+        float_heads: keep sigmoid, what follows it, the bilinear upsampling and the output
+            head's conv in float (the coarse heads' convs are int8).
         lean_graph: apply the exact rewrites of ``export.lean_graph`` first.
+        disparity: how the upsampled disparity enters its decoder conv (with ``lean_graph``):
+            "pad" (zero channels up to a multiple of 4, ``pad_disparity_concats``), "split" (its
+            own float conv, ``split_disparity_convs``) or "none" (as exported).
     """
 
     activations: str = "u8"
@@ -68,6 +76,7 @@ class QuantizeOptions:
     method: str = "minmax"
     float_heads: bool = True
     lean_graph: bool = True
+    disparity: str = "pad"
 
     def describe(self) -> str:
         """One line for the metadata and the logs."""
@@ -77,7 +86,7 @@ class QuantizeOptions:
         if self.float_heads:
             parts.append("disparity heads float")
         if self.lean_graph:
-            parts.append("lean graph")
+            parts.append(f"lean graph (disparity: {self.disparity})")
         return ", ".join(parts)
 
 
@@ -85,10 +94,12 @@ class QuantizeOptions:
 class ErrorStats:
     """int8 vs fp32 on held-out inputs.
 
-    depth (kind "disp"): ``rel_*`` = |d_fp32 / d_int8 - 1| over all pixels, the relative
-    difference of the metric depths (what Abs Rel would see); ``abs_max`` = max |d_int8 - d_fp32|
-    (fraction of width). pose: ``rel_*`` = |t_int8 - t_fp32| / |t_fp32| per source frame;
-    ``abs_max`` = max rotation difference (radians).
+    depth (kind "disp"), as the depth evaluation would see it: metric depth Z = f_x b / (d W)
+    from the model's metadata, pixels where the fp32 depth is within ``MAX_DEPTH_M`` (the
+    evaluation cap), int8 depth clipped to [1e-3, MAX_DEPTH_M]; ``rel_*`` = |Z_int8 - Z_fp32| /
+    Z_fp32 over those pixels; ``abs_max`` = max |d_int8 - d_fp32| (fraction of width, all
+    pixels). pose: ``rel_*`` = |t_int8 - t_fp32| / |t_fp32| per source frame; ``abs_max`` = max
+    rotation difference (radians).
     """
 
     kind: str
@@ -100,7 +111,7 @@ class ErrorStats:
 
     def describe(self) -> str:
         """One line."""
-        what, unit = ("depth", "of width") if self.kind == "disp" else ("translation", "rad rotation")
+        what, unit = ("depth (<= 80 m)", "of width") if self.kind == "disp" else ("translation", "rad rotation")
         return (f"int8 vs fp32 on {self.inputs} held-out inputs: {what} rel. diff mean {self.rel_mean:.4f}, "
                 f"p99 {self.rel_p99:.4f}, max {self.rel_max:.4f}; max abs {self.abs_max:.2e} {unit}")
 
@@ -122,6 +133,8 @@ class QuantizeResult:
 
 
 _TYPES = {"u8": "QUInt8", "s8": "QInt8"}
+#: elementwise ops that follow a head's sigmoid (scale, offset, clamp, channel slice)
+_HEAD_TAIL_OPS = ("Mul", "Add", "Sub", "Div", "Clip", "Max", "Min", "Slice", "Identity")
 _METHODS = {"minmax": "MinMax", "percentile": "Percentile", "entropy": "Entropy"}
 
 
@@ -133,8 +146,8 @@ def _is_linear_resize(node: onnx.NodeProto) -> bool:
 def float_head_nodes(model: onnx.ModelProto) -> list[str]:
     """Names of the disparity-head nodes to keep in float.
 
-    Per ``Sigmoid``: the sigmoid, the elementwise ``Mul``/``Add``/``Slice`` after it and the
-    bilinear ``Resize`` nodes upsampling the result; also the conv producing the sigmoid's
+    Per ``Sigmoid``: the sigmoid, the elementwise ops after it (scale, offset, clamp, channel
+    slice) and the bilinear ``Resize`` nodes upsampling the result; also the conv producing the sigmoid's
     input when the head feeds a graph output (the finest head).
     """
     producers = {o: n for n in model.graph.node for o in n.output}
@@ -154,7 +167,7 @@ def float_head_nodes(model: onnx.ModelProto) -> list[str]:
             reaches_output = reaches_output or any(o in outputs for o in current.output)
             for out in current.output:
                 frontier += [n for n in consumers.get(out, [])
-                             if n.op_type in ("Mul", "Add", "Slice", "Identity") or _is_linear_resize(n)]
+                             if n.op_type in _HEAD_TAIL_OPS or _is_linear_resize(n)]
         conv = producers.get(node.input[0])
         if reaches_output and conv is not None and conv.op_type == "Conv":
             head.append(conv.name)
@@ -197,7 +210,17 @@ def _check_same_function(original: str, rewritten: str, inputs: Sequence[np.ndar
                              f"{diff:.3g}); this is a bug in undemon.export.lean_graph")
 
 
-def compare_outputs(kind: str, fp32: Sequence[np.ndarray], int8: Sequence[np.ndarray]) -> ErrorStats:
+def depth_differences(fp32: np.ndarray, int8: np.ndarray, meta: ModelMetadata) -> np.ndarray:
+    """|Z_int8 - Z_fp32| / Z_fp32 over the pixels whose fp32 depth is within ``MAX_DEPTH_M``
+    (disparities as fractions of width; see ``ErrorStats``)."""
+    scale = meta.fx_px * meta.baseline_m / meta.input_width  # Z = scale / d
+    ref = scale / np.maximum(fp32.astype(np.float64), 1e-12)
+    got = np.clip(scale / np.maximum(int8.astype(np.float64), 1e-12), 1e-3, MAX_DEPTH_M)
+    keep = ref <= MAX_DEPTH_M
+    return np.abs(got[keep] - ref[keep]) / ref[keep]
+
+
+def compare_outputs(meta: ModelMetadata, fp32: Sequence[np.ndarray], int8: Sequence[np.ndarray]) -> ErrorStats:
     """``ErrorStats`` of int8 outputs against fp32 outputs of the same inputs (same order).
 
     Raises:
@@ -205,19 +228,20 @@ def compare_outputs(kind: str, fp32: Sequence[np.ndarray], int8: Sequence[np.nda
     """
     got_all = np.concatenate([a.ravel() for a in int8])
     if not np.isfinite(got_all).all():
-        raise ModelError(f"the int8 {kind} model returns non-finite values")
-    if kind == "disp":
-        ref = np.concatenate([a.ravel() for a in fp32]).astype(np.float64)
-        got = got_all.astype(np.float64)
-        rel = np.abs(ref / np.maximum(got, 1e-12) - 1.0)
-        abs_max = float(np.abs(got - ref).max())
+        raise ModelError(f"the int8 {meta.kind} model returns non-finite values")
+    if meta.kind == "disp":
+        ref = np.concatenate([a.ravel() for a in fp32])
+        rel = depth_differences(ref, got_all, meta)
+        if rel.size == 0:  # every pixel beyond the cap: compare the disparities instead
+            rel = np.abs(got_all.astype(np.float64) - ref) / np.maximum(np.abs(ref), 1e-12)
+        abs_max = float(np.abs(got_all.astype(np.float64) - ref).max())
     else:
         ref = np.concatenate([a.reshape(-1, 6) for a in fp32]).astype(np.float64)
         got = got_all.reshape(-1, 6).astype(np.float64)
         norm = np.maximum(np.linalg.norm(ref[:, :3], axis=1), 1e-12)
         rel = np.linalg.norm(got[:, :3] - ref[:, :3], axis=1) / norm
         abs_max = float(np.abs(got[:, 3:] - ref[:, 3:]).max())
-    return ErrorStats(kind, len(fp32), float(rel.mean()), float(np.percentile(rel, 99)), float(rel.max()), abs_max)
+    return ErrorStats(meta.kind, len(fp32), float(rel.mean()), float(np.percentile(rel, 99)), float(rel.max()), abs_max)
 
 
 def _prepare(model: onnx.ModelProto, path: Path, options: QuantizeOptions) -> tuple[onnx.ModelProto, list[str], bool]:
@@ -229,11 +253,15 @@ def _prepare(model: onnx.ModelProto, path: Path, options: QuantizeOptions) -> tu
     float_nodes = float_head_nodes(prepared) if options.float_heads else []
     changed = False
     if options.lean_graph:
-        disp_convs = split_disparity_convs(prepared)
+        if options.disparity not in ("pad", "split", "none"):
+            raise ValueError(f"disparity must be 'pad', 'split' or 'none', got {options.disparity!r}")
+        disp_convs = split_disparity_convs(prepared) if options.disparity == "split" else []
+        if options.disparity == "pad":
+            pad_disparity_concats(prepared)
         pruned = prune_sliced_head(prepared)
         taps = decompose_single_output_convs(prepared)
         float_nodes += disp_convs + taps
-        changed = bool(disp_convs or pruned or taps)
+        changed = True
     return prepared, float_nodes, changed
 
 
@@ -294,7 +322,7 @@ def quantize_model(fp32_path: str | os.PathLike[str], out_path: str | os.PathLik
     qmodel.producer_name = "undemon-export"
     check_onnx(qmodel, dst.name)
     data = qmodel.SerializeToString()
-    errors = compare_outputs(meta.kind, _run_all(str(src), held_out), _run_all(data, held_out))
+    errors = compare_outputs(meta, _run_all(str(src), held_out), _run_all(data, held_out))
     atomic_write_bytes(dst, data)
     result = QuantizeResult(dst, int8_meta, errors, float_nodes, time.perf_counter() - t0)
     log(f"{dst.name}: {options.describe()}; {errors.describe()} [{result.seconds:.1f} s]")

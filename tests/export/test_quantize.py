@@ -18,8 +18,9 @@ import pytest
 
 from undemon.errors import BadInputError, ModelError
 from undemon.export.calibration import calibration_set, find_calibration_images
-from undemon.export.lean_graph import decompose_single_output_convs, prune_sliced_head, split_disparity_convs
-from undemon.export.quantize import QuantizeOptions, quantize_export, quantize_model
+from undemon.export.lean_graph import (decompose_single_output_convs, pad_disparity_concats, prune_sliced_head,
+                                      split_disparity_convs)
+from undemon.export.quantize import QuantizeOptions, depth_differences, quantize_export, quantize_model
 from undemon.runtime.bundle import ModelBundle
 from undemon.runtime.metadata import ModelMetadata
 
@@ -54,8 +55,8 @@ def he_model(tmp_path_factory: pytest.TempPathFactory) -> Path:
     from undemon.export import export_checkpoint
     from undemon.train.checkpoint import build_networks, save_checkpoint
 
-    torch.manual_seed(3)
     disp, pose = build_networks(TINY)
+    torch.manual_seed(3)  # after building: the weights below do not depend on the nets' own init
     for net in (disp, pose):
         for m in net.modules():
             if isinstance(m, (nn.Conv2d, nn.Linear)):
@@ -123,12 +124,12 @@ def test_int8_depth_is_close_to_fp32_on_another_drive(int8_dir: Path, frames: tu
     signal = ref.std(axis=(2, 3, 4)).mean()  # spatial spread of the fp32 disparity in each image
     assert signal > 5e-3  # the network's output depends on the image (else the test proves nothing)
     err = got - ref
-    # measured: rms error 9.5% of the spread, depth rel. diff 0.19% mean / 1.6% p99, corr 0.9955
-    assert np.sqrt((err ** 2).mean()) < 0.15 * signal
-    rel_depth = np.abs(ref / got - 1.0)
-    assert rel_depth.mean() < 0.01 and np.percentile(rel_depth, 99) < 0.04
+    rel_depth = depth_differences(ref, got, meta)  # as the depth evaluation sees it (<= 80 m)
     corr = np.corrcoef(ref.ravel(), got.ravel())[0, 1]
-    assert corr > 0.98
+    # measured: rms error 8.2% of the spread, depth rel. diff 0.53% mean / 1.9% p99, corr 0.997
+    assert np.sqrt((err ** 2).mean()) < 0.15 * signal
+    assert rel_depth.size > 0.5 * ref.size and rel_depth.mean() < 0.01 and np.percentile(rel_depth, 99) < 0.04
+    assert corr > 0.99
 
 
 def test_int8_pose_is_close_to_fp32(int8_dir: Path, frames: tuple[Path, Path]) -> None:
@@ -137,8 +138,8 @@ def test_int8_pose_is_close_to_fp32(int8_dir: Path, frames: tuple[Path, Path]) -
     ref, got = _outputs(int8_dir / "pose.onnx", test), _outputs(int8_dir / "pose_int8.onnx", test)
     t_ref, t_got = ref[..., :3].reshape(-1, 3), got[..., :3].reshape(-1, 3)
     rel = np.linalg.norm(t_got - t_ref, axis=1) / np.linalg.norm(t_ref, axis=1)
-    # measured ~5% on this 4-16 channel net (2-3% on the paper-size one): why pose stays fp32 by
-    # default; a broken quantisation is off by ~100%
+    # measured 2-5% on this 4-16 channel net and 2-3% on a paper-size stand-in: why the pose net
+    # stays fp32 by default; a broken quantisation is off by ~100%
     assert rel.mean() < 0.15
     assert np.abs(got[..., 3:] - ref[..., 3:]).max() < 0.1 * np.abs(ref[..., 3:]).max() + 1e-4
 
@@ -155,14 +156,24 @@ def test_bundle_prefers_int8_and_can_be_told(int8_dir: Path, tiny_model_dir: Pat
         ModelBundle.load(tiny_model_dir, need=("disp",), precision="int8")
 
 
-def test_lean_graph_rewrites_keep_the_function(he_model: Path, frames: tuple[Path, Path], tmp_path: Path) -> None:
+@pytest.mark.parametrize("disparity", ["pad", "split"])
+def test_lean_graph_rewrites_keep_the_function(disparity: str, he_model: Path, frames: tuple[Path, Path],
+                                               tmp_path: Path) -> None:
     model = onnx.load(str(he_model / "disp.onnx"))
-    ops_before = [n.op_type for n in model.graph.node]
-    assert split_disparity_convs(model)  # 3 decoder convs read an upsampled disparity
+    convs_before = [n.op_type for n in model.graph.node].count("Conv")
+    if disparity == "pad":
+        assert len(pad_disparity_concats(model)) == 3  # the 3 decoder convs that read an upsampled disparity
+    else:
+        assert len(split_disparity_convs(model)) == 3
     assert len(prune_sliced_head(model)) == 1 and "Slice" not in [n.op_type for n in model.graph.node]
     assert len(decompose_single_output_convs(model)) >= 4
-    assert ops_before.count("Conv") < [n.op_type for n in model.graph.node].count("Conv")
     onnx.checker.check_model(model, full_check=True)
+    inits = {t.name: t for t in model.graph.initializer}
+    convs = [n for n in model.graph.node if n.op_type == "Conv"]
+    assert len(convs) > convs_before
+    if disparity == "pad":  # every conv reading a concat now has a multiple of 4 input channels
+        concats = {n.output[0] for n in model.graph.node if n.op_type == "Concat"}
+        assert all(inits[c.input[1]].dims[1] % 4 == 0 for c in convs if c.input[0] in concats)
     onnx.save(model, str(tmp_path / "lean.onnx"))
     meta = ModelBundle.load(he_model, need=("disp",)).disp.metadata
     test = calibration_set(frames[1], meta, count=2, held_out=0).calib
