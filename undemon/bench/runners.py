@@ -100,8 +100,21 @@ def _torch_module(kind: str, path: Path):  # noqa: ANN202 - torch types are opti
     disp, pose = build_networks(config)
     net = disp if kind == "disp" else pose
     model = onnx.load(str(path))
-    state = {t.name[len("net."):]: torch.from_numpy(numpy_helper.to_array(t).copy())
-             for t in model.graph.initializer if t.name.startswith("net.")}
+    inits = {t.name: t for t in model.graph.initializer}
+    # the exporter stores identical tensors (e.g. all-zero biases) once and passes them on through
+    # Identity nodes that keep the torch names
+    for node in model.graph.node:
+        if node.op_type == "Identity" and node.input[0] in inits:
+            inits.setdefault(node.output[0], inits[node.input[0]])
+    # weights keep their torch names; each bias is taken from the node that uses the weight
+    state = {}
+    for node in model.graph.node:
+        weight = node.input[1] if node.op_type in ("Conv", "Gemm") and len(node.input) > 1 else ""
+        if weight in inits and weight.startswith("net.") and weight.endswith(".weight"):
+            prefix = weight[len("net."):-len(".weight")]
+            state[f"{prefix}.weight"] = torch.from_numpy(numpy_helper.to_array(inits[weight]).copy())
+            if len(node.input) > 2 and node.input[2] in inits:
+                state[f"{prefix}.bias"] = torch.from_numpy(numpy_helper.to_array(inits[node.input[2]]).copy())
     net.load_state_dict(state, strict=True)
     return (DispExport(net) if kind == "disp" else PoseExport(net)).eval()
 

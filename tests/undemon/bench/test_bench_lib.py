@@ -89,3 +89,21 @@ def test_target_lines() -> None:
     assert missed.startswith("[missed]") and "by 7 ms (20%)" in missed
     assert Target("y", 4.0, 5.0, "x", False).met is False
     assert Target("z", float("nan"), 1.0, "s", True).line().startswith("[n/a]")
+
+
+def test_torch_rows_rebuild_the_same_network(tiny_model_dir: Path) -> None:
+    """torch-eager runs the export's own weights (shared/deduplicated initializers included)."""
+    import onnxruntime as ort
+    import torch
+
+    from undemon.bench.runners import Runner, torch_runner
+
+    for kind, channels in (("disp", 3), ("pose", 9)):
+        path = tiny_model_dir / f"{kind}.onnx"
+        x = np.random.default_rng(1).random((1, channels, 128, 256), dtype=np.float32)
+        runner = torch_runner(kind, path, x, 1)
+        assert isinstance(runner, Runner), runner
+        got = runner.fn()
+        sess = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+        ref = sess.run(None, {sess.get_inputs()[0].name: x})[0]
+        np.testing.assert_allclose(got.numpy() if isinstance(got, torch.Tensor) else got, ref, rtol=1e-4, atol=1e-6)
