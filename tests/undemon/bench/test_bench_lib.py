@@ -65,8 +65,10 @@ def test_round_robin_order_and_stats() -> None:
 
 
 def test_rss_sampling_sees_a_child_allocate(tmp_path: Path) -> None:
-    code = "import time, numpy as np; a = np.ones(60_000_000 // 8); time.sleep(0.3); b = np.ones(60_000_000 // 8); time.sleep(0.3)"
+    code = ("import time, numpy as np; time.sleep(0.4); a = np.ones(60_000_000 // 8); time.sleep(0.8); "
+            "b = np.ones(60_000_000 // 8); time.sleep(0.8)")
     run = run_measured([sys.executable, "-c", code])
+    assert len(run.samples) >= 20, run.samples
     assert run.peak_rss_mb > 120  # two 60 MB arrays
     growth = run.rss_growth_mb()
     assert growth is not None and growth > 30  # it grew in the second half
