@@ -257,7 +257,7 @@ def _prepare(model: onnx.ModelProto, path: Path, options: QuantizeOptions) -> tu
             raise ValueError(f"disparity must be 'pad', 'split' or 'none', got {options.disparity!r}")
         disp_convs = split_disparity_convs(prepared) if options.disparity == "split" else []
         if options.disparity == "pad":
-            pad_disparity_concats(prepared)
+            float_nodes += pad_disparity_concats(prepared)  # padding the float disparity: no uint8 Pad
         pruned = prune_sliced_head(prepared)
         taps = decompose_single_output_convs(prepared)
         float_nodes += disp_convs + taps
