@@ -16,6 +16,10 @@ __all__ = ["atomic_path", "atomic_open", "atomic_write_bytes", "atomic_write_tex
            "is_temp_file"]
 
 _TMP_PREFIX = ".undemon-tmp-"
+# mkstemp creates files 0600; outputs get the usual 0666 & ~umask. Read once, before any thread
+# starts (os.umask can only be read by setting it).
+_UMASK = os.umask(0)
+os.umask(_UMASK)
 
 
 def is_temp_file(path: str | os.PathLike[str]) -> bool:
@@ -37,6 +41,7 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     os.close(fd)
     tmp = Path(tmp_name)
     try:
+        os.chmod(tmp, 0o666 & ~_UMASK)
         yield tmp
         os.replace(tmp, target)
     except BaseException:
