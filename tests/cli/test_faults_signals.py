@@ -21,6 +21,13 @@ import pytest
 from undemon.atomic import is_temp_file
 from undemon.formats import read_depth_png, read_kitti_poses, read_tum
 
+
+def default_sigint() -> None:
+    """A run started in the background (CI under `cmd &`) inherits SIGINT ignored; a user's
+    terminal delivers it. Give the child the terminal's disposition so Ctrl-C is what we test."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 H, W = 128, 256
 N = 400  # far more frames than a run gets through before the signal
 SUFFIXES = ("_depth.npy", "_depth.png", "_disp.png")
@@ -42,7 +49,8 @@ def frames(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def _interrupt(args: list[str], ready, signum: int) -> tuple[int, str]:  # noqa: ANN001
     """Start ``undemon-infer ARGS``, wait until ``ready()``, send ``signum``; (exit code, stderr)."""
     proc = subprocess.Popen([sys.executable, "-m", "undemon.cli.infer", *args, "--threads", "1"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_sigint)
     try:
         deadline = time.monotonic() + 90
         while not ready() and proc.poll() is None and time.monotonic() < deadline:

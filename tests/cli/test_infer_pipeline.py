@@ -17,6 +17,13 @@ from undemon.atomic import is_temp_file
 from undemon.cli.infer import main
 from undemon.formats import read_depth_png
 
+
+def default_sigint() -> None:
+    """A run started in the background (CI under `cmd &`) inherits SIGINT ignored; a user's
+    terminal delivers it. Give the child the terminal's disposition so Ctrl-C is what we test."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 H, W = 375, 1242
 N_IMAGES = 80
 SUFFIXES = ("_depth.npy", "_depth.png", "_disp.png")
@@ -53,7 +60,8 @@ def test_signal_mid_run_leaves_only_complete_outputs(folder: Path, tiny_model_di
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "undemon.cli.infer", "depth", str(folder), "--out", str(out),
                              "--model", str(tiny_model_dir), "--threads", "1"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_sigint)
     try:
         deadline = time.monotonic() + 60
         while not list(out.glob("*_disp.png")) and proc.poll() is None and time.monotonic() < deadline:
