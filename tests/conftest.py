@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pytest
+
+sys.path.insert(0, str(Path(__file__).parent / "helpers"))  # `from cli_checks import ...` in test modules
 
 #: the tiny network used across the suite: 1/16 width, channel floor 4, 128x256, 3-frame snippets
 TINY_CONFIG = {"height": 128, "width": 256, "width_mult": 0.0625, "min_channels": 4, "snippet": 3}

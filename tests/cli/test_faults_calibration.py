@@ -13,29 +13,15 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 from undemon.cli.evaluate import main as eval_main
 from undemon.cli.infer import main as infer_main
 from undemon.cli.train import main as train_main
 from undemon.formats import write_kitti_poses, write_odometry_calib
+from cli_checks import run as _run, one_line_error as _one_line_error
 
 H, W = 64, 128
 FX = 100.0
-
-
-def _run(main, *args: object):  # noqa: ANN001, ANN202
-    return CliRunner().invoke(main, [str(a) for a in args])
-
-
-def _one_line_error(res, code: int, *needles: str) -> str:  # noqa: ANN001
-    assert res.exit_code == code, res.output
-    errors = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
-    assert len(errors) == 1 and "Traceback" not in res.output, res.output
-    assert res.exception is None or isinstance(res.exception, SystemExit), res.exception
-    for needle in needles:
-        assert needle in errors[0], (needle, errors[0])
-    return errors[0]
 
 
 def _outputs(folder: Path) -> list[str]:

@@ -18,7 +18,6 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 from undemon.atomic import is_temp_file
 from undemon.cli.export import main as export_main
@@ -27,24 +26,9 @@ from undemon.errors import BadInputError
 from undemon.formats import read_kitti_poses
 from undemon.formats.image_check import MAX_IMAGE_PIXELS
 from undemon.runtime.image import read_image
+from cli_checks import run as _run, one_line_error as _one_line_error
 
 OUTPUTS = ("_depth.npy", "_depth.png", "_disp.png")
-
-
-def _run(main, *args: object):  # noqa: ANN001, ANN202
-    return CliRunner().invoke(main, [str(a) for a in args])
-
-
-def _one_line_error(res, code: int, *needles: str) -> str:  # noqa: ANN001
-    """The single ``error:`` line of a failed run; asserts exit code, no traceback, the needles."""
-    assert res.exit_code == code, res.output
-    errors = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
-    assert len(errors) == 1, res.output
-    assert "Traceback" not in res.output
-    assert res.exception is None or isinstance(res.exception, SystemExit), res.exception
-    for needle in needles:
-        assert needle in errors[0], (needle, errors[0])
-    return errors[0]
 
 
 def _no_leftovers(folder: Path) -> None:

@@ -17,7 +17,6 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 from undemon.atomic import is_temp_file
 from undemon.cli.bench import main as bench_main
@@ -27,10 +26,7 @@ from undemon.cli.infer import main as infer_main
 from undemon.cli.synth import main as synth_main
 from undemon.cli.train import main as train_main
 from undemon.formats import write_kitti_poses
-
-
-def _run(main, *args: object):  # noqa: ANN001, ANN202
-    return CliRunner().invoke(main, [str(a) for a in args])
+from cli_checks import run as _run
 
 
 def _output_error(res, *needles: str) -> None:  # noqa: ANN001
