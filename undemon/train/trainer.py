@@ -78,9 +78,8 @@ class Trainer:
         self.cfg = cfg
         if self.dist.is_main:
             self._check_writable()
-        threads = cfg.threads or max(1, (torch.get_num_threads() if self.device.type == "cpu" else 1))
-        if self.device.type == "cpu":
-            torch.set_num_threads(max(1, threads // (self.dist.world_size if not cfg.threads else 1)))
+        if self.device.type == "cpu":  # cfg.threads per process, else the cores shared among the processes
+            torch.set_num_threads(cfg.threads or max(1, torch.get_num_threads() // self.dist.world_size))
         torch.manual_seed(cfg.seed)
 
         self.train_set = StereoSnippets(find_snippets(self.data_root, cfg.snippet, "train"), cfg.height, cfg.width,
