@@ -89,3 +89,33 @@ def test_help_explains_the_figures() -> None:
     assert result.exit_code == 0
     for word in ("--random-init", "--json", "round robin", "opencv-dnn", "p50", "1242x375", "--quick"):
         assert word in result.output
+
+
+BLOCK = """
+import sys
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("torch", "onnx"):
+            raise ImportError(name + " is blocked in this test")
+        return None
+sys.meta_path.insert(0, Block())
+from undemon.cli.bench import main
+main()
+"""
+
+
+def test_runs_without_torch_and_onnx(tiny_int8: Path, tmp_path: Path) -> None:
+    """The runtime's dependencies suffice: torch rows are skipped with a reason, FLOPs still counted."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "b.json"
+    proc = subprocess.run([sys.executable, "-c", BLOCK, "--model", str(tiny_int8), "--quick", "--no-end-to-end",
+                           "--json", str(out)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    records = json.loads(out.read_text())
+    torch_rows = [r for r in records if r["runtime"] == "torch-eager"]
+    assert torch_rows and all("not installed" in r["skipped"] for r in torch_rows)
+    assert next(r for r in records if r["runtime"] == "flops" and r["model"] == "disp")["gflop"] > 0
+    assert {(r["model"], r["runtime"]) for r in records if r["p50_ms"] is not None} >= {
+        ("disp", "ort-fp32"), ("disp", "ort-int8"), ("pose", "ort-fp32")}

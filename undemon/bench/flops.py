@@ -1,23 +1,28 @@
-"""FLOP count of an ONNX graph from its Conv / ConvTranspose / Gemm / MatMul shapes (onnx, numpy).
+"""FLOP count of an ONNX model from its Conv / ConvTranspose / Gemm / MatMul shapes (onnxruntime).
 
-One multiply-accumulate (MAC) = 2 FLOP. Only these ops are counted (they are >99.9% of the
-arithmetic of the undemon networks); elementwise ops, pooling and resizing are left out.
-Int8 (QDQ) graphs are counted on their float structure: ``DequantizeLinear`` weights are
-followed back to their initializers.
+The shapes come from onnxruntime's profiler on one run with graph optimisation off, so every
+node is the file's own (no fused or re-laid-out kernels) and neither the ``onnx`` package nor
+torch is needed. One multiply-accumulate (MAC) = 2 FLOP. Only these ops are counted (>99.9% of
+the arithmetic of the undemon networks); elementwise ops, resizing and pooling are left out. In an
+int8 (QDQ) file the convs run as DequantizeLinear + Conv here, so it counts like its fp32 source.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import onnx
+import onnxruntime as ort
 
 from undemon.errors import ModelError
 
-__all__ = ["LayerFlops", "count_flops", "count_flops_file"]
+__all__ = ["LayerFlops", "count_flops_file"]
+
+_COUNTED = ("Conv", "ConvTranspose", "Gemm", "MatMul")
 
 
 @dataclass(frozen=True)
@@ -35,68 +40,50 @@ class LayerFlops:
         return 2 * self.macs
 
 
-def _shapes(model: onnx.ModelProto) -> dict[str, tuple[int, ...]]:
-    try:
-        inferred = onnx.shape_inference.infer_shapes(model)
-    except Exception as exc:  # onnx raises several error types
-        raise ModelError(f"cannot infer the graph's shapes for a FLOP count: {exc}") from None
-    shapes: dict[str, tuple[int, ...]] = {}
-    for vi in list(inferred.graph.input) + list(inferred.graph.value_info) + list(inferred.graph.output):
-        dims = tuple(d.dim_value for d in vi.type.tensor_type.shape.dim)
-        if dims and all(d > 0 for d in dims):
-            shapes[vi.name] = dims
-    for t in model.graph.initializer:
-        shapes[t.name] = tuple(t.dims)
-    return shapes
+def _shape(entry: dict) -> tuple[int, ...]:
+    return tuple(int(d) for d in next(iter(entry.values())))
 
 
-def _weight_shape(name: str, shapes: dict[str, tuple[int, ...]], producers: dict[str, onnx.NodeProto]) -> tuple[int, ...] | None:
-    """Shape of a weight, looking through DequantizeLinear / Identity (QDQ graphs)."""
-    seen = 0
-    while name not in shapes and name in producers and seen < 4:
-        node = producers[name]
-        if node.op_type not in ("DequantizeLinear", "Identity", "Transpose"):
-            break
-        name, seen = node.input[0], seen + 1
-    return shapes.get(name)
-
-
-def count_flops(model: onnx.ModelProto) -> list[LayerFlops]:
-    """Per-node MACs of the graph's Conv, ConvTranspose, Gemm and MatMul nodes, in graph order.
-
-    Raises:
-        ModelError: the graph's shapes cannot be inferred, or a counted node lacks a static shape.
-    """
-    shapes = _shapes(model)
-    producers = {o: n for n in model.graph.node for o in n.output}
-    layers = []
-    for node in model.graph.node:
-        if node.op_type not in ("Conv", "ConvTranspose", "Gemm", "MatMul"):
-            continue
-        out = shapes.get(node.output[0])
-        w = _weight_shape(node.input[1], shapes, producers)
-        x = shapes.get(node.input[0])
-        if out is None or w is None or x is None:
-            raise ModelError(f"node {node.name or node.output[0]} ({node.op_type}) has no static shape")
-        if node.op_type == "Conv":
-            macs = int(np.prod(out)) * int(np.prod(w[1:]))  # out elements x (C_in / group) x kH x kW
-        elif node.op_type == "ConvTranspose":
-            macs = int(np.prod(x)) * int(np.prod(w[1:]))  # each input element scatters C_out/group x kH x kW
-        else:
-            k = x[-1]
-            macs = int(np.prod(out)) * int(k)
-        layers.append(LayerFlops(node.name or node.output[0], node.op_type, macs, tuple(out)))
-    return layers
+def _macs(op: str, inputs: list[tuple[int, ...]], output: tuple[int, ...]) -> int:
+    if op == "Conv":  # output elements x (C_in / group) x kH x kW
+        return int(np.prod(output)) * int(np.prod(inputs[1][1:]))
+    if op == "ConvTranspose":  # each input element scatters into (C_out / group) x kH x kW outputs
+        return int(np.prod(inputs[0])) * int(np.prod(inputs[1][1:]))
+    return int(np.prod(output)) * int(inputs[0][-1])  # Gemm / MatMul: M x N outputs, K each
 
 
 def count_flops_file(path: str | os.PathLike[str]) -> list[LayerFlops]:
-    """``count_flops`` of an ONNX file (weights loaded, for the shapes only)."""
+    """Per-node MACs of the Conv, ConvTranspose, Gemm and MatMul nodes of an ONNX file, in run order.
+
+    Raises:
+        ModelError: the file cannot be opened by onnxruntime or has a non-static input shape.
+    """
     p = Path(path)
-    try:
-        model = onnx.load(str(p), load_external_data=False)
-    except Exception as exc:  # noqa: BLE001 - onnx raises DecodeError and others
-        raise ModelError(f"{p}: not a readable ONNX model: {exc}") from None
-    try:
-        return count_flops(model)
-    except ModelError as exc:
-        raise ModelError(f"{p}: {exc}") from None
+    with tempfile.TemporaryDirectory(prefix="undemon-flops-") as tmp:
+        opts = ort.SessionOptions()
+        opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_DISABLE_ALL
+        opts.intra_op_num_threads = 1
+        opts.log_severity_level = 3
+        opts.enable_profiling = True
+        opts.profile_file_prefix = str(Path(tmp) / "flops")
+        try:
+            session = ort.InferenceSession(str(p), opts, providers=["CPUExecutionProvider"])
+        except Exception as exc:  # noqa: BLE001 - onnxruntime raises its own exception types
+            raise ModelError(f"{p}: not a readable ONNX model: {str(exc).strip().splitlines()[0][:200]}") from None
+        feed = {}
+        for inp in session.get_inputs():
+            if not all(isinstance(d, int) and d > 0 for d in inp.shape):
+                raise ModelError(f"{p}: input {inp.name} has no static shape ({inp.shape}) to count FLOPs on")
+            feed[inp.name] = np.zeros(inp.shape, np.float32)
+        session.run(None, feed)
+        events = json.loads(Path(session.end_profiling()).read_text(encoding="utf-8"))
+    layers = []
+    for e in events:
+        args = e.get("args", {})
+        if e.get("cat") != "Node" or not e.get("name", "").endswith("_kernel_time") or args.get("op_name") not in _COUNTED:
+            continue
+        inputs = [_shape(x) for x in args["input_type_shape"]]
+        output = _shape(args["output_type_shape"][0])
+        layers.append(LayerFlops(e["name"][:-len("_kernel_time")], args["op_name"], _macs(args["op_name"], inputs, output),
+                                 output))
+    return layers
