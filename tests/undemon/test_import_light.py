@@ -5,15 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
-BLOCK_TORCH = """
-import sys
-class BlockTorch:
-    def find_spec(self, name, path=None, target=None):
-        if name == "torch" or name.startswith("torch."):
-            raise ImportError("torch is blocked in this test")
-        return None
-sys.meta_path.insert(0, BlockTorch())
-"""
+from torch_blocker import BLOCK_TORCH
 
 
 def run_blocked(code: str) -> subprocess.CompletedProcess[str]:

@@ -1,0 +1,16 @@
+"""Python source that makes torch unimportable, to prefix a ``python -c`` script with.
+
+(tests/conftest.py puts this folder on sys.path.)
+"""
+
+__all__ = ["BLOCK_TORCH"]
+
+BLOCK_TORCH = """
+import sys
+class BlockTorch:
+    def find_spec(self, name, path=None, target=None):
+        if name == "torch" or name.startswith("torch."):
+            raise ImportError("torch is blocked in this test")
+        return None
+sys.meta_path.insert(0, BlockTorch())
+"""
