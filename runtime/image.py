@@ -2,9 +2,10 @@
 
 Arrays in this package are RGB (H, W, 3), gray (H, W) or (H, W, 1), or RGBA (H, W, 4), of dtype
 uint8 (0..255), uint16 (0..65535) or float (0..1). The networks take float32 RGB in [0, 1],
-NCHW. Resizing uses area interpolation when shrinking and bilinear when enlarging, and runs in
-the input's dtype before the conversion to float (fast, and memory stays small for huge images;
-uint8 results round to whole levels).
+NCHW. Resizing is ``undemon.preprocess.resize``, the one the training loader uses (area
+interpolation when either side shrinks, bilinear otherwise), and runs in the input's dtype
+before the conversion to float (fast, and memory stays small for huge images; uint8 results
+round to whole levels).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 
 from undemon.errors import BadInputError
 from undemon.formats.image_check import MAX_IMAGE_PIXELS, check_pixel_count, image_size_from_header
+from undemon.preprocess import resize, to_unit_float
 
 __all__ = ["IMAGE_SUFFIXES", "MAX_IMAGE_PIXELS", "read_image", "to_rgb", "to_rgb8", "resize", "to_unit_float",
            "to_network_input", "ChannelOrder"]
@@ -75,27 +77,6 @@ def to_rgb(image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:
         raise BadInputError(f"image must have 1, 3 or 4 channels, got {channels}")
     rgb = image[:, :, :3]
     return np.ascontiguousarray(rgb[:, :, ::-1] if order == "bgr" else rgb)
-
-
-def resize(image: np.ndarray, width: int, height: int) -> np.ndarray:
-    """Resize to ``width`` x ``height``: area interpolation when shrinking, bilinear otherwise."""
-    h, w = image.shape[:2]
-    if (w, h) == (width, height):
-        return image
-    shrink = width <= w and height <= h
-    return cv2.resize(image, (int(width), int(height)), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
-
-
-def to_unit_float(image: np.ndarray) -> np.ndarray:
-    """float32 in [0, 1]: uint8 / 255, uint16 / 65535, float clipped; non-finite values refused."""
-    if image.dtype == np.uint8:
-        return image.astype(np.float32) * np.float32(1.0 / 255.0)
-    if image.dtype == np.uint16:
-        return image.astype(np.float32) * np.float32(1.0 / 65535.0)
-    out = image.astype(np.float32)
-    if not np.isfinite(out).all():
-        raise BadInputError("image contains NaN or infinite values")
-    return np.clip(out, 0.0, 1.0)
 
 
 def to_network_input(image: np.ndarray, height: int, width: int, order: ChannelOrder = "rgb") -> np.ndarray:

@@ -30,7 +30,7 @@ def _reference_disparity(model_dir: Path, rgb_float: np.ndarray) -> np.ndarray:
     """Disparity (fraction of width) at the image's size, computed with a bare onnxruntime session."""
     h, w = rgb_float.shape[:2]
     sess = ort.InferenceSession(str(model_dir / "disp.onnx"), providers=["CPUExecutionProvider"])
-    shrink = w >= 256 and h >= 128
+    shrink = w > 256 or h > 128  # undemon.preprocess.resize: area when either side shrinks
     small = cv2.resize(rgb_float, (256, 128), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
     d = sess.run(["disp"], {"image": small.transpose(2, 0, 1)[None].astype(np.float32)})[0][0, 0]
     return cv2.resize(d, (w, h), interpolation=cv2.INTER_LINEAR)

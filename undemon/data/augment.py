@@ -1,6 +1,7 @@
 """Training augmentation (DESIGN.md section 5), numpy, applied identically to every image of a snippet.
 
-Each with p = 0.5: horizontal flip (flip all images and swap left and right; cx -> W - cx),
+Each with p = 0.5: horizontal flip (flip all images and swap left and right; cx -> W - 1 - cx, the
+mirror of the principal point with pixel centres at integer coordinates, ``undemon.geometry.warp``),
 brightness in [0.5, 2.0], gamma in [0.8, 1.2], per-channel colour in [0.8, 1.2]; clipped to [0, 1].
 """
 
@@ -29,7 +30,7 @@ def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray,
     K = K.copy()
     if flip:
         left, right = right[..., ::-1], left[..., ::-1]
-        K[0, 2] = left.shape[-1] - K[0, 2]
+        K[0, 2] = left.shape[-1] - 1 - K[0, 2]
     out = []
     for images in (left, right):
         x = np.ascontiguousarray(images, dtype=np.float32)

@@ -21,6 +21,7 @@ from undemon.camera import Camera
 from undemon.data.augment import augment_snippet
 from undemon.errors import BadInputError
 from undemon.formats.image_check import image_size_from_header
+from undemon.preprocess import to_chw_unit
 
 __all__ = ["SnippetSource", "StereoSnippets", "read_rgb"]
 
@@ -53,14 +54,6 @@ def read_rgb(path: Path) -> np.ndarray:
     return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
 
 
-def _to_tensor(image: np.ndarray, height: int, width: int) -> np.ndarray:
-    """uint8 [h, w, 3] -> float32 [3, height, width] in [0, 1] (area resize when shrinking)."""
-    if image.shape[:2] != (height, width):
-        shrink = image.shape[0] > height or image.shape[1] > width
-        image = cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
-    return np.ascontiguousarray(image.transpose(2, 0, 1), dtype=np.float32) / 255.0
-
-
 class StereoSnippets(Dataset):
     """Snippets resized to ``height`` x ``width``, optionally augmented (flip + photometric)."""
 
@@ -82,14 +75,25 @@ class StereoSnippets(Dataset):
     def __len__(self) -> int:
         return len(self.sources)
 
-    def camera_at_training_size(self, index: int = 0) -> Camera:
-        """The camera of snippet ``index`` scaled to the training size."""
-        return self.sources[index].camera.scaled(self.width, self.height)
+    def rig_at_training_size(self) -> tuple[Camera, float, int]:
+        """(camera, baseline metres, number of distinct rigs) that describes the whole set.
+
+        Every sample carries its own snippet's K and baseline into the loss; this is what a
+        checkpoint records for the runtime: the median over the snippets of each intrinsic (at
+        the training size) and of the baseline, so that one date's camera does not stand for
+        all of KITTI's (fx 707-721 px at 1242 wide).
+        """
+        cams = [s.camera.scaled(self.width, self.height) for s in self.sources]
+        rows = np.array([(c.fx, c.fy, c.cx, c.cy, s.baseline_m) for c, s in zip(cams, self.sources)])
+        fx, fy, cx, cy, baseline = (float(v) for v in np.median(rows, axis=0))
+        distinct = len({tuple(np.round(r, 6)) for r in rows})
+        source = cams[0].source if distinct == 1 else f"median of {distinct} training rigs"
+        return Camera(fx, fy, cx, cy, self.width, self.height, source), baseline, distinct
 
     def __getitem__(self, index: int) -> dict[str, torch.Tensor]:
         src = self.sources[index]
-        left = np.stack([_to_tensor(read_rgb(p), self.height, self.width) for p in src.left])
-        right = np.stack([_to_tensor(read_rgb(p), self.height, self.width) for p in src.right])
+        left = np.stack([to_chw_unit(read_rgb(p), self.height, self.width) for p in src.left])
+        right = np.stack([to_chw_unit(read_rgb(p), self.height, self.width) for p in src.right])
         cam = src.camera.scaled(self.width, self.height)
         K = cam.matrix.astype(np.float32)
         if self.augment:

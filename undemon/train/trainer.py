@@ -87,8 +87,11 @@ class Trainer:
         val_sources = find_snippets(self.data_root, cfg.snippet, "val")
         self.val_set = (StereoSnippets(val_sources, cfg.height, cfg.width, with_depth=True)
                         if val_sources and self.dist.is_main else None)
-        self.camera = self.train_set.camera_at_training_size()
-        self.baseline = float(self.train_set.sources[0].baseline_m)
+        self.camera, self.baseline, rigs = self.train_set.rig_at_training_size()
+        if rigs > 1 and self.dist.is_main:
+            self.log(f"{rigs} different cameras/baselines in the training set: each snippet is trained with "
+                     f"its own; the checkpoint records the median (fx {self.camera.fx:.1f} px at "
+                     f"{self.camera.width} wide, baseline {self.baseline:.4f} m)")
 
         disp, pose = build_networks(self._net_config())
         self.disp_net, self.pose_net = disp.to(self.device), pose.to(self.device)

@@ -1,0 +1,65 @@
+"""augment_snippet: the flip mirrors the principal point about the pixel-centre span [0, W-1]."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from undemon.data.augment import augment_snippet
+
+
+def _project(K: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """Pixel coordinates [N, 2] of camera points X [N, 3]."""
+    p = (K @ X.T).T
+    return p[:, :2] / p[:, 2:3]
+
+
+def _flip_draws(flip: bool) -> np.random.Generator:
+    """A generator whose first draws make augment_snippet flip (or not) and skip the photometric steps."""
+    for seed in range(1000):
+        draws = np.random.default_rng(seed).random(4) < 0.5
+        if bool(draws[0]) == flip and not draws[1:].any():
+            return np.random.default_rng(seed)
+    raise AssertionError("no seed found")
+
+
+def test_flip_mirrors_images_swaps_views_and_cx_about_pixel_centres() -> None:
+    n, H, W = 3, 8, 20
+    rng = np.random.default_rng(0)
+    left = rng.random((n, 3, H, W), dtype=np.float32)
+    right = rng.random((n, 3, H, W), dtype=np.float32)
+    K = np.array([[15.0, 0, 9.3], [0, 15.0, 3.6], [0, 0, 1]], np.float32)
+    out_l, out_r, K_f = augment_snippet(left, right, K, _flip_draws(True))
+    np.testing.assert_array_equal(out_l, right[..., ::-1])
+    np.testing.assert_array_equal(out_r, left[..., ::-1])
+    assert K_f[0, 2] == np.float32(W - 1 - 9.3)
+    assert K[0, 2] == np.float32(9.3)  # input untouched
+    # The mirrored scene (X -> -X) projects where the pixel went: column u -> W - 1 - u.
+    X = np.array([[1.0, 0.5, 4.0], [-2.0, 0.1, 7.0], [0.3, -0.2, 2.5]])
+    u = _project(K.astype(np.float64), X)
+    u_mirror = _project(K_f.astype(np.float64), X * [-1, 1, 1])
+    np.testing.assert_allclose(u_mirror[:, 0], W - 1 - u[:, 0], atol=1e-5)
+    np.testing.assert_allclose(u_mirror[:, 1], u[:, 1], atol=1e-5)
+
+
+def test_no_flip_keeps_camera_and_views() -> None:
+    rng = np.random.default_rng(1)
+    left = rng.random((2, 3, 4, 6), dtype=np.float32)
+    right = rng.random((2, 3, 4, 6), dtype=np.float32)
+    K = np.eye(3, dtype=np.float32)
+    out_l, out_r, K_out = augment_snippet(left, right, K, _flip_draws(False))
+    np.testing.assert_array_equal(out_l, left)
+    np.testing.assert_array_equal(out_r, right)
+    np.testing.assert_array_equal(K_out, K)
+
+
+def test_photometric_changes_are_the_same_for_every_image_and_stay_in_range() -> None:
+    rng = np.random.default_rng(2)
+    base = rng.random((1, 3, 4, 6), dtype=np.float32) * 0.4 + 0.1
+    left = np.repeat(base, 3, axis=0)
+    for seed in range(40):
+        out_l, out_r, _ = augment_snippet(left, left.copy(), np.eye(3, dtype=np.float32),
+                                          np.random.default_rng(seed))
+        assert out_l.min() >= 0.0 and out_l.max() <= 1.0
+        for i in range(1, 3):  # every frame of the snippet gets the same change
+            np.testing.assert_array_equal(out_l[i], out_l[0])
+        np.testing.assert_array_equal(out_l, out_r)  # and both views of the rig

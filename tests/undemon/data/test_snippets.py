@@ -1,0 +1,46 @@
+"""StereoSnippets over several rigs: each sample keeps its own snippet's camera and baseline."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from undemon.data.kitti_layout import odometry_snippets
+from undemon.data.snippets import StereoSnippets
+from undemon.formats import write_odometry_calib
+
+
+def _sequence(root: Path, name: str, fx: float, baseline: float, frames: int = 3) -> None:
+    seq = root / "sequences" / name
+    rng = np.random.default_rng(int(name))
+    for cam in ("image_2", "image_3"):
+        (seq / cam).mkdir(parents=True)
+        for i in range(frames):
+            cv2.imwrite(str(seq / cam / f"{i:06d}.png"), rng.integers(0, 256, (64, 200, 3), dtype=np.uint8))
+    P2 = np.array([[fx, 0, 100.0, 0], [0, fx, 32.0, 0], [0, 0, 1, 0]])
+    P3 = P2.copy()
+    P3[0, 3] = -fx * baseline
+    write_odometry_calib(seq / "calib.txt", P2, P2, P2, P3, np.eye(4))
+
+
+def test_each_sample_has_its_snippets_camera_and_the_rig_is_the_median(tmp_path: Path) -> None:
+    rigs = {"00": (700.0, 0.50), "01": (720.0, 0.54), "02": (710.0, 0.60)}
+    for name, (fx, b) in rigs.items():
+        _sequence(tmp_path, name, fx, b)
+    sources = odometry_snippets(tmp_path, 3, sequences=list(rigs))
+    data = StereoSnippets(sources, 128, 256)
+    assert len(data) == 3
+    seen = {}
+    for i in range(len(data)):
+        sample = data[i]
+        seq = sources[i].left[0].parent.parent.name
+        seen[seq] = (float(sample["K"][0, 0]), float(sample["baseline"]))
+    for name, (fx, b) in rigs.items():
+        np.testing.assert_allclose(seen[name], (fx * 256 / 200, b), rtol=1e-6)
+    camera, baseline, distinct = data.rig_at_training_size()
+    assert distinct == 3
+    np.testing.assert_allclose([camera.fx, baseline], [710.0 * 256 / 200, 0.54], rtol=1e-9)
+    assert (camera.width, camera.height) == (256, 128)
+    assert "median of 3" in camera.source

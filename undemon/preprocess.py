@@ -1,0 +1,47 @@
+"""One image preprocessing for training and inference (numpy + OpenCV, torch-free).
+
+The networks take float32 RGB in [0, 1], channels first. Both the training loader
+(``undemon.data.snippets``) and the runtime (``undemon.runtime.image``) resize through
+``resize`` here, so a model sees at inference the same interpolation it was trained on:
+area interpolation when either side shrinks (it averages the pixels that fold into one, so a
+shrinking axis does not alias), bilinear when both sides grow or stay.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from undemon.errors import BadInputError
+
+__all__ = ["resize", "to_unit_float", "to_chw_unit"]
+
+
+def resize(image: np.ndarray, width: int, height: int) -> np.ndarray:
+    """``image`` [h, w(, c)] resized to ``width`` x ``height`` pixels, dtype kept.
+
+    Area interpolation when either side shrinks, bilinear otherwise; the same array back when
+    the size already matches.
+    """
+    h, w = image.shape[:2]
+    if (w, h) == (width, height):
+        return image
+    shrink = width < w or height < h
+    return cv2.resize(image, (int(width), int(height)), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
+
+
+def to_unit_float(image: np.ndarray) -> np.ndarray:
+    """float32 in [0, 1]: uint8 / 255, uint16 / 65535, float clipped; non-finite values refused."""
+    if image.dtype == np.uint8:
+        return image.astype(np.float32) * np.float32(1.0 / 255.0)
+    if image.dtype == np.uint16:
+        return image.astype(np.float32) * np.float32(1.0 / 65535.0)
+    out = image.astype(np.float32)
+    if not np.isfinite(out).all():
+        raise BadInputError("image contains NaN or infinite values")
+    return np.clip(out, 0.0, 1.0)
+
+
+def to_chw_unit(rgb: np.ndarray, height: int, width: int) -> np.ndarray:
+    """RGB [h, w, 3] (uint8, uint16 or float) -> float32 [3, height, width] in [0, 1]."""
+    return np.ascontiguousarray(to_unit_float(resize(rgb, width, height)).transpose(2, 0, 1))
