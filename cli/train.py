@@ -30,9 +30,16 @@ Examples:
 @click.option("--height", type=int, default=None, help="Training height, multiple of 128 [256].")
 @click.option("--width", type=int, default=None, help="Training width, multiple of 128 [512].")
 @click.option("--width-mult", type=float, default=None, help="Channel multiplier; 1.0 = paper size [1.0].")
+@click.option("--pose-width-mult", type=float, default=None,
+              help="PoseNet channel multiplier [same as --width-mult]; 1.0 = paper size.")
 @click.option("--snippet", type=click.Choice(["2", "3", "5"]), default=None, help="Frames per snippet [3].")
 @click.option("--lr", type=float, default=None, help="Adam learning rate [1e-4].")
 @click.option("--device", type=str, default=None, help="auto (CUDA when present), cpu, cuda, cuda:1 [auto].")
+@click.option("--precision", type=click.Choice(["auto", "fp32", "bf16"]), default=None,
+              help="Networks' arithmetic. auto: bf16 autocast on a CPU with AMX-BF16 or AVX512-BF16, fp32 on "
+                   "other CPUs, mixed precision on CUDA [auto]. Losses and weights stay fp32.")
+@click.option("--threads", type=int, default=None, help="CPU threads per process; 0 = all cores [0].")
+@click.option("--log-every", type=int, default=None, help="Steps between progress lines (and one after the first step) [20].")
 @click.option("--checkpoint-every", type=int, default=None, help="Steps between checkpoints [1000].")
 @click.option("--val-every", type=int, default=None, help="Steps between validations [1000].")
 @click.option("--stereo-only", is_flag=True, default=False, help="Drop the temporal (pose) loss.")
@@ -44,8 +51,9 @@ Examples:
               help="Continue exactly from OUT/last.pt with its saved options (--steps may change the total).")
 @run_cli
 def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_size: int | None,
-         height: int | None, width: int | None, width_mult: float | None, snippet: str | None, lr: float | None,
-         device: str | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
+         height: int | None, width: int | None, width_mult: float | None, pose_width_mult: float | None,
+         snippet: str | None, lr: float | None, device: str | None, precision: str | None, threads: int | None,
+         log_every: int | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
          time_budget: float | None, stop_at: int | None, resume: bool) -> None:
     """Train DispNet + PoseNet without labels from stereo video (UnDEMoN).
 
@@ -58,7 +66,8 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
 
     overrides = {"steps": steps, "batch_size": batch_size, "height": height, "width": width,
                  "width_mult": width_mult, "snippet": int(snippet) if snippet else None, "lr": lr,
-                 "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,
+                 "pose_width_mult": pose_width_mult, "precision": precision, "threads": threads,
+                 "log_every": log_every, "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,
                  "use_temporal": False if stereo_only else None}
     cfg = load_config(config, overrides)
     last = Trainer(cfg, data, out, resume=resume, resume_steps=steps).run(

@@ -21,7 +21,7 @@ from undemon.camera import Camera
 from undemon.data.augment import augment_snippet
 from undemon.errors import BadInputError
 from undemon.formats.image_check import image_size_from_header
-from undemon.preprocess import to_chw_unit
+from undemon.preprocess import resize, to_chw_unit
 
 __all__ = ["SnippetSource", "StereoSnippets", "read_rgb"]
 
@@ -58,10 +58,16 @@ class StereoSnippets(Dataset):
     """Snippets resized to ``height`` x ``width``, optionally augmented (flip + photometric)."""
 
     def __init__(self, sources: list[SnippetSource], height: int, width: int, augment: bool = False,
-                 seed: int = 0, with_depth: bool = False) -> None:
+                 seed: int = 0, with_depth: bool = False, cache_bytes: int = 0) -> None:
+        """``cache_bytes``: keep decoded, resized frames (uint8) in memory when all of them fit in
+        this many bytes (0: never). A snippet's frames recur in its neighbours' snippets and in
+        every epoch; the cache decodes each file once, with the same values as decoding anew."""
         if not sources:
             raise BadInputError("no training snippets found (check the data folder and split)")
         self.sources = sources
+        frames = {p for src in sources for p in (*src.left, *src.right)}
+        self.cached = 0 < len(frames) * int(height) * int(width) * 3 <= cache_bytes
+        self._cache: dict[Path, np.ndarray] = {}
         self.height, self.width = int(height), int(width)
         self.augment = augment
         self.seed = int(seed)
@@ -90,10 +96,19 @@ class StereoSnippets(Dataset):
         source = cams[0].source if distinct == 1 else f"median of {distinct} training rigs"
         return Camera(fx, fy, cx, cy, self.width, self.height, source), baseline, distinct
 
+    def _frame(self, path: Path) -> np.ndarray:
+        """float32 [3, H, W] in [0, 1] of one image at the training size (cached when enabled)."""
+        if not self.cached:
+            return to_chw_unit(read_rgb(path), self.height, self.width)
+        small = self._cache.get(path)
+        if small is None:
+            small = self._cache[path] = resize(read_rgb(path), self.width, self.height)
+        return to_chw_unit(small, self.height, self.width)
+
     def __getitem__(self, index: int) -> dict[str, torch.Tensor]:
         src = self.sources[index]
-        left = np.stack([to_chw_unit(read_rgb(p), self.height, self.width) for p in src.left])
-        right = np.stack([to_chw_unit(read_rgb(p), self.height, self.width) for p in src.right])
+        left = np.stack([self._frame(p) for p in src.left])
+        right = np.stack([self._frame(p) for p in src.right])
         cam = src.camera.scaled(self.width, self.height)
         K = cam.matrix.astype(np.float32)
         if self.augment:

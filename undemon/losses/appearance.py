@@ -10,6 +10,8 @@ SSIM term only. The floor (identical images) is rho(0) = eps^(2 charb_alpha), no
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import torch
 from torch import Tensor
 
@@ -17,7 +19,7 @@ from undemon.errors import BadInputError
 from undemon.losses.charbonnier import charbonnier
 from undemon.losses.ssim import ssim
 
-__all__ = ["appearance_map", "appearance_loss", "masked_mean"]
+__all__ = ["appearance_map", "appearance_loss", "appearance_losses", "masked_mean", "Pair"]
 
 
 def appearance_map(pred: Tensor, target: Tensor, alpha: float = 0.85, charb_alpha: float = 0.45,
@@ -53,3 +55,29 @@ def appearance_loss(pred: Tensor, target: Tensor, alpha: float = 0.85, mask: Ten
     ``mask`` [B, 1, H, W] (e.g. the inverse warp's validity) restricts the mean to its pixels.
     """
     return masked_mean(appearance_map(pred, target, alpha, charb_alpha, eps), mask)
+
+
+Pair = tuple[Tensor, Tensor, "Tensor | None"]  # (reconstruction, target, mask or None), each [B, C|1, H, W]
+
+
+def appearance_losses(pairs: Sequence[Pair], alpha: float = 0.85, charb_alpha: float = 0.45,
+                      eps: float = 1e-3) -> list[Tensor]:
+    """``appearance_loss`` of each (pred, target, mask) pair, computed in one batched pass.
+
+    All pairs must share one shape [B, C, H, W]; the SSIM and Charbonnier maps of every pair come
+    from a single ``appearance_map`` over the pairs stacked on the batch axis (the same values
+    as one call per pair, with a fraction of the kernel launches). Returns one scalar per pair.
+    """
+    if not pairs:
+        return []
+    shape = pairs[0][0].shape
+    for pred, target, _ in pairs:
+        if pred.shape != shape or target.shape != shape:
+            raise BadInputError(f"appearance_losses: every pair must be {tuple(shape)}, got "
+                                f"{tuple(pred.shape)} and {tuple(target.shape)}")
+    if len(pairs) == 1:
+        pred, target, mask = pairs[0]
+        return [appearance_loss(pred, target, alpha, mask, charb_alpha, eps)]
+    maps = appearance_map(torch.cat([p for p, _, _ in pairs]), torch.cat([t for _, t, _ in pairs]),
+                          alpha, charb_alpha, eps).split(shape[0])
+    return [masked_mean(m, mask) for m, (_, _, mask) in zip(maps, pairs)]

@@ -7,16 +7,25 @@ from torch import Tensor
 
 from undemon.errors import BadInputError
 from undemon.geometry.warp import reconstruct_left, reconstruct_right
-from undemon.losses.appearance import appearance_loss
+from undemon.losses.appearance import Pair, appearance_losses
 from undemon.losses.charbonnier import charbonnier
 
-__all__ = ["spatial_loss", "lr_consistency_loss"]
+__all__ = ["spatial_loss", "stereo_pairs", "lr_consistency_loss"]
 
 
 def _check_disp(disp_l: Tensor, disp_r: Tensor, where: str) -> None:
     if disp_l.dim() != 4 or disp_l.shape[1] != 1 or disp_l.shape != disp_r.shape:
         raise BadInputError(f"{where}: disp_l and disp_r must be [B, 1, H, W] of one shape, "
                             f"got {tuple(disp_l.shape)} and {tuple(disp_r.shape)}")
+
+
+def stereo_pairs(left: Tensor, right: Tensor, disp_l: Tensor, disp_r: Tensor) -> list[Pair]:
+    """[(left rebuilt from the right at x - d_l W, left, None), (right rebuilt at x + d_r W, right, None)].
+
+    left, right: [B, 3, H, W]; disp_l, disp_r: [B, 1, H, W] fraction of width.
+    """
+    _check_disp(disp_l, disp_r, "spatial_loss")
+    return [(reconstruct_left(right, disp_l), left, None), (reconstruct_right(left, disp_r), right, None)]
 
 
 def spatial_loss(left: Tensor, right: Tensor, disp_l: Tensor, disp_r: Tensor, alpha: float = 0.85,
@@ -26,9 +35,7 @@ def spatial_loss(left: Tensor, right: Tensor, disp_l: Tensor, disp_r: Tensor, al
     left, right: [B, 3, H, W]; disp_l, disp_r: [B, 1, H, W] fraction of width.
     Returns (scalar sum, {"left": scalar, "right": scalar}).
     """
-    _check_disp(disp_l, disp_r, "spatial_loss")
-    loss_l = appearance_loss(reconstruct_left(right, disp_l), left, alpha, None, charb_alpha, eps)
-    loss_r = appearance_loss(reconstruct_right(left, disp_r), right, alpha, None, charb_alpha, eps)
+    loss_l, loss_r = appearance_losses(stereo_pairs(left, right, disp_l, disp_r), alpha, charb_alpha, eps)
     return loss_l + loss_r, {"left": loss_l, "right": loss_r}
 
 

@@ -8,9 +8,35 @@ from torch import Tensor
 
 from undemon.errors import BadInputError
 from undemon.geometry.warp import inverse_warp
-from undemon.losses.appearance import appearance_loss
+from undemon.losses.appearance import Pair, appearance_losses
 
-__all__ = ["temporal_loss"]
+__all__ = ["temporal_loss", "temporal_pairs", "reduce_sources"]
+
+
+def temporal_pairs(target: Tensor, sources: Sequence[Tensor], depth_t: Tensor, T_t_to_s: Tensor,
+                   K: Tensor) -> list[Pair]:
+    """[(source j inverse-warped into the target, target, valid_j)] for each source j in order.
+
+    Shapes as ``temporal_loss``; valid_j [B, 1, H, W] marks the pixels that project inside source j.
+    """
+    n_src = len(sources)
+    if n_src == 0 or T_t_to_s.dim() != 4 or T_t_to_s.shape[1] != n_src \
+            or T_t_to_s.shape[-2:] != (4, 4):
+        raise BadInputError(f"temporal_loss: T_t_to_s must be [B, {n_src}, 4, 4] for {n_src} "
+                            f"sources (at least one), got {tuple(T_t_to_s.shape)}")
+    pairs = []
+    for j, src in enumerate(sources):
+        warped, valid = inverse_warp(src, depth_t, T_t_to_s[:, j], K)
+        pairs.append((warped, target, valid))
+    return pairs
+
+
+def reduce_sources(losses: Sequence[Tensor], reduction: Literal["sum", "mean"]) -> Tensor:
+    """The temporal term from one loss per source: their sum (paper) or mean."""
+    if reduction not in ("sum", "mean"):
+        raise BadInputError(f"temporal_loss: reduction must be 'sum' or 'mean', got {reduction!r}")
+    total = sum(losses[1:], losses[0])
+    return total / len(losses) if reduction == "mean" else total
 
 
 def temporal_loss(target: Tensor, sources: Sequence[Tensor], depth_t: Tensor, T_t_to_s: Tensor,
@@ -24,15 +50,7 @@ def temporal_loss(target: Tensor, sources: Sequence[Tensor], depth_t: Tensor, T_
     sources) or "mean" (independent of n). Pixels projecting outside a source are left out of
     that source's mean.
     """
-    n_src = len(sources)
-    if n_src == 0 or T_t_to_s.dim() != 4 or T_t_to_s.shape[1] != n_src \
-            or T_t_to_s.shape[-2:] != (4, 4):
-        raise BadInputError(f"temporal_loss: T_t_to_s must be [B, {n_src}, 4, 4] for {n_src} "
-                            f"sources (at least one), got {tuple(T_t_to_s.shape)}")
     if reduction not in ("sum", "mean"):
         raise BadInputError(f"temporal_loss: reduction must be 'sum' or 'mean', got {reduction!r}")
-    total = target.new_zeros(())
-    for j, src in enumerate(sources):
-        warped, valid = inverse_warp(src, depth_t, T_t_to_s[:, j], K)
-        total = total + appearance_loss(warped, target, alpha, valid, charb_alpha, eps)
-    return total / n_src if reduction == "mean" else total
+    pairs = temporal_pairs(target, sources, depth_t, T_t_to_s, K)
+    return reduce_sources(appearance_losses(pairs, alpha, charb_alpha, eps), reduction)

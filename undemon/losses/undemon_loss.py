@@ -26,12 +26,13 @@ from undemon.geometry.disparity import disparity_to_depth
 from undemon.geometry.intrinsics import scale_intrinsics
 from undemon.geometry.pose import pose_vec_to_mat
 from undemon.losses.smoothness import smoothness_loss
-from undemon.losses.spatial import lr_consistency_loss, spatial_loss
-from undemon.losses.temporal import temporal_loss
+from undemon.losses.appearance import appearance_losses
+from undemon.losses.spatial import lr_consistency_loss, stereo_pairs
+from undemon.losses.temporal import reduce_sources, temporal_pairs
 
 __all__ = ["LossWeights", "UndemonLoss", "PART_KEYS"]
 
-PART_KEYS = ("spatial", "temporal", "smooth", "lr", "total")
+PART_KEYS = ("spatial", "temporal", "smooth", "left_right", "total")  # left_right: LR consistency
 
 
 @dataclass(frozen=True)
@@ -90,8 +91,12 @@ def _rig_conjugate(T: Tensor, baseline: Tensor) -> Tensor:
 class UndemonLoss:
     """Callable objective: ``loss(disp_pyramid, batch, poses) -> (total, parts)``."""
 
-    def __init__(self, weights: LossWeights | None = None) -> None:
+    def __init__(self, weights: LossWeights | None = None, compile: bool = False) -> None:
+        """``compile``: run each scale's terms through ``torch.compile`` (inductor fuses the SSIM,
+        Charbonnier and warp arithmetic and its backward; one compilation per scale size, then
+        the same values as eager within float rounding). Needs a C++ compiler on a CPU."""
         self.weights = weights if weights is not None else LossWeights()
+        self._terms = torch.compile(self._scale_terms, dynamic=False) if compile else self._scale_terms
 
     def __call__(self, disp_pyramid: Sequence[Tensor], batch: Mapping[str, Tensor],
                  poses: Tensor | None) -> tuple[Tensor, dict[str, Tensor]]:
@@ -117,10 +122,10 @@ class UndemonLoss:
         left, right = left[:, frames], right[:, frames if T_right is not None else [c]]
         sums = dict.fromkeys(PART_KEYS[:-1], left.new_zeros(()))
         for s, disp in enumerate(disp_pyramid[: self.weights.num_scales]):
-            for key, value in self._scale_terms(s, disp, left, right, K, baseline, T_left,
+            for key, value in self._terms(s, disp, left, right, K, baseline, T_left,
                                                 T_right).items():
                 sums[key] = sums[key] + value
-        total = sums["spatial"] + sums["temporal"] + sums["smooth"] + sums["lr"]
+        total = sums["spatial"] + sums["temporal"] + sums["smooth"] + sums["left_right"]
         parts = {k: v.detach() for k, v in sums.items()}
         parts["total"] = total.detach()
         return total, parts
@@ -135,25 +140,29 @@ class UndemonLoss:
         left_s, right_s = _resize(left, size), _resize(right, size)
         d_l, d_r = disp[:, 0:1], disp[:, 1:2]
         terms = {}
-        terms["spatial"] = w.spatial * spatial_loss(left_s[:, 0], right_s[:, 0], d_l, d_r, **ap)[0]
+        pairs = stereo_pairs(left_s[:, 0], right_s[:, 0], d_l, d_r)
+        streams = []
+        if T_left is not None:
+            K_s = scale_intrinsics(K, size[1] / left.shape[-1], size[0] / left.shape[-2])
+            for d, frames, T in ((d_l, left_s, T_left), (d_r, right_s, T_right)):
+                if T is None:
+                    continue
+                depth = disparity_to_depth(d, K_s[:, 0, 0], baseline, size[1])
+                new = temporal_pairs(frames[:, 0], list(frames[:, 1:].unbind(1)), depth, T, K_s)
+                streams.append((len(pairs), len(new)))
+                pairs += new
+        losses = appearance_losses(pairs, **ap)  # every reconstruction of this scale in one pass
+        terms["spatial"] = w.spatial * (losses[0] + losses[1])
         smooth = sum(smoothness_loss(d, img, w.smooth_charbonnier, w.charbonnier_alpha,
                                      w.charbonnier_eps)
                      for d, img in ((d_l, left_s[:, 0]), (d_r, right_s[:, 0])))
         terms["smooth"] = w.smoothness / 2**s * smooth
         if w.use_lr_consistency:
-            terms["lr"] = w.lr_consistency * lr_consistency_loss(d_l, d_r, w.charbonnier_alpha,
-                                                                 w.charbonnier_eps)
-        if T_left is not None:
-            K_s = scale_intrinsics(K, size[1] / left.shape[-1], size[0] / left.shape[-2])
-            temporal = left.new_zeros(())
-            for d, frames, T in ((d_l, left_s, T_left), (d_r, right_s, T_right)):
-                if T is None:
-                    continue
-                depth = disparity_to_depth(d, K_s[:, 0, 0], baseline, size[1])
-                temporal = temporal + temporal_loss(frames[:, 0], list(frames[:, 1:].unbind(1)),
-                                                    depth, T, K_s, reduction=w.temporal_reduction,
-                                                    **ap)
-            terms["temporal"] = w.temporal * temporal
+            terms["left_right"] = w.lr_consistency * lr_consistency_loss(d_l, d_r, w.charbonnier_alpha,
+                                                                         w.charbonnier_eps)
+        if streams:
+            terms["temporal"] = w.temporal * sum(reduce_sources(losses[a:a + k], w.temporal_reduction)
+                                                 for a, k in streams)
         return terms
 
     def _check(self, disp_pyramid: Sequence[Tensor], batch: Mapping[str, Tensor],

@@ -56,6 +56,7 @@ class PoseNet(nn.Module):
         self.translation = nn.Linear(fc, 3 * (snippet - 1))
         self.rotation = nn.Linear(fc, 3 * (snippet - 1))
         init_relu_convs(self)
+        self.output_scale = OUTPUT_SCALE
 
     def forward(self, snippet: torch.Tensor) -> torch.Tensor:
         b, c, h, w = snippet.shape
@@ -66,4 +67,4 @@ class PoseNet(nn.Module):
         n_src = self.snippet - 1
         t = self.translation(features).view(b, n_src, 3)
         r = self.rotation(features).view(b, n_src, 3)
-        return OUTPUT_SCALE * torch.cat([t, r], dim=2)
+        return self.output_scale * torch.cat([t, r], dim=2)

@@ -42,13 +42,17 @@ class TrainConfig:
     ssim_alpha: float = 0.85
     seed: int = 0
     num_workers: int = 0
+    cache_mb: int = 4096  # decoded training frames kept in memory when they all fit (0: off)
     checkpoint_every: int = 1000
     keep_checkpoints: int = 3
     val_every: int = 1000
     val_max_samples: int = 64
     log_every: int = 20
     device: str = "auto"
-    amp: bool = True  # mixed precision on CUDA only
+    amp: bool = True  # CUDA: mixed precision under --precision auto
+    precision: str = "auto"  # auto | fp32 | bf16 of the networks (undemon.train.precision)
+    compile_loss: bool = False  # torch.compile each scale's loss terms (undemon.losses.UndemonLoss)
+    channels_last: bool = True  # DispNet in channels_last memory format when it runs in bf16 on a CPU
     threads: int = 0  # torch intra-op threads on CPU; 0 = all cores
     extra: dict[str, Any] = field(default_factory=dict)
 
@@ -61,6 +65,10 @@ class TrainConfig:
         for name in ("batch_size", "steps", "checkpoint_every", "val_every", "log_every"):
             if getattr(self, name) <= 0:
                 raise BadInputError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.precision not in ("auto", "fp32", "bf16"):
+            raise BadInputError(f"--precision must be auto, fp32 or bf16, got {self.precision!r}")
+        if self.threads < 0:
+            raise BadInputError(f"--threads must be >= 0 (0 = all cores), got {self.threads}")
         if not self.width_mult > 0 or not self.lr > 0:
             raise BadInputError("width_mult and lr must be positive")
         return self

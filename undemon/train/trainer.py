@@ -26,10 +26,11 @@ from undemon.losses import LossWeights, UndemonLoss
 from undemon.train.checkpoint import build_networks, load_checkpoint, save_checkpoint
 from undemon.train.config import TrainConfig
 from undemon.train.distributed import DistInfo, init_distributed, shutdown_distributed
+from undemon.train.precision import resolve_autocast_dtype
 from undemon.train.sampler import ResumableDistributedSampler
 from undemon.train.validate import validate_depth
 
-__all__ = ["Trainer", "pick_device", "loss_weights"]
+__all__ = ["Trainer", "pick_device", "loss_weights", "format_step_line"]
 
 LAST = "last.pt"
 
@@ -51,13 +52,22 @@ def loss_weights(cfg: TrainConfig) -> LossWeights:
                        charbonnier_eps=cfg.charbonnier_eps, ssim_alpha=cfg.ssim_alpha)
 
 
+def format_step_line(step: int, steps: int, parts: dict[str, float], rate: float, learning_rate: float,
+                     images_per_step: int) -> str:
+    """One progress line: step, loss and its named parts (4 significant digits), speed, learning rate, ETA."""
+    detail = " ".join(f"{k} {v:.4g}" for k, v in parts.items() if k != "total")
+    eta_min = (steps - step) * images_per_step / max(rate, 1e-9) / 60
+    return (f"step {step}/{steps} [{100 * step / steps:5.1f}%] loss {parts['total']:.4g} ({detail}) "
+            f"{rate:.1f} img/s, learning rate {learning_rate:.3g}, eta {eta_min:.1f} min")
+
+
 class Trainer:
     """Train on a KITTI raw / odometry root into ``run_dir`` (``step_%07d.pt`` + ``last.pt``)."""
 
     def __init__(self, cfg: TrainConfig, data_root: Path, run_dir: Path, resume: bool = False,
                  log: Callable[[str], None] | None = None, resume_steps: int | None = None) -> None:
         """``resume``: continue from ``run_dir/last.pt`` with its saved config (``cfg`` gives only the
-        device); ``resume_steps`` changes the total number of steps of the resumed run (None: keep)."""
+        device, threads and log interval; the precision stays the saved one); ``resume_steps`` changes the total number of steps of the resumed run (None: keep)."""
         self.data_root, self.run_dir = Path(data_root), Path(run_dir)
         self.device = pick_device(cfg.device)
         self.dist: DistInfo = init_distributed(self.device.type)
@@ -74,6 +84,9 @@ class Trainer:
             if resume_steps is not None:
                 saved.steps = int(resume_steps)
             saved.device = cfg.device
+            saved.threads, saved.log_every = cfg.threads, cfg.log_every  # numerics-neutral: may change
+            if "precision" not in state["config"]:  # written before --precision: fp32 on CPUs
+                saved.precision = "auto" if self.device.type == "cuda" else "fp32"
             cfg = saved.validate()
         self.cfg = cfg
         if self.dist.is_main:
@@ -83,7 +96,7 @@ class Trainer:
         torch.manual_seed(cfg.seed)
 
         self.train_set = StereoSnippets(find_snippets(self.data_root, cfg.snippet, "train"), cfg.height, cfg.width,
-                                        augment=cfg.augment, seed=cfg.seed)
+                                        augment=cfg.augment, seed=cfg.seed, cache_bytes=cfg.cache_mb << 20)
         val_sources = find_snippets(self.data_root, cfg.snippet, "val")
         self.val_set = (StereoSnippets(val_sources, cfg.height, cfg.width, with_depth=True)
                         if val_sources and self.dist.is_main else None)
@@ -108,11 +121,12 @@ class Trainer:
             torch.set_rng_state(state["rng"]["torch"])
             self.step = int(state["step"])
         self._saved_step: int | None = self.step if state is not None else None  # step of run_dir/last.pt
-        self.loss_fn = UndemonLoss(loss_weights(cfg))
-        use_amp = cfg.amp and self.device.type == "cuda"
-        self.amp_dtype = (torch.bfloat16 if use_amp and torch.cuda.is_bf16_supported() else
-                          torch.float16 if use_amp else None)
+        self.loss_fn = UndemonLoss(loss_weights(cfg), compile=cfg.compile_loss)
+        self.amp_dtype = resolve_autocast_dtype(cfg.precision, self.device, cuda_amp=cfg.amp)
         self.scaler = torch.amp.GradScaler("cuda", enabled=self.amp_dtype == torch.float16)
+        self.memory_format = (torch.channels_last if cfg.channels_last and self.device.type == "cpu"
+                              and self.amp_dtype == torch.bfloat16 else torch.contiguous_format)
+        self.disp_net.to(memory_format=self.memory_format)
         self.disp_model: torch.nn.Module = self.disp_net
         self.pose_model: torch.nn.Module = self.pose_net
         if self.dist.enabled:
@@ -123,6 +137,11 @@ class Trainer:
         self.sampler = ResumableDistributedSampler(len(self.train_set), cfg.batch_size, cfg.seed,
                                                    self.dist.rank, self.dist.world_size)
         self._stop_signal: int | None = None
+
+    def _precision_name(self) -> str:
+        names = {torch.bfloat16: "bf16 autocast", torch.float16: "fp16 autocast"}
+        return names.get(self.amp_dtype, "fp32") + (", channels_last" if self.memory_format == torch.channels_last
+                                                    else "")
 
     def _net_config(self) -> dict[str, Any]:
         cfg = self.cfg
@@ -165,7 +184,7 @@ class Trainer:
         left = batch["left"]
         with torch.autocast(self.device.type, dtype=self.amp_dtype or torch.float32,
                             enabled=self.amp_dtype is not None):
-            disps = self.disp_model(left[:, c])
+            disps = self.disp_model(left[:, c].contiguous(memory_format=self.memory_format))
             poses = None
             if self.cfg.use_temporal:
                 order = [c] + [i for i in range(n) if i != c]
@@ -246,22 +265,23 @@ class Trainer:
             if self.dist.is_main:
                 self.log(f"training {self.data_root} -> {self.run_dir}: {len(self.train_set)} snippets, "
                          f"{cfg.height}x{cfg.width}, batch {cfg.batch_size} x {self.dist.world_size} process(es), "
-                         f"device {self.device}, from step {self.step} to {cfg.steps}")
+                         f"device {self.device} ({self._precision_name()}, {torch.get_num_threads()} threads), "
+                         f"from step {self.step} to {cfg.steps}; a line after the first step, then every "
+                         f"{cfg.log_every}")
             t0, seen = time.perf_counter(), 0
+            first_step = self.step + 1
             batches = self._batches()
             while self.step < cfg.steps:
                 parts = self.train_step(next(batches))
                 seen += cfg.batch_size * self.dist.world_size
-                if self.step % cfg.log_every == 0 or self.step == cfg.steps:
+                if self.step % cfg.log_every == 0 or self.step == cfg.steps or self.step == first_step:
                     rate = seen / max(time.perf_counter() - t0, 1e-9)
-                    lr = self.optimizer.param_groups[0]["lr"]
-                    self._append_log({"step": self.step, "learning_rate": lr, "images_per_s": rate, **parts})
+                    learning_rate = self.optimizer.param_groups[0]["lr"]
+                    self._append_log({"step": self.step, "learning_rate": learning_rate, "images_per_s": rate,
+                                      **parts})
                     if self.dist.is_main:
-                        eta = (cfg.steps - self.step) * cfg.batch_size * self.dist.world_size / max(rate, 1e-9)
-                        detail = " ".join(f"{k} {v:.4f}" for k, v in parts.items() if k != "total")
-                        self.log(f"step {self.step}/{cfg.steps} [{100 * self.step / cfg.steps:5.1f}%] "
-                                 f"loss {parts['total']:.4f} ({detail}) {rate:.1f} img/s lr {lr:.2e} "
-                                 f"eta {eta / 60:.1f} min")
+                        self.log(format_step_line(self.step, cfg.steps, parts, rate, learning_rate,
+                                                  cfg.batch_size * self.dist.world_size))
                     t0, seen = time.perf_counter(), 0
                 if self.step % cfg.checkpoint_every == 0 or self.step == cfg.steps:
                     self.save()

@@ -44,3 +44,26 @@ def test_each_sample_has_its_snippets_camera_and_the_rig_is_the_median(tmp_path:
     np.testing.assert_allclose([camera.fx, baseline], [710.0 * 256 / 200, 0.54], rtol=1e-9)
     assert (camera.width, camera.height) == (256, 128)
     assert "median of 3" in camera.source
+
+
+def test_frame_cache_gives_the_same_samples_and_decodes_each_file_once(tmp_path: Path, monkeypatch) -> None:
+    import undemon.data.snippets as snippets
+
+    _sequence(tmp_path, "00", 700.0, 0.54, frames=5)
+    sources = odometry_snippets(tmp_path, 3, sequences=["00"])
+    plain = StereoSnippets(sources, 128, 256, augment=True, seed=3)
+    cached = StereoSnippets(sources, 128, 256, augment=True, seed=3, cache_bytes=1 << 30)
+    assert cached.cached and not plain.cached
+    assert not StereoSnippets(sources, 128, 256, cache_bytes=100).cached  # does not fit: off
+    reads = []
+    real = snippets.read_rgb
+    monkeypatch.setattr(snippets, "read_rgb", lambda p: reads.append(p) or real(p))
+    for epoch in range(2):
+        plain.set_epoch(epoch)
+        cached.set_epoch(epoch)
+        for i in range(len(plain)):
+            a, b = plain[i], cached[i]
+            for key in ("left", "right", "K"):
+                np.testing.assert_array_equal(a[key].numpy(), b[key].numpy())
+    plain_reads = 2 * len(plain) * 6
+    assert len(reads) == plain_reads + 10  # the cached set read each of its 10 files once

@@ -46,7 +46,7 @@ def test_random_batch_total_parts_and_gradients():
     assert set(parts) == set(PART_KEYS)
     for key in PART_KEYS:
         assert parts[key].dim() == 0 and not parts[key].requires_grad and parts[key] > 0
-    sum_parts = parts["spatial"] + parts["temporal"] + parts["smooth"] + parts["lr"]
+    sum_parts = parts["spatial"] + parts["temporal"] + parts["smooth"] + parts["left_right"]
     assert total.item() == pytest.approx(sum_parts.item(), rel=1e-6)
     assert parts["total"].item() == pytest.approx(total.item())
     total.backward()
@@ -59,7 +59,7 @@ def test_spatial_alone_reaches_both_disparities_at_every_scale():
     w = LossWeights(temporal=0.0, smoothness=0.0, use_lr_consistency=False)
     disps = _pyramid(2, 64, 128, seed=1)
     total, parts = UndemonLoss(w)(disps, _random_batch(seed=1), None)
-    assert parts["temporal"].item() == 0.0 and parts["lr"].item() == 0.0 and parts["smooth"].item() == 0.0
+    assert parts["temporal"].item() == 0.0 and parts["left_right"].item() == 0.0 and parts["smooth"].item() == 0.0
     total.backward()
     for d in disps:
         assert d.grad[:, 0].abs().sum() > 0 and d.grad[:, 1].abs().sum() > 0
@@ -100,7 +100,7 @@ def test_rendered_truth_scores_best(scene):
     assert wparts["temporal"].item() > 3 * parts["temporal"].item()
     # constant disparity: smoothness at its floor, LR consistency at its floor (2 rho(0) per scale)
     assert parts["smooth"].item() == 0.0
-    assert parts["lr"].item() == pytest.approx(4 * 2 * 1e-3 ** 0.9, rel=1e-3)
+    assert parts["left_right"].item() == pytest.approx(4 * 2 * 1e-3 ** 0.9, rel=1e-3)
 
 
 def test_rig_conjugation_matches_rendered_right_cameras(scene):
@@ -140,7 +140,7 @@ def test_coarse_scales_use_area_resized_images_and_scaled_k():
     _, direct = UndemonLoss(LossWeights(num_scales=1, smoothness=0.1 / 4))([disps[2]], small, poses)
     _, three = UndemonLoss(LossWeights(num_scales=3))(disps, batch, poses)
     _, two = UndemonLoss(LossWeights(num_scales=2))(disps, batch, poses)
-    for key in ("spatial", "temporal", "smooth", "lr"):
+    for key in ("spatial", "temporal", "smooth", "left_right"):
         assert (three[key] - two[key]).item() == pytest.approx(direct[key].item(), rel=1e-4)
 
 

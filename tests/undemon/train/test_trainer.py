@@ -44,7 +44,7 @@ def test_training_steps_lower_the_loss(tiny_kitti_raw: Path, tmp_path: Path) -> 
     log = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
     losses = [r for r in log if "total" in r]
     assert [r["step"] for r in losses] == list(range(1, 26))
-    assert {"total", "spatial", "temporal", "smooth", "lr", "learning_rate"} <= set(losses[-1])
+    assert {"total", "spatial", "temporal", "smooth", "left_right", "learning_rate"} <= set(losses[-1])
     state = load_checkpoint(tmp_path / "run" / "last.pt")
     assert state["step"] == 25 and state["baseline_m"] == pytest.approx(0.54, rel=1e-6)
     assert state["camera"]["width"] == 256

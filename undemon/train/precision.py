@@ -1,0 +1,58 @@
+"""Training precision: which autocast dtype a device runs the networks in.
+
+``auto``: on CUDA, the mixed precision of ``TrainConfig.amp`` (bf16 where the GPU has it, else
+fp16 with a gradient scaler); on a CPU, bf16 where the CPU has native bf16 arithmetic (Intel
+AMX-BF16, or AVX512-BF16 on Intel and AMD Zen 4), fp32 elsewhere. Only the networks run in
+bf16; the losses (SSIM, warps, Charbonnier) and the optimizer stay fp32, and the weights are
+fp32 master copies, so a checkpoint is the same format in either precision.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from undemon.errors import BadInputError
+
+__all__ = ["PRECISIONS", "cpu_bf16_flags", "resolve_autocast_dtype"]
+
+PRECISIONS = ("auto", "fp32", "bf16")
+_BF16_FLAGS = ("amx_bf16", "avx512_bf16")
+
+
+def cpu_bf16_flags(cpuinfo: Path = Path("/proc/cpuinfo")) -> tuple[str, ...]:
+    """The CPU flags among amx_bf16 / avx512_bf16 that the first processor lists (() if unknown)."""
+    try:
+        text = cpuinfo.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return ()
+    for line in text.splitlines():
+        if line.startswith("flags"):
+            flags = set(line.split(":", 1)[1].split())
+            return tuple(f for f in _BF16_FLAGS if f in flags)
+    return ()
+
+
+def resolve_autocast_dtype(precision: str, device: torch.device, cuda_amp: bool = True,
+                           cpu_flags: tuple[str, ...] | None = None) -> torch.dtype | None:
+    """The autocast dtype for ``precision`` on ``device`` (None: plain fp32).
+
+    Raises BadInputError for an unknown precision, or bf16 on a device without it.
+    """
+    if precision not in PRECISIONS:
+        raise BadInputError(f"--precision must be one of {', '.join(PRECISIONS)}, got {precision!r}")
+    if precision == "fp32":
+        return None
+    if device.type == "cuda":
+        if precision == "bf16":
+            if not torch.cuda.is_bf16_supported():
+                raise BadInputError("--precision bf16: this GPU has no bf16 support")
+            return torch.bfloat16
+        if not cuda_amp:
+            return None
+        return torch.bfloat16 if torch.cuda.is_bf16_supported() else torch.float16
+    flags = cpu_bf16_flags() if cpu_flags is None else cpu_flags
+    if precision == "bf16" or flags:
+        return torch.bfloat16
+    return None
