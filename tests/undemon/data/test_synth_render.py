@@ -78,7 +78,7 @@ def test_depth_is_exact_first_hit(seq) -> None:
     np.testing.assert_allclose(hits.point(ground)[:, 1], CAMERA_HEIGHT_M, atol=1e-9)
     sky = hits.kind == SKY
     assert np.all(np.isinf(hits.depth[sky])) and np.all(np.isfinite(hits.depth[~sky]))
-    assert np.all(hits.yn[np.nonzero(sky)[0]] <= 0)  # only upward rays see the sky
+    assert np.all(hits.rays[..., 1][sky] <= 0)  # only upward rays see the sky
     rng = np.random.default_rng(0)
     solid = np.flatnonzero(hits.kind.ravel() > 0)
     pick = rng.choice(solid, 60, replace=False)

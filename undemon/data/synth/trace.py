@@ -1,10 +1,14 @@
-"""Exact ray casting of a street scene for a camera that only yaws (numpy, vectorised).
+"""Exact ray casting of a street scene for a camera in any orientation (numpy, vectorised).
 
-With rotations about the vertical axis only, every pixel of an image column shares the same
-horizontal ray direction. So each column's 2-D ray is clipped against all prism footprints once
-(Cyrus-Beck), and each pixel then only tests the few prisms its column enters: the hit is the
-smallest camera depth z at which the ray is inside a footprint and between the prism's top and
-bottom. Rays that hit nothing and point down meet the road plane; the rest see the sky.
+Every solid is a vertical prism. A pixel's ray ``origin + t * ray`` (``t`` = camera depth, the
+ray's camera-z component is 1) meets a prism where its horizontal part is inside the footprint
+(a 2-D Cyrus-Beck clip, per pixel) and its height is between the prism's top and bottom; the hit
+is the smallest such ``t``. The candidates of each image column are the prisms that meet the
+horizontal wedge swept by that column's rays (for a yaw-only camera the wedge is one direction;
+small pitch and roll widen it a little). A candidate that surely covers every pixel of the
+column at a horizontal distance below another candidate's nearest point hides that one, which
+is dropped (a conservative, exact test). Rays that hit nothing and point down meet the road
+plane; the rest see the sky.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ import numpy as np
 
 from undemon.data.synth.scene import GROUND, SKY, Scene
 
-__all__ = ["Hits", "trace", "yaw_of"]
+__all__ = ["Hits", "trace", "pixel_rays"]
 
 _NEAR = 0.05  # metres
 
@@ -25,8 +29,8 @@ class Hits:
     """Per pixel [H, W]: camera depth (inf = sky), class, prism index (-1: road/sky), face.
 
     ``face``: 0..3 = side edge e of the footprint (corner e -> e+1), 4 = top, 5 = bottom,
-    -1 = road or sky. World points are ``origin + depth * ray`` with ``ray`` = (dirs_x[col],
-    yn[row], dirs_z[col]), the unnormalised world direction of camera depth 1.
+    -1 = road or sky. World points are ``origin + depth * rays[r, c]``, with ``rays`` [H, W, 3]
+    the world direction of camera depth 1 of each pixel.
     """
 
     depth: np.ndarray
@@ -34,123 +38,162 @@ class Hits:
     obj: np.ndarray
     face: np.ndarray
     origin: np.ndarray   # [3] camera centre, world
-    dirs: np.ndarray     # [W, 2] world (x, z) of each column's ray per unit depth
-    yn: np.ndarray       # [H] normalised image y of each row (= world y per unit depth)
+    rays: np.ndarray     # [H, W, 3] world ray per unit camera depth
 
     def ray(self, flat_idx: np.ndarray) -> np.ndarray:
         """[n, 3] unnormalised world ray directions of the pixels ``flat_idx`` (row-major)."""
-        r, c = np.divmod(flat_idx, self.dirs.shape[0])
-        return np.stack([self.dirs[c, 0], self.yn[r], self.dirs[c, 1]], axis=1)
+        return self.rays.reshape(-1, 3)[flat_idx]
 
     def point(self, flat_idx: np.ndarray) -> np.ndarray:
         """[n, 3] world hit points of the pixels ``flat_idx`` (finite depth only)."""
         return self.origin[None, :] + self.depth.ravel()[flat_idx, None] * self.ray(flat_idx)
 
 
-def yaw_of(pose: np.ndarray) -> float:
-    """Heading (rad) of a camera-to-world pose; ValueError if it also pitches or rolls."""
+def pixel_rays(pose: np.ndarray, fx: float, fy: float, cx: float, cy: float, xs: np.ndarray,
+               ys: np.ndarray) -> np.ndarray:
+    """[H, W, 3] world directions R @ ((x - cx) / fx, (y - cy) / fy, 1) of the pixel grid ``ys`` x ``xs``."""
     R = np.asarray(pose, dtype=np.float64)[:3, :3]
-    if abs(R[1, 1] - 1.0) > 1e-9 or np.abs(R[1, [0, 2]]).max() > 1e-9 or np.abs(R[[0, 2], 1]).max() > 1e-9:
-        raise ValueError("the synthetic renderer supports rotations about the vertical (y) axis only")
-    return float(np.arctan2(R[0, 2], R[0, 0]))
+    xn = (np.asarray(xs, np.float64) - cx) / fx
+    yn = (np.asarray(ys, np.float64) - cy) / fy
+    return (R[:, 0][None, None, :] * xn[None, :, None] + R[:, 1][None, None, :] * yn[:, None, None]
+            + R[:, 2][None, None, :])
 
 
-def _visible(scene: Scene, origin: np.ndarray, dirs: np.ndarray) -> np.ndarray:
-    """Indices of prisms whose footprint meets the horizontal view wedge (exact half-plane test)."""
-    rel = scene.corners - origin[None, None, :]                       # [N, 4, 2]
-    left, right = dirs[0], dirs[-1]
-    # Inside the wedge: cross(left, p) >= 0 and cross(p, right) >= 0 (x right, z forward, seen from above).
-    c_left = left[1] * rel[..., 0] - left[0] * rel[..., 1]
-    c_right = rel[..., 1] * right[0] - rel[..., 0] * right[1]
-    outside = (c_left < 0).all(axis=1) | (c_right < 0).all(axis=1)
-    return np.nonzero(~outside)[0]
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """z of the 2-D cross product a x b over the last axis (x, z components)."""
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
-def _column_hits(scene: Scene, origin: np.ndarray, dirs: np.ndarray, yn_range: tuple[float, float], cam_y: float):
-    """Per column [W, K]: z_in, z_out, prism index (-1 = none), entry edge; sorted by z_in."""
-    idx = _visible(scene, origin, dirs)
-    W = dirs.shape[0]
-    if idx.size == 0:
-        return np.full((W, 0), np.inf), np.full((W, 0), np.inf), np.full((W, 0), -1), np.full((W, 0), -1)
-    n = scene.normals[idx]                                            # [M, 4, 2]
-    num = np.einsum("mec,mec->em", n, scene.corners[idx] - origin)    # [4, M]
-    z_in = np.full((W, idx.size), -np.inf)
-    z_out = np.full((W, idx.size), np.inf)
-    edge = np.zeros((W, idx.size), np.int64)
-    blocked = np.zeros((W, idx.size), bool)
+def _column_wedges(rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(left [W, 2], right [W, 2]) unit horizontal directions bounding each column's rays.
+
+    A column's horizontal directions are a linear function of the row, so the two end rows bound them.
+    """
+    a, b = rays[0][:, [0, 2]], rays[-1][:, [0, 2]]
+    a = a / np.linalg.norm(a, axis=1, keepdims=True)
+    b = b / np.linalg.norm(b, axis=1, keepdims=True)
+    swap = (_cross(a, b) < 0)[:, None]   # a x b < 0 (x right, z forward, seen from above): b is right of a
+    return np.where(swap, a, b), np.where(swap, b, a)
+
+
+def _in_wedge(rel: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """[W, M] True where footprints (corners ``rel`` [M, 4, 2] from the camera) may meet the wedges (conservative)."""
+    c_left = _cross(rel[None], left[:, None, None, :])      # >= 0: right of the left bound
+    c_right = _cross(right[:, None, None, :], rel[None])    # >= 0: left of the right bound
+    return ~((c_left < 0).all(axis=2) | (c_right < 0).all(axis=2))
+
+
+def _entry_distance(rel: np.ndarray, normals: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(entry, exit) horizontal distances [W, M] of unit directions [W, 2] through footprints (inf/-inf: miss)."""
+    num = np.einsum("mec,mec->me", normals, rel)               # [M, 4], n . (corner - origin)
+    den = np.einsum("wc,mec->wme", direction, normals)          # [W, M, 4]
     with np.errstate(divide="ignore", invalid="ignore"):
-        for e in range(4):
-            den = dirs[:, 0, None] * n[None, :, e, 0] + dirs[:, 1, None] * n[None, :, e, 1]   # [W, M]
-            t = num[e][None, :] / den
-            enter = (den < 0) & (t > z_in)
-            z_in = np.where(enter, t, z_in)
-            edge = np.where(enter, e, edge)
-            z_out = np.where(den > 0, np.minimum(z_out, t), z_out)
-            blocked |= (den == 0) & (num[e][None, :] < 0)
-    valid = (z_out > np.maximum(z_in, _NEAR)) & ~blocked & (z_in > -np.inf)
-    z_in = np.where(valid, np.maximum(z_in, _NEAR), np.inf)
-    count = valid.sum(axis=1)
+        t = num[None] / den
+    t_in = np.where(den < 0, t, -np.inf).max(axis=2)
+    t_out = np.where(den > 0, t, np.inf).min(axis=2)
+    blocked = ((den == 0) & (num[None] < 0)).any(axis=2)
+    hit = (t_out > np.maximum(t_in, 0.0)) & ~blocked & (t_in > -np.inf)
+    return np.where(hit, np.maximum(t_in, 0.0), np.inf), np.where(hit, t_out, -np.inf)
+
+
+def _candidates(scene: Scene, origin: np.ndarray, rays: np.ndarray, cam_y: float) -> np.ndarray:
+    """[W, K] prism indices (-1 = none) that may be the first hit of some pixel of each column."""
+    left, right = _column_wedges(rays)
+    rel_all = scene.corners - origin[None, None, :]
+    # Whole-image prefilter: the wedge from the leftmost to the rightmost column bound.
+    idx = np.nonzero(_in_wedge(rel_all, left[:1], right[-1:])[0])[0]
+    W = rays.shape[1]
+    if idx.size == 0:
+        return np.full((W, 0), -1)
+    rel = rel_all[idx]
+    meets = _in_wedge(rel, left, right)                          # [W, M]
+    # Nearest horizontal distance from the camera to each footprint (a lower bound on any entry).
+    a, b = rel, np.roll(rel, -1, axis=1)
+    ab = b - a
+    s = np.clip(-np.sum(a * ab, axis=2) / np.maximum(np.sum(ab * ab, axis=2), 1e-12), 0.0, 1.0)
+    nearest = np.linalg.norm(a + s[..., None] * ab, axis=2).min(axis=1)          # [M]
+    inside = (np.einsum("mec,mec->me", scene.normals[idx], rel) >= 0).all(axis=1)
+    nearest = np.where(inside, 0.0, nearest)
+    # Covering: both bounding directions enter the footprint, so every ray between them does, at a
+    # horizontal distance <= the larger entry (entry distance is convex in the direction); and
+    # every pixel of the column then meets the side face at that distance.
+    in_l, _ = _entry_distance(rel, scene.normals[idx], left)
+    in_r, _ = _entry_distance(rel, scene.normals[idx], right)
+    s_max = np.maximum(in_l, in_r)                                # [W, M], inf if a bound misses
+    horiz = np.linalg.norm(rays[..., [0, 2]], axis=2)
+    slope = rays[..., 1] / horiz                                  # [H, W] world y per horizontal metre
+    lo_slope, hi_slope = slope.min(axis=0)[:, None], slope.max(axis=0)[:, None]
+    top, bottom = scene.y_top[idx][None, :], scene.y_bottom[idx][None, :]
+    with np.errstate(invalid="ignore"):
+        above_top = np.minimum(cam_y, cam_y + s_max * lo_slope) >= top
+        below_bottom = (bottom >= scene.ground_y - 1e-9) | (np.maximum(cam_y, cam_y + s_max * hi_slope) <= bottom)
+    covers = meets & np.isfinite(s_max) & above_top & below_bottom & (s_max > _NEAR)
+    cover_at = np.where(covers, s_max, np.inf).min(axis=1, keepdims=True)        # [W, 1]
+    keep = meets & (nearest[None, :] <= cover_at)
+    count = keep.sum(axis=1)
     kmax = int(count.max())
-    order = np.argsort(z_in, axis=1, kind="stable")[:, :kmax]
-    z_in = np.take_along_axis(z_in, order, axis=1)
-    z_out = np.take_along_axis(z_out, order, axis=1)
-    edge = np.take_along_axis(edge, order, axis=1)
-    obj = idx[order]
-    valid = np.isfinite(z_in)
-    # A prism that the whole column meets on its side (top row above its top, bottom row on or
-    # under it) hides everything behind it: drop the later candidates of that column.
-    top, bottom = scene.y_top[obj], scene.y_bottom[obj]
-    covers = valid & (cam_y + z_in * yn_range[0] >= top) & (
-        (bottom >= scene.ground_y - 1e-9) | (cam_y + z_in * yn_range[1] <= bottom))
-    first = np.where(covers.any(axis=1), covers.argmax(axis=1), kmax)
-    valid &= np.arange(kmax)[None, :] <= first[:, None]
-    return np.where(valid, z_in, np.inf), z_out, np.where(valid, obj, -1), edge
+    order = np.argsort(np.where(keep, nearest[None, :], np.inf), axis=1, kind="stable")[:, :kmax]
+    kept = np.take_along_axis(keep, order, axis=1)
+    return np.where(kept, idx[order], -1)
 
 
 def trace(scene: Scene, pose: np.ndarray, fx: float, fy: float, cx: float, cy: float,
           xs: np.ndarray, ys: np.ndarray) -> Hits:
     """Cast the rays through pixel coordinates ``xs`` [W] (columns) x ``ys`` [H] (rows).
 
-    ``pose`` is the camera-to-world 4x4 of the camera (yaw only). Depths are camera z, metres.
+    ``pose`` is the camera-to-world 4x4 of the camera (any rotation). Depths are camera z, metres.
     """
-    psi = yaw_of(pose)
     C = np.asarray(pose, dtype=np.float64)[:3, 3].copy()
-    c, s = np.cos(psi), np.sin(psi)
-    xn = (np.asarray(xs, np.float64) - cx) / fx
-    yn = (np.asarray(ys, np.float64) - cy) / fy
-    dirs = np.stack([c * xn + s, -s * xn + c], axis=1)
-    z_in, z_out, obj, edge = _column_hits(scene, np.array([C[0], C[2]]), dirs, (yn.min(), yn.max()), C[1])
-    H, W = yn.size, xn.size
-    inv = (1.0 / np.where(np.abs(yn) < 1e-12, 1e-12, yn))[:, None]       # [H, 1]
+    rays = pixel_rays(pose, fx, fy, cx, cy, xs, ys)
+    H, W = rays.shape[:2]
+    origin = np.array([C[0], C[2]])
+    obj = _candidates(scene, origin, rays, C[1])
+    hx, hy, hz = rays[..., 0], rays[..., 1], rays[..., 2]
+    with np.errstate(divide="ignore"):
+        inv_y = 1.0 / np.where(np.abs(hy) < 1e-12, 1e-12, hy)                    # [H, W]
     best = np.full((H, W), np.inf)
-    best_k = np.full((H, W), -1, np.int16)
-    top_hit = np.zeros((H, W), bool)
-    down = (yn > 0)[:, None]
-    for k in range(z_in.shape[1]):
+    best_obj = np.full((H, W), -1, np.int64)
+    best_face = np.full((H, W), -1, np.int8)
+    num_all = np.einsum("nec,nec->ne", scene.normals, scene.corners - origin[None, None, :])  # [N, 4]
+    for k in range(obj.shape[1]):
         cols = np.nonzero(obj[:, k] >= 0)[0]
         if cols.size == 0:
             continue
-        sl = slice(int(cols[0]), int(cols[-1]) + 1)   # contiguous range; columns without a candidate have z_in = inf
+        sl = slice(int(cols[0]), int(cols[-1]) + 1)   # contiguous range; columns without a candidate are masked
+        present = obj[sl, k] >= 0
         o = np.maximum(obj[sl, k], 0)
-        t1 = (scene.y_top[o] - C[1])[None, :] * inv
-        t2 = (scene.y_bottom[o] - C[1])[None, :] * inv
-        lo = np.minimum(t1, t2)
-        zin = z_in[sl, k][None, :]
-        zs = np.maximum(zin, lo)
+        n = scene.normals[o]                            # [w, 4, 2]
+        num = num_all[o]                                # [w, 4]
+        ax, az = hx[:, sl], hz[:, sl]
+        t_in = np.full(ax.shape, -np.inf)
+        t_out = np.full(ax.shape, np.inf)
+        edge = np.zeros(ax.shape, np.int8)
+        ok = np.broadcast_to(present[None, :], ax.shape).copy()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for e in range(4):
+                den = ax * n[None, :, e, 0] + az * n[None, :, e, 1]
+                t = num[None, :, e] / den
+                enter = (den < 0) & (t > t_in)
+                np.copyto(t_in, t, where=enter)
+                np.copyto(edge, np.int8(e), where=enter)
+                np.minimum(t_out, np.where(den > 0, t, np.inf), out=t_out)
+                ok &= ~((den == 0) & (num[None, :, e] < 0))
+        t1 = (scene.y_top[o] - C[1])[None, :] * inv_y[:, sl]
+        t2 = (scene.y_bottom[o] - C[1])[None, :] * inv_y[:, sl]
+        lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
+        z_in = np.maximum(t_in, _NEAR)
+        zs = np.maximum(z_in, lo)
         view = best[:, sl]
-        hit = (zs <= np.minimum(z_out[sl, k][None, :], np.maximum(t1, t2))) & (zs < view)
+        hit = ok & (t_in > -np.inf) & (zs <= np.minimum(t_out, hi)) & (zs < view) & (t_out > z_in)
         np.copyto(view, zs, where=hit)
-        np.copyto(best_k[:, sl], np.int16(k), where=hit)
-        np.copyto(top_hit[:, sl], lo > zin, where=hit)
-    cols_all = np.broadcast_to(np.arange(W)[None, :], (H, W))
-    kk = np.maximum(best_k, 0)
-    best_obj = np.where(best_k >= 0, obj[cols_all, kk], -1) if obj.shape[1] else np.full((H, W), -1)
-    edge_map = edge[cols_all, kk] if obj.shape[1] else np.zeros((H, W), np.int64)
-    best_face = np.where(best_k >= 0, np.where(top_hit, np.where(down, 4, 5), edge_map), -1).astype(np.int8)
+        np.copyto(best_obj[:, sl], np.broadcast_to(o[None, :], hit.shape), where=hit)
+        face = np.where(lo > z_in, np.where(hy[:, sl] > 0, 4, 5), edge).astype(np.int8)
+        np.copyto(best_face[:, sl], face, where=hit)
     has = best_obj >= 0
     kind = np.where(has, scene.kind[np.maximum(best_obj, 0)], SKY).astype(np.int16)
-    z_ground = np.broadcast_to(np.where(down, (scene.ground_y - C[1]) * inv, np.inf), (H, W))
+    down = hy > 0
+    z_ground = np.where(down, (scene.ground_y - C[1]) * inv_y, np.inf)
     on_ground = ~has & np.isfinite(z_ground)
     depth = np.where(has, best, z_ground)
     kind[on_ground] = GROUND
-    return Hits(depth=depth, kind=kind, obj=best_obj, face=best_face, origin=C, dirs=dirs, yn=yn)
+    return Hits(depth=depth, kind=kind, obj=best_obj, face=best_face, origin=C, rays=rays)
