@@ -13,10 +13,24 @@ __all__ = ["main"]
 
 _HELP = """Render synthetic rectified stereo drives with exact ground truth into OUT_DIR.
 
-Street scenes (road, facades, parked cars, poles, trees) seen by a KITTI-like rig (baseline
-0.54 m, intrinsics scaled from KITTI's to the image size) driving at 5-15 m/s, 10 Hz. Writes
-left/right PNGs, 16-bit depth PNGs (m x 256, 0 = none), velodyne .bin scans, calibration,
-poses and train/val/test split lists (OUT_DIR/splits/). Same --seed, same bytes.
+Street scenes (road of 1-3 lanes a direction, facades with gaps, parked and stopped cars, poles,
+trees, boxes, walls, obstacles 2-40 m ahead) seen by a KITTI-like rig (baseline 0.54 m,
+intrinsics scaled from KITTI's to the image size) at 10 Hz. Writes left/right PNGs, 16-bit depth
+PNGs (m x 256, 0 = none), velodyne .bin scans, calibration, poses (KITTI format, with the
+camera's pitch and roll) and train/val/test split lists (OUT_DIR/splits/). Same --seed, same bytes.
+
+\b
+Presets (--preset):
+  train         (default) speeds 0-20 m/s (0-2 m a frame) with stops and starts, curves of
+                both signs down to 15 m radius, lane changes, bumps (pitch <= 1.5 deg, roll
+                <= 1 deg), exposure jumps (gain 0.7-1.35), photographic textures brick, grass,
+                gravel, coffee, chelsea, astronaut, camera (scikit-image) + procedural ones.
+  heldout       the train settings from random streams no train drive uses (any seed).
+  heldout-wide  outside the training range, never train on it: speeds to 26 m/s, 2-3 lanes a
+                direction, far facades, 12 m curves, stronger bumps and exposure jumps,
+                textures rocket, coins, moon, immunohistochemistry, page.
+Held-out drives: render them with --preset heldout / heldout-wide (their random streams are
+disjoint from train's for every --seed); keep those folders out of training.
 
 \b
 Layouts:
@@ -25,7 +39,9 @@ Layouts:
 
 \b
 Example:
-  undemon-synth data/synth --sequences 6 --frames 200 --height 128 --width 256 --seed 1
+  undemon-synth data/synth --sequences 30 --frames 200 --height 128 --width 256 --seed 0
+  undemon-synth data/heldout --preset heldout --sequences 4 --frames 200 --height 128 --width 256
+  undemon-synth data/heldout-wide --preset heldout-wide --sequences 2 --frames 200 --height 128 --width 256
 """
 
 
@@ -40,9 +56,14 @@ Example:
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Random seed.")
 @click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
               help="Processes rendering frames in parallel (the output does not depend on it).")
+@click.option("--preset", type=click.Choice(["train", "heldout", "heldout-wide"]), default="train",
+              show_default=True, help="Distribution of the drives (see Presets above).")
+@click.option("--textures", type=click.Choice(["photo", "procedural"]), default="photo", show_default=True,
+              help="photo: photographic textures from scikit-image's bundled images beside the procedural "
+                   "ones (needs scikit-image); procedural: procedural only.")
 @run_cli
 def main(out_dir: Path, layout: str, sequences: int, frames: int, height: int, width: int, seed: int,
-         workers: int) -> None:
+         workers: int, preset: str, textures: str) -> None:
     from undemon.data.synth import generate
     from undemon.data.synth.writer import prepare_out_dir
 
@@ -50,7 +71,8 @@ def main(out_dir: Path, layout: str, sequences: int, frames: int, height: int, w
     total = sequences * frames
     with click.progressbar(length=total, label="rendering", file=sys.stderr, show_pos=True) as bar:
         summary = generate(out_dir, layout=layout, sequences=sequences, frames=frames, height=height, width=width,
-                           seed=seed, progress=lambda done, _total: bar.update(1), workers=workers)
+                           seed=seed, progress=lambda done, _total: bar.update(1), workers=workers,
+                           preset=preset, photos=textures == "photo")
     click.echo(f"wrote {summary.sequences} sequences x {summary.frames} frames ({summary.width}x{summary.height}, "
-               f"{layout}) to {summary.out_dir}: {summary.files} files in {summary.seconds:.1f} s "
+               f"{layout}, preset {preset}) to {summary.out_dir}: {summary.files} files in {summary.seconds:.1f} s "
                f"({summary.frames_per_second:.1f} frames/s)")

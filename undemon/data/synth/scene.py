@@ -1,29 +1,35 @@
 """A random street scene: road layout, prisms (buildings, cars, poles, trees, boxes), lighting.
 
 Every solid is a vertical prism: a convex quadrilateral footprint in the (x, z) ground plane and
-a vertical extent [y_top, y_bottom] (world y is down; the road is y = +1.65). Buildings follow
-the street (their fronts sit at a setback of 6-17 m from the centre line, split into pieces of
-at most 4 m along it so the footprints stay convex and close to the curve); parked cars stand in
-parking lanes, poles, trees and boxes on the sidewalks. Materials are parameter rows that
-``shade`` turns into textures.
+a vertical extent [y_top, y_bottom] (world y is down; the road is y = +1.65). The road has 1-3
+lanes a direction (preset), 2.8-4.4 m wide, optional parking lanes and sidewalks of varied
+width. Buildings follow the street behind the sidewalks (split into pieces of at most 4 m along
+it so the footprints stay convex and close to the curve), with gaps of 3-25 m between them;
+parked cars stand in parking lanes, poles, trees, boxes and low walls on the sidewalks, and
+obstacles (stopped cars, boxes, barrier walls) on the road wherever the camera's path keeps
+clear of them, so they pass 2-40 m in front of and beside it. Materials are parameter rows that
+``shade`` turns into textures; a row may name a photographic texture (``Scene.photos``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
-from undemon.data.synth.path import StreetPath
+from undemon.data.synth.path import StreetPath, Trajectory
+from undemon.data.synth.presets import SynthSettings, get_preset
 from undemon.data.synth.rig import CAMERA_HEIGHT_M
 
 __all__ = ["Scene", "RoadLayout", "Lighting", "StreetUV", "make_scene",
-           "BUILDING", "CAR", "CABIN", "POLE", "TRUNK", "CROWN", "BOX", "GROUND", "SKY"]
+           "road_layout", "BUILDING", "CAR", "CABIN", "POLE", "TRUNK", "CROWN", "BOX", "WALL", "GROUND", "SKY"]
 
-SKY, GROUND, BUILDING, CAR, CABIN, POLE, TRUNK, CROWN, BOX = -1, 0, 1, 2, 3, 4, 5, 6, 7
-N_PARAMS = 12  # material parameters a prism: buildings see _facade_params; others r, g, b, texture offset
+SKY, GROUND, BUILDING, CAR, CABIN, POLE, TRUNK, CROWN, BOX, WALL = -1, 0, 1, 2, 3, 4, 5, 6, 7, 8
+N_PARAMS = 14  # material parameters a prism: buildings see _facade_params; others r, g, b, texture offset
+PHOTO, PHOTO_SIZE = 12, 13  # parameter slots: photographic texture index (-1 = none), its size in metres
 
 _FACADE_COLOURS = np.array([[0.78, 0.70, 0.58], [0.62, 0.34, 0.26], [0.55, 0.55, 0.53], [0.85, 0.83, 0.78],
                             [0.50, 0.56, 0.62], [0.72, 0.56, 0.40], [0.66, 0.62, 0.50], [0.45, 0.40, 0.38]])
@@ -40,6 +46,11 @@ class RoadLayout:
     centre_line: float = -1.75
     edge_lines: tuple[float, ...] = ()
     crossings: tuple[float, ...] = ()  # u of the start of each 4 m zebra crossing
+    lane_width: float = 3.5
+    lanes: int = 1                     # lanes a direction
+    lane_lines: tuple[float, ...] = ()  # dashed lines between lanes of one direction
+    photo_road: int = -1               # photographic texture index modulating the asphalt (-1 = none)
+    photo_side: int = -1               # ... and the sidewalks
 
 
 @dataclass(frozen=True)
@@ -55,11 +66,21 @@ class Lighting:
     exposure_amp: float
     exposure_period_s: float
     exposure_phase: float
+    jump_times: tuple[float, ...] = ()   # s: auto-exposure jumps (entering shade, sun, a tunnel mouth)
+    jump_gains: tuple[float, ...] = ()   # gain after each jump
+    jump_seconds: float = 0.2            # duration of each jump's ramp
 
     def exposure(self, t: np.ndarray | float) -> np.ndarray:
-        """Global gain at times ``t`` (seconds): smooth, around 1."""
-        return 1.0 + self.exposure_amp * np.sin(2 * np.pi * np.asarray(t) / self.exposure_period_s
-                                                + self.exposure_phase)
+        """Global gain at times ``t`` (seconds): a slow oscillation around 1 times step-like jumps."""
+        t = np.asarray(t, dtype=np.float64)
+        gain = 1.0 + self.exposure_amp * np.sin(2 * np.pi * t / self.exposure_period_s + self.exposure_phase)
+        level = np.ones_like(t)
+        previous = 1.0
+        for t0, g in zip(self.jump_times, self.jump_gains):
+            a = np.clip((t - t0) / self.jump_seconds, 0.0, 1.0)
+            level = level * (1.0 + (g / previous - 1.0) * a)
+            previous = g
+        return gain * level
 
 
 @dataclass(frozen=True)
@@ -106,6 +127,7 @@ class Scene:
     params: np.ndarray       # [N, N_PARAMS] float32 material parameters
     texture_seed: int
     ground_y: float = CAMERA_HEIGHT_M
+    photos: tuple[str, ...] = ()  # names of the photographic textures (skimage.data) the params index
 
     @functools.cached_property
     def edge_table(self) -> np.ndarray:
@@ -167,10 +189,12 @@ class _Builder:
                     y_top=np.array([r[1] for r in self.rows]), y_bottom=np.array([r[2] for r in self.rows]),
                     kind=np.array([r[3] for r in self.rows], dtype=np.int16),
                     edge_a0=np.stack([r[4] for r in self.rows]), edge_alen=np.stack([r[5] for r in self.rows]),
-                    params=np.stack([np.pad(r[6], (0, N_PARAMS - r[6].size)) for r in self.rows]))
+                    params=np.stack([np.pad(r[6], (0, N_PARAMS - r[6].size)) if r[6].size > PHOTO else
+                                     np.r_[r[6], np.zeros(PHOTO - r[6].size), -1.0, 0.0].astype(np.float32)
+                                     for r in self.rows]))
 
 
-def _facade_params(rng: np.random.Generator, start_u: float) -> np.ndarray:
+def _facade_params(rng: np.random.Generator, start_u: float, photo: int = -1) -> np.ndarray:
     base = _FACADE_COLOURS[rng.integers(len(_FACADE_COLOURS))] * rng.uniform(0.85, 1.1, 3)
     return np.array([*np.clip(base, 0.05, 0.95),
                      rng.uniform(2.9, 3.6),      # 3 floor height
@@ -181,22 +205,26 @@ def _facade_params(rng: np.random.Generator, start_u: float) -> np.ndarray:
                      start_u,                    # 8 pattern origin along the street
                      rng.uniform(3.5, 4.5),      # 9 ground floor height
                      rng.uniform(0, 1000),       # 10 texture offset (noise differs between buildings)
-                     rng.uniform(0.0, 1.0)])     # 11 window tint
+                     rng.uniform(0.0, 1.0),      # 11 window tint
+                     photo,                      # 12 photographic texture (-1 = none)
+                     rng.uniform(3.0, 8.0)])     # 13 metres the photo spans
 
 
 def _buildings(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
-               y_ground: float) -> None:
+               y_ground: float, cfg: SynthSettings | None = None, photos: int = 0, sidewalk: float = 3.0) -> None:
+    cfg = cfg or get_preset("train")
     u = u_lo
-    min_setback = max(6.0, abs(curb) + 3.0)  # leaves room for poles, trees and boxes on the sidewalk
+    min_setback = abs(curb) + max(sidewalk, 2.6)  # leaves room for poles, trees and boxes on the sidewalk
     while u < u_hi:
-        if rng.random() < 0.12:  # an alley or a gap between buildings
-            u += rng.uniform(3.0, 10.0)
+        if rng.random() < cfg.gap_probability:  # an alley or a gap between buildings
+            u += rng.uniform(*cfg.gap_length)
             continue
         length = rng.uniform(8.0, 30.0)
-        setback = rng.uniform(min_setback, min_setback + 6.0)
+        setback = min_setback + rng.uniform(*cfg.setback_extra)
         depth = rng.uniform(8.0, 14.0)
         height = rng.uniform(5.0, 25.0)
-        params = _facade_params(rng, u)
+        photo = int(rng.integers(photos)) if photos and rng.random() < cfg.photo_probability else -1
+        params = _facade_params(rng, u, photo)
         pieces = max(1, int(np.ceil(length / 4.0)))
         edges = np.linspace(u, u + length, pieces + 1)
         for a, c in zip(edges[:-1], edges[1:]):
@@ -265,6 +293,53 @@ def _boxes(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo
         u += rng.uniform(6.0, 20.0)
 
 
+def _walls(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
+           y_ground: float, photos: int, sidewalk: float) -> None:
+    """Low walls and fences along the sidewalk's outer edge, some with a photographic poster texture."""
+    u = u_lo + rng.uniform(0.0, 20.0)
+    while u < u_hi:
+        length, height = rng.uniform(2.0, 10.0), rng.uniform(0.6, 2.4)
+        photo = int(rng.integers(photos)) if photos and rng.random() < 0.6 else -1
+        colour = np.array([0.6, 0.58, 0.55]) * rng.uniform(0.6, 1.3, 3)
+        b.box_at(u + length / 2, side * (abs(curb) + sidewalk - 0.3), length, rng.uniform(0.2, 0.4), y_ground - height,
+                 y_ground, WALL, np.r_[np.clip(colour, 0.05, 0.95), rng.uniform(0, 1000), np.zeros(PHOTO - 4), photo,
+                                       rng.uniform(1.5, 6.0)])
+        u += length + rng.uniform(8.0, 40.0)
+
+
+def _obstacles(b: _Builder, rng: np.random.Generator, road: RoadLayout, trajectory: Trajectory | None, u_lo: float,
+               u_hi: float, y_ground: float, photos: int, cfg: SynthSettings) -> None:
+    """Stopped cars, boxes and barrier walls on the road, 2.6 m or more beside the camera's path."""
+    lanes = [-j * road.lane_width for j in range(2 * road.lanes)]
+    u = max(u_lo, 8.0) + rng.uniform(*cfg.obstacle_spacing) * 0.3
+    while u < u_hi:
+        kind = rng.choice(["car", "box", "wall"], p=[0.45, 0.3, 0.25])
+        length = {"car": rng.uniform(3.8, 4.8), "box": rng.uniform(0.6, 1.6), "wall": rng.uniform(1.5, 6.0)}[kind]
+        width = {"car": rng.uniform(1.65, 1.9), "box": rng.uniform(0.6, 1.4), "wall": rng.uniform(0.3, 0.6)}[kind]
+        us = np.linspace(u - length / 2 - 1.5, u + length / 2 + 1.5, 12)
+        path = trajectory.lateral(us) if trajectory is not None else np.zeros_like(us)
+        offsets = np.array(lanes) + rng.uniform(-0.3, 0.3)
+        clear = [v for v in offsets if np.min(np.abs(path - v)) >= 1.9 + width / 2
+                 and road.curb_left + width / 2 < v < road.curb_right - width / 2]
+        if clear:
+            vc = float(clear[int(rng.integers(len(clear)))])
+            photo = int(rng.integers(photos)) if photos and rng.random() < 0.5 else -1
+            if kind == "car":
+                colour = _CAR_COLOURS[rng.integers(len(_CAR_COLOURS))] * rng.uniform(0.85, 1.1)
+                params = np.array([*np.clip(colour, 0.02, 0.95), rng.uniform(0, 1000)])
+                b.box_at(u, vc, length, width, y_ground - rng.uniform(0.95, 1.1), y_ground, CAR, params,
+                         rng.normal(0.0, 0.05))
+                b.box_at(u - 0.1 * length, vc, length * 0.5, width * 0.86, y_ground - rng.uniform(1.4, 1.6),
+                         y_ground - 0.94, CABIN, params)
+            else:
+                height = rng.uniform(0.5, 1.4) if kind == "box" else rng.uniform(0.8, 2.5)
+                colour = np.array([0.55, 0.45, 0.3]) * rng.uniform(0.5, 1.5, 3)
+                b.box_at(u, vc, length, width, y_ground - height, y_ground, BOX if kind == "box" else WALL,
+                         np.r_[np.clip(colour, 0.05, 0.95), rng.uniform(0, 1000), np.zeros(PHOTO - 4), photo,
+                               rng.uniform(1.0, 4.0)], rng.normal(0.0, 0.15))
+        u += rng.uniform(*cfg.obstacle_spacing)
+
+
 def _lighting(rng: np.random.Generator) -> Lighting:
     elevation, azimuth = rng.uniform(np.deg2rad(15), np.deg2rad(60)), rng.uniform(0, 2 * np.pi)
     sun_dir = np.array([np.cos(elevation) * np.sin(azimuth), -np.sin(elevation), np.cos(elevation) * np.cos(azimuth)])
@@ -277,6 +352,42 @@ def _lighting(rng: np.random.Generator) -> Lighting:
     return Lighting(sun_dir=sun_dir, sun_rgb=sun, ambient_rgb=ambient, sky_horizon=horizon, sky_zenith=zenith,
                     cloudiness=float(0.3 + 0.6 * overcast), exposure_amp=float(rng.uniform(0.04, 0.15)),
                     exposure_period_s=float(rng.uniform(6.0, 16.0)), exposure_phase=float(rng.uniform(0, 2 * np.pi)))
+
+
+def _exposure_jumps(light: Lighting, rng: np.random.Generator, cfg: SynthSettings, duration: float = 600.0) -> Lighting:
+    """``light`` with auto-exposure jumps every ``cfg.jump_seconds`` (first one after 0.5-3 s)."""
+    times, gains = [], []
+    t = rng.uniform(0.5, 3.0)
+    while t < duration:
+        times.append(float(t))
+        gains.append(float(rng.uniform(*cfg.exposure_jumps)))
+        t += rng.uniform(*cfg.jump_seconds)
+    return dataclasses.replace(light, jump_times=tuple(times), jump_gains=tuple(gains),
+                               jump_seconds=float(rng.uniform(0.1, 0.4)))
+
+
+def road_layout(rng: np.random.Generator, cfg: SynthSettings, u_hi: float) -> tuple[RoadLayout, bool, bool, float, float]:
+    """(layout, parking right, parking left, sidewalk right, sidewalk left) of a random street."""
+    lane_w = float(rng.uniform(*cfg.lane_width))
+    lanes = int(rng.integers(cfg.lanes_per_side[0], cfg.lanes_per_side[1] + 1))
+    park_right, park_left = bool(rng.random() < 0.7), bool(rng.random() < 0.5)
+    curb_right = lane_w / 2 + (2.3 if park_right else 0.4)
+    far_edge = -(2 * lanes - 0.5) * lane_w
+    curb_left = far_edge - (2.3 if park_left else 0.4)
+    crossings = []
+    u = rng.uniform(20.0, 80.0)
+    while u < u_hi:
+        crossings.append(float(u))
+        u += rng.uniform(60.0, 160.0)
+    edges = [far_edge]
+    if park_right:
+        edges.append(lane_w / 2)
+    lane_lines = tuple(-(j + 0.5) * lane_w for j in range(2 * lanes - 1) if j != lanes - 1)
+    sidewalks = float(rng.uniform(*cfg.sidewalk)), float(rng.uniform(*cfg.sidewalk))
+    road = RoadLayout(curb_left=curb_left, curb_right=curb_right, centre_line=-(lanes - 0.5) * lane_w,
+                      edge_lines=tuple(edges), crossings=tuple(crossings), lane_width=lane_w, lanes=lanes,
+                      lane_lines=lane_lines)
+    return road, park_right, park_left, sidewalks[0], sidewalks[1]
 
 
 def _street_uv(street: StreetPath, margin: float = 60.0, res: float = 0.5) -> StreetUV:
@@ -305,34 +416,39 @@ def _street_uv(street: StreetPath, margin: float = 60.0, res: float = 0.5) -> St
     return StreetUV(x0=float(x0), z0=float(z0), res=res, u=u.astype(np.float32), v=v.astype(np.float32))
 
 
-def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, texture_seed: int) -> Scene:
-    """Populate ``street`` with buildings and street furniture from u = -40 m to ``u_hi``.
+def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, texture_seed: int,
+               settings: SynthSettings | str = "train", trajectory: Trajectory | None = None,
+               photos: bool = True, layout: tuple | None = None) -> Scene:
+    """Populate ``street`` with buildings, street furniture and road obstacles from u = -40 m to ``u_hi``.
 
     Each kind of object on each side draws from its own random stream, so a longer street
-    (larger ``u_hi``) only adds objects at its far end.
+    (larger ``u_hi``) only adds objects at its far end. ``layout``: the ``road_layout`` result
+    (drawn here from the first stream if None). ``photos``: use the preset's photographic
+    textures (needs scikit-image).
     """
-    streams = [np.random.default_rng(int(x)) for x in rng.integers(0, 2 ** 63 - 1, size=12)]
-    layout, light = streams[0], streams[1]
+    cfg = get_preset(settings)
+    streams = [np.random.default_rng(int(x)) for x in rng.integers(0, 2 ** 63 - 1, size=16)]
     y_ground = CAMERA_HEIGHT_M
-    park_right, park_left = layout.random() < 0.75, layout.random() < 0.5
-    curb_right = 1.75 + (2.3 if park_right else 0.6)
-    curb_left = -(5.25 + (2.3 if park_left else 0.6))
-    crossings = []
-    u = layout.uniform(20.0, 80.0)
-    while u < u_hi:
-        crossings.append(float(u))
-        u += layout.uniform(60.0, 160.0)
-    road = RoadLayout(curb_left=curb_left, curb_right=curb_right,
-                      edge_lines=(1.75, -5.25) if park_right else (-5.25,), crossings=tuple(crossings))
+    road, park_right, park_left, walk_right, walk_left = layout or road_layout(streams[0], cfg, u_hi)
+    names = cfg.photo_textures if photos else ()
+    n_photo = len(names)
+    pick = streams[13]
+    if n_photo:
+        road = dataclasses.replace(road, photo_road=int(pick.integers(n_photo)) if pick.random() < 0.5 else -1,
+                                   photo_side=int(pick.integers(n_photo)) if pick.random() < 0.6 else -1)
     u_lo = max(float(street.u[0]) + 5.0, -40.0)
     u_hi = min(u_hi, float(street.u[-1]) - 5.0)
     b = _Builder(street)
-    for j, (side, curb, parking) in enumerate(((1.0, curb_right, park_right), (-1.0, curb_left, park_left))):
-        _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground)
+    for j, (side, curb, parking, walk) in enumerate(((1.0, road.curb_right, park_right, walk_right),
+                                                    (-1.0, road.curb_left, park_left, walk_left))):
+        _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, n_photo, walk)
         if parking:
             _parked_cars(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground)
         _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)
         _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground)
         _boxes(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground)
-    return Scene(street=street, road=road, lighting=_lighting(light), uv=_street_uv(street),
-                 texture_seed=texture_seed, ground_y=y_ground, **b.arrays())
+        _walls(b, streams[14 + j], side, curb, u_lo, u_hi, y_ground, n_photo, walk)
+    _obstacles(b, streams[12], road, trajectory, u_lo, u_hi, y_ground, n_photo, cfg)
+    light = _exposure_jumps(_lighting(streams[1]), pick, cfg)
+    return Scene(street=street, road=road, lighting=light, uv=_street_uv(street),
+                 texture_seed=texture_seed, ground_y=y_ground, photos=tuple(names), **b.arrays())

@@ -1,7 +1,8 @@
 """One synthetic drive: scene, trajectory, rig and a per-frame renderer (numpy).
 
-Everything is a deterministic function of (seed, sequence index): the same arguments give the
-same scene, poses and pixels on any run. The image size only changes the camera. A longer drive
+Everything is a deterministic function of (preset, seed, sequence index): the same arguments give
+the same scene, poses and pixels on any run; each preset salts its random streams, so drives of
+the ``heldout`` presets never share random numbers with ``train`` drives of any seed. The image size only changes the camera. A longer drive
 starts with the same poses as a shorter one, and with the same pixels while both fit the same
 street (its length grows in steps of 200 m; otherwise only the street's far end, 250 m or more
 ahead, can differ).
@@ -16,9 +17,10 @@ import numpy as np
 from undemon.camera import Camera
 from undemon.data.synth.lidar import velodyne_points
 from undemon.data.synth.path import Trajectory, make_street, make_trajectory
+from undemon.data.synth.presets import DEFAULT_PRESET, SynthSettings, get_preset
 from undemon.data.synth.render import render_view, right_pose, to_uint8
 from undemon.data.synth.rig import BASELINE_M, synth_camera, velo_to_cam
-from undemon.data.synth.scene import Scene, make_scene
+from undemon.data.synth.scene import Scene, make_scene, road_layout
 
 __all__ = ["SynthSequence", "SynthFrame", "make_sequence", "render_sequence_frames"]
 
@@ -69,24 +71,35 @@ class SynthSequence:
         return SynthFrame(left=left, right=right, depth=depth, velodyne=scan)
 
 
-def make_sequence(seed: int, index: int, frames: int, height: int, width: int, supersample: int = 1) -> SynthSequence:
-    """The sequence ``index`` of generator seed ``seed``: ``frames`` frames at ``width`` x ``height``."""
-    root = np.random.default_rng([int(seed), int(index)])
-    street_rng, path_rng, scene_rng = (np.random.default_rng(int(s)) for s in root.integers(0, 2 ** 63 - 1, size=3))
+def make_sequence(seed: int, index: int, frames: int, height: int, width: int, supersample: int = 1,
+                  preset: str | SynthSettings = DEFAULT_PRESET, photos: bool = True) -> SynthSequence:
+    """The sequence ``index`` of generator seed ``seed``: ``frames`` frames at ``width`` x ``height``.
+
+    ``preset``: a name of ``undemon.data.synth.presets.PRESETS``; ``photos=False`` renders with
+    the procedural textures only (no scikit-image needed).
+    """
+    cfg = get_preset(preset)
+    root = np.random.default_rng([int(seed), int(index), 7919 * cfg.stream + 1])
+    street_rng, path_rng, scene_rng, layout_rng = (np.random.default_rng(int(s))
+                                                   for s in root.integers(0, 2 ** 63 - 1, size=4))
     texture_seed = int(root.integers(1 << 30))
-    # At least 250 m of street beyond the last frame (at most 1.5 m a frame), in steps of 200 m so
-    # that drives of similar length share the very same street.
-    length = _STREET_STEP_M * np.ceil((1.5 * frames + 260.0) / _STREET_STEP_M)
-    street = make_street(street_rng, length_ahead=length + 10.0)
-    trajectory = make_trajectory(path_rng, street, frames)
-    scene = make_scene(scene_rng, street, u_hi=length, texture_seed=texture_seed)
+    # At least 250 m of street beyond the last frame (at most max_speed / 10 m a frame), in steps of
+    # 200 m so that drives of similar length share the very same street.
+    length = _STREET_STEP_M * np.ceil((cfg.max_speed / 10.0 * frames + 260.0) / _STREET_STEP_M)
+    street = make_street(street_rng, length_ahead=length + 10.0, max_curvature=cfg.max_curvature)
+    layout = road_layout(layout_rng, cfg, length)
+    trajectory = make_trajectory(path_rng, street, frames, cfg, lane_width=layout[0].lane_width,
+                                 lanes=layout[0].lanes)
+    scene = make_scene(scene_rng, street, u_hi=length, texture_seed=texture_seed, settings=cfg,
+                       trajectory=trajectory, photos=photos, layout=layout)
     camera = synth_camera(width, height)
     return SynthSequence(seed=int(seed), index=int(index), scene=scene, trajectory=trajectory, camera=camera,
                          baseline_m=BASELINE_M, velo_to_cam=velo_to_cam(),
                          exposures=np.asarray(scene.lighting.exposure(trajectory.times)), supersample=supersample)
 
 
-def render_sequence_frames(count: int, height: int, width: int, seed: int = 0, index: int = 0) -> list[np.ndarray]:
+def render_sequence_frames(count: int, height: int, width: int, seed: int = 0, index: int = 0,
+                           preset: str = DEFAULT_PRESET, photos: bool = True) -> list[np.ndarray]:
     """The left images (uint8 RGB [H, W, 3]) of the first ``count`` frames of a synthetic drive."""
-    seq = make_sequence(seed, index, count, height, width)
+    seq = make_sequence(seed, index, count, height, width, preset=preset, photos=photos)
     return [seq.render(i).left for i in range(count)]

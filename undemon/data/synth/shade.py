@@ -4,15 +4,19 @@ Textures are functions of surface coordinates in metres (world x, z on the road 
 faces; along-edge and height on vertical faces), so every view of a point sees the same albedo.
 Lighting is Lambertian (sun + ambient) and view independent, which keeps stereo and temporal
 views photo-consistent; only the global exposure changes over time. The sky depends on the ray
-direction only (it is at infinity).
+direction only (it is at infinity). Materials may use a photographic texture
+(``undemon.data.synth.photo``, scikit-image's bundled images) in place of or on top of the
+procedural patterns: facades, boxes, walls, the asphalt and the sidewalks.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from undemon.data.synth import photo as photo_tex
 from undemon.data.synth.noise import fbm, hash2, pulse_coverage, value_noise
-from undemon.data.synth.scene import (BOX, BUILDING, CABIN, CAR, CROWN, GROUND, POLE, SKY, TRUNK, Scene)
+from undemon.data.synth.scene import (BOX, BUILDING, CABIN, CAR, CROWN, GROUND, PHOTO, PHOTO_SIZE, POLE, SKY, TRUNK,
+                                      WALL, Scene)
 from undemon.data.synth.trace import Hits
 
 __all__ = ["shade"]
@@ -37,7 +41,20 @@ def _fade(fp: np.ndarray, size: float | np.ndarray) -> np.ndarray:
     return np.clip(2.0 - 4.0 * fp / size, 0.0, 1.0).astype(_F32)
 
 
-def _facade(a, b, fa, fb, p, front, height, seed) -> np.ndarray:
+def _photo(scene: Scene, ids: np.ndarray, a: np.ndarray, b: np.ndarray, fp: np.ndarray,
+           size: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    """(colour [n, 3], used [n] bool) of the photographic textures ``ids`` (-1 = none) at (a, b) metres."""
+    ids = np.asarray(ids).astype(np.int64)
+    out = np.zeros((ids.size, 3), _F32)
+    used = ids >= 0
+    size = np.broadcast_to(np.asarray(size, np.float64), ids.shape)
+    for t in np.unique(ids[used]):
+        m = ids == t
+        out[m] = photo_tex.sample(photo_tex.load(scene.photos[int(t)]), a[m], b[m], fp[m], size[m])
+    return out, used
+
+
+def _facade(a, b, fa, fb, p, front, height, seed, scene: Scene | None = None) -> np.ndarray:
     """Facade albedo at (a along, b up) metres; ``fa``, ``fb``: pixel footprint along a and b."""
     base = p[:, 0:3]
     fiso = np.maximum(fa, fb)
@@ -48,7 +65,11 @@ def _facade(a, b, fa, fb, p, front, height, seed) -> np.ndarray:
     courses = fbm(an * 0.06, b, seed + 2, 1.0, 4, np.maximum(fa * 0.06, fb), gain=0.75)
     stains = fbm(an * 0.5, b * 0.15, seed + 3, 0.5, 2, fiso)  # weathering streaks running down the wall
     albedo = base * ((0.35 + 1.3 * grain) * (0.55 + 0.9 * courses) * (0.75 + 0.5 * stains))[:, None]
-    bricks = p[:, 7] > 0.5
+    if scene is not None and scene.photos and np.any(p[:, PHOTO] >= 0):
+        tex, used = _photo(scene, p[:, PHOTO], an, b, fiso, p[:, PHOTO_SIZE])
+        tinted = tex * (0.5 + base) * (0.75 + 0.5 * stains)[:, None]
+        albedo = np.where(used[:, None], tinted, albedo)
+    bricks = (p[:, 7] > 0.5) & (p[:, PHOTO] < 0)
     if np.any(bricks):
         row = np.floor(b / 0.075)
         a_off = a + 0.125 * (row % 2)
@@ -136,13 +157,21 @@ def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray
     asphalt = np.array([0.30, 0.30, 0.31], _F32) * (np.maximum(0.1 + 1.7 * grain, 0.1) * (0.3 + 1.4 * streaks)
                                                     * (0.4 + 1.2 * speckle))[:, None]
     patches = value_noise(x * 0.12, z * 0.12, seed + 43)
-    tracks = 1.0 - 0.08 * (_box_coverage(np.abs(v - 0.0), 0.45, 1.05, fp_v) + _box_coverage(
-        np.abs(v + 3.5), 0.45, 1.05, fp_v))  # darker tyre tracks in both lanes
+    lane = road.lane_width
+    v_lane = np.mod(v + lane / 2, lane) - lane / 2      # offset from the nearest lane centre
+    tracks = 1.0 - 0.08 * _box_coverage(np.abs(v_lane), 0.45, 1.05, fp_v)  # darker tyre tracks in every lane
     asphalt = asphalt * ((0.75 + 0.5 * patches) * tracks)[:, None]
+    if road.photo_road >= 0 and scene.photos:
+        tex, _ = _photo(scene, np.full(u.shape, road.photo_road), x, z, fp_n, 2.5)
+        lum = tex.mean(axis=1)
+        asphalt = asphalt * (0.75 + 0.5 * lum / max(float(np.mean(lum)), 1e-3) * 0.5)[:, None]
     paint = _box_coverage(v, road.centre_line - 0.06, road.centre_line + 0.06, fp_v) * pulse_coverage(
         u, 9.0, 0.0, 3.0, fp_u)
     for line in road.edge_lines:
         paint = np.maximum(paint, _box_coverage(v, line - 0.075, line + 0.075, fp_v))
+    for line in road.lane_lines:
+        paint = np.maximum(paint, _box_coverage(v, line - 0.06, line + 0.06, fp_v) * pulse_coverage(
+            u, 12.0, 4.0, 3.0, fp_u))
     for u0 in road.crossings:
         zebra = _box_coverage(u, u0, u0 + 4.0, fp_u) * pulse_coverage(v, 1.0, 0.0, 0.5, fp_v)
         paint = np.maximum(paint, zebra * _box_coverage(v, road.curb_left + 0.5, road.curb_right - 0.3, fp_v))
@@ -154,6 +183,9 @@ def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray
     tone = 0.85 + 0.3 * hash2(np.floor(u / tile), np.floor(v / tile), seed + 49) * _fade(fp_n, tile)
     pavement = np.array([0.62, 0.60, 0.56], _F32) * (tone * (0.4 + 1.2 * grain))[:, None]
     pavement = _mix(pavement, pavement * 0.5, joints)
+    if road.photo_side >= 0 and scene.photos:
+        tex, _ = _photo(scene, np.full(u.shape, road.photo_side), u, v, fp_n, 3.0)
+        pavement = _mix(pavement, tex * (0.6 + 0.8 * grain)[:, None], np.float32(0.8))
     kerb = np.array([0.70, 0.70, 0.68], _F32) * (0.85 + 0.3 * grain)[:, None]
     w_right = _box_coverage(v, road.curb_right, 1e6, fp_v)
     w_left = _box_coverage(v, -1e6, road.curb_left, fp_v)
@@ -229,7 +261,7 @@ def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
         a, b, f, q, sd = along[sl], height[sl], fp[sl], p[sl], side[sl]
         if cls == BUILDING:
             top_h = (scene.ground_y - scene.y_top[obj[sl]]).astype(_F32)
-            albedo[sl] = _facade(a, b, fp_a[sl], fp_b[sl], q, (face[sl] == 0).astype(_F32), top_h, seed + 100)
+            albedo[sl] = _facade(a, b, fp_a[sl], fp_b[sl], q, (face[sl] == 0).astype(_F32), top_h, seed + 100, scene)
         elif cls in (CAR, CABIN):
             fn = _car if cls == CAR else _cabin
             albedo[sl] = fn(local[sl], b, f, q, alen[sl], sd, seed + 200)
@@ -243,10 +275,18 @@ def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
         elif cls == CROWN:
             g = fbm(local[sl] + q[:, 3], b, seed + 321, 0.8, 6, f, gain=0.65)
             albedo[sl] = q[:, 0:3] * np.clip((g - 0.3) * 2.5, 0.15, 1.3)[:, None]
-        elif cls == BOX:
-            planks = pulse_coverage(b, 0.15, 0.0, 0.015, f) * sd
+        elif cls in (BOX, WALL):
             g = fbm(local[sl] + q[:, 3], b, seed + 331, 1.0, 6, f)
-            albedo[sl] = _mix(q[:, 0:3] * (0.7 + 0.6 * g)[:, None], q[:, 0:3] * 0.4, planks)
+            if cls == BOX:
+                planks = pulse_coverage(b, 0.15, 0.0, 0.015, f) * sd
+                alb = _mix(q[:, 0:3] * (0.7 + 0.6 * g)[:, None], q[:, 0:3] * 0.4, planks)
+            else:  # concrete / plaster wall with joints every 2 m
+                joints = pulse_coverage(local[sl], 2.0, 0.0, 0.02, f) * sd
+                alb = _mix(q[:, 0:3] * (0.45 + 1.1 * g)[:, None], q[:, 0:3] * 0.5, joints)
+            if scene.photos:
+                tex, used = _photo(scene, q[:, PHOTO], a + q[:, 3], b, f, q[:, PHOTO_SIZE])
+                alb = np.where(used[:, None], tex * (0.85 + 0.3 * g)[:, None], alb)
+            albedo[sl] = alb
     light = scene.lighting
     sun = light.sun_dir.astype(_F32)
     lambert = np.clip(nx * sun[0] + ny * sun[1] + nz * sun[2], 0.0, 1.0)

@@ -22,7 +22,7 @@ Splits (monodepth2 format) in ``splits/``: ``{train,val,test}_files.txt`` for ra
 (``DATE/DRIVE i l``) and ``odom_{train,val,test}_files.txt`` for odometry (``NN i l``). With K >= 3
 the last sequence is test, the one before val, the rest train; K = 2: 0 train, 1 val and test;
 K = 1: 0 in all three. Train and val list frames 1..N-2 (each has both neighbours; all frames
-if N < 3), test lists every frame. ``synth.json`` records the parameters.
+if N < 3), test lists every frame. ``synth.json`` records the parameters (preset and textures too).
 Depth ground truth farther than 255 m (and the sky) is stored as 0.
 """
 
@@ -46,6 +46,7 @@ from undemon.formats.calib import write_cam_to_cam, write_odometry_calib, write_
 from undemon.formats.depth_png import encode_png16
 from undemon.formats.poses import write_kitti_poses
 from undemon.formats.splits import SplitEntry, write_split
+from undemon.data.synth.presets import DEFAULT_PRESET, get_preset
 from undemon.data.synth.rig import cam_to_cam_calib, projection_matrices
 from undemon.data.synth.sequence import SynthSequence, make_sequence
 
@@ -209,12 +210,13 @@ class _Writer:
 _WORKER_CACHE: dict[tuple, SynthSequence] = {}
 
 
-def _frame_job(out: Path, layout: str, seed: int, index: int, frames: int, height: int, width: int, i: int) -> int:
+def _frame_job(out: Path, layout: str, seed: int, index: int, frames: int, height: int, width: int, i: int,
+               preset: str = DEFAULT_PRESET, photos: bool = True) -> int:
     """Render and write frame ``i`` of sequence ``index`` in a worker process; returns the files written."""
-    key = (seed, index, frames, height, width)
+    key = (seed, index, frames, height, width, preset, photos)
     if key not in _WORKER_CACHE:
         _WORKER_CACHE.clear()
-        _WORKER_CACHE[key] = make_sequence(seed, index, frames, height, width)
+        _WORKER_CACHE[key] = make_sequence(seed, index, frames, height, width, preset=preset, photos=photos)
     writer = _Writer(out, layout)
     writer.frame(_WORKER_CACHE[key], i)
     return writer.files
@@ -222,14 +224,22 @@ def _frame_job(out: Path, layout: str, seed: int, index: int, frames: int, heigh
 
 def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: int = 4, frames: int = 100,
              height: int = 256, width: int = 512, seed: int = 0,
-             progress: Callable[[int, int], None] | None = None, workers: int = 1) -> SynthSummary:
+             progress: Callable[[int, int], None] | None = None, workers: int = 1,
+             preset: str = DEFAULT_PRESET, photos: bool = True) -> SynthSummary:
     """Render ``sequences`` drives of ``frames`` stereo frames at ``width`` x ``height`` into ``out_dir``.
 
+    ``preset``: the distribution of drives (``undemon.data.synth.presets``: train, heldout,
+    heldout-wide); ``photos=False``: procedural textures only (no scikit-image needed).
     ``progress(done, total)`` is called after each frame; ``workers`` > 1 renders frames in that
     many processes (same bytes as one). Deterministic in ``seed``. Raises BadInputError for bad
     arguments or an output path that is a file, OutputError when the folder cannot be written.
     """
     _check_args(layout, sequences, frames, height, width, seed)
+    cfg = get_preset(preset)
+    if photos:
+        from undemon.data.synth.photo import load
+        for name in cfg.photo_textures:  # fail early, with one line, if scikit-image is missing
+            load(name)
     if int(workers) != workers or workers < 1:
         raise BadInputError(f"workers must be an integer >= 1, got {workers!r}")
     out = prepare_out_dir(out_dir)
@@ -244,7 +254,7 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
         pool = ProcessPoolExecutor(max_workers=int(workers), mp_context=ctx)
     try:
         for k in range(sequences):
-            seq = make_sequence(seed, k, frames, height, width)
+            seq = make_sequence(seed, k, frames, height, width, preset=cfg.name, photos=photos)
             writer.calibration(seq)
             if pool is None:
                 for i in range(frames):
@@ -253,7 +263,8 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
                     if progress is not None:
                         progress(done, total)
             else:
-                jobs = [pool.submit(_frame_job, out, layout, seed, k, frames, height, width, i) for i in range(frames)]
+                jobs = [pool.submit(_frame_job, out, layout, seed, k, frames, height, width, i, cfg.name, photos)
+                        for i in range(frames)]
                 for job in as_completed(jobs):
                     writer.files += job.result()
                     done += 1
@@ -262,7 +273,9 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
             writer.trajectory(seq)
         splits = writer.splits(sequences, frames)
         cam = seq.camera
-        info = {"generator": "undemon-synth", "format_version": 1, "seed": seed, "layout": layout,
+        info = {"generator": "undemon-synth", "format_version": 2, "preset": cfg.name,
+                "textures": "photo+procedural" if photos else "procedural",
+                "photo_textures": list(cfg.photo_textures) if photos else [], "seed": seed, "layout": layout,
                 "sequences": sequences, "frames": frames, "height": height, "width": width,
                 "frame_rate_hz": 10.0, "date": DATE, "baseline_m": seq.baseline_m,
                 "camera": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "width": width, "height": height},

@@ -1,0 +1,74 @@
+"""Named distributions of synthetic drives (``undemon-synth --preset``) and their random streams.
+
+``train`` (the default) is the training distribution: speeds 0-20 m/s (0-2 m a frame at 10 Hz)
+with stops and starts and a new target speed every 1-4 s, curves down to a 15 m radius (both
+signs), lane changes, bumps that pitch and roll the camera (up to ~1.5 and ~1 degrees), exposure
+jumps, streets of 1-2 lanes a direction with varied sidewalks and setbacks, gaps between
+buildings, obstacles (cars, boxes, walls) on the road 2-40 m ahead, and photographic textures
+(scikit-image's bundled brick, grass, gravel, coffee, chelsea, astronaut, camera) beside the
+procedural ones.
+
+``heldout`` is the same distribution drawn from other random streams: a drive of any seed and
+index under ``heldout`` shares no random numbers with any ``train`` drive. ``heldout-wide`` is
+outside the training range (never use it for training): speeds up to 26 m/s (2.6 m a frame),
+wider streets (2-3 lanes a direction, farther facades), sharper curves (12 m radius), stronger
+bumps and exposure changes, and photographic textures that ``train`` never uses (rocket, coins,
+moon, immunohistochemistry, page).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["SynthSettings", "PRESETS", "DEFAULT_PRESET", "get_preset"]
+
+
+@dataclass(frozen=True)
+class SynthSettings:
+    """Ranges of one preset (metres, seconds, m/s; ``stream`` salts the random streams)."""
+
+    name: str
+    stream: int
+    max_speed: float = 20.0            # m/s
+    max_accel: float = 5.0             # m/s^2
+    max_lateral_accel: float = 6.0     # m/s^2: speed is capped to sqrt(a / curvature) in curves
+    stop_probability: float = 0.25     # per speed knot
+    knot_seconds: tuple[float, float] = (1.0, 4.0)
+    max_curvature: float = 1.0 / 15.0  # 1/m
+    lane_change_probability: float = 0.5   # per 60 m of street
+    lane_width: tuple[float, float] = (2.8, 3.8)
+    lanes_per_side: tuple[int, int] = (1, 2)
+    sidewalk: tuple[float, float] = (1.5, 5.0)
+    setback_extra: tuple[float, float] = (0.0, 8.0)   # facade behind the sidewalk's outer edge
+    gap_probability: float = 0.25
+    gap_length: tuple[float, float] = (3.0, 25.0)
+    obstacle_spacing: tuple[float, float] = (12.0, 45.0)   # metres of street between road obstacles
+    max_pitch_deg: float = 1.5
+    max_roll_deg: float = 1.0
+    bump_spacing: tuple[float, float] = (15.0, 60.0)
+    exposure_jumps: tuple[float, float] = (0.7, 1.35)  # range of the gain after a jump
+    jump_seconds: tuple[float, float] = (1.5, 5.0)     # time between exposure jumps
+    photo_textures: tuple[str, ...] = ("brick", "grass", "gravel", "coffee", "chelsea", "astronaut", "camera")
+    photo_probability: float = 0.5
+
+
+PRESETS: dict[str, SynthSettings] = {
+    "train": SynthSettings(name="train", stream=0),
+    "heldout": SynthSettings(name="heldout", stream=1),
+    "heldout-wide": SynthSettings(
+        name="heldout-wide", stream=2, max_speed=26.0, max_accel=6.0, max_curvature=1.0 / 12.0,
+        lane_width=(3.6, 4.4), lanes_per_side=(2, 3), sidewalk=(4.0, 8.0), setback_extra=(4.0, 14.0),
+        gap_probability=0.35, max_pitch_deg=2.5, max_roll_deg=1.8, exposure_jumps=(0.55, 1.6),
+        photo_textures=("rocket", "coins", "moon", "immunohistochemistry", "page"), photo_probability=0.6),
+}
+DEFAULT_PRESET = "train"
+
+
+def get_preset(name: str | SynthSettings) -> SynthSettings:
+    """The preset ``name`` (a SynthSettings passes through); BadInputError for an unknown name."""
+    if isinstance(name, SynthSettings):
+        return name
+    if name not in PRESETS:
+        from undemon.errors import BadInputError
+        raise BadInputError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}")
+    return PRESETS[name]
