@@ -68,9 +68,14 @@ def test_images_are_textured(seq) -> None:
 
 
 def test_depth_is_exact_first_hit(seq) -> None:
-    """Ground pixels lie on the road plane; solid hits lie on their prism's boundary, nothing in front."""
+    """Ground pixels lie on the road plane; solid hits lie on their prism's boundary, nothing in front.
+
+    At the frame with the largest pitch + roll of the drive (the tracer is exact for any rotation).
+    """
     cam = seq.camera
-    pose = seq.trajectory.poses[20]
+    tilt = np.abs(seq.trajectory.pitch) + np.abs(seq.trajectory.roll)
+    pose = seq.trajectory.poses[int(np.argmax(tilt))]
+    assert np.degrees(tilt.max()) > 0.2
     hits = trace(seq.scene, pose, cam.fx, cam.fy, cam.cx, cam.cy, np.arange(W, dtype=float), np.arange(H, dtype=float))
     scene = seq.scene
     ground = np.flatnonzero(hits.kind.ravel() == GROUND)
@@ -105,22 +110,22 @@ def _inside(scene, pts: np.ndarray, tol: float) -> np.ndarray:
     return in_foot & (y >= scene.y_top[None] - tol) & (y <= scene.y_bottom[None] + tol)
 
 
-def test_trajectory_smooth_and_kitti_like(seq) -> None:
+def test_trajectory_is_rigid_and_bounded(seq) -> None:
     poses = seq.trajectory.poses
     np.testing.assert_array_equal(poses[0], np.eye(4))
     rel = np.linalg.inv(poses[:-1]) @ poses[1:]
     step = np.linalg.norm(rel[:, :3, 3], axis=1)
-    assert np.all(step >= 0.5 - 1e-9) and np.all(step <= 1.5 + 1e-9)
+    assert np.all(step <= 2.0 + 1e-9)                  # at most 20 m/s at 10 Hz (train preset)
     yaw = np.degrees(np.arctan2(rel[:, 0, 2], rel[:, 0, 0]))
-    assert np.abs(yaw).max() < 3.0
-    assert np.abs(np.diff(step)).max() < 0.1          # smooth speed (m/frame per frame)
-    assert np.abs(np.diff(yaw)).max() < 0.5            # smooth turning
-    assert np.all(rel[:, 2, 3] > 0.45)                 # driving forward
+    assert np.abs(yaw).max() < 8.0
+    assert np.all(rel[:, 2, 3] > -1e-9)                # never backwards
+    np.testing.assert_allclose(step, np.abs(np.diff(seq.trajectory.u)), rtol=0.05, atol=0.02)
     R = poses[:, :3, :3]
     np.testing.assert_allclose(R @ R.transpose(0, 2, 1), np.broadcast_to(np.eye(3), R.shape), atol=1e-12)
+    np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-12)
 
 
-def test_render_frame_deterministic_and_yaw_only(seq) -> None:
+def test_render_frame_deterministic_and_any_rotation(seq) -> None:
     pose = seq.trajectory.poses[3]
     a = render_frame(seq.scene, pose, seq.camera, noise_seed=1)
     b = render_frame(seq.scene, pose, seq.camera, noise_seed=1)
@@ -131,11 +136,17 @@ def test_render_frame_deterministic_and_yaw_only(seq) -> None:
     np.testing.assert_array_equal(again.left, seq.render(3).left)
     other = make_sequence(seed=8, index=0, frames=40, height=H, width=W).render(3)
     assert not np.array_equal(other.left, again.left)
+    # A strongly pitched and rolled camera renders too; its road pixels lie on the road plane.
     tilted = pose.copy()
     c, s = np.cos(0.1), np.sin(0.1)
-    tilted[:3, :3] = tilted[:3, :3] @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-    with pytest.raises(ValueError, match="vertical"):
-        render_frame(seq.scene, tilted, seq.camera)
+    tilted[:3, :3] = tilted[:3, :3] @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]]) @ np.array(
+        [[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    cam = seq.camera
+    hits = trace(seq.scene, tilted, cam.fx, cam.fy, cam.cx, cam.cy, np.arange(W, dtype=float), np.arange(H, dtype=float))
+    ground = np.flatnonzero(hits.kind.ravel() == GROUND)
+    assert ground.size > 0.05 * H * W
+    np.testing.assert_allclose(hits.point(ground)[:, 1], CAMERA_HEIGHT_M, atol=1e-9)
+    assert not np.array_equal(render_frame(seq.scene, tilted, cam)[2], a[2])
 
 
 def test_supersampling_keeps_depth_and_changes_little(seq) -> None:
