@@ -180,7 +180,7 @@ def make_trajectory(rng: np.random.Generator, street: StreetPath, frames: int,
     cfg = get_preset(settings)
     dt = 1.0 / FRAME_RATE_HZ
     duration = (frames - 1) * dt
-    amp, freq, phase = rng.uniform(0.003, 0.012), rng.uniform(0.8, 1.8), rng.uniform(0, 2 * np.pi)
+    amp, wavelength, phase = rng.uniform(0.003, 0.012), rng.uniform(6.0, 15.0), rng.uniform(0, 2 * np.pi)
     lane_rng, bump_rng = (np.random.default_rng(int(x)) for x in rng.integers(0, 2 ** 63 - 1, size=2))
     knot_t, knot_v = _speed_profile(rng, duration, cfg)  # drawn last: more frames only add knots at the end
     sub = 20
@@ -227,7 +227,7 @@ def make_trajectory(rng: np.random.Generator, street: StreetPath, frames: int,
     pitch = _damped(times, t_b, pitch_amp[reached] * strength)
     roll = _damped(times, t_b, roll_amp[reached] * strength, freq=1.2)
     bounce = _damped(times, t_b, heave_amp[reached] * strength)
-    bounce += amp * (np.sin(2 * np.pi * freq * times + phase) - np.sin(phase))  # metres up
+    bounce += amp * (np.sin(2 * np.pi * u / wavelength + phase) - np.sin(phase))  # road roughness, metres up
     poses = np.tile(np.eye(4), (frames, 1, 1))
     poses[:, :3, :3] = rotation_ypr(heading - heading[0], pitch, roll)
     poses[:, 0, 3], poses[:, 1, 3], poses[:, 2, 3] = xz[:, 0], -bounce, xz[:, 1]

@@ -194,6 +194,12 @@ class _Builder:
                                      for r in self.rows]))
 
 
+def _pick_photo(rng: np.random.Generator, photos: int, probability: float) -> int:
+    """A photographic texture index or -1; draws the same random numbers whether or not photos are on."""
+    r, i = rng.random(), int(rng.integers(1 << 30))
+    return i % photos if photos and r < probability else -1
+
+
 def _facade_params(rng: np.random.Generator, start_u: float, photo: int = -1) -> np.ndarray:
     base = _FACADE_COLOURS[rng.integers(len(_FACADE_COLOURS))] * rng.uniform(0.85, 1.1, 3)
     return np.array([*np.clip(base, 0.05, 0.95),
@@ -223,7 +229,7 @@ def _buildings(b: _Builder, rng: np.random.Generator, side: float, curb: float, 
         setback = min_setback + rng.uniform(*cfg.setback_extra)
         depth = rng.uniform(8.0, 14.0)
         height = rng.uniform(5.0, 25.0)
-        photo = int(rng.integers(photos)) if photos and rng.random() < cfg.photo_probability else -1
+        photo = _pick_photo(rng, photos, cfg.photo_probability)
         params = _facade_params(rng, u, photo)
         pieces = max(1, int(np.ceil(length / 4.0)))
         edges = np.linspace(u, u + length, pieces + 1)
@@ -299,7 +305,7 @@ def _walls(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo
     u = u_lo + rng.uniform(0.0, 20.0)
     while u < u_hi:
         length, height = rng.uniform(2.0, 10.0), rng.uniform(0.6, 2.4)
-        photo = int(rng.integers(photos)) if photos and rng.random() < 0.6 else -1
+        photo = _pick_photo(rng, photos, 0.6)
         colour = np.array([0.6, 0.58, 0.55]) * rng.uniform(0.6, 1.3, 3)
         b.box_at(u + length / 2, side * (abs(curb) + sidewalk - 0.3), length, rng.uniform(0.2, 0.4), y_ground - height,
                  y_ground, WALL, np.r_[np.clip(colour, 0.05, 0.95), rng.uniform(0, 1000), np.zeros(PHOTO - 4), photo,
@@ -323,7 +329,7 @@ def _obstacles(b: _Builder, rng: np.random.Generator, road: RoadLayout, trajecto
                  and road.curb_left + width / 2 < v < road.curb_right - width / 2]
         if clear:
             vc = float(clear[int(rng.integers(len(clear)))])
-            photo = int(rng.integers(photos)) if photos and rng.random() < 0.5 else -1
+            photo = _pick_photo(rng, photos, 0.5)
             if kind == "car":
                 colour = _CAR_COLOURS[rng.integers(len(_CAR_COLOURS))] * rng.uniform(0.85, 1.1)
                 params = np.array([*np.clip(colour, 0.02, 0.95), rng.uniform(0, 1000)])
@@ -433,9 +439,7 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
     names = cfg.photo_textures if photos else ()
     n_photo = len(names)
     pick = streams[13]
-    if n_photo:
-        road = dataclasses.replace(road, photo_road=int(pick.integers(n_photo)) if pick.random() < 0.5 else -1,
-                                   photo_side=int(pick.integers(n_photo)) if pick.random() < 0.6 else -1)
+    road = dataclasses.replace(road, photo_road=_pick_photo(pick, n_photo, 0.5), photo_side=_pick_photo(pick, n_photo, 0.6))
     u_lo = max(float(street.u[0]) + 5.0, -40.0)
     u_hi = min(u_hi, float(street.u[-1]) - 5.0)
     b = _Builder(street)
