@@ -62,14 +62,15 @@ def _mirror(x: np.ndarray, n: int) -> np.ndarray:
 
 
 def _bilinear(img: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """[n, 3] bilinear samples of ``img`` at texel coordinates (x, y), mirrored repeat (OpenCV remap)."""
     h, w = img.shape[:2]
-    x, y = _mirror(x, w), _mirror(y, h)
-    x0 = np.minimum(np.floor(x).astype(np.int64), w - 2)
-    y0 = np.minimum(np.floor(y).astype(np.int64), h - 2)
-    wx, wy = (x - x0).astype(np.float32)[:, None], (y - y0).astype(np.float32)[:, None]
-    top = img[y0, x0] * (1 - wx) + img[y0, x0 + 1] * wx
-    bot = img[y0 + 1, x0] * (1 - wx) + img[y0 + 1, x0 + 1] * wx
-    return top * (1 - wy) + bot * wy
+    n = x.size
+    cols = 4096  # remap's maps must stay under 32767 columns
+    pad = (-n) % cols
+    mx = np.pad(_mirror(x, w).astype(np.float32), (0, pad)).reshape(-1, min(cols, n + pad))
+    my = np.pad(_mirror(y, h).astype(np.float32), (0, pad)).reshape(-1, min(cols, n + pad))
+    out = cv2.remap(img, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT_101)
+    return out.reshape(-1, 3)[:n]
 
 
 def sample(photo: Photo, a: np.ndarray, b: np.ndarray, footprint: np.ndarray, metres: float | np.ndarray) -> np.ndarray:

@@ -83,17 +83,18 @@ def _in_wedge(rel: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarra
     return ~((c_left < 0).all(axis=2) | (c_right < 0).all(axis=2))
 
 
-def _entry_distance(rel: np.ndarray, normals: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(entry, exit) horizontal distances [W, M] of unit directions [W, 2] through footprints (inf/-inf: miss)."""
-    num = np.einsum("mec,mec->me", normals, rel)               # [M, 4], n . (corner - origin)
-    den = np.einsum("wc,mec->wme", direction, normals)          # [W, M, 4]
+def _entry_distance(rel: np.ndarray, normals: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Entry horizontal distances [P] of unit directions [P, 2] into footprints (``rel``, ``normals`` [P, 4, 2]);
+    inf where the direction misses."""
+    num = np.einsum("pec,pec->pe", normals, rel)                # [P, 4], n . (corner - origin)
+    den = np.einsum("pc,pec->pe", direction, normals)           # [P, 4]
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = num[None] / den
-    t_in = np.where(den < 0, t, -np.inf).max(axis=2)
-    t_out = np.where(den > 0, t, np.inf).min(axis=2)
-    blocked = ((den == 0) & (num[None] < 0)).any(axis=2)
+        t = num / den
+    t_in = np.where(den < 0, t, -np.inf).max(axis=1)
+    t_out = np.where(den > 0, t, np.inf).min(axis=1)
+    blocked = ((den == 0) & (num < 0)).any(axis=1)
     hit = (t_out > np.maximum(t_in, 0.0)) & ~blocked & (t_in > -np.inf)
-    return np.where(hit, np.maximum(t_in, 0.0), np.inf), np.where(hit, t_out, -np.inf)
+    return np.where(hit, np.maximum(t_in, 0.0), np.inf)
 
 
 def _candidates(scene: Scene, origin: np.ndarray, rays: np.ndarray, cam_y: float) -> np.ndarray:
@@ -117,9 +118,12 @@ def _candidates(scene: Scene, origin: np.ndarray, rays: np.ndarray, cam_y: float
     # Covering: both bounding directions enter the footprint, so every ray between them does, at a
     # horizontal distance <= the larger entry (entry distance is convex in the direction); and
     # every pixel of the column then meets the side face at that distance.
-    in_l, _ = _entry_distance(rel, scene.normals[idx], left)
-    in_r, _ = _entry_distance(rel, scene.normals[idx], right)
-    s_max = np.maximum(in_l, in_r)                                # [W, M], inf if a bound misses
+    pw, pm = np.nonzero(meets)                                    # only the (column, prism) pairs that meet
+    normals = scene.normals[idx]
+    s_pair = np.maximum(_entry_distance(rel[pm], normals[pm], left[pw]),
+                        _entry_distance(rel[pm], normals[pm], right[pw]))
+    s_max = np.full(meets.shape, np.inf)
+    s_max[pw, pm] = s_pair                                        # [W, M], inf if a bound misses
     horiz = np.linalg.norm(rays[..., [0, 2]], axis=2)
     slope = rays[..., 1] / horiz                                  # [H, W] world y per horizontal metre
     lo_slope, hi_slope = slope.min(axis=0)[:, None], slope.max(axis=0)[:, None]
