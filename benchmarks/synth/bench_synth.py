@@ -47,11 +47,14 @@ def main() -> None:
     print(subprocess.run("lscpu | grep 'Model name'; nproc; uptime", shell=True, capture_output=True,
                          text=True).stdout.strip())
     kw = {} if args.preset is None else {"preset": args.preset}
+    cpu0 = time.process_time()
     with tempfile.TemporaryDirectory() as tmp:
         s = generate(os.path.join(tmp, "out"), layout="both", sequences=args.sequences, frames=args.frames,
                      height=args.height, width=args.width, seed=0, **kw)
     print(f"preset={args.preset or 'default'} {s.sequences}x{s.frames} frames at {s.width}x{s.height}: "
-          f"{s.seconds:.1f} s, {s.frames_per_second:.2f} frames/s (stereo frame + depth + velodyne, both layouts)")
+          f"{s.seconds:.1f} s, {s.frames_per_second:.2f} frames/s wall, "
+          f"{s.sequences * s.frames / (time.process_time() - cpu0):.2f} frames per CPU second "
+          f"(stereo frame + depth + velodyne, both layouts)")
     print(subprocess.run("uptime", shell=True, capture_output=True, text=True).stdout.strip())
     sys.stdout.flush()
 
