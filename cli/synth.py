@@ -26,7 +26,7 @@ Presets (--preset):
                 <= 1 deg), exposure jumps (gain 0.7-1.35), photographic textures brick, grass,
                 gravel, coffee, chelsea, astronaut, camera (scikit-image) + procedural ones.
   heldout       the train settings from random streams no train drive uses (any seed).
-  heldout-wide  outside the training range, never train on it: speeds to 26 m/s, 2-3 lanes a
+  heldout-wide  outside the training range, never train on it: mostly 14-26 m/s, 2-3 lanes a
                 direction, far facades, 12 m curves, stronger bumps and exposure jumps,
                 textures rocket, coins, moon, immunohistochemistry, page.
 Held-out drives: render them with --preset heldout / heldout-wide (their random streams are

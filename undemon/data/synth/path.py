@@ -127,7 +127,7 @@ def _speed_profile(rng: np.random.Generator, duration: float, cfg: SynthSettings
             speeds += [0.0, 0.0]
         else:
             times.append(times[-1] + gap)
-            speeds.append(rng.uniform(0.5, cfg.max_speed))
+            speeds.append(rng.uniform(*cfg.cruise_speed))
     return np.array(times), np.array(speeds)
 
 

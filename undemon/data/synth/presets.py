@@ -1,7 +1,7 @@
 """Named distributions of synthetic drives (``undemon-synth --preset``) and their random streams.
 
 ``train`` (the default) is the training distribution: speeds 0-20 m/s (0-2 m a frame at 10 Hz)
-with stops and starts and a new target speed every 1-4 s, curves down to a 15 m radius (both
+with stops and starts (about 10% of the frames stand still) and a new target speed every 1-4 s, curves down to a 15 m radius (both
 signs), lane changes, bumps that pitch and roll the camera (up to ~1.5 and ~1 degrees), exposure
 jumps, streets of 1-2 lanes a direction with varied sidewalks and setbacks, gaps between
 buildings, obstacles (cars, boxes, walls) on the road 2-40 m ahead, and photographic textures
@@ -10,7 +10,8 @@ procedural ones.
 
 ``heldout`` is the same distribution drawn from other random streams: a drive of any seed and
 index under ``heldout`` shares no random numbers with any ``train`` drive. ``heldout-wide`` is
-outside the training range (never use it for training): speeds up to 26 m/s (2.6 m a frame),
+outside the training range (never use it for training): mostly fast, 14-26 m/s targets (up to
+2.6 m a frame) with rarer stops,
 wider streets (2-3 lanes a direction, farther facades), sharper curves (12 m radius), stronger
 bumps and exposure changes, and photographic textures that ``train`` never uses (rocket, coins,
 moon, immunohistochemistry, page).
@@ -32,7 +33,8 @@ class SynthSettings:
     max_speed: float = 20.0            # m/s
     max_accel: float = 5.0             # m/s^2
     max_lateral_accel: float = 6.0     # m/s^2: speed is capped to sqrt(a / curvature) in curves
-    stop_probability: float = 0.25     # per speed knot
+    stop_probability: float = 0.15     # per speed knot
+    cruise_speed: tuple[float, float] = (0.5, 20.0)  # m/s, range of the target speeds that are not stops
     knot_seconds: tuple[float, float] = (1.0, 4.0)
     max_curvature: float = 1.0 / 15.0  # 1/m
     lane_change_probability: float = 0.5   # per 60 m of street
@@ -56,7 +58,8 @@ PRESETS: dict[str, SynthSettings] = {
     "train": SynthSettings(name="train", stream=0),
     "heldout": SynthSettings(name="heldout", stream=1),
     "heldout-wide": SynthSettings(
-        name="heldout-wide", stream=2, max_speed=26.0, max_accel=6.0, max_curvature=1.0 / 12.0,
+        name="heldout-wide", stream=2, max_speed=26.0, max_accel=6.0, max_lateral_accel=9.0, stop_probability=0.1,
+        cruise_speed=(14.0, 26.0), knot_seconds=(2.0, 5.0), max_curvature=1.0 / 12.0,
         lane_width=(3.6, 4.4), lanes_per_side=(2, 3), sidewalk=(4.0, 8.0), setback_extra=(4.0, 14.0),
         gap_probability=0.35, max_pitch_deg=2.5, max_roll_deg=1.8, exposure_jumps=(0.55, 1.6),
         photo_textures=("rocket", "coins", "moon", "immunohistochemistry", "page"), photo_probability=0.6),
