@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import signal
 from pathlib import Path
 
 import click
@@ -103,19 +102,12 @@ def main(model: Path | None, random_init: bool, height: int, width: int, runs: i
         config.e2e_images, config.odometry_frames, config.import_repeat = min(images, 4), min(frames, 5), 1
         config.e2e_size, config.e2e_baseline = (256, 128), False
     result = BenchResult(emit=click.echo)
-    previous = signal.signal(signal.SIGTERM, _interrupt)
-    try:
+    try:  # run_cli turns SIGTERM (e.g. from ``timeout``) into KeyboardInterrupt, like Ctrl-C
         run_bench(config, log=lambda m: click.echo(m, err=True), result=result)
     finally:  # an interrupted or failed run still leaves the records measured so far
-        signal.signal(signal.SIGTERM, previous)
         if json_path is not None and result.records:
             atomic_write_text(json_path, json.dumps(result.records, indent=2) + "\n")
             click.echo(f"records: {json_path}", err=True)
-
-
-def _interrupt(_signum: int, _frame: object) -> None:
-    """SIGTERM (e.g. from ``timeout``) ends the run like Ctrl-C, so the records are written."""
-    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":

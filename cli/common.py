@@ -20,20 +20,18 @@ Example::
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import os
 import signal
 import sys
-import threading
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
-from types import FrameType
 from typing import Any, TypeVar
 
 import click
 
 from undemon.errors import UndemonError
+from undemon.signals import interrupt_on_signals
 
 __all__ = ["run_cli", "progress", "fail", "check_output_files"]
 
@@ -54,29 +52,6 @@ def fail(message: str, exit_code: int) -> None:
     sys.exit(exit_code)
 
 
-@contextlib.contextmanager
-def _sigterm_as_interrupt(received: list[int]) -> Iterator[None]:
-    """Within the block, SIGTERM raises KeyboardInterrupt (main thread, default handler only);
-    ``received`` gets the number of each signal that stopped the command."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-
-    def handler(signum: int, _frame: FrameType | None) -> None:
-        received.append(signum)
-        raise KeyboardInterrupt
-
-    for s, old in previous.items():
-        if old in (signal.SIG_DFL, signal.default_int_handler):  # leave handlers others installed
-            signal.signal(s, handler)
-    try:
-        yield
-    finally:
-        for s, old in previous.items():
-            signal.signal(s, old)
-
-
 def run_cli(fn: F) -> F:
     """Decorate a click command's function so library errors end in one line and an exit code."""
 
@@ -84,7 +59,7 @@ def run_cli(fn: F) -> F:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         received: list[int] = []
         try:
-            with _sigterm_as_interrupt(received):
+            with interrupt_on_signals(received):
                 return fn(*args, **kwargs)
         except UndemonError as exc:
             fail(str(exc), exc.exit_code)

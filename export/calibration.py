@@ -19,9 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from undemon.errors import BadInputError
-from undemon.runtime.image import IMAGE_SUFFIXES, read_image, to_network_input
-from undemon.runtime.inputs import is_image_file, natural_key
+from undemon.formats.sequence import IMAGE_SUFFIXES, is_image_file, natural_key
+from undemon.runtime.image import read_image, to_network_input
 from undemon.runtime.metadata import ModelMetadata
+from undemon.export.check_inputs import stack_snippet
 
 __all__ = ["CalibrationSet", "find_calibration_images", "calibration_set"]
 
@@ -86,9 +87,7 @@ def _inputs(windows: Sequence[Sequence[Path]], meta: ModelMetadata) -> Iterator[
         if meta.kind == "disp":
             yield frames[0][None]
         else:
-            c = meta.target_index
-            order = [c] + [i for i in range(len(frames)) if i != c]
-            yield np.concatenate([frames[i] for i in order], axis=0)[None]
+            yield stack_snippet(frames, meta.target_index)
 
 
 def calibration_set(calib_dir: str | os.PathLike[str], meta: ModelMetadata, count: int = 32,

@@ -22,7 +22,7 @@ import torch
 import undemon
 from undemon.atomic import atomic_write_bytes, atomic_write_text
 from undemon.camera import Camera
-from undemon.errors import BadInputError, ModelError
+from undemon.errors import BadInputError, ModelError, first_line
 from undemon.export.check_inputs import random_input, real_frames, stack_snippet
 from undemon.export.equivalence import ATOL, RTOL, CheckRecord, compare_with_onnxruntime
 from undemon.export.onnx_io import DEFAULT_OPSET, check_onnx, set_metadata, to_onnx
@@ -30,6 +30,7 @@ from undemon.export.wrappers import DispExport, PoseExport
 from undemon.runtime.image import read_image
 from undemon.runtime.metadata import FORMAT_VERSION, ModelMetadata
 from undemon.runtime.writers import check_output_dir
+from undemon.snippet import target_index
 from undemon.train.checkpoint import build_networks, file_sha256, load_checkpoint
 
 __all__ = ["ExportResult", "export_checkpoint", "MODEL_JSON"]
@@ -66,10 +67,8 @@ def _load_networks(state: dict, path: Path) -> tuple[torch.nn.Module, torch.nn.M
         disp.load_state_dict(state["disp_net"])
         pose.load_state_dict(state["pose_net"])
     except (RuntimeError, ValueError, TypeError, KeyError) as exc:
-        lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()] or [type(exc).__name__]
-        detail = " ".join(lines[:2])
-        detail = detail if len(detail) <= 200 else detail[:200] + "..."
-        raise ModelError(f"{path}: weights do not fit the networks its config describes: {detail}") from None
+        raise ModelError(f"{path}: weights do not fit the networks its config describes: "
+                         f"{first_line(' '.join(str(exc).split()))}") from None
     return disp.eval(), pose.eval()
 
 
@@ -77,7 +76,7 @@ def _metadata(kind: str, height: int, width: int, camera: Camera, state: dict, s
     cam = camera.scaled(width, height)
     snippet = int(state["config"]["snippet"])
     return ModelMetadata(kind=kind, format_version=FORMAT_VERSION, input_height=height, input_width=width,
-                         snippet=snippet, target_index=(snippet - 1) // 2, baseline_m=float(state["baseline_m"]),
+                         snippet=snippet, target_index=target_index(snippet), baseline_m=float(state["baseline_m"]),
                          fx_px=cam.fx, fy_px=cam.fy, cx_px=cam.cx, cy_px=cam.cy, checkpoint_sha256=sha,
                          precision="fp32", undemon_version=undemon.__version__)
 
@@ -145,7 +144,7 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
             if kind == "disp":
                 inputs += [(f"{label} {i}", f[None]) for i, f in enumerate(frames[:2])]
             else:
-                inputs.append((label, stack_snippet(frames[:snippet], (snippet - 1) // 2)))
+                inputs.append((label, stack_snippet(frames[:snippet], target_index(snippet))))
         elif kind == "disp":
             result.notes.append("no real check input (no --check-image and no synthetic generator): random only")
         records = compare_with_onnxruntime(f"{kind}.onnx", module, data, inputs, rtol, atol)

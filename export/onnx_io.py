@@ -11,7 +11,7 @@ import onnx
 import torch
 from torch import nn
 
-from undemon.errors import ModelError
+from undemon.errors import ModelError, first_line
 
 __all__ = ["DEFAULT_OPSET", "to_onnx", "set_metadata", "check_onnx"]
 
@@ -53,4 +53,4 @@ def check_onnx(model: onnx.ModelProto, name: str) -> None:
     try:
         onnx.checker.check_model(model, full_check=True)
     except (onnx.checker.ValidationError, onnx.shape_inference.InferenceError) as exc:
-        raise ModelError(f"{name}: exported graph fails onnx.checker: {str(exc).splitlines()[0]}") from None
+        raise ModelError(f"{name}: exported graph fails onnx.checker: {first_line(exc)}") from None

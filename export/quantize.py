@@ -34,7 +34,7 @@ import onnx
 import onnxruntime as ort
 
 from undemon.atomic import atomic_write_bytes, atomic_write_text
-from undemon.errors import ModelError
+from undemon.errors import ModelError, first_line
 from undemon.export.calibration import calibration_set
 from undemon.export.lean_graph import (decompose_single_output_convs, pad_disparity_concats, prune_sliced_head,
                                       split_disparity_convs)
@@ -310,8 +310,7 @@ def quantize_model(fp32_path: str | os.PathLike[str], out_path: str | os.PathLik
                             calibrate_method=getattr(CalibrationMethod, _METHODS[options.method]),
                             nodes_to_exclude=float_nodes)
         except Exception as exc:  # noqa: BLE001 - onnxruntime raises assorted exception types here
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise ModelError(f"{src}: int8 quantisation failed: {first}") from None
+            raise ModelError(f"{src}: int8 quantisation failed: {first_line(exc)}") from None
         qmodel = onnx.load(str(q8))
     int8_meta = ModelMetadata(**{**meta.__dict__, "precision": "int8"})
     props = {**{p.key: p.value for p in model.metadata_props}, **int8_meta.to_props(),

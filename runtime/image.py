@@ -18,12 +18,12 @@ import numpy as np
 
 from undemon.errors import BadInputError
 from undemon.formats.image_check import MAX_IMAGE_PIXELS, check_pixel_count, image_size_from_header
+from undemon.formats.sequence import IMAGE_SUFFIXES
 
 __all__ = ["IMAGE_SUFFIXES", "MAX_IMAGE_PIXELS", "read_image", "to_rgb", "to_rgb8", "resize", "to_unit_float",
            "to_network_input", "ChannelOrder"]
 
 ChannelOrder = Literal["rgb", "bgr"]
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".ppm", ".pgm", ".pnm")
 
 
 def read_image(path: str | os.PathLike[str]) -> np.ndarray:

@@ -1,10 +1,12 @@
-"""Input discovery: image files, folders, globs and videos; natural sort; frame iterators."""
+"""Input discovery: image files, folders, globs and videos; frame iterators.
+
+Which files are frames and their (natural) order: ``undemon.formats.sequence``.
+"""
 
 from __future__ import annotations
 
 import glob
 import os
-import re
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,7 +15,8 @@ import cv2
 import numpy as np
 
 from undemon.errors import BadInputError
-from undemon.runtime.image import IMAGE_SUFFIXES, read_image
+from undemon.formats.sequence import IMAGE_SUFFIXES, frame_folder, is_image_file, list_folder_images, natural_key
+from undemon.runtime.image import read_image
 
 __all__ = ["VIDEO_SUFFIXES", "natural_key", "is_image_file", "is_video_file", "list_folder_images",
            "InputItem", "expand_inputs", "VideoReader", "FrameSequence", "open_sequence"]
@@ -21,25 +24,9 @@ __all__ = ["VIDEO_SUFFIXES", "natural_key", "is_image_file", "is_video_file", "l
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v", ".mpg", ".mpeg", ".wmv", ".flv")
 
 
-def natural_key(path: str | os.PathLike[str]) -> list[object]:
-    """Sort key with numbers compared by value: frame2 < frame10."""
-    return [int(t) if t.isdigit() else t.lower() for t in re.split(r"(\d+)", Path(path).name)]
-
-
-def is_image_file(path: Path) -> bool:
-    """Whether ``path`` has an image suffix."""
-    return path.suffix.lower() in IMAGE_SUFFIXES
-
-
 def is_video_file(path: Path) -> bool:
     """Whether ``path`` has a video suffix."""
     return path.suffix.lower() in VIDEO_SUFFIXES
-
-
-def list_folder_images(folder: Path) -> list[Path]:
-    """Image files directly inside ``folder`` (not recursive, hidden files skipped), natural order."""
-    files = [p for p in folder.iterdir() if p.is_file() and is_image_file(p) and not p.name.startswith(".")]
-    return sorted(files, key=natural_key)
 
 
 @dataclass(frozen=True)
@@ -173,7 +160,7 @@ def open_sequence(path: str | os.PathLike[str]) -> FrameSequence:
         return FrameSequence(p, [], video, video.frame_count, p.parent)
     if not p.is_dir():
         raise BadInputError(f"{p}: sequence folder not found")
-    folder = next((f for f in (p / "image_2", p / "image_02" / "data") if f.is_dir()), p)
+    folder = frame_folder(p)
     files = list_folder_images(folder)
     if not files:
         raise BadInputError(f"{folder}: folder holds no frames (images)")

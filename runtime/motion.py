@@ -16,6 +16,7 @@ from undemon.errors import BadInputError, ModelError
 from undemon.runtime.bundle import ModelBundle, OnnxModel
 from undemon.runtime.image import ChannelOrder, to_network_input
 from undemon.runtime.transforms import pose_vec_to_mat
+from undemon.snippet import target_first_order
 
 __all__ = ["PoseNetSource", "estimate_motion"]
 
@@ -44,8 +45,7 @@ class PoseNetSource:
         """[n-1, 4, 4] T_{target->source} for the n prepared frames of ``window`` (time order)."""
         if len(window) != self.snippet:
             raise BadInputError(f"the pose model needs {self.snippet} frames, got {len(window)}")
-        c = self.target_index
-        order = [c] + [i for i in range(self.snippet) if i != c]
+        order = target_first_order(self.snippet, self.target_index)
         x = np.concatenate([window[i] for i in order], axis=0)[None]
         vec = self.model.run(x, ["poses"])["poses"][0].astype(np.float64)
         if not np.isfinite(vec).all():

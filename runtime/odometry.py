@@ -29,6 +29,7 @@ import numpy as np
 
 from undemon.errors import BadInputError, ModelError, UndemonError
 from undemon.runtime.transforms import invert_transform
+from undemon.snippet import source_indices
 
 __all__ = ["PoseSource", "Odometry", "chain_trajectory"]
 
@@ -117,7 +118,7 @@ class Odometry:
             raise ModelError(f"non-finite relative poses for the window of frames {first}..{first + self.n - 1}")
         if rel_list.shape != (self.n - 1, 4, 4):
             raise BadInputError(f"pose source returned shape {rel_list.shape}, expected ({self.n - 1}, 4, 4)")
-        sources = [i for i in range(self.n) if i != self.c]
+        sources = source_indices(self.n, self.c)
         rel = {j: rel_list[s] for s, j in enumerate(sources)}
         rel[self.c] = np.eye(4)
         out: list[np.ndarray] = []

@@ -20,6 +20,7 @@ import numpy as np
 
 from undemon.camera import Camera
 from undemon.errors import BadInputError
+from undemon.formats.sequence import read_times
 from undemon.runtime.depth import DepthEstimator
 from undemon.runtime.image import read_image, to_rgb8
 from undemon.runtime.inputs import FrameSequence
@@ -32,7 +33,7 @@ from undemon.runtime.pointcloud import VoxelMap, depth_to_points, write_ply
 from undemon.runtime.pose_log import PoseLog
 from undemon.runtime.writers import write_depth_outputs, write_png
 
-__all__ = ["OdometrySummary", "MapOptions", "read_times", "sequence_timestamps", "run_odometry_job",
+__all__ = ["OdometrySummary", "MapOptions", "sequence_timestamps", "run_odometry_job",
            "KITTI_NAME", "TUM_NAME", "PLOT_NAME"]
 
 #: threads decoding a folder's frames (in order): with the pose network alone, decoding is the bottleneck
@@ -72,26 +73,6 @@ class OdometrySummary:
     def fps(self) -> float:
         """Frames per second over the whole run."""
         return self.frames / self.seconds if self.seconds > 0 else 0.0
-
-
-def read_times(path: Path) -> np.ndarray:
-    """KITTI ``times.txt``: one timestamp (seconds) per line -> float64 [N]."""
-    values = []
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise BadInputError(f"{path}: cannot read timestamps ({exc})") from None
-    for lineno, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
-        try:
-            values.append(float(line.split()[0]))
-        except ValueError:
-            raise BadInputError(f"{path}: line {lineno}: not a timestamp: {line.strip()[:30]!r}") from None
-    arr = np.asarray(values, np.float64)
-    if not np.isfinite(arr).all():
-        raise BadInputError(f"{path}: non-finite timestamp")
-    return arr
 
 
 def sequence_timestamps(seq: FrameSequence) -> tuple[Callable[[int], float], str]:

@@ -35,16 +35,16 @@ from __future__ import annotations
 
 import contextlib
 import queue
-import signal
 import threading
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
-from types import FrameType, TracebackType
+from types import TracebackType
 from typing import Any, Generic, TypeVar
 
 import cv2
 
 from undemon.errors import BadInputError, OutputError, UndemonError
+from undemon.signals import interrupt_on_signals
 
 __all__ = ["DEFAULT_DEPTH", "IO_OPENCV_THREADS", "Prefetch", "BackgroundWriter", "sigterm_as_interrupt",
            "opencv_threads"]
@@ -306,24 +306,9 @@ class BackgroundWriter:
             self.abort()
 
 
-@contextlib.contextmanager
-def sigterm_as_interrupt() -> Iterator[None]:
-    """Within the block, SIGTERM raises ``KeyboardInterrupt`` on the main thread (clean stop).
-
-    Does nothing off the main thread or when SIGTERM already has a handler other than the default.
-    """
-    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGTERM) != signal.SIG_DFL:
-        yield
-        return
-
-    def handler(_signum: int, _frame: FrameType | None) -> None:
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+def sigterm_as_interrupt() -> contextlib.AbstractContextManager[None]:
+    """SIGTERM raises ``KeyboardInterrupt`` within the block (``undemon.signals.interrupt_on_signals``)."""
+    return interrupt_on_signals()
 
 
 @contextlib.contextmanager

@@ -18,18 +18,11 @@ from types import TracebackType
 import numpy as np
 
 from undemon.errors import OutputError
-from undemon.formats.poses import format_kitti_pose_line, rotation_to_quaternion
+from undemon.formats.poses import format_kitti_pose_line, format_tum_line
 
-__all__ = ["PARTIAL_SUFFIX", "PoseLog", "tum_line"]
+__all__ = ["PARTIAL_SUFFIX", "PoseLog"]
 
 PARTIAL_SUFFIX = ".partial"
-
-
-def tum_line(timestamp: float, pose: np.ndarray) -> str:
-    """``timestamp tx ty tz qx qy qz qw`` of a camera-to-world pose (no newline)."""
-    q = rotation_to_quaternion(np.asarray(pose, np.float64)[:3, :3])
-    nums = " ".join("%.9e" % v for v in (*np.asarray(pose, np.float64)[:3, 3], *q))
-    return f"{timestamp:.9f} {nums}"
 
 
 class PoseLog:
@@ -56,7 +49,7 @@ class PoseLog:
         """Write one camera-to-world pose [4, 4] with its timestamp (seconds)."""
         kitti, tum = self._handles
         kitti.write(format_kitti_pose_line(pose) + "\n")
-        tum.write(tum_line(timestamp, pose) + "\n")
+        tum.write(format_tum_line(timestamp, pose) + "\n")
         self.count += 1
         for h in self._handles:
             h.flush()

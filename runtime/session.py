@@ -7,7 +7,7 @@ from pathlib import Path
 
 import onnxruntime as ort
 
-from undemon.errors import BadInputError, ModelError
+from undemon.errors import BadInputError, ModelError, first_line
 
 __all__ = ["default_threads", "session_options", "open_session"]
 
@@ -46,8 +46,4 @@ def open_session(path: str | os.PathLike[str], threads: int | None = None) -> or
         return ort.InferenceSession(str(p), sess_options=session_options(threads),
                                     providers=["CPUExecutionProvider"])
     except Exception as exc:  # onnxruntime raises its own pybind exception types
-        lines = str(exc).strip().splitlines()
-        reason = lines[0] if lines else type(exc).__name__
-        if len(reason) > 200:
-            reason = reason[:200] + "..."
-        raise ModelError(f"{p}: not a readable ONNX model (truncated or another format): {reason}") from None
+        raise ModelError(f"{p}: not a readable ONNX model (truncated or another format): {first_line(exc)}") from None

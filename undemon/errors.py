@@ -7,7 +7,8 @@ layer (``undemon.cli.common.run_cli``) prints ``error: <message>`` and exits wit
 
 from __future__ import annotations
 
-__all__ = ["UndemonError", "BadInputError", "ModelError", "OutputError", "DivergenceError"]
+__all__ = ["UndemonError", "BadInputError", "ModelError", "OutputError", "DivergenceError", "first_line",
+           "FIRST_LINE_LIMIT"]
 
 
 class UndemonError(Exception):
@@ -36,3 +37,21 @@ class DivergenceError(UndemonError):
     """Training produced a non-finite loss; the last good checkpoint is kept; exit code 4."""
 
     exit_code = 4
+
+
+#: the longest a quoted third-party message gets in one of our one-line errors (characters)
+FIRST_LINE_LIMIT = 200
+
+
+def first_line(exc: BaseException | str, limit: int = FIRST_LINE_LIMIT) -> str:
+    """The first non-empty line of ``exc``'s message (or of a string), cut to ``limit`` characters
+    with ``...``; the exception's class name when the message is empty.
+
+    For quoting a library's exception (onnxruntime, torch, onnx) inside one ``error:`` line.
+    """
+    text = str(exc)
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    if not lines:
+        return type(exc).__name__ if isinstance(exc, BaseException) else ""
+    line = lines[0]
+    return line if len(line) <= limit else line[: max(limit - 3, 0)] + "..."

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import onnxruntime as ort
 
-from undemon.errors import ModelError
+from undemon.errors import ModelError, first_line
 
 __all__ = ["LayerFlops", "count_flops_file"]
 
@@ -69,7 +69,7 @@ def count_flops_file(path: str | os.PathLike[str]) -> list[LayerFlops]:
         try:
             session = ort.InferenceSession(str(p), opts, providers=["CPUExecutionProvider"])
         except Exception as exc:  # noqa: BLE001 - onnxruntime raises its own exception types
-            raise ModelError(f"{p}: not a readable ONNX model: {str(exc).strip().splitlines()[0][:200]}") from None
+            raise ModelError(f"{p}: not a readable ONNX model: {first_line(exc)}") from None
         feed = {}
         for inp in session.get_inputs():
             if not all(isinstance(d, int) and d > 0 for d in inp.shape):

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from undemon.errors import first_line
+
 __all__ = ["Runner", "Skipped", "ort_runner", "opencv_runner", "torch_runner", "RUNTIMES"]
 
 RUNTIMES = ("ort-fp32", "ort-int8", "torch-eager", "opencv-dnn")
@@ -41,12 +43,6 @@ class Skipped:
     reason: str
 
 
-def _first_line(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    line = text[0] if text else type(exc).__name__
-    return line if len(line) <= 160 else line[:157] + "..."
-
-
 def ort_runner(kind: str, path: Path, x: np.ndarray, threads: int) -> Runner | Skipped:
     """onnxruntime session on ``path`` (undemon's settings: graph optimisation ALL, ``threads``)."""
     from undemon.errors import ModelError
@@ -55,7 +51,7 @@ def ort_runner(kind: str, path: Path, x: np.ndarray, threads: int) -> Runner | S
     try:
         model = OnnxModel.open(path, threads)
     except ModelError as exc:
-        return Skipped(kind, "ort", _first_line(exc))
+        return Skipped(kind, "ort", first_line(exc))
     precision = model.metadata.precision
     feed = {model.input_name: np.ascontiguousarray(x, np.float32)}
     names = list(model.output_names)
@@ -75,7 +71,7 @@ def opencv_runner(kind: str, path: Path, x: np.ndarray, threads: int) -> Runner 
         net.setInput(blob)
         net.forward()  # fails here for unsupported layers
     except Exception as exc:  # noqa: BLE001 - cv2.error and others: report, do not crash
-        return Skipped(kind, "opencv-dnn", f"OpenCV {cv2.__version__} cannot run {path.name}: {_first_line(exc)}")
+        return Skipped(kind, "opencv-dnn", f"OpenCV {cv2.__version__} cannot run {path.name}: {first_line(exc)}")
 
     def run() -> object:
         net.setInput(blob)
@@ -128,7 +124,7 @@ def torch_runner(kind: str, path: Path, x: np.ndarray, threads: int, module=None
     try:
         net = module if module is not None else _torch_module(kind, path)
     except Exception as exc:  # noqa: BLE001 - config / state-dict mismatches: report, do not crash
-        return Skipped(kind, "torch-eager", f"cannot rebuild the torch network from {path.name}: {_first_line(exc)}")
+        return Skipped(kind, "torch-eager", f"cannot rebuild the torch network from {path.name}: {first_line(exc)}")
     torch.set_num_threads(int(threads))
     tx = torch.from_numpy(np.ascontiguousarray(x, np.float32))
 

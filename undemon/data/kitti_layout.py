@@ -17,6 +17,7 @@ from undemon.camera import Camera
 from undemon.data.snippets import SnippetSource
 from undemon.errors import BadInputError
 from undemon.formats.image_check import image_size_from_header
+from undemon.snippet import target_index
 
 __all__ = ["detect_layout", "raw_snippets", "odometry_snippets", "find_snippets", "default_split",
            "ODOMETRY_TEST_SEQUENCES"]
@@ -66,7 +67,7 @@ def _camera_from_projections(P2, P3, width: int, height: int, source: str) -> tu
 
 
 def _snippet_offsets(snippet: int) -> range:
-    c = (snippet - 1) // 2
+    c = target_index(snippet)
     return range(-c, snippet - c)
 
 

@@ -15,7 +15,7 @@ from undemon.atomic import atomic_write_text
 from undemon.errors import BadInputError
 from undemon.formats._text import floats, read_text
 
-__all__ = ["read_kitti_poses", "write_kitti_poses", "format_kitti_pose_line", "read_tum", "write_tum",
+__all__ = ["read_kitti_poses", "write_kitti_poses", "format_kitti_pose_line", "format_tum_line", "read_tum", "write_tum",
            "rotation_to_quaternion", "quaternion_to_rotation"]
 
 PathLike = str | os.PathLike[str]
@@ -137,15 +137,18 @@ def read_tum(path: PathLike) -> tuple[np.ndarray, np.ndarray]:
     return data[:, 0].copy(), poses
 
 
+def format_tum_line(timestamp: float, pose: np.ndarray) -> str:
+    """``timestamp tx ty tz qx qy qz qw`` of one camera-to-world pose [4, 4] or [3, 4] (no newline)."""
+    arr = np.asarray(pose, dtype=np.float64)
+    q = rotation_to_quaternion(arr[:3, :3])
+    nums = " ".join(_SPEC % v for v in (*arr[:3, 3], *q))
+    return f"{float(timestamp):.9f} {nums}"
+
+
 def write_tum(path: PathLike, timestamps: np.ndarray, poses: np.ndarray) -> None:
     """Write a TUM trajectory (``timestamp tx ty tz qx qy qz qw`` a line), atomically."""
     arr = _as_poses(poses)
     t = np.asarray(timestamps, dtype=np.float64).ravel()
     if t.shape[0] != arr.shape[0]:
         raise BadInputError(f"{t.shape[0]} timestamps for {arr.shape[0]} poses")
-    q = rotation_to_quaternion(arr[:, :3, :3])
-    lines = []
-    for ti, p, qi in zip(t, arr, q):
-        nums = " ".join(_SPEC % v for v in (*p[:3, 3], *qi))
-        lines.append(f"{ti:.9f} {nums}\n")
-    atomic_write_text(path, "".join(lines))
+    atomic_write_text(path, "".join(format_tum_line(ti, p) + "\n" for ti, p in zip(t, arr)))

@@ -28,6 +28,7 @@ from undemon.geometry.pose import pose_vec_to_mat
 from undemon.losses.smoothness import smoothness_loss
 from undemon.losses.spatial import lr_consistency_loss, spatial_loss
 from undemon.losses.temporal import temporal_loss
+from undemon.snippet import target_first_order, target_index
 
 __all__ = ["LossWeights", "UndemonLoss", "PART_KEYS"]
 
@@ -106,9 +107,9 @@ class UndemonLoss:
         """
         left, right, K, baseline = self._check(disp_pyramid, batch, poses)
         n = left.shape[1]
-        c = (n - 1) // 2
+        c = target_index(n)
         # target first, then the sources in time order; only the target without poses
-        frames = [c] + [i for i in range(n) if i != c] if poses is not None else [c]
+        frames = target_first_order(n) if poses is not None else [c]
         T_left = T_right = None
         if poses is not None:
             T_left = pose_vec_to_mat(poses)

@@ -17,7 +17,7 @@ from typing import Any
 import torch
 
 from undemon.atomic import atomic_path
-from undemon.errors import ModelError
+from undemon.errors import ModelError, first_line
 from undemon.nets import DispNet, PoseNet
 
 __all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "save_checkpoint", "load_checkpoint", "build_networks",
@@ -66,9 +66,7 @@ def load_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
         raise ModelError(f"{p}: refused to load: the file holds objects other than weights "
                          f"(a checkpoint may not run code){_blocked(str(exc))}") from None
     except Exception as exc:  # noqa: BLE001 - torch raises many types for foreign or truncated files
-        first = str(exc).strip().splitlines()[0].split(". ")[0] if str(exc).strip() else type(exc).__name__
-        if len(first) > 160:
-            first = first[:160] + "..."
+        first = first_line(exc).split(". ")[0]
         raise ModelError(f"{p}: not a readable undemon checkpoint (truncated or another format): {first}") from None
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
         raise ModelError(f"{p}: not an undemon checkpoint (no '{CHECKPOINT_FORMAT}' format tag)")
@@ -87,7 +85,7 @@ def _blocked(message: str) -> str:
     """``: <what was blocked>`` from torch's weights-only refusal message (its useful line), or ""."""
     lines = [ln.strip() for ln in message.splitlines() if ln.strip()]
     useful = [ln for ln in lines if "GLOBAL" in ln or "Unsupported" in ln]
-    return f": {useful[0][:160]}" if useful else ""
+    return f": {first_line(useful[0])}" if useful else ""
 
 
 def build_networks(config: dict[str, Any]) -> tuple[DispNet, PoseNet]:

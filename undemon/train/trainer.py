@@ -28,6 +28,7 @@ from undemon.train.config import TrainConfig
 from undemon.train.distributed import DistInfo, init_distributed, shutdown_distributed
 from undemon.train.sampler import ResumableDistributedSampler
 from undemon.train.validate import validate_depth
+from undemon.snippet import target_first_order, target_index
 
 __all__ = ["Trainer", "pick_device", "loss_weights"]
 
@@ -158,14 +159,14 @@ class Trainer:
 
     def _forward_loss(self, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         n = self.cfg.snippet
-        c = (n - 1) // 2
+        c = target_index(n)
         left = batch["left"]
         with torch.autocast(self.device.type, dtype=self.amp_dtype or torch.float32,
                             enabled=self.amp_dtype is not None):
             disps = self.disp_model(left[:, c])
             poses = None
             if self.cfg.use_temporal:
-                order = [c] + [i for i in range(n) if i != c]
+                order = target_first_order(n)
                 poses = self.pose_model(left[:, order].flatten(1, 2))
         disps = [d.float() for d in disps]
         poses = poses.float() if poses is not None else None

@@ -7,6 +7,7 @@ import torch
 from torch.nn import functional as F
 
 from undemon.data.snippets import StereoSnippets
+from undemon.snippet import target_index
 
 __all__ = ["validate_depth"]
 
@@ -23,7 +24,7 @@ def validate_depth(disp_net: torch.nn.Module, dataset: StereoSnippets, device: t
 
     was_training = disp_net.training
     disp_net.eval()
-    c = (len(dataset.sources[0].left) - 1) // 2
+    c = target_index(len(dataset.sources[0].left))
     rows = []
     step = max(1, len(dataset) // max_samples)
     for index in list(range(0, len(dataset), step))[:max_samples]:
