@@ -34,6 +34,7 @@ import onnx
 import onnxruntime as ort
 
 from undemon.atomic import atomic_write_bytes, atomic_write_text
+from undemon.disparity import depth_from_disparity_fraction
 from undemon.errors import ModelError, first_line
 from undemon.export.calibration import calibration_set
 from undemon.export.lean_graph import (decompose_single_output_convs, pad_disparity_concats, prune_sliced_head,
@@ -213,10 +214,10 @@ def _check_same_function(original: str, rewritten: str, inputs: Sequence[np.ndar
 def depth_differences(fp32: np.ndarray, int8: np.ndarray, meta: ModelMetadata) -> np.ndarray:
     """|Z_int8 - Z_fp32| / Z_fp32 over the pixels whose fp32 depth is within ``MAX_DEPTH_M``
     (disparities as fractions of width; see ``ErrorStats``)."""
-    scale = meta.fx_px * meta.baseline_m / meta.input_width  # Z = scale / d
-    ref = scale / np.maximum(fp32.astype(np.float64), 1e-12)
-    got = np.clip(scale / np.maximum(int8.astype(np.float64), 1e-12), 1e-3, MAX_DEPTH_M)
-    keep = ref <= MAX_DEPTH_M
+    ref = depth_from_disparity_fraction(fp32, meta.fx_px, meta.baseline_m, meta.input_width).astype(np.float64)
+    got = depth_from_disparity_fraction(int8, meta.fx_px, meta.baseline_m, meta.input_width).astype(np.float64)
+    got = np.clip(np.nan_to_num(got, nan=MAX_DEPTH_M), 1e-3, MAX_DEPTH_M)  # no disparity: as far as counted
+    keep = ref <= MAX_DEPTH_M  # NaN (no fp32 disparity) is never <= the cap
     return np.abs(got[keep] - ref[keep]) / ref[keep]
 
 

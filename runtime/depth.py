@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from undemon.camera import Camera
+from undemon.disparity import depth_from_disparity_px, invalid_mask
 from undemon.errors import BadInputError, ModelError
 from undemon.runtime.bundle import ModelBundle, OnnxModel
 from undemon.runtime.image import ChannelOrder, resize, to_network_input
@@ -110,11 +111,8 @@ class DepthEstimator:
 def depth_from_disparity(disp_fraction: np.ndarray, camera: Camera, baseline_m: float) -> DepthResult:
     """DepthResult from a disparity map (H, W) in fraction of width at the camera's resolution."""
     disparity_px = disp_fraction.astype(np.float32) * np.float32(camera.width)
-    bad = ~np.isfinite(disparity_px) | (disparity_px <= 0)
-    disparity_px[bad] = np.nan
-    with np.errstate(divide="ignore", invalid="ignore"):
-        depth = (np.float32(camera.fx * baseline_m) / disparity_px).astype(np.float32)
-    depth[~np.isfinite(depth)] = np.nan
+    disparity_px[invalid_mask(disparity_px)] = np.nan
+    depth = depth_from_disparity_px(disparity_px, camera.fx, baseline_m)
     return DepthResult(disparity_px, depth, camera, float(baseline_m))
 
 

@@ -28,6 +28,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from undemon.disparity import depth_from_disparity_px
 from undemon.errors import BadInputError
 from undemon.eval.velodyne_gt import velodyne_to_depth_map
 
@@ -155,8 +156,7 @@ def stereo2015_samples(root: Path, entries: Sequence[str]) -> Iterator[DepthSamp
             fx, baseline = KITTI_STEREO_FOCAL_BY_WIDTH[w], KITTI_BASELINE_M
         else:
             raise BadInputError(f"{calib}: calibration not found and no known focal length for width {w}")
-        with np.errstate(divide="ignore"):
-            depth = np.where(disp > 0, fx * baseline / np.maximum(disp, 1e-9), 0.0).astype(np.float32)
+        depth = np.nan_to_num(depth_from_disparity_px(disp, fx, baseline), nan=0.0)  # ground truth: 0 = none
         yield DepthSample(str(rel), depth, float(fx), float(baseline), root / rel, gt_disp_px=disp)
 
 
@@ -199,12 +199,10 @@ def disparity_to_depth(disp: np.ndarray, sample: DepthSample) -> tuple[np.ndarra
     """(depth [H, W] metres, disparity [H, W] pixels) at the sample's size from a fraction-of-width map.
 
     disp: [h, w] disparity as a fraction of width at any resolution; resized (bilinear) to W x H,
-    then depth = f_x b / (d W). Zero disparity gives +inf depth (clipped by the evaluation).
+    then depth = f_x b / (d W) (``undemon.disparity``): NaN where the disparity is not positive.
     """
     d = np.asarray(disp, dtype=np.float32)
     if d.shape != (sample.height, sample.width):
         d = cv2.resize(d, (sample.width, sample.height), interpolation=cv2.INTER_LINEAR)
-    disp_px = d * sample.width
-    with np.errstate(divide="ignore"):
-        depth = (sample.fx * sample.baseline) / disp_px
-    return depth.astype(np.float32), disp_px.astype(np.float32)
+    disp_px = (d * np.float32(sample.width)).astype(np.float32)
+    return depth_from_disparity_px(disp_px, sample.fx, sample.baseline), disp_px

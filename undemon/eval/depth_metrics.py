@@ -11,6 +11,7 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
+from undemon.disparity import invalid_mask
 from undemon.errors import BadInputError
 
 __all__ = ["DEPTH_METRIC_KEYS", "compute_depth_metrics", "garg_crop_mask", "eigen_crop_mask",
@@ -91,8 +92,11 @@ def evaluate_depth_map(gt: np.ndarray, pred: np.ndarray, min_depth: float = 1e-3
 
     gt: [H, W] metres (0 / non-finite = none); pred: [h, w] metres, resized (bilinear) to H x W.
     ``cap_gt=False`` keeps ground truth beyond the depth range (only gt > 0 and ``mask``), as
-    monodepth does on the KITTI split; predictions are clipped to the range either way.
-    Returns the metrics plus ``scale`` and ``valid_px``; NaN metrics when no pixel is valid.
+    monodepth does on the KITTI split; predictions are clipped to the range either way. A
+    prediction pixel without depth (NaN as ``undemon-infer`` writes it, inf, or <= 0) counts
+    as ``max_depth`` (as a zero disparity would), so invalid pixels are never dropped.
+    Returns the metrics plus ``scale``, ``valid_px`` and ``invalid_pred_px`` (how many of the
+    evaluated pixels had no predicted depth); NaN metrics when no pixel is valid.
     """
     gt = np.asarray(gt, dtype=np.float64)
     pred = np.asarray(pred, dtype=np.float32)
@@ -108,23 +112,23 @@ def evaluate_depth_map(gt: np.ndarray, pred: np.ndarray, min_depth: float = 1e-3
             raise BadInputError(f"depth evaluation: {name}: mask {extra.shape} vs gt {(h, w)}")
         valid &= extra
     if not valid.any():
-        return {**{k: float("nan") for k in DEPTH_METRIC_KEYS}, "scale": float("nan"), "valid_px": 0.0}
+        return {**{k: float("nan") for k in DEPTH_METRIC_KEYS}, "scale": float("nan"), "valid_px": 0.0,
+                "invalid_pred_px": 0.0}
     g = gt[valid]
     p = pred[valid]
-    if np.isnan(p).any():
-        raise BadInputError(f"depth evaluation: {name}: the prediction has NaN depths")
-    p = np.where(np.isposinf(p), max_depth, p)  # zero disparity = far away
+    invalid = invalid_mask(p)  # no depth there: NaN (the package's convention), inf or <= 0
     scale = 1.0
     if median_scaling:
-        med = float(np.median(p))
+        med = float(np.median(p[~invalid])) if (~invalid).any() else 0.0
         if med <= 0:
             raise BadInputError(f"depth evaluation: {name}: median prediction is {med}")
         scale = float(np.median(g)) / med
         p = p * scale
-    p = np.clip(p, min_depth, max_depth)
+    p = np.clip(np.where(invalid, max_depth, p), min_depth, max_depth)  # invalid: as far as counted, never dropped
     m = compute_depth_metrics(g, p)
     m["scale"] = scale
     m["valid_px"] = float(g.size)
+    m["invalid_pred_px"] = float(np.count_nonzero(invalid))
     return m
 
 

@@ -7,6 +7,7 @@ import torch
 from torch.nn import functional as F
 
 from undemon.data.snippets import StereoSnippets
+from undemon.disparity import depth_from_disparity_fraction
 from undemon.snippet import target_index
 
 __all__ = ["validate_depth"]
@@ -36,8 +37,8 @@ def validate_depth(disp_net: torch.nn.Module, dataset: StereoSnippets, device: t
         disp = disp_net(sample["left"][c:c + 1].to(device))[0][:, :1].float()
         disp = F.interpolate(disp, size=gt.shape, mode="bilinear", align_corners=False)[0, 0].cpu().numpy()
         K = sample["K"].numpy()
-        depth = K[0, 0] * float(sample["baseline"]) / (disp * dataset.width)
-        depth = np.clip(depth, 1e-3, max_depth)
+        depth = depth_from_disparity_fraction(disp, float(K[0, 0]), float(sample["baseline"]), dataset.width)
+        depth = np.clip(np.nan_to_num(depth, nan=max_depth), 1e-3, max_depth)
         rows.append(compute_depth_metrics(gt[valid], depth[valid]))
     disp_net.train(was_training)
     if not rows:

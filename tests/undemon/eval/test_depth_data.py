@@ -43,4 +43,4 @@ def test_disparity_to_depth_uses_the_ground_truth_camera():
     assert depth.shape == (20, 100) and np.allclose(px, 5.0)
     assert np.allclose(depth, 70.0 * 0.5 / (0.05 * 100))
     depth0, _ = disparity_to_depth(np.zeros((20, 100), np.float32), s)
-    assert np.isposinf(depth0).all()
+    assert np.isnan(depth0).all()  # no disparity: NaN, the one invalid-pixel convention (undemon.disparity)

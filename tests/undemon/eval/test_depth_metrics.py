@@ -110,10 +110,24 @@ def test_bad_input_is_reported():
         evaluate_depth_maps([gt, gt], [gt])
     with pytest.raises(BadInputError):
         compute_depth_metrics(np.ones(3), np.ones(4))
-    bad = gt.copy()
-    bad[5, 5] = np.nan
-    with pytest.raises(BadInputError, match="NaN"):
-        evaluate_depth_maps([gt], [bad], crop=None)
+
+
+def test_invalid_predicted_pixels_count_as_max_depth_and_are_never_dropped():
+    """NaN is the package's one invalid-pixel convention (undemon.disparity): such a pixel is
+    evaluated as max_depth, like a zero disparity (+inf before), and counted."""
+    from undemon.eval.depth_metrics import evaluate_depth_map
+
+    gt = np.full((4, 4), 10.0, np.float32)
+    pred = gt.copy()
+    pred[0, 0] = np.nan
+    m = evaluate_depth_map(gt, pred, crop=None, max_depth=80.0)
+    assert m["valid_px"] == 16 and m["invalid_pred_px"] == 1
+    assert m["abs_rel"] == pytest.approx((80.0 - 10.0) / 10.0 / 16)
+    inf = gt.copy()
+    inf[0, 0] = np.inf
+    assert evaluate_depth_map(gt, inf, crop=None)["abs_rel"] == pytest.approx(m["abs_rel"])
+    scaled = evaluate_depth_map(gt, pred * 2, crop=None, median_scaling=True)  # median over valid pixels
+    assert scaled["scale"] == pytest.approx(0.5) and scaled["abs_rel"] == pytest.approx(m["abs_rel"])
 
 
 def test_uncapped_ground_truth_for_the_kitti_split():
