@@ -1,4 +1,4 @@
-"""Shared helpers of the command-line tools: one-line errors with exit codes, a progress bar.
+"""Shared helpers of the command-line tools: one-line errors with exit codes, progress, messages.
 
 ``run_cli`` turns ``undemon.errors.UndemonError`` into ``error: <message>`` on stderr (one line)
 and the error's ``exit_code``, so users never see a traceback for a bad input or an interrupted
@@ -33,7 +33,7 @@ import click
 from undemon.errors import UndemonError
 from undemon.signals import interrupt_on_signals
 
-__all__ = ["run_cli", "progress", "fail", "check_output_files"]
+__all__ = ["run_cli", "progress", "progress_wrapper", "log", "fail", "check_output_files"]
 
 # Native libraries print their own diagnostics on stderr (FFmpeg: "moov atom not found", OpenCV:
 # "[ WARN:0@...]") for problems that the commands report themselves in one line. Quiet by default
@@ -100,8 +100,57 @@ def check_output_files(*paths: Path | None) -> None:
         check_output_dir(Path(path).parent)
 
 
+#: the progress bars being drawn on a terminal now (``log`` ends their line before a message)
+_BARS: list[Any] = []
+#: without a terminal, a progress line every this fraction of the total
+PLAIN_PROGRESS_STEP = 0.1
+
+
+def _stderr_is_terminal() -> bool:
+    stream = sys.stderr
+    return bool(getattr(stream, "isatty", None)) and stream.isatty()
+
+
 def progress(iterable: Iterable[T], total: int | None = None, label: str = "") -> Iterator[T]:
-    """Yield from ``iterable`` while drawing a progress bar on stderr (plain lines without a TTY)."""
+    """Yield from ``iterable`` while showing progress on stderr.
+
+    On a terminal: a bar (``label [####----] 12/150 00:00:04``). Otherwise (a log file, a
+    pipe): plain lines ``label: 15/150`` at every tenth of ``total`` and at the end (every 100
+    items when the total is unknown), never a bare label. Print messages during the loop with
+    ``log`` so that they start on their own line.
+    """
+    if not _stderr_is_terminal():
+        yield from _plain_progress(iterable, total, label)
+        return
     with click.progressbar(iterable, length=total, label=label, file=sys.stderr, show_pos=True,
                            show_eta=True) as bar:
-        yield from bar
+        _BARS.append(bar)
+        try:
+            yield from bar
+        finally:
+            _BARS.remove(bar)
+
+
+def _plain_progress(iterable: Iterable[T], total: int | None, label: str) -> Iterator[T]:
+    name = label or "progress"
+    step = max(1, round(total * PLAIN_PROGRESS_STEP)) if total else 100
+    count = 0
+    for item in iterable:
+        yield item
+        count += 1
+        if count % step == 0 and count != total:
+            click.echo(f"{name}: {count}/{total}" if total else f"{name}: {count}", err=True)
+    click.echo(f"{name}: {count}/{total} done" if total else f"{name}: {count} done", err=True)
+
+
+def log(message: str) -> None:
+    """Print ``message`` on stderr on a line of its own, also while a progress bar is drawn
+    (the bar's line is cleared first; the bar redraws itself below on its next step)."""
+    if _BARS and _stderr_is_terminal():
+        sys.stderr.write("\r\x1b[2K")
+    click.echo(message, err=True)
+
+
+def progress_wrapper(label: str) -> Callable[[Iterable[T], int], Iterable[T]]:
+    """``wrap(iterable, total)`` for the runtime's jobs: ``progress`` for runs of more than one item."""
+    return lambda iterable, total: progress(iterable, total=total, label=label) if total > 1 else iterable

@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import json
-import math
-import re
-from collections.abc import Callable
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -35,10 +32,19 @@ Examples:
   undemon-eval pose --gt data/synth/poses/03.txt --seq-dir data/synth/sequences/03 --model models/m
 \b
 Both files are KITTI pose files: one line per frame, 12 numbers (row-major 3x4 [R|t] of the
-camera in the first frame's coordinates, metres). JSON keys (the mean over sequences at the
-top level, each sequence under "sequences"): ate_snippet_m, re_snippet_rad, ate_se3_rmse_m,
-ate_sim3_rmse_m, rpe_trans_rmse_m, rpe_rot_rmse_deg, t_err_pct, r_err_deg_per_100m
-(NaN is written as null; the devkit errors need a path longer than 100 m).
+camera in the first frame's coordinates, metres). --seq-dir runs undemon-infer odometry's job
+(same frame listing: image_2/ or image_02/data/ when present, natural order, hidden files
+skipped; same chaining) and evaluates its trajectory.
+\b
+Snippet ATE: "ATE snip" (ate_snippet_m, re_snippet_rad) is computed on the n-frame windows of
+the chained trajectory (every start frame, each window relative to its first frame), so it
+includes the chaining. With --seq-dir and --snippet equal to the pose model's snippet, "ATE win"
+(ate_snippet_sfm_m, re_snippet_sfm_rad) is SfMLearner's form as well: each window scored with
+the network's own prediction for that window. JSON keys (the mean over sequences at the top
+level, each sequence under "sequences"): ate_snippet_m, re_snippet_rad, [ate_snippet_sfm_m,
+re_snippet_sfm_rad,] ate_se3_rmse_m, ate_sim3_rmse_m, rpe_trans_rmse_m, rpe_rot_rmse_deg,
+t_err_pct, r_err_deg_per_100m (NaN is written as null; the devkit errors need a path longer
+than 100 m).
 """
 
 DEPTH_EXAMPLES = """
@@ -50,36 +56,21 @@ Examples:
   undemon-eval depth --data data/synth --split data/synth/splits/test_files.txt --velodyne-offset 0 --model m/
   undemon-eval depth --data data/synth --split data/synth/splits/test_files.txt --gt-source png --pred d.npy
   undemon-eval depth --data /kitti/stereo2015 --split kitti --pred disps.npz --json kitti.json
+  undemon-eval depth --data data/synth --split data/synth/splits/test_files.txt --pred out/ --velodyne-offset 0
 \b
-Predictions: .npy [N, H, W] disparities as a fraction of image width (network output), one per
-split line in split order; .npz with "disp" (same) or "depth" ([N, H, W] metres). Disparities are
-resized to each ground-truth image and converted with that frame's camera from
-calib_cam_to_cam.txt: depth = f_x * b / (d * W). Without --pred, the model (--model, or the
-bundled one) is run on each split image; its disparity is converted the same way with the
-model's training baseline b. JSON keys: abs_rel, sq_rel, rmse, rmse_log, d1, d2, d3
-(+ d1_all on the KITTI split), num_images, per_image.
+Predictions (--pred), one map per split line in split order:
+  DIR           the --out folder of undemon-infer depth run on the split's images:
+                DIR/STEM_depth.npy per image (metres, NaN = invalid; STEM = image name)
+  FILE.npy      [N, H, W] disparities as a fraction of image width (network output), or
+                depths in metres if the name ends in _depth.npy or with --pred-kind depth
+  FILE.npz      "disp" (fraction of width) or "depth" ([N, H, W] metres)
+Disparities are resized to each ground-truth image and converted with that frame's camera
+from calib_cam_to_cam.txt: depth = f_x * b / (d * W). Without --pred, the model (--model, or
+the bundled one) is run on each split image; its disparity is converted the same way with the
+model's training baseline b. A predicted pixel without depth (NaN, as undemon-infer writes
+it) counts as --max-depth, never dropped (per_image: invalid_pred_px). JSON keys: abs_rel,
+sq_rel, rmse, rmse_log, d1, d2, d3 (+ d1_all on the KITTI split), num_images, per_image.
 """
-
-
-def _jsonable(value: Any) -> Any:
-    """NaN / inf -> None, numpy scalars -> Python numbers, recursively."""
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, (np.floating, float)):
-        f = float(value)
-        return f if math.isfinite(f) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    return value
-
-
-def _write_json(path: Path, payload: dict[str, Any]) -> None:
-    from undemon.atomic import atomic_write_text
-
-    atomic_write_text(path, json.dumps(_jsonable(payload), indent=2, allow_nan=False) + "\n")
-    click.echo(f"wrote {path}", err=True)
 
 
 @click.group(epilog=GROUP_EXAMPLES, context_settings=CONTEXT)
@@ -104,51 +95,21 @@ def _read_poses(path: Path) -> np.ndarray:
     return np.asarray(read_kitti_poses(path), dtype=np.float64)
 
 
-def _sequence_images(seq_dir: Path) -> list[Path]:
-    """Image files of a sequence folder in frame order (``DIR``, ``DIR/image_2`` or ``DIR/image_02/data``)."""
-    from undemon.runtime.image import IMAGE_SUFFIXES
-
-    seq_dir = Path(seq_dir)
-    if not seq_dir.is_dir():
-        raise BadInputError(f"{seq_dir}: sequence folder not found")
-    for folder in (seq_dir / "image_2", seq_dir / "image_02" / "data", seq_dir):
-        files = sorted(p for p in folder.glob("*") if p.suffix.lower() in IMAGE_SUFFIXES) if folder.is_dir() else []
-        if files:
-            return files
-    raise BadInputError(f"{seq_dir}: no images (looked in image_2/, image_02/data/ and the folder itself)")
-
-
-def _poses_from_model(seq_dir: Path, model: Path | None) -> np.ndarray:
-    """Camera-to-world poses [N, 4, 4] of the runtime's odometry over the images of ``seq_dir``."""
-    from undemon.cli.common import progress
+def _run_odometry(seq_dir: Path, model: Path | None) -> tuple[np.ndarray, np.ndarray]:
+    """(camera-to-world poses [N, 4, 4], per-window predictions [N-n+1, n, 4, 4]) of
+    ``undemon-infer odometry``'s job over ``seq_dir`` (its outputs go to a temporary folder)."""
+    from undemon.cli.common import progress_wrapper
+    from undemon.eval.pose_windows import WindowRecorder
     from undemon.runtime.bundle import ModelBundle
-    from undemon.runtime.image import read_image
+    from undemon.runtime.inputs import open_sequence
     from undemon.runtime.motion import PoseNetSource
-    from undemon.runtime.odometry import chain_trajectory
+    from undemon.runtime.odometry_job import KITTI_NAME, run_odometry_job
 
-    files = _sequence_images(seq_dir)
-    source = PoseNetSource(ModelBundle.load(model, need=("pose",)))
-    frames = (read_image(p) for p in progress(files, label="odometry"))
-    return np.stack(list(chain_trajectory(source, frames)))
-
-
-def _save_plot(path: Path, panels: list[tuple[str, np.ndarray, np.ndarray]], size: int = 640) -> None:
-    """One top-view (x-z, metres) panel per (name, gt [N,4,4], pred [N,4,4]), side by side, atomically."""
-    import cv2
-
-    from undemon.atomic import atomic_path
-    from undemon.errors import OutputError
-    from undemon.runtime.plot import draw_trajectory
-
-    canvas = np.concatenate([draw_trajectory(P[:, :3, 3], G[:, :3, 3], size=size, title=f"sequence {name}")
-                             for name, G, P in panels], axis=1)
-    with atomic_path(path) as tmp:
-        try:
-            ok = cv2.imwrite(str(tmp), canvas)
-        except cv2.error:
-            ok = False
-        if not ok:
-            raise OutputError(f"{path}: cannot write the plot (use a .png or .jpg name in a writable folder)")
+    seq = open_sequence(seq_dir)
+    source = WindowRecorder(PoseNetSource(ModelBundle.load(model, need=("pose",))))
+    with tempfile.TemporaryDirectory(prefix="undemon-eval-") as tmp:
+        run_odometry_job(seq, Path(tmp), source, wrap=progress_wrapper("odometry"))
+        return _read_poses(Path(tmp) / KITTI_NAME), source.windows()
 
 
 @main.command(epilog=POSE_EXAMPLES, context_settings=CONTEXT)
@@ -158,11 +119,13 @@ def _save_plot(path: Path, panels: list[tuple[str, np.ndarray, np.ndarray]], siz
               help="Predicted KITTI pose file, one per --gt, same frames.")
 @click.option("--seq", "names", multiple=True, help="Sequence name per --gt for the table [file stem].")
 @click.option("--seq-dir", "seq_dir", type=click.Path(path_type=Path), default=None,
-              help="Instead of --pred: run the model's odometry over this image folder (one --gt).")
+              help="Instead of --pred: run undemon-infer odometry's job over this sequence folder or video "
+                   "(one --gt); adds the SfMLearner-form snippet ATE.")
 @click.option("--model", type=click.Path(path_type=Path), default=None,
               help="Model bundle folder for --seq-dir [the bundled model].")
 @click.option("--snippet", type=click.IntRange(2, 20), default=3, show_default=True,
-              help="Frames per snippet for the snippet ATE (the paper: 3; ablation 2 and 5).")
+              help="Frames per window of the snippet ATE, cut from the chained trajectory (the paper: 3; "
+                   "ablation 2 and 5).")
 @click.option("--scale-align", is_flag=True, default=False,
               help="Fit a least-squares scale per snippet (SfMLearner); metric models need none.")
 @click.option("--json", "json_path", type=click.Path(path_type=Path), default=None, help="Write the metrics here.")
@@ -173,7 +136,9 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
          model: Path | None, snippet: int, scale_align: bool, json_path: Path | None,
          plot_path: Path | None) -> None:
     """Pose metrics of predicted trajectories against KITTI ground truth, per sequence and mean."""
-    from undemon.eval.pose_metrics import POSE_METRIC_KEYS, evaluate_trajectory
+    from undemon.eval.plots import save_trajectory_panels
+    from undemon.eval.pose_metrics import POSE_METRIC_KEYS, SFM_SNIPPET_KEYS, evaluate_trajectory
+    from undemon.eval.report import write_json
     from undemon.eval.tables import format_pose_table, mean_over_sequences
 
     if seq_dir is not None:
@@ -192,9 +157,14 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
     panels = []
     for i, (name, gt_path) in enumerate(zip(seq_names, gts)):
         G = _read_poses(gt_path)
+        windows = None
         if seq_dir is not None:
-            P = _poses_from_model(seq_dir, model)
+            P, windows = _run_odometry(seq_dir, model)
             pred_src = str(seq_dir)
+            if windows.shape[1] != snippet:
+                click.echo(f"note: {name}: the pose model sees {windows.shape[1]}-frame windows, --snippet is "
+                           f"{snippet}: no SfMLearner-form snippet ATE", err=True)
+                windows = None
         else:
             P = _read_poses(preds[i])
             pred_src = str(preds[i])
@@ -202,91 +172,40 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
             raise BadInputError(f"{pred_src}: {P.shape[0]} poses, but {gt_path} has {G.shape[0]}")
         if G.shape[0] < snippet:
             raise BadInputError(f"{gt_path}: {G.shape[0]} poses, fewer than --snippet {snippet}")
-        m = evaluate_trajectory(G, P, snippet=snippet, scale_align=scale_align)
+        m = evaluate_trajectory(G, P, snippet=snippet, scale_align=scale_align, windows=windows)
         m["gt"], m["pred"] = str(gt_path), pred_src
         per_seq[name] = m
         panels.append((f"{name}", G, P))
         for note in m["notes"]:
             click.echo(f"note: {name}: {note}", err=True)
 
-    click.echo(f"pose: {len(per_seq)} sequence(s), {snippet}-frame snippets"
+    sfm = any(SFM_SNIPPET_KEYS[0] in m for m in per_seq.values())
+    click.echo(f"pose: {len(per_seq)} sequence(s), {snippet}-frame snippets (ATE snip: windows of the chained "
+               f"trajectory{'; ATE win: the network per window (SfMLearner)' if sfm else ''})"
                f"{', scale-aligned' if scale_align else ', no scale fit (metric)'}")
     click.echo(format_pose_table(per_seq))
     if json_path is not None:
-        payload: dict[str, Any] = dict(mean_over_sequences(per_seq, POSE_METRIC_KEYS))
+        keys = POSE_METRIC_KEYS + (SFM_SNIPPET_KEYS if sfm else ())
+        payload: dict[str, Any] = dict(mean_over_sequences(per_seq, keys))
         payload.update({"snippet": snippet, "scale_align": scale_align, "sequences": per_seq})
-        _write_json(json_path, payload)
+        write_json(json_path, payload)
+        click.echo(f"wrote {json_path}", err=True)
     if plot_path is not None:
-        _save_plot(plot_path, panels)
+        save_trajectory_panels(plot_path, panels)
         click.echo(f"wrote {plot_path}", err=True)
 
 
 # ---------------------------------------------------------------------------------------- depth
 
 
-def _split_entries(split: str) -> tuple[str, list[Any]]:
-    """("raw", SplitEntry list) or ("stereo2015", relative image paths) for --split."""
-    from undemon.formats import packaged_split, read_split
-
-    if split == "eigen":
-        path = Path(packaged_split("test_files_eigen.txt"))
-    elif split == "kitti":
-        path = Path(packaged_split("test_files_stereo.txt"))
-    else:
-        path = Path(split)
-        if not path.is_file():
-            raise BadInputError(f"{path}: split file not found (or use eigen / kitti)")
-    lines = [ln.strip() for ln in path.read_text().splitlines() if ln.strip()]
-    if not lines:
-        raise BadInputError(f"{path}: split file is empty")
-    if all(re.fullmatch(r"(.*/)?image_2/\d+_\d+\.png", ln) for ln in lines):  # training/image_2/000000_10.png
-        return "stereo2015", lines
-    return "raw", list(read_split(path))
-
-
-Predictor = Callable[[int, Any], tuple[np.ndarray, np.ndarray]]
-
-
-def _file_predictor(pred_path: Path, count: int) -> Predictor:
-    """predict(i, sample) -> (depth m, disparity px) at the sample's size from a saved .npy / .npz."""
-    from undemon.eval.depth_data import disparity_to_depth, load_predictions
-
-    maps, kind = load_predictions(pred_path)
-    if maps.shape[0] != count:
-        raise BadInputError(f"{pred_path}: {maps.shape[0]} predictions, but the split has {count} images")
-
-    def predict(i: int, s: Any) -> tuple[np.ndarray, np.ndarray]:
-        m = np.asarray(maps[i], dtype=np.float32)
-        if kind == "disp":
-            return disparity_to_depth(m, s)
-        import cv2
-
-        d = m if m.shape == (s.height, s.width) else cv2.resize(m, (s.width, s.height))
-        with np.errstate(divide="ignore"):
-            return d, (s.fx * s.baseline / d).astype(np.float32)
-
-    return predict
-
-
-def _model_predictor(model: Path | None, baseline: float | None) -> Predictor:
-    """predict(i, sample) from the runtime's disparity model.
-
-    The network's disparity (fraction of width) is resized to the ground truth and converted
-    with the frame's f_x and the model's training baseline (or ``baseline``).
-    """
-    from undemon.eval.depth_data import disparity_to_depth
+def _model_disparity(model: Path | None):  # noqa: ANN202
+    """(image path -> disparity [h, w] fraction of width, the model's training baseline in metres)."""
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.depth import DepthEstimator
     from undemon.runtime.image import read_image
 
     estimator = DepthEstimator(ModelBundle.load(model, need=("disp",)))
-    b = baseline if baseline is not None else float(estimator.metadata.baseline_m)
-
-    def predict(i: int, s: Any) -> tuple[np.ndarray, np.ndarray]:
-        s.baseline = b
-        return disparity_to_depth(estimator.disparity_fraction(read_image(s.image)), s)
-
-    return predict
+    return (lambda path: estimator.disparity_fraction(read_image(path))), float(estimator.metadata.baseline_m)
 
 
 @main.command(epilog=DEPTH_EXAMPLES, context_settings=CONTEXT)
@@ -295,7 +214,10 @@ def _model_predictor(model: Path | None, baseline: float | None) -> Predictor:
 @click.option("--split", "split", required=True,
               help="eigen (697 Eigen test images), kitti (200 stereo 2015 images) or a split file.")
 @click.option("--pred", "pred_path", type=click.Path(path_type=Path), default=None,
-              help="Saved predictions .npy / .npz (see below), one map per split line.")
+              help="Saved predictions: undemon-infer depth's --out folder, or a .npy / .npz (see below).")
+@click.option("--pred-kind", type=click.Choice(["auto", "disp", "depth"]), default="auto", show_default=True,
+              help="What a --pred .npy holds: auto = depth (metres) for *_depth.npy and folders, disparity "
+                   "(fraction of width) otherwise.")
 @click.option("--model", type=click.Path(path_type=Path), default=None,
               help="Model bundle to run when --pred is not given [the bundled model].")
 @click.option("--gt-source", type=click.Choice(["velodyne", "png"]), default="velodyne", show_default=True,
@@ -316,14 +238,16 @@ def _model_predictor(model: Path | None, baseline: float | None) -> Predictor:
                    "a model: its training baseline].")
 @click.option("--json", "json_path", type=click.Path(path_type=Path), default=None, help="Write the metrics here.")
 @run_cli
-def depth(data: Path, split: str, pred_path: Path | None, model: Path | None, gt_source: str,
+def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model: Path | None, gt_source: str,
           velodyne_offset: str, min_depth: float,
           max_depth: float, crop: str, median_scaling: bool, baseline: float | None,
           json_path: Path | None) -> None:
     """Depth metrics (Abs Rel, Sq Rel, RMSE, RMSE log, delta < 1.25^k; D1-all on the KITTI split)."""
     from undemon.cli.common import progress
-    from undemon.eval.depth_data import raw_depth_samples, stereo2015_samples
+    from undemon.eval.depth_data import raw_depth_samples, read_depth_split, split_image_stems, stereo2015_samples
     from undemon.eval.depth_metrics import d1_all, evaluate_depth_map, mean_depth_metrics
+    from undemon.eval.predictions import model_predictor, predictor_for
+    from undemon.eval.report import write_json
     from undemon.eval.tables import format_depth_table
 
     if not Path(data).is_dir():
@@ -333,9 +257,13 @@ def depth(data: Path, split: str, pred_path: Path | None, model: Path | None, gt
     if baseline is not None and not baseline > 0:
         raise BadInputError(f"--baseline must be positive, got {baseline}")
     check_output_files(json_path)
-    kind_split, entries = _split_entries(split)
+    kind_split, entries = read_depth_split(split)
     stereo = kind_split == "stereo2015"
-    predict = _file_predictor(pred_path, len(entries)) if pred_path is not None else _model_predictor(model, baseline)
+    if pred_path is not None:
+        predict = predictor_for(pred_path, split_image_stems(kind_split, entries), pred_kind)
+    else:
+        disparity_of, model_baseline = _model_disparity(model)
+        predict = model_predictor(disparity_of, baseline if baseline is not None else model_baseline)
     samples = stereo2015_samples(data, entries) if stereo else \
         raw_depth_samples(data, entries, gt_source, int(velodyne_offset))
 
@@ -373,7 +301,8 @@ def depth(data: Path, split: str, pred_path: Path | None, model: Path | None, gt
                         "max_depth": max_depth, "median_scaling": median_scaling,
                         "gt_source": "disparity" if stereo else gt_source, "per_image": per})
         payload["num_images"] = int(payload["num_images"])
-        _write_json(json_path, payload)
+        write_json(json_path, payload)
+        click.echo(f"wrote {json_path}", err=True)
 
 
 if __name__ == "__main__":

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import click
 
-from undemon.cli.common import progress, run_cli
+from undemon.cli.common import log as _log
+from undemon.cli.common import progress_wrapper, run_cli
 from undemon.errors import BadInputError
 
 __all__ = ["main", "DEFAULT_OUT"]
@@ -138,7 +139,7 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
     check_output_dir(out)
     estimator = DepthEstimator(ModelBundle.load(model, need=("disp",), threads=threads))
     summary = run_depth_job(items, out, estimator, flags=flags, ply=ply, skip_bad=skip_bad, log=_log,
-                            wrap=_bar("depth"))
+                            wrap=progress_wrapper("depth"))
     invalid = (f"; {summary.invalid_pixels} invalid pixels in {summary.images_with_invalid} images"
                if summary.invalid_pixels else "; no invalid pixels")
     skipped = f"; {len(summary.skipped)} skipped (bad input)" if summary.skipped else ""
@@ -196,7 +197,7 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     map_options = MapOptions(map_path, voxel, max_voxels, max_depth_m=map_max_depth) if map_path else None
     summary = run_odometry_job(seq, out, PoseNetSource(bundle), depth=estimator, write_depth=write_depth,
                                map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
-                               wrap=_bar("odometry"))
+                               wrap=progress_wrapper("odometry"))
     _log(f"timestamps: {summary.timestamps_from}")
     extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
     if need_depth:
@@ -206,15 +207,6 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
         extra += f" ({summary.map_dropped} points dropped: outside the grid or over --max-voxels)"
     click.echo(f"odometry: {summary.frames} frames, {summary.fps:.1f} frames/s, path length "
                f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
-
-
-def _bar(label: str):  # noqa: ANN202
-    """A progress-bar wrapper for runs of more than one frame."""
-    return lambda iterable, total: progress(iterable, total=total, label=label) if total > 1 else iterable
-
-
-def _log(message: str) -> None:
-    click.echo(message, err=True)
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ import numpy as np
 
 from undemon.camera import Camera
 from undemon.errors import BadInputError
+from undemon.eval.plots import draw_trajectory
 from undemon.formats.sequence import read_times
 from undemon.runtime.depth import DepthEstimator
 from undemon.runtime.image import read_image, to_rgb8
@@ -28,7 +29,6 @@ from undemon.runtime.intrinsics import CameraFlags, resolve_camera
 from undemon.runtime.odometry import Odometry, PoseSource
 from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefetch, opencv_threads,
                                       sigterm_as_interrupt)
-from undemon.runtime.plot import draw_trajectory
 from undemon.runtime.pointcloud import VoxelMap, depth_to_points, write_ply
 from undemon.runtime.pose_log import PoseLog
 from undemon.runtime.writers import write_depth_outputs, write_png

@@ -5,7 +5,8 @@ Depth: :mod:`~undemon.eval.depth_metrics` (metrics, Garg / Eigen crops, D1-all),
 :mod:`~undemon.eval.depth_data` (KITTI ground truth and saved predictions).
 Pose: :mod:`~undemon.eval.pose_metrics` (snippet ATE, Umeyama ATE, RPE),
 :mod:`~undemon.eval.kitti_devkit` (t_err / r_err over 100..800 m), :mod:`~undemon.eval.alignment`.
-Output: :mod:`~undemon.eval.tables` (the trajectory figure is ``undemon.runtime.plot``).
+Output: :mod:`~undemon.eval.tables`, :mod:`~undemon.eval.report` (JSON), :mod:`~undemon.eval.plots`
+(trajectory figures). Reading predictions: :mod:`~undemon.eval.predictions`.
 """
 
 from undemon.eval.alignment import umeyama

@@ -11,15 +11,17 @@ f_x and b from ``training/calib_cam_to_cam/NNNNNN.txt`` (monodepth's focal table
 and b = 0.54 m when that file is missing).
 
 Saved predictions (``.npy`` / ``.npz``), one map per split line, in split order:
-``.npy`` = [N, H, W] disparities as a fraction of the image width (the network's output;
-[N, 1, H, W] and [N, 2, H, W] use channel 0 = left); ``.npz`` holds either ``disp`` (the same)
-or ``depth`` ([N, H, W] metres), or a single array taken as ``disp``. A disparity map d is
+``.npy`` = [N, H, W] maps ([H, W] for one; [N, 1, H, W] and [N, 2, H, W] use channel 0 = left),
+disparities as a fraction of the image width (the network's output) unless the reader is told
+they are depths (``undemon.eval.predictions``); ``.npz`` holds either ``disp`` (the same)
+or ``depth`` ([N, H, W] metres, NaN = no prediction), or a single array taken as ``disp``. A disparity map d is
 resized (bilinear) to the ground truth's size W x H and converted with that frame's camera:
 depth = f_x b / (d W), f_x in pixels at width W (DESIGN.md section 6).
 """
 
 from __future__ import annotations
 
+import re
 import zipfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -32,8 +34,8 @@ from undemon.disparity import depth_from_disparity_px
 from undemon.errors import BadInputError
 from undemon.eval.velodyne_gt import velodyne_to_depth_map
 
-__all__ = ["DepthSample", "KITTI_STEREO_FOCAL_BY_WIDTH", "raw_depth_samples", "stereo2015_samples",
-           "load_predictions", "disparity_to_depth"]
+__all__ = ["DepthSample", "KITTI_STEREO_FOCAL_BY_WIDTH", "read_depth_split", "split_image_stems",
+           "raw_depth_samples", "stereo2015_samples", "load_predictions", "disparity_to_depth"]
 
 #: monodepth's fallback focal lengths (pixels) of KITTI stereo 2015 images by image width.
 KITTI_STEREO_FOCAL_BY_WIDTH: dict[int, float] = {1242: 721.5377, 1241: 718.856, 1224: 707.0493,
@@ -90,6 +92,38 @@ def _gt_png_path(root: Path, folder: str, cam: str, frame: int) -> Path:
         if c.is_file():
             return c
     return candidates[0]
+
+
+def read_depth_split(split: str | Path) -> tuple[str, list]:
+    """("raw", SplitEntry list) or ("stereo2015", relative image paths) of a depth split.
+
+    ``split``: "eigen" (the packaged Eigen test split), "kitti" (the packaged stereo 2015 split)
+    or a split file; a file whose every line is ``.../image_2/NNNNNN_NN.png`` is a stereo 2015
+    split, any other is read as KITTI raw lines (``DATE/DRIVE FRAME SIDE``).
+    """
+    from undemon.formats import packaged_split, read_split
+
+    if split == "eigen":
+        path = Path(packaged_split("test_files_eigen.txt"))
+    elif split == "kitti":
+        path = Path(packaged_split("test_files_stereo.txt"))
+    else:
+        path = Path(split)
+        if not path.is_file():
+            raise BadInputError(f"{path}: split file not found (or use eigen / kitti)")
+    lines = [ln.strip() for ln in path.read_text().splitlines() if ln.strip()]
+    if not lines:
+        raise BadInputError(f"{path}: split file is empty")
+    if all(re.fullmatch(r"(.*/)?image_2/\d+_\d+\.png", ln) for ln in lines):  # training/image_2/000000_10.png
+        return "stereo2015", lines
+    return "raw", list(read_split(path))
+
+
+def split_image_stems(kind: str, entries: Sequence) -> list[str]:
+    """The image file name (without extension) of each split line, in order (as ``undemon-infer`` names outputs)."""
+    if kind == "stereo2015":
+        return [Path(str(e).strip()).stem for e in entries]
+    return [f"{e.frame:010d}" for e in entries]
 
 
 def raw_depth_samples(root: Path, entries: Sequence, gt_source: str = "velodyne",
@@ -188,6 +222,8 @@ def load_predictions(path: Path) -> tuple[np.ndarray, str]:
     arr = np.asarray(arr)
     if arr.ndim == 4 and arr.shape[1] in (1, 2):
         arr = arr[:, 0]
+    if arr.ndim == 2:  # one map (undemon-infer's STEM_depth.npy)
+        arr = arr[None]
     if arr.ndim != 3:
         raise BadInputError(f"{path}: expected [N, H, W] maps, got shape {arr.shape}")
     if not np.issubdtype(arr.dtype, np.floating):

@@ -2,6 +2,13 @@
 and the KITTI devkit errors, for camera-to-world poses [N, 4, 4] in metres (KITTI pose files).
 
 Both trajectories must list the same frames in the same order.
+
+Snippet ATE comes in two forms. ``snippet_ate`` (``ate_snippet_m``) cuts n-frame windows out of
+the *chained* predicted trajectory, so every window carries the chaining's choices (which
+window's estimate each frame pair comes from). ``snippet_ate_windows`` (``ate_snippet_sfm_m``)
+is SfMLearner's form: each window is scored with the pose network's own prediction for that
+window (``windows_from_relative`` turns the network's T_{target->source} into poses relative to
+the window's first frame). The two agree for n = 2 and differ for n >= 3.
 """
 
 from __future__ import annotations
@@ -15,13 +22,16 @@ from undemon.errors import BadInputError
 from undemon.eval.alignment import as_poses, rotation_angle, umeyama
 from undemon.eval.kitti_devkit import DEVKIT_LENGTHS, kitti_devkit_errors, trajectory_distances
 
-__all__ = ["POSE_METRIC_KEYS", "snippet_ate", "snippet_rotation_error", "umeyama", "ate_rmse", "rpe",
+__all__ = ["POSE_METRIC_KEYS", "SFM_SNIPPET_KEYS", "snippet_ate", "snippet_rotation_error", "snippet_ate_windows",
+           "snippet_rotation_error_windows", "windows_from_relative", "umeyama", "ate_rmse", "rpe",
            "kitti_devkit_errors", "evaluate_trajectory"]
 
 #: The keys of :func:`evaluate_trajectory` that hold numbers, in table order.
 POSE_METRIC_KEYS: tuple[str, ...] = ("ate_snippet_m", "re_snippet_rad", "ate_se3_rmse_m", "ate_sim3_rmse_m",
                                      "rpe_trans_rmse_m", "rpe_rot_rmse_deg", "t_err_pct",
                                      "r_err_deg_per_100m")
+#: The keys :func:`evaluate_trajectory` adds when given the network's per-window predictions.
+SFM_SNIPPET_KEYS: tuple[str, ...] = ("ate_snippet_sfm_m", "re_snippet_sfm_rad")
 
 
 def _pair(gt: np.ndarray, pred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -46,37 +56,89 @@ def _check_snippet(num: int, n: int) -> None:
         raise BadInputError(f"trajectory has {num} poses, fewer than the snippet length {n}")
 
 
-def snippet_ate(gt_poses: np.ndarray, pred_poses: np.ndarray, n: int = 5, scale_align: bool = False) -> float:
-    """Mean ATE in metres over all n-frame snippets (every start frame, stride 1).
-
-    In each snippet both trajectories are taken relative to the snippet's first frame; the
-    error is sqrt(sum_j ||t_gt_j - s t_pred_j||^2) / n, with s = 1, or with ``scale_align`` the
-    SfMLearner least-squares scale s = sum(t_gt . t_pred) / sum(||t_pred||^2).
-    """
-    G, P = _pair(gt_poses, pred_poses)
-    _check_snippet(G.shape[0], n)
-    g = _snippet_relative(G, n)[:, :, :3, 3]  # [S, n, 3]
-    p = _snippet_relative(P, n)[:, :, :3, 3]
+def _windows_ate(g: np.ndarray, p: np.ndarray, scale_align: bool) -> float:
+    """Mean over windows of sqrt(sum_j ||t_gt_j - s t_pred_j||^2) / n; g, p: [S, n, 3] positions."""
     if scale_align:
         num = np.sum(g * p, axis=(1, 2))
         den = np.sum(p * p, axis=(1, 2))
         s = np.where(den > 0, num / np.where(den > 0, den, 1.0), 1.0)
         p = p * s[:, None, None]
-    err = np.sqrt(np.sum((g - p) ** 2, axis=(1, 2))) / n
-    return float(np.mean(err))
+    return float(np.mean(np.sqrt(np.sum((g - p) ** 2, axis=(1, 2))) / g.shape[1]))
 
 
-def snippet_rotation_error(gt_poses: np.ndarray, pred_poses: np.ndarray, n: int = 5) -> float:
-    """Mean rotation error in radians over n-frame snippets (the "r_ate" of SfMLearner-style tables).
+def _windows_rotation_error(rg: np.ndarray, rp: np.ndarray) -> float:
+    """Mean over windows of sum_j angle(R_gt_j R_pred_j^T) / n; rg, rp: [S, n, 3, 3]."""
+    ang = rotation_angle(rg @ np.swapaxes(rp, -1, -2))  # [S, n]
+    return float(np.mean(np.sum(ang, axis=1) / rg.shape[1]))
 
-    Per snippet: sum_j angle(R_gt_j @ R_pred_j^T) / n with poses relative to the first frame.
+
+def snippet_ate(gt_poses: np.ndarray, pred_poses: np.ndarray, n: int = 5, scale_align: bool = False) -> float:
+    """Mean ATE in metres over all n-frame windows of the chained trajectories (every start frame, stride 1).
+
+    In each window both trajectories are taken relative to the window's first frame; the
+    error is sqrt(sum_j ||t_gt_j - s t_pred_j||^2) / n, with s = 1, or with ``scale_align`` the
+    SfMLearner least-squares scale s = sum(t_gt . t_pred) / sum(||t_pred||^2).
     """
     G, P = _pair(gt_poses, pred_poses)
     _check_snippet(G.shape[0], n)
-    rg = _snippet_relative(G, n)[:, :, :3, :3]
-    rp = _snippet_relative(P, n)[:, :, :3, :3]
-    ang = rotation_angle(rg @ np.swapaxes(rp, -1, -2))  # [S, n]
-    return float(np.mean(np.sum(ang, axis=1) / n))
+    return _windows_ate(_snippet_relative(G, n)[:, :, :3, 3], _snippet_relative(P, n)[:, :, :3, 3], scale_align)
+
+
+def snippet_rotation_error(gt_poses: np.ndarray, pred_poses: np.ndarray, n: int = 5) -> float:
+    """Mean rotation error in radians over the n-frame windows of the chained trajectories
+    (the "r_ate" of SfMLearner-style tables).
+
+    Per window: sum_j angle(R_gt_j @ R_pred_j^T) / n with poses relative to the first frame.
+    """
+    G, P = _pair(gt_poses, pred_poses)
+    _check_snippet(G.shape[0], n)
+    return _windows_rotation_error(_snippet_relative(G, n)[:, :, :3, :3], _snippet_relative(P, n)[:, :, :3, :3])
+
+
+def windows_from_relative(relative: np.ndarray, target: int) -> np.ndarray:
+    """[S, n, 4, 4] poses relative to each window's first frame from the network's outputs.
+
+    relative: [S, n-1, 4, 4] T_{target->source} of each window (sources in time order, as the
+    pose network returns them); target: the window's target index c. Pose j of a window is
+    T_{c->0} @ inv(T_{c->j}) (camera j to camera 0), so pose 0 is the identity.
+    """
+    rel = np.asarray(relative, dtype=np.float64)
+    if rel.ndim != 4 or rel.shape[2:] != (4, 4):
+        raise BadInputError(f"window predictions must be [S, n-1, 4, 4], got {rel.shape}")
+    n = rel.shape[1] + 1
+    if not 0 <= target < n:
+        raise BadInputError(f"target index {target} outside a {n}-frame window")
+    T = np.concatenate([rel[:, :target], np.tile(np.eye(4), (rel.shape[0], 1, 1, 1)), rel[:, target:]], axis=1)
+    return T[:, :1] @ np.linalg.inv(T)  # T_{c->0} @ inv(T_{c->j})
+
+
+def _check_windows(G: np.ndarray, windows: np.ndarray) -> np.ndarray:
+    W = np.asarray(windows, dtype=np.float64)
+    if W.ndim != 4 or W.shape[2:] != (4, 4):
+        raise BadInputError(f"window poses must be [S, n, 4, 4], got {W.shape}")
+    _check_snippet(G.shape[0], W.shape[1])
+    if W.shape[0] != G.shape[0] - W.shape[1] + 1:
+        raise BadInputError(f"{W.shape[0]} windows of {W.shape[1]} frames, but {G.shape[0]} ground-truth poses "
+                            f"have {G.shape[0] - W.shape[1] + 1} (one per start frame)")
+    return W
+
+
+def snippet_ate_windows(gt_poses: np.ndarray, windows: np.ndarray, scale_align: bool = False) -> float:
+    """SfMLearner's snippet ATE (metres): window k (frames k..k+n-1) scored with its own prediction.
+
+    windows: [N-n+1, n, 4, 4] predicted poses of each window relative to its first frame
+    (``windows_from_relative``); the error per window is that of :func:`snippet_ate`.
+    """
+    G = as_poses(gt_poses, "ground-truth poses")
+    W = _check_windows(G, windows)
+    return _windows_ate(_snippet_relative(G, W.shape[1])[:, :, :3, 3], W[:, :, :3, 3], scale_align)
+
+
+def snippet_rotation_error_windows(gt_poses: np.ndarray, windows: np.ndarray) -> float:
+    """SfMLearner-form rotation error (radians) of per-window predictions (see ``snippet_ate_windows``)."""
+    G = as_poses(gt_poses, "ground-truth poses")
+    W = _check_windows(G, windows)
+    return _windows_rotation_error(_snippet_relative(G, W.shape[1])[:, :, :3, :3], W[:, :, :3, :3])
 
 
 def ate_rmse(gt: np.ndarray, pred: np.ndarray, mode: str = "se3") -> float:
@@ -113,14 +175,16 @@ def rpe(gt: np.ndarray, pred: np.ndarray, delta: int = 1) -> tuple[float, float]
 
 
 def evaluate_trajectory(gt: np.ndarray, pred: np.ndarray, snippet: int = 3,
-                        scale_align: bool = False) -> dict[str, Any]:
+                        scale_align: bool = False, windows: np.ndarray | None = None) -> dict[str, Any]:
     """All pose metrics of one sequence.
 
     Returns the float keys of :data:`POSE_METRIC_KEYS` (ate_snippet_m, re_snippet_rad,
     ate_se3_rmse_m, ate_sim3_rmse_m, rpe_trans_rmse_m, rpe_rot_rmse_deg [delta 1], t_err_pct,
     r_err_deg_per_100m) plus num_frames, length_m (ground-truth path), snippet, scale_align and
     notes (list of str). The devkit errors are NaN, with a note, when the ground-truth path is
-    not longer than 100 m.
+    not longer than 100 m. With ``windows`` (the network's per-window predictions, see
+    :func:`snippet_ate_windows`; their length must be ``snippet``) also the SfMLearner-form
+    ``ate_snippet_sfm_m`` and ``re_snippet_sfm_rad``.
     """
     G, P = _pair(gt, pred)
     length = float(trajectory_distances(G)[-1])
@@ -130,6 +194,13 @@ def evaluate_trajectory(gt: np.ndarray, pred: np.ndarray, snippet: int = 3,
         notes.append(f"trajectory is {length:.1f} m long, not longer than {DEVKIT_LENGTHS[0]:.0f} m: "
                      "no KITTI devkit segment, t_err / r_err are NaN")
     rpe_t, rpe_r = rpe(G, P, 1)
+    extra: dict[str, Any] = {}
+    if windows is not None:
+        if np.asarray(windows).shape[1:2] != (snippet,):
+            raise BadInputError(f"window predictions of {np.asarray(windows).shape[1]} frames for {snippet}-frame "
+                                "snippets: the SfMLearner form needs --snippet equal to the pose model's snippet")
+        extra = {"ate_snippet_sfm_m": snippet_ate_windows(G, windows, scale_align),
+                 "re_snippet_sfm_rad": snippet_rotation_error_windows(G, windows)}
     return {
         "ate_snippet_m": snippet_ate(G, P, snippet, scale_align),
         "re_snippet_rad": snippet_rotation_error(G, P, snippet),
@@ -139,6 +210,7 @@ def evaluate_trajectory(gt: np.ndarray, pred: np.ndarray, snippet: int = 3,
         "rpe_rot_rmse_deg": rpe_r,
         "t_err_pct": t_err,
         "r_err_deg_per_100m": r_err,
+        **extra,
         "num_frames": int(G.shape[0]),
         "length_m": length,
         "snippet": int(snippet),

@@ -6,7 +6,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["DEPTH_COLUMNS", "POSE_COLUMNS", "mean_over_sequences", "format_table", "format_depth_table",
+__all__ = ["DEPTH_COLUMNS", "POSE_COLUMNS", "SFM_POSE_COLUMNS", "mean_over_sequences", "format_table", "format_depth_table",
            "format_pose_table"]
 
 #: (key, header) of the depth table: errors (lower is better) | accuracies (higher is better).
@@ -19,6 +19,9 @@ POSE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("ate_snippet_m", "ATE snip m"), ("re_snippet_rad", "RE snip rad"), ("ate_se3_rmse_m", "ATE SE3 m"),
     ("ate_sim3_rmse_m", "ATE Sim3 m"), ("rpe_trans_rmse_m", "RPE t m"), ("rpe_rot_rmse_deg", "RPE r deg"),
     ("t_err_pct", "t_err %"), ("r_err_deg_per_100m", "r_err deg/100m"))
+
+#: (key, header) of the optional SfMLearner-form snippet columns (per-window predictions).
+SFM_POSE_COLUMNS: tuple[tuple[str, str], ...] = (("ate_snippet_sfm_m", "ATE win m"), ("re_snippet_sfm_rad", "RE win rad"))
 
 
 def _fmt(value: Any) -> str:
@@ -72,11 +75,17 @@ def format_depth_table(rows: Mapping[str, Mapping[str, Any]], with_d1_all: bool 
 
 
 def format_pose_table(per_seq: Mapping[str, Mapping[str, Any]], include_mean: bool = True) -> str:
-    """Pose table: one row per sequence, and a "mean" row (NaN-aware) when there are several."""
-    keys = [k for k, _ in POSE_COLUMNS]
-    header = ["Seq"] + [h for _, h in POSE_COLUMNS]
+    """Pose table: one row per sequence, and a "mean" row (NaN-aware) when there are several.
+
+    The SfMLearner-form snippet columns (``SFM_POSE_COLUMNS``) follow the chained ones when any
+    sequence has them.
+    """
+    sfm = [c for c in SFM_POSE_COLUMNS if any(c[0] in m for m in per_seq.values())]
+    columns = [*POSE_COLUMNS[:2], *sfm, *POSE_COLUMNS[2:]]
+    keys = [k for k, _ in columns]
+    header = ["Seq"] + [h for _, h in columns]
     body = [[name] + [m.get(k) for k in keys] for name, m in per_seq.items()]
     if include_mean and len(per_seq) > 1:
         mean = mean_over_sequences(per_seq, keys)
         body.append(["mean"] + [mean[k] for k in keys])
-    return format_table(header, body, sep_after=3)
+    return format_table(header, body, sep_after=3 + len(sfm))

@@ -1,13 +1,23 @@
-"""Top-view trajectory plot (x right, z forward; metres) drawn with OpenCV."""
+"""Top-view trajectory figures (x right, z forward; metres) drawn with OpenCV (torch-free).
+
+``draw_trajectory`` draws one path (and its ground truth): ``undemon-infer odometry``'s
+``trajectory.png``; ``save_trajectory_panels`` puts one such panel per sequence side by side:
+``undemon-eval pose --plot``.
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from pathlib import Path
 
 import cv2
 import numpy as np
 
-__all__ = ["draw_trajectory", "nice_step"]
+from undemon.atomic import atomic_path
+from undemon.errors import OutputError
+
+__all__ = ["draw_trajectory", "nice_step", "save_trajectory_panels"]
 
 _EST = (40, 80, 230)  # BGR: red-orange
 _GT = (60, 160, 60)  # green
@@ -84,3 +94,21 @@ def draw_trajectory(positions: np.ndarray, gt_positions: np.ndarray | None = Non
     cv2.putText(img, "start: dot, end: square", (margin_l + 10, margin_t + 18), font, 0.4, (80, 80, 80), 1,
                 cv2.LINE_AA)
     return img
+
+
+def save_trajectory_panels(path: Path, panels: Sequence[tuple[str, np.ndarray, np.ndarray]], size: int = 640) -> None:
+    """Write one top-view panel per (name, gt [N, 4, 4], pred [N, 4, 4]) camera-to-world poses,
+    side by side, to ``path`` (.png / .jpg), atomically.
+
+    Raises:
+        OutputError: (exit 3) the file cannot be written there or under that name.
+    """
+    canvas = np.concatenate([draw_trajectory(np.asarray(P)[:, :3, 3], np.asarray(G)[:, :3, 3], size=size,
+                                             title=f"sequence {name}") for name, G, P in panels], axis=1)
+    with atomic_path(path) as tmp:
+        try:
+            ok = cv2.imwrite(str(tmp), canvas)
+        except cv2.error:
+            ok = False
+        if not ok:
+            raise OutputError(f"{path}: cannot write the plot (use a .png or .jpg name in a writable folder)")
