@@ -40,10 +40,13 @@ Outputs per image (STEM = the file name without extension), in --out [undemon_ou
   STEM_disp.png    colour (magma) disparity for viewing
   STEM.ply         coloured point cloud in camera coordinates (with --ply)
 \b
-Camera intrinsics, in order of preference: a KITTI calib.txt / calib_cam_to_cam.txt next to
-the input, then --fx/--fy/--cx/--cy (pixels of the input image; fy defaults to fx, cx/cy to
-the image centre), then the model's training camera scaled to the image. The run prints
-which one it used. Depth = fx * baseline / disparity_px, baseline = the training rig's.
+Camera intrinsics, in order of preference: --fx/--fy/--cx/--cy (pixels of the input image;
+fy defaults to fx, cx/cy to the image centre), then a KITTI calibration file where the KITTI
+layouts put it (SEQ/calib.txt for SEQ/image_2/*.png, DATE/calib_cam_to_cam.txt for
+DATE/DRIVE/image_02/data/*.png; nowhere else), then the model's training camera scaled to the
+image (another aspect ratio: focal lengths scaled by the width, square pixels kept). The run
+prints which one it used ("camera: ..."). Depth = fx * baseline / disparity_px, baseline =
+the training rig's.
 Inputs are never overwritten: a run whose outputs would replace an input is refused.
 \b
 Bad input: a missing, empty, truncated or corrupt image (or one over 50 megapixels) stops the run
@@ -99,8 +102,8 @@ def camera_options(func):  # noqa: ANN001, ANN201
     for name, text in (("cy", "Principal point y in pixels [image centre]."),
                        ("cx", "Principal point x in pixels [image centre]."),
                        ("fy", "Focal length y in pixels [= fx]."),
-                       ("fx", "Focal length x in pixels of the input image (used when no KITTI calibration "
-                              "file is found next to the input).")):
+                       ("fx", "Focal length x in pixels of the input image (wins over a KITTI calibration "
+                              "file).")):
         func = click.option(f"--{name}", name, type=float, default=None, help=text)(func)
     return func
 

@@ -17,6 +17,7 @@ from undemon.disparity import depth_from_disparity_px, invalid_mask
 from undemon.errors import BadInputError, ModelError
 from undemon.runtime.bundle import ModelBundle, OnnxModel
 from undemon.runtime.image import ChannelOrder, resize, to_network_input
+from undemon.runtime.intrinsics import default_camera
 
 __all__ = ["DepthResult", "DepthEstimator", "estimate_depth", "depth_from_disparity", "camera_for_image"]
 
@@ -49,10 +50,11 @@ class DepthResult:
 
 
 def camera_for_image(camera: Camera | None, fallback: Camera, width: int, height: int) -> Camera:
-    """``camera`` (or ``fallback`` scaled) at ``width`` x ``height``.
+    """``camera`` (or ``fallback``, the training camera, fitted) at ``width`` x ``height``.
 
     A camera given at another resolution of the same aspect ratio (within 1%) is scaled;
-    one that does not fit the image is refused with BadInputError.
+    one that does not fit the image is refused with BadInputError. The training camera fits
+    any image (``undemon.runtime.intrinsics.default_camera``: square pixels kept).
     """
     cam = fallback if camera is None else camera
     values = (cam.fx, cam.fy, cam.cx, cam.cy)
@@ -61,7 +63,9 @@ def camera_for_image(camera: Camera | None, fallback: Camera, width: int, height
                             f"fx={cam.fx} fy={cam.fy} cx={cam.cx} cy={cam.cy} at {cam.width}x{cam.height}")
     if (cam.width, cam.height) == (width, height):
         return cam
-    if camera is not None and abs(cam.width / cam.height - width / height) > 0.01 * (width / height):
+    if camera is None:  # the training camera: fitted, square pixels kept (undemon.runtime.intrinsics)
+        return default_camera(cam, width, height)
+    if not cam.same_aspect(width, height):
         raise BadInputError(f"camera ({cam.source}) is for {cam.width}x{cam.height} images but the image is "
                             f"{width}x{height} (another aspect ratio)")
     return cam.scaled(width, height)

@@ -1,11 +1,12 @@
 """Which camera intrinsics a run uses, in order of preference:
 
-1. a KITTI calibration file found next to the input (``calib.txt`` of an odometry sequence,
-   ``calib_cam_to_cam.txt`` of a raw drive; ``undemon.formats.find_calibration``), taken to be at
-   the input image's resolution;
-2. the flags ``--fx --fy --cx --cy`` (pixels of the input image; fy defaults to fx, cx / cy to the
-   image centre);
-3. the model's training camera scaled to the image.
+1. the flags ``--fx --fy --cx --cy`` (pixels of the input image; fy defaults to fx, cx / cy to the
+   image centre): what the user says wins;
+2. a KITTI calibration file where the KITTI layouts put it (``SEQ/calib.txt`` for
+   ``SEQ/image_2/*.png``, ``DATE/calib_cam_to_cam.txt`` for ``DATE/DRIVE/image_02/data/*.png``;
+   ``undemon.formats.find_calibration``), taken to be at the input image's resolution;
+3. the model's training camera fitted to the image (``Camera.fitted``: scaled by the width, so an
+   image of another aspect ratio keeps square pixels).
 
 ``Camera.source`` records the choice so that the run can print it.
 """
@@ -20,7 +21,7 @@ from pathlib import Path
 from undemon.camera import Camera
 from undemon.errors import BadInputError
 
-__all__ = ["CameraFlags", "resolve_camera", "calibration_camera"]
+__all__ = ["CameraFlags", "resolve_camera", "calibration_camera", "default_camera"]
 
 
 @dataclass(frozen=True)
@@ -76,19 +77,31 @@ def resolve_camera(input_path: str | Path | None, width: int, height: int, flags
     """The camera for an image of ``width`` x ``height`` read from ``input_path``.
 
     Args:
-        input_path: the image, video or sequence folder (calibration files are searched next to it);
-            None skips the search.
+        input_path: the image, video or sequence folder (calibration files are searched where the
+            KITTI layouts put them); None skips the search.
         flags: command-line intrinsics, or None.
         fallback: the model's training camera (any resolution; scaled to the image).
     """
-    if input_path is not None:
-        from undemon.formats.calib import find_calibration
+    from undemon.formats.calib import find_calibration
 
-        calib = find_calibration(input_path)
-        if calib is not None:
-            return calibration_camera(Path(calib).resolve(), int(width), int(height))
+    calib = find_calibration(input_path) if input_path is not None else None
     if flags is not None and flags.given:
-        return flags.camera(width, height)
-    cam = fallback.scaled(width, height)
-    return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height,
-                  source=f"model training camera scaled to {width}x{height}")
+        cam = flags.camera(width, height)
+        if calib is None:
+            return cam
+        return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height,
+                      source=f"{cam.source} (they win over the calibration file {calib})")
+    if calib is not None:
+        return calibration_camera(Path(calib).resolve(), int(width), int(height))
+    return default_camera(fallback, int(width), int(height))
+
+
+def default_camera(training: Camera, width: int, height: int) -> Camera:
+    """The model's training camera for a ``width`` x ``height`` image (``Camera.fitted``), its source
+    saying how it was fitted (another aspect ratio: focal lengths scaled by the width, square pixels)."""
+    cam = training.fitted(width, height)
+    how = f"model training camera scaled to {width}x{height}"
+    if not training.same_aspect(width, height):
+        how += (f" (aspect ratio {width / height:.2f}, trained at {training.width / training.height:.2f}: "
+                "focal lengths scaled by the width, square pixels kept)")
+    return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height, source=how)

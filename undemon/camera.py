@@ -33,6 +33,21 @@ class Camera:
         return Camera(self.fx * sx, self.fy * sy, self.cx * sx, self.cy * sy, int(width), int(height),
                       self.source)
 
+    def fitted(self, width: int, height: int) -> "Camera":
+        """This camera's lens on an image of ``width`` x ``height`` of any aspect ratio.
+
+        The focal lengths scale by the width ratio alone (fx / fy is kept: square pixels stay
+        square, and the horizontal field of view is the same); the principal point keeps its
+        relative position (cx / W, cy / H). For the same aspect ratio this is ``scaled``.
+        """
+        s = width / self.width
+        return Camera(self.fx * s, self.fy * s, self.cx * s, self.cy * height / self.height, int(width), int(height),
+                      self.source)
+
+    def same_aspect(self, width: int, height: int, tolerance: float = 0.01) -> bool:
+        """Whether ``width`` x ``height`` has this camera's aspect ratio within ``tolerance`` (relative)."""
+        return abs(self.width / self.height - width / height) <= tolerance * (width / height)
+
     @property
     def matrix(self) -> np.ndarray:
         """The 3x3 intrinsic matrix K (float64)."""

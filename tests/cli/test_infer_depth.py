@@ -86,7 +86,7 @@ def test_formats_outputs_and_depth_formula(images: dict, tiny_model_dir: Path, t
         f"{n}{s}" for n in images for s in ("_depth.npy", "_depth.png", "_disp.png"))
 
 
-def test_calibration_beats_flags_beats_training_camera(tiny_model_dir: Path, tmp_path: Path) -> None:
+def test_flags_beat_calibration_beats_training_camera(tiny_model_dir: Path, tmp_path: Path) -> None:
     seq = tmp_path / "seq"
     (seq / "image_2").mkdir(parents=True)
     cv2.imwrite(str(seq / "image_2" / "000000.png"), _texture(128, 256, 5))
@@ -95,9 +95,9 @@ def test_calibration_beats_flags_beats_training_camera(tiny_model_dir: Path, tmp
     P3[0, 3] = -200.0 * 0.5
     write_odometry_calib(seq / "calib.txt", P2, P2, P2, P3, np.eye(4))
     runs = {}
-    for label, extra in (("calib", ["--fx", 400]), ("flags", ["--fx", 400]), ("model", [])):
+    for label, extra in (("calib", []), ("flags", ["--fx", 400]), ("model", [])):
         src = seq / "image_2" / "000000.png"
-        if label != "calib":  # the same image away from its calibration file
+        if label == "model":  # the same image away from its calibration file
             src = tmp_path / label / "000000.png"
             src.parent.mkdir()
             src.write_bytes((seq / "image_2" / "000000.png").read_bytes())
@@ -105,7 +105,8 @@ def test_calibration_beats_flags_beats_training_camera(tiny_model_dir: Path, tmp
         assert res.exit_code == 0, res.output
         runs[label] = (res.output, np.load(tmp_path / f"out_{label}" / "000000_depth.npy"))
     assert "camera: calibration file" in runs["calib"][0] and "calib.txt" in runs["calib"][0]
-    assert "camera: flags" in runs["flags"][0]
+    # explicit --fx wins over the calibration file beside the image, and the camera line says which
+    assert "camera: flags" in runs["flags"][0] and "win over the calibration file" in runs["flags"][0]
     assert "camera: model training camera scaled to 256x128" in runs["model"][0]
     np.testing.assert_allclose(runs["calib"][1] / runs["flags"][1], 200.0 / 400.0, rtol=1e-5)
     np.testing.assert_allclose(runs["model"][1] / runs["flags"][1], 180.0 / 400.0, rtol=1e-5)  # training fx

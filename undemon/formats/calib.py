@@ -173,17 +173,38 @@ def camera_from_cam_to_cam(path: PathLike, width: int | None = None,
 
 
 def find_calibration(image_or_seq_path: PathLike) -> Path | None:
-    """The calibration file of a KITTI image or folder, or None.
+    """The calibration file of the left colour camera of a KITTI image or folder, or None.
 
-    Looks (nearest first, at most 4 folders up) for ``calib.txt`` (odometry: ``seq/calib.txt``
-    for ``seq/image_2/x.png``) and ``calib_cam_to_cam.txt`` (raw: ``DATE/calib_cam_to_cam.txt``
-    for ``DATE/drive/image_02/data/x.png``).
+    Only where the KITTI layouts put it (both matrices read are camera 2's, P2 / P_rect_02):
+
+    * odometry: ``SEQ/calib.txt`` for an image ``SEQ/image_2/x.png``, the folder ``SEQ/image_2``
+      or the sequence folder ``SEQ`` (holding ``image_2/``);
+    * raw: ``DATE/calib_cam_to_cam.txt`` for an image ``DATE/DRIVE/image_02/data/x.png``, the
+      folders ``.../image_02/data`` and ``.../image_02``, or the drive folder ``DATE/DRIVE``
+      (holding ``image_02/``).
+
+    Any other place (a ``calib.txt`` next to a loose photo, or folders further up) is not looked at.
     """
     p = Path(image_or_seq_path)
-    folder = p if p.is_dir() else p.parent
-    for d in [folder, *folder.parents][:4]:
-        for name in ("calib.txt", "calib_cam_to_cam.txt"):
-            candidate = d / name
-            if candidate.is_file():
-                return candidate
-    return None
+    if p.is_dir():
+        if (p / "image_2").is_dir():
+            candidates = [p / "calib.txt"]
+        elif (p / "image_02").is_dir():
+            candidates = [p.parent / "calib_cam_to_cam.txt"]
+        else:
+            candidates = _layout_candidates(p / "_")
+    else:
+        candidates = _layout_candidates(p)
+    return next((c for c in candidates if c.is_file()), None)
+
+
+def _layout_candidates(image: Path) -> list[Path]:
+    """The places of the calibration file of an image (or of a folder's child ``_``) in the KITTI layouts."""
+    folder = image.parent
+    if folder.name == "image_2":  # SEQ/image_2/x.png
+        return [folder.parent / "calib.txt"]
+    if folder.name == "data" and folder.parent.name == "image_02":  # DATE/DRIVE/image_02/data/x.png
+        return [folder.parent.parent.parent / "calib_cam_to_cam.txt"]
+    if folder.name == "image_02":  # the folder DATE/DRIVE/image_02 given
+        return [folder.parent.parent / "calib_cam_to_cam.txt"]
+    return []

@@ -179,6 +179,12 @@ def test_find_calibration_odometry_and_raw(tmp_path: Path) -> None:
     _write(date, "calib_cam_to_cam.txt", CAM_TO_CAM)
     assert find_calibration(img_dir / "0000000069.png") == date / "calib_cam_to_cam.txt"
     assert find_calibration(date / "2011_09_26_drive_0002_sync") == date / "calib_cam_to_cam.txt"
+    assert find_calibration(img_dir) == date / "calib_cam_to_cam.txt"
     lonely = tmp_path / "a" / "b"
     lonely.mkdir(parents=True)
     assert find_calibration(lonely / "x.png") is None
+    # not a KITTI place: next to a photo, or up to 3 folders above it (the old search found these)
+    _write(tmp_path / "a", "calib.txt", ODOMETRY)
+    assert find_calibration(tmp_path / "a" / "x.png") is None
+    assert find_calibration(lonely / "x.png") is None
+    assert find_calibration(seq / "image_3" / "000000.png") is None  # camera 3: calib.txt's P2 is not its camera
