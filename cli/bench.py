@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from undemon.cli.common import check_output_files, run_cli
+from undemon.cli.common import check_output_files, run_cli, version_option
 
 __all__ = ["main"]
 
@@ -45,6 +45,7 @@ Benchmark on a quiet machine: other processes inflate every figure (the ratios h
 
 
 @click.command(epilog=EXAMPLES, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@version_option
 @click.option("--model", type=click.Path(path_type=Path), default=None,
               help="Model folder from undemon-export [the bundled model].")
 @click.option("--random-init", is_flag=True, default=False,
@@ -72,7 +73,8 @@ Benchmark on a quiet machine: other processes inflate every figure (the ratios h
 @click.option("--json", "json_path", type=click.Path(path_type=Path), default=None, help="Write the records to FILE.")
 @click.option("--quick", is_flag=True, default=False,
               help="Smoke test: 3 runs, 1 warm-up, small GEMMs, no profile, 4 images / 5 frames of 256x128 end "
-                   "to end (start-up included).")
+                   "to end (start-up included); --runs, --warmup, --images, --frames and --profile given "
+                   "explicitly keep their values.")
 @run_cli
 def main(model: Path | None, random_init: bool, height: int, width: int, runs: int, warmup: int, threads: int | None,
          runtimes: tuple[str, ...], end_to_end: bool, images: int, frames: int, profile: bool, work: Path | None,
@@ -97,9 +99,15 @@ def main(model: Path | None, random_init: bool, height: int, width: int, runs: i
                          e2e_images=images, odometry_frames=frames, work=work)
     if runtimes:
         config.runtimes = tuple(runtimes)
-    if quick:
-        config.runs, config.warmup, config.gemm_n, config.profile = min(runs, 3), min(warmup, 1), 1024, False
-        config.e2e_images, config.odometry_frames, config.import_repeat = min(images, 4), min(frames, 5), 1
+    if quick:  # the smoke-test sizes, except where the user said otherwise
+        given = {name for name in ("runs", "warmup", "images", "frames", "profile")
+                 if click.get_current_context().get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE}
+        config.runs = runs if "runs" in given else min(runs, 3)
+        config.warmup = warmup if "warmup" in given else min(warmup, 1)
+        config.profile = profile if "profile" in given else False
+        config.e2e_images = images if "images" in given else min(images, 4)
+        config.odometry_frames = frames if "frames" in given else min(frames, 5)
+        config.gemm_n, config.import_repeat = 1024, 1
         config.e2e_size, config.e2e_baseline = (256, 128), False
     result = BenchResult(emit=click.echo)
     try:  # run_cli turns SIGTERM (e.g. from ``timeout``) into KeyboardInterrupt, like Ctrl-C

@@ -2,7 +2,9 @@
 
 ``run_cli`` turns ``undemon.errors.UndemonError`` into ``error: <message>`` on stderr (one line)
 and the error's ``exit_code``, so users never see a traceback for a bad input or an interrupted
-run. Other cases: OSError exit 1; MemoryError exit 1; any other exception ``error: internal error
+run. Other cases: OSError exit 1; MemoryError exit 1; a missing module of the train extra (torch,
+onnx, onnxscript: ``undemon-train`` / ``undemon-export`` without ``pip install "undemon[train]"``)
+names the extra to install, exit 2; any other exception ``error: internal error
 ...`` exit 1 (``UNDEMON_TRACEBACK=1`` shows the traceback instead). SIGINT (Ctrl-C) and SIGTERM
 both raise ``KeyboardInterrupt`` in the command, so that it stops the same clean way (``with``
 blocks and ``undemon.atomic`` remove partial files; odometry keeps the poses so far); the command
@@ -33,7 +35,7 @@ import click
 from undemon.errors import UndemonError
 from undemon.signals import interrupt_on_signals
 
-__all__ = ["run_cli", "progress", "progress_wrapper", "log", "fail", "check_output_files"]
+__all__ = ["run_cli", "version_option", "progress", "progress_wrapper", "log", "fail", "check_output_files"]
 
 # Native libraries print their own diagnostics on stderr (FFmpeg: "moov atom not found", OpenCV:
 # "[ WARN:0@...]") for problems that the commands report themselves in one line. Quiet by default
@@ -41,8 +43,19 @@ __all__ = ["run_cli", "progress", "progress_wrapper", "log", "fail", "check_outp
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # AV_LOG_QUIET
 os.environ.setdefault("OPENCV_LOG_LEVEL", "SILENT")
 
+#: the modules of the ``train`` extra (``pip install "undemon[train]"``): training and export need them
+TRAIN_EXTRA_MODULES = ("torch", "onnx", "onnxscript")
+
 T = TypeVar("T")
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+def version_option(func: F) -> F:
+    """``--version``: print ``<command> <undemon version>`` and exit 0 (on every undemon-* command)."""
+    from undemon import __version__
+
+    return click.version_option(__version__, "--version", message="%(prog)s %(version)s",
+                                help="Show the undemon version and exit.")(func)
 
 
 def fail(message: str, exit_code: int) -> None:
@@ -72,15 +85,32 @@ def run_cli(fn: F) -> F:
             fail(f"{exc.strerror or exc}{where}", 1)
         except MemoryError:
             fail("out of memory (try smaller images or fewer threads)", 1)
+        except ImportError as exc:
+            missing = (exc.name or "").split(".")[0]
+            if missing not in TRAIN_EXTRA_MODULES:
+                if os.environ.get("UNDEMON_TRACEBACK"):
+                    raise
+                _internal_error(exc)
+            fail(f"{_command_name()} needs {missing}, which the runtime install leaves out: install the train extra "
+                 f"with: pip install \"undemon[train]\"", 2)
         except (click.exceptions.ClickException, click.exceptions.Abort, click.exceptions.Exit):
             raise
         except Exception as exc:  # a bug: one line unless asked for the traceback
             if os.environ.get("UNDEMON_TRACEBACK"):
                 raise
-            fail(f"internal error ({type(exc).__name__}: {exc}); rerun with UNDEMON_TRACEBACK=1 for the "
-                 f"traceback and please report it", 1)
+            _internal_error(exc)
 
     return wrapper  # type: ignore[return-value]
+
+
+def _internal_error(exc: BaseException) -> None:
+    fail(f"internal error ({type(exc).__name__}: {exc}); rerun with UNDEMON_TRACEBACK=1 for the "
+         f"traceback and please report it", 1)
+
+
+def _command_name() -> str:
+    ctx = click.get_current_context(silent=True)
+    return ctx.command_path if ctx is not None else "this command"
 
 
 def check_output_files(*paths: Path | None) -> None:

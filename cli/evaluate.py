@@ -9,7 +9,7 @@ from typing import Any
 import click
 import numpy as np
 
-from undemon.cli.common import check_output_files, run_cli
+from undemon.cli.common import check_output_files, run_cli, version_option
 from undemon.errors import BadInputError
 
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
@@ -74,6 +74,7 @@ sq_rel, rmse, rmse_log, d1, d2, d3 (+ d1_all on the KITTI split), num_images, pe
 
 
 @click.group(epilog=GROUP_EXAMPLES, context_settings=CONTEXT)
+@version_option
 def main() -> None:
     """Evaluate depth and ego-motion with the protocols of the UnDEMoN paper.
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from undemon.cli.common import run_cli
+from undemon.cli.common import run_cli, version_option
 
 __all__ = ["main"]
 
@@ -35,6 +35,7 @@ fp32 difference on held-out frames is printed and kept in model.json.
 
 
 @click.command(epilog=EXAMPLES, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@version_option
 @click.argument("checkpoint", type=click.Path(path_type=Path))
 @click.option("--out", "out", type=click.Path(path_type=Path), default=Path("export"), show_default=True,
               help="Output folder (created).")

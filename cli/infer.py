@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from undemon.cli.common import log as _log
-from undemon.cli.common import progress_wrapper, run_cli
+from undemon.cli.common import progress_wrapper, run_cli, version_option
 from undemon.errors import BadInputError
 
 __all__ = ["main", "DEFAULT_OUT"]
@@ -109,6 +109,7 @@ def camera_options(func):  # noqa: ANN001, ANN201
 
 
 @click.group(epilog=GROUP_EXAMPLES, context_settings=CONTEXT)
+@version_option
 def main() -> None:
     """Metric depth and ego-motion from monocular images (UnDEMoN, ONNX runtime, no torch)."""
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from undemon.cli.common import run_cli
+from undemon.cli.common import run_cli, version_option
 
 __all__ = ["main"]
 
@@ -30,6 +30,7 @@ Example:
 
 
 @click.command(help=_HELP, context_settings={"help_option_names": ["-h", "--help"]})
+@version_option
 @click.argument("out_dir", type=click.Path(path_type=Path, file_okay=True, dir_okay=True))
 @click.option("--layout", type=click.Choice(["raw", "odometry", "both"]), default="both", show_default=True,
               help="Folder layout(s) to write.")

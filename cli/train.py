@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from undemon.cli.common import run_cli
+from undemon.cli.common import run_cli, version_option
 
 EXAMPLES = """
 \b
@@ -19,6 +19,7 @@ Examples:
 
 
 @click.command(epilog=EXAMPLES, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@version_option
 @click.option("--data", "data", type=click.Path(path_type=Path), required=True,
               help="KITTI raw root (DATE/..._sync) or KITTI odometry root (sequences/NN); the generator's output is both.")
 @click.option("--out", "out", type=click.Path(path_type=Path), required=True,

@@ -10,7 +10,8 @@ import sys
 class BlockTorch:
     def find_spec(self, name, path=None, target=None):
         if name == "torch" or name.startswith("torch."):
-            raise ImportError("torch is blocked in this test")
+            # what an install without torch raises (the blocker's mark: "blocked")
+            raise ModuleNotFoundError(f"No module named {name!r} (blocked in this test)", name=name)
         return None
 sys.meta_path.insert(0, BlockTorch())
 """
