@@ -26,15 +26,11 @@ from undemon.cli.infer import main as infer_main
 from undemon.cli.synth import main as synth_main
 from undemon.cli.train import main as train_main
 from undemon.formats import write_kitti_poses
-from cli_checks import run as _run
+from cli_checks import one_line_error, run as _run
 
 
 def _output_error(res, *needles: str) -> None:  # noqa: ANN001
-    assert res.exit_code == 3, res.output
-    errors = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
-    assert len(errors) == 1 and "Traceback" not in res.output, res.output
-    for needle in needles:
-        assert needle in errors[0], (needle, errors[0])
+    one_line_error(res, 3, *needles)
 
 
 @pytest.fixture()

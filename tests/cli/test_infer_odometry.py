@@ -17,6 +17,7 @@ from undemon.runtime.inputs import open_sequence
 from undemon.runtime.odometry import chain_trajectory
 from undemon.runtime.odometry_job import run_odometry_job
 from undemon.runtime.transforms import invert_transform
+from undemon.snippet import target_index
 
 FRAMES = 8
 
@@ -42,7 +43,7 @@ class KnownPoses:
     """Pose source answering every window with the ground truth's T_{target->source}."""
 
     def __init__(self, gt: np.ndarray, snippet: int = 3, stop_at: int | None = None) -> None:
-        self.gt, self.snippet, self.target_index = gt, snippet, (snippet - 1) // 2
+        self.gt, self.snippet, self.target_index = gt, snippet, target_index(snippet)
         self.count, self.stop_at = 0, stop_at
 
     def prepare(self, frame: np.ndarray) -> int:

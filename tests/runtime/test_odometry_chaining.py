@@ -16,6 +16,7 @@ import pytest
 from undemon.errors import BadInputError
 from undemon.runtime.odometry import Odometry, chain_trajectory
 from undemon.runtime.transforms import invert_transform, pose_vec_to_mat
+from undemon.snippet import target_index
 
 
 def ground_truth(n: int, seed: int = 0) -> np.ndarray:
@@ -32,7 +33,7 @@ class KnownPoses:
     """Pose source that returns exact relative poses; frames are frame indices."""
 
     def __init__(self, gt: np.ndarray, snippet: int) -> None:
-        self.gt, self.snippet, self.target_index = gt, snippet, (snippet - 1) // 2
+        self.gt, self.snippet, self.target_index = gt, snippet, target_index(snippet)
         self.calls: list[list[int]] = []
 
     def prepare(self, frame: int) -> int:
@@ -57,13 +58,39 @@ def test_chaining_reproduces_ground_truth(snippet: int) -> None:
     assert source.calls == [list(range(k, k + snippet)) for k in range(len(gt) - snippet + 1)]
 
 
-def test_composition_order_is_not_symmetric() -> None:
-    """The check above would fail for the wrong order: C_t @ T (instead of inv) drifts away."""
-    gt = ground_truth(10)
-    wrong = [gt[0]]
-    for t in range(9):
-        wrong.append(wrong[-1] @ (invert_transform(gt[t + 1]) @ gt[t]))
-    assert np.abs(np.array(wrong) - gt).max() > 0.1
+def _step(yaw_deg: float, forward_m: float) -> np.ndarray:
+    """Camera motion of one frame: turn ``yaw_deg`` about the camera's y axis (down), then drive forward."""
+    a = np.radians(yaw_deg)
+    S = np.eye(4)
+    S[:3, :3] = [[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]]
+    S[2, 3] = forward_m
+    return S
+
+
+class ConstantMotion:
+    """Pose source of a camera that moves by the same step S every frame: T_{t->s} = S^-(s - t)."""
+
+    def __init__(self, S: np.ndarray, snippet: int) -> None:
+        self.S, self.snippet, self.target_index = S, snippet, target_index(snippet)
+
+    def prepare(self, frame: int) -> int:
+        return frame
+
+    def relative_poses(self, window: Sequence[int]) -> np.ndarray:
+        c = self.target_index
+        return np.array([np.linalg.matrix_power(invert_transform(self.S), j - c)
+                         for j in range(self.snippet) if j != c])
+
+
+@pytest.mark.parametrize("snippet", [2, 3, 5])
+def test_odometry_drives_a_square(snippet: int) -> None:
+    """Hand-worked numbers, not fixture arithmetic: 1 m forward then a 90 degree right turn, four
+    times, goes round a 1 m square, (0,0,0) -> (0,0,1) -> (1,0,1) -> (1,0,0) -> back; headings turn
+    by 90 degrees a frame. C @ T instead of C @ inv(T), or T_{s->t} for T_{t->s}, ends elsewhere."""
+    poses = np.array(list(chain_trajectory(ConstantMotion(_step(90.0, 1.0), snippet), range(5))))
+    np.testing.assert_allclose(poses[:, :3, 3], [[0, 0, 0], [0, 0, 1], [1, 0, 1], [1, 0, 0], [0, 0, 0]], atol=1e-12)
+    np.testing.assert_allclose(poses[1, :3, 2], [1, 0, 0], atol=1e-12)  # after one turn the camera looks along +x
+    np.testing.assert_allclose(poses[4, :3, :3], np.eye(3), atol=1e-12)
 
 
 def test_push_emits_poses_as_they_become_known() -> None:

@@ -1,0 +1,88 @@
+"""The concepts written once (issue 13, item 12), each tested where it lives and where it is used:
+the target-first snippet order, SIGTERM as KeyboardInterrupt, the first line of an exception."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from undemon.errors import FIRST_LINE_LIMIT, first_line
+from undemon.signals import interrupt_on_signals
+from undemon.snippet import source_indices, target_first_order, target_index
+
+
+@pytest.mark.parametrize("n, target, order", [(2, 0, [0, 1]), (3, 1, [1, 0, 2]), (5, 2, [2, 0, 1, 3, 4])])
+def test_snippet_order(n: int, target: int, order: list[int]) -> None:
+    assert target_index(n) == target and target_first_order(n) == order
+    assert source_indices(n) == [i for i in order[1:]] == sorted(order[1:])
+    assert target_first_order(3, target=0) == [0, 1, 2]  # a model's metadata may name its own target
+    with pytest.raises(ValueError):
+        target_index(0)
+
+
+def test_the_pose_inputs_are_stacked_in_that_order() -> None:
+    """The export check, the int8 calibration set and the runtime all stack frames via the one order."""
+    from undemon.export.check_inputs import stack_snippet
+
+    frames = [np.full((3, 2, 2), i, np.float32) for i in range(5)]
+    stacked = stack_snippet(frames, target_index(5))
+    assert stacked.shape == (1, 15, 2, 2)
+    assert [int(stacked[0, 3 * k, 0, 0]) for k in range(5)] == target_first_order(5)
+
+
+def test_sigterm_raises_keyboard_interrupt_inside_and_handlers_come_back() -> None:
+    before = signal.getsignal(signal.SIGTERM)
+    received: list[int] = []
+    with pytest.raises(KeyboardInterrupt):
+        with interrupt_on_signals(received):
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):  # the handler runs between bytecodes of the main thread
+                pass
+    assert received == [signal.SIGTERM]
+    assert signal.getsignal(signal.SIGTERM) == before
+
+
+def test_a_handler_someone_installed_is_left_alone() -> None:
+    seen: list[int] = []
+    previous = signal.signal(signal.SIGTERM, lambda s, _f: seen.append(s))
+    try:
+        with interrupt_on_signals():
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):
+                pass
+        assert seen == [signal.SIGTERM]
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def test_the_runtime_and_the_cli_use_the_same_signal_helper() -> None:
+    from undemon.cli import common
+    from undemon.runtime import pipeline
+
+    assert common.interrupt_on_signals is interrupt_on_signals
+    assert pipeline.interrupt_on_signals is interrupt_on_signals
+
+
+def test_first_line() -> None:
+    assert first_line(ValueError("\n  bad thing  \nsecond line")) == "bad thing"
+    assert first_line(RuntimeError("")) == "RuntimeError"
+    long = first_line(OSError("x" * 500))
+    assert len(long) == FIRST_LINE_LIMIT and long.endswith("...")
+    assert first_line("a" * 10, limit=8) == "aaaaa..."
+
+
+def test_model_and_checkpoint_errors_quote_one_truncated_line(tmp_path) -> None:  # noqa: ANN001
+    """The onnxruntime session quotes its loader's message through first_line (limit 200)."""
+    from undemon.errors import ModelError
+    from undemon.runtime.session import open_session
+
+    bad = tmp_path / "bad.onnx"
+    bad.write_bytes(b"\x08\x01" + b"not a model " * 300)
+    with pytest.raises(ModelError) as info:
+        open_session(bad, threads=1)
+    message = str(info.value)
+    assert "\n" not in message and message.startswith(f"{bad}: not a readable ONNX model")
+    assert len(message) <= len(f"{bad}: not a readable ONNX model (truncated or another format): ") + FIRST_LINE_LIMIT
