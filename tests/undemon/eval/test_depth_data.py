@@ -28,9 +28,11 @@ def test_bad_prediction_files(tmp_path):
     (tmp_path / "junk.npy").write_bytes(b"not numpy")
     with pytest.raises(BadInputError, match="junk.npy: cannot read"):
         load_predictions(tmp_path / "junk.npy")
-    np.save(tmp_path / "flat.npy", np.zeros((4, 5), np.float32))
+    np.save(tmp_path / "line.npy", np.zeros(5, np.float32))
     with pytest.raises(BadInputError, match=r"\[N, H, W\]"):
-        load_predictions(tmp_path / "flat.npy")
+        load_predictions(tmp_path / "line.npy")
+    np.save(tmp_path / "one_depth.npy", np.ones((4, 5), np.float32))  # one map, as undemon-infer writes it
+    assert load_predictions(tmp_path / "one_depth.npy")[0].shape == (1, 4, 5)
     np.savez(tmp_path / "two.npz", a=np.zeros((1, 2, 2)), b=np.zeros((1, 2, 2)))
     with pytest.raises(BadInputError, match="disp or depth"):
         load_predictions(tmp_path / "two.npz")
