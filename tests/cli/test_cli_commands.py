@@ -116,3 +116,15 @@ def test_explicit_runs_win_over_quick(tiny_model_dir: Path, tmp_path: Path) -> N
     assert res.exit_code == 0, res.output
     timed = [r for r in json.loads(out.read_text()) if r["runtime"] == "ort-fp32" and r["p50_ms"] is not None]
     assert timed and all(r["runs"] == 5 for r in timed)  # --quick alone: 3
+
+
+def test_eval_help_says_how_the_snippet_ate_is_computed() -> None:
+    from undemon.cli.evaluate import main
+
+    text = " ".join(run(main, "pose", "--help").output.split())
+    assert "computed on the n-frame windows of the chained trajectory" in text
+    assert "SfMLearner's form" in text and "ate_snippet_sfm_m" in text
+    readme = " ".join((Path(__file__).parents[2] / "README.md").read_text().split())
+    assert "computed on the n-frame windows of the *chained* trajectory" in readme and "ate_snippet_sfm_m" in readme
+    depth = " ".join(run(main, "depth", "--help").output.split())
+    assert "the --out folder of undemon-infer depth" in depth and "STEM_depth.npy" in depth

@@ -3,6 +3,10 @@
 Z = f_x * b / (d * W): f_x in pixels at width W (the width the disparity refers to), baseline b
 in metres, d a fraction of W. Since f_x / W is resolution independent, any (f_x, W) taken at the
 same resolution gives the same depth.
+
+This is the differentiable torch form used inside training (the networks' disparity is > 0,
+so there are no invalid pixels). Everything else converts with the numpy implementation
+``undemon.disparity``, which also fixes the invalid-pixel convention (NaN).
 """
 
 from __future__ import annotations
