@@ -21,6 +21,7 @@ from torch.utils.data import DataLoader
 from undemon.data.kitti_layout import find_snippets
 from undemon.data.snippets import StereoSnippets
 from undemon.losses import LossWeights, UndemonLoss
+from undemon.snippet import target_first_order, target_index
 from undemon.train.checkpoint import build_networks, load_checkpoint
 
 TERMS = {
@@ -37,8 +38,7 @@ def _norm(params) -> float:
 
 
 def measure(disp_net, pose_net, batches, snippet: int) -> dict[str, dict[str, float]]:
-    c = (snippet - 1) // 2
-    order = [c] + [i for i in range(snippet) if i != c]
+    c, order = target_index(snippet), target_first_order(snippet)
     out = {}
     for term, weights in TERMS.items():
         loss_fn = UndemonLoss(LossWeights(**weights))

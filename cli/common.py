@@ -1,8 +1,10 @@
-"""Shared helpers of the command-line tools: one-line errors with exit codes, a progress bar.
+"""Shared helpers of the command-line tools: one-line errors with exit codes, progress, messages.
 
 ``run_cli`` turns ``undemon.errors.UndemonError`` into ``error: <message>`` on stderr (one line)
 and the error's ``exit_code``, so users never see a traceback for a bad input or an interrupted
-run. Other cases: OSError exit 1; MemoryError exit 1; any other exception ``error: internal error
+run. Other cases: OSError exit 1; MemoryError exit 1; a missing module of the train extra (torch,
+onnx, onnxscript: ``undemon-train`` / ``undemon-export`` without ``pip install "undemon[train]"``)
+names the extra to install, exit 2; any other exception ``error: internal error
 ...`` exit 1 (``UNDEMON_TRACEBACK=1`` shows the traceback instead). SIGINT (Ctrl-C) and SIGTERM
 both raise ``KeyboardInterrupt`` in the command, so that it stops the same clean way (``with``
 blocks and ``undemon.atomic`` remove partial files; odometry keeps the poses so far); the command
@@ -20,22 +22,20 @@ Example::
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import os
 import signal
 import sys
-import threading
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
-from types import FrameType
 from typing import Any, TypeVar
 
 import click
 
 from undemon.errors import UndemonError
+from undemon.signals import interrupt_on_signals
 
-__all__ = ["run_cli", "progress", "fail", "check_output_files"]
+__all__ = ["run_cli", "version_option", "progress", "progress_wrapper", "log", "fail", "check_output_files"]
 
 # Native libraries print their own diagnostics on stderr (FFmpeg: "moov atom not found", OpenCV:
 # "[ WARN:0@...]") for problems that the commands report themselves in one line. Quiet by default
@@ -43,8 +43,19 @@ __all__ = ["run_cli", "progress", "fail", "check_output_files"]
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # AV_LOG_QUIET
 os.environ.setdefault("OPENCV_LOG_LEVEL", "SILENT")
 
+#: the modules of the ``train`` extra (``pip install "undemon[train]"``): training and export need them
+TRAIN_EXTRA_MODULES = ("torch", "onnx", "onnxscript")
+
 T = TypeVar("T")
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+def version_option(func: F) -> F:
+    """``--version``: print ``<command> <undemon version>`` and exit 0 (on every undemon-* command)."""
+    from undemon import __version__
+
+    return click.version_option(__version__, "--version", message="%(prog)s %(version)s",
+                                help="Show the undemon version and exit.")(func)
 
 
 def fail(message: str, exit_code: int) -> None:
@@ -54,29 +65,6 @@ def fail(message: str, exit_code: int) -> None:
     sys.exit(exit_code)
 
 
-@contextlib.contextmanager
-def _sigterm_as_interrupt(received: list[int]) -> Iterator[None]:
-    """Within the block, SIGTERM raises KeyboardInterrupt (main thread, default handler only);
-    ``received`` gets the number of each signal that stopped the command."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-
-    def handler(signum: int, _frame: FrameType | None) -> None:
-        received.append(signum)
-        raise KeyboardInterrupt
-
-    for s, old in previous.items():
-        if old in (signal.SIG_DFL, signal.default_int_handler):  # leave handlers others installed
-            signal.signal(s, handler)
-    try:
-        yield
-    finally:
-        for s, old in previous.items():
-            signal.signal(s, old)
-
-
 def run_cli(fn: F) -> F:
     """Decorate a click command's function so library errors end in one line and an exit code."""
 
@@ -84,7 +72,7 @@ def run_cli(fn: F) -> F:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         received: list[int] = []
         try:
-            with _sigterm_as_interrupt(received):
+            with interrupt_on_signals(received):
                 return fn(*args, **kwargs)
         except UndemonError as exc:
             fail(str(exc), exc.exit_code)
@@ -97,15 +85,32 @@ def run_cli(fn: F) -> F:
             fail(f"{exc.strerror or exc}{where}", 1)
         except MemoryError:
             fail("out of memory (try smaller images or fewer threads)", 1)
+        except ImportError as exc:
+            missing = (exc.name or "").split(".")[0]
+            if missing not in TRAIN_EXTRA_MODULES:
+                if os.environ.get("UNDEMON_TRACEBACK"):
+                    raise
+                _internal_error(exc)
+            fail(f"{_command_name()} needs {missing}, which the runtime install leaves out: install the train extra "
+                 f"with: pip install \"undemon[train]\"", 2)
         except (click.exceptions.ClickException, click.exceptions.Abort, click.exceptions.Exit):
             raise
         except Exception as exc:  # a bug: one line unless asked for the traceback
             if os.environ.get("UNDEMON_TRACEBACK"):
                 raise
-            fail(f"internal error ({type(exc).__name__}: {exc}); rerun with UNDEMON_TRACEBACK=1 for the "
-                 f"traceback and please report it", 1)
+            _internal_error(exc)
 
     return wrapper  # type: ignore[return-value]
+
+
+def _internal_error(exc: BaseException) -> None:
+    fail(f"internal error ({type(exc).__name__}: {exc}); rerun with UNDEMON_TRACEBACK=1 for the "
+         f"traceback and please report it", 1)
+
+
+def _command_name() -> str:
+    ctx = click.get_current_context(silent=True)
+    return ctx.command_path if ctx is not None else "this command"
 
 
 def check_output_files(*paths: Path | None) -> None:
@@ -125,8 +130,57 @@ def check_output_files(*paths: Path | None) -> None:
         check_output_dir(Path(path).parent)
 
 
+#: the progress bars being drawn on a terminal now (``log`` ends their line before a message)
+_BARS: list[Any] = []
+#: without a terminal, a progress line every this fraction of the total
+PLAIN_PROGRESS_STEP = 0.1
+
+
+def _stderr_is_terminal() -> bool:
+    stream = sys.stderr
+    return bool(getattr(stream, "isatty", None)) and stream.isatty()
+
+
 def progress(iterable: Iterable[T], total: int | None = None, label: str = "") -> Iterator[T]:
-    """Yield from ``iterable`` while drawing a progress bar on stderr (plain lines without a TTY)."""
+    """Yield from ``iterable`` while showing progress on stderr.
+
+    On a terminal: a bar (``label [####----] 12/150 00:00:04``). Otherwise (a log file, a
+    pipe): plain lines ``label: 15/150`` at every tenth of ``total`` and at the end (every 100
+    items when the total is unknown), never a bare label. Print messages during the loop with
+    ``log`` so that they start on their own line.
+    """
+    if not _stderr_is_terminal():
+        yield from _plain_progress(iterable, total, label)
+        return
     with click.progressbar(iterable, length=total, label=label, file=sys.stderr, show_pos=True,
                            show_eta=True) as bar:
-        yield from bar
+        _BARS.append(bar)
+        try:
+            yield from bar
+        finally:
+            _BARS.remove(bar)
+
+
+def _plain_progress(iterable: Iterable[T], total: int | None, label: str) -> Iterator[T]:
+    name = label or "progress"
+    step = max(1, round(total * PLAIN_PROGRESS_STEP)) if total else 100
+    count = 0
+    for item in iterable:
+        yield item
+        count += 1
+        if count % step == 0 and count != total:
+            click.echo(f"{name}: {count}/{total}" if total else f"{name}: {count}", err=True)
+    click.echo(f"{name}: {count}/{total} done" if total else f"{name}: {count} done", err=True)
+
+
+def log(message: str) -> None:
+    """Print ``message`` on stderr on a line of its own, also while a progress bar is drawn
+    (the bar's line is cleared first; the bar redraws itself below on its next step)."""
+    if _BARS and _stderr_is_terminal():
+        sys.stderr.write("\r\x1b[2K")
+    click.echo(message, err=True)
+
+
+def progress_wrapper(label: str) -> Callable[[Iterable[T], int], Iterable[T]]:
+    """``wrap(iterable, total)`` for the runtime's jobs: ``progress`` for runs of more than one item."""
+    return lambda iterable, total: progress(iterable, total=total, label=label) if total > 1 else iterable

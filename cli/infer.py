@@ -6,7 +6,8 @@ from pathlib import Path
 
 import click
 
-from undemon.cli.common import progress, run_cli
+from undemon.cli.common import log as _log
+from undemon.cli.common import progress_wrapper, run_cli, version_option
 from undemon.errors import BadInputError
 
 __all__ = ["main", "DEFAULT_OUT"]
@@ -39,10 +40,13 @@ Outputs per image (STEM = the file name without extension), in --out [undemon_ou
   STEM_disp.png    colour (magma) disparity for viewing
   STEM.ply         coloured point cloud in camera coordinates (with --ply)
 \b
-Camera intrinsics, in order of preference: a KITTI calib.txt / calib_cam_to_cam.txt next to
-the input, then --fx/--fy/--cx/--cy (pixels of the input image; fy defaults to fx, cx/cy to
-the image centre), then the model's training camera scaled to the image. The run prints
-which one it used. Depth = fx * baseline / disparity_px, baseline = the training rig's.
+Camera intrinsics, in order of preference: --fx/--fy/--cx/--cy (pixels of the input image;
+fy defaults to fx, cx/cy to the image centre), then a KITTI calibration file where the KITTI
+layouts put it (SEQ/calib.txt for SEQ/image_2/*.png, DATE/calib_cam_to_cam.txt for
+DATE/DRIVE/image_02/data/*.png; nowhere else), then the model's training camera scaled to the
+image (another aspect ratio: focal lengths scaled by the width, square pixels kept). The run
+prints which one it used ("camera: ..."). Depth = fx * baseline / disparity_px, baseline =
+the training rig's.
 Inputs are never overwritten: a run whose outputs would replace an input is refused.
 \b
 Bad input: a missing, empty, truncated or corrupt image (or one over 50 megapixels) stops the run
@@ -98,13 +102,14 @@ def camera_options(func):  # noqa: ANN001, ANN201
     for name, text in (("cy", "Principal point y in pixels [image centre]."),
                        ("cx", "Principal point x in pixels [image centre]."),
                        ("fy", "Focal length y in pixels [= fx]."),
-                       ("fx", "Focal length x in pixels of the input image (used when no KITTI calibration "
-                              "file is found next to the input).")):
+                       ("fx", "Focal length x in pixels of the input image (wins over a KITTI calibration "
+                              "file).")):
         func = click.option(f"--{name}", name, type=float, default=None, help=text)(func)
     return func
 
 
 @click.group(epilog=GROUP_EXAMPLES, context_settings=CONTEXT)
+@version_option
 def main() -> None:
     """Metric depth and ego-motion from monocular images (UnDEMoN, ONNX runtime, no torch)."""
 
@@ -138,7 +143,7 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
     check_output_dir(out)
     estimator = DepthEstimator(ModelBundle.load(model, need=("disp",), threads=threads))
     summary = run_depth_job(items, out, estimator, flags=flags, ply=ply, skip_bad=skip_bad, log=_log,
-                            wrap=_bar("depth"))
+                            wrap=progress_wrapper("depth"))
     invalid = (f"; {summary.invalid_pixels} invalid pixels in {summary.images_with_invalid} images"
                if summary.invalid_pixels else "; no invalid pixels")
     skipped = f"; {len(summary.skipped)} skipped (bad input)" if summary.skipped else ""
@@ -196,7 +201,7 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     map_options = MapOptions(map_path, voxel, max_voxels, max_depth_m=map_max_depth) if map_path else None
     summary = run_odometry_job(seq, out, PoseNetSource(bundle), depth=estimator, write_depth=write_depth,
                                map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
-                               wrap=_bar("odometry"))
+                               wrap=progress_wrapper("odometry"))
     _log(f"timestamps: {summary.timestamps_from}")
     extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
     if need_depth:
@@ -206,15 +211,6 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
         extra += f" ({summary.map_dropped} points dropped: outside the grid or over --max-voxels)"
     click.echo(f"odometry: {summary.frames} frames, {summary.fps:.1f} frames/s, path length "
                f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
-
-
-def _bar(label: str):  # noqa: ANN202
-    """A progress-bar wrapper for runs of more than one frame."""
-    return lambda iterable, total: progress(iterable, total=total, label=label) if total > 1 else iterable
-
-
-def _log(message: str) -> None:
-    click.echo(message, err=True)
 
 
 if __name__ == "__main__":

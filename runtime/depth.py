@@ -13,9 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from undemon.camera import Camera
+from undemon.disparity import depth_from_disparity_px, invalid_mask
 from undemon.errors import BadInputError, ModelError
 from undemon.runtime.bundle import ModelBundle, OnnxModel
 from undemon.runtime.image import ChannelOrder, resize, to_network_input
+from undemon.runtime.intrinsics import default_camera
 
 __all__ = ["DepthResult", "DepthEstimator", "estimate_depth", "depth_from_disparity", "camera_for_image"]
 
@@ -48,10 +50,11 @@ class DepthResult:
 
 
 def camera_for_image(camera: Camera | None, fallback: Camera, width: int, height: int) -> Camera:
-    """``camera`` (or ``fallback`` scaled) at ``width`` x ``height``.
+    """``camera`` (or ``fallback``, the training camera, fitted) at ``width`` x ``height``.
 
     A camera given at another resolution of the same aspect ratio (within 1%) is scaled;
-    one that does not fit the image is refused with BadInputError.
+    one that does not fit the image is refused with BadInputError. The training camera fits
+    any image (``undemon.runtime.intrinsics.default_camera``: square pixels kept).
     """
     cam = fallback if camera is None else camera
     values = (cam.fx, cam.fy, cam.cx, cam.cy)
@@ -60,7 +63,9 @@ def camera_for_image(camera: Camera | None, fallback: Camera, width: int, height
                             f"fx={cam.fx} fy={cam.fy} cx={cam.cx} cy={cam.cy} at {cam.width}x{cam.height}")
     if (cam.width, cam.height) == (width, height):
         return cam
-    if camera is not None and abs(cam.width / cam.height - width / height) > 0.01 * (width / height):
+    if camera is None:  # the training camera: fitted, square pixels kept (undemon.runtime.intrinsics)
+        return default_camera(cam, width, height)
+    if not cam.same_aspect(width, height):
         raise BadInputError(f"camera ({cam.source}) is for {cam.width}x{cam.height} images but the image is "
                             f"{width}x{height} (another aspect ratio)")
     return cam.scaled(width, height)
@@ -110,11 +115,8 @@ class DepthEstimator:
 def depth_from_disparity(disp_fraction: np.ndarray, camera: Camera, baseline_m: float) -> DepthResult:
     """DepthResult from a disparity map (H, W) in fraction of width at the camera's resolution."""
     disparity_px = disp_fraction.astype(np.float32) * np.float32(camera.width)
-    bad = ~np.isfinite(disparity_px) | (disparity_px <= 0)
-    disparity_px[bad] = np.nan
-    with np.errstate(divide="ignore", invalid="ignore"):
-        depth = (np.float32(camera.fx * baseline_m) / disparity_px).astype(np.float32)
-    depth[~np.isfinite(depth)] = np.nan
+    disparity_px[invalid_mask(disparity_px)] = np.nan
+    depth = depth_from_disparity_px(disparity_px, camera.fx, baseline_m)
     return DepthResult(disparity_px, depth, camera, float(baseline_m))
 
 

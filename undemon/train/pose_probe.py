@@ -16,14 +16,17 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from undemon.data.kitti_layout import odometry_snippets
 from undemon.formats import read_depth_png, read_kitti_poses
 from undemon.data.snippets import read_rgb
+from undemon.geometry.intrinsics import scale_intrinsics
 from undemon.geometry.pose import pose_vec_to_mat
 from undemon.losses.temporal import temporal_loss
 from undemon.nets.pose_net import PoseNet
 from undemon.preprocess import resize, to_chw_unit
+from undemon.snippet import target_first_order
 
 __all__ = ["ProbeDrive", "ProbeConfig", "load_probe_drive", "train_pose_probe", "step_lengths", "pearson"]
 
@@ -57,6 +60,8 @@ class ProbeConfig:
     seed: int = 0
     threads: int = 0
     log_every: int = 50
+    scales: int = 4  # the temporal loss at full, 1/2, 1/4, 1/8 size (as in training)
+    normalize_input: bool = False
     history: list[dict[str, float]] = field(default_factory=list)
 
 
@@ -65,8 +70,7 @@ def load_probe_drive(root: Path, sequence: str, height: int, width: int, snippet
     root = Path(root)
     sources = odometry_snippets(root, snippet, sequences=[sequence])
     poses = read_kitti_poses(root / "poses" / f"{sequence}.txt")
-    c = (snippet - 1) // 2
-    order = [c] + [i for i in range(snippet) if i != c]  # target first, sources in time order
+    order = target_first_order(snippet)
     frames, depths, Ts = [], [], []
     for src in sources:
         idx = [int(p.stem) for p in src.left]
@@ -90,8 +94,9 @@ def _cat(drives: list[ProbeDrive]) -> ProbeDrive:
 def train_pose_probe(drives: list[ProbeDrive], cfg: ProbeConfig, log=print) -> PoseNet:
     """A fresh PoseNet trained ``cfg.steps`` steps on ``drives`` by the temporal loss alone.
 
-    Depth is the drives' exact depth; the loss is ``temporal_loss`` at full resolution
-    (SSIM + L1 under the Charbonnier penalty, the training defaults). Appends
+    Depth is the drives' exact depth; the loss is ``temporal_loss`` (SSIM + L1 under the
+    Charbonnier penalty, the training defaults) summed over ``cfg.scales`` sizes (frames and
+    depth area-downsampled, K scaled), as in training. Appends
     ``{"step", "loss"}`` records to ``cfg.history``.
     """
     if cfg.threads:
@@ -110,16 +115,20 @@ def train_pose_probe(drives: list[ProbeDrive], cfg: ProbeConfig, log=print) -> P
         pick = torch.randint(len(data.frames), (cfg.batch_size,), generator=gen)
         frames, depth = data.frames[pick], data.depth[pick]
         T = pose_vec_to_mat(net(frames))
-        target = frames[:, :3]
-        sources = list(frames[:, 3:].unflatten(1, (n - 1, 3)).unbind(1))
-        K = data.K.expand(cfg.batch_size, 3, 3)
-        loss = temporal_loss(target, sources, depth, T, K)
+        loss = frames.new_zeros(())
+        for s in range(cfg.scales):
+            size = (h >> s, w >> s)
+            f_s = frames if s == 0 else F.interpolate(frames, size=size, mode="area")
+            d_s = depth if s == 0 else F.interpolate(depth, size=size, mode="area")
+            K = scale_intrinsics(data.K.expand(cfg.batch_size, 3, 3), 0.5**s, 0.5**s)
+            sources = list(f_s[:, 3:].unflatten(1, (n - 1, 3)).unbind(1))
+            loss = loss + temporal_loss(f_s[:, :3], sources, d_s, T, K)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
         if step % cfg.log_every == 0 or step == cfg.steps:
-            cfg.history.append({"step": step, "loss": float(loss)})
-            log(f"probe step {step}/{cfg.steps} loss {float(loss):.4f} ({time.perf_counter() - t0:.0f} s)")
+            cfg.history.append({"step": step, "loss": float(loss.detach())})
+            log(f"probe step {step}/{cfg.steps} loss {float(loss.detach()):.4f} ({time.perf_counter() - t0:.0f} s)")
     return net
 
 

@@ -29,6 +29,7 @@ from undemon.train.distributed import DistInfo, init_distributed, shutdown_distr
 from undemon.train.precision import resolve_autocast_dtype
 from undemon.train.sampler import ResumableDistributedSampler
 from undemon.train.validate import validate_depth
+from undemon.snippet import target_first_order, target_index
 
 __all__ = ["Trainer", "pick_device", "loss_weights", "format_step_line"]
 
@@ -180,14 +181,14 @@ class Trainer:
 
     def _forward_loss(self, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         n = self.cfg.snippet
-        c = (n - 1) // 2
+        c = target_index(n)
         left = batch["left"]
         with torch.autocast(self.device.type, dtype=self.amp_dtype or torch.float32,
                             enabled=self.amp_dtype is not None):
             disps = self.disp_model(left[:, c].contiguous(memory_format=self.memory_format))
             poses = None
             if self.cfg.use_temporal:
-                order = [c] + [i for i in range(n) if i != c]
+                order = target_first_order(n)
                 poses = self.pose_model(left[:, order].flatten(1, 2))
         disps = [d.float() for d in disps]
         poses = poses.float() if poses is not None else None
