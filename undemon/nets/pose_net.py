@@ -2,7 +2,8 @@
 
 Input: the snippet's n frames stacked on channels, target first ([B, 3n, H, W], RGB in [0, 1]).
 Seven stride-2 convs (16, 32, 64, 128, 256, 256, 512 channels), flatten, FC 512 + ReLU, then
-two separate FC heads for translation and rotation. Output x 0.1, shape [B, n-1, 6] =
+two separate FC heads for translation and rotation. Output: translation head x
+``translation_scale``, rotation head x ``rotation_scale`` (the paper: both 0.1), shape [B, n-1, 6] =
 (tx, ty, tz in metres, rx, ry, rz in radians) of T_{target->source} for each source frame in
 time order; R = Rz @ Ry @ Rx. The FC layer fixes the input size and n per model.
 """
@@ -19,7 +20,7 @@ __all__ = ["PoseNet", "SUPPORTED_SNIPPETS"]
 CONV_CHANNELS = (16, 32, 64, 128, 256, 256, 512)
 CONV_KERNELS = (7, 5, 3, 3, 3, 3, 3)
 FC_FEATURES = 512
-OUTPUT_SCALE = 0.1
+OUTPUT_SCALE = 0.1  # the paper's factor on both heads
 SUPPORTED_SNIPPETS = (2, 3, 5)
 
 
@@ -31,10 +32,14 @@ class PoseNet(nn.Module):
         height, width: the fixed input size (multiples of 128).
         width_mult: channel multiplier for the convs and the FC layer (1.0 = paper size).
         min_channels: floor on every layer's width when narrowing.
+        translation_scale, rotation_scale: factors on the two heads' outputs (paper: 0.1 each).
+            With Adam the weights move about ``lr`` a step whatever the gradient's size, so the
+            factor sets how fast the output can move: metres a step for translation.
     """
 
     def __init__(self, snippet: int = 3, height: int = 256, width: int = 512, width_mult: float = 1.0,
-                 min_channels: int = 8) -> None:
+                 min_channels: int = 8, translation_scale: float = OUTPUT_SCALE,
+                 rotation_scale: float = OUTPUT_SCALE) -> None:
         super().__init__()
         if snippet not in SUPPORTED_SNIPPETS:
             raise ValueError(f"snippet must be one of {SUPPORTED_SNIPPETS}, got {snippet}")
@@ -56,7 +61,7 @@ class PoseNet(nn.Module):
         self.translation = nn.Linear(fc, 3 * (snippet - 1))
         self.rotation = nn.Linear(fc, 3 * (snippet - 1))
         init_relu_convs(self)
-        self.output_scale = OUTPUT_SCALE
+        self.translation_scale, self.rotation_scale = float(translation_scale), float(rotation_scale)
 
     def forward(self, snippet: torch.Tensor) -> torch.Tensor:
         b, c, h, w = snippet.shape
@@ -67,4 +72,4 @@ class PoseNet(nn.Module):
         n_src = self.snippet - 1
         t = self.translation(features).view(b, n_src, 3)
         r = self.rotation(features).view(b, n_src, 3)
-        return self.output_scale * torch.cat([t, r], dim=2)
+        return torch.cat([self.translation_scale * t, self.rotation_scale * r], dim=2)

@@ -56,7 +56,7 @@ class ProbeConfig:
     lr: float = 1e-4
     width_mult: float = 0.25
     min_channels: int = 8
-    output_scale: float | None = None  # None: the PoseNet's own
+    translation_scale: float = 0.1  # the PoseNet's factor on its translation head (paper 0.1)
     seed: int = 0
     threads: int = 0
     log_every: int = 50
@@ -105,9 +105,7 @@ def train_pose_probe(drives: list[ProbeDrive], cfg: ProbeConfig, log=print) -> P
     data = _cat(drives)
     n = data.frames.shape[1] // 3
     h, w = data.frames.shape[-2:]
-    net = PoseNet(n, h, w, cfg.width_mult, cfg.min_channels)
-    if cfg.output_scale is not None:
-        net.output_scale = float(cfg.output_scale)
+    net = PoseNet(n, h, w, cfg.width_mult, cfg.min_channels, translation_scale=cfg.translation_scale)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, betas=(0.9, 0.99))
     gen = torch.Generator().manual_seed(cfg.seed)
     t0 = time.perf_counter()
