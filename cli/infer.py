@@ -17,12 +17,18 @@ DEFAULT_OUT = Path("undemon_out")
 GROUP_EXAMPLES = """
 \b
 Examples:
-  undemon-infer depth frame.png                       # -> undemon_out/frame_depth.npy, .png, _disp.png
+  undemon-infer depth frame.png                       # -> undemon_out/frame_depth.npy, frame_disp.jpg
   undemon-infer depth photos/ --out depth/ --model export/
   undemon-infer odometry kitti/sequences/09 --gt kitti/poses/09.txt --out run09/
 \b
 Models: --model DIR is a folder written by undemon-export (disp.onnx, pose.onnx); without it
 the bundled default model is used.
+
+Backends: --backend auto|onnxruntime|openvino and --precision auto|fp32|bf16|int8 (both
+commands). auto picks, per network, the fastest this CPU and installation allow: OpenVINO
+(when installed) with the int8 file (disp_int8.onnx) where the model has one, else bf16 where
+the CPU has AMX-BF16 / AVX512-BF16, else fp32; onnxruntime alone: int8, else fp32 (it has no
+bf16). The first line printed says which backend and precision each network runs.
 """
 
 DEPTH_EXAMPLES = """
@@ -32,12 +38,15 @@ Examples:
   undemon-infer depth photos/ "more/*.jpg" --out depth/ --model export/
   undemon-infer depth drive.mp4 --out frames/          # frames as drive_000000_depth.npy, ...
   undemon-infer depth img.png --fx 721.5 --cy 172.8 --ply
+  undemon-infer depth frames/ --save depth16          # only the KITTI 16-bit PNGs
+  undemon-infer depth img.png --backend onnxruntime --precision fp32
 \b
-Outputs per image (STEM = the file name without extension), in --out [undemon_out/]:
-  STEM_depth.npy   float32 depth in metres, NaN where invalid
-  STEM_depth.png   uint16 depth in metres x 256 (KITTI), 0 where invalid
-  STEM_disp.png    colour (magma) disparity for viewing
-  STEM.ply         coloured point cloud in camera coordinates (with --ply)
+Outputs per image (STEM = the file name without extension), in --out [undemon_out/], chosen
+with --save (comma-separated) [npy,color]:
+  npy      STEM_depth.npy   float32 depth in metres, NaN where invalid
+  depth16  STEM_depth.png   uint16 depth in metres x 256 (KITTI), 0 where invalid
+  color    STEM_disp.jpg    colour (magma) disparity for viewing (JPEG)
+  ply      STEM.ply         coloured point cloud in camera coordinates (also --ply)
 \b
 Camera intrinsics, in order of preference: a KITTI calib.txt / calib_cam_to_cam.txt next to
 the input, then --fx/--fy/--cx/--cy (pixels of the input image; fy defaults to fx, cx/cy to
@@ -49,7 +58,7 @@ Bad input: a missing, empty, truncated or corrupt image (or one over 50 megapixe
 with "error: FILE: problem" and exit code 2; the outputs of the images before it are complete.
 With --skip-bad it is skipped, reported ("skipped: FILE: problem") and counted in the summary;
 exit code 0 unless every input was skipped. Invalid pixels (non-finite or non-positive
-disparity) are NaN in .npy, 0 in .png and black in _disp.png, and counted in the summary.
+disparity) are NaN in .npy, 0 in .png and black in _disp.jpg, and counted in the summary.
 An unwritable --out is reported before any work (exit 3); Ctrl-C / SIGTERM stop cleanly (exit
 130 / 143): every file written is complete, none is partial.
 """
@@ -68,7 +77,7 @@ Outputs in --out [undemon_out/]:
   poses_tum.txt    timestamp tx ty tz qx qy qz qw (times.txt beside the frames, else the video's
                    frame rate, else frame index / 10 Hz)
   trajectory.png   top view (x right, z forward, metres), ground truth overlaid with --gt
-  depth/           per-frame depth files (with --depth)
+  depth/           per-frame depth files (with --depth; which ones: --save [npy,color])
 \b
 The pose files are written as the run goes (poses_kitti.txt.partial, poses_tum.txt.partial,
 flushed every frame) and renamed at the end; an interrupted run (Ctrl-C or SIGTERM, exit 130 /
@@ -104,6 +113,24 @@ def camera_options(func):  # noqa: ANN001, ANN201
     return func
 
 
+def backend_options(func):  # noqa: ANN001, ANN201
+    """--backend/--precision."""
+    func = click.option("--precision", type=click.Choice(["auto", "fp32", "bf16", "int8"]), default="auto",
+                        show_default=True,
+                        help="Arithmetic: auto = the fastest this CPU allows (int8 when the model has an int8 "
+                             "file, else bf16 on OpenVINO with AMX/AVX512-BF16, else fp32).")(func)
+    return click.option("--backend", type=click.Choice(["auto", "onnxruntime", "openvino"]), default="auto",
+                        show_default=True, help="Inference backend: auto = OpenVINO when installed, else "
+                                                "onnxruntime.")(func)
+
+
+def save_option(default: str = "npy,color"):  # noqa: ANN201
+    """--save KINDS."""
+    return click.option("--save", "save", default=default, show_default=True, metavar="KINDS",
+                        help="Outputs per image, comma-separated: npy (float32 metres), depth16 (KITTI 16-bit PNG), "
+                             "color (JPEG view of the disparity), ply (point cloud).")
+
+
 @click.group(epilog=GROUP_EXAMPLES, context_settings=CONTEXT)
 def main() -> None:
     """Metric depth and ego-motion from monocular images (UnDEMoN, ONNX runtime, no torch)."""
@@ -116,28 +143,35 @@ def main() -> None:
 @click.option("--model", type=click.Path(path_type=Path), default=None,
               help="Model folder from undemon-export (or its disp.onnx) [the bundled model].")
 @camera_options
-@click.option("--ply", is_flag=True, default=False, help="Also write a coloured point cloud STEM.ply per image.")
+@save_option()
+@click.option("--ply", is_flag=True, default=False, help="Also write a coloured point cloud STEM.ply per image "
+                                                          "(= adding ply to --save).")
 @click.option("--skip-bad", is_flag=True, default=False,
               help="Skip unreadable images / videos (each reported as 'skipped: FILE: problem', counted in the "
                    "summary) instead of stopping at the first one with exit code 2.")
 @click.option("--threads", type=click.IntRange(min=1), default=None,
-              help="onnxruntime intra-op threads [all cores].")
+              help="Inference threads [all cores].")
+@backend_options
 @run_cli
 def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | None, fy: float | None,
-          cx: float | None, cy: float | None, ply: bool, skip_bad: bool, threads: int | None) -> None:
+          cx: float | None, cy: float | None, save: str, ply: bool, skip_bad: bool, threads: int | None,
+          backend: str, precision: str) -> None:
     """Metric depth maps for images, folders of images, glob patterns or videos (PATHS...)."""
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.depth import DepthEstimator
     from undemon.runtime.depth_job import plan_outputs, run_depth_job
     from undemon.runtime.inputs import expand_inputs
-    from undemon.runtime.writers import check_output_dir
+    from undemon.runtime.writers import check_output_dir, parse_save
 
+    kinds = parse_save(save, ply)
     items = expand_inputs(paths)
     flags = _camera_flags(fx, fy, cx, cy)
-    plan_outputs(items, out, ply)
+    plan_outputs(items, out, kinds)
     check_output_dir(out)
-    estimator = DepthEstimator(ModelBundle.load(model, need=("disp",), threads=threads))
-    summary = run_depth_job(items, out, estimator, flags=flags, ply=ply, skip_bad=skip_bad, log=_log,
+    bundle = ModelBundle.load(model, need=("disp",), threads=threads, backend=backend, precision=precision)
+    _log(bundle.describe())
+    estimator = DepthEstimator(bundle)
+    summary = run_depth_job(items, out, estimator, flags=flags, save=kinds, skip_bad=skip_bad, log=_log,
                             wrap=_bar("depth"))
     invalid = (f"; {summary.invalid_pixels} invalid pixels in {summary.images_with_invalid} images"
                if summary.invalid_pixels else "; no invalid pixels")
@@ -165,13 +199,16 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
               help="Cap on the --map voxels (bounded memory; later points beyond it are dropped).")
 @click.option("--map-max-depth", type=click.FloatRange(min=0, min_open=True), default=50.0, show_default=True,
               help="Farthest depth (m) fused into the --map.")
+@save_option()
 @camera_options
 @click.option("--threads", type=click.IntRange(min=1), default=None,
-              help="onnxruntime intra-op threads [all cores].")
+              help="Inference threads [all cores].")
+@backend_options
 @run_cli
 def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, write_depth: bool,
-             map_path: Path | None, voxel: float, max_voxels: int, map_max_depth: float, fx: float | None,
-             fy: float | None, cx: float | None, cy: float | None, threads: int | None) -> None:
+             map_path: Path | None, voxel: float, max_voxels: int, map_max_depth: float, save: str,
+             fx: float | None, fy: float | None, cx: float | None, cy: float | None, threads: int | None,
+             backend: str, precision: str) -> None:
     """6-DoF metric trajectory of an image sequence (KITTI sequence folder, frame folder or video)."""
     from undemon.formats.poses import read_kitti_poses
     from undemon.runtime.bundle import ModelBundle
@@ -179,8 +216,11 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     from undemon.runtime.inputs import open_sequence
     from undemon.runtime.motion import PoseNetSource
     from undemon.runtime.odometry_job import KITTI_NAME, TUM_NAME, MapOptions, run_odometry_job
-    from undemon.runtime.writers import check_output_dir
+    from undemon.runtime.writers import check_output_dir, parse_save
 
+    kinds = parse_save(save)
+    if "ply" in kinds:
+        raise BadInputError("--save ply is for undemon-infer depth; odometry fuses point clouds with --map")
     seq = open_sequence(seq_dir)
     flags = _camera_flags(fx, fy, cx, cy)
     gt_positions = read_kitti_poses(gt)[:, :3, 3] if gt is not None else None
@@ -191,12 +231,14 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     if map_path is not None:
         check_output_dir(map_path.parent if str(map_path.parent) else Path("."))
     need_depth = write_depth or map_path is not None
-    bundle = ModelBundle.load(model, need=("pose", "disp") if need_depth else ("pose",), threads=threads)
+    bundle = ModelBundle.load(model, need=("pose", "disp") if need_depth else ("pose",), threads=threads,
+                              backend=backend, precision=precision)
+    _log(bundle.describe())
     estimator = DepthEstimator(bundle) if need_depth else None
     map_options = MapOptions(map_path, voxel, max_voxels, max_depth_m=map_max_depth) if map_path else None
     summary = run_odometry_job(seq, out, PoseNetSource(bundle), depth=estimator, write_depth=write_depth,
                                map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
-                               wrap=_bar("odometry"))
+                               wrap=_bar("odometry"), save=kinds)
     _log(f"timestamps: {summary.timestamps_from}")
     extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
     if need_depth:

@@ -21,7 +21,7 @@ import numpy as np
 from undemon.errors import BadInputError
 from undemon.runtime.image import IMAGE_SUFFIXES, read_image, to_network_input
 from undemon.runtime.inputs import is_image_file, natural_key
-from undemon.runtime.metadata import ModelMetadata
+from undemon.model_format import ModelMetadata
 
 __all__ = ["CalibrationSet", "find_calibration_images", "calibration_set"]
 

@@ -28,13 +28,13 @@ from undemon.export.equivalence import ATOL, RTOL, CheckRecord, compare_with_onn
 from undemon.export.onnx_io import DEFAULT_OPSET, check_onnx, set_metadata, to_onnx
 from undemon.export.wrappers import DispExport, PoseExport
 from undemon.runtime.image import read_image
-from undemon.runtime.metadata import FORMAT_VERSION, ModelMetadata
+from undemon.model_format import FORMAT_VERSION, MODEL_FILES, SUMMARY_FILE, ModelMetadata
 from undemon.runtime.writers import check_output_dir
 from undemon.train.checkpoint import build_networks, file_sha256, load_checkpoint
 
 __all__ = ["ExportResult", "export_checkpoint", "MODEL_JSON"]
 
-MODEL_JSON = "model.json"
+MODEL_JSON = SUMMARY_FILE
 
 
 @dataclass
@@ -136,7 +136,7 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
         model = to_onnx(module, torch.from_numpy(random_input(shape, seed=1)), in_name, out_names, opset)
         meta = _metadata(kind, shape[2], shape[3], camera, state, sha)
         set_metadata(model, meta.to_props(), doc=f"undemon {kind} network from {ckpt.name} (step {state['step']})")
-        check_onnx(model, f"{kind}.onnx")
+        check_onnx(model, MODEL_FILES[kind])
         data = model.SerializeToString()
         inputs = [("random", random_input(shape, seed=2))]
         real = real_frames(check_images, snippet if kind == "pose" else 1, shape[2], shape[3])
@@ -148,16 +148,16 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
                 inputs.append((label, stack_snippet(frames[:snippet], (snippet - 1) // 2)))
         elif kind == "disp":
             result.notes.append("no real check input (no --check-image and no synthetic generator): random only")
-        records = compare_with_onnxruntime(f"{kind}.onnx", module, data, inputs, rtol, atol)
+        records = compare_with_onnxruntime(MODEL_FILES[kind], module, data, inputs, rtol, atol)
         result.checks += records
         result.metadata[kind] = meta
         payloads[kind] = data
         worst = max(r.max_abs_diff for r in records)
-        log(f"{kind}.onnx: {shape[2]}x{shape[3]}, {len(model.graph.node)} nodes, onnxruntime == torch on "
+        log(f"{MODEL_FILES[kind]}: {shape[2]}x{shape[3]}, {len(model.graph.node)} nodes, onnxruntime == torch on "
             f"{len(records)} inputs (max |diff| {worst:.2e}) [{time.perf_counter() - t0:.1f} s]")
 
     for kind, data in payloads.items():
-        path = out / f"{kind}.onnx"
+        path = out / MODEL_FILES[kind]
         atomic_write_bytes(path, data)
         result.files.append(path)
     summary = _summary(ckpt, state, sha, payloads, result, rtol, atol)
@@ -174,7 +174,7 @@ def _summary(ckpt: Path, state: dict, sha: str, payloads: dict[str, bytes], resu
     for kind, data in payloads.items():
         model = onnx.load_from_string(data)
         dims = lambda vi: [d.dim_value for d in vi.type.tensor_type.shape.dim]  # noqa: E731
-        files[kind] = {"file": f"{kind}.onnx", "sha256": hashlib.sha256(data).hexdigest(), "bytes": len(data),
+        files[kind] = {"file": MODEL_FILES[kind], "sha256": hashlib.sha256(data).hexdigest(), "bytes": len(data),
                        "inputs": {i.name: dims(i) for i in model.graph.input},
                        "outputs": {o.name: dims(o) for o in model.graph.output},
                        "opset": max(o.version for o in model.opset_import if o.domain in ("", "ai.onnx")),

@@ -39,8 +39,8 @@ from undemon.export.calibration import calibration_set
 from undemon.export.lean_graph import (decompose_single_output_convs, pad_disparity_concats, prune_sliced_head,
                                       split_disparity_convs)
 from undemon.export.onnx_io import check_onnx, set_metadata
-from undemon.runtime.bundle import INT8_FILES, MODEL_FILES
-from undemon.runtime.metadata import ModelMetadata
+from undemon.model_format import INT8_FILES, MODEL_FILES, SUMMARY_FILE
+from undemon.model_format import ModelMetadata
 from undemon.runtime.session import session_options
 
 __all__ = ["QuantizeOptions", "ErrorStats", "QuantizeResult", "float_head_nodes", "quantize_model",
@@ -51,7 +51,7 @@ __all__ = ["QuantizeOptions", "ErrorStats", "QuantizeResult", "float_head_nodes"
 MAX_DEPTH_M = 80.0
 DEFAULT_CALIB_FRAMES = 16
 DEFAULT_HELD_OUT = 4
-MODEL_JSON = "model.json"
+MODEL_JSON = SUMMARY_FILE
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ Needs only numpy, onnxruntime and OpenCV. Typical use::
 from undemon.runtime.bundle import ModelBundle, OnnxModel, default_model_dir
 from undemon.runtime.depth import DepthEstimator, DepthResult, estimate_depth
 from undemon.runtime.image import read_image, to_network_input
-from undemon.runtime.metadata import FORMAT_VERSION, ModelMetadata
+from undemon.model_format import FORMAT_VERSION, ModelMetadata
 from undemon.runtime.motion import PoseNetSource, estimate_motion
 from undemon.runtime.odometry import Odometry, PoseSource, chain_trajectory
 from undemon.runtime.transforms import invert_transform, pose_vec_to_mat

@@ -1,9 +1,9 @@
 """Model bundles: a folder with ``disp.onnx`` (depth) and ``pose.onnx`` (ego-motion).
 
-A bundle is what ``undemon-export`` writes (plus a ``model.json`` summary). ``ModelBundle.load``
-opens the ONNX files a task needs, checks their metadata (kind, format version, input size) and
-keeps one onnxruntime session per file. With no path it loads the bundled default model from the
-package ``undemon.models`` (folder ``models/default/``).
+A bundle is what ``undemon-export`` writes (file names: ``undemon.model_format``). ``ModelBundle.load``
+opens the ONNX files a task needs on the chosen backend and precision (``undemon.runtime.backends``),
+checks their metadata (kind, format version, input size) and keeps one session per file. With no
+path it loads the bundled default model from the package ``undemon.models`` (folder ``models/default/``).
 """
 
 from __future__ import annotations
@@ -15,21 +15,16 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import onnxruntime as ort
 
 from undemon.camera import Camera
 from undemon.errors import ModelError
-from undemon.runtime.metadata import IO_NAMES, KINDS, ModelMetadata
-from undemon.runtime.session import open_session
+from undemon.model_format import INT8_FILES, IO_NAMES, KINDS, MODEL_FILES, ModelMetadata
+from undemon.runtime.backends import Choice, Session, choose, open_backend_session
 
 __all__ = ["OnnxModel", "ModelBundle", "default_model_dir", "model_file", "MODEL_FILES", "INT8_FILES", "PRECISIONS"]
 
-#: file name of each kind of model inside a bundle folder
-MODEL_FILES = {"disp": "disp.onnx", "pose": "pose.onnx"}
-#: the int8 version of each (``undemon-export --int8``), beside the fp32 file
-INT8_FILES = {"disp": "disp_int8.onnx", "pose": "pose_int8.onnx"}
-#: "auto" = int8 when the folder has it, else fp32
-PRECISIONS = ("auto", "fp32", "int8")
+#: "auto" = the fastest this CPU and installation allow (``undemon.runtime.backends.choose``)
+PRECISIONS = ("auto", "fp32", "bf16", "int8")
 _PURPOSE = {"disp": "depth", "pose": "ego-motion"}
 
 
@@ -40,7 +35,7 @@ def default_model_dir() -> Path:
 
 def model_file(folder: Path, kind: str, precision: str = "auto") -> Path:
     """The ``kind`` model file of a bundle folder: ``INT8_FILES`` when ``precision`` is "int8",
-    or "auto" and that file exists; else ``MODEL_FILES``."""
+    or "auto" and that file exists; else ``MODEL_FILES`` (fp32 and bf16 run the fp32 file)."""
     if precision not in PRECISIONS:
         raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
     int8 = folder / INT8_FILES[kind]
@@ -49,35 +44,50 @@ def model_file(folder: Path, kind: str, precision: str = "auto") -> Path:
 
 @dataclass
 class OnnxModel:
-    """One ONNX file with its validated metadata and an onnxruntime session."""
+    """One ONNX file with its validated metadata and a session on one backend."""
 
     path: Path
     metadata: ModelMetadata
-    session: ort.InferenceSession = field(repr=False)
+    session: Session = field(repr=False)
     input_name: str = ""
     output_names: tuple[str, ...] = ()
 
+    @property
+    def backend(self) -> str:
+        """"onnxruntime" or "openvino"."""
+        return self.session.backend
+
+    @property
+    def precision(self) -> str:
+        """"fp32", "bf16" or "int8" (the arithmetic, not only the file)."""
+        return self.session.precision
+
     @classmethod
-    def open(cls, path: str | os.PathLike[str], threads: int | None = None) -> "OnnxModel":
-        """Open ``path`` and validate its metadata against its graph.
+    def open(cls, path: str | os.PathLike[str], threads: int | None = None, *, backend: str = "onnxruntime",
+             precision: str | None = None) -> "OnnxModel":
+        """Open ``path`` on ``backend`` and validate its metadata against its graph.
+
+        Args:
+            precision: "fp32" / "bf16" / "int8"; None: the file's own ("int8" for an int8 file).
 
         Raises:
             ModelError: unreadable file, missing/invalid/newer metadata, graph that does not
                 match the metadata (input name or shape, outputs).
         """
         p = Path(path)
-        session = open_session(p, threads)
-        meta = ModelMetadata.from_props(session.get_modelmeta().custom_metadata_map, p)
+        session = open_backend_session(p, backend, precision or _file_precision(p), threads)
+        meta = ModelMetadata.from_props(session.metadata(), p)
+        if precision is None and meta.precision == "int8" and session.precision != "int8":
+            session.precision = "int8"
         in_name, out_name = IO_NAMES[meta.kind]
-        inputs = session.get_inputs()
-        if len(inputs) != 1 or inputs[0].name != in_name:
-            raise ModelError(f"{p}: a {meta.kind} model must have one input named '{in_name}', "
-                             f"found {[i.name for i in inputs]}")
+        names = getattr(session, "input_names", (session.input_name,))
+        if len(names) != 1 or names[0] != in_name:
+            raise ModelError(f"{p}: a {meta.kind} model must have one input named '{in_name}', found {list(names)}")
         channels = 3 if meta.kind == "disp" else 3 * meta.snippet
         expected = [1, channels, meta.input_height, meta.input_width]
-        if list(inputs[0].shape) != expected:
-            raise ModelError(f"{p}: input shape {inputs[0].shape} does not match its metadata {expected}")
-        outputs = tuple(o.name for o in session.get_outputs())
+        if list(session.input_shape) != expected:
+            raise ModelError(f"{p}: input shape {list(session.input_shape)} does not match its metadata {expected}")
+        outputs = tuple(session.output_names)
         if out_name not in outputs:
             raise ModelError(f"{p}: a {meta.kind} model must have an output named '{out_name}', found {list(outputs)}")
         return cls(p, meta, session, in_name, outputs)
@@ -85,31 +95,37 @@ class OnnxModel:
     def run(self, x: np.ndarray, outputs: Iterable[str] | None = None) -> dict[str, np.ndarray]:
         """Run on ``x`` (float32, the graph's input shape); returns the named outputs."""
         names = list(outputs) if outputs is not None else list(self.output_names)
-        values = self.session.run(names, {self.input_name: np.ascontiguousarray(x, dtype=np.float32)})
-        return dict(zip(names, values))
+        return dict(zip(names, self.session.run(x, names)))
 
 
 class ModelBundle:
     """The depth and/or pose model of one export; either may be absent."""
 
-    def __init__(self, location: Path, disp: OnnxModel | None = None, pose: OnnxModel | None = None) -> None:
+    def __init__(self, location: Path, disp: OnnxModel | None = None, pose: OnnxModel | None = None,
+                 choices: dict[str, Choice] | None = None) -> None:
         self.location = location
         self._models = {"disp": disp, "pose": pose}
+        #: the backend / precision chosen per loaded kind, and why
+        self.choices: dict[str, Choice] = dict(choices or {})
 
     @classmethod
     def load(cls, path: str | os.PathLike[str] | None = None, *, need: Iterable[str] = ("disp", "pose"),
-             threads: int | None = None, precision: str = "auto") -> "ModelBundle":
+             threads: int | None = None, precision: str = "auto", backend: str = "auto") -> "ModelBundle":
         """Open the models a task needs.
 
         Args:
             path: a bundle folder, a single ``.onnx`` file, or None for the bundled default.
             need: kinds to open, a subset of ("disp", "pose"); each must be present.
             threads: intra-op threads per session (default: all cores).
-            precision: in a folder, "auto" opens ``disp_int8.onnx`` / ``pose_int8.onnx`` when
-                present and the fp32 file otherwise; "fp32" / "int8" ask for one.
+            precision: "auto" (per network: int8 when the folder has its int8 file, else bf16
+                where the backend and CPU have it, else fp32), "fp32", "bf16" or "int8"
+                (``undemon.runtime.backends``). A single file runs at its own precision
+                (int8 file: int8; fp32 file: "auto" means bf16 / fp32 as above).
+            backend: "auto" (OpenVINO when installed, else onnxruntime), "onnxruntime", "openvino".
 
         Raises:
             ModelError: a needed model is missing, unreadable, of the wrong kind or too new.
+            BadInputError: a backend / precision this installation or model cannot run.
         """
         need = tuple(need)
         for kind in need:
@@ -124,28 +140,60 @@ class ModelBundle:
         else:
             location = Path(path)
         if location.is_file():
-            return cls._load_file(location, need, threads)
+            return cls._load_file(location, need, threads, precision, backend)
         if not location.exists():
             raise ModelError(f"{location}: model folder not found")
         models: dict[str, OnnxModel] = {}
+        choices: dict[str, Choice] = {}
         for kind in need:
-            file = model_file(location, kind, precision)
-            if not file.is_file():
-                raise ModelError(f"{location}: no {file.name} in this model folder "
+            fp32 = location / MODEL_FILES[kind]
+            has_int8 = (location / INT8_FILES[kind]).is_file()
+            if not fp32.is_file() and not (has_int8 and precision in ("auto", "int8")):
+                raise ModelError(f"{location}: no {fp32.name} in this model folder "
                                  f"(the {_PURPOSE[kind]} model is needed here)")
-            model = OnnxModel.open(file, threads)
+            if precision == "int8" and not has_int8:
+                raise ModelError(f"{location}: no {INT8_FILES[kind]} in this model folder (--precision int8 needs "
+                                 f"it: undemon-export --int8); use --precision auto or fp32")
+            choice = choose(backend, precision, has_int8_file=has_int8)
+            file = location / (INT8_FILES[kind] if choice.precision == "int8" else MODEL_FILES[kind])
+            model = OnnxModel.open(file, threads, backend=choice.backend, precision=choice.precision)
             if model.metadata.kind != kind:
                 raise ModelError(_wrong_kind(file, model.metadata.kind, kind))
-            models[kind] = model
-        return cls(location, models.get("disp"), models.get("pose"))
+            models[kind], choices[kind] = model, choice
+        return cls(location, models.get("disp"), models.get("pose"), choices)
 
     @classmethod
-    def _load_file(cls, file: Path, need: tuple[str, ...], threads: int | None) -> "ModelBundle":
-        model = OnnxModel.open(file, threads)
+    def _load_file(cls, file: Path, need: tuple[str, ...], threads: int | None, precision: str,
+                   backend: str) -> "ModelBundle":
+        own = _file_precision(file)
+        if own == "int8" and precision in ("fp32", "bf16"):
+            raise ModelError(f"{file}: is an int8 file; --precision {precision} needs the fp32 file")
+        if own != "int8" and precision == "int8":
+            raise ModelError(f"{file}: is not an int8 file; --precision int8 needs one (undemon-export --int8)")
+        choice = choose(backend, "int8" if own == "int8" else precision, has_int8_file=own == "int8")
+        model = OnnxModel.open(file, threads, backend=choice.backend, precision=choice.precision)
         for kind in need:
             if model.metadata.kind != kind:
                 raise ModelError(_wrong_kind(file, model.metadata.kind, kind))
-        return cls(file.parent, **{model.metadata.kind: model})
+        return cls(file.parent, **{model.metadata.kind: model}, choices={model.metadata.kind: choice})
+
+    def describe(self) -> str:
+        """One line: the backend and precision of each loaded network, and why, e.g.
+        ``backend: openvino, precision: int8 (depth: disp_int8.onnx) [auto: openvino installed; ...]``."""
+        loaded = [(k, m) for k, m in self._models.items() if m is not None]
+        reasons: list[str] = []
+        for kind, _ in loaded:
+            choice = self.choices.get(kind)
+            for r in (choice.reason.split("; ") if choice else []):
+                if r not in reasons:
+                    reasons.append(r)
+        why = f" [{'; '.join(reasons)}]" if reasons else ""
+        backends = sorted({m.backend for _, m in loaded})
+        if len({m.precision for _, m in loaded}) == 1 and len(backends) == 1:
+            files = ", ".join(f"{_PURPOSE[k]}: {m.path.name}" for k, m in loaded)
+            return f"backend: {backends[0]}, precision: {loaded[0][1].precision} ({files}){why}"
+        files = ", ".join(f"{_PURPOSE[k]} {m.backend} {m.precision} ({m.path.name})" for k, m in loaded)
+        return f"backend: {files}{why}"
 
     def get(self, kind: str) -> OnnxModel:
         """The model of ``kind``; ModelError when this bundle was loaded without it."""
@@ -174,6 +222,11 @@ class ModelBundle:
         if model is None:
             raise ModelError(f"{self.location}: no model loaded")
         return model.metadata.camera
+
+
+def _file_precision(path: Path) -> str:
+    """"int8" for an ``INT8_FILES`` name (or a name ending in ``_int8.onnx``), else "fp32"."""
+    return "int8" if path.name in INT8_FILES.values() or path.name.endswith("_int8.onnx") else "fp32"
 
 
 def _wrong_kind(file: Path, actual: str, wanted: str) -> str:

@@ -1,7 +1,8 @@
 """``undemon-infer depth`` as a library call: many images / videos -> depth files in one folder.
 
-Decoding and preprocessing run on a prefetch thread and the output files are written on a writer
-thread (``undemon.runtime.pipeline``), so the network on the main thread is rarely kept waiting.
+Decoding and preprocessing run on ``DECODE_WORKERS`` prefetch threads; the network's output is
+turned into depth (resized to the image, metres) and written on a writer thread
+(``undemon.runtime.pipeline``): the main thread only runs the network, which is rarely kept waiting.
 """
 
 from __future__ import annotations
@@ -14,16 +15,20 @@ from pathlib import Path
 
 import numpy as np
 
+from undemon.camera import Camera
 from undemon.errors import BadInputError
-from undemon.runtime.depth import DepthEstimator, DepthResult
+from undemon.runtime.depth import DepthEstimator
 from undemon.runtime.image import read_image, to_rgb8
 from undemon.runtime.inputs import InputItem, VideoReader
 from undemon.runtime.intrinsics import CameraFlags, resolve_camera
 from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefetch, opencv_threads,
                                       sigterm_as_interrupt)
-from undemon.runtime.writers import output_names, write_depth_outputs
+from undemon.runtime.writers import DEFAULT_SAVE, output_names, write_depth_outputs
 
-__all__ = ["DepthJobSummary", "plan_outputs", "count_frames", "run_depth_job"]
+__all__ = ["DepthJobSummary", "plan_outputs", "count_frames", "run_depth_job", "DECODE_WORKERS"]
+
+#: threads decoding and resizing images ahead of the network (a video decodes on one)
+DECODE_WORKERS = 2
 
 @dataclass
 class DepthJobSummary:
@@ -45,11 +50,12 @@ class DepthJobSummary:
 
     @property
     def mean_model_ms(self) -> float:
-        """Mean time in the network (with post-processing) per image in milliseconds."""
+        """Mean wall time in the network per image in milliseconds (depth conversion and writing
+        run beside it, on the writer thread)."""
         return 1000.0 * self.model_seconds / max(self.images, 1)
 
 
-def plan_outputs(items: Sequence[InputItem], out_dir: Path, ply: bool) -> None:
+def plan_outputs(items: Sequence[InputItem], out_dir: Path, save: Sequence[str] = DEFAULT_SAVE) -> None:
     """Refuse runs that would overwrite an input or write two inputs to the same names.
 
     Raises:
@@ -66,7 +72,7 @@ def plan_outputs(items: Sequence[InputItem], out_dir: Path, ply: bool) -> None:
     inputs_here = {i.path.resolve().name: i.path for i in items if i.path.resolve().parent == out}
     if not inputs_here:
         return
-    suffixes = "|".join(re.escape(n[len("x"):]) for n in output_names("x", ply))
+    suffixes = "|".join(re.escape(n[len("x"):]) for n in output_names("x", save))
     for item in items:
         stem = re.escape(item.path.stem) + (r"_\d{6}" if item.is_video else "")
         pattern = re.compile(f"^{stem}({suffixes})$")
@@ -109,16 +115,13 @@ def _frames(items: Sequence[InputItem], skip_bad: bool = False
             yield item.path, item.path.stem, None
 
 
-def _write(out_dir: Path, stem: str, result: DepthResult, image: np.ndarray | None, ply: bool,
-           ply_stride: int) -> None:
-    write_depth_outputs(out_dir, stem, result, to_rgb8(image) if ply else None, ply, ply_stride)
-
-
 def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEstimator, *,
-                  flags: CameraFlags | None = None, ply: bool = False, ply_stride: int = 1,
+                  flags: CameraFlags | None = None, save: Sequence[str] = DEFAULT_SAVE, ply_stride: int = 1,
                   skip_bad: bool = False, log: Callable[[str], None] = lambda _m: None,
                   wrap: Callable[[Iterable, int], Iterable] | None = None) -> DepthJobSummary:
     """Estimate and write depth for every image and video frame of ``items`` into ``out_dir``.
+
+    ``save``: the outputs per image (``undemon.runtime.writers.SAVE_KINDS``).
 
     ``log`` gets a line the first time each camera source is used (and for images with invalid
     pixels); ``wrap(iterable, total)`` may wrap the frame iterator (a progress bar).
@@ -128,7 +131,8 @@ def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEst
     ``skip_bad`` such an input is skipped instead: logged as ``skipped: <file>: <problem>`` and
     listed in ``summary.skipped``; BadInputError only when every input was skipped.
     """
-    plan_outputs(items, out_dir, ply)
+    plan_outputs(items, out_dir, save)
+    ply = "ply" in save
     summary = DepthJobSummary()
     start = time.perf_counter()
     fallback = estimator.metadata.camera
@@ -151,8 +155,19 @@ def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEst
         summary.skipped.append((path, str(exc)))
         log(f"skipped: {exc}")
 
+    def finish(path: Path, stem: str, disp_net: np.ndarray, image: np.ndarray, camera: Camera) -> None:
+        """On the writer thread: depth at the image's size, its outputs, the invalid-pixel count."""
+        h, w = image.shape[:2]
+        result = estimator.result(disp_net, w, h, camera)
+        write_depth_outputs(out_dir, stem, result, to_rgb8(image) if ply else None, save, ply_stride)
+        if result.n_invalid:
+            summary.invalid_pixels += result.n_invalid
+            summary.images_with_invalid += 1
+            log(f"{path}: {result.n_invalid} invalid pixels (non-finite disparity) in {output_names(stem, save)[0]}")
+
+    workers = 1 if any(i.is_video for i in items) else DECODE_WORKERS
     with sigterm_as_interrupt(), opencv_threads(IO_OPENCV_THREADS), \
-            Prefetch(_frames(items, skip_bad), load, label=lambda k: str(k[0])) as prefetch, \
+            Prefetch(_frames(items, skip_bad), load, label=lambda k: str(k[0]), workers=workers) as prefetch, \
             BackgroundWriter() as writer:
         frames: Iterable = prefetch if wrap is None else wrap(prefetch, total)
         for path, stem, image, x in frames:
@@ -172,14 +187,9 @@ def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEst
                     f"cy={camera.cy:.2f} px at {w}x{h})")
             summary.cameras[camera.source] = summary.cameras.get(camera.source, 0) + 1
             t0 = time.perf_counter()
-            result = estimator.result(estimator.run_network(x), w, h, camera)
+            disp_net = estimator.run_network(x)
             summary.model_seconds += time.perf_counter() - t0
-            writer.submit(_write, out_dir, stem, result, image if ply else None, ply, ply_stride,
-                          label=f"outputs of {path}")
-            if result.n_invalid:
-                summary.invalid_pixels += result.n_invalid
-                summary.images_with_invalid += 1
-                log(f"{path}: {result.n_invalid} invalid pixels (non-finite disparity) in {output_names(stem)[0]}")
+            writer.submit(finish, path, stem, disp_net, image, camera, label=f"outputs of {path}")
             summary.images += 1
     summary.seconds = time.perf_counter() - start
     if summary.images == 0 and summary.skipped:

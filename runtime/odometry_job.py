@@ -12,7 +12,7 @@ preprocessed ahead on background threads and depth files written on a writer thr
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Sequence, Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,7 +30,7 @@ from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefe
 from undemon.runtime.plot import draw_trajectory
 from undemon.runtime.pointcloud import VoxelMap, depth_to_points, write_ply
 from undemon.runtime.pose_log import PoseLog
-from undemon.runtime.writers import write_depth_outputs, write_png
+from undemon.runtime.writers import DEFAULT_SAVE, write_depth_outputs, write_png
 
 __all__ = ["OdometrySummary", "MapOptions", "read_times", "sequence_timestamps", "run_odometry_job",
            "KITTI_NAME", "TUM_NAME", "PLOT_NAME"]
@@ -112,7 +112,8 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                      depth: DepthEstimator | None = None, write_depth: bool = False,
                      map_options: MapOptions | None = None, flags: CameraFlags | None = None,
                      gt_positions: np.ndarray | None = None, log: Callable[[str], None] = lambda _m: None,
-                     wrap: Callable[[Iterable, int], Iterable] | None = None) -> OdometrySummary:
+                     wrap: Callable[[Iterable, int], Iterable] | None = None,
+                     save: Sequence[str] = DEFAULT_SAVE) -> OdometrySummary:
     """Run the odometry over ``seq`` and write the outputs (see the module docstring).
 
     Args:
@@ -178,7 +179,8 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                 summary.invalid_pixels += result.n_invalid
                 if write_depth:
                     name = seq.frame_name(index)
-                    writer.submit(write_depth_outputs, depth_dir, name, result, label=f"depth outputs of {name}")
+                    writer.submit(write_depth_outputs, depth_dir, name, result, None, save,
+                                  label=f"depth outputs of {name}")
                 if map_options is not None:
                     pending[index] = depth_to_points(result.depth_m, result.camera, to_rgb8(frame),
                                                      stride=map_options.stride, max_depth_m=map_options.max_depth_m)

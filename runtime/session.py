@@ -17,9 +17,10 @@ def default_threads() -> int:
     return max(1, os.cpu_count() or 1)
 
 
-def session_options(threads: int | None = None) -> ort.SessionOptions:
+def session_options(threads: int | None = None, spinning: bool = True) -> ort.SessionOptions:
     """Options: ``threads`` intra-op threads (default: all cores), 1 inter-op thread, graph
-    optimisation ALL, sequential execution."""
+    optimisation ALL, sequential execution; ``spinning`` False stops the intra-op threads from
+    spin-waiting for work after a run (they then leave the cores to other threads at once)."""
     if threads is not None and threads < 1:
         raise BadInputError(f"threads must be >= 1, got {threads}")
     opts = ort.SessionOptions()
@@ -28,10 +29,13 @@ def session_options(threads: int | None = None) -> ort.SessionOptions:
     opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
     opts.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
     opts.log_severity_level = 3  # errors only
+    if not spinning:
+        opts.add_session_config_entry("session.intra_op.allow_spinning", "0")
     return opts
 
 
-def open_session(path: str | os.PathLike[str], threads: int | None = None) -> ort.InferenceSession:
+def open_session(path: str | os.PathLike[str], threads: int | None = None,
+                 spinning: bool = True) -> ort.InferenceSession:
     """An ``InferenceSession`` on the CPU for the ONNX file ``path``.
 
     Raises:
@@ -43,7 +47,7 @@ def open_session(path: str | os.PathLike[str], threads: int | None = None) -> or
     if p.stat().st_size == 0:
         raise ModelError(f"{p}: model file is empty (0 bytes)")
     try:
-        return ort.InferenceSession(str(p), sess_options=session_options(threads),
+        return ort.InferenceSession(str(p), sess_options=session_options(threads, spinning),
                                     providers=["CPUExecutionProvider"])
     except Exception as exc:  # onnxruntime raises its own pybind exception types
         lines = str(exc).strip().splitlines()

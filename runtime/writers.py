@@ -1,26 +1,56 @@
-"""Per-image depth outputs: ``STEM_depth.npy``, ``STEM_depth.png``, ``STEM_disp.png``, ``STEM.ply``.
+"""Per-image depth outputs, chosen with ``save`` (``undemon-infer depth --save``); all written atomically.
 
-* ``STEM_depth.npy``: float32 (H, W) metres, NaN where invalid.
-* ``STEM_depth.png``: uint16 (H, W) metres x 256 (KITTI), 0 where invalid.
-* ``STEM_disp.png``: colour (magma) disparity, scaled per image to its 99th percentile; invalid black.
-* ``STEM.ply`` (optional): coloured point cloud in camera coordinates (metres).
-All written atomically.
+* ``npy``: ``STEM_depth.npy``, float32 (H, W) metres, NaN where invalid (exact; the cheapest).
+* ``depth16``: ``STEM_depth.png``, uint16 (H, W) metres x 256 (KITTI), 0 where invalid.
+* ``color``: ``STEM_disp.jpg``, colour (magma) disparity for viewing, scaled per image to its 99th
+  percentile, invalid black (JPEG quality 90: a picture to look at, a tenth of a PNG's CPU time).
+* ``ply``: ``STEM.ply``, coloured point cloud in camera coordinates (metres).
+
+``DEFAULT_SAVE`` = npy + color: the metric depth and a picture of it.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import cv2
 import numpy as np
 
 from undemon.atomic import atomic_path, atomic_save_npy, atomic_write_bytes
-from undemon.errors import OutputError
+from undemon.errors import BadInputError, OutputError
 from undemon.formats.depth_png import write_depth_png
 from undemon.runtime.depth import DepthResult
 from undemon.runtime.pointcloud import depth_to_points, write_ply
 
-__all__ = ["check_output_dir", "output_names", "colorize_disparity", "write_png", "write_depth_outputs"]
+__all__ = ["check_output_dir", "output_names", "colorize_disparity", "write_png", "write_jpeg", "write_depth_outputs",
+           "SAVE_KINDS", "DEFAULT_SAVE", "parse_save", "SUFFIXES"]
+
+#: output kinds, in the order they are written
+SAVE_KINDS = ("npy", "depth16", "color", "ply")
+DEFAULT_SAVE = ("npy", "color")
+#: file name suffix of each kind (after the stem)
+SUFFIXES = {"npy": "_depth.npy", "depth16": "_depth.png", "color": "_disp.jpg", "ply": ".ply"}
+JPEG_QUALITY = 90
+#: pixels sampled for the colour scale's percentile (a strided subset of a bigger map)
+_PERCENTILE_SAMPLES = 65536
+
+
+def parse_save(text: str | Sequence[str] | None, ply: bool = False) -> tuple[str, ...]:
+    """``"npy,depth16"`` (or a sequence of names; None: ``DEFAULT_SAVE``) -> kinds in ``SAVE_KINDS``
+    order, plus "ply" when ``ply``. Raises BadInputError for an unknown or empty list."""
+    if text is None:
+        names = list(DEFAULT_SAVE)
+    else:
+        parts = text.split(",") if isinstance(text, str) else list(text)
+        names = [n.strip().lower() for n in parts if n.strip()]
+        unknown = [n for n in names if n not in SAVE_KINDS]
+        if unknown or not names:
+            raise BadInputError(f"--save: unknown output {', '.join(unknown) or '(none given)'}; choose from "
+                                f"{', '.join(SAVE_KINDS)} (comma-separated)")
+    if ply:
+        names.append("ply")
+    return tuple(k for k in SAVE_KINDS if k in names)
 
 
 def check_output_dir(out_dir: Path) -> None:
@@ -38,17 +68,19 @@ def check_output_dir(out_dir: Path) -> None:
         raise OutputError(f"{out_dir}: output folder cannot be written ({exc.strerror or exc})") from None
 
 
-def output_names(stem: str, ply: bool = False) -> list[str]:
-    """File names written for an image with stem ``stem``."""
-    names = [f"{stem}_depth.npy", f"{stem}_depth.png", f"{stem}_disp.png"]
-    return names + [f"{stem}.ply"] if ply else names
+def output_names(stem: str, save: Sequence[str] = DEFAULT_SAVE) -> list[str]:
+    """File names written for an image with stem ``stem`` (``save``: kinds of ``SAVE_KINDS``)."""
+    return [f"{stem}{SUFFIXES[k]}" for k in SAVE_KINDS if k in save]
 
 
 def colorize_disparity(disparity: np.ndarray) -> np.ndarray:
     """BGR uint8 (H, W, 3) magma rendering of a disparity map; NaN -> black."""
     valid = np.isfinite(disparity)
     if np.any(valid):
-        hi = float(np.percentile(disparity[valid], 99))
+        step = max(1, int(np.sqrt(disparity.size / _PERCENTILE_SAMPLES)))
+        sample = disparity[::step, ::step]
+        sample = sample[np.isfinite(sample)]
+        hi = float(np.percentile(sample, 99)) if sample.size else float(np.max(disparity[valid]))
         lo = float(np.min(disparity[valid]))
     else:
         lo, hi = 0.0, 1.0
@@ -67,20 +99,35 @@ def write_png(path: Path, image: np.ndarray) -> None:
     atomic_write_bytes(path, buf.tobytes())
 
 
+def write_jpeg(path: Path, image: np.ndarray, quality: int = JPEG_QUALITY) -> None:
+    """Encode ``image`` (BGR or gray uint8) as JPEG and write it atomically."""
+    ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    if not ok:
+        raise OutputError(f"{path}: JPEG encoding failed")
+    atomic_write_bytes(path, buf.tobytes())
+
+
 def write_depth_outputs(out_dir: Path, stem: str, result: DepthResult, rgb: np.ndarray | None = None,
-                        ply: bool = False, ply_stride: int = 1) -> list[Path]:
-    """Write the outputs of one image; returns their paths.
+                        save: Sequence[str] = DEFAULT_SAVE, ply_stride: int = 1) -> list[Path]:
+    """Write the ``save`` outputs of one image (kinds of ``SAVE_KINDS``); returns their paths.
 
     Args:
-        rgb: the input as RGB uint8 (H, W, 3), for the point-cloud colours.
+        rgb: the input as RGB uint8 (H, W, 3), for the point-cloud colours ("ply").
         ply_stride: keep every n-th row and column in the point cloud.
     """
-    names = output_names(stem, ply)
-    paths = [out_dir / n for n in names]
-    atomic_save_npy(paths[0], result.depth_m.astype(np.float32))
-    write_depth_png(paths[1], result.depth_m)
-    write_png(paths[2], colorize_disparity(result.disparity_px))
-    if ply:
-        xyz, colours = depth_to_points(result.depth_m, result.camera, rgb, stride=ply_stride)
-        write_ply(paths[3], xyz, colours)
+    paths = []
+    for kind in SAVE_KINDS:
+        if kind not in save:
+            continue
+        path = out_dir / f"{stem}{SUFFIXES[kind]}"
+        if kind == "npy":
+            atomic_save_npy(path, np.asarray(result.depth_m, dtype=np.float32))
+        elif kind == "depth16":
+            write_depth_png(path, result.depth_m)
+        elif kind == "color":
+            write_jpeg(path, colorize_disparity(result.disparity_px))
+        else:
+            xyz, colours = depth_to_points(result.depth_m, result.camera, rgb, stride=ply_stride)
+            write_ply(path, xyz, colours)
+        paths.append(path)
     return paths

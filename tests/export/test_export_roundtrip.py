@@ -16,7 +16,7 @@ from undemon.errors import BadInputError, ModelError, OutputError
 from undemon.export import export_checkpoint
 from undemon.export.equivalence import compare_with_onnxruntime
 from undemon.export.wrappers import DispExport, PoseExport
-from undemon.runtime.metadata import ModelMetadata
+from undemon.model_format import ModelMetadata
 from undemon.train.checkpoint import build_networks, file_sha256, load_checkpoint
 
 

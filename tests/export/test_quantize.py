@@ -22,7 +22,7 @@ from undemon.export.lean_graph import (decompose_single_output_convs, pad_dispar
                                       split_disparity_convs)
 from undemon.export.quantize import QuantizeOptions, depth_differences, quantize_export, quantize_model
 from undemon.runtime.bundle import ModelBundle
-from undemon.runtime.metadata import ModelMetadata
+from undemon.model_format import ModelMetadata
 
 TINY = {"height": 128, "width": 256, "width_mult": 0.0625, "min_channels": 4, "snippet": 3}
 CAMERA = {"fx": 180.0, "fy": 175.0, "cx": 127.0, "cy": 63.0, "width": 256, "height": 128}

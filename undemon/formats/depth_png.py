@@ -20,17 +20,24 @@ __all__ = ["write_depth_png", "read_depth_png", "write_disparity_png", "read_dis
            "encode_png16", "SCALE"]
 
 SCALE = 256.0
+#: zlib level 1 with the "up" row filter: measured on 1242x375 depth maps, about half the CPU
+#: time of OpenCV's default settings for a file about as small (lossless either way)
+PNG16_PARAMS = (cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP)
 
 
 def encode_png16(values: np.ndarray, path: str | os.PathLike[str] = "<array>") -> bytes:
     """[H, W] float values -> bytes of a 16-bit PNG with round(value * 256), 0 = invalid."""
-    v = np.asarray(values, dtype=np.float64)
+    v = np.asarray(values)
     if v.ndim != 2 or v.size == 0:
         raise BadInputError(f"{path}: map has shape {v.shape}, expected [H, W]")
-    ok = np.isfinite(v) & (v > 0)
-    scaled = np.where(ok, np.round(np.where(ok, v, 0.0) * SCALE), 0.0)
-    out = np.clip(scaled, 0, 65535).astype(np.uint16)
-    success, buf = cv2.imencode(".png", out)
+    # in the input's precision (float32 maps stay float32: no float64 copies)
+    dtype = np.float32 if v.dtype == np.float32 else np.float64
+    scaled = np.multiply(v, dtype(SCALE), dtype=dtype)
+    scaled[~(scaled > 0)] = 0.0  # NaN and values <= 0 (also -inf); +inf is clipped, then zeroed
+    scaled[np.isposinf(scaled)] = 0.0
+    np.rint(scaled, out=scaled)
+    out = np.minimum(scaled, 65535.0).astype(np.uint16)
+    success, buf = cv2.imencode(".png", out, list(PNG16_PARAMS))
     if not success:
         raise OutputError(f"{path}: PNG encoding failed")
     return buf.tobytes()

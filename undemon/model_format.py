@@ -1,4 +1,11 @@
-"""ONNX model metadata (``metadata_props``): the keys the exporter writes and the runtime checks.
+"""The model-format contract (torch-free core): file names in a model folder and the ONNX metadata.
+
+``undemon.export`` writes it and ``undemon.runtime`` reads it; neither owns it.
+
+File names: a model folder (what ``undemon-export`` writes) holds ``MODEL_FILES`` (fp32) and
+optionally ``INT8_FILES`` (int8 QDQ, ``undemon-export --int8``) and a ``model.json`` summary.
+
+ONNX model metadata (``metadata_props``): the keys the exporter writes and the runtime checks.
 
 Every undemon ONNX file carries string key/value pairs describing its input convention, the
 training camera and rig, and its provenance. ``ModelMetadata.from_props`` validates them
@@ -15,7 +22,14 @@ from pathlib import Path
 from undemon.camera import Camera
 from undemon.errors import ModelError
 
-__all__ = ["FORMAT_VERSION", "INPUT_CONVENTION", "ROTATION_CONVENTION", "KINDS", "IO_NAMES", "ModelMetadata"]
+__all__ = ["MODEL_FILES", "INT8_FILES", "SUMMARY_FILE", "FORMAT_VERSION", "INPUT_CONVENTION", "ROTATION_CONVENTION", "KINDS", "IO_NAMES", "ModelMetadata"]
+
+#: file name of each kind of model inside a model folder
+MODEL_FILES = {"disp": "disp.onnx", "pose": "pose.onnx"}
+#: the int8 version of each (``undemon-export --int8``), beside the fp32 file
+INT8_FILES = {"disp": "disp_int8.onnx", "pose": "pose_int8.onnx"}
+#: the export's JSON summary (network config, hashes, equivalence and int8 errors)
+SUMMARY_FILE = "model.json"
 
 FORMAT_VERSION = 1
 INPUT_CONVENTION = "RGB float32 NCHW in [0,1]"

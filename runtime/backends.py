@@ -1,0 +1,281 @@
+"""Inference backends behind one session interface: onnxruntime (always) and OpenVINO (when installed).
+
+Both read the same ONNX files of a model folder. A precision names the arithmetic:
+
+* ``fp32``: the fp32 file (``disp.onnx``), float32 arithmetic (OpenVINO with its inference
+  precision forced to f32: on CPUs with bf16 it would otherwise run bf16).
+* ``bf16``: the fp32 file, run in bfloat16 by OpenVINO (AMX-BF16 / AVX512-BF16). onnxruntime's
+  CPU provider has no bf16 path.
+* ``int8``: the int8 QDQ file (``disp_int8.onnx``), run by either backend (OpenVINO on AMX-INT8 /
+  VNNI; onnxruntime on VNNI kernels); OpenVINO keeps its remaining float ops in f32.
+
+``choose(...)`` turns "auto" into the combination measured fastest (benchmarks/README.md) that this
+CPU and this installation allow: OpenVINO int8 (when the folder has the int8 file), else OpenVINO
+bf16 (when the CPU has AMX-BF16 or AVX512-BF16), else OpenVINO fp32; without OpenVINO, onnxruntime
+int8, else fp32.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from undemon.errors import BadInputError, ModelError
+
+__all__ = ["BACKENDS", "PRECISIONS", "Session", "Choice", "cpu_flags", "openvino_available", "choose",
+           "open_backend_session", "OrtSession", "OpenVinoSession", "BF16_FLAGS", "INT8_FLAGS"]
+
+BACKENDS = ("onnxruntime", "openvino")
+PRECISIONS = ("fp32", "bf16", "int8")
+#: CPU flags (``/proc/cpuinfo``) of native bf16 and int8 dot products
+BF16_FLAGS = ("amx_bf16", "avx512_bf16")
+INT8_FLAGS = ("amx_int8", "avx512_vnni", "avx_vnni")
+#: a test hook: set to "1" to act as if OpenVINO were not installed
+NO_OPENVINO_ENV = "UNDEMON_NO_OPENVINO"
+
+
+class Session(Protocol):
+    """One network on one backend: ``run(x)`` -> named outputs."""
+
+    path: Path
+    backend: str
+    precision: str
+    input_name: str
+    input_shape: tuple[int | str, ...]
+    output_names: tuple[str, ...]
+
+    def run(self, x: np.ndarray, outputs: Sequence[str] | None = None) -> list[np.ndarray]:
+        """The ``outputs`` (default: all) for the input ``x`` (float32, ``input_shape``)."""
+        ...
+
+    def metadata(self) -> dict[str, str]:
+        """The file's ``metadata_props``."""
+        ...
+
+
+@lru_cache(maxsize=1)
+def cpu_flags() -> frozenset[str]:
+    """The CPU's ISA flags from ``/proc/cpuinfo`` (empty where it does not exist)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as handle:
+            for line in handle:
+                key, _, value = line.partition(":")
+                if key.strip() == "flags":
+                    return frozenset(value.split())
+    except OSError:
+        pass
+    return frozenset()
+
+
+def openvino_available() -> bool:
+    """Whether the ``openvino`` package can be imported (without importing it)."""
+    if os.environ.get(NO_OPENVINO_ENV) == "1":
+        return False
+    try:
+        return importlib.util.find_spec("openvino") is not None
+    except (ImportError, ValueError):
+        return False
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The backend and precision a run uses, and why (one line)."""
+
+    backend: str
+    precision: str
+    reason: str
+
+    def line(self) -> str:
+        """``backend: openvino, precision: int8 (why)``."""
+        return f"backend: {self.backend}, precision: {self.precision} ({self.reason})"
+
+
+def _has(flags: frozenset[str], wanted: Sequence[str]) -> list[str]:
+    return [f for f in wanted if f in flags]
+
+
+def choose(backend: str = "auto", precision: str = "auto", *, has_int8_file: bool = True,
+           flags: frozenset[str] | None = None, openvino: bool | None = None) -> Choice:
+    """Resolve "auto" backend and/or precision; check an explicit combination.
+
+    Args:
+        has_int8_file: the model folder has the int8 file of the network.
+        flags: CPU flags (default: this CPU's); openvino: whether OpenVINO is installed (default: look).
+
+    Raises:
+        BadInputError: an unknown name, OpenVINO asked for but not installed, bf16 on onnxruntime,
+            int8 without an int8 file.
+    """
+    if backend not in ("auto", *BACKENDS):
+        raise BadInputError(f"backend must be auto, {', '.join(BACKENDS)}; got {backend!r}")
+    if precision not in ("auto", *PRECISIONS):
+        raise BadInputError(f"precision must be auto, {', '.join(PRECISIONS)}; got {precision!r}")
+    flags = cpu_flags() if flags is None else flags
+    have_ov = openvino_available() if openvino is None else openvino
+    bf16 = _has(flags, BF16_FLAGS)
+    if backend == "openvino" and not have_ov:
+        raise BadInputError("--backend openvino: the openvino package is not installed (pip install openvino)")
+    if precision == "bf16" and backend == "onnxruntime":
+        raise BadInputError("--precision bf16: onnxruntime's CPU provider has no bf16 path; use --backend openvino")
+    if precision == "bf16" and not have_ov:
+        raise BadInputError("--precision bf16 needs OpenVINO, which is not installed (pip install openvino)")
+    if precision == "int8" and not has_int8_file:
+        raise BadInputError("--precision int8: the model folder has no int8 file for this network "
+                            "(undemon-export --int8); use --precision fp32 or auto")
+    reasons = []
+    if backend == "auto":
+        backend = "openvino" if have_ov else "onnxruntime"
+        reasons.append("openvino installed" if have_ov else "openvino not installed")
+    if precision == "auto":
+        if has_int8_file:
+            precision = "int8"
+            reasons.append("int8 file present")
+        elif backend == "openvino" and bf16:
+            precision = "bf16"
+            reasons.append(f"no int8 file, CPU has {'/'.join(bf16)}")
+        else:
+            precision = "fp32"
+            reasons.append("no int8 file" + ("" if backend == "onnxruntime" else ", CPU has no bf16"))
+        int8_units = _has(flags, INT8_FLAGS)
+        if precision == "int8":
+            reasons.append(f"CPU has {'/'.join(int8_units)}" if int8_units else "CPU has no VNNI/AMX")
+    if precision == "bf16" and not bf16:
+        reasons.append("warning: this CPU has no native bf16 (AMX-BF16 / AVX512-BF16): emulated, slow")
+    return Choice(backend, precision, "; ".join(reasons) if reasons else "as asked")
+
+
+def _first_line(exc: BaseException, limit: int = 200) -> str:
+    lines = str(exc).strip().splitlines()
+    line = lines[0] if lines else type(exc).__name__
+    return line if len(line) <= limit else line[:limit] + "..."
+
+
+def _check_file(p: Path) -> None:
+    if not p.is_file():
+        raise ModelError(f"{p}: model file not found")
+    if p.stat().st_size == 0:
+        raise ModelError(f"{p}: model file is empty (0 bytes)")
+
+
+class OrtSession:
+    """onnxruntime CPU session (``undemon.runtime.session`` settings)."""
+
+    backend = "onnxruntime"
+
+    def __init__(self, path: str | os.PathLike[str], precision: str, threads: int | None = None,
+                 spinning: bool = True) -> None:
+        from undemon.runtime.session import open_session
+
+        if precision == "bf16":
+            raise BadInputError("onnxruntime's CPU provider has no bf16 path; use --backend openvino")
+        self.path = Path(path)
+        self.precision = precision
+        self.session = open_session(self.path, threads, spinning=spinning)
+        inp = self.session.get_inputs()
+        self.input_name = inp[0].name if inp else ""
+        self.input_names = tuple(i.name for i in inp)
+        self.input_shape = tuple(inp[0].shape) if inp else ()
+        self.output_names = tuple(o.name for o in self.session.get_outputs())
+
+    def run(self, x: np.ndarray, outputs: Sequence[str] | None = None) -> list[np.ndarray]:
+        names = list(outputs) if outputs is not None else list(self.output_names)
+        return self.session.run(names, {self.input_name: np.ascontiguousarray(x, dtype=np.float32)})
+
+    def metadata(self) -> dict[str, str]:
+        return dict(self.session.get_modelmeta().custom_metadata_map)
+
+
+class OpenVinoSession:
+    """OpenVINO CPU compiled model of an ONNX file (latency hint, one stream, ``threads`` threads).
+
+    ``precision`` "fp32" and "int8" set the inference precision hint to f32 (for int8 files: the
+    ops left in float), "bf16" to bf16.
+    """
+
+    backend = "openvino"
+
+    def __init__(self, path: str | os.PathLike[str], precision: str, threads: int | None = None) -> None:
+        import openvino as ov
+
+        from undemon.runtime.session import default_threads
+
+        if precision not in PRECISIONS:
+            raise BadInputError(f"precision must be one of {', '.join(PRECISIONS)}, got {precision!r}")
+        if threads is not None and threads < 1:
+            raise BadInputError(f"threads must be >= 1, got {threads}")
+        self.path = Path(path)
+        self.precision = precision
+        _check_file(self.path)
+        core = _ov_core()
+        try:
+            model = core.read_model(str(self.path))
+        except Exception as exc:  # noqa: BLE001 - OpenVINO raises RuntimeError with long texts
+            raise ModelError(f"{self.path}: not a readable ONNX model (truncated or another format): "
+                             f"{_first_line(exc)}") from None
+        self._meta = _ov_metadata(model)
+        config = {"PERFORMANCE_HINT": "LATENCY", "NUM_STREAMS": "1",
+                  "INFERENCE_NUM_THREADS": str(int(threads) if threads else default_threads()),
+                  "INFERENCE_PRECISION_HINT": "bf16" if precision == "bf16" else "f32"}
+        try:
+            compiled = core.compile_model(model, "CPU", config)
+        except Exception as exc:  # noqa: BLE001
+            raise ModelError(f"{self.path}: OpenVINO cannot compile this model: {_first_line(exc)}") from None
+        self._request = compiled.create_infer_request()
+        inputs = compiled.inputs
+        self.input_names = tuple(i.get_any_name() for i in inputs)
+        self.input_name = self.input_names[0] if inputs else ""
+        self.input_shape = tuple(int(d) for d in inputs[0].get_shape()) if inputs else ()
+        # an output may carry several tensor names (after fusing QDQ nodes, the graph's own name is
+        # not always the first): index every name, list the graph's (the one without a "/" path)
+        self._outputs = {name: i for i, o in enumerate(compiled.outputs) for name in o.get_names()}
+        self.output_names = tuple(min(o.get_names(), key=lambda n: ("/" in n, n)) for o in compiled.outputs)
+        self._ov = ov
+
+    def run(self, x: np.ndarray, outputs: Sequence[str] | None = None) -> list[np.ndarray]:
+        names = list(outputs) if outputs is not None else list(self.output_names)
+        result = self._request.infer({0: np.ascontiguousarray(x, dtype=np.float32)})
+        # copies: the request's output buffers are reused by the next run
+        return [np.array(result[self._outputs[n]], dtype=np.float32, copy=True) for n in names]
+
+    def metadata(self) -> dict[str, str]:
+        return dict(self._meta)
+
+
+@lru_cache(maxsize=1)
+def _ov_core():  # noqa: ANN202 - openvino.Core, imported lazily
+    import openvino as ov
+
+    return ov.Core()
+
+
+def _ov_metadata(model) -> dict[str, str]:  # noqa: ANN001
+    """``metadata_props`` of an ONNX file read by OpenVINO (its rt_info "framework" section)."""
+    try:
+        info = model.get_rt_info(["framework"])
+        items = info.astype(dict) if hasattr(info, "astype") else dict(info)
+    except Exception:  # noqa: BLE001 - older OpenVINO: no framework section
+        return {}
+    return {str(k): str(v.astype(str) if hasattr(v, "astype") else v) for k, v in items.items()}
+
+
+def open_backend_session(path: str | os.PathLike[str], backend: str, precision: str,
+                         threads: int | None = None) -> Session:
+    """A ``Session`` on ``path`` with ``backend`` ("onnxruntime" / "openvino") in ``precision``.
+
+    Raises:
+        ModelError: unreadable file; BadInputError: an unknown or unavailable backend.
+    """
+    if backend == "onnxruntime":
+        return OrtSession(path, precision, threads)
+    if backend == "openvino":
+        if not openvino_available():
+            raise BadInputError("the openvino package is not installed (pip install openvino)")
+        return OpenVinoSession(path, precision, threads)
+    raise BadInputError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
