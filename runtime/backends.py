@@ -219,7 +219,7 @@ class OpenVinoSession:
         except Exception as exc:  # noqa: BLE001 - OpenVINO raises RuntimeError with long texts
             raise ModelError(f"{self.path}: not a readable ONNX model (truncated or another format): "
                              f"{_first_line(exc)}") from None
-        self._meta = _ov_metadata(model)
+        self._meta = _ov_metadata(model) or _ort_metadata(self.path)
         config = {"PERFORMANCE_HINT": "LATENCY", "NUM_STREAMS": "1",
                   "INFERENCE_NUM_THREADS": str(int(threads) if threads else default_threads()),
                   "INFERENCE_PRECISION_HINT": "bf16" if precision == "bf16" else "f32"}
@@ -263,6 +263,20 @@ def _ov_metadata(model) -> dict[str, str]:  # noqa: ANN001
     except Exception:  # noqa: BLE001 - older OpenVINO: no framework section
         return {}
     return {str(k): str(v.astype(str) if hasattr(v, "astype") else v) for k, v in items.items()}
+
+
+def _ort_metadata(path: Path) -> dict[str, str]:
+    """``metadata_props`` read by onnxruntime (for OpenVINO versions that do not expose them)."""
+    import onnxruntime as ort
+
+    opts = ort.SessionOptions()
+    opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_DISABLE_ALL
+    opts.log_severity_level = 3
+    try:
+        session = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+    except Exception:  # noqa: BLE001 - OpenVINO read it; the metadata check reports the rest
+        return {}
+    return dict(session.get_modelmeta().custom_metadata_map)
 
 
 def open_backend_session(path: str | os.PathLike[str], backend: str, precision: str,

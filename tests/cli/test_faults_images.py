@@ -28,7 +28,7 @@ from undemon.formats.image_check import MAX_IMAGE_PIXELS
 from undemon.runtime.image import read_image
 from cli_checks import run as _run, one_line_error as _one_line_error
 
-OUTPUTS = ("_depth.npy", "_depth.png", "_disp.png")
+OUTPUTS = ("_depth.npy", "_disp.jpg")  # the default --save
 
 
 def _no_leftovers(folder: Path) -> None:
@@ -147,7 +147,7 @@ def test_odd_but_valid_images_give_outputs_at_their_size(tiny_model_dir: Path, t
     half[:, :40] = 255  # left half white
     (src / "rotated.jpg").write_bytes(exif_jpeg(half, 6))  # EXIF orientation 6: rotate 90 degrees clockwise
     out = tmp_path / "out"
-    res = _run(infer_main, "depth", src, "--out", out, "--model", tiny_model_dir)
+    res = _run(infer_main, "depth", src, "--out", out, "--model", tiny_model_dir, "--save", "npy,depth16,color")
     assert res.exit_code == 0, res.output
     assert "depth: 6 images" in res.output
     shapes = {"one": (1, 1), "gray": (90, 150), "rgba": (90, 150), "deep": (90, 150), "strip": (3, 700),
@@ -156,7 +156,7 @@ def test_odd_but_valid_images_give_outputs_at_their_size(tiny_model_dir: Path, t
         depth = np.load(out / f"{stem}_depth.npy")
         assert depth.shape == shape and depth.dtype == np.float32, stem
         assert cv2.imread(str(out / f"{stem}_depth.png"), cv2.IMREAD_UNCHANGED).shape == shape
-        assert cv2.imread(str(out / f"{stem}_disp.png")).shape == (*shape, 3)
+        assert cv2.imread(str(out / f"{stem}_disp.jpg")).shape == (*shape, 3)
     _no_leftovers(out)
 
 
@@ -261,5 +261,5 @@ def test_stderr_is_only_our_line_for_a_truncated_png(bad: dict[str, Path], tiny_
     assert proc.returncode == 2
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert lines[-1].startswith("error: no readable input: all 2 skipped")
-    assert [ln for ln in lines if not ln.startswith(("skipped: ", "error: ", "depth"))] == [], proc.stderr
+    assert [ln for ln in lines if not ln.startswith(("backend: ", "skipped: ", "error: ", "depth"))] == [], proc.stderr
     assert "libpng" not in proc.stderr and "Traceback" not in proc.stderr

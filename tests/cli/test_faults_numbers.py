@@ -24,6 +24,7 @@ from onnx import TensorProto, helper
 import undemon
 from undemon.cli.infer import main as infer_main
 from undemon.formats import read_depth_png, read_kitti_poses
+from undemon.runtime.writers import colorize_disparity
 from undemon.model_format import FORMAT_VERSION, ModelMetadata
 
 H, W = 128, 256
@@ -122,7 +123,8 @@ def test_non_finite_disparity_is_invalid_everywhere_and_counted(models: Path, tm
     cv2.imwrite(str(tmp_path / "fine.png"), np.full((H, W, 3), (0, 255, 128), np.uint8))  # BGR: R=128, G=255
     out = tmp_path / "out"
     res = CliRunner().invoke(infer_main, ["depth", str(tmp_path / "img.png"), str(tmp_path / "fine.png"),
-                                          "--out", str(out), "--model", str(models)])
+                                          "--out", str(out), "--model", str(models), "--precision", "fp32",
+                                          "--save", "npy,depth16,color"])
     assert res.exit_code == 0, res.output
     invalid = int((~masks["valid"]).sum())
     assert 0 < invalid < H * W
@@ -135,8 +137,9 @@ def test_non_finite_disparity_is_invalid_everywhere_and_counted(models: Path, tm
     np.testing.assert_allclose(depth[masks["valid"]], expected, rtol=1e-4)
     png = read_depth_png(out / "img_depth.png")
     assert np.array_equal(png == 0, ~masks["valid"])
-    colour = cv2.imread(str(out / "img_disp.png"))
-    assert (colour[~masks["valid"]] == 0).all()
+    assert (colorize_disparity(np.where(masks["valid"], 1.0, np.nan))[~masks["valid"]] == 0).all()  # exact
+    colour = cv2.imread(str(out / "img_disp.jpg"))  # JPEG: black up to its compression noise
+    assert np.median(colour[~masks["valid"]]) < 10 and colour[~masks["valid"]].mean() < 40
     assert np.isfinite(np.load(out / "fine_depth.npy")).all()
 
 

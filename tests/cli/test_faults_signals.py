@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from undemon.atomic import is_temp_file
-from undemon.formats import read_depth_png, read_kitti_poses, read_tum
+from undemon.formats import read_kitti_poses, read_tum
 
 
 def default_sigint() -> None:
@@ -30,7 +30,7 @@ def default_sigint() -> None:
 
 H, W = 128, 256
 N = 400  # far more frames than a run gets through before the signal
-SUFFIXES = ("_depth.npy", "_depth.png", "_disp.png")
+SUFFIXES = ("_depth.npy", "_disp.jpg")  # the default --save
 SIGNALS = pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 
 
@@ -70,8 +70,7 @@ def _complete_depth_sets(out: Path) -> list[str]:
     for stem in stems:
         assert all((out / f"{stem}{s}").is_file() for s in SUFFIXES), f"{stem}: only some outputs"
         assert np.load(out / f"{stem}_depth.npy").shape == (H, W)
-        assert read_depth_png(out / f"{stem}_depth.png").shape == (H, W)
-        assert cv2.imread(str(out / f"{stem}_disp.png")).shape == (H, W, 3)
+        assert cv2.imread(str(out / f"{stem}_disp.jpg")).shape == (H, W, 3)
     return stems
 
 
@@ -85,7 +84,7 @@ def _clean_stop(code: int, stderr: str, signum: int) -> None:
 def test_depth_over_a_folder(frames: Path, tiny_model_dir: Path, tmp_path: Path, signum: int) -> None:
     out = tmp_path / "out"
     code, stderr = _interrupt(["depth", str(frames), "--out", str(out), "--model", str(tiny_model_dir)],
-                              lambda: len(list(out.glob("*_disp.png"))) >= 3, signum)
+                              lambda: len(list(out.glob("*_disp.jpg"))) >= 3, signum)
     _clean_stop(code, stderr, signum)
     stems = _complete_depth_sets(out)
     assert 3 <= len(stems) < N

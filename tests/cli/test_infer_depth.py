@@ -63,8 +63,10 @@ def test_formats_outputs_and_depth_formula(images: dict, tiny_model_dir: Path, t
                                            tiny_spec: dict) -> None:
     folder = next(iter(images.values()))[0].parent
     out = tmp_path / "out"
-    res = _run("depth", folder, "--out", out, "--model", tiny_model_dir, "--fx", FX)
+    res = _run("depth", folder, "--out", out, "--model", tiny_model_dir, "--fx", FX, "--precision", "fp32",
+               "--save", "npy,depth16,color")
     assert res.exit_code == 0, res.output
+    assert res.output.splitlines()[0].startswith("backend: ") and "precision: fp32" in res.output
     assert "depth: 5 images, mean" in res.output and "ms per image" in res.output
     assert "camera: flags --fx/--fy/--cx/--cy" in res.output
     b = tiny_spec["baseline_m"]
@@ -75,7 +77,7 @@ def test_formats_outputs_and_depth_formula(images: dict, tiny_model_dir: Path, t
         png = read_depth_png(out / f"{name}_depth.png")
         assert png.shape == (h, w)
         np.testing.assert_allclose(png, depth, atol=0.5 / 256 + 1e-6)  # metres x 256
-        colour = cv2.imread(str(out / f"{name}_disp.png"), cv2.IMREAD_UNCHANGED)
+        colour = cv2.imread(str(out / f"{name}_disp.jpg"), cv2.IMREAD_UNCHANGED)
         assert colour.shape == (h, w, 3) and colour.dtype == np.uint8
         # depth = f b / disparity_px with disparity_px = d * W_input (f: the flag, at input size)
         d = _reference_disparity(tiny_model_dir, rgb_float.astype(np.float32))
@@ -83,7 +85,7 @@ def test_formats_outputs_and_depth_formula(images: dict, tiny_model_dir: Path, t
         np.testing.assert_allclose(depth, FX * b / (d * w), rtol=tol, err_msg=name)
         assert np.isfinite(depth).all()
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        f"{n}{s}" for n in images for s in ("_depth.npy", "_depth.png", "_disp.png"))
+        f"{n}{s}" for n in images for s in ("_depth.npy", "_depth.png", "_disp.jpg"))
 
 
 def test_calibration_beats_flags_beats_training_camera(tiny_model_dir: Path, tmp_path: Path) -> None:
@@ -129,11 +131,11 @@ def test_video_glob_and_point_cloud(tiny_model_dir: Path, tmp_path: Path) -> Non
 
 def test_refuses_to_overwrite_inputs(tiny_model_dir: Path, tmp_path: Path) -> None:
     cv2.imwrite(str(tmp_path / "a.png"), _texture(64, 64, 1))
-    cv2.imwrite(str(tmp_path / "a_depth.png"), _texture(64, 64, 2))  # an input named like an output
-    before = (tmp_path / "a_depth.png").read_bytes()
+    cv2.imwrite(str(tmp_path / "a_disp.jpg"), _texture(64, 64, 2))  # an input named like an output
+    before = (tmp_path / "a_disp.jpg").read_bytes()
     res = _run("depth", tmp_path, "--out", tmp_path, "--model", tiny_model_dir)
-    assert res.exit_code == 2 and "a_depth.png: is an input and would be overwritten" in res.output
-    assert (tmp_path / "a_depth.png").read_bytes() == before and not (tmp_path / "a_depth.npy").exists()
+    assert res.exit_code == 2 and "a_disp.jpg: is an input and would be overwritten" in res.output
+    assert (tmp_path / "a_disp.jpg").read_bytes() == before and not (tmp_path / "a_depth.npy").exists()
     other = tmp_path / "b"
     other.mkdir()
     cv2.imwrite(str(other / "a.jpg"), _texture(64, 64, 3))
@@ -169,3 +171,16 @@ def test_help_has_examples() -> None:
     for args in ([], ["depth"], ["odometry"]):
         res = _run(*args, "--help")
         assert res.exit_code == 0 and "Examples:" in res.output and "undemon-infer" in res.output
+
+
+def test_save_chooses_the_outputs(tiny_model_dir: Path, tmp_path: Path) -> None:
+    cv2.imwrite(str(tmp_path / "a.png"), _texture(64, 96, 1))
+    res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "o", "--model", tiny_model_dir, "--save", "depth16")
+    assert res.exit_code == 0, res.output
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["a_depth.png"]
+    res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "d", "--model", tiny_model_dir)
+    assert sorted(p.name for p in (tmp_path / "d").iterdir()) == ["a_depth.npy", "a_disp.jpg"]  # the default
+    res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "p", "--model", tiny_model_dir, "--save", "npy", "--ply")
+    assert sorted(p.name for p in (tmp_path / "p").iterdir()) == ["a.ply", "a_depth.npy"]
+    res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "x", "--model", tiny_model_dir, "--save", "npy,tiff")
+    assert res.exit_code == 2 and "error: --save: unknown output tiff" in res.output

@@ -15,7 +15,6 @@ from click.testing import CliRunner
 
 from undemon.atomic import is_temp_file
 from undemon.cli.infer import main
-from undemon.formats import read_depth_png
 
 
 def default_sigint() -> None:
@@ -26,7 +25,7 @@ def default_sigint() -> None:
 
 H, W = 375, 1242
 N_IMAGES = 80
-SUFFIXES = ("_depth.npy", "_depth.png", "_disp.png")
+SUFFIXES = ("_depth.npy", "_disp.jpg")  # the default --save
 
 
 @pytest.fixture(scope="module")
@@ -49,8 +48,7 @@ def _complete_sets(out: Path) -> list[str]:
         present = [(out / f"{stem}{s}").is_file() for s in SUFFIXES]
         assert all(present), f"{stem}: only some outputs: {present}"
         assert np.load(out / f"{stem}_depth.npy").shape == (H, W)
-        assert read_depth_png(out / f"{stem}_depth.png").shape == (H, W)
-        assert cv2.imread(str(out / f"{stem}_disp.png")).shape == (H, W, 3)
+        assert cv2.imread(str(out / f"{stem}_disp.jpg")).shape == (H, W, 3)
     return sorted(stems)
 
 
@@ -64,7 +62,7 @@ def test_signal_mid_run_leaves_only_complete_outputs(folder: Path, tiny_model_di
                             preexec_fn=default_sigint)
     try:
         deadline = time.monotonic() + 60
-        while not list(out.glob("*_disp.png")) and proc.poll() is None and time.monotonic() < deadline:
+        while not list(out.glob("*_disp.jpg")) and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.02)
         proc.send_signal(signum)
         _, stderr = proc.communicate(timeout=30)
@@ -84,12 +82,12 @@ def test_write_error_names_the_file_and_keeps_earlier_outputs(folder: Path, tiny
     for i in range(6):
         (inputs / f"{i:06d}.png").write_bytes((folder / "000000.png").read_bytes())
     out = tmp_path / "out"
-    (out / "000003_depth.png").mkdir(parents=True)  # a folder where an output file must go
+    (out / "000003_disp.jpg").mkdir(parents=True)  # a folder where an output file must go
     res = CliRunner().invoke(main, ["depth", str(inputs), "--out", str(out), "--model", str(tiny_model_dir)])
     assert res.exit_code == 3, res.output
     errors = [line for line in res.output.splitlines() if line.startswith("error:")]
-    assert len(errors) == 1 and "000003.png" in errors[0] and "000003_depth.png" in errors[0]
+    assert len(errors) == 1 and "000003.png" in errors[0] and "000003_disp.jpg" in errors[0]
     assert "Traceback" not in res.output
-    (out / "000003_depth.png").rmdir()
+    (out / "000003_disp.jpg").rmdir()
     (out / "000003_depth.npy").unlink()  # written before the failing file; complete on its own
     assert _complete_sets(out) == ["000000", "000001", "000002"]  # later images were not written

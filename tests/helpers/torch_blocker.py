@@ -3,14 +3,8 @@
 (tests/conftest.py puts this folder on sys.path.)
 """
 
+from import_blocker import block_source
+
 __all__ = ["BLOCK_TORCH"]
 
-BLOCK_TORCH = """
-import sys
-class BlockTorch:
-    def find_spec(self, name, path=None, target=None):
-        if name == "torch" or name.startswith("torch."):
-            raise ImportError("torch is blocked in this test")
-        return None
-sys.meta_path.insert(0, BlockTorch())
-"""
+BLOCK_TORCH = block_source("torch")

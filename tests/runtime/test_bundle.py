@@ -25,15 +25,16 @@ def _rewrite_meta(src: Path, dst: Path, **changes: str) -> Path:
 
 
 def test_load_folder_and_session_settings(tiny_model_dir: Path) -> None:
-    b = ModelBundle.load(tiny_model_dir, threads=1)
+    b = ModelBundle.load(tiny_model_dir, threads=1, backend="onnxruntime")
     assert b.disp.metadata.kind == "disp" and b.pose.metadata.kind == "pose"
     assert b.disp.output_names == ("disp",) and b.pose.input_name == "snippet"
-    opts = b.disp.session.get_session_options()
+    assert (b.disp.backend, b.disp.precision) == ("onnxruntime", "fp32")
+    opts = b.disp.session.session.get_session_options()
     assert opts.intra_op_num_threads == 1 and opts.inter_op_num_threads == 1
     assert str(opts.graph_optimization_level).endswith("ORT_ENABLE_ALL")
     assert str(opts.execution_mode).endswith("ORT_SEQUENTIAL")
-    default = ModelBundle.load(tiny_model_dir, need=("disp",))
-    assert default.disp.session.get_session_options().intra_op_num_threads == default_threads()
+    default = ModelBundle.load(tiny_model_dir, need=("disp",), backend="onnxruntime")
+    assert default.disp.session.session.get_session_options().intra_op_num_threads == default_threads()
     assert not default.has("pose")
     with pytest.raises(ModelError, match="no pose model loaded"):
         default.pose

@@ -1,0 +1,159 @@
+"""Backends and precisions: the choice of "auto", and the same answers as onnxruntime fp32.
+
+Agreement is measured on the bundled (trained) model with the real sample images, against
+onnxruntime fp32. Tolerances (disparity: mean / max relative difference over all pixels of 5
+images; poses: 3-frame snippet of samples/sequence, metres and radians):
+
+| backend x precision | disparity mean | disparity max | translation | rotation |
+| --- | --- | --- | --- | --- |
+| any fp32 | 1e-5 | 1e-4 | 1e-5 m | 1e-5 rad |
+| OpenVINO bf16 (measured 0.18% / 1.2%, 2.8 mm / 3e-4 rad) | 0.5% | 5% | 1% of the step | 1e-3 rad |
+| int8 (measured 1.1% / 8%) | 2.5% | 25% | (no int8 pose file) | |
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from import_blocker import blocking_env
+from undemon.errors import BadInputError, ModelError
+from undemon.runtime.backends import choose, openvino_available
+from undemon.runtime.bundle import ModelBundle, default_model_dir
+from undemon.runtime.depth import DepthEstimator
+from undemon.runtime.image import read_image, to_network_input
+
+SAMPLES = Path(__file__).resolve().parents[2] / "samples"
+AMX = frozenset({"amx_bf16", "amx_int8", "avx512_bf16", "avx512_vnni"})
+ZEN4 = frozenset({"avx512_bf16", "avx512_vnni"})
+AVX2 = frozenset({"avx2"})
+needs_openvino = pytest.mark.skipif(not openvino_available(), reason="openvino is not installed")
+#: (disparity mean, disparity max) relative tolerance per precision
+DISP_TOL = {"fp32": (1e-5, 1e-4), "bf16": (5e-3, 5e-2), "int8": (2.5e-2, 0.25)}
+
+
+def test_auto_prefers_openvino_int8_then_bf16_then_fp32() -> None:
+    c = choose(flags=AMX, openvino=True, has_int8_file=True)
+    assert (c.backend, c.precision) == ("openvino", "int8") and "amx_int8" in c.reason
+    c = choose(flags=AMX, openvino=True, has_int8_file=False)
+    assert (c.backend, c.precision) == ("openvino", "bf16") and "amx_bf16" in c.reason
+    assert choose(flags=ZEN4, openvino=True, has_int8_file=False).precision == "bf16"
+    assert choose(flags=AVX2, openvino=True, has_int8_file=False).precision == "fp32"
+
+
+def test_auto_without_openvino_is_onnxruntime_int8_or_fp32() -> None:
+    c = choose(flags=AMX, openvino=False, has_int8_file=True)
+    assert (c.backend, c.precision) == ("onnxruntime", "int8") and "openvino not installed" in c.reason
+    assert choose(flags=AMX, openvino=False, has_int8_file=False).precision == "fp32"
+    assert choose("onnxruntime", flags=AMX, openvino=True, has_int8_file=False).precision == "fp32"
+
+
+def test_impossible_combinations_are_refused_with_a_reason() -> None:
+    with pytest.raises(BadInputError, match="no bf16 path"):
+        choose("onnxruntime", "bf16", flags=AMX, openvino=True)
+    with pytest.raises(BadInputError, match="openvino package is not installed"):
+        choose("openvino", flags=AMX, openvino=False)
+    with pytest.raises(BadInputError, match="needs OpenVINO"):
+        choose("auto", "bf16", flags=AMX, openvino=False)
+    with pytest.raises(BadInputError, match="no int8 file"):
+        choose("openvino", "int8", flags=AMX, openvino=True, has_int8_file=False)
+    assert "no native bf16" in choose("openvino", "bf16", flags=AVX2, openvino=True).reason
+
+
+def test_explicit_int8_without_the_file_is_a_model_error(tiny_model_dir: Path) -> None:
+    with pytest.raises(ModelError, match="no disp_int8.onnx"):
+        ModelBundle.load(tiny_model_dir, need=("disp",), precision="int8", backend="onnxruntime")
+
+
+def _images() -> list[np.ndarray]:
+    frames = sorted((SAMPLES / "sequence" / "image_2").glob("*.png"))[:4]
+    return [read_image(p) for p in [SAMPLES / "street.png", *frames]]
+
+
+def _disparities(bundle: ModelBundle, images: list[np.ndarray]) -> np.ndarray:
+    est = DepthEstimator(bundle)
+    return np.stack([est.disparity_fraction(i) for i in images])
+
+
+def _poses(bundle: ModelBundle, images: list[np.ndarray]) -> np.ndarray:
+    meta = bundle.pose.metadata
+    x = [to_network_input(i, meta.input_height, meta.input_width) for i in images[1:4]]
+    return bundle.pose.run(np.concatenate([x[1], x[0], x[2]], axis=1))["poses"][0]  # target first
+
+
+@pytest.fixture(scope="module")
+def reference() -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    images = _images()
+    ref = ModelBundle.load(None, backend="onnxruntime", precision="fp32")
+    return images, _disparities(ref, images), _poses(ref, images)
+
+
+COMBOS = [("onnxruntime", "int8"),
+          pytest.param("openvino", "fp32", marks=needs_openvino),
+          pytest.param("openvino", "bf16", marks=needs_openvino),
+          pytest.param("openvino", "int8", marks=needs_openvino)]
+
+
+@pytest.mark.parametrize(("backend", "precision"), COMBOS)
+def test_depth_agrees_with_onnxruntime_fp32(backend: str, precision: str, reference) -> None:  # noqa: ANN001
+    images, d_ref, _ = reference
+    bundle = ModelBundle.load(None, need=("disp",), backend=backend, precision=precision, threads=2)
+    assert (bundle.disp.backend, bundle.disp.precision) == (backend, precision)
+    assert bundle.disp.path.name == ("disp_int8.onnx" if precision == "int8" else "disp.onnx")
+    rel = np.abs(_disparities(bundle, images) - d_ref) / d_ref
+    mean_tol, max_tol = DISP_TOL[precision]
+    assert rel.mean() <= mean_tol and rel.max() <= max_tol, (rel.mean(), rel.max())
+    if precision != "fp32":  # the precision really changes the arithmetic
+        assert rel.mean() > 1e-5
+
+
+@pytest.mark.parametrize(("backend", "precision"), [pytest.param("openvino", "fp32", marks=needs_openvino),
+                                                    pytest.param("openvino", "bf16", marks=needs_openvino)])
+def test_poses_agree_with_onnxruntime_fp32(backend: str, precision: str, reference) -> None:  # noqa: ANN001
+    images, _, p_ref = reference
+    bundle = ModelBundle.load(None, need=("pose",), backend=backend, precision=precision, threads=2)
+    diff = np.abs(_poses(bundle, images) - p_ref)
+    step = float(np.linalg.norm(p_ref[:, :3], axis=1).min())
+    if precision == "fp32":
+        assert diff.max() <= 1e-5
+    else:
+        assert diff[:, :3].max() <= 0.01 * step and diff[:, 3:].max() <= 1e-3, diff
+        assert diff.max() > 1e-6  # bf16 really ran
+
+
+@needs_openvino
+def test_openvino_reads_the_same_metadata_and_threads(tiny_model_dir: Path) -> None:
+    b = ModelBundle.load(tiny_model_dir, threads=1, backend="openvino", precision="fp32")
+    ort = ModelBundle.load(tiny_model_dir, threads=1, backend="onnxruntime", precision="fp32")
+    assert b.disp.metadata == ort.disp.metadata and b.pose.metadata == ort.pose.metadata
+    assert b.disp.output_names == ("disp",) and b.pose.input_name == "snippet"
+    compiled = b.disp.session._request.get_compiled_model()
+    assert int(compiled.get_property("INFERENCE_NUM_THREADS")) == 1
+    assert "float32" in str(compiled.get_property("INFERENCE_PRECISION_HINT"))
+
+
+def test_cli_runs_with_onnxruntime_alone(tmp_path: Path) -> None:
+    """A real process where openvino cannot be imported: auto falls back to onnxruntime, and
+    --backend openvino is a clear error."""
+    env = blocking_env(tmp_path / "block", "openvino")
+    cmd = [sys.executable, "-m", "undemon.cli.infer", "depth", str(SAMPLES / "street.png"), "--out",
+           str(tmp_path / "out"), "--threads", "1"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=180)
+    assert proc.returncode == 0, proc.stderr
+    first = proc.stderr.splitlines()[0]
+    assert first.startswith("backend: onnxruntime, precision: int8") and "openvino not installed" in first
+    assert np.load(tmp_path / "out" / "street_depth.npy").shape == (375, 1242)
+    check = subprocess.run([sys.executable, "-c", "import openvino"], capture_output=True, text=True, env=env)
+    assert check.returncode != 0 and "blocked" in check.stderr
+    bad = subprocess.run(cmd + ["--backend", "openvino"], capture_output=True, text=True, env=env, timeout=180)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines()[-1].startswith("error: --backend openvino: the openvino package is not")
+
+
+def test_default_model_folder_has_the_files_auto_needs() -> None:
+    folder = default_model_dir()
+    assert (folder / "disp.onnx").is_file() and (folder / "disp_int8.onnx").is_file()
