@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import json
-import signal
 from pathlib import Path
 
 import click
 
+from undemon.bench.runners import BACKEND_RUNTIMES, RUNTIMES
 from undemon.cli.common import check_output_files, run_cli
 
 __all__ = ["main"]
@@ -18,22 +18,30 @@ Examples:
   undemon-bench --random-init                   # the paper-size network, random weights, 256x512
   undemon-bench --model export/ --json bench.json
   undemon-bench --model export/ --threads 1 --runs 50 --no-end-to-end
+  undemon-bench --backend openvino --precision int8 --no-end-to-end   # one backend x precision
   undemon-bench --random-init --work ~/.cache/undemon-bench   # keep and reuse the generated model
   undemon-bench --model export/ --quick                       # smoke test, seconds on a small model
 \b
 What it measures, in this order:
-  * the machine (CPU, ISA flags), the networks' FLOPs (Conv/Gemm shapes of the ONNX graphs),
-    the fp32 GEMM rate (numpy 4096^3) and the int8 GEMM rate (onnxruntime MatMulInteger),
-    and the resulting floors (FLOPs / rate);
-  * latency of the depth (disp) and pose networks: warm-up, then --runs rounds in which every
-    runtime runs once in turn (round robin), so load changes hit them all alike: ort-fp32 and
-    ort-int8 (onnxruntime, the runtime's own session settings), torch-eager (the same weights,
-    when torch is installed) and opencv-dnn (cv2.dnn on the fp32 file; a model it cannot read
-    is reported, not fatal). p50 / p90 / min in milliseconds;
+  * the machine (CPU, ISA flags, versions), which backend and precision undemon-infer loads here
+    (auto), the networks' FLOPs (Conv/Gemm shapes of the ONNX graphs);
+  * the GEMM rate of every backend x precision in use: 3x3 convolutions and a square matmul run
+    by that backend (fresh process, threads pinned); its fastest probe gives the floor
+    (FLOPs / rate) of each latency row; a row whose min beats its floor is flagged;
+  * latency of the depth (disp) and pose networks, every backend x precision side by side:
+    onnxruntime-fp32 / -int8 and openvino-fp32 / -bf16 / -int8 (the runtime's own sessions,
+    as undemon-infer --backend B --precision P runs them), torch-eager (the same weights, when
+    torch is installed) and opencv-dnn (cv2.dnn on the fp32 file); rows that cannot run are
+    reported with the reason. Timed in interleaved blocks: in each round every runtime runs a
+    block of 5 back-to-back runs (after one untimed run), the order rotating each round, with a
+    pause before each block so that no runtime's spin-waiting threads run into another's block
+    (the CPU burnt late in that pause is shown as 'spin ms'); p50 / p90 / min in milliseconds;
   * onnxruntime's profiler on the int8 and fp32 depth networks: time by op type and node;
-  * `import undemon.runtime` time; end-to-end `undemon-infer depth` on a folder of 1242x375
-    PNGs (images/s including decoding and writing, start-up excluded) with its peak RSS and
-    RSS growth, and `undemon-infer odometry` (frames/s);
+  * `import undemon.runtime` time; end to end: the CPU time per image of every stage of
+    undemon-infer depth alone (decode, resize, network, depth, each default output) on 1242x375
+    PNGs and the rate 2 cores allow from it, beside the rate the depth job reaches on a folder
+    (images/s including decoding and writing, start-up excluded), its peak RSS and RSS growth,
+    and the odometry job (frames/s);
   * the targets of the speed issue, met or missed and by how much.
 \b
 Models: --model DIR (an undemon-export folder: disp.onnx, pose.onnx, optional disp_int8.onnx),
@@ -41,6 +49,7 @@ Models: --model DIR (an undemon-export folder: disp.onnx, pose.onnx, optional di
 calibrated on synthetic street frames; needs torch), or else the bundled default model.
 --json FILE writes a list of records; each has model, runtime, height, width, threads, p50_ms,
 p90_ms, min_ms, runs (null where a figure does not apply) and more fields per kind.
+Runs with only the runtime installed (no torch, no onnx: those rows are skipped).
 Benchmark on a quiet machine: other processes inflate every figure (the ratios hold better).
 """
 
@@ -57,9 +66,12 @@ Benchmark on a quiet machine: other processes inflate every figure (the ratios h
 @click.option("--runs", type=click.IntRange(min=1), default=20, show_default=True, help="Timed runs per runtime.")
 @click.option("--warmup", type=click.IntRange(min=0), default=3, show_default=True, help="Untimed runs first.")
 @click.option("--threads", type=click.IntRange(min=1), default=None, help="Threads for every runtime [all cores].")
-@click.option("--runtime", "runtimes", multiple=True,
-              type=click.Choice(["ort-fp32", "ort-int8", "torch-eager", "opencv-dnn"]),
+@click.option("--runtime", "runtimes", multiple=True, type=click.Choice(list(RUNTIMES)),
               help="Only these runtimes (repeatable) [all].")
+@click.option("--backend", type=click.Choice(["auto", "onnxruntime", "openvino"]), default="auto", show_default=True,
+              help="Only this backend's rows (and no torch / OpenCV rows); auto = every installed backend.")
+@click.option("--precision", type=click.Choice(["auto", "fp32", "bf16", "int8"]), default="auto", show_default=True,
+              help="Only this precision's backend rows; auto = every precision.")
 @click.option("--end-to-end/--no-end-to-end", default=True, show_default=True,
               help="Run undemon-infer depth / odometry on a folder of PNGs.")
 @click.option("--images", type=click.IntRange(min=2), default=1000, show_default=True,
@@ -76,9 +88,9 @@ Benchmark on a quiet machine: other processes inflate every figure (the ratios h
                    "to end (start-up included).")
 @run_cli
 def main(model: Path | None, random_init: bool, height: int, width: int, runs: int, warmup: int, threads: int | None,
-         runtimes: tuple[str, ...], end_to_end: bool, images: int, frames: int, profile: bool, work: Path | None,
+         runtimes: tuple[str, ...], backend: str, precision: str, end_to_end: bool, images: int, frames: int, profile: bool, work: Path | None,
          json_path: Path | None, quick: bool) -> None:
-    """Benchmark the undemon networks: ORT fp32 / int8, PyTorch eager and OpenCV dnn side by side."""
+    """Benchmark the undemon networks: every backend x precision, PyTorch eager and OpenCV dnn side by side."""
     from undemon.atomic import atomic_write_text
     from undemon.bench.suite import BenchConfig, BenchResult, run_bench
     from undemon.errors import BadInputError
@@ -96,26 +108,26 @@ def main(model: Path | None, random_init: bool, height: int, width: int, runs: i
     config = BenchConfig(model=model, random_init=random_init, height=height, width=width, runs=runs, warmup=warmup,
                          threads=threads or default_threads(), profile=profile, end_to_end=end_to_end,
                          e2e_images=images, odometry_frames=frames, work=work)
-    if runtimes:
-        config.runtimes = tuple(runtimes)
+    selected = tuple(runtimes) if runtimes else RUNTIMES
+    if backend != "auto" or precision != "auto":
+        selected = tuple(r for r in selected if r in BACKEND_RUNTIMES
+                         and r.startswith(backend if backend != "auto" else "")
+                         and r.endswith(precision if precision != "auto" else ""))
+        if not selected:
+            raise BadInputError(f"no runtime matches --backend {backend} --precision {precision} --runtime ...")
+    config.runtimes = selected
     if quick:
-        config.runs, config.warmup, config.gemm_n, config.profile = min(runs, 3), min(warmup, 1), 1024, False
+        config.runs, config.warmup, config.profile = min(runs, 3), min(warmup, 1), False
+        config.gemm_probes, config.gemm_repeat, config.block, config.settle_s = ("mm:512", "conv:64:32:64"), 2, 3, 0.05
         config.e2e_images, config.odometry_frames, config.import_repeat = min(images, 4), min(frames, 5), 1
         config.e2e_size, config.e2e_baseline = (256, 128), False
     result = BenchResult(emit=click.echo)
-    previous = signal.signal(signal.SIGTERM, _interrupt)
-    try:
+    try:  # SIGTERM / Ctrl-C arrive as KeyboardInterrupt (run_cli: exit 143 / 130)
         run_bench(config, log=lambda m: click.echo(m, err=True), result=result)
     finally:  # an interrupted or failed run still leaves the records measured so far
-        signal.signal(signal.SIGTERM, previous)
         if json_path is not None and result.records:
             atomic_write_text(json_path, json.dumps(result.records, indent=2) + "\n")
             click.echo(f"records: {json_path}", err=True)
-
-
-def _interrupt(_signum: int, _frame: object) -> None:
-    """SIGTERM (e.g. from ``timeout``) ends the run like Ctrl-C, so the records are written."""
-    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":

@@ -1,9 +1,6 @@
-"""The machine: CPU description, measured fp32 / int8 GEMM rates, ``import undemon.runtime`` time.
+"""The machine: CPU description, library versions, ``import undemon.runtime`` time, other load.
 
-Rates are measured in fresh subprocesses with the thread count pinned through the usual
-environment variables (OpenBLAS / MKL / OpenMP), so the result does not depend on this
-process's thread pools. fp32: a numpy ``n x n @ n x n`` matmul (2 n^3 FLOP). int8: an
-onnxruntime ``MatMulInteger`` (uint8 x int8 -> int32, the kernel family behind ``QLinearConv``).
+(GEMM rates per backend: ``undemon.bench.gemm``.)
 """
 
 from __future__ import annotations
@@ -15,7 +12,7 @@ import sys
 import time
 from dataclasses import dataclass
 
-__all__ = ["MachineInfo", "machine_info", "gemm_rate", "import_time", "LoadMeter"]
+__all__ = ["MachineInfo", "machine_info", "import_time", "LoadMeter"]
 
 
 @dataclass(frozen=True)
@@ -46,7 +43,7 @@ def _cpu_model() -> tuple[str, tuple[str, ...]]:
                     flags = set(value.split())
     except OSError:
         pass
-    wanted = ("avx2", "avx512f", "avx512_vnni", "avx_vnni", "avx512_bf16", "amx_int8")
+    wanted = ("avx2", "avx512f", "avx512_vnni", "avx_vnni", "avx512_bf16", "amx_bf16", "amx_int8")
     return name, tuple(f for f in wanted if f in flags)
 
 
@@ -58,61 +55,14 @@ def machine_info() -> MachineInfo:
 
     cpu, flags = _cpu_model()
     versions = {"numpy": np.__version__, "onnxruntime": ort.__version__, "opencv": cv2.__version__}
-    try:
-        from importlib.metadata import version
+    from importlib.metadata import PackageNotFoundError, version
 
-        versions["torch"] = version("torch")
-    except Exception:  # noqa: BLE001 - PackageNotFoundError: torch is optional
-        pass
+    for name in ("openvino", "torch"):  # optional
+        try:
+            versions[name] = version(name)
+        except PackageNotFoundError:
+            pass
     return MachineInfo(cpu, os.cpu_count() or 1, flags, platform.python_version(), versions)
-
-
-_FP32_GEMM = """
-import time, numpy as np
-n = {n}
-a = np.random.default_rng(0).random((n, n), dtype=np.float32); b = a.T.copy()
-a @ b
-best = min((lambda t0: (a @ b, time.perf_counter() - t0)[1])(time.perf_counter()) for _ in range({repeat}))
-print(2 * n ** 3 / best)
-"""
-
-_INT8_GEMM = """
-import time, numpy as np, onnx, onnxruntime as ort
-from onnx import TensorProto, helper, numpy_helper
-n = {n}
-w = numpy_helper.from_array(np.random.default_rng(0).integers(-127, 128, (n, n), dtype=np.int8), "w")
-g = helper.make_graph([helper.make_node("MatMulInteger", ["a", "w"], ["y"])], "g",
-                      [helper.make_tensor_value_info("a", TensorProto.UINT8, [n, n])],
-                      [helper.make_tensor_value_info("y", TensorProto.INT32, [n, n])], [w])
-m = helper.make_model(g, opset_imports=[helper.make_opsetid("", 17)]); m.ir_version = 8
-o = ort.SessionOptions(); o.intra_op_num_threads = {threads}; o.inter_op_num_threads = 1
-s = ort.InferenceSession(m.SerializeToString(), o, providers=["CPUExecutionProvider"])
-a = np.random.default_rng(1).integers(0, 256, (n, n), dtype=np.uint8)
-s.run(None, {{"a": a}})
-best = min((lambda t0: (s.run(None, {{"a": a}}), time.perf_counter() - t0)[1])(time.perf_counter()) for _ in range({repeat}))
-print(2 * n ** 3 / best)
-"""
-
-
-def _child_env(threads: int) -> dict[str, str]:
-    env = dict(os.environ)
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS"):
-        env[var] = str(int(threads))
-    return env
-
-
-def gemm_rate(threads: int, precision: str = "fp32", n: int = 4096, repeat: int = 3, timeout: float = 300) -> float:
-    """Best-of-``repeat`` GEMM rate in FLOP/s (1 multiply-add = 2 FLOP) on ``threads`` threads.
-
-    Raises:
-        RuntimeError: the measuring subprocess failed.
-    """
-    code = (_FP32_GEMM if precision == "fp32" else _INT8_GEMM).format(n=int(n), repeat=int(repeat), threads=int(threads))
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_child_env(threads),
-                          timeout=timeout, check=False)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{precision} GEMM measurement failed: {proc.stderr.strip().splitlines()[-1:]}")
-    return float(proc.stdout.strip().splitlines()[-1])
 
 
 def import_time(module: str = "undemon.runtime", repeat: int = 3, timeout: float = 60) -> float:

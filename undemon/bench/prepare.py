@@ -69,21 +69,15 @@ def random_init_model(work: Path, height: int, width: int, calib_dir: Path,
         log(f"random-init model: reusing {model_dir}")
         return model_dir
     try:
-        import torch
-    except ImportError:
-        raise BadInputError("--random-init builds the network with PyTorch, which is not installed; "
-                            "pass --model DIR (an undemon-export folder) instead") from None
-    from undemon.export import export_checkpoint
-    from undemon.export.quantize import quantize_export
-    from undemon.train.checkpoint import build_networks, save_checkpoint
+        from undemon.export.quantize import quantize_export
+        from undemon.export.random_init import export_random_init
+    except ImportError as exc:
+        raise BadInputError(f"--random-init builds the network with PyTorch and onnx ({exc.name} is not installed: "
+                            f"pip install \"undemon[train]\"); pass --model DIR (an undemon-export folder) "
+                            f"instead") from None
 
     config = {"height": height, "width": width, **PAPER_CONFIG}
-    torch.manual_seed(0)
-    disp, pose = build_networks(config)
-    state = {"step": 0, "config": config, "disp_net": disp.state_dict(), "pose_net": pose.state_dict(),
-             "camera": kitti_camera(width, height), "baseline_m": 0.54}
-    ckpt = save_checkpoint(out / "random_init.pt", state)
     log(f"random-init model: exporting the paper-size networks ({height}x{width}) to {model_dir}")
-    export_checkpoint(ckpt, model_dir, log=log)
+    export_random_init(config, kitti_camera(width, height), 0.54, out / "random_init.pt", model_dir, log=log)
     quantize_export(model_dir, calib_dir, log=log)
     return model_dir

@@ -1,4 +1,5 @@
-"""End-to-end runs of ``undemon-infer`` in subprocesses: throughput and memory.
+"""End-to-end runs of ``undemon-infer``'s jobs in subprocesses (``undemon.bench.infer_child``: the
+runtime's depth and odometry jobs, no CLI): throughput and memory.
 
 Throughput excludes interpreter start-up and model loading: each command runs twice, on a few
 and on many inputs, and the rate is (n_many - n_few) / (t_many - t_few); it includes reading
@@ -34,6 +35,7 @@ class ProcessRun:
     samples: list[tuple[float, float]] = field(default_factory=list)
     returncode: int = 0
     stderr_tail: str = ""
+    stderr_first: str = ""
 
     def rss_growth_mb(self) -> float | None:
         """Median RSS over 75-95% of the run minus the median over 25-45% (MB): growth while
@@ -85,7 +87,8 @@ def run_measured(cmd: Sequence[str], timeout: float = 1800, interval: float = 0.
     after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     if not samples and after > before:  # no /proc: the children's peak (kB on Linux)
         peak = after / 1024.0
-    run = ProcessRun(seconds, peak, samples, proc.returncode, "\n".join(err.strip().splitlines()[-3:]))
+    lines = err.strip().splitlines()
+    run = ProcessRun(seconds, peak, samples, proc.returncode, "\n".join(lines[-3:]), lines[0] if lines else "")
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd[2:5])} ... failed (exit {proc.returncode}): {run.stderr_tail}")
     return run
@@ -117,7 +120,7 @@ def frame_folder(sources: Sequence[Path], folder: Path, count: int) -> Path:
 
 
 def _infer(args: Sequence[str]) -> list[str]:
-    return [sys.executable, "-m", "undemon.cli.infer", *args]
+    return [sys.executable, "-m", "undemon.bench.infer_child", *args]
 
 
 def _two_runs(label: str, make_args, sources: Sequence[Path], work: Path, few: int, many: int) -> Throughput:  # noqa: ANN001
@@ -140,7 +143,7 @@ def depth_throughput(model_dir: Path, sources: Sequence[Path], work: Path, image
                      few: int = 4) -> Throughput:
     """``undemon-infer depth FOLDER --model model_dir`` images/s (decode + network + writing)."""
     def args(frames: Path, out: Path) -> list[str]:
-        return ["depth", str(frames), "--out", str(out), "--model", str(model_dir), "--threads", str(threads)]
+        return ["depth", str(frames), str(out), str(model_dir), str(threads)]
 
     return _two_runs("undemon-infer depth", args, sources, work, few, max(images, few + 1))
 
@@ -149,6 +152,6 @@ def odometry_throughput(model_dir: Path, sources: Sequence[Path], work: Path, fr
                         few: int = 3) -> Throughput:
     """``undemon-infer odometry FOLDER --model model_dir`` frames/s (pose network only)."""
     def args(folder: Path, out: Path) -> list[str]:
-        return ["odometry", str(folder), "--out", str(out), "--model", str(model_dir), "--threads", str(threads)]
+        return ["odometry", str(folder), str(out), str(model_dir), str(threads)]
 
     return _two_runs("undemon-infer odometry", args, sources, work, few, max(frames, few + 1))

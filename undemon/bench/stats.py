@@ -1,7 +1,13 @@
-"""Latency statistics and the interleaved (round-robin) timing loop (numpy only).
+"""Latency statistics and the interleaved block timing loop (numpy only).
 
-Every runner is timed in the same loop: iteration i runs runner 1, 2, ..., k once each, so
-that load changes on a shared machine hit all runners alike; compare them as ratios.
+``time_blocks``: in each round every runner runs one block of ``block`` consecutive timed calls
+(after one untimed call), runner after runner, the order rotating from round to round, so that
+load changes on a shared machine hit all runners alike (compare them as ratios). Before each
+block the loop sleeps ``settle`` seconds, longer than any thread pool here spin-waits after its
+last call (onnxruntime's intra-op pool, OpenMP's 200 ms block time): every runner starts its
+block from idle threads and none spins into another's block. The CPU time this process burns
+during the second half of each pause is recorded per runner (``spin_ms``): about 0 when the
+pause was long enough.
 """
 
 from __future__ import annotations
@@ -12,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LatencyStats", "summarize", "time_interleaved"]
+__all__ = ["LatencyStats", "summarize", "time_interleaved", "time_blocks", "BlockTiming"]
 
 
 @dataclass(frozen=True)
@@ -57,3 +63,54 @@ def time_interleaved(runners: Mapping[str, Callable[[], object]], runs: int, war
             times[name].append(time.perf_counter() - t0)
         on_iteration(i)
     return {name: summarize(t) for name, t in times.items()}
+
+
+@dataclass(frozen=True)
+class BlockTiming:
+    """``time_blocks``' result: stats per runner, CPU ms burnt late in the pause after its blocks."""
+
+    stats: dict[str, LatencyStats]
+    spin_ms: dict[str, float]
+    block: int
+    settle_s: float
+
+
+def time_blocks(runners: Mapping[str, Callable[[], object]], runs: int, block: int = 5, settle: float = 0.3,
+                warmup: int = 1) -> BlockTiming:
+    """``warmup`` untimed calls per runner, then rounds of one block per runner (see the module
+    docstring) until each has ``runs`` timed calls; returns stats and the spin check."""
+    if runs < 1 or block < 1 or warmup < 0 or settle < 0:
+        raise ValueError(f"runs and block must be >= 1, warmup and settle >= 0; got {runs}, {block}, {warmup}, {settle}")
+    names = list(runners)
+    for name in names:
+        for _ in range(warmup):
+            runners[name]()
+    times: dict[str, list[float]] = {name: [] for name in names}
+    spin: dict[str, list[float]] = {name: [] for name in names}
+    previous: str | None = None
+    rounds = 0
+    while any(len(t) < runs for t in times.values()):
+        order = names[rounds % len(names):] + names[:rounds % len(names)]
+        rounds += 1
+        for name in order:
+            if len(times[name]) >= runs:
+                continue
+            time.sleep(settle / 2)
+            cpu0 = time.process_time()
+            time.sleep(settle / 2)
+            if previous is not None:
+                spin[previous].append(1000.0 * (time.process_time() - cpu0))
+            fn = runners[name]
+            fn()  # untimed: caches and pages after the previous runner
+            for _ in range(min(block, runs - len(times[name]))):
+                t0 = time.perf_counter()
+                fn()
+                times[name].append(time.perf_counter() - t0)
+            previous = name
+    time.sleep(settle / 2)
+    cpu0 = time.process_time()
+    time.sleep(settle / 2)
+    if previous is not None:
+        spin[previous].append(1000.0 * (time.process_time() - cpu0))
+    return BlockTiming({n: summarize(t) for n, t in times.items()},
+                       {n: float(np.mean(v)) if v else 0.0 for n, v in spin.items()}, block, settle)

@@ -1,5 +1,8 @@
 """The whole benchmark: latency side by side, FLOPs and floors, profiler, end-to-end, memory.
 
+Imports point down: the runtime (``undemon.runtime``), the core contract (``undemon.model_format``),
+and, lazily, the export package for the torch rows; never the CLI or the training package.
+
 ``run_bench(config)`` returns a ``BenchResult``: JSON-ready records (a list; every record has
 ``model``, ``runtime``, ``height``, ``width``, ``threads``, ``p50_ms``, ``p90_ms``, ``min_ms``,
 ``runs``, null where a figure does not apply) and the text report that ``undemon-bench`` prints.
@@ -17,15 +20,18 @@ from pathlib import Path
 import numpy as np
 
 from undemon.bench.flops import count_flops_file
-from undemon.bench.machine import LoadMeter, gemm_rate, import_time, machine_info
+from undemon.bench.gemm import gemm_rate
+from undemon.bench.machine import LoadMeter, import_time, machine_info
 from undemon.bench.processes import depth_throughput, odometry_throughput
 from undemon.bench.profiling import profile_model
-from undemon.bench.runners import RUNTIMES, Runner, Skipped, opencv_runner, ort_runner, torch_runner
-from undemon.bench.stats import LatencyStats, time_interleaved
+from undemon.bench.runners import (BACKEND_RUNTIMES, RUNTIMES, Runner, Skipped, backend_runner, floor_key,
+                                   opencv_runner, torch_runner)
+from undemon.bench.stats import LatencyStats, time_blocks
 from undemon.bench.targets import Target, evaluate_targets
 from undemon.errors import BadInputError, ModelError
-from undemon.runtime.bundle import INT8_FILES, MODEL_FILES, default_model_dir
-from undemon.runtime.metadata import ModelMetadata
+from undemon.model_format import INT8_FILES, MODEL_FILES, ModelMetadata
+from undemon.runtime.backends import openvino_available
+from undemon.runtime.bundle import ModelBundle, default_model_dir
 from undemon.runtime.session import default_threads
 
 __all__ = ["BenchConfig", "BenchResult", "run_bench", "REQUIRED_KEYS"]
@@ -51,7 +57,12 @@ class BenchConfig:
     e2e_size: tuple[int, int] = (1242, 375)
     odometry_frames: int = 200
     e2e_baseline: bool = True
-    gemm_n: int = 4096
+    #: GEMM probes (``undemon.bench.gemm``); a backend's floor rate is its fastest
+    gemm_probes: tuple[str, ...] = ("mm:2048", "conv:64:128:256", "conv:128:64:128", "conv:256:32:64",
+                                    "conv:512:16:32")
+    gemm_repeat: int = 5
+    block: int = 5
+    settle_s: float = 0.3
     import_repeat: int = 3
     work: Path | None = None
 
@@ -103,7 +114,7 @@ def _record(model: str, runtime: str, height: int | None, width: int | None, thr
 def _metadata(path: Path, kind: str | None = None) -> ModelMetadata:
     from undemon.runtime.bundle import OnnxModel
 
-    meta = OnnxModel.open(path, 1).metadata
+    meta = OnnxModel.open(path, 1, backend="onnxruntime").metadata
     if kind is not None and meta.kind != kind:
         raise ModelError(f"{path}: is a {meta.kind} model (kind={meta.kind} in its metadata), not a {kind} model")
     return meta
@@ -127,9 +138,10 @@ def _model_dir(config: BenchConfig, work: Path, log: Callable[[str], None]) -> t
     return folder, "the bundled default model"
 
 
-def _runners(folder: Path, config: BenchConfig, modules: dict[str, object]) -> tuple[list[Runner], list[Skipped]]:
+def _runners(folder: Path, config: BenchConfig) -> tuple[list[Runner], list[Skipped]]:
     runners: list[Runner] = []
     skipped: list[Skipped] = []
+    have_ov = openvino_available()
     for kind in ("disp", "pose"):
         fp32 = folder / MODEL_FILES[kind]
         if not fp32.is_file():
@@ -140,13 +152,21 @@ def _runners(folder: Path, config: BenchConfig, modules: dict[str, object]) -> t
         x = np.random.default_rng(0).random((1, channels, meta.input_height, meta.input_width), dtype=np.float32)
         int8 = folder / INT8_FILES[kind]
         candidates: list[Runner | Skipped] = []
-        if "ort-fp32" in config.runtimes:
-            candidates.append(ort_runner(kind, fp32, x, config.threads))
-        if "ort-int8" in config.runtimes:
-            candidates.append(ort_runner(kind, int8, x, config.threads) if int8.is_file()
-                              else Skipped(kind, "ort-int8", f"no {int8.name} (undemon-export --int8)"))
+        for name in BACKEND_RUNTIMES:
+            if name not in config.runtimes:
+                continue
+            backend, _, precision = name.rpartition("-")
+            if backend == "openvino" and not have_ov:
+                candidates.append(Skipped(kind, name, "openvino is not installed"))
+            elif backend == "onnxruntime" and precision == "bf16":
+                candidates.append(Skipped(kind, name, "onnxruntime's CPU provider has no bf16 path"))
+            elif precision == "int8" and not int8.is_file():
+                candidates.append(Skipped(kind, name, f"no {int8.name} (undemon-export --int8)"))
+            else:
+                candidates.append(backend_runner(kind, int8 if precision == "int8" else fp32, x, config.threads,
+                                                 backend, precision))
         if "torch-eager" in config.runtimes:
-            candidates.append(torch_runner(kind, fp32, x, config.threads, modules.get(kind)))
+            candidates.append(torch_runner(kind, fp32, x, config.threads))
         if "opencv-dnn" in config.runtimes:
             candidates.append(opencv_runner(kind, fp32, x, config.threads))
         for c in candidates:
@@ -179,6 +199,37 @@ def run_bench(config: BenchConfig, log: Callable[[str], None] = lambda _m: None,
     return result
 
 
+METHOD = ("method: every network x runtime timed in the same loop, in rounds; in each round every runtime runs "
+          "one block of {block} back-to-back timed runs after one untimed run, the order rotating each round; "
+          "before each block the process sleeps {settle:.2f} s so that the previous runtime's spin-waiting threads "
+          "(onnxruntime's pool, OpenMP) are idle: spin-waiting is the same for all, inside a runtime's own block only "
+          "(the CPU time burnt late in the pause after a runtime's blocks is shown as 'spin ms'; ~0 = settled). "
+          "floor = the network's FLOPs / that backend's fastest GEMM probe at that precision; "
+          "'FLOOR BEATEN' = a min below it (the probe is then not the backend's fastest kernel).")
+
+
+def _floors(config: BenchConfig, runners: Sequence[Runner], result: BenchResult,
+            log: Callable[[str], None]) -> dict[tuple[str, str], float]:
+    """Fastest GEMM probe rate (FLOP/s) of every (backend, precision) the runners use."""
+    t = config.threads
+    keys = sorted({floor_key(r.runtime) for r in runners} | {("numpy", "fp32")})
+    rates: dict[tuple[str, str], float] = {}
+    log(f"measuring {len(keys)} GEMM rates ({', '.join(config.gemm_probes)}) ...")
+    for backend, precision in keys:
+        try:
+            rate, probe, each = gemm_rate(backend, precision, t, list(config.gemm_probes), config.gemm_repeat)
+        except RuntimeError as exc:
+            result.lines.append(f"gemm {backend}-{precision}: not measured ({exc})")
+            continue
+        rates[(backend, precision)] = rate
+        result.lines.append(f"gemm {backend}-{precision}: {rate / 1e9:.0f} G{'OP' if precision == 'int8' else 'FLOP'}"
+                            f"/s (fastest probe {probe}; " + ", ".join(f"{k} {v / 1e9:.0f}" for k, v in each.items())
+                            + ")")
+        result.records.append(_record("machine", f"gemm-{backend}-{precision}", None, None, t, gflops=rate / 1e9,
+                                      probe=probe, probes={k: v / 1e9 for k, v in each.items()}))
+    return rates
+
+
 def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[str], None]) -> None:
     t = config.threads
     out = result.lines
@@ -191,48 +242,55 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
             f"machine: {info.describe()}", f"model: {label} ({folder})", f"threads: {t}"]
     result.records.append(_record("machine", "info", None, None, t, cpu=info.cpu, cores=info.cores,
                                   flags=list(info.flags), versions=info.versions))
+    kinds = [k for k in ("disp", "pose") if (folder / MODEL_FILES[k]).is_file()]
+    loaded = ModelBundle.load(folder, need=kinds, threads=t)  # what undemon-infer loads here (auto, auto)
+    chosen = {k: f"{loaded.get(k).backend}-{loaded.get(k).precision}" for k in kinds}
+    out.append(f"undemon-infer loads: {loaded.describe()}")
+    result.records.append(_record("runtime", "auto-choice", None, None, t, choice=chosen, line=loaded.describe()))
+    del loaded
 
-    # FLOPs, GEMM rates, floors
-    flops = {k: sum(l.flops for l in count_flops_file(folder / MODEL_FILES[k])) for k in ("disp", "pose")
-             if (folder / MODEL_FILES[k]).is_file()}
-    log("measuring the GEMM rates ...")
-    rates = {"fp32": gemm_rate(t, "fp32", n=config.gemm_n), "int8": gemm_rate(t, "int8", n=config.gemm_n)}
-    for precision, rate in rates.items():
-        result.records.append(_record("machine", f"gemm-{precision}", config.gemm_n, config.gemm_n, t,
-                                      gflops=rate / 1e9, source="numpy matmul" if precision == "fp32"
-                                      else "onnxruntime MatMulInteger u8s8"))
+    flops = {k: sum(l.flops for l in count_flops_file(folder / MODEL_FILES[k])) for k in kinds}
     sizes = {k: (_metadata(folder / MODEL_FILES[k]).input_height, _metadata(folder / MODEL_FILES[k]).input_width)
-             for k in flops}
+             for k in kinds}
     for kind, f in flops.items():
         h, w = sizes[kind]
-        out.append(f"{kind}: {f / 1e9:.2f} GFLOP at {h}x{w} (Conv/Gemm MACs x 2); floor at the measured GEMM rate: "
-                   f"fp32 {1000 * f / rates['fp32']:.1f} ms ({rates['fp32'] / 1e9:.0f} GFLOP/s), "
-                   f"int8 {1000 * f / rates['int8']:.1f} ms ({rates['int8'] / 1e9:.0f} GOP/s)")
-        result.records.append(_record(kind, "flops", h, w, t, gflop=f / 1e9,
-                                      floor_fp32_ms=1000 * f / rates["fp32"], floor_int8_ms=1000 * f / rates["int8"]))
+        out.append(f"{kind}: {f / 1e9:.2f} GFLOP at {h}x{w} (Conv/Gemm MACs x 2)")
+        result.records.append(_record(kind, "flops", h, w, t, gflop=f / 1e9))
 
-    # latency, all (network, runtime) pairs interleaved
-    modules: dict[str, object] = {}
-    runners, skipped = _runners(folder, config, modules)
-    log(f"timing {len(runners)} network/runtime pairs: {config.warmup} warm-up + {config.runs} interleaved runs ...")
+    runners, skipped = _runners(folder, config)
+    rates = _floors(config, runners, result, log)
+    log(f"timing {len(runners)} network/runtime pairs: {config.warmup} warm-up, then blocks of {config.block} "
+        f"until {config.runs} runs each ...")
     meter = LoadMeter().start()
-    stats = time_interleaved({f"{r.model}/{r.runtime}": r.fn for r in runners}, config.runs, config.warmup)
+    timing = time_blocks({f"{r.model}/{r.runtime}": r.fn for r in runners}, config.runs, config.block,
+                         config.settle_s, config.warmup)
+    stats = timing.stats
     others = meter.cores()
     out.append("")
+    out.append(METHOD.format(block=config.block, settle=config.settle_s))
     out.append(f"latency (other processes kept {others:.2f} of {info.cores} cores busy meanwhile; "
                f"p50 and p90 grow with that load, min less so):")
-    result.records.append(_record("machine", "load-during-latency", None, None, t, other_cores=others))
-    out.append(f"{'model':6s} {'runtime':12s} {'p50 ms':>8s} {'p90 ms':>8s} {'min ms':>8s} {'runs':>5s}  vs ort-int8")
-    best = {r.model: stats[f"{r.model}/{r.runtime}"].p50_ms for r in runners if r.runtime == "ort-int8"}
+    result.records.append(_record("machine", "load-during-latency", None, None, t, other_cores=others,
+                                  block=config.block, settle_s=config.settle_s))
+    out.append(f"{'model':6s} {'runtime':18s} {'p50 ms':>8s} {'p90 ms':>8s} {'min ms':>8s} {'runs':>5s} "
+               f"{'floor ms':>9s} {'spin ms':>8s}  vs fastest")
+    best = {k: min(stats[f"{r.model}/{r.runtime}"].p50_ms for r in runners if r.model == k)
+            for k in {r.model for r in runners}}
     for r in runners:
         s = stats[f"{r.model}/{r.runtime}"]
         h, w = sizes[r.model]
-        ratio = f"{s.p50_ms / best[r.model]:5.2f}x" if r.model in best else ""
-        out.append(f"{r.model:6s} {r.runtime:12s} {s.p50_ms:8.1f} {s.p90_ms:8.1f} {s.min_ms:8.1f} {s.runs:5d}  {ratio}")
+        rate = rates.get(floor_key(r.runtime))
+        floor = 1000.0 * flops[r.model] / rate if rate else float("nan")
+        beaten = s.min_ms < floor
+        mark = ("  <- undemon-infer" if chosen.get(r.model) == r.runtime else "") + ("  FLOOR BEATEN" if beaten else "")
+        out.append(f"{r.model:6s} {r.runtime:18s} {s.p50_ms:8.2f} {s.p90_ms:8.2f} {s.min_ms:8.2f} {s.runs:5d} "
+                   f"{floor:9.2f} {timing.spin_ms[f'{r.model}/{r.runtime}']:8.1f}  {s.p50_ms / best[r.model]:5.2f}x{mark}")
         result.records.append(_record(r.model, r.runtime, h, w, t, s, file=r.file, precision=r.precision,
-                                      gflop=flops.get(r.model, 0) / 1e9, note=r.note))
+                                      gflop=flops.get(r.model, 0) / 1e9, note=r.note, floor_ms=floor,
+                                      floor_beaten=bool(beaten), spin_ms=timing.spin_ms[f"{r.model}/{r.runtime}"],
+                                      chosen_by_auto=chosen.get(r.model) == r.runtime))
     for s in skipped:
-        out.append(f"{s.model:6s} {s.runtime:12s} skipped: {s.reason}")
+        out.append(f"{s.model:6s} {s.runtime:18s} skipped: {s.reason}")
         result.records.append(_record(s.model, s.runtime, None, None, t, skipped=s.reason))
 
     if config.profile:
@@ -240,7 +298,7 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
         for kind in ("disp",):
             for name in (INT8_FILES[kind], MODEL_FILES[kind]):
                 if (folder / name).is_file():
-                    log(f"profiling {name} ...")
+                    log(f"profiling {name} (onnxruntime) ...")
                     summary = profile_model(folder / name, t, runs=min(config.runs, 10))
                     out += summary.lines()
                     result.records.append(_record(kind, f"profile-{name}", *sizes[kind], t, profile=summary.as_dict()))
@@ -251,50 +309,57 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
     result.records.append(_record("runtime", "import", None, None, t, seconds=seconds))
     e2e: dict[str, float] = {}
     if config.end_to_end:
-        e2e = _end_to_end(config, folder, work, sizes, stats, runners, result, log)
-    result.targets = evaluate_targets(stats, runners, e2e, seconds)
+        e2e = _end_to_end(config, folder, work, chosen, result, log)
+    result.targets = evaluate_targets(stats, chosen, e2e, seconds, info.flags, sizes.get("disp"))
     out.append("")
-    out.append("targets (issue 6):")
+    out.append("targets (issue 12):")
     out += [f"  {t_.line()}" for t_ in result.targets]
 
 
-def _end_to_end(config: BenchConfig, folder: Path, work: Path, sizes: dict[str, tuple[int, int]],
-                stats: dict[str, LatencyStats], runners: Sequence[Runner], result: BenchResult,
+def _end_to_end(config: BenchConfig, folder: Path, work: Path, chosen: dict[str, str], result: BenchResult,
                 log: Callable[[str], None]) -> dict[str, float]:
     from undemon.bench.prepare import synthetic_frames
+    from undemon.bench.stages import stage_costs
+    from undemon.runtime.depth import DepthEstimator
 
     w, h = config.e2e_size
     t = config.threads
     sources = synthetic_frames(work / f"frames_{w}x{h}", 4 if config.e2e_baseline else 2, h, w, seed=5)
     few = (4, 3) if config.e2e_baseline else (0, 0)
     e2e: dict[str, float] = {}
+    log("end-to-end: CPU time of each stage alone ...")
+    estimator = DepthEstimator(ModelBundle.load(folder, need=("disp",), threads=t))
+    costs = stage_costs(estimator, sources, cores=t, repeat=3 if config.e2e_baseline else 1)
+    del estimator
+    result.lines.append(f"undemon-infer depth, {w}x{h} PNGs, default outputs ({chosen.get('disp')}): {costs.line()}")
     log(f"end-to-end: undemon-infer depth on {config.e2e_images} {w}x{h} PNGs ...")
     meter = LoadMeter().start()
     depth = depth_throughput(folder, sources, work, config.e2e_images, t, few=few[0])
     others = meter.cores()
-    used = "ort-int8" if (folder / INT8_FILES["disp"]).is_file() else "ort-fp32"
-    own = stats.get(f"disp/{used}")
-    model_rate = 1000.0 / own.p50_ms if own else float("nan")
     growth = depth.big_run.rss_growth_mb()
-    e2e.update(depth_ips=depth.per_second, model_ips=model_rate, peak_rss_mb=depth.big_run.peak_rss_mb,
-               rss_growth_mb=growth if growth is not None else float("nan"), images=depth.items)
-    result.lines.append(f"{depth.command} ({used}): {depth.per_second:.1f} images/s on {depth.items} {w}x{h} PNGs "
-                        f"(decode + network + writing .npy/.png/.png), the network alone {model_rate:.1f}/s at its p50: "
-                        f"{100 * depth.per_second / model_rate:.0f}% (other processes: {others:.2f} cores busy)")
+    e2e.update(depth_ips=depth.per_second, bound_ips=costs.bound_per_s, outside_ms=costs.outside_network_ms,
+               peak_rss_mb=depth.big_run.peak_rss_mb, rss_growth_mb=growth if growth is not None else float("nan"),
+               images=depth.items)
+    result.lines.append(f"{depth.command}: {depth.per_second:.1f} images/s on {depth.items} {w}x{h} PNGs "
+                        f"(decode + network + depth + writing .npy/.jpg), {100 * depth.per_second / costs.bound_per_s:.0f}% "
+                        f"of the {costs.bound_per_s:.1f}/s that the stage costs allow on {t} cores (other processes: "
+                        f"{others:.2f} cores busy); {depth.big_run.stderr_first}")
     result.lines.append(f"peak RSS of undemon-infer depth over {depth.items} images: {depth.big_run.peak_rss_mb:.0f} MB "
                         f"(growth from 25-45% to 75-95% of the run: {'n/a' if growth is None else f'{growth:+.1f} MB'})")
     result.records.append(_record("disp", "undemon-infer depth", h, w, t, runs=depth.items, kind="end-to-end",
-                                  images_per_s=depth.per_second, model_images_per_s=model_rate, precision=used,
-                                  peak_rss_mb=depth.big_run.peak_rss_mb, rss_growth_mb=growth, other_cores=others))
+                                  images_per_s=depth.per_second, bound_images_per_s=costs.bound_per_s,
+                                  stage_cpu_ms=costs.ms, outside_network_ms=costs.outside_network_ms,
+                                  backend=depth.big_run.stderr_first, peak_rss_mb=depth.big_run.peak_rss_mb,
+                                  rss_growth_mb=growth, other_cores=others))
     if (folder / MODEL_FILES["pose"]).is_file():
         log(f"end-to-end: undemon-infer odometry on {config.odometry_frames} {w}x{h} PNGs ...")
         meter = LoadMeter().start()
         odo = odometry_throughput(folder, sources, work, config.odometry_frames, t, few=few[1])
         others = meter.cores()
         e2e["odometry_fps"] = odo.per_second
-        result.lines.append(f"{odo.command} (pose network only): {odo.per_second:.1f} frames/s on {odo.items} {w}x{h} PNGs "
-                            f"(other processes: {others:.2f} cores busy)")
+        result.lines.append(f"{odo.command} (pose network only): {odo.per_second:.1f} frames/s on {odo.items} {w}x{h} "
+                            f"PNGs (other processes: {others:.2f} cores busy); {odo.big_run.stderr_first}")
         result.records.append(_record("pose", "undemon-infer odometry", h, w, t, runs=odo.items, kind="end-to-end",
                                       frames_per_s=odo.per_second, peak_rss_mb=odo.big_run.peak_rss_mb,
-                                      other_cores=others))
+                                      backend=odo.big_run.stderr_first, other_cores=others))
     return e2e
