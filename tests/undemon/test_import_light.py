@@ -13,7 +13,7 @@ def run_blocked(code: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_import_undemon_without_torch() -> None:
-    proc = run_blocked("import undemon, undemon.errors, undemon.atomic, undemon.camera\n"
+    proc = run_blocked("import undemon, undemon.errors, undemon.atomic, undemon.camera, undemon.model_format\n"
                        "assert 'torch' not in sys.modules\nprint('ok')")
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "ok"
