@@ -34,6 +34,8 @@ SUFFIXES = {"npy": "_depth.npy", "depth16": "_depth.png", "color": "_disp.jpg", 
 JPEG_QUALITY = 90
 #: pixels sampled for the colour scale's percentile (a strided subset of a bigger map)
 _PERCENTILE_SAMPLES = 65536
+#: maps with more pixels are coloured at a stride (see ``colorize_disparity``): 256 x 512
+_COLOUR_PIXELS = 256 * 512
 
 
 def parse_save(text: str | Sequence[str] | None, ply: bool = False) -> tuple[str, ...]:
@@ -74,19 +76,27 @@ def output_names(stem: str, save: Sequence[str] = DEFAULT_SAVE) -> list[str]:
 
 
 def colorize_disparity(disparity: np.ndarray) -> np.ndarray:
-    """BGR uint8 (H, W, 3) magma rendering of a disparity map; NaN -> black."""
+    """BGR uint8 (H, W, 3) magma rendering of a disparity map; NaN -> black.
+
+    Maps over ``_COLOUR_PIXELS`` are coloured on a strided copy (at least the networks' own
+    resolution) and resized back (bilinear): the same picture for a few times less CPU.
+    """
     valid = np.isfinite(disparity)
-    if np.any(valid):
-        step = max(1, int(np.sqrt(disparity.size / _PERCENTILE_SAMPLES)))
-        sample = disparity[::step, ::step]
-        sample = sample[np.isfinite(sample)]
-        hi = float(np.percentile(sample, 99)) if sample.size else float(np.max(disparity[valid]))
-        lo = float(np.min(disparity[valid]))
+    h, w = disparity.shape[:2]
+    step = int(np.ceil(np.sqrt(disparity.size / _COLOUR_PIXELS))) if disparity.size > _COLOUR_PIXELS else 1
+    small = disparity[::step, ::step]
+    finite = small[np.isfinite(small)]
+    if finite.size:
+        sample = finite[::max(1, finite.size // _PERCENTILE_SAMPLES)]
+        hi = float(np.percentile(sample, 99))
+        lo = float(np.min(finite))
     else:
         lo, hi = 0.0, 1.0
     scale = 255.0 / (hi - lo) if hi > lo else 0.0
-    norm = np.clip((np.where(valid, disparity, lo) - lo) * scale, 0, 255).astype(np.uint8)
+    norm = np.clip((np.where(np.isfinite(small), small, lo) - lo) * scale, 0, 255).astype(np.uint8)
     colour = cv2.applyColorMap(norm, cv2.COLORMAP_MAGMA)
+    if step > 1:
+        colour = cv2.resize(colour, (w, h), interpolation=cv2.INTER_LINEAR)
     colour[~valid] = 0
     return colour
 
