@@ -1,9 +1,11 @@
 """Held-out accuracy of a model on every backend x precision (issue 12): depth and pose metrics.
 
-    python benchmarks/backend_accuracy.py SYNTH_ROOT [--model DIR] [--json OUT.json]
+    python benchmarks/backend_accuracy.py SYNTH_ROOT [--render] [--model DIR] [--json OUT.json]
 
 SYNTH_ROOT is ``undemon-synth SYNTH_ROOT --layout both --sequences 10 --frames 160 --height 128
---width 256 --seed 0`` (the bundled model's data, models/README.md); the held-out drive is drive 9:
+--width 256 --seed 0`` (the bundled model's data, models/README.md), or, with ``--render``, only
+its drive 9 rendered here (the generator's own writer; the same bytes, as each drive depends only
+on the seed and its index); the held-out drive is drive 9:
 depth on ``SYNTH_ROOT/splits/test_files.txt`` against the exact rendered depth (``--gt-source png``,
 Garg crop, 1e-3..80 m, no median scaling), poses over ``SYNTH_ROOT/sequences/09`` (3-frame
 snippets, metric). Same protocol and library calls as ``undemon-eval depth`` / ``pose --seq-dir``
@@ -54,12 +56,34 @@ def pose_metrics(root: Path, model: Path | None, backend: str, precision: str) -
     return {k: v for k, v in m.items() if isinstance(v, float)}
 
 
+def render_drive_9(root: Path) -> None:
+    """Drive 9 of ``undemon-synth --sequences 10 --frames 160 --height 128 --width 256 --seed 0``."""
+    from undemon.data.synth.rig import cam_to_cam_calib
+    from undemon.data.synth.sequence import make_sequence
+    from undemon.data.synth.writer import _CALIB_TIME, DATE, _Writer
+    from undemon.formats.calib import write_cam_to_cam, write_velo_to_cam
+
+    writer = _Writer(root, "both")
+    seq = make_sequence(0, 9, 160, 128, 256)
+    writer.calibration(seq)
+    # the date's calibration files (the generator writes them with drive 0; the rig is the same)
+    write_cam_to_cam(root / DATE / "calib_cam_to_cam.txt", cam_to_cam_calib(seq.camera, seq.baseline_m), _CALIB_TIME)
+    write_velo_to_cam(root / DATE / "calib_velo_to_cam.txt", seq.velo_to_cam, _CALIB_TIME)
+    for i in range(160):
+        writer.frame(seq, i)
+    writer.trajectory(seq)
+    writer.splits(10, 160)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("root", type=Path)
+    ap.add_argument("--render", action="store_true", help="render drive 9 into ROOT first")
     ap.add_argument("--model", type=Path, default=None)
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args()
+    if args.render:
+        render_drive_9(args.root)
     rows = []
     print(f"{'backend':12s} {'precision':9s} {'Abs Rel':>8s} {'Sq Rel':>7s} {'RMSE':>6s} {'d<1.25':>7s} "
           f"{'ATE snip m':>10s} {'t_err %':>8s}  (depth: 160 images of drive 9, Garg, 80 m; pose: drive 9)")

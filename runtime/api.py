@@ -1,0 +1,135 @@
+"""The public Python API: load a model once, then depth of images and odometry of sequences.
+
+    import undemon.runtime as ud
+    model = ud.Model.load()                        # the bundled model; backend/precision "auto"
+    result = model.depth("samples/street.png")     # DepthResult: depth_m (H, W) metres, NaN = invalid
+    traj = model.odometry("samples/sequence")      # Trajectory: poses (N, 4, 4) camera-to-world, metres
+
+Images are file paths or arrays (RGB (H, W, 3), gray, RGBA; uint8, uint16 or float in [0, 1]).
+The depth and pose networks are opened on first use and kept.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from undemon.camera import Camera
+from undemon.errors import BadInputError
+from undemon.runtime.bundle import ModelBundle
+from undemon.runtime.depth import DepthEstimator, DepthResult
+from undemon.runtime.image import ChannelOrder, read_image
+from undemon.runtime.inputs import open_sequence
+from undemon.runtime.motion import PoseNetSource
+from undemon.runtime.odometry import chain_trajectory
+
+__all__ = ["Model", "Trajectory", "ImageLike"]
+
+ImageLike = str | os.PathLike[str] | np.ndarray
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Camera-to-world poses of a sequence.
+
+    Attributes:
+        poses: (N, 4, 4) float64; frame 0 = identity; x right, y down, z forward; metres.
+        names: a name per frame (file stem, or the index for arrays).
+    """
+
+    poses: np.ndarray
+    names: tuple[str, ...]
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 3) camera centres in frame 0's coordinates (metres)."""
+        return self.poses[:, :3, 3]
+
+    @property
+    def path_length_m(self) -> float:
+        """Length of the camera path (metres)."""
+        return float(np.linalg.norm(np.diff(self.positions, axis=0), axis=1).sum()) if len(self.poses) > 1 else 0.0
+
+
+def _image(image: ImageLike) -> np.ndarray:
+    return np.asarray(image) if isinstance(image, np.ndarray) else read_image(image)
+
+
+class Model:
+    """A model folder (or the bundled model) on one backend and precision; see ``Model.load``."""
+
+    def __init__(self, path: str | os.PathLike[str] | None, backend: str, precision: str,
+                 threads: int | None) -> None:
+        self.path = None if path is None else Path(path)
+        self.backend, self.precision, self.threads = backend, precision, threads
+        self._depth: DepthEstimator | None = None
+        self._pose: PoseNetSource | None = None
+        self._lines: dict[str, str] = {}
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str] | None = None, *, backend: str = "auto", precision: str = "auto",
+             threads: int | None = None) -> "Model":
+        """The model in ``path`` (an ``undemon-export`` folder; None: the bundled model).
+
+        ``backend`` "auto" / "onnxruntime" / "openvino", ``precision`` "auto" / "fp32" / "bf16" /
+        "int8" (``undemon.runtime.backends``); the depth network is opened here (errors show at
+        once), the pose network on the first ``odometry`` call.
+        """
+        model = cls(path, backend, precision, threads)
+        model._depth_estimator()
+        return model
+
+    def _bundle(self, kind: str) -> ModelBundle:
+        bundle = ModelBundle.load(self.path, need=(kind,), threads=self.threads, backend=self.backend,
+                                  precision=self.precision)
+        self._lines[kind] = bundle.describe()
+        return bundle
+
+    def _depth_estimator(self) -> DepthEstimator:
+        if self._depth is None:
+            self._depth = DepthEstimator(self._bundle("disp"))
+        return self._depth
+
+    def _pose_source(self) -> PoseNetSource:
+        if self._pose is None:
+            self._pose = PoseNetSource(self._bundle("pose"))
+        return self._pose
+
+    def describe(self) -> str:
+        """Which backend and precision each opened network runs, one line per network."""
+        return "\n".join(self._lines.values())
+
+    def depth(self, image: ImageLike, camera: Camera | None = None, order: ChannelOrder = "rgb") -> DepthResult:
+        """Metric depth of one image at its own size.
+
+        Args:
+            image: a file path or an array (``order`` "bgr" for arrays from ``cv2.imread``).
+            camera: its intrinsics (at its size, or another size of the same aspect ratio); None:
+                the model's training camera scaled to the image.
+        """
+        return self._depth_estimator()(_image(image), camera, order)
+
+    def odometry(self, frames: str | os.PathLike[str] | Sequence[ImageLike]) -> Trajectory:
+        """Camera-to-world trajectory of a sequence: a folder (KITTI sequence, KITTI raw drive, or
+        frames in natural order), a video file, or a list of paths / arrays in time order.
+
+        The pose network's translations are metric by training (the stereo baseline); it takes no
+        intrinsics, so there is no camera argument here.
+        """
+        if isinstance(frames, (str, os.PathLike)):
+            seq = open_sequence(frames)
+            names = tuple(p.stem for p in seq.files) if seq.files else None
+            images: Iterable[np.ndarray] = seq
+        else:
+            items = list(frames)
+            names = tuple(Path(f).stem if not isinstance(f, np.ndarray) else str(i) for i, f in enumerate(items))
+            images = (_image(f) for f in items)
+        poses = list(chain_trajectory(self._pose_source(), images))
+        if len(poses) < 2:
+            raise BadInputError(f"odometry needs at least 2 frames, got {len(poses)}")
+        poses = np.stack(poses)
+        return Trajectory(poses, names if names is not None else tuple(f"{i:06d}" for i in range(len(poses))))
