@@ -202,8 +202,6 @@ class OpenVinoSession:
     backend = "openvino"
 
     def __init__(self, path: str | os.PathLike[str], precision: str, threads: int | None = None) -> None:
-        import openvino as ov
-
         from undemon.runtime.session import default_threads
 
         if precision not in PRECISIONS:
@@ -236,7 +234,9 @@ class OpenVinoSession:
         # not always the first): index every name, list the graph's (the one without a "/" path)
         self._outputs = {name: i for i, o in enumerate(compiled.outputs) for name in o.get_names()}
         self.output_names = tuple(min(o.get_names(), key=lambda n: ("/" in n, n)) for o in compiled.outputs)
-        self._ov = ov
+        # one run at load: OpenVINO prepares its kernels on the first inference (tens of ms),
+        # which belongs to loading, not to the first image
+        self._request.infer({0: np.zeros(self.input_shape, np.float32)})
 
     def run(self, x: np.ndarray, outputs: Sequence[str] | None = None) -> list[np.ndarray]:
         names = list(outputs) if outputs is not None else list(self.output_names)
