@@ -1,4 +1,4 @@
-"""Benchmark library of ``undemon-bench`` (numpy, onnxruntime, OpenCV: the runtime's dependencies;
+"""Benchmark library of ``undemon-bench`` (the runtime's dependencies, OpenVINO when installed;
 torch and onnx only for the ``torch-eager`` rows and ``--random-init``, imported lazily).
 
     from undemon.bench import BenchConfig, run_bench
@@ -7,8 +7,8 @@ torch and onnx only for the ``torch-eager`` rows and ``--random-init``, imported
 """
 
 from undemon.bench.flops import LayerFlops, count_flops_file
-from undemon.bench.stats import LatencyStats, summarize, time_interleaved
+from undemon.bench.stats import BlockTiming, LatencyStats, summarize, time_blocks
 from undemon.bench.suite import REQUIRED_KEYS, BenchConfig, BenchResult, run_bench
 from undemon.bench.targets import Target, evaluate_targets
 
-__all__ = ["BenchConfig", "BenchResult", "run_bench", "REQUIRED_KEYS", "LayerFlops", "count_flops_file", "LatencyStats", "summarize", "time_interleaved", "Target", "evaluate_targets"]
+__all__ = ["BenchConfig", "BenchResult", "run_bench", "REQUIRED_KEYS", "LayerFlops", "count_flops_file", "LatencyStats", "summarize", "time_blocks", "BlockTiming", "Target", "evaluate_targets"]

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LatencyStats", "summarize", "time_interleaved", "time_blocks", "BlockTiming"]
+__all__ = ["LatencyStats", "summarize", "time_blocks", "BlockTiming"]
 
 
 @dataclass(frozen=True)
@@ -44,25 +44,6 @@ def summarize(times_s: list[float]) -> LatencyStats:
     ms = np.asarray(times_s, np.float64) * 1000.0
     return LatencyStats(float(np.percentile(ms, 50)), float(np.percentile(ms, 90)), float(ms.min()),
                         float(ms.mean()), int(ms.size))
-
-
-def time_interleaved(runners: Mapping[str, Callable[[], object]], runs: int, warmup: int = 3,
-                     on_iteration: Callable[[int], None] = lambda _i: None) -> dict[str, LatencyStats]:
-    """Call each runner ``warmup`` times (untimed), then ``runs`` rounds of one timed call each,
-    in a fixed round-robin order; returns the stats per runner name."""
-    if runs < 1 or warmup < 0:
-        raise ValueError(f"runs must be >= 1 and warmup >= 0, got {runs}, {warmup}")
-    for _ in range(warmup):
-        for fn in runners.values():
-            fn()
-    times: dict[str, list[float]] = {name: [] for name in runners}
-    for i in range(runs):
-        for name, fn in runners.items():
-            t0 = time.perf_counter()
-            fn()
-            times[name].append(time.perf_counter() - t0)
-        on_iteration(i)
-    return {name: summarize(t) for name, t in times.items()}
 
 
 @dataclass(frozen=True)

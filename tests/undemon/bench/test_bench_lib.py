@@ -10,8 +10,10 @@ import pytest
 
 from undemon.bench.flops import count_flops_file
 from undemon.bench.processes import run_measured
-from undemon.bench.runners import Skipped, opencv_runner, ort_runner
-from undemon.bench.stats import summarize, time_interleaved
+from undemon.bench.gemm import gemm_rate
+from undemon.bench.onnx_bytes import conv_model, gemm_model
+from undemon.bench.runners import Skipped, backend_runner, opencv_runner
+from undemon.bench.stats import summarize, time_blocks
 from undemon.bench.targets import Target
 
 
@@ -51,17 +53,57 @@ def test_flops_match_the_torch_networks(tiny_model_dir: Path, tiny_checkpoint: P
     assert all(layer.op == "Conv" for layer in layers) and len(layers) == 32  # 14 enc + 14 dec + 4 heads
 
 
-def test_round_robin_order_and_stats() -> None:
+def test_blocks_rotate_settle_and_stats() -> None:
     calls: list[str] = []
     runners = {name: (lambda n=name: calls.append(n)) for name in ("a", "b", "c")}
-    stats = time_interleaved(runners, runs=4, warmup=2)
-    assert calls == ["a", "b", "c"] * 6  # warm-up rounds, then timed rounds, each runner once per round
-    assert set(stats) == {"a", "b", "c"} and all(s.runs == 4 for s in stats.values())
+    timing = time_blocks(runners, runs=4, block=2, settle=0.01, warmup=1)
+    # warm-up once each; then per round one untimed + 2 timed calls per runner, the order rotating
+    assert calls[:3] == ["a", "b", "c"]
+    blocks = [calls[i:i + 3] for i in range(3, len(calls), 3)]
+    assert [b[0] for b in blocks] == ["a", "b", "c", "b", "c", "a"] and all(len(set(b)) == 1 for b in blocks)
+    assert set(timing.stats) == {"a", "b", "c"} and all(s.runs == 4 for s in timing.stats.values())
+    assert all(v >= 0 for v in timing.spin_ms.values()) and timing.block == 2
     s = summarize([0.003, 0.001, 0.002, 0.010])
     assert (s.min_ms, s.p50_ms, s.runs) == (pytest.approx(1.0), pytest.approx(2.5), 4)
     assert s.p90_ms == pytest.approx(np.percentile([3, 1, 2, 10], 90))
     with pytest.raises(ValueError):
         summarize([])
+
+
+def test_spin_check_sees_a_thread_that_keeps_spinning() -> None:
+    import threading
+    import time
+
+    stop = threading.Event()
+
+    def spin() -> None:  # a runner that leaves a busy thread behind (like a spinning pool)
+        def burn() -> None:
+            end = time.perf_counter() + 0.2
+            while time.perf_counter() < end and not stop.is_set():
+                pass
+        threading.Thread(target=burn, daemon=True).start()
+
+    timing = time_blocks({"spinner": spin, "quiet": lambda: None}, runs=2, block=1, settle=0.1, warmup=0)
+    stop.set()
+    assert timing.spin_ms["spinner"] > 10 and timing.spin_ms["quiet"] < timing.spin_ms["spinner"]
+
+
+def test_handwritten_onnx_probes_are_valid_and_compute_the_product(tmp_path: Path) -> None:
+    import onnx
+    import onnxruntime as ort
+
+    for data in (gemm_model("fp32", 16), gemm_model("int8-integer", 16), gemm_model("int8-qdq", 16),
+                 conv_model("fp32", 8, 4, 6), conv_model("int8-qdq", 8, 4, 6)):
+        onnx.checker.check_model(onnx.load_from_string(data), full_check=True)
+    model = onnx.load_from_string(gemm_model("fp32", 16, seed=3))
+    w = onnx.numpy_helper.to_array(model.graph.initializer[0])
+    x = np.random.default_rng(0).random((16, 16), dtype=np.float32)
+    got = ort.InferenceSession(gemm_model("fp32", 16, seed=3), providers=["CPUExecutionProvider"]).run(None, {"x": x})[0]
+    np.testing.assert_allclose(got, x @ w, rtol=1e-5, atol=1e-5)
+    rate, probe, rates = gemm_rate("onnxruntime", "int8", 1, ["mm:128", "conv:16:8:8"], repeat=2)
+    assert rate == max(rates.values()) > 0 and probe in rates and set(rates) == {"mm:128", "conv:16:8:8"}
+    with pytest.raises(RuntimeError, match="GEMM measurement failed"):
+        gemm_rate("nobackend", "fp32", 1, ["mm:16"])
 
 
 def test_rss_sampling_sees_a_child_allocate(tmp_path: Path) -> None:
@@ -80,8 +122,7 @@ def test_unreadable_models_are_skipped_not_fatal(tmp_path: Path) -> None:
     bad = tmp_path / "disp.onnx"
     bad.write_bytes(b"not onnx")
     x = np.zeros((1, 3, 128, 256), np.float32)
-    for make in (ort_runner, opencv_runner):
-        r = make("disp", bad, x, 1)
+    for r in (backend_runner("disp", bad, x, 1, "onnxruntime", "fp32"), opencv_runner("disp", bad, x, 1)):
         assert isinstance(r, Skipped) and r.reason
 
 
