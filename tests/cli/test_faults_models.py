@@ -123,7 +123,7 @@ def test_bad_pose_models_for_odometry_and_bench(tiny_model_dir: Path, bad_models
         out = tmp_path / "out"
         _one_line_error(_run(infer_main, "odometry", seq, "--out", out, "--model", model), 2, message)
         assert not list(out.glob("poses_*"))  # refused before any output
-    bench = ("--quick", "--no-end-to-end", "--no-profile", "--runtime", "ort-fp32")
+    bench = ("--quick", "--no-end-to-end", "--no-profile", "--runtime", "onnxruntime-fp32")
     for case in ("missing folder", "truncated", "swapped folder", "newer format"):
         model, message = bad_models[case]
         message = {"missing folder": "no disp.onnx"}.get(case, message)
