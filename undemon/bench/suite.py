@@ -340,14 +340,19 @@ def _end_to_end(config: BenchConfig, folder: Path, work: Path, chosen: dict[str,
     e2e.update(depth_ips=depth.per_second, bound_ips=costs.bound_per_s, outside_ms=costs.outside_network_ms,
                peak_rss_mb=depth.big_run.peak_rss_mb, rss_growth_mb=growth if growth is not None else float("nan"),
                images=depth.items)
+    free_bound = costs.bound_per_s * max(t - others, 0.05) / t  # the cores other processes left free
+    e2e["bound_free_ips"] = free_bound
     result.lines.append(f"{depth.command}: {depth.per_second:.1f} images/s on {depth.items} {w}x{h} PNGs "
                         f"(decode + network + depth + writing .npy/.jpg), {100 * depth.per_second / costs.bound_per_s:.0f}% "
-                        f"of the {costs.bound_per_s:.1f}/s that the stage costs allow on {t} cores (other processes: "
-                        f"{others:.2f} cores busy); {depth.big_run.stderr_first}")
+                        f"of the {costs.bound_per_s:.1f}/s that the stage costs allow on {t} cores; other processes "
+                        f"kept {others:.2f} cores busy meanwhile: on the {max(t - others, 0.05):.2f} cores left the "
+                        f"bound is {free_bound:.1f}/s, reached {100 * depth.per_second / free_bound:.0f}%; "
+                        f"{depth.big_run.stderr_first}")
     result.lines.append(f"peak RSS of undemon-infer depth over {depth.items} images: {depth.big_run.peak_rss_mb:.0f} MB "
                         f"(growth from 25-45% to 75-95% of the run: {'n/a' if growth is None else f'{growth:+.1f} MB'})")
     result.records.append(_record("disp", "undemon-infer depth", h, w, t, runs=depth.items, kind="end-to-end",
                                   images_per_s=depth.per_second, bound_images_per_s=costs.bound_per_s,
+                                  bound_free_cores_images_per_s=free_bound,
                                   stage_cpu_ms=costs.ms, outside_network_ms=costs.outside_network_ms,
                                   backend=depth.big_run.stderr_first, peak_rss_mb=depth.big_run.peak_rss_mb,
                                   rss_growth_mb=growth, other_cores=others))
