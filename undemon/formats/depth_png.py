@@ -20,8 +20,8 @@ __all__ = ["write_depth_png", "read_depth_png", "write_disparity_png", "read_dis
            "encode_png16", "SCALE"]
 
 SCALE = 256.0
-#: zlib level 1 with the "up" row filter: measured on 1242x375 depth maps, about half the CPU
-#: time of OpenCV's default settings for a file about as small (lossless either way)
+#: zlib level 1 with the "up" row filter: cheaper to encode than OpenCV's default settings for a
+#: file about as small on depth maps (lossless either way)
 PNG16_PARAMS = (cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP)
 
 
