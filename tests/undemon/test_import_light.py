@@ -20,7 +20,8 @@ def test_import_undemon_without_torch() -> None:
 
 
 def test_import_runtime_without_torch() -> None:
-    proc = run_blocked("import undemon.runtime\nassert 'torch' not in sys.modules\nprint('ok')")
+    proc = run_blocked("import undemon.runtime\nassert 'torch' not in sys.modules\n"
+                       "assert 'openvino' not in sys.modules  # imported only when a session opens\nprint('ok')")
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "ok"
 
