@@ -21,7 +21,7 @@ import numpy as np
 from undemon.errors import BadInputError
 from undemon.formats.sequence import IMAGE_SUFFIXES, is_image_file, natural_key
 from undemon.runtime.image import read_image, to_network_input
-from undemon.runtime.metadata import ModelMetadata
+from undemon.model_format import ModelMetadata
 from undemon.export.check_inputs import stack_snippet
 
 __all__ = ["CalibrationSet", "find_calibration_images", "calibration_set"]

@@ -14,14 +14,16 @@ def run_blocked(code: str) -> subprocess.CompletedProcess[str]:
 
 def test_import_undemon_without_torch() -> None:
     proc = run_blocked("import undemon, undemon.errors, undemon.atomic, undemon.camera, undemon.disparity, "
-                       "undemon.snippet, undemon.signals, undemon.formats.sequence, undemon.eval\n"
+                       "undemon.snippet, undemon.signals, undemon.formats.sequence, undemon.eval, "
+                       "undemon.model_format, undemon.preprocess\n"
                        "assert 'torch' not in sys.modules\nprint('ok')")
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "ok"
 
 
 def test_import_runtime_without_torch() -> None:
-    proc = run_blocked("import undemon.runtime\nassert 'torch' not in sys.modules\nprint('ok')")
+    proc = run_blocked("import undemon.runtime\nassert 'torch' not in sys.modules\n"
+                       "assert 'openvino' not in sys.modules  # imported only when a session opens\nprint('ok')")
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "ok"
 
