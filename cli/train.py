@@ -39,6 +39,9 @@ Examples:
 @click.option("--precision", type=click.Choice(["auto", "fp32", "bf16"]), default=None,
               help="Networks' arithmetic. auto: bf16 autocast on a CPU with AMX-BF16 or AVX512-BF16, fp32 on "
                    "other CPUs, mixed precision on CUDA [auto]. Losses and weights stay fp32.")
+@click.option("--compile-loss/--no-compile-loss", default=None,
+              help="torch.compile the loss (SSIM, Charbonnier, warps and their backward): ~1.8x faster training "
+                   "steps on a CPU after 2-3 minutes of compilation per start; needs a C++ compiler [off].")
 @click.option("--threads", type=int, default=None, help="CPU threads per process; 0 = all cores [0].")
 @click.option("--log-every", type=int, default=None, help="Steps between progress lines (and one after the first step) [20].")
 @click.option("--checkpoint-every", type=int, default=None, help="Steps between checkpoints [1000].")
@@ -53,7 +56,8 @@ Examples:
 @run_cli
 def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_size: int | None,
          height: int | None, width: int | None, width_mult: float | None, pose_width_mult: float | None,
-         snippet: str | None, lr: float | None, device: str | None, precision: str | None, threads: int | None,
+         snippet: str | None, lr: float | None, device: str | None, precision: str | None,
+         compile_loss: bool | None, threads: int | None,
          log_every: int | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
          time_budget: float | None, stop_at: int | None, resume: bool) -> None:
     """Train DispNet + PoseNet without labels from stereo video (UnDEMoN).
@@ -67,7 +71,7 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
 
     overrides = {"steps": steps, "batch_size": batch_size, "height": height, "width": width,
                  "width_mult": width_mult, "snippet": int(snippet) if snippet else None, "lr": lr,
-                 "pose_width_mult": pose_width_mult, "precision": precision, "threads": threads,
+                 "pose_width_mult": pose_width_mult, "precision": precision, "compile_loss": compile_loss, "threads": threads,
                  "log_every": log_every, "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,
                  "use_temporal": False if stereo_only else None}
     cfg = load_config(config, overrides)

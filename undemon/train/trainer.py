@@ -85,7 +85,8 @@ class Trainer:
             if resume_steps is not None:
                 saved.steps = int(resume_steps)
             saved.device = cfg.device
-            saved.threads, saved.log_every = cfg.threads, cfg.log_every  # numerics-neutral: may change
+            # numerics-neutral (within float rounding): may change on resume
+            saved.threads, saved.log_every, saved.compile_loss = cfg.threads, cfg.log_every, cfg.compile_loss
             if "precision" not in state["config"]:  # written before --precision: fp32 on CPUs
                 saved.precision = "auto" if self.device.type == "cuda" else "fp32"
             cfg = saved.validate()
