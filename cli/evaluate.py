@@ -138,7 +138,7 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
          plot_path: Path | None) -> None:
     """Pose metrics of predicted trajectories against KITTI ground truth, per sequence and mean."""
     from undemon.eval.plots import save_trajectory_panels
-    from undemon.eval.pose_metrics import POSE_METRIC_KEYS, SFM_SNIPPET_KEYS, evaluate_trajectory
+    from undemon.eval.pose_metrics import MOTION_KEYS, POSE_METRIC_KEYS, SFM_SNIPPET_KEYS, evaluate_trajectory
     from undemon.eval.report import write_json
     from undemon.eval.tables import format_pose_table, mean_over_sequences
 
@@ -186,7 +186,7 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
                f"{', scale-aligned' if scale_align else ', no scale fit (metric)'}")
     click.echo(format_pose_table(per_seq))
     if json_path is not None:
-        keys = POSE_METRIC_KEYS + (SFM_SNIPPET_KEYS if sfm else ())
+        keys = POSE_METRIC_KEYS + MOTION_KEYS + (SFM_SNIPPET_KEYS if sfm else ())
         payload: dict[str, Any] = dict(mean_over_sequences(per_seq, keys))
         payload.update({"snippet": snippet, "scale_align": scale_align, "sequences": per_seq})
         write_json(json_path, payload)

@@ -33,6 +33,9 @@ Examples:
 @click.option("--width-mult", type=float, default=None, help="Channel multiplier; 1.0 = paper size [1.0].")
 @click.option("--pose-width-mult", type=float, default=None,
               help="PoseNet channel multiplier [same as --width-mult]; 1.0 = paper size.")
+@click.option("--pose-translation-scale", type=float, default=None,
+              help="Factor on the PoseNet's translation head [1.0; the paper: 0.1, which leaves the steps near "
+                   "zero for thousands of steps at lr 1e-4 (benchmarks/training.md)].")
 @click.option("--snippet", type=click.Choice(["2", "3", "5"]), default=None, help="Frames per snippet [3].")
 @click.option("--lr", type=float, default=None, help="Adam learning rate [1e-4].")
 @click.option("--device", type=str, default=None, help="auto (CUDA when present), cpu, cuda, cuda:1 [auto].")
@@ -56,7 +59,7 @@ Examples:
 @run_cli
 def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_size: int | None,
          height: int | None, width: int | None, width_mult: float | None, pose_width_mult: float | None,
-         snippet: str | None, lr: float | None, device: str | None, precision: str | None,
+         pose_translation_scale: float | None, snippet: str | None, lr: float | None, device: str | None, precision: str | None,
          compile_loss: bool | None, threads: int | None,
          log_every: int | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
          time_budget: float | None, stop_at: int | None, resume: bool) -> None:
@@ -71,7 +74,7 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
 
     overrides = {"steps": steps, "batch_size": batch_size, "height": height, "width": width,
                  "width_mult": width_mult, "snippet": int(snippet) if snippet else None, "lr": lr,
-                 "pose_width_mult": pose_width_mult, "precision": precision, "compile_loss": compile_loss, "threads": threads,
+                 "pose_width_mult": pose_width_mult, "pose_translation_scale": pose_translation_scale, "precision": precision, "compile_loss": compile_loss, "threads": threads,
                  "log_every": log_every, "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,
                  "use_temporal": False if stereo_only else None}
     cfg = load_config(config, overrides)

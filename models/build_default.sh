@@ -1,31 +1,46 @@
 #!/usr/bin/env bash
 # Rebuild the bundled default model from scratch on a CPU (models/README.md explains each step).
-# Usage: models/build_default.sh [WORK_DIR]   (WORK_DIR default: ./build-default; ~1.5 GB of data)
+# Usage: models/build_default.sh [WORK_DIR]   (WORK_DIR default: ./build-default; ~2 GB of data)
+# Each step is skipped when its output exists, so the script resumes where it stopped.
 set -euo pipefail
 work=${1:-build-default}
 here=$(cd "$(dirname "$0")" && pwd)
+bench=$(cd "$here/../benchmarks" && pwd)
 mkdir -p "$work"
 
-# 1. Synthetic stereo street video in KITTI layouts: 10 drives x 160 frames at 128x256
-#    (drives 0-7 train, 8 val, 9 test; see synth.json).
+# 1. Synthetic stereo street video (preset train: 0-2 m a frame with stops, curves both ways,
+#    bumps, exposure jumps, photographic textures): 26 drives x 180 frames at 128x256
+#    (drives 0-23 train, 24 val, 25 test), and held-out drives never trained on.
 [ -f "$work/synth/synth.json" ] || \
-  undemon-synth "$work/synth" --layout both --sequences 10 --frames 160 --height 128 --width 256 --seed 0
+  undemon-synth "$work/synth" --layout both --sequences 26 --frames 180 --height 128 --width 256 --seed 0 --workers 2
+[ -f "$work/heldout/synth.json" ] || \
+  undemon-synth "$work/heldout" --layout both --preset heldout --sequences 3 --frames 150 --height 128 --width 256 --seed 0
+[ -f "$work/heldout-wide/synth.json" ] || \
+  undemon-synth "$work/heldout-wide" --layout both --preset heldout-wide --sequences 2 --frames 150 --height 128 --width 256 --seed 0
+# The first version of the rich presets drives the camera through an obstacle in 4% of the frames:
+# leave those (and their snippet neighbours) out of the split lists.
+for s in train val test; do
+  [ -f "$work/synth/splits/${s}_files_all.txt" ] || {
+    cp "$work/synth/splits/${s}_files.txt" "$work/synth/splits/${s}_files_all.txt"
+    python "$bench/clean_split.py" "$work/synth" "$work/synth/splits/${s}_files_all.txt" "$work/synth/splits/${s}_files.txt"; }
+done
 
-# 2. Train (1/4 width, 128x256, batch 4, the paper's losses and schedule over 4000 steps);
-#    STOP_AT is the step the shipped model stopped at (its 55-minute CPU budget).
-STOP_AT=${STOP_AT:-}
-args=(--data "$work/synth" --out "$work/run" --height 128 --width 256 --width-mult 0.25 --batch-size 4
-      --steps 4000 --checkpoint-every 250 --val-every 500)
-[ -n "$STOP_AT" ] && args+=(--stop-at "$STOP_AT")
-[ -f "$work/run/last.pt" ] && args+=(--resume)
-undemon-train "${args[@]}"
+# 2. Train: DispNet at 1/4 and 1/2 width side by side (one thread each: equal wall-clock), PoseNet
+#    at the paper's full width, bf16 autocast where the CPU has it, compiled loss; 22 minutes, then
+#    (after cleaning the split lists) resumed with the final step totals.
+for w in 0.25 0.5; do
+  steps=$([ "$w" = 0.25 ] && echo "${STEPS_Q:-9000}" || echo "${STEPS_H:-7600}")
+  args=(--data "$work/synth" --out "$work/run-w$w" --height 128 --width 256 --width-mult "$w" --pose-width-mult 1.0
+        --batch-size 4 --steps "$steps" --checkpoint-every 250 --val-every 250 --threads 1 --compile-loss
+        --log-every 50 --time-budget "${BUDGET_MIN:-80}")
+  [ -f "$work/run-w$w/last.pt" ] && args+=(--resume)
+  undemon-train "${args[@]}" > "$work/run-w$w.log" 2>&1 &
+done
+wait
 
-# 3. Export fp32 + int8 (calibrated on training frames).
-undemon-export "$work/run/last.pt" --out "$work/default" --int8 --calib "$work/synth/sequences/00/image_2"
+# 3. Export fp32 + int8 (calibrated on training frames) of the width that models/README.md chose.
+W=${W:-0.5}
+undemon-export "$work/run-w$W/last.pt" --out "$work/default" --int8 --calib "$work/synth/sequences/00/image_2"
 
-# 4. Held-out metrics (drive 9, never trained on).
-undemon-eval depth --data "$work/synth" --split "$work/synth/splits/test_files.txt" --model "$work/default" \
-  --gt-source png --crop none --json "$work/eval_depth.json"
-undemon-eval pose --seq-dir "$work/synth/sequences/09" --gt "$work/synth/poses/09.txt" --model "$work/default" \
-  --snippet 3 --json "$work/eval_pose.json"
+# 4. Held-out metrics (see models/README.md for every command and its output).
 echo "built $work/default; copy it to $here/default to ship it"

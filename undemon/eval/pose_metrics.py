@@ -22,14 +22,16 @@ from undemon.errors import BadInputError
 from undemon.eval.alignment import as_poses, rotation_angle, umeyama
 from undemon.eval.kitti_devkit import DEVKIT_LENGTHS, kitti_devkit_errors, trajectory_distances
 
-__all__ = ["POSE_METRIC_KEYS", "SFM_SNIPPET_KEYS", "snippet_ate", "snippet_rotation_error", "snippet_ate_windows",
+__all__ = ["POSE_METRIC_KEYS", "MOTION_KEYS", "SFM_SNIPPET_KEYS", "snippet_ate", "snippet_rotation_error", "snippet_ate_windows",
            "snippet_rotation_error_windows", "windows_from_relative", "umeyama", "ate_rmse", "rpe",
-           "kitti_devkit_errors", "evaluate_trajectory"]
+           "kitti_devkit_errors", "step_correlation", "evaluate_trajectory"]
 
 #: The keys of :func:`evaluate_trajectory` that hold numbers, in table order.
 POSE_METRIC_KEYS: tuple[str, ...] = ("ate_snippet_m", "re_snippet_rad", "ate_se3_rmse_m", "ate_sim3_rmse_m",
                                      "rpe_trans_rmse_m", "rpe_rot_rmse_deg", "t_err_pct",
                                      "r_err_deg_per_100m")
+#: Keys of :func:`evaluate_trajectory` that say how the motion follows the truth (1 = exactly).
+MOTION_KEYS: tuple[str, ...] = ("step_corr", "length_ratio")
 #: The keys :func:`evaluate_trajectory` adds when given the network's per-window predictions.
 SFM_SNIPPET_KEYS: tuple[str, ...] = ("ate_snippet_sfm_m", "re_snippet_sfm_rad")
 
@@ -174,13 +176,26 @@ def rpe(gt: np.ndarray, pred: np.ndarray, delta: int = 1) -> tuple[float, float]
     return float(np.sqrt(np.mean(trans ** 2))), float(np.sqrt(np.mean(rot ** 2)))
 
 
+def step_correlation(gt: np.ndarray, pred: np.ndarray) -> float:
+    """Pearson correlation of the per-frame step lengths (metres, frame i to i+1) of two [N, 4, 4]
+    trajectories: 1 when the prediction follows every speed change, ~0 for a constant speed.
+    NaN when either has constant steps (e.g. standing still) or N < 3."""
+    G, P = _pair(gt, pred)
+    sg = np.linalg.norm(np.diff(G[:, :3, 3], axis=0), axis=1)
+    sp = np.linalg.norm(np.diff(P[:, :3, 3], axis=0), axis=1)
+    if len(sg) < 2 or sg.std() == 0 or sp.std() == 0:
+        return float("nan")
+    return float(np.corrcoef(sg, sp)[0, 1])
+
+
 def evaluate_trajectory(gt: np.ndarray, pred: np.ndarray, snippet: int = 3,
                         scale_align: bool = False, windows: np.ndarray | None = None) -> dict[str, Any]:
     """All pose metrics of one sequence.
 
     Returns the float keys of :data:`POSE_METRIC_KEYS` (ate_snippet_m, re_snippet_rad,
     ate_se3_rmse_m, ate_sim3_rmse_m, rpe_trans_rmse_m, rpe_rot_rmse_deg [delta 1], t_err_pct,
-    r_err_deg_per_100m) plus num_frames, length_m (ground-truth path), snippet, scale_align and
+    r_err_deg_per_100m, step_corr [``step_correlation``], length_ratio = predicted / true path
+    length) plus num_frames, length_m (ground-truth path), snippet, scale_align and
     notes (list of str). The devkit errors are NaN, with a note, when the ground-truth path is
     not longer than 100 m. With ``windows`` (the network's per-window predictions, see
     :func:`snippet_ate_windows`; their length must be ``snippet``) also the SfMLearner-form
@@ -210,6 +225,8 @@ def evaluate_trajectory(gt: np.ndarray, pred: np.ndarray, snippet: int = 3,
         "rpe_rot_rmse_deg": rpe_r,
         "t_err_pct": t_err,
         "r_err_deg_per_100m": r_err,
+        "step_corr": step_correlation(G, P),
+        "length_ratio": float(trajectory_distances(P)[-1]) / length if length > 0 else float("nan"),
         **extra,
         "num_frames": int(G.shape[0]),
         "length_m": length,

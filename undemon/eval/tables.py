@@ -18,7 +18,8 @@ DEPTH_COLUMNS: tuple[tuple[str, str], ...] = (
 POSE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("ate_snippet_m", "ATE snip m"), ("re_snippet_rad", "RE snip rad"), ("ate_se3_rmse_m", "ATE SE3 m"),
     ("ate_sim3_rmse_m", "ATE Sim3 m"), ("rpe_trans_rmse_m", "RPE t m"), ("rpe_rot_rmse_deg", "RPE r deg"),
-    ("t_err_pct", "t_err %"), ("r_err_deg_per_100m", "r_err deg/100m"))
+    ("t_err_pct", "t_err %"), ("r_err_deg_per_100m", "r_err deg/100m"), ("step_corr", "step r"),
+    ("length_ratio", "length x"))
 
 #: (key, header) of the optional SfMLearner-form snippet columns (per-window predictions).
 SFM_POSE_COLUMNS: tuple[tuple[str, str], ...] = (("ate_snippet_sfm_m", "ATE win m"), ("re_snippet_sfm_rad", "RE win rad"))

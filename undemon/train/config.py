@@ -23,7 +23,7 @@ class TrainConfig:
     width_mult: float = 1.0
     min_channels: int = 16
     pose_width_mult: float | None = None  # None: same as width_mult
-    pose_translation_scale: float = 0.1  # factor on the PoseNet translation head (the paper; benchmarks/training.md)
+    pose_translation_scale: float = 1.0  # factor on the PoseNet translation head (paper 0.1; benchmarks/training.md)
     batch_size: int = 4
     steps: int = 200_000
     lr: float = 1e-4  # the authors' code; the paper's 1e-3 collapsed the disparity in our trials

@@ -122,6 +122,8 @@ class Trainer:
             self.scheduler.load_state_dict(state["scheduler"])
             torch.set_rng_state(state["rng"]["torch"])
             self.step = int(state["step"])
+            if resume_steps is not None:  # a new total: the halvings move to 3/5 and 4/5 of it
+                self._reschedule(milestones)
         self._saved_step: int | None = self.step if state is not None else None  # step of run_dir/last.pt
         self.loss_fn = UndemonLoss(loss_weights(cfg), compile=cfg.compile_loss)
         self.amp_dtype = resolve_autocast_dtype(cfg.precision, self.device, cuda_amp=cfg.amp)
@@ -139,6 +141,15 @@ class Trainer:
         self.sampler = ResumableDistributedSampler(len(self.train_set), cfg.batch_size, cfg.seed,
                                                    self.dist.rank, self.dist.world_size)
         self._stop_signal: int | None = None
+
+    def _reschedule(self, milestones: list[int]) -> None:
+        """Milestones of the scheduler set anew, and the learning rate the new schedule has now."""
+        from collections import Counter
+
+        self.scheduler.milestones = Counter(milestones)
+        passed = sum(1 for m in milestones if m <= self.step)
+        for group, base in zip(self.optimizer.param_groups, self.scheduler.base_lrs):
+            group["lr"] = base * self.cfg.lr_gamma ** passed
 
     def _precision_name(self) -> str:
         names = {torch.bfloat16: "bf16 autocast", torch.float16: "fp16 autocast"}

@@ -47,6 +47,7 @@ def test_ground_truth_against_itself_gives_zero():
     for k in POSE_METRIC_KEYS:
         assert m[k] == pytest.approx(0.0, abs=1e-6), k
     assert m["notes"] == [] and m["num_frames"] == 300
+    assert m["step_corr"] == pytest.approx(1.0) and m["length_ratio"] == pytest.approx(1.0)
     assert m["length_m"] == pytest.approx(trajectory_distances(gt)[-1])
 
 
@@ -161,3 +162,22 @@ def test_bad_input():
         ate_rmse(np.zeros((5, 3, 3)), np.zeros((5, 3, 3)))
     with pytest.raises(BadInputError, match="se3, sim3 or none"):
         ate_rmse(straight_line(5), straight_line(5), "bogus")
+
+
+def _straight(steps) -> np.ndarray:
+    """Camera-to-world poses [N, 4, 4] driving forward (+z) by the given steps, metres."""
+    z = np.concatenate([[0.0], np.cumsum(steps)])
+    poses = np.repeat(np.eye(4)[None], len(z), axis=0)
+    poses[:, 2, 3] = z
+    return poses
+
+
+def test_step_correlation_and_length_ratio_by_hand() -> None:
+    from undemon.eval.pose_metrics import step_correlation
+
+    gt = _straight([1.0, 2.0, 0.0, 3.0])
+    assert step_correlation(gt, _straight([2.0, 4.0, 0.0, 6.0])) == pytest.approx(1.0)
+    assert step_correlation(gt, _straight([3.0, 2.0, 3.0, 0.0])) < 0
+    assert np.isnan(step_correlation(gt, _straight([1.5] * 4)))  # a constant speed follows nothing
+    m = evaluate_trajectory(gt, _straight([2.0, 4.0, 0.0, 6.0]), snippet=3)
+    assert m["length_ratio"] == pytest.approx(2.0) and m["step_corr"] == pytest.approx(1.0)

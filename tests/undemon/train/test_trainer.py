@@ -83,3 +83,18 @@ def test_not_a_kitti_folder_is_a_clear_error(tmp_path: Path) -> None:
     (tmp_path / "photos").mkdir()
     with pytest.raises(BadInputError, match="not a KITTI layout"):
         Trainer(tiny_config(steps=2), tmp_path / "photos", tmp_path / "run", log=lambda _: None)
+
+
+def test_resume_with_a_new_total_moves_the_halvings(tiny_kitti_raw: Path, tmp_path: Path) -> None:
+    run = tmp_path / "r"
+    first = Trainer(tiny_config(steps=100, lr=1e-3, checkpoint_every=100), tiny_kitti_raw, run, log=lambda _: None)
+    first.run(stop_at=2)
+    resumed = Trainer(tiny_config(), tiny_kitti_raw, run, resume=True, resume_steps=5, log=lambda _: None)
+    assert resumed.step == 2 and resumed.cfg.steps == 5
+    lrs = []
+    for _ in range(3):
+        lrs.append(resumed.optimizer.param_groups[0]["lr"])
+        resumed.optimizer.step()
+        resumed.scheduler.step()
+    # 3/5 and 4/5 of 5 steps: halved at step 3 and again at 4 (not at 60 and 80 of the old total)
+    assert lrs == pytest.approx([1e-3, 5e-4, 2.5e-4])
