@@ -4,9 +4,10 @@ Writes ``OUT.npz`` holding ``depth`` [N, H, W] (metres), one map per line of the
 ``undemon-eval depth --pred OUT.npz`` scores it with exactly the protocol used for the model.
 
 Usage:
-    python benchmarks/row_mean_baseline.py DATA_ROOT OUT.npz [--max-depth 80]
+    python benchmarks/row_mean_baseline.py DATA_ROOT OUT.npz [--max-depth 80] [--test-root R --split S]
 DATA_ROOT is an `undemon-synth` raw root (``splits/train_files.txt``, ``splits/test_files.txt`` and
-``DRIVE/proj_depth/groundtruth/image_02/*.png``).
+``DRIVE/proj_depth/groundtruth/image_02/*.png``). ``--test-root`` / ``--split``: predict for another
+folder's split list (e.g. a held-out preset) with DATA_ROOT's training means.
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ def main() -> None:
     parser.add_argument("root", type=Path)
     parser.add_argument("out", type=Path)
     parser.add_argument("--max-depth", type=float, default=80.0)
+    parser.add_argument("--test-root", type=Path, default=None)
+    parser.add_argument("--split", type=Path, default=None)
     args = parser.parse_args()
     total = count = None
     for entry in read_split(args.root / "splits" / "train_files.txt"):
@@ -39,8 +42,9 @@ def main() -> None:
         total += np.where(valid, depth, 0.0).sum(axis=1)
         count += valid.sum(axis=1)
     row_mean = np.where(count > 0, total / np.maximum(count, 1), args.max_depth)
-    test = read_split(args.root / "splits" / "test_files.txt")
-    width = read_depth_png(gt_path(args.root, test[0].folder, test[0].frame)).shape[1]
+    test_root = args.test_root or args.root
+    test = read_split(args.split or test_root / "splits" / "test_files.txt")
+    width = read_depth_png(gt_path(test_root, test[0].folder, test[0].frame)).shape[1]
     maps = np.repeat(np.tile(row_mean[:, None], (1, width))[None], len(test), axis=0).astype(np.float32)
     with atomic_path(args.out) as tmp:
         with open(tmp, "wb") as handle:

@@ -193,7 +193,8 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
 @click.option("--model", type=click.Path(path_type=Path), default=None,
               help="Model folder from undemon-export [the bundled model].")
 @click.option("--gt", "gt", type=click.Path(path_type=Path), default=None,
-              help="Ground-truth KITTI poses file to overlay on trajectory.png.")
+              help="Ground-truth KITTI poses file: overlaid on trajectory.png, and its path length, the step "
+                   "correlation and the ATE printed beside the estimate's.")
 @click.option("--depth", "write_depth", is_flag=True, default=False,
               help="Also write depth files per frame into OUT/depth/.")
 @click.option("--map", "map_path", type=click.Path(path_type=Path), default=None,
@@ -251,8 +252,27 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
                   else "; no invalid depth pixels")
     if summary.map_dropped:
         extra += f" ({summary.map_dropped} points dropped: outside the grid or over --max-voxels)"
+    if gt_positions is not None:
+        extra += "; " + _against_ground_truth(out / KITTI_NAME, gt)
     click.echo(f"odometry: {summary.frames} frames, {summary.fps:.1f} frames/s, path length "
                f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
+
+
+def _against_ground_truth(pred_path: Path, gt_path: Path) -> str:
+    """'ground truth L m (+x%), step r ..., ATE ...' of the written trajectory against --gt (same frames)."""
+    from undemon.eval.kitti_devkit import trajectory_distances
+    from undemon.eval.pose_metrics import ate_rmse, step_correlation
+    from undemon.formats.poses import read_kitti_poses
+
+    pred, gt = read_kitti_poses(pred_path), read_kitti_poses(gt_path)
+    n = min(len(pred), len(gt))
+    if n < 2:
+        return "ground truth: fewer than 2 common frames"
+    gt_len, pred_len = float(trajectory_distances(gt[:n])[-1]), float(trajectory_distances(pred[:n])[-1])
+    rel = f" ({100 * (pred_len / gt_len - 1):+.0f}%)" if gt_len > 0 else ""
+    r = step_correlation(gt[:n], pred[:n])
+    return (f"ground truth {gt_len:.2f} m over the same {n} frames{rel}, step correlation "
+            f"{'n/a' if r != r else f'{r:.2f}'}, ATE (SE3-aligned) {ate_rmse(gt[:n], pred[:n], 'se3'):.2f} m")
 
 
 if __name__ == "__main__":

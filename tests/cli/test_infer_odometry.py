@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from undemon.eval.kitti_devkit import trajectory_distances
+
 from undemon.cli.infer import main
 from undemon.formats import read_kitti_poses, read_tum
 from undemon.runtime.inputs import open_sequence
@@ -84,6 +86,11 @@ def test_one_pose_per_frame_with_all_outputs(sequence: tuple[Path, Path], tiny_m
     header = (out / "map.ply").read_bytes().split(b"end_header\n")[0].decode()
     assert "element vertex" in header and int(header.split("element vertex ")[1].split()[0]) > 0
     assert not list(out.rglob("*.partial"))
+    gt_len = float(trajectory_distances(read_kitti_poses(gt_file)[:FRAMES])[-1])
+    est_len = float(trajectory_distances(poses)[-1])
+    assert f"ground truth {gt_len:.2f} m over the same {FRAMES} frames ({100 * (est_len / gt_len - 1):+.0f}%)" \
+        in res.output
+    assert "step correlation" in res.output and "ATE (SE3-aligned)" in res.output
 
 
 def test_known_relative_poses_reproduce_ground_truth(sequence: tuple[Path, Path], tmp_path: Path) -> None:

@@ -54,9 +54,16 @@ def loss_weights(cfg: TrainConfig) -> LossWeights:
 
 
 def format_step_line(step: int, steps: int, parts: dict[str, float], rate: float, learning_rate: float,
-                     images_per_step: int) -> str:
-    """One progress line: step, loss and its named parts (4 significant digits), speed, learning rate, ETA."""
+                     images_per_step: int, first_step_s: float | None = None) -> str:
+    """One progress line: step, loss and its named parts (4 significant digits), speed, learning rate, ETA.
+
+    ``first_step_s``: the line of a run's first step, whose time includes start-up (data, loss
+    compilation): that time instead of a speed and an ETA.
+    """
     detail = " ".join(f"{k} {v:.4g}" for k, v in parts.items() if k != "total")
+    if first_step_s is not None:
+        return (f"step {step}/{steps} [{100 * step / steps:5.1f}%] loss {parts['total']:.4g} ({detail}) "
+                f"first step {first_step_s:.1f} s (start-up included), learning rate {learning_rate:.3g}")
     eta_min = (steps - step) * images_per_step / max(rate, 1e-9) / 60
     return (f"step {step}/{steps} [{100 * step / steps:5.1f}%] loss {parts['total']:.4g} ({detail}) "
             f"{rate:.1f} img/s, learning rate {learning_rate:.3g}, eta {eta_min:.1f} min")
@@ -293,8 +300,9 @@ class Trainer:
                     self._append_log({"step": self.step, "learning_rate": learning_rate, "images_per_s": rate,
                                       **parts})
                     if self.dist.is_main:
+                        first = time.perf_counter() - t0 if self.step == first_step else None
                         self.log(format_step_line(self.step, cfg.steps, parts, rate, learning_rate,
-                                                  cfg.batch_size * self.dist.world_size))
+                                                  cfg.batch_size * self.dist.world_size, first))
                     t0, seen = time.perf_counter(), 0
                 if self.step % cfg.checkpoint_every == 0 or self.step == cfg.steps:
                     self.save()

@@ -98,3 +98,15 @@ def test_resume_with_a_new_total_moves_the_halvings(tiny_kitti_raw: Path, tmp_pa
         resumed.scheduler.step()
     # 3/5 and 4/5 of 5 steps: halved at step 3 and again at 4 (not at 60 and 80 of the old total)
     assert lrs == pytest.approx([1e-3, 5e-4, 2.5e-4])
+
+
+def test_step_line_names_the_terms_apart_and_prints_small_values() -> None:
+    from undemon.train.trainer import format_step_line
+
+    parts = {"total": 2.5, "spatial": 1.2, "temporal": 1.28, "smooth": 3.5e-05, "left_right": 0.0161}
+    line = format_step_line(40, 4000, parts, 6.0, 1e-4, 4)
+    assert "smooth 3.5e-05" in line and "left_right 0.0161" in line  # not 0.0000, not "lr"
+    assert "learning rate 0.0001" in line and " lr " not in line
+    assert "6.0 img/s" in line and "eta 44.0 min" in line
+    first = format_step_line(1, 4000, parts, 0.01, 1e-4, 4, first_step_s=151.7)
+    assert "first step 151.7 s" in first and "eta" not in first

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Held-out evaluation of a model folder (models/README.md quotes these outputs).
+# Usage: models/eval_default.sh MODEL_DIR WORK_DIR OUT_DIR
+#   WORK_DIR holds synth/, heldout/ and heldout-wide/ as models/build_default.sh makes them.
+# Writes OUT_DIR/*.txt (what each command printed) and OUT_DIR/*.json, plus figures in OUT_DIR/.
+set -euo pipefail
+model=$1; work=$2; out=$3
+bench=$(cd "$(dirname "$0")/../benchmarks" && pwd)
+mkdir -p "$out"
+run() { local name=$1; shift; echo "\$ $*" > "$out/$name.txt"; "$@" >> "$out/$name.txt" 2>&1; }
+
+for set in heldout heldout-wide; do
+  # every frame of every drive of the set (none is inside an obstacle: clean_split drops 0)
+  split="$work/$set/eval_frames.txt"
+  if [ ! -f "$split" ]; then
+    for d in $(ls "$work/$set/2000_01_01" | grep drive); do
+      for i in $(seq 0 149); do echo "2000_01_01/$d $i l"; done
+    done > "$work/$set/all_frames.txt"
+    python "$bench/clean_split.py" "$work/$set" "$work/$set/all_frames.txt" "$split"
+  fi
+  run "depth_$set" undemon-eval depth --data "$work/$set" --split "$split" --model "$model" --gt-source png \
+    --json "$out/depth_$set.json"
+  python "$bench/row_mean_baseline.py" "$work/synth" "$work/rowmean_$set.npz" --test-root "$work/$set" --split "$split"
+  run "depth_${set}_rowmean" undemon-eval depth --data "$work/$set" --split "$split" --pred "$work/rowmean_$set.npz" \
+    --gt-source png --json "$out/depth_${set}_rowmean.json"
+  for seq in $(ls "$work/$set/sequences"); do
+    gt="$work/$set/poses/$seq.txt"
+    run "pose_${set}_$seq" undemon-eval pose --gt "$gt" --seq-dir "$work/$set/sequences/$seq" --model "$model" \
+      --snippet 3 --json "$out/pose_${set}_$seq.json" --plot "$out/trajectory_${set}_$seq.png"
+    python "$bench/pose_baselines.py" "$gt" "$work/baselines/$set/$seq" --speed-from "$work/synth"
+    for b in zero_motion constant_speed; do
+      run "pose_${set}_${seq}_$b" undemon-eval pose --gt "$gt" --pred "$work/baselines/$set/$seq/$b.txt" --snippet 3 \
+        --json "$out/pose_${set}_${seq}_$b.json"
+    done
+  done
+  python "$bench/heldout_figure.py" "$work/$set/sequences/00" "$out/figure_${set}_00.png" --model "$model"
+done
+echo "wrote $out"
