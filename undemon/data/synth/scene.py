@@ -9,6 +9,13 @@ parked cars stand in parking lanes, poles, trees, boxes and low walls on the sid
 obstacles (stopped cars, boxes, barrier walls) on the road wherever the camera's path keeps
 clear of them, so they pass 2-40 m in front of and beside it. Materials are parameter rows that
 ``shade`` turns into textures; a row may name a photographic texture (``Scene.photos``).
+
+Objects are placed in street coordinates, and a street that curves back on itself (a loop, or
+the inside of a sharp bend, where a lateral offset beyond the radius folds over the centre line)
+puts objects of one stretch onto the road of another. So, last, every object (a car with its
+cabin, a tree with its crown) whose footprint comes within ``CLEARANCE_M`` of the camera's whole
+planned path (``Trajectory.lane_u``/``lane_v``, the full street, so a longer drive on the same
+street keeps the same scene) is dropped: no camera centre is ever closer than that to a solid.
 """
 
 from __future__ import annotations
@@ -25,11 +32,12 @@ from undemon.data.synth.presets import SynthSettings, get_preset
 from undemon.data.synth.rig import CAMERA_HEIGHT_M
 
 __all__ = ["Scene", "RoadLayout", "Lighting", "StreetUV", "make_scene",
-           "road_layout", "BUILDING", "CAR", "CABIN", "POLE", "TRUNK", "CROWN", "BOX", "WALL", "GROUND", "SKY"]
+           "road_layout", "footprint_distance", "CLEARANCE_M", "BUILDING", "CAR", "CABIN", "POLE", "TRUNK", "CROWN", "BOX", "WALL", "GROUND", "SKY"]
 
 SKY, GROUND, BUILDING, CAR, CABIN, POLE, TRUNK, CROWN, BOX, WALL = -1, 0, 1, 2, 3, 4, 5, 6, 7, 8
 N_PARAMS = 14  # material parameters a prism: buildings see _facade_params; others r, g, b, texture offset
 PHOTO, PHOTO_SIZE = 12, 13  # parameter slots: photographic texture index (-1 = none), its size in metres
+CLEARANCE_M = 1.0  # least horizontal distance from the camera's path to any object's footprint
 
 _FACADE_COLOURS = np.array([[0.78, 0.70, 0.58], [0.62, 0.34, 0.26], [0.55, 0.55, 0.53], [0.85, 0.83, 0.78],
                             [0.50, 0.56, 0.62], [0.72, 0.56, 0.40], [0.66, 0.62, 0.50], [0.45, 0.40, 0.38]])
@@ -152,6 +160,7 @@ class _Builder:
     def __init__(self, street: StreetPath) -> None:
         self.street = street
         self.rows: list[tuple] = []
+        self.groups: list[int] = []  # object of each row: a car body and its cabin, a trunk and its crown share one
 
     def quad_street(self, u0: float, u1: float, v0: float, v1: float, y_top: float, y_bottom: float, kind: int,
                     params: np.ndarray, front_is_u: bool = False) -> None:
@@ -163,23 +172,38 @@ class _Builder:
         self._add(pts, y_top, y_bottom, kind, params, (u0, u1) if front_is_u else None)
 
     def box_at(self, uc: float, vc: float, length: float, width: float, y_top: float, y_bottom: float, kind: int,
-               params: np.ndarray, yaw_offset: float = 0.0) -> None:
-        """Rectangle of ``length`` along the street and ``width`` across, centred at (uc, vc)."""
+               params: np.ndarray, yaw_offset: float = 0.0, joined: bool = False) -> None:
+        """Rectangle of ``length`` along the street and ``width`` across, centred at (uc, vc).
+
+        ``joined``: part of the same object as the previous row (kept or dropped with it).
+        """
         c = self.street.to_world(uc, vc)
         h = float(self.street.at(uc)[1]) + yaw_offset
         f, r = np.array([np.sin(h), np.cos(h)]), np.array([np.cos(h), -np.sin(h)])
         pts = np.stack([c - f * length / 2 - r * width / 2, c + f * length / 2 - r * width / 2,
                         c + f * length / 2 + r * width / 2, c - f * length / 2 + r * width / 2])
-        self._add(pts, y_top, y_bottom, kind, params, None)
+        self._add(pts, y_top, y_bottom, kind, params, None, joined)
 
     def _add(self, pts: np.ndarray, y_top: float, y_bottom: float, kind: int, params: np.ndarray,
-             front: tuple[float, float] | None) -> None:
+             front: tuple[float, float] | None, joined: bool = False) -> None:
         lengths = np.linalg.norm(np.roll(pts, -1, axis=0) - pts, axis=1)
         starts = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
         alen = lengths.copy()
         if front is not None:
             starts[0], alen[0] = front[0], front[1] - front[0]
         self.rows.append((pts, y_top, y_bottom, kind, starts, alen, np.asarray(params, np.float32)))
+        self.groups.append(self.groups[-1] if joined and self.groups else len(self.groups))
+
+    def drop_near(self, path_xz: np.ndarray, clearance: float) -> None:
+        """Drop every object (all rows of its group) whose footprint comes within ``clearance``
+        metres of the polyline ``path_xz`` [M, 2] (world x, z)."""
+        if not self.rows or len(path_xz) < 2:
+            return
+        near = footprint_distance(np.stack([r[0] for r in self.rows]), path_xz, reach=clearance) < clearance
+        drop = set(np.asarray(self.groups)[near].tolist())
+        keep = [i for i, g in enumerate(self.groups) if g not in drop]
+        self.rows = [self.rows[i] for i in keep]
+        self.groups = [self.groups[i] for i in keep]
 
     def arrays(self) -> dict[str, np.ndarray]:
         if not self.rows:
@@ -192,6 +216,47 @@ class _Builder:
                     params=np.stack([np.pad(r[6], (0, N_PARAMS - r[6].size)) if r[6].size > PHOTO else
                                      np.r_[r[6], np.zeros(PHOTO - r[6].size), -1.0, 0.0].astype(np.float32)
                                      for r in self.rows]))
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from points ``p`` [..., 2] to segments a -> b (``a``, ``b`` broadcast with ``p``)."""
+    ab = b - a
+    t = np.clip(np.sum((p - a) * ab, axis=-1) / np.maximum(np.sum(ab * ab, axis=-1), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
+
+
+def footprint_distance(corners: np.ndarray, path_xz: np.ndarray, reach: float = 10.0) -> np.ndarray:
+    """[N] least distance (metres, 0 where they touch) between the convex footprints ``corners``
+    [N, 4, 2] and the polyline ``path_xz`` [M, 2] in the ground plane (x, z); exact below
+    ``reach``, inf for footprints farther than that."""
+    out = np.full(len(corners), np.inf)
+    seg_a, seg_b = path_xz[:-1], path_xz[1:]
+    centre = corners.mean(axis=1)
+    radius = np.linalg.norm(corners - centre[:, None], axis=-1).max(axis=1)
+    step = float(np.linalg.norm(seg_b - seg_a, axis=1).max())
+    edge_b = np.roll(corners, -1, axis=1)
+    normals = _normals(corners)
+    for n in range(len(corners)):
+        # A segment within ``reach`` of the footprint has its start within this of the centre.
+        s = np.nonzero(np.linalg.norm(seg_a - centre[n], axis=1) < radius[n] + step + reach)[0]
+        if not s.size:
+            continue
+        pts = np.concatenate([seg_a[s], seg_b[s[-1:]]])
+        d_corner = _segment_distance(corners[n][:, None], seg_a[s][None], seg_b[s][None]).min()
+        d_vertex = _segment_distance(pts[:, None], corners[n][None], edge_b[n][None]).min()
+        inside = np.all(np.einsum("ked,ed->ke", pts[:, None] - corners[n][None], normals[n]) < 0, axis=1).any()
+        crossing = _crosses(seg_a[s], seg_b[s], corners[n], edge_b[n])
+        d = 0.0 if inside or crossing else min(d_corner, d_vertex)
+        out[n] = d if d < reach else np.inf
+    return out
+
+
+def _crosses(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> bool:
+    """Whether any segment a -> b [K, 2] properly crosses any edge c -> d [E, 2]."""
+    def orient(p, q, r):
+        return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
+    a, b, c, d = a[:, None], b[:, None], c[None], d[None]
+    return bool(np.any((orient(a, b, c) * orient(a, b, d) < 0) & (orient(c, d, a) * orient(c, d, b) < 0)))
 
 
 def _pick_photo(rng: np.random.Generator, photos: int, probability: float) -> int:
@@ -256,7 +321,7 @@ def _parked_cars(b: _Builder, rng: np.random.Generator, side: float, curb: float
         b.box_at(u + length / 2, vc, length, width, y_ground - body_h, y_ground, CAR, params, yaw)
         cabin_len = length * rng.uniform(0.45, 0.6)
         b.box_at(u + length / 2 - 0.1 * length, vc, cabin_len, width * 0.86, y_ground - cabin_h,
-                 y_ground - body_h + 0.01, CABIN, params, yaw)
+                 y_ground - body_h + 0.01, CABIN, params, yaw, joined=True)
         u += length + rng.uniform(0.8, 3.0)
 
 
@@ -282,7 +347,7 @@ def _trees(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo
             b.box_at(u, vc, 0.3, 0.3, y_ground - trunk_h - 0.3, y_ground, TRUNK,
                      np.array([0.30, 0.22, 0.15, rng.uniform(0, 1000)]))
             b.box_at(u, vc, crown, crown, y_ground - trunk_h - crown * rng.uniform(0.9, 1.4), y_ground - trunk_h,
-                     CROWN, np.array([*tint, rng.uniform(0, 1000)]), rng.uniform(-0.3, 0.3))
+                     CROWN, np.array([*tint, rng.uniform(0, 1000)]), rng.uniform(-0.3, 0.3), joined=True)
         u += rng.uniform(10.0, 25.0)
 
 
@@ -336,7 +401,7 @@ def _obstacles(b: _Builder, rng: np.random.Generator, road: RoadLayout, trajecto
                 b.box_at(u, vc, length, width, y_ground - rng.uniform(0.95, 1.1), y_ground, CAR, params,
                          rng.normal(0.0, 0.05))
                 b.box_at(u - 0.1 * length, vc, length * 0.5, width * 0.86, y_ground - rng.uniform(1.4, 1.6),
-                         y_ground - 0.94, CABIN, params)
+                         y_ground - 0.94, CABIN, params, joined=True)
             else:
                 height = rng.uniform(0.5, 1.4) if kind == "box" else rng.uniform(0.8, 2.5)
                 colour = np.array([0.55, 0.45, 0.3]) * rng.uniform(0.5, 1.5, 3)
@@ -430,7 +495,8 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
     Each kind of object on each side draws from its own random stream, so a longer street
     (larger ``u_hi``) only adds objects at its far end. ``layout``: the ``road_layout`` result
     (drawn here from the first stream if None). ``photos``: use the preset's photographic
-    textures (needs scikit-image).
+    textures (needs scikit-image). ``trajectory``: the camera's drive; road obstacles keep clear
+    of its path, and every object within ``CLEARANCE_M`` of that path is dropped.
     """
     cfg = get_preset(settings)
     streams = [np.random.default_rng(int(x)) for x in rng.integers(0, 2 ** 63 - 1, size=16)]
@@ -453,6 +519,8 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
         _boxes(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground)
         _walls(b, streams[14 + j], side, curb, u_lo, u_hi, y_ground, n_photo, walk)
     _obstacles(b, streams[12], road, trajectory, u_lo, u_hi, y_ground, n_photo, cfg)
+    if trajectory is not None:  # last, so that no random number moves: see the module docstring
+        b.drop_near(street.to_world(trajectory.lane_u, trajectory.lane_v), CLEARANCE_M)
     light = _exposure_jumps(_lighting(streams[1]), pick, cfg)
     return Scene(street=street, road=road, lighting=light, uv=_street_uv(street),
                  texture_seed=texture_seed, ground_y=y_ground, photos=tuple(names), **b.arrays())
