@@ -14,10 +14,11 @@ __all__ = ["main"]
 _HELP = """Render synthetic rectified stereo drives with exact ground truth into OUT_DIR.
 
 Street scenes (road of 1-3 lanes a direction, facades with gaps, parked and stopped cars, poles,
-trees, boxes, walls, obstacles 2-40 m ahead) seen by a KITTI-like rig (baseline 0.54 m,
-intrinsics scaled from KITTI's to the image size) at 10 Hz. Writes left/right PNGs, 16-bit depth
-PNGs (m x 256, 0 = none), velodyne .bin scans, calibration, poses (KITTI format, with the
-camera's pitch and roll) and train/val/test split lists (OUT_DIR/splits/). Same --seed, same bytes.
+trees, boxes, walls, obstacles 2-40 m ahead; no solid within 1 m of the camera's path) seen by a
+KITTI-like rig (baseline 0.54 m, intrinsics scaled from KITTI's to the image size) at 10 Hz. Writes
+left/right PNGs, 16-bit depth PNGs (m x 256, 0 = none), velodyne .bin scans, calibration, poses
+(KITTI format, with the camera's pitch and roll) and train/val/test split lists (OUT_DIR/splits/).
+Same --seed, same bytes.
 
 \b
 Presets (--preset):

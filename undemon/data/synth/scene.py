@@ -31,8 +31,8 @@ from undemon.data.synth.path import StreetPath, Trajectory
 from undemon.data.synth.presets import SynthSettings, get_preset
 from undemon.data.synth.rig import CAMERA_HEIGHT_M
 
-__all__ = ["Scene", "RoadLayout", "Lighting", "StreetUV", "make_scene",
-           "road_layout", "footprint_distance", "CLEARANCE_M", "BUILDING", "CAR", "CABIN", "POLE", "TRUNK", "CROWN", "BOX", "WALL", "GROUND", "SKY"]
+__all__ = ["Scene", "RoadLayout", "Lighting", "StreetUV", "make_scene", "road_layout", "footprint_distance",
+           "CLEARANCE_M", "BUILDING", "CAR", "CABIN", "POLE", "TRUNK", "CROWN", "BOX", "WALL", "GROUND", "SKY"]
 
 SKY, GROUND, BUILDING, CAR, CABIN, POLE, TRUNK, CROWN, BOX, WALL = -1, 0, 1, 2, 3, 4, 5, 6, 7, 8
 N_PARAMS = 14  # material parameters a prism: buildings see _facade_params; others r, g, b, texture offset
@@ -241,7 +241,7 @@ def footprint_distance(corners: np.ndarray, path_xz: np.ndarray, reach: float = 
         s = np.nonzero(np.linalg.norm(seg_a - centre[n], axis=1) < radius[n] + step + reach)[0]
         if not s.size:
             continue
-        pts = np.concatenate([seg_a[s], seg_b[s[-1:]]])
+        pts = np.concatenate([seg_a[s], seg_b[s]])
         d_corner = _segment_distance(corners[n][:, None], seg_a[s][None], seg_b[s][None]).min()
         d_vertex = _segment_distance(pts[:, None], corners[n][None], edge_b[n][None]).min()
         inside = np.all(np.einsum("ked,ed->ke", pts[:, None] - corners[n][None], normals[n]) < 0, axis=1).any()
