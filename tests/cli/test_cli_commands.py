@@ -111,10 +111,10 @@ def test_explicit_runs_win_over_quick(tiny_model_dir: Path, tmp_path: Path) -> N
     from undemon.cli.bench import main
 
     out = tmp_path / "b.json"
-    res = run(main, "--model", tiny_model_dir, "--quick", "--runs", 5, "--no-end-to-end", "--runtime", "ort-fp32",
+    res = run(main, "--model", tiny_model_dir, "--quick", "--runs", 5, "--no-end-to-end", "--runtime", "onnxruntime-fp32",
               "--threads", 1, "--json", out)
     assert res.exit_code == 0, res.output
-    timed = [r for r in json.loads(out.read_text()) if r["runtime"] == "ort-fp32" and r["p50_ms"] is not None]
+    timed = [r for r in json.loads(out.read_text()) if r["runtime"] == "onnxruntime-fp32" and r["p50_ms"] is not None]
     assert timed and all(r["runs"] == 5 for r in timed)  # --quick alone: 3
 
 

@@ -18,9 +18,14 @@ def test_short_run_then_resume(tmp_path: Path) -> None:
     data = tmp_path / "synth"
     generate(data, layout="odometry", sequences=1, frames=5, height=128, width=256, seed=5)
     run = tmp_path / "run"
-    result = CliRunner().invoke(main, ["--data", str(data), "--out", str(run), "--steps", "4", "--stop-at", "2", *TINY])
+    result = CliRunner().invoke(main, ["--data", str(data), "--out", str(run), "--steps", "4", "--stop-at", "2",
+                                       "--precision", "fp32", "--threads", "1", "--log-every", "1",
+                                       "--pose-width-mult", "0.125", "--pose-translation-scale", "0.5", *TINY])
     assert result.exit_code == 0, result.output
-    assert load_checkpoint(run / "last.pt")["step"] == 2
+    assert "(fp32, 1 threads)" in result.output and "first step" in result.output
+    saved = load_checkpoint(run / "last.pt")
+    assert saved["step"] == 2 and saved["config"]["precision"] == "fp32"
+    assert saved["config"]["pose_width_mult"] == 0.125 and saved["config"]["pose_translation_scale"] == 0.5
     result = CliRunner().invoke(main, ["--data", str(data), "--out", str(run), "--steps", "4", "--resume", *TINY])
     assert result.exit_code == 0, result.output
     assert load_checkpoint(run / "last.pt")["step"] == 4

@@ -41,9 +41,13 @@ def _synth(out: Path, seed: int, frames: int) -> Path:
 
 @pytest.fixture(scope="module")
 def frames(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
-    """(calibration drive, another drive for held-out checks), synthetic, 128x256."""
+    """(calibration drive, another drive for held-out checks), synthetic, 128x256.
+
+    40 calibration frames: the rich presets jump the exposure (gain 0.6-1.5); 16 frames did not
+    span the test drive's brightness and the int8 pose net clipped (rotation error 18% of the max).
+    """
     root = tmp_path_factory.mktemp("quant_frames")
-    return _synth(root / "calib", 1, 16), _synth(root / "test", 7, 6)
+    return _synth(root / "calib", 1, 40), _synth(root / "test", 7, 6)
 
 
 @pytest.fixture(scope="module")

@@ -78,12 +78,12 @@ def test_spin_check_sees_a_thread_that_keeps_spinning() -> None:
 
     def spin() -> None:  # a runner that leaves a busy thread behind (like a spinning pool)
         def burn() -> None:
-            end = time.perf_counter() + 0.2
+            end = time.perf_counter() + 0.6
             while time.perf_counter() < end and not stop.is_set():
                 pass
         threading.Thread(target=burn, daemon=True).start()
 
-    timing = time_blocks({"spinner": spin, "quiet": lambda: None}, runs=2, block=1, settle=0.1, warmup=0)
+    timing = time_blocks({"spinner": spin, "quiet": lambda: None}, runs=2, block=1, settle=0.3, warmup=0)
     stop.set()
     assert timing.spin_ms["spinner"] > 10 and timing.spin_ms["quiet"] < timing.spin_ms["spinner"]
 

@@ -50,15 +50,17 @@ def test_training_steps_lower_the_loss(tiny_kitti_raw: Path, tmp_path: Path) -> 
     assert state["camera"]["width"] == 256
 
 
-def test_resume_equals_uninterrupted_run(tiny_kitti_raw: Path, tmp_path: Path) -> None:
-    cfg = dict(steps=6, augment=True)
+@pytest.mark.parametrize("precision", ["fp32", "bf16"])
+def test_resume_equals_uninterrupted_run(tiny_kitti_raw: Path, tmp_path: Path, precision: str) -> None:
+    cfg = dict(steps=6, augment=True, precision=precision)
     full = Trainer(tiny_config(**cfg), tiny_kitti_raw, tmp_path / "full", log=lambda _: None)
     full.run()
     first = Trainer(tiny_config(**cfg), tiny_kitti_raw, tmp_path / "split", log=lambda _: None)
     first.run(stop_at=3)
     assert load_checkpoint(tmp_path / "split" / "last.pt")["step"] == 3
     resumed = Trainer(tiny_config(**cfg), tiny_kitti_raw, tmp_path / "split", resume=True, log=lambda _: None)
-    assert resumed.step == 3
+    assert resumed.step == 3 and resumed.cfg.precision == precision
+    assert resumed.amp_dtype == (torch.bfloat16 if precision == "bf16" else None)
     resumed.run()
     assert resumed.step == 6
     assert resumed.optimizer.param_groups[0]["lr"] == full.optimizer.param_groups[0]["lr"]
@@ -110,3 +112,16 @@ def test_step_line_names_the_terms_apart_and_prints_small_values() -> None:
     assert "6.0 img/s" in line and "eta 44.0 min" in line
     first = format_step_line(1, 4000, parts, 0.01, 1e-4, 4, first_step_s=151.7)
     assert "first step 151.7 s" in first and "eta" not in first
+
+
+def test_precision_auto_follows_the_cpu_flags() -> None:
+    from undemon.train.precision import resolve_autocast_dtype
+
+    cpu = torch.device("cpu")
+    assert resolve_autocast_dtype("auto", cpu, cpu_flags=("amx_bf16",)) == torch.bfloat16
+    assert resolve_autocast_dtype("auto", cpu, cpu_flags=("avx512_bf16",)) == torch.bfloat16
+    assert resolve_autocast_dtype("auto", cpu, cpu_flags=()) is None
+    assert resolve_autocast_dtype("fp32", cpu, cpu_flags=("amx_bf16",)) is None
+    assert resolve_autocast_dtype("bf16", cpu, cpu_flags=()) == torch.bfloat16
+    with pytest.raises(BadInputError, match="--precision"):
+        resolve_autocast_dtype("fp16", cpu)
