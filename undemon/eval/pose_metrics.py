@@ -183,8 +183,8 @@ def step_correlation(gt: np.ndarray, pred: np.ndarray) -> float:
     G, P = _pair(gt, pred)
     sg = np.linalg.norm(np.diff(G[:, :3, 3], axis=0), axis=1)
     sp = np.linalg.norm(np.diff(P[:, :3, 3], axis=0), axis=1)
-    if len(sg) < 2 or sg.std() <= 1e-9 * (1 + sg.mean()) or sp.std() <= 1e-9 * (1 + sp.mean()):
-        return float("nan")  # constant steps (up to float rounding) follow nothing
+    if len(sg) < 2 or sg.std() <= 1e-6 * (1 + sg.mean()) or sp.std() <= 1e-6 * (1 + sp.mean()):
+        return float("nan")  # constant steps (to a micrometre: file rounding) follow nothing
     return float(np.corrcoef(sg, sp)[0, 1])
 
 
