@@ -53,7 +53,7 @@ Camera intrinsics, in order of preference: --fx/--fy/--cx/--cy (pixels of the in
 fy defaults to fx, cx/cy to the image centre), then a KITTI calibration file where the KITTI
 layouts put it (SEQ/calib.txt for SEQ/image_2/*.png, DATE/calib_cam_to_cam.txt for
 DATE/DRIVE/image_02/data/*.png; nowhere else), then the model's training camera scaled to the
-image (another aspect ratio: focal lengths scaled by the width, square pixels kept). The run
+image (another aspect ratio: fx scaled by the width, square pixels: fy = fx). The run
 prints which one it used ("camera: ..."). Depth = fx * baseline / disparity_px, baseline =
 the training rig's.
 Inputs are never overwritten: a run whose outputs would replace an input is refused.

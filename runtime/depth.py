@@ -54,7 +54,7 @@ def camera_for_image(camera: Camera | None, fallback: Camera, width: int, height
 
     A camera given at another resolution of the same aspect ratio (within 1%) is scaled;
     one that does not fit the image is refused with BadInputError. The training camera fits
-    any image (``undemon.runtime.intrinsics.default_camera``: square pixels kept).
+    any image (``undemon.runtime.intrinsics.default_camera``: square pixels: fy = fx).
     """
     cam = fallback if camera is None else camera
     values = (cam.fx, cam.fy, cam.cx, cam.cy)
@@ -63,7 +63,7 @@ def camera_for_image(camera: Camera | None, fallback: Camera, width: int, height
                             f"fx={cam.fx} fy={cam.fy} cx={cam.cx} cy={cam.cy} at {cam.width}x{cam.height}")
     if (cam.width, cam.height) == (width, height):
         return cam
-    if camera is None:  # the training camera: fitted, square pixels kept (undemon.runtime.intrinsics)
+    if camera is None:  # the training camera: fitted, square pixels (undemon.runtime.intrinsics)
         return default_camera(cam, width, height)
     if not cam.same_aspect(width, height):
         raise BadInputError(f"camera ({cam.source}) is for {cam.width}x{cam.height} images but the image is "

@@ -103,5 +103,5 @@ def default_camera(training: Camera, width: int, height: int) -> Camera:
     how = f"model training camera scaled to {width}x{height}"
     if not training.same_aspect(width, height):
         how += (f" (aspect ratio {width / height:.2f}, trained at {training.width / training.height:.2f}: "
-                "focal lengths scaled by the width, square pixels kept)")
+                "fx scaled by the width, square pixels: fy = fx)")
     return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height, source=how)

@@ -34,14 +34,19 @@ class Camera:
                       self.source)
 
     def fitted(self, width: int, height: int) -> "Camera":
-        """This camera's lens on an image of ``width`` x ``height`` of any aspect ratio.
+        """This camera's lens on an image of ``width`` x ``height`` of another aspect ratio.
 
-        The focal lengths scale by the width ratio alone (fx / fy is kept: square pixels stay
-        square, and the horizontal field of view is the same); the principal point keeps its
-        relative position (cx / W, cy / H). For the same aspect ratio this is ``scaled``.
+        fx scales by the width ratio (the horizontal field of view is kept) and fy = fx: square
+        pixels, as a camera's own images have them. A network's training camera is usually
+        recorded at the network size, where the images were squashed (KITTI 1242x375 -> 256x128:
+        fx 148.7, fy 246.3 px); its lens on a 1242x375 image is fx = fy = 721.5 px, and on a 4:3
+        photo fx = fy as well. The principal point keeps its relative position (cx / W, cy / H).
+        For the same aspect ratio this is ``scaled``.
         """
-        s = width / self.width
-        return Camera(self.fx * s, self.fy * s, self.cx * s, self.cy * height / self.height, int(width), int(height),
+        if self.same_aspect(width, height):
+            return self.scaled(width, height)
+        fx = self.fx * width / self.width
+        return Camera(fx, fx, self.cx * width / self.width, self.cy * height / self.height, int(width), int(height),
                       self.source)
 
     def same_aspect(self, width: int, height: int, tolerance: float = 0.01) -> bool:

@@ -97,6 +97,11 @@ def test_the_training_camera_keeps_square_pixels_on_another_aspect_ratio() -> No
     assert "square pixels" in cam.source and "aspect ratio 1.33" in cam.source
     same = resolve_camera(None, 621, 188, None, kitti)  # the same aspect ratio: plain scaling, no remark
     assert same.fx == pytest.approx(721.5 / 2) and "square" not in same.source
+    # a camera recorded at the network size (squashed KITTI frames): square pixels on a KITTI image
+    net = Camera(148.72, 246.28, 125.64, 59.00, 256, 128, source="training")
+    on_kitti = resolve_camera(None, 1242, 375, None, net)
+    assert on_kitti.fx == pytest.approx(721.5, abs=0.1) and on_kitti.fy == pytest.approx(on_kitti.fx)
+    assert resolve_camera(None, 512, 256, None, net).fy == pytest.approx(2 * 246.28)  # same aspect: scaled
     # the Python API (no resolve_camera) fits the training camera the same way
     from undemon.runtime.depth import camera_for_image
 
