@@ -75,7 +75,9 @@ class Trainer:
     def __init__(self, cfg: TrainConfig, data_root: Path, run_dir: Path, resume: bool = False,
                  log: Callable[[str], None] | None = None, resume_steps: int | None = None) -> None:
         """``resume``: continue from ``run_dir/last.pt`` with its saved config (``cfg`` gives only the
-        device, threads and log interval; the precision stays the saved one); ``resume_steps`` changes the total number of steps of the resumed run (None: keep)."""
+        device, threads, log interval and loss compilation; the precision stays the saved one);
+        ``resume_steps`` changes the total number of steps of the resumed run, and moves the
+        learning-rate halvings with it (None: keep)."""
         self.data_root, self.run_dir = Path(data_root), Path(run_dir)
         self.device = pick_device(cfg.device)
         self.dist: DistInfo = init_distributed(self.device.type)

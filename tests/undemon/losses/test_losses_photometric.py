@@ -85,3 +85,17 @@ def test_shape_errors():
         ssim(torch.rand(1, 3, 8, 8), torch.rand(1, 3, 8, 9))
     with pytest.raises(BadInputError, match="mask"):
         appearance_loss(torch.rand(1, 3, 8, 8), torch.rand(1, 3, 8, 8), mask=torch.ones(1, 1, 8, 7))
+
+
+def test_batched_appearance_losses_equal_one_call_per_pair() -> None:
+    from undemon.losses.appearance import appearance_losses
+
+    g = torch.Generator().manual_seed(4)
+    pairs = []
+    for k in range(3):
+        pred, target = torch.rand(2, 3, 12, 16, generator=g), torch.rand(2, 3, 12, 16, generator=g)
+        mask = None if k == 0 else (torch.rand(2, 1, 12, 16, generator=g) > 0.3).float()
+        pairs.append((pred, target, mask))
+    batched = appearance_losses(pairs)
+    for (pred, target, mask), got in zip(pairs, batched):
+        torch.testing.assert_close(got, appearance_loss(pred, target, mask=mask), rtol=1e-6, atol=1e-7)
