@@ -26,21 +26,23 @@ for s in train val test; do
 done
 
 # 2. Train: DispNet at 1/4 and 1/2 width side by side (one thread each: equal wall-clock), PoseNet
-#    at the paper's full width, bf16 autocast where the CPU has it, compiled loss; 22 minutes, then
-#    (after cleaning the split lists) resumed with the final step totals.
+#    at the paper's full width, bf16 autocast where the CPU has it, compiled loss, 68 minutes each
+#    (the split lists cleaned first). Rerunning resumes a stopped run.
 for w in 0.25 0.5; do
-  steps=$([ "$w" = 0.25 ] && echo "${STEPS_Q:-9000}" || echo "${STEPS_H:-7600}")
+  steps=$([ "$w" = 0.25 ] && echo "${STEPS_Q:-6000}" || echo "${STEPS_H:-5000}")
   args=(--data "$work/synth" --out "$work/run-w$w" --height 128 --width 256 --width-mult "$w" --pose-width-mult 1.0
         --batch-size 4 --steps "$steps" --checkpoint-every 250 --val-every 250 --threads 1 --compile-loss
-        --log-every 50 --time-budget "${BUDGET_MIN:-80}")
+        --log-every 50 --time-budget "${BUDGET_MIN:-68}")
   [ -f "$work/run-w$w/last.pt" ] && args+=(--resume)
   undemon-train "${args[@]}" > "$work/run-w$w.log" 2>&1 &
 done
 wait
 
-# 3. Export fp32 + int8 (calibrated on training frames) of the width that models/README.md chose.
-W=${W:-0.5}
+# 3. Export fp32 + int8 (calibrated on training frames) of the width that models/README.md chose
+#    (1/4: the 1/2-width files do not fit the 40 MB budget of models/).
+W=${W:-0.25}
 undemon-export "$work/run-w$W/last.pt" --out "$work/default" --int8 --calib "$work/synth/sequences/00/image_2"
 
-# 4. Held-out metrics (see models/README.md for every command and its output).
-echo "built $work/default; copy it to $here/default to ship it"
+# 4. Held-out metrics (every command and its output: models/eval_default.sh).
+"$here/eval_default.sh" "$work/default" "$work" "$work/eval"
+echo "built $work/default (held-out metrics in $work/eval); copy it to $here/default to ship it"
