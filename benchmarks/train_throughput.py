@@ -16,23 +16,12 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import platform
 import statistics
 import tempfile
 import time
 from pathlib import Path
 
 import torch
-
-
-def _cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def main() -> None:
@@ -50,7 +39,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from undemon.train.config import TrainConfig
-    from undemon.train.precision import cpu_bf16_flags
+    from undemon.cpu import BF16_FLAGS, cpu_flags, cpu_model_name
     from undemon.train.trainer import Trainer
 
     torch.set_num_threads(args.threads)
@@ -58,7 +47,8 @@ def main() -> None:
     pose_widths = [float(w) for w in args.pose_widths.split(",")] if args.pose_widths else [None]
     variants = list(itertools.product(widths, pose_widths, args.precisions.split(","),
                                       [c == "on" for c in args.compile.split(",")]))
-    print(f"# {_cpu_name()}, bf16 flags: {' '.join(cpu_bf16_flags()) or 'none'}; torch {torch.__version__}, "
+    bf16 = [f for f in BF16_FLAGS if f in cpu_flags()]
+    print(f"# {cpu_model_name()}, bf16 flags: {' '.join(bf16) or 'none'}; torch {torch.__version__}, "
           f"{args.threads} threads; 128x256, batch {args.batch_size}, 3-frame snippets, full loss", flush=True)
     tmp = Path(tempfile.mkdtemp(prefix="undemon-tput-"))
     trainers, batches = [], None
@@ -99,7 +89,7 @@ def main() -> None:
         print(f"| {w} | {pw or w} | {precision} | {'yes' if compiled else 'no'} | {med:.1f} | {max(r):.1f} | "
               f"{med / base:.2f}x |")
     if args.json:
-        args.json.write_text(json.dumps({"cpu": _cpu_name(), "threads": args.threads, "rows": rows}, indent=1))
+        args.json.write_text(json.dumps({"cpu": cpu_model_name(), "threads": args.threads, "rows": rows}, indent=1))
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ from typing import Protocol
 
 import numpy as np
 
+from undemon.cpu import BF16_FLAGS, INT8_FLAGS, cpu_flags
 from undemon.errors import BadInputError, ModelError
 
 __all__ = ["BACKENDS", "PRECISIONS", "Session", "Choice", "cpu_flags", "openvino_available", "choose",
@@ -34,9 +35,6 @@ __all__ = ["BACKENDS", "PRECISIONS", "Session", "Choice", "cpu_flags", "openvino
 
 BACKENDS = ("onnxruntime", "openvino")
 PRECISIONS = ("fp32", "bf16", "int8")
-#: CPU flags (``/proc/cpuinfo``) of native bf16 and int8 dot products
-BF16_FLAGS = ("amx_bf16", "avx512_bf16")
-INT8_FLAGS = ("amx_int8", "avx512_vnni", "avx_vnni")
 #: a test hook: set to "1" to act as if OpenVINO were not installed
 NO_OPENVINO_ENV = "UNDEMON_NO_OPENVINO"
 
@@ -58,20 +56,6 @@ class Session(Protocol):
     def metadata(self) -> dict[str, str]:
         """The file's ``metadata_props``."""
         ...
-
-
-@lru_cache(maxsize=1)
-def cpu_flags() -> frozenset[str]:
-    """The CPU's ISA flags from ``/proc/cpuinfo`` (empty where it does not exist)."""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as handle:
-            for line in handle:
-                key, _, value = line.partition(":")
-                if key.strip() == "flags":
-                    return frozenset(value.split())
-    except OSError:
-        pass
-    return frozenset()
 
 
 def openvino_available() -> bool:

@@ -12,6 +12,8 @@ import sys
 import time
 from dataclasses import dataclass
 
+from undemon.cpu import cpu_flags, cpu_model_name
+
 __all__ = ["MachineInfo", "machine_info", "import_time", "LoadMeter"]
 
 
@@ -32,19 +34,9 @@ class MachineInfo:
 
 
 def _cpu_model() -> tuple[str, tuple[str, ...]]:
-    name, flags = platform.processor() or platform.machine(), set()
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as handle:
-            for line in handle:
-                key, _, value = line.partition(":")
-                if key.strip() == "model name" and value.strip():
-                    name = value.strip()
-                elif key.strip() == "flags":
-                    flags = set(value.split())
-    except OSError:
-        pass
+    flags = cpu_flags()
     wanted = ("avx2", "avx512f", "avx512_vnni", "avx_vnni", "avx512_bf16", "amx_bf16", "amx_int8")
-    return name, tuple(f for f in wanted if f in flags)
+    return cpu_model_name(), tuple(f for f in wanted if f in flags)
 
 
 def machine_info() -> MachineInfo:

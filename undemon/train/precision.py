@@ -9,34 +9,21 @@ fp32 master copies, so a checkpoint is the same format in either precision.
 
 from __future__ import annotations
 
-from pathlib import Path
+from collections.abc import Collection
 
 import torch
 
+from undemon.cpu import BF16_FLAGS, cpu_flags as read_cpu_flags
 from undemon.errors import BadInputError
 
-__all__ = ["PRECISIONS", "cpu_bf16_flags", "resolve_autocast_dtype"]
+__all__ = ["PRECISIONS", "resolve_autocast_dtype"]
 
 PRECISIONS = ("auto", "fp32", "bf16")
-_BF16_FLAGS = ("amx_bf16", "avx512_bf16")
-
-
-def cpu_bf16_flags(cpuinfo: Path = Path("/proc/cpuinfo")) -> tuple[str, ...]:
-    """The CPU flags among amx_bf16 / avx512_bf16 that the first processor lists (() if unknown)."""
-    try:
-        text = cpuinfo.read_text(encoding="utf-8", errors="replace")
-    except OSError:
-        return ()
-    for line in text.splitlines():
-        if line.startswith("flags"):
-            flags = set(line.split(":", 1)[1].split())
-            return tuple(f for f in _BF16_FLAGS if f in flags)
-    return ()
-
-
 def resolve_autocast_dtype(precision: str, device: torch.device, cuda_amp: bool = True,
-                           cpu_flags: tuple[str, ...] | None = None) -> torch.dtype | None:
+                           cpu_flags: Collection[str] | None = None) -> torch.dtype | None:
     """The autocast dtype for ``precision`` on ``device`` (None: plain fp32).
+
+    ``cpu_flags``: the CPU's ISA flags [``undemon.cpu.cpu_flags()``].
 
     Raises BadInputError for an unknown precision, or bf16 on a device without it.
     """
@@ -52,7 +39,7 @@ def resolve_autocast_dtype(precision: str, device: torch.device, cuda_amp: bool 
         if not cuda_amp:
             return None
         return torch.bfloat16 if torch.cuda.is_bf16_supported() else torch.float16
-    flags = cpu_bf16_flags() if cpu_flags is None else cpu_flags
-    if precision == "bf16" or flags:
+    flags = read_cpu_flags() if cpu_flags is None else cpu_flags
+    if precision == "bf16" or any(f in flags for f in BF16_FLAGS):
         return torch.bfloat16
     return None
