@@ -15,7 +15,7 @@ def run_blocked(code: str) -> subprocess.CompletedProcess[str]:
 def test_import_undemon_without_torch() -> None:
     proc = run_blocked("import undemon, undemon.errors, undemon.atomic, undemon.camera, undemon.disparity, "
                        "undemon.snippet, undemon.signals, undemon.formats.sequence, undemon.eval, "
-                       "undemon.model_format, undemon.preprocess\n"
+                       "undemon.model_format, undemon.preprocess, undemon.cpu\n"
                        "assert 'torch' not in sys.modules\nprint('ok')")
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "ok"
@@ -32,3 +32,22 @@ def test_blocker_really_blocks_torch() -> None:
     # The check above could not fail if the blocker did nothing.
     proc = run_blocked("import torch")
     assert proc.returncode != 0 and "blocked" in proc.stderr
+
+
+def test_mapped_subpackages_resolve_from_a_source_checkout() -> None:
+    """Python started in the repository root imports ./undemon ahead of any installed copy; the
+    subpackages that pyproject.toml maps from top-level folders must still be found there."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    code = ("import importlib.util, sys\n"
+            "assert sys.path[0] == ''\n"
+            "for name, folder in (('undemon.runtime', 'runtime'), ('undemon.export', 'export'), "
+            "('undemon.cli', 'cli'), ('undemon.models', 'models')):\n"
+            "    spec = importlib.util.find_spec(name)\n"
+            "    print(name, spec.origin if spec else None)\n")
+    # -S: no site-packages, so no installed or editable copy can answer for the checkout
+    proc = subprocess.run([sys.executable, "-S", "-c", code], cwd=root, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    for line, folder in zip(proc.stdout.splitlines(), ("runtime", "export", "cli", "models")):
+        assert line.split()[1] == str(root / folder / "__init__.py"), line
