@@ -61,12 +61,11 @@ def format_step_line(step: int, steps: int, parts: dict[str, float], rate: float
     compilation): that time instead of a speed and an ETA.
     """
     detail = " ".join(f"{k} {v:.4g}" for k, v in parts.items() if k != "total")
+    head = f"step {step}/{steps} [{100 * step / steps:5.1f}%] loss {parts['total']:.4g} ({detail})"
     if first_step_s is not None:
-        return (f"step {step}/{steps} [{100 * step / steps:5.1f}%] loss {parts['total']:.4g} ({detail}) "
-                f"first step {first_step_s:.1f} s (start-up included), learning rate {learning_rate:.3g}")
+        return f"{head} first step {first_step_s:.1f} s (start-up included), learning rate {learning_rate:.3g}"
     eta_min = (steps - step) * images_per_step / max(rate, 1e-9) / 60
-    return (f"step {step}/{steps} [{100 * step / steps:5.1f}%] loss {parts['total']:.4g} ({detail}) "
-            f"{rate:.1f} img/s, learning rate {learning_rate:.3g}, eta {eta_min:.1f} min")
+    return f"{head} {rate:.1f} img/s, learning rate {learning_rate:.3g}, eta {eta_min:.1f} min"
 
 
 class Trainer:
