@@ -208,7 +208,8 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
 @save_option()
 @camera_options
 @click.option("--threads", type=click.IntRange(min=1), default=None,
-              help="Inference threads [all cores].")
+              help="Inference threads [all cores; a frame folder without --depth or --map: the cores "
+                   "left beside the 2 decoding threads, at least 1].")
 @backend_options
 @run_cli
 def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, write_depth: bool,
@@ -221,7 +222,7 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     from undemon.runtime.depth import DepthEstimator
     from undemon.runtime.inputs import open_sequence
     from undemon.runtime.motion import PoseNetSource
-    from undemon.runtime.odometry_job import KITTI_NAME, TUM_NAME, MapOptions, run_odometry_job
+    from undemon.runtime.odometry_job import KITTI_NAME, TUM_NAME, MapOptions, pose_only_threads, run_odometry_job
     from undemon.runtime.writers import check_output_dir, parse_save
 
     kinds = parse_save(save)
@@ -237,6 +238,8 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     if map_path is not None:
         check_output_dir(map_path.parent if str(map_path.parent) else Path("."))
     need_depth = write_depth or map_path is not None
+    if threads is None and not need_depth and seq.files:
+        threads = pose_only_threads()
     bundle = ModelBundle.load(model, need=("pose", "disp") if need_depth else ("pose",), threads=threads,
                               backend=backend, precision=precision)
     _log(bundle.describe())

@@ -224,7 +224,10 @@ class OpenVinoSession:
 
     def run(self, x: np.ndarray, outputs: Sequence[str] | None = None) -> list[np.ndarray]:
         names = list(outputs) if outputs is not None else list(self.output_names)
-        result = self._request.infer({0: np.ascontiguousarray(x, dtype=np.float32)})
+        # share_inputs: OpenVINO reads the array in place instead of copying it into its own tensor
+        # first (the paper-size pose input is 4.7 MB: a third of that network's time); safe, as
+        # infer() returns only when the run is over and the array is not touched meanwhile
+        result = self._request.infer({0: np.ascontiguousarray(x, dtype=np.float32)}, share_inputs=True)
         # copies: the request's output buffers are reused by the next run
         return [np.array(result[self._outputs[n]], dtype=np.float32, copy=True) for n in names]
 

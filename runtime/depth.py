@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from undemon.camera import Camera
-from undemon.disparity import depth_from_disparity_px, invalid_mask
+from undemon.disparity import disparity_and_depth
 from undemon.errors import BadInputError, ModelError
 from undemon.runtime.bundle import ModelBundle, OnnxModel
 from undemon.runtime.image import ChannelOrder, resize, to_network_input
@@ -31,12 +31,14 @@ class DepthResult:
         depth_m: (H, W) float32 metric depth in metres.
         camera: the intrinsics used, at the input resolution (``camera.source`` says from where).
         baseline_m: the stereo baseline the metric scale follows (metres).
+        invalid_count: the number of NaN pixels of ``depth_m`` when known (None: counted on request).
     """
 
     disparity_px: np.ndarray
     depth_m: np.ndarray
     camera: Camera
     baseline_m: float
+    invalid_count: int | None = None
 
     @property
     def valid(self) -> np.ndarray:
@@ -45,7 +47,10 @@ class DepthResult:
 
     @property
     def n_invalid(self) -> int:
-        """Number of invalid pixels (non-finite or non-positive disparity)."""
+        """Number of invalid pixels (non-finite or non-positive disparity): ``invalid_count``, as
+        counted when the depth was computed, or counted now."""
+        if self.invalid_count is not None:
+            return self.invalid_count
         return int(self.depth_m.size - np.count_nonzero(self.valid))
 
 
@@ -114,10 +119,8 @@ class DepthEstimator:
 
 def depth_from_disparity(disp_fraction: np.ndarray, camera: Camera, baseline_m: float) -> DepthResult:
     """DepthResult from a disparity map (H, W) in fraction of width at the camera's resolution."""
-    disparity_px = disp_fraction.astype(np.float32) * np.float32(camera.width)
-    disparity_px[invalid_mask(disparity_px)] = np.nan
-    depth = depth_from_disparity_px(disparity_px, camera.fx, baseline_m)
-    return DepthResult(disparity_px, depth, camera, float(baseline_m))
+    disparity_px, depth, invalid = disparity_and_depth(disp_fraction, camera.width, camera.fx, baseline_m)
+    return DepthResult(disparity_px, depth, camera, float(baseline_m), invalid)
 
 
 def estimate_depth(image: np.ndarray, camera: Camera | None = None, *, model: ModelBundle | OnnxModel | None = None,

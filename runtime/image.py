@@ -1,5 +1,10 @@
 """Image reading and preprocessing to the networks' input convention (numpy + OpenCV).
 
+Decoding: 8-bit gray, RGB and RGBA PNGs (KITTI's frames) go through ``imagecodecs`` where it is
+installed (a default dependency: about 17% less CPU than OpenCV's decoder on a 1242x375 frame,
+``undemon-bench`` prints both; it releases the GIL, so decoding threads run in parallel); every
+other file, and every PNG without imagecodecs, through OpenCV. Both give the same pixels.
+
 Arrays in this package are RGB (H, W, 3), gray (H, W) or (H, W, 1), or RGBA (H, W, 4), of dtype
 uint8 (0..255), uint16 (0..65535) or float (0..1). The networks take float32 RGB in [0, 1],
 NCHW. Resizing is ``undemon.preprocess.resize``, the one the training loader uses (area
@@ -11,6 +16,7 @@ round to whole levels).
 from __future__ import annotations
 
 import os
+from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
@@ -18,14 +24,54 @@ import cv2
 import numpy as np
 
 from undemon.errors import BadInputError
-from undemon.formats.image_check import MAX_IMAGE_PIXELS, check_pixel_count, image_size_from_header
+from undemon.formats.image_check import (MAX_IMAGE_PIXELS, PNG_MAGIC, check_pixel_count, image_size_from_header,
+                                          png_layout)
 from undemon.formats.sequence import IMAGE_SUFFIXES
 from undemon.preprocess import resize, to_unit_float
 
-__all__ = ["IMAGE_SUFFIXES", "MAX_IMAGE_PIXELS", "read_image", "to_rgb", "to_rgb8", "resize", "to_unit_float",
-           "to_network_input", "ChannelOrder"]
+__all__ = ["IMAGE_SUFFIXES", "MAX_IMAGE_PIXELS", "read_image", "fast_png_decoder", "NO_FAST_PNG_ENV", "to_rgb",
+           "to_rgb8", "resize", "to_unit_float", "to_network_input", "ChannelOrder"]
 
 ChannelOrder = Literal["rgb", "bgr"]
+
+#: set to "1" to decode every image with OpenCV (tests and the benchmark compare the two decoders)
+NO_FAST_PNG_ENV = "UNDEMON_NO_FAST_PNG"
+
+
+@lru_cache(maxsize=1)
+def _imagecodecs():  # noqa: ANN202 - the module, or None when it is not installed
+    """imagecodecs, imported on the first PNG (not at ``import undemon.runtime``)."""
+    try:
+        import imagecodecs
+    except ImportError:  # installed without it: OpenCV decodes everything
+        return None
+    return imagecodecs
+
+
+def fast_png_decoder() -> str | None:
+    """Name and version of the fast PNG decoder ``read_image`` uses ("imagecodecs 2026.3.6"), or None."""
+    module = _imagecodecs()
+    return None if module is None else f"imagecodecs {module.__version__}"
+
+
+def _decode_png_fast(data: bytes) -> np.ndarray | None:
+    """RGB (H, W, 3) or gray (H, W) uint8 of an 8-bit gray / RGB / RGBA PNG via imagecodecs (alpha
+    dropped); None for any other PNG (16-bit, palette, gray + alpha, interlaced, with an eXIf
+    orientation chunk), or without imagecodecs: OpenCV decodes those."""
+    codecs = _imagecodecs() if os.environ.get(NO_FAST_PNG_ENV) != "1" else None
+    if codecs is None:
+        return None
+    layout = png_layout(data)
+    if layout is None or layout.bit_depth != 8 or layout.interlaced or layout.has_exif \
+            or layout.colour_type not in (0, 2, 6):
+        return None
+    try:
+        image = codecs.png_decode(data)
+    except Exception:  # noqa: BLE001 - imagecodecs.PngError and friends: OpenCV's error path reports it
+        return None
+    if image.ndim == 3 and image.shape[2] == 4:
+        return np.ascontiguousarray(image[:, :, :3])
+    return image
 
 
 def read_image(path: str | os.PathLike[str]) -> np.ndarray:
@@ -45,6 +91,10 @@ def read_image(path: str | os.PathLike[str]) -> np.ndarray:
     if not data:
         raise BadInputError(f"{p}: image file is empty (0 bytes)")
     image_size_from_header(data, p)  # truncated / corrupt PNG and JPEG, oversized images: before decoding
+    if data.startswith(PNG_MAGIC):
+        fast = _decode_png_fast(data)
+        if fast is not None:
+            return fast
     image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_ANYCOLOR | cv2.IMREAD_ANYDEPTH)
     if image is None or image.size == 0:
         raise BadInputError(f"{p}: not a readable image (unknown format, truncated or corrupt)")
@@ -82,7 +132,8 @@ def to_rgb(image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:
 def to_network_input(image: np.ndarray, height: int, width: int, order: ChannelOrder = "rgb") -> np.ndarray:
     """Network input [1, 3, height, width] float32 RGB in [0, 1] from any supported image."""
     rgb = resize(to_rgb(image, order), width, height)
-    return np.ascontiguousarray(to_unit_float(rgb).transpose(2, 0, 1)[None])
+    # channels first in the input's dtype (uint8: a quarter of the bytes), then one pass to float
+    return to_unit_float(np.ascontiguousarray(rgb.transpose(2, 0, 1)))[None]
 
 
 def to_rgb8(image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:

@@ -75,11 +75,15 @@ class Odometry:
         self._last_rel: dict[int, np.ndarray] = {}  # window index -> T_{k->j} of the last window
         self._finished = False
 
-    def push(self, frame: Any) -> list[np.ndarray]:
-        """Add the next frame; returns the camera-to-world poses that became known."""
+    def push(self, frame: Any, prepared: Any = None) -> list[np.ndarray]:
+        """Add the next frame; returns the camera-to-world poses that became known.
+
+        ``prepared``: ``source.prepare(frame)`` when the caller computed it already (on a worker
+        thread, beside the network); None: computed here.
+        """
         if self._finished:
             raise RuntimeError("Odometry.push after finish")
-        self._window.append(self.source.prepare(frame))
+        self._window.append(self.source.prepare(frame) if prepared is None else prepared)
         self.frames_pushed += 1
         out: list[np.ndarray] = []
         if self.frames_pushed == 1:

@@ -15,6 +15,7 @@ import time
 from collections.abc import Sequence, Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -26,6 +27,7 @@ from undemon.runtime.depth import DepthEstimator
 from undemon.runtime.image import read_image, to_rgb8
 from undemon.runtime.inputs import FrameSequence
 from undemon.runtime.intrinsics import CameraFlags, resolve_camera
+from undemon.runtime.motion import PoseNetSource
 from undemon.runtime.odometry import Odometry, PoseSource
 from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefetch, opencv_threads,
                                       sigterm_as_interrupt)
@@ -33,11 +35,22 @@ from undemon.runtime.pointcloud import VoxelMap, depth_to_points, write_ply
 from undemon.runtime.pose_log import PoseLog
 from undemon.runtime.writers import DEFAULT_SAVE, write_depth_outputs, write_png
 
-__all__ = ["OdometrySummary", "MapOptions", "sequence_timestamps", "run_odometry_job",
+__all__ = ["OdometrySummary", "MapOptions", "sequence_timestamps", "run_odometry_job", "pose_only_threads",
            "KITTI_NAME", "TUM_NAME", "PLOT_NAME"]
 
 #: threads decoding a folder's frames (in order): with the pose network alone, decoding is the bottleneck
 DECODE_WORKERS = 2
+
+
+def pose_only_threads(cores: int | None = None) -> int:
+    """Inference threads for an odometry run of the pose network alone on ``cores`` cores (default:
+    this machine's): the cores the ``DECODE_WORKERS`` leave, at least 1. On 2 cores one inference
+    thread gave 101 frames/s against 94 for two (paper-size PoseNet, 300 1242x375 PNGs, median of
+    5 interleaved runs each): decoding is most of the CPU, and a second inference thread only
+    waits for a core."""
+    from undemon.runtime.session import default_threads
+
+    return max(1, (default_threads() if cores is None else int(cores)) - DECODE_WORKERS)
 KITTI_NAME = "poses_kitti.txt"
 TUM_NAME = "poses_tum.txt"
 PLOT_NAME = "trajectory.png"
@@ -89,6 +102,15 @@ def sequence_timestamps(seq: FrameSequence) -> tuple[Callable[[int], float], str
     return (lambda i: i / DEFAULT_RATE_HZ), f"frame index / {DEFAULT_RATE_HZ:g} Hz"
 
 
+def _same_network_input(depth: DepthEstimator, pose_source: PoseSource) -> bool:
+    """Whether the pose network's per-frame input is the depth network's (same size and channel
+    order, both ``to_network_input``), so that one resize serves both."""
+    if not isinstance(pose_source, PoseNetSource):
+        return False
+    d, p = depth.metadata, pose_source.model.metadata
+    return (d.input_height, d.input_width) == (p.input_height, p.input_width) and pose_source.order == "rgb"
+
+
 def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource, *,
                      depth: DepthEstimator | None = None, write_depth: bool = False,
                      map_options: MapOptions | None = None, flags: CameraFlags | None = None,
@@ -113,14 +135,22 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
     pending: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # frame -> camera-frame points awaiting a pose
     positions: list[np.ndarray] = []
     odo = Odometry(pose_source)
+    prepare_here = isinstance(pose_source, PoseNetSource)
+    shares_input = depth is not None and prepare_here and _same_network_input(depth, pose_source)
     size: tuple[int, int] | None = None
     start = time.perf_counter()
 
-    def load(key: tuple[int, Path | np.ndarray]) -> tuple[int, np.ndarray, np.ndarray | None]:
-        """(index, frame, depth network input): a folder's frames are decoded here, on DECODE_WORKERS threads."""
+    def load(key: tuple[int, Path | np.ndarray]) -> tuple[int, np.ndarray, np.ndarray | None, Any]:
+        """(index, frame, depth network input, pose network input): a folder's frames are decoded and
+        resized here, on DECODE_WORKERS threads, beside the networks on the main thread."""
         index, frame = key
         image = read_image(frame) if isinstance(frame, Path) else frame
-        return index, image, depth.network_input(image) if depth is not None else None
+        x_depth = depth.network_input(image) if depth is not None else None
+        if x_depth is not None and shares_input:  # the same resize and scaling: computed once
+            return index, image, x_depth, x_depth[0]
+        # PoseNetSource.prepare is a pure function of the frame; any other source's prepare runs in
+        # frame order on the main thread (Odometry.push), as the PoseSource protocol promises
+        return index, image, x_depth, pose_source.prepare(image) if prepare_here else None
 
     def emit(poses: list[np.ndarray], log_file: PoseLog) -> None:
         for pose in poses:
@@ -143,7 +173,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
             Prefetch(keys, load, workers=workers, label=lambda k: seq.frame_name(k[0])) as prefetch, \
             BackgroundWriter() as writer:
         frames: Iterable = prefetch if wrap is None else wrap(prefetch, seq.length)
-        for index, frame, x_depth in frames:
+        for index, frame, x_depth, x_pose in frames:
             h, w = frame.shape[:2]
             if size is None:
                 size = (w, h)
@@ -166,7 +196,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                     pending[index] = depth_to_points(result.depth_m, result.camera, to_rgb8(frame),
                                                      stride=map_options.stride, max_depth_m=map_options.max_depth_m)
             t0 = time.perf_counter()
-            poses = odo.push(frame)
+            poses = odo.push(frame, x_pose)
             summary.pose_seconds += time.perf_counter() - t0
             emit(poses, log_file)
             summary.frames += 1

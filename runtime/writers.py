@@ -32,8 +32,9 @@ DEFAULT_SAVE = ("npy", "color")
 #: file name suffix of each kind (after the stem)
 SUFFIXES = {"npy": "_depth.npy", "depth16": "_depth.png", "color": "_disp.jpg", "ply": ".ply"}
 JPEG_QUALITY = 90
-#: pixels sampled for the colour scale's percentile (a strided subset of a bigger map)
-_PERCENTILE_SAMPLES = 65536
+#: pixels sampled for the colour scale's percentile (a strided subset of a bigger map; the 99th
+#: percentile of 16k samples is within a fraction of a colour level of the whole map's)
+_PERCENTILE_SAMPLES = 16384
 #: maps with more pixels are coloured at a stride (see ``colorize_disparity``): 256 x 512
 _COLOUR_PIXELS = 256 * 512
 
@@ -76,28 +77,34 @@ def output_names(stem: str, save: Sequence[str] = DEFAULT_SAVE) -> list[str]:
 
 
 def colorize_disparity(disparity: np.ndarray) -> np.ndarray:
-    """BGR uint8 (H, W, 3) magma rendering of a disparity map; NaN -> black.
+    """BGR uint8 (H, W, 3) magma rendering of a disparity map (H, W); NaN and inf -> black.
 
-    Maps over ``_COLOUR_PIXELS`` are coloured on a strided copy (at least the networks' own
-    resolution) and resized back (bilinear): the same picture for a few times less CPU.
+    Colours run from the map's minimum to its 99th percentile (from at most
+    ``_PERCENTILE_SAMPLES`` pixels). Maps over ``_COLOUR_PIXELS`` are coloured on a strided copy
+    (at least the networks' own resolution) and resized back (bilinear): the same picture for a
+    few times less CPU.
     """
-    valid = np.isfinite(disparity)
     h, w = disparity.shape[:2]
     step = int(np.ceil(np.sqrt(disparity.size / _COLOUR_PIXELS))) if disparity.size > _COLOUR_PIXELS else 1
-    small = disparity[::step, ::step]
-    finite = small[np.isfinite(small)]
-    if finite.size:
-        sample = finite[::max(1, finite.size // _PERCENTILE_SAMPLES)]
-        hi = float(np.percentile(sample, 99))
-        lo = float(np.min(finite))
+    small = np.ascontiguousarray(disparity[::step, ::step], dtype=np.float32)
+    finite = np.isfinite(small)
+    all_finite = bool(finite.all())
+    values = small.reshape(-1) if all_finite else small[finite]
+    if values.size:
+        hi = float(np.percentile(values[::-(-values.size // _PERCENTILE_SAMPLES)], 99))
+        lo = float(values.min())
     else:
         lo, hi = 0.0, 1.0
     scale = 255.0 / (hi - lo) if hi > lo else 0.0
-    norm = np.clip((np.where(np.isfinite(small), small, lo) - lo) * scale, 0, 255).astype(np.uint8)
+    if not all_finite:
+        small = np.where(finite, small, np.float32(lo))
+    # (x - lo) * scale, rounded and saturated to 0..255 (x >= lo, so the absolute value is a no-op)
+    norm = cv2.convertScaleAbs(small, alpha=scale, beta=-lo * scale)
     colour = cv2.applyColorMap(norm, cv2.COLORMAP_MAGMA)
     if step > 1:
         colour = cv2.resize(colour, (w, h), interpolation=cv2.INTER_LINEAR)
-    colour[~valid] = 0
+    if not (all_finite and np.isfinite(disparity.min()) and np.isfinite(disparity.max())):  # NaN propagates
+        colour[~np.isfinite(disparity)] = 0
     return colour
 
 

@@ -32,10 +32,10 @@ def resize(image: np.ndarray, width: int, height: int) -> np.ndarray:
 
 def to_unit_float(image: np.ndarray) -> np.ndarray:
     """float32 in [0, 1]: uint8 / 255, uint16 / 65535, float clipped; non-finite values refused."""
-    if image.dtype == np.uint8:
-        return image.astype(np.float32) * np.float32(1.0 / 255.0)
+    if image.dtype == np.uint8:  # one pass: the cast happens inside the multiplication
+        return np.multiply(image, np.float32(1.0 / 255.0), dtype=np.float32)
     if image.dtype == np.uint16:
-        return image.astype(np.float32) * np.float32(1.0 / 65535.0)
+        return np.multiply(image, np.float32(1.0 / 65535.0), dtype=np.float32)
     out = image.astype(np.float32)
     if not np.isfinite(out).all():
         raise BadInputError("image contains NaN or infinite values")
@@ -44,4 +44,4 @@ def to_unit_float(image: np.ndarray) -> np.ndarray:
 
 def to_chw_unit(rgb: np.ndarray, height: int, width: int) -> np.ndarray:
     """RGB [h, w, 3] (uint8, uint16 or float) -> float32 [3, height, width] in [0, 1]."""
-    return np.ascontiguousarray(to_unit_float(resize(rgb, width, height)).transpose(2, 0, 1))
+    return to_unit_float(np.ascontiguousarray(resize(rgb, width, height).transpose(2, 0, 1)))

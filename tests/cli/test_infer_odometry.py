@@ -93,6 +93,24 @@ def test_one_pose_per_frame_with_all_outputs(sequence: tuple[Path, Path], tiny_m
     assert "step correlation" in res.output and "ATE (SE3-aligned)" in res.output
 
 
+def test_depth_beside_the_poses_does_not_change_them(sequence: tuple[Path, Path], tiny_model_dir: Path,
+                                                     tmp_path: Path) -> None:
+    """With --depth the pose network reuses the depth network's input when both take the same size
+    (one resize per frame); the poses are those of a pose-only run, to the last written digit."""
+    from undemon.runtime.bundle import ModelBundle
+
+    bundle = ModelBundle.load(tiny_model_dir)
+    assert (bundle.disp.metadata.input_height, bundle.disp.metadata.input_width) == \
+        (bundle.pose.metadata.input_height, bundle.pose.metadata.input_width)  # the shared path is taken
+    seq, _ = sequence
+    for name, extra in (("alone", ()), ("with_depth", ("--depth",))):
+        res = _run("odometry", seq, "--out", tmp_path / name, "--model", tiny_model_dir, "--threads", 1, *extra)
+        assert res.exit_code == 0, res.output
+    assert (tmp_path / "alone" / "poses_kitti.txt").read_text() == \
+        (tmp_path / "with_depth" / "poses_kitti.txt").read_text()
+    assert len(list((tmp_path / "with_depth" / "depth").glob("*_depth.npy"))) == FRAMES
+
+
 def test_known_relative_poses_reproduce_ground_truth(sequence: tuple[Path, Path], tmp_path: Path) -> None:
     seq, gt_file = sequence
     gt = read_kitti_poses(gt_file)

@@ -104,6 +104,34 @@ def test_push_emits_poses_as_they_become_known() -> None:
     assert sum(len(five.push(i)) for i in range(6)) == 5 and len(five.finish()) == 1
 
 
+def test_a_frame_prepared_elsewhere_is_used_as_given() -> None:
+    """push(frame, prepared) skips source.prepare: the caller prepared the frame on a worker thread."""
+    gt = ground_truth(7)
+
+    class Counting(KnownPoses):
+        prepared = 0
+
+        def prepare(self, frame: int) -> int:
+            self.prepared += 1
+            return frame
+
+    by_caller, by_odometry = Counting(gt, 3), Counting(gt, 3)
+    a, b = Odometry(by_caller), Odometry(by_odometry)
+    poses_a = [p for i in range(7) for p in a.push(object(), prepared=i)] + a.finish()
+    poses_b = [p for i in range(7) for p in b.push(i)] + b.finish()
+    assert by_caller.prepared == 0 and by_odometry.prepared == 7
+    assert by_caller.calls == by_odometry.calls
+    np.testing.assert_allclose(np.array(poses_a), np.array(poses_b), rtol=0, atol=0)
+
+
+def test_pose_only_runs_leave_the_decoding_threads_their_cores() -> None:
+    from undemon.runtime.odometry_job import DECODE_WORKERS, pose_only_threads
+
+    assert DECODE_WORKERS == 2
+    assert [pose_only_threads(c) for c in (1, 2, 3, 4, 16)] == [1, 1, 1, 2, 14]
+    assert pose_only_threads() >= 1
+
+
 def test_too_few_frames() -> None:
     odo = Odometry(KnownPoses(ground_truth(3), 3))
     odo.push(0)

@@ -44,3 +44,28 @@ def test_runtime_and_evaluation_use_the_same_conversion() -> None:
     np.testing.assert_array_equal(runtime, core)
     np.testing.assert_array_equal(evaluation, core)
     assert np.isnan(core[d <= 0]).all() and np.isnan(core[0, 0])
+
+
+def test_disparity_and_depth_share_their_invalid_pixels_and_count_them() -> None:
+    from undemon.disparity import disparity_and_depth
+
+    d = np.array([[0.01, 0.0, -0.2, np.nan], [np.inf, 1e-44, 0.3, -np.inf]], np.float32)
+    disp_px, depth, invalid = disparity_and_depth(d, 1242, 720.0, 0.54)
+    assert disp_px.dtype == depth.dtype == np.float32 and depth.shape == d.shape
+    # 0, negative, NaN, +inf, -inf, and 1e-44 * 1242 px whose depth overflows float32: no depth
+    bad = np.array([[False, True, True, True], [True, True, False, True]])
+    assert invalid == bad.sum() == 6
+    assert (np.isnan(depth) == bad).all() and (np.isnan(disp_px) == bad).all()
+    np.testing.assert_allclose(disp_px[~bad], d[~bad] * 1242, rtol=1e-6)
+    np.testing.assert_allclose(depth[~bad], 720.0 * 0.54 / (d[~bad] * 1242), rtol=1e-6)
+    clean = np.full((3, 5), 0.05, np.float32)
+    assert disparity_and_depth(clean, 100, 50.0, 0.5)[2] == 0
+    # the same numbers as the public one-step conversion
+    np.testing.assert_array_equal(depth, depth_from_disparity_fraction(d, 720.0, 0.54, 1242))
+
+
+def test_a_non_positive_scale_takes_the_general_path() -> None:
+    v = np.array([2.0, 0.0, np.nan, -4.0], np.float32)
+    out = depth_from_disparity_px(v, -10.0, 1.0)  # not a camera anyone has, but defined: -10 / v
+    assert out[0] == pytest.approx(-5.0)  # the value itself
+    assert np.isnan(out[1:]).all()  # 0, NaN and negative inputs stay invalid whatever the scale

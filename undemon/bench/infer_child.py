@@ -2,7 +2,8 @@
 
 ``python -m undemon.bench.infer_child depth|odometry INPUT OUT MODEL THREADS`` runs
 ``undemon.runtime``'s depth job (default ``--save`` outputs) or odometry job with the model's
-``auto`` backend and precision, as ``undemon-infer`` does, and prints the backend line.
+``auto`` backend and precision and the inference threads ``undemon-infer`` would use on a machine
+of THREADS cores, and prints the backend line.
 """
 
 from __future__ import annotations
@@ -32,7 +33,10 @@ def main(argv: list[str]) -> int:
         from undemon.runtime.motion import PoseNetSource
         from undemon.runtime.odometry_job import run_odometry_job
 
-        bundle = ModelBundle.load(model, need=("pose",), threads=threads)
+        from undemon.runtime.odometry_job import pose_only_threads
+
+        # as undemon-infer odometry picks on a machine of `threads` cores
+        bundle = ModelBundle.load(model, need=("pose",), threads=pose_only_threads(threads))
         print(bundle.describe(), file=sys.stderr)
         run_odometry_job(open_sequence(source), out, PoseNetSource(bundle))
     else:

@@ -15,6 +15,7 @@ images per second: the bound that the end-to-end rate is compared with.
 
 from __future__ import annotations
 
+import os
 import tempfile
 import time
 from collections.abc import Callable, Sequence
@@ -24,11 +25,11 @@ from pathlib import Path
 import numpy as np
 
 from undemon.runtime.depth import DepthEstimator
-from undemon.runtime.image import read_image
+from undemon.runtime.image import NO_FAST_PNG_ENV, fast_png_decoder, read_image
 from undemon.runtime.pipeline import IO_OPENCV_THREADS, opencv_threads
 from undemon.runtime.writers import DEFAULT_SAVE, write_depth_outputs
 
-__all__ = ["StageCosts", "stage_costs"]
+__all__ = ["StageCosts", "stage_costs", "decoder_costs"]
 
 
 @dataclass
@@ -93,3 +94,24 @@ def stage_costs(estimator: DepthEstimator, frames: Sequence[Path], cores: int, r
                 ms, _ = _thread_ms(lambda k=kind: write_depth_outputs(out, "x", result, None, (k,)), repeat)
                 add(f"write {kind}", ms)
     return StageCosts({k: float(np.mean(v)) for k, v in costs.items()}, cores)
+
+
+def decoder_costs(frames: Sequence[Path], rounds: int = 3) -> dict[str, float]:
+    """Mean thread CPU ms of ``read_image`` per frame with the fast PNG decoder (when installed) and
+    with OpenCV's, in alternating rounds; keys are the decoders' names."""
+    names = ([fast_png_decoder()] if fast_png_decoder() else []) + ["OpenCV"]
+    ms: dict[str, list[float]] = {n: [] for n in names}
+    before = os.environ.get(NO_FAST_PNG_ENV)
+    try:
+        with opencv_threads(IO_OPENCV_THREADS):
+            for _ in range(rounds):
+                for name in names:
+                    os.environ[NO_FAST_PNG_ENV] = "1" if name == "OpenCV" else "0"
+                    for path in frames:
+                        ms[name].append(_thread_ms(lambda p=path: read_image(p), 1)[0])
+    finally:
+        if before is None:
+            os.environ.pop(NO_FAST_PNG_ENV, None)
+        else:
+            os.environ[NO_FAST_PNG_ENV] = before
+    return {n: float(np.mean(v)) for n, v in ms.items()}

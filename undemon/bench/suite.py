@@ -319,7 +319,7 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
 def _end_to_end(config: BenchConfig, folder: Path, work: Path, chosen: dict[str, str], result: BenchResult,
                 log: Callable[[str], None]) -> dict[str, float]:
     from undemon.bench.prepare import synthetic_frames
-    from undemon.bench.stages import stage_costs
+    from undemon.bench.stages import decoder_costs, stage_costs
     from undemon.runtime.depth import DepthEstimator
 
     w, h = config.e2e_size
@@ -332,6 +332,11 @@ def _end_to_end(config: BenchConfig, folder: Path, work: Path, chosen: dict[str,
     costs = stage_costs(estimator, sources, cores=t, repeat=3 if config.e2e_baseline else 1)
     del estimator
     result.lines.append(f"undemon-infer depth, {w}x{h} PNGs, default outputs ({chosen.get('disp')}): {costs.line()}")
+    decoders = decoder_costs(sources)
+    result.lines.append("PNG decode (read_image) CPU ms per image, decoders alternating: "
+                        + ", ".join(f"{name} {ms:.2f}" for name, ms in decoders.items()))
+    result.records.append(_record("disp", "png decode", h, w, 1, runs=len(sources), kind="decode",
+                                  decode_cpu_ms=decoders))
     log(f"end-to-end: undemon-infer depth on {config.e2e_images} {w}x{h} PNGs ...")
     meter = LoadMeter().start()
     depth = depth_throughput(folder, sources, work, config.e2e_images, t, few=few[0])

@@ -17,10 +17,12 @@ from __future__ import annotations
 
 import os
 import zlib
+from dataclasses import dataclass
 
 from undemon.errors import BadInputError
 
-__all__ = ["PNG_MAGIC", "JPEG_MAGIC", "MAX_IMAGE_PIXELS", "image_size_from_header", "check_pixel_count"]
+__all__ = ["PNG_MAGIC", "JPEG_MAGIC", "MAX_IMAGE_PIXELS", "image_size_from_header", "check_pixel_count",
+           "PngLayout", "png_layout"]
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 JPEG_MAGIC = b"\xff\xd8\xff"
@@ -48,6 +50,28 @@ def image_size_from_header(data: bytes, path: str | os.PathLike[str]) -> tuple[i
         return None
     check_pixel_count(size[0], size[1], path)
     return size
+
+
+@dataclass(frozen=True)
+class PngLayout:
+    """What a PNG's IHDR says about its pixels, and whether an eXIf chunk precedes the image data."""
+
+    bit_depth: int
+    colour_type: int  # 0 gray, 2 RGB, 3 palette, 4 gray + alpha, 6 RGBA
+    interlaced: bool
+    has_exif: bool
+
+
+def png_layout(data: bytes) -> PngLayout | None:
+    """The ``PngLayout`` of PNG ``data`` (None when it does not start with a PNG IHDR).
+
+    Reads the header only; run ``image_size_from_header`` first for the structure checks.
+    """
+    if not data.startswith(PNG_MAGIC) or len(data) < 33 or data[12:16] != b"IHDR":
+        return None
+    first_idat = data.find(b"IDAT", 33)
+    has_exif = data.find(b"eXIf", 33, first_idat if first_idat >= 0 else len(data)) >= 0
+    return PngLayout(bit_depth=data[24], colour_type=data[25], interlaced=data[28] != 0, has_exif=has_exif)
 
 
 def check_pixel_count(width: int, height: int, path: str | os.PathLike[str]) -> None:
