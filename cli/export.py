@@ -16,7 +16,7 @@ Examples:
   undemon-export runs/small/last.pt --out export/
   undemon-export runs/small/last.pt --out export/ --check-image frame.png
   undemon-export runs/paper/last.pt --out export_hd/ --height 384 --width 1280 --with-right
-  undemon-export runs/paper/last.pt --out export/ --int8 --calib kitti/sequences/00/image_2/
+  undemon-export runs/paper/last.pt --out export/ --int8 --calib kitti/sequences/ --calib-frames 64
   undemon-infer depth frame.png --model export/      # then use it
 \b
 Writes OUT/disp.onnx (input 'image' [1,3,H,W] RGB float32 in [0,1]; output 'disp' [1,1,H,W],
@@ -30,7 +30,9 @@ torch.load(weights_only=True): it cannot run code.
 
 --int8 --calib DIR also writes OUT/disp_int8.onnx (static QDQ int8, calibrated on the images
 under DIR, ~2.5x faster on CPUs with VNNI); undemon-infer uses it when present. The int8 vs
-fp32 difference on held-out frames is printed and kept in model.json.
+fp32 difference on held-out frames is printed and kept in model.json. Give DIR the root of many
+drives: the frames are taken evenly across it, and one drive's frames calibrated the bundled
+model 5.5% worse in held-out Abs Rel than frames from all 26 (models/README.md).
 """
 
 
@@ -47,7 +49,8 @@ fp32 difference on held-out frames is printed and kept in model.json.
 @click.option("--opset", type=click.IntRange(min=17), default=17, show_default=True, help="ONNX opset.")
 @click.option("--int8", "int8", is_flag=True, default=False, help="Also write an int8 depth model (needs --calib).")
 @click.option("--calib", "calib", type=click.Path(path_type=Path), default=None,
-              help="Folder of real frames (searched recursively) to calibrate --int8 on.")
+              help="Folder of real frames (searched recursively; frames are taken evenly across it) to "
+                   "calibrate --int8 on: give the root of several drives, not one drive's folder.")
 @click.option("--calib-frames", type=click.IntRange(min=1), default=16, show_default=True,
               help="Calibration frames used by --int8 (4 more are held out to measure the int8 error).")
 @run_cli

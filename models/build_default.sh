@@ -41,7 +41,9 @@ wait
 # 3. Export fp32 + int8 (calibrated on training frames) of the width that models/README.md chose
 #    (1/4: the 1/2-width files do not fit the 40 MB budget of models/).
 W=${W:-0.25}
-undemon-export "$work/run-w$W/last.pt" --out "$work/default" --int8 --calib "$work/synth/sequences/00/image_2"
+# int8 calibration frames spread over every training drive: one drive's frames (the first build)
+# cost +5.5% held-out Abs Rel against fp32, all 26 drives +0.0% (models/README.md)
+undemon-export "$work/run-w$W/last.pt" --out "$work/default" --int8 --calib "$work/synth/sequences" --calib-frames 64
 
 # 4. Held-out metrics (every command and its output: models/eval_default.sh).
 "$here/eval_default.sh" "$work/default" "$work" "$work/eval"

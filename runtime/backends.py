@@ -48,9 +48,15 @@ class Session(Protocol):
     input_name: str
     input_shape: tuple[int | str, ...]
     output_names: tuple[str, ...]
+    #: the session takes its input channels-last natively (``run_channels_last`` copies nothing)
+    channels_last: bool
 
     def run(self, x: np.ndarray, outputs: Sequence[str] | None = None) -> list[np.ndarray]:
         """The ``outputs`` (default: all) for the input ``x`` (float32, ``input_shape``)."""
+        ...
+
+    def run_channels_last(self, x: np.ndarray, outputs: Sequence[str] | None = None) -> list[np.ndarray]:
+        """``run`` on the input given channels-last ([1, H, W, C]); cheapest where ``channels_last``."""
         ...
 
     def metadata(self) -> dict[str, str]:
@@ -152,6 +158,7 @@ class OrtSession:
     """onnxruntime CPU session (``undemon.runtime.session`` settings)."""
 
     backend = "onnxruntime"
+    channels_last = False
 
     def __init__(self, path: str | os.PathLike[str], precision: str, threads: int | None = None,
                  spinning: bool = True) -> None:
@@ -172,6 +179,9 @@ class OrtSession:
         names = list(outputs) if outputs is not None else list(self.output_names)
         return self.session.run(names, {self.input_name: np.ascontiguousarray(x, dtype=np.float32)})
 
+    def run_channels_last(self, x: np.ndarray, outputs: Sequence[str] | None = None) -> list[np.ndarray]:
+        return self.run(np.asarray(x).transpose(0, 3, 1, 2), outputs)
+
     def metadata(self) -> dict[str, str]:
         return dict(self.session.get_modelmeta().custom_metadata_map)
 
@@ -181,11 +191,19 @@ class OpenVinoSession:
 
     ``precision`` "fp32" and "int8" set the inference precision hint to f32 (for int8 files: the
     ops left in float), "bf16" to bf16.
+
+    ``channels_last``: the input is taken as NHWC ([1, H, W, C]; OpenVINO's preprocessing turns it
+    into the graph's NCHW inside the compiled model, folded into the first layer's reorder).
+    None: channels-last for pose models (metadata kind "pose"): their input is 3n channels at full
+    resolution (4.7 MB at 256x512), and the NCHW -> blocked reorder of it was a fifth of the
+    network's time (paper-size, bf16: p50 2.58 -> 2.20 ms). ``run`` still accepts NCHW input
+    (transposed first: a copy); ``run_channels_last`` takes NHWC on every session.
     """
 
     backend = "openvino"
 
-    def __init__(self, path: str | os.PathLike[str], precision: str, threads: int | None = None) -> None:
+    def __init__(self, path: str | os.PathLike[str], precision: str, threads: int | None = None,
+                 channels_last: bool | None = None) -> None:
         from undemon.runtime.session import default_threads
 
         if precision not in PRECISIONS:
@@ -202,6 +220,18 @@ class OpenVinoSession:
             raise ModelError(f"{self.path}: not a readable ONNX model (truncated or another format): "
                              f"{_first_line(exc)}") from None
         self._meta = _ov_metadata(model) or _ort_metadata(self.path)
+        if channels_last is None:
+            channels_last = self._meta.get("kind") == "pose"
+        rank = model.inputs[0].get_partial_shape().rank.get_length() if len(model.inputs) == 1 else 0
+        self.channels_last = bool(channels_last) and rank == 4
+        if self.channels_last:
+            import openvino as ov
+            from openvino.preprocess import PrePostProcessor
+
+            ppp = PrePostProcessor(model)
+            ppp.input().tensor().set_layout(ov.Layout("NHWC"))
+            ppp.input().model().set_layout(ov.Layout("NCHW"))
+            model = ppp.build()
         config = {"PERFORMANCE_HINT": "LATENCY", "NUM_STREAMS": "1",
                   "INFERENCE_NUM_THREADS": str(int(threads) if threads else default_threads()),
                   "INFERENCE_PRECISION_HINT": "bf16" if precision == "bf16" else "f32"}
@@ -213,16 +243,32 @@ class OpenVinoSession:
         inputs = compiled.inputs
         self.input_names = tuple(i.get_any_name() for i in inputs)
         self.input_name = self.input_names[0] if inputs else ""
-        self.input_shape = tuple(int(d) for d in inputs[0].get_shape()) if inputs else ()
+        shape = tuple(int(d) for d in inputs[0].get_shape()) if inputs else ()
+        self._tensor_shape = shape  # what infer() takes: NHWC when channels_last
+        # input_shape is the graph's (NCHW), as on every session
+        self.input_shape = (shape[0], shape[3], shape[1], shape[2]) if self.channels_last else shape
         # an output may carry several tensor names (after fusing QDQ nodes, the graph's own name is
         # not always the first): index every name, list the graph's (the one without a "/" path)
         self._outputs = {name: i for i, o in enumerate(compiled.outputs) for name in o.get_names()}
         self.output_names = tuple(min(o.get_names(), key=lambda n: ("/" in n, n)) for o in compiled.outputs)
         # one run at load: OpenVINO prepares its kernels on the first inference (tens of ms),
         # which belongs to loading, not to the first image
-        self._request.infer({0: np.zeros(self.input_shape, np.float32)})
+        self._request.infer({0: np.zeros(self._tensor_shape, np.float32)})
 
     def run(self, x: np.ndarray, outputs: Sequence[str] | None = None) -> list[np.ndarray]:
+        if self.channels_last:
+            x = np.asarray(x)
+            if x.ndim == 4 and tuple(x.shape) != self._tensor_shape:  # NCHW given: to NHWC (a copy)
+                x = x.transpose(0, 2, 3, 1)
+        return self._infer(x, outputs)
+
+    def run_channels_last(self, x: np.ndarray, outputs: Sequence[str] | None = None) -> list[np.ndarray]:
+        """``run`` on an NHWC input [1, H, W, C] (float32)."""
+        if self.channels_last:
+            return self._infer(x, outputs)
+        return self._infer(np.asarray(x).transpose(0, 3, 1, 2), outputs)
+
+    def _infer(self, x: np.ndarray, outputs: Sequence[str] | None) -> list[np.ndarray]:
         names = list(outputs) if outputs is not None else list(self.output_names)
         # share_inputs: OpenVINO reads the array in place instead of copying it into its own tensor
         # first (the paper-size pose input is 4.7 MB: a third of that network's time); safe, as

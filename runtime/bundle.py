@@ -97,6 +97,17 @@ class OnnxModel:
         names = list(outputs) if outputs is not None else list(self.output_names)
         return dict(zip(names, self.session.run(x, names)))
 
+    @property
+    def channels_last(self) -> bool:
+        """Whether the session takes its input channels-last natively (``run_channels_last``)."""
+        return bool(getattr(self.session, "channels_last", False))
+
+    def run_channels_last(self, x: np.ndarray, outputs: Iterable[str] | None = None) -> dict[str, np.ndarray]:
+        """``run`` on the input given as [1, H, W, C] (transposed to the graph's NCHW where the
+        session does not take it so)."""
+        names = list(outputs) if outputs is not None else list(self.output_names)
+        return dict(zip(names, self.session.run_channels_last(x, names)))
+
 
 class ModelBundle:
     """The depth and/or pose model of one export; either may be absent."""

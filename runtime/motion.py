@@ -14,7 +14,7 @@ import numpy as np
 
 from undemon.errors import BadInputError, ModelError
 from undemon.runtime.bundle import ModelBundle, OnnxModel
-from undemon.runtime.image import ChannelOrder, to_network_input
+from undemon.runtime.image import ChannelOrder, resize, to_network_input, to_rgb, to_unit_float
 from undemon.runtime.transforms import pose_vec_to_mat
 from undemon.snippet import target_first_order
 
@@ -24,8 +24,10 @@ __all__ = ["PoseNetSource", "estimate_motion"]
 class PoseNetSource:
     """Pose source backed by the ONNX pose model (see ``undemon.runtime.odometry.PoseSource``).
 
-    ``prepare(frame)`` turns an image into its network input [3, H, W] once, so that a frame
-    shared by n windows is resized only once; ``relative_poses(window)`` runs the network.
+    ``prepare(frame)`` turns an image into its network input once, so that a frame shared by n
+    windows is resized only once: [3, H, W], or [H, W, 3] where the session takes its input
+    channels-last (OpenVINO; no transposes at all then); ``relative_poses(window)`` stacks a
+    window's frames on channels and runs the network.
     """
 
     def __init__(self, model: ModelBundle | OnnxModel, order: ChannelOrder = "rgb") -> None:
@@ -36,9 +38,16 @@ class PoseNetSource:
         self.target_index = self.model.metadata.target_index
         self.order = order
 
+    @property
+    def channels_last(self) -> bool:
+        """Whether ``prepare`` gives [H, W, 3] (the session takes NHWC) rather than [3, H, W]."""
+        return self.model.channels_last
+
     def prepare(self, frame: np.ndarray) -> np.ndarray:
-        """Network input of one frame, [3, H_net, W_net] float32."""
+        """Network input of one frame, float32 [3, H_net, W_net] (or [H_net, W_net, 3], ``channels_last``)."""
         meta = self.model.metadata
+        if self.channels_last:
+            return to_unit_float(resize(to_rgb(frame, self.order), meta.input_width, meta.input_height))
         return to_network_input(frame, meta.input_height, meta.input_width, self.order)[0]
 
     def relative_poses(self, window: Sequence[Any]) -> np.ndarray:
@@ -46,8 +55,12 @@ class PoseNetSource:
         if len(window) != self.snippet:
             raise BadInputError(f"the pose model needs {self.snippet} frames, got {len(window)}")
         order = target_first_order(self.snippet, self.target_index)
-        x = np.concatenate([window[i] for i in order], axis=0)[None]
-        vec = self.model.run(x, ["poses"])["poses"][0].astype(np.float64)
+        if self.channels_last:
+            x = np.concatenate([window[i] for i in order], axis=2)[None]
+            vec = self.model.run_channels_last(x, ["poses"])["poses"][0].astype(np.float64)
+        else:
+            x = np.concatenate([window[i] for i in order], axis=0)[None]
+            vec = self.model.run(x, ["poses"])["poses"][0].astype(np.float64)
         if not np.isfinite(vec).all():
             raise ModelError(f"{self.model.path}: the pose model returned non-finite values")
         return pose_vec_to_mat(vec)

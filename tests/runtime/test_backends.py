@@ -8,7 +8,7 @@ images; poses: 3-frame snippet of samples/sequence, metres and radians):
 | --- | --- | --- | --- | --- |
 | any fp32 | 1e-5 | 1e-4 | 1e-5 m | 1e-5 rad |
 | OpenVINO bf16 (measured 0.18% / 1.2%, 2.8 mm / 3e-4 rad) | 0.5% | 5% | 1% of the step | 1e-3 rad |
-| int8 (measured 1.1% / 8%) | 2.5% | 25% | (no int8 pose file) | |
+| int8 (measured 1.1% / 8%) | 2.5% | 25% | (no int8 pose file: it would drift, models/README.md) | |
 """
 
 from __future__ import annotations
@@ -134,6 +134,31 @@ def test_openvino_reads_the_same_metadata_and_threads(tiny_model_dir: Path) -> N
     compiled = b.disp.session._request.get_compiled_model()
     assert int(compiled.get_property("INFERENCE_NUM_THREADS")) == 1
     assert "float32" in str(compiled.get_property("INFERENCE_PRECISION_HINT"))
+
+
+@needs_openvino
+def test_openvino_takes_the_pose_input_channels_last(tiny_model_dir: Path) -> None:
+    """OpenVINO's pose session takes NHWC natively (no copy in front of the network); every session
+    answers the same for the same snippet whichever layout it is handed, and prepare() gives the
+    layout its session takes."""
+    from undemon.runtime.motion import PoseNetSource
+
+    ov = ModelBundle.load(tiny_model_dir, threads=1, backend="openvino", precision="fp32")
+    ort = ModelBundle.load(tiny_model_dir, threads=1, backend="onnxruntime", precision="fp32")
+    assert ov.pose.channels_last and not ov.disp.channels_last and not ort.pose.channels_last
+    assert list(ov.pose.session.input_shape) == list(ort.pose.session.input_shape)  # the graph's NCHW
+    rng = np.random.default_rng(0)
+    x = rng.random(tuple(int(d) for d in ort.pose.session.input_shape), dtype=np.float32)  # [1, 3n, H, W]
+    x_nhwc = np.ascontiguousarray(x.transpose(0, 2, 3, 1))
+    want = ort.pose.run(x)["poses"]
+    for model in (ov.pose, ort.pose):
+        np.testing.assert_allclose(model.run(x)["poses"], want, atol=1e-5)
+        np.testing.assert_allclose(model.run_channels_last(x_nhwc)["poses"], want, atol=1e-5)
+    frame = (rng.random((60, 200, 3)) * 255).astype(np.uint8)
+    h, w = ov.pose.metadata.input_height, ov.pose.metadata.input_width
+    on_ov, on_ort = PoseNetSource(ov).prepare(frame), PoseNetSource(ort).prepare(frame)
+    assert on_ov.shape == (h, w, 3) and on_ort.shape == (3, h, w)
+    np.testing.assert_array_equal(on_ov, on_ort.transpose(1, 2, 0))
 
 
 def test_cli_runs_with_onnxruntime_alone(tmp_path: Path) -> None:

@@ -74,6 +74,10 @@ def backend_runner(kind: str, path: Path, x: np.ndarray, threads: int, backend: 
     except UndemonError as exc:
         return Skipped(kind, name, first_line(exc))
     names = [model.output_names[0]]
+    if model.channels_last:  # the layout undemon-infer feeds this session (the pose net on OpenVINO)
+        x_nhwc = np.ascontiguousarray(x.transpose(0, 2, 3, 1))
+        model.run_channels_last(x_nhwc, names)
+        return Runner(kind, name, lambda: model.session.run_channels_last(x_nhwc, names), path.name, precision)
     model.run(x, names)
     return Runner(kind, name, lambda: model.session.run(x, names), path.name, precision)
 
