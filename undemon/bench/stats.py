@@ -1,13 +1,19 @@
 """Latency statistics and the interleaved block timing loop (numpy only).
 
 ``time_blocks``: in each round every runner runs one block of ``block`` consecutive timed calls
-(after one untimed call), runner after runner, the order rotating from round to round, so that
+(after untimed calls for at least ``warm_ms`` of wall time, at least one), runner after runner, the order rotating from round to round, so that
 load changes on a shared machine hit all runners alike (compare them as ratios). Before each
 block the loop sleeps ``settle`` seconds, longer than any thread pool here spin-waits after its
 last call (onnxruntime's intra-op pool, OpenMP's 200 ms block time): every runner starts its
 block from idle threads and none spins into another's block. The CPU time this process burns
 during the second half of each pause is recorded per runner (``spin_ms``): about 0 when the
 pause was long enough.
+
+Why a warm-up of some milliseconds rather than one call: after the pause the first calls of a
+short network are slow while the cores wake up (measured, paper-size PoseNet on OpenVINO after a
+0.3 s sleep, median per position: 3.93, 2.40, 2.09, 1.95, then 1.74-2.02 ms from the fifth
+call on: ``benchmarks/issue12/warmup_positions.txt``); the pause is there to keep one runtime's
+spinning threads out of another's block, not to time a waking machine.
 """
 
 from __future__ import annotations
@@ -54,12 +60,14 @@ class BlockTiming:
     spin_ms: dict[str, float]
     block: int
     settle_s: float
+    warm_ms: float = 0.0
 
 
 def time_blocks(runners: Mapping[str, Callable[[], object]], runs: int, block: int = 5, settle: float = 0.3,
-                warmup: int = 1) -> BlockTiming:
+                warmup: int = 1, warm_ms: float = 20.0) -> BlockTiming:
     """``warmup`` untimed calls per runner, then rounds of one block per runner (see the module
-    docstring) until each has ``runs`` timed calls; returns stats and the spin check."""
+    docstring; each block after untimed calls for ``warm_ms``, at least one) until each has
+    ``runs`` timed calls; returns stats and the spin check."""
     if runs < 1 or block < 1 or warmup < 0 or settle < 0:
         raise ValueError(f"runs and block must be >= 1, warmup and settle >= 0; got {runs}, {block}, {warmup}, {settle}")
     names = list(runners)
@@ -82,7 +90,10 @@ def time_blocks(runners: Mapping[str, Callable[[], object]], runs: int, block: i
             if previous is not None:
                 spin[previous].append(1000.0 * (time.process_time() - cpu0))
             fn = runners[name]
-            fn()  # untimed: caches and pages after the previous runner
+            warm_until = time.perf_counter() + warm_ms / 1000.0
+            fn()  # untimed: caches, pages and the cores' wake-up after the pause
+            while time.perf_counter() < warm_until:
+                fn()
             for _ in range(min(block, runs - len(times[name]))):
                 t0 = time.perf_counter()
                 fn()
@@ -94,4 +105,4 @@ def time_blocks(runners: Mapping[str, Callable[[], object]], runs: int, block: i
     if previous is not None:
         spin[previous].append(1000.0 * (time.process_time() - cpu0))
     return BlockTiming({n: summarize(t) for n, t in times.items()},
-                       {n: float(np.mean(v)) if v else 0.0 for n, v in spin.items()}, block, settle)
+                       {n: float(np.mean(v)) if v else 0.0 for n, v in spin.items()}, block, settle, warm_ms)

@@ -200,7 +200,8 @@ def run_bench(config: BenchConfig, log: Callable[[str], None] = lambda _m: None,
 
 
 METHOD = ("method: every network x runtime timed in the same loop, in rounds; in each round every runtime runs "
-          "one block of {block} back-to-back timed runs after one untimed run, the order rotating each round; "
+          "one block of {block} back-to-back timed runs after untimed runs for {warm:.0f} ms (at least one: the "
+          "cores wake up from the pause), the order rotating each round; "
           "before each block the process sleeps {settle:.2f} s so that the previous runtime's spin-waiting threads "
           "(onnxruntime's pool, OpenMP) are idle: spin-waiting is the same for all, inside a runtime's own block only "
           "(the CPU time burnt late in the pause after a runtime's blocks is shown as 'spin ms'; ~0 = settled). "
@@ -267,7 +268,7 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
     stats = timing.stats
     others = meter.cores()
     out.append("")
-    out.append(METHOD.format(block=config.block, settle=config.settle_s))
+    out.append(METHOD.format(block=config.block, settle=config.settle_s, warm=timing.warm_ms))
     out.append(f"latency (other processes kept {others:.2f} of {info.cores} cores busy meanwhile; "
                f"p50 and p90 grow with that load, min less so):")
     result.records.append(_record("machine", "load-during-latency", None, None, t, other_cores=others,

@@ -56,7 +56,7 @@ def test_flops_match_the_torch_networks(tiny_model_dir: Path, tiny_checkpoint: P
 def test_blocks_rotate_settle_and_stats() -> None:
     calls: list[str] = []
     runners = {name: (lambda n=name: calls.append(n)) for name in ("a", "b", "c")}
-    timing = time_blocks(runners, runs=4, block=2, settle=0.01, warmup=1)
+    timing = time_blocks(runners, runs=4, block=2, settle=0.01, warmup=1, warm_ms=0)
     # warm-up once each; then per round one untimed + 2 timed calls per runner, the order rotating
     assert calls[:3] == ["a", "b", "c"]
     blocks = [calls[i:i + 3] for i in range(3, len(calls), 3)]
@@ -68,6 +68,25 @@ def test_blocks_rotate_settle_and_stats() -> None:
     assert s.p90_ms == pytest.approx(np.percentile([3, 1, 2, 10], 90))
     with pytest.raises(ValueError):
         summarize([])
+
+
+def test_each_block_is_warmed_up_for_its_milliseconds() -> None:
+    import time
+
+    calls: list[float] = []
+
+    def two_ms() -> None:
+        calls.append(time.perf_counter())
+        time.sleep(0.002)
+
+    timing = time_blocks({"r": two_ms}, runs=3, block=3, settle=0.01, warmup=0, warm_ms=12)
+    assert timing.warm_ms == 12 and timing.stats["r"].runs == 3
+    untimed = len(calls) - 3
+    assert 5 <= untimed <= 8  # ~12 ms of 2 ms calls before the block, not one call
+    big: list[int] = []
+    time_blocks({"big": lambda: (big.append(1), time.sleep(0.03))}, runs=2, block=2, settle=0.01, warmup=0,
+                warm_ms=12)
+    assert len(big) == 3  # a call longer than warm_ms: one untimed call, then the block of 2
 
 
 def test_spin_check_sees_a_thread_that_keeps_spinning() -> None:
