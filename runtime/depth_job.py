@@ -1,6 +1,6 @@
 """``undemon-infer depth`` as a library call: many images / videos -> depth files in one folder.
 
-Decoding and preprocessing run on ``DECODE_WORKERS`` prefetch threads; the network's output is
+Decoding and preprocessing run on ``decode_workers()`` prefetch threads; the network's output is
 turned into depth (resized to the image, metres) and written on a writer thread
 (``undemon.runtime.pipeline``): the main thread only runs the network, which is rarely kept waiting.
 """
@@ -25,10 +25,21 @@ from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefe
                                       sigterm_as_interrupt)
 from undemon.runtime.writers import DEFAULT_SAVE, output_names, write_depth_outputs
 
-__all__ = ["DepthJobSummary", "plan_outputs", "count_frames", "run_depth_job", "DECODE_WORKERS"]
+__all__ = ["DepthJobSummary", "plan_outputs", "count_frames", "run_depth_job", "DECODE_WORKERS", "decode_workers"]
 
-#: threads decoding and resizing images ahead of the network (a video decodes on one)
+#: threads decoding and resizing images ahead of the network (a video decodes on one): see
+#: ``decode_workers``
 DECODE_WORKERS = 2
+
+
+def decode_workers(cores: int | None = None) -> int:
+    """Decoding threads of a folder run on ``cores`` cores (default: this machine's): 1 on 2 cores
+    (beside the network's and the writer's threads; 68 / 66 images/s against 64 / 61 with 2, the
+    bundled model on 300 1242x375 PNGs, the paper-size network unchanged: 28.5 vs 29.1),
+    ``DECODE_WORKERS`` from 3 cores on."""
+    from undemon.runtime.session import default_threads
+
+    return 1 if (default_threads() if cores is None else int(cores)) <= 2 else DECODE_WORKERS
 
 @dataclass
 class DepthJobSummary:
@@ -165,7 +176,7 @@ def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEst
             summary.images_with_invalid += 1
             log(f"{path}: {result.n_invalid} invalid pixels (non-finite disparity) in {output_names(stem, save)[0]}")
 
-    workers = 1 if any(i.is_video for i in items) else DECODE_WORKERS
+    workers = 1 if any(i.is_video for i in items) else decode_workers()
     with sigterm_as_interrupt(), opencv_threads(IO_OPENCV_THREADS), \
             Prefetch(_frames(items, skip_bad), load, label=lambda k: str(k[0]), workers=workers) as prefetch, \
             BackgroundWriter() as writer:
