@@ -108,16 +108,18 @@ def test_help_explains_the_figures() -> None:
 
 
 def test_runs_without_torch_and_onnx(tiny_int8: Path, tmp_path: Path) -> None:
-    """A real process, and every process it starts (GEMM probes, the end-to-end jobs), where torch
-    and onnx cannot be imported: the runtime's dependencies suffice, torch rows are skipped with a
-    reason, FLOPs and GEMM floors still measured."""
+    """A real process, and every process it starts (GEMM probes, the end-to-end jobs), where the
+    train extra (torch, onnx, onnxscript, scikit-image) cannot be imported, as after a plain
+    ``pip install .``: the runtime's dependencies suffice (the synthetic frames use procedural
+    textures), torch rows are skipped with a reason, FLOPs and GEMM floors still measured."""
     import subprocess
     import sys
 
     out = tmp_path / "b.json"
-    env = blocking_env(tmp_path / "block", "torch", "onnx")
-    check = subprocess.run([sys.executable, "-c", "import onnx"], capture_output=True, text=True, env=env)
-    assert check.returncode != 0 and "blocked" in check.stderr  # the child really lacks them
+    env = blocking_env(tmp_path / "block", "torch", "onnx", "onnxscript", "skimage")
+    for name in ("onnx", "skimage"):
+        check = subprocess.run([sys.executable, "-c", f"import {name}"], capture_output=True, text=True, env=env)
+        assert check.returncode != 0 and "blocked" in check.stderr  # the child really lacks them
     proc = subprocess.run([sys.executable, "-m", "undemon.cli.bench", "--model", str(tiny_int8), "--quick",
                            "--json", str(out)], capture_output=True, text=True, timeout=300, env=env)
     assert proc.returncode == 0, proc.stderr

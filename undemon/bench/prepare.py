@@ -1,7 +1,8 @@
 """What a benchmark runs on when no export is given: synthetic frames and the paper-size network
 with random weights (exported to fp32 ONNX, plus int8 calibrated on the synthetic frames).
 
-Frames come from the project's synthetic street generator (``undemon.data.synth``, numpy only).
+Frames come from the project's synthetic street generator (``undemon.data.synth``, procedural
+textures: numpy only).
 The random-weight network needs torch (``undemon.export``). Both are cached in a work folder:
 a second run with the same folder reuses them.
 """
@@ -30,14 +31,15 @@ def kitti_camera(width: int, height: int) -> dict[str, float]:
 
 def synthetic_frames(folder: Path, count: int, height: int, width: int, seed: int = 0) -> list[Path]:
     """``count`` consecutive synthetic street frames (left camera PNGs, ``width`` x ``height``) of one
-    drive in ``folder`` (rendered once, then reused)."""
+    drive in ``folder`` (rendered once, then reused), procedural textures only: the same frames
+    whatever is installed (the photographic ones need scikit-image, part of the train extra)."""
     images = folder / "sequences" / "00" / "image_2"
     existing = sorted(images.glob("*.png")) if images.is_dir() else []
     if len(existing) >= count:
         return existing[:count]
     from undemon.data.synth import generate
 
-    generate(folder, layout="odometry", sequences=1, frames=count, height=height, width=width, seed=seed)
+    generate(folder, layout="odometry", sequences=1, frames=count, height=height, width=width, seed=seed, photos=False)
     found = sorted(images.glob("*.png"))
     if len(found) < count:
         raise BadInputError(f"{folder}: the synthetic generator wrote {len(found)} of {count} frames")
