@@ -12,12 +12,7 @@ Both read the same ONNX files of a model folder. A precision names the arithmeti
 ``choose(...)`` turns "auto" into the combination measured fastest (benchmarks/README.md) that this
 CPU and this installation allow: OpenVINO int8 (when the folder has the int8 file), else OpenVINO
 bf16 (when the CPU has AMX-BF16 or AVX512-BF16), else OpenVINO fp32; without OpenVINO, onnxruntime
-int8, else fp32. One exception: a small network (fp32 file under ``SMALL_NETWORK_BYTES``) on a CPU
-with AMX-BF16 runs bf16 even with an int8 file beside it: its int8 graph's quantize / dequantize
-steps cost more than the int8 kernels save. At 128x256, the bundled 2M-parameter DispNet's int8
-took 1.10-1.16x bf16's time (``benchmarks/issue12/bundled_int8_vs_bf16.txt``), the 7.9M-parameter
-1/2-width one's 0.95x (``half_width_int8_vs_bf16.txt``); the paper-size 31.6M-parameter one at
-256x512 took 1.27-1.44x as long in bf16 as in int8.
+int8, else fp32.
 """
 
 from __future__ import annotations
@@ -35,15 +30,13 @@ import numpy as np
 from undemon.cpu import BF16_FLAGS, INT8_FLAGS, cpu_flags
 from undemon.errors import BadInputError, ModelError
 
-__all__ = ["BACKENDS", "PRECISIONS", "SMALL_NETWORK_BYTES", "Session", "Choice", "cpu_flags", "openvino_available", "choose",
+__all__ = ["BACKENDS", "PRECISIONS", "Session", "Choice", "cpu_flags", "openvino_available", "choose",
            "open_backend_session", "OrtSession", "OpenVinoSession", "BF16_FLAGS", "INT8_FLAGS"]
 
 BACKENDS = ("onnxruntime", "openvino")
 PRECISIONS = ("fp32", "bf16", "int8")
 #: a test hook: set to "1" to act as if OpenVINO were not installed
 NO_OPENVINO_ENV = "UNDEMON_NO_OPENVINO"
-#: fp32 files below this size (about 4M parameters) are "small": see the module docstring
-SMALL_NETWORK_BYTES = 16_000_000
 
 
 class Session(Protocol):
@@ -99,13 +92,12 @@ def _has(flags: frozenset[str], wanted: Sequence[str]) -> list[str]:
 
 
 def choose(backend: str = "auto", precision: str = "auto", *, has_int8_file: bool = True,
-           flags: frozenset[str] | None = None, openvino: bool | None = None, small_network: bool = False) -> Choice:
+           flags: frozenset[str] | None = None, openvino: bool | None = None) -> Choice:
     """Resolve "auto" backend and/or precision; check an explicit combination.
 
     Args:
         has_int8_file: the model folder has the int8 file of the network.
         flags: CPU flags (default: this CPU's); openvino: whether OpenVINO is installed (default: look).
-        small_network: the network's fp32 file is under ``SMALL_NETWORK_BYTES`` (and present).
 
     Raises:
         BadInputError: an unknown name, OpenVINO asked for but not installed, bf16 on onnxruntime,
@@ -132,10 +124,7 @@ def choose(backend: str = "auto", precision: str = "auto", *, has_int8_file: boo
         backend = "openvino" if have_ov else "onnxruntime"
         reasons.append("openvino installed" if have_ov else "openvino not installed")
     if precision == "auto":
-        if has_int8_file and small_network and backend == "openvino" and "amx_bf16" in flags:
-            precision = "bf16"
-            reasons.append("small network on AMX: bf16 measured faster than its int8 file")
-        elif has_int8_file:
+        if has_int8_file:
             precision = "int8"
             reasons.append("int8 file present")
         elif backend == "openvino" and bf16:

@@ -19,7 +19,7 @@ import numpy as np
 from undemon.camera import Camera
 from undemon.errors import ModelError
 from undemon.model_format import INT8_FILES, IO_NAMES, KINDS, MODEL_FILES, ModelMetadata
-from undemon.runtime.backends import SMALL_NETWORK_BYTES, Choice, Session, choose, open_backend_session
+from undemon.runtime.backends import Choice, Session, choose, open_backend_session
 
 __all__ = ["OnnxModel", "ModelBundle", "default_model_dir", "model_file", "MODEL_FILES", "INT8_FILES", "PRECISIONS"]
 
@@ -128,8 +128,7 @@ class ModelBundle:
             path: a bundle folder, a single ``.onnx`` file, or None for the bundled default.
             need: kinds to open, a subset of ("disp", "pose"); each must be present.
             threads: intra-op threads per session (default: all cores).
-            precision: "auto" (per network: int8 when the folder has its int8 file (a small network on
-                AMX: bf16, ``undemon.runtime.backends``), else bf16
+            precision: "auto" (per network: int8 when the folder has its int8 file, else bf16
                 where the backend and CPU have it, else fp32), "fp32", "bf16" or "int8"
                 (``undemon.runtime.backends``). A single file runs at its own precision
                 (int8 file: int8; fp32 file: "auto" means bf16 / fp32 as above).
@@ -166,8 +165,7 @@ class ModelBundle:
             if precision == "int8" and not has_int8:
                 raise ModelError(f"{location}: no {INT8_FILES[kind]} in this model folder (--precision int8 needs "
                                  f"it: undemon-export --int8); use --precision auto or fp32")
-            small = fp32.is_file() and fp32.stat().st_size < SMALL_NETWORK_BYTES
-            choice = choose(backend, precision, has_int8_file=has_int8, small_network=small)
+            choice = choose(backend, precision, has_int8_file=has_int8)
             file = location / (INT8_FILES[kind] if choice.precision == "int8" else MODEL_FILES[kind])
             model = OnnxModel.open(file, threads, backend=choice.backend, precision=choice.precision)
             if model.metadata.kind != kind:

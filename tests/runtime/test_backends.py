@@ -45,28 +45,6 @@ def test_auto_prefers_openvino_int8_then_bf16_then_fp32() -> None:
     assert choose(flags=AVX2, openvino=True, has_int8_file=False).precision == "fp32"
 
 
-def test_auto_runs_a_small_network_bf16_on_amx_only() -> None:
-    c = choose(flags=AMX, openvino=True, has_int8_file=True, small_network=True)
-    assert (c.backend, c.precision) == ("openvino", "bf16") and "small network" in c.reason
-    assert choose(flags=ZEN4, openvino=True, has_int8_file=True, small_network=True).precision == "int8"  # not measured
-    assert choose(flags=AMX, openvino=False, has_int8_file=True, small_network=True).precision == "int8"  # onnxruntime
-    assert choose(flags=AMX, openvino=True, has_int8_file=True, small_network=False).precision == "int8"
-    assert choose("openvino", "int8", flags=AMX, openvino=True, small_network=True).precision == "int8"  # as asked
-
-
-def test_the_bundled_model_is_small_and_the_paper_size_one_is_not() -> None:
-    from undemon.cpu import cpu_flags
-    from undemon.runtime.backends import SMALL_NETWORK_BYTES
-
-    assert (default_model_dir() / "disp.onnx").stat().st_size < SMALL_NETWORK_BYTES  # 2.0M parameters
-    assert 7_900_000 * 4 > SMALL_NETWORK_BYTES > 2_000_000 * 4  # the 1/2-width and paper-size DispNets are not
-    bundle = ModelBundle.load(None, need=("disp",))
-    if openvino_available() and "amx_bf16" in cpu_flags():
-        assert bundle.disp.precision == "bf16" and "small network" in bundle.describe()
-    else:
-        assert bundle.disp.precision == "int8"
-
-
 def test_auto_without_openvino_is_onnxruntime_int8_or_fp32() -> None:
     c = choose(flags=AMX, openvino=False, has_int8_file=True)
     assert (c.backend, c.precision) == ("onnxruntime", "int8") and "openvino not installed" in c.reason
