@@ -33,10 +33,10 @@ DECODE_WORKERS = 2
 
 
 def decode_workers(cores: int | None = None) -> int:
-    """Decoding threads of a folder run on ``cores`` cores (default: this machine's): 1 on 2 cores
-    (beside the network's and the writer's threads; 68 / 66 images/s against 64 / 61 with 2, the
-    bundled model on 300 1242x375 PNGs, the paper-size network unchanged: 28.5 vs 29.1),
-    ``DECODE_WORKERS`` from 3 cores on."""
+    """Decoding threads of a folder run on ``cores`` cores (default: this machine's): 1 on 2 cores,
+    beside the network's and the writer's threads (the bundled model on 300 1242x375 PNGs: 72.6
+    images/s against 62.0 with 2, median of 3 alternating runs,
+    ``benchmarks/issue12/pipeline_threads_depth.txt``), ``DECODE_WORKERS`` from 3 cores on."""
     from undemon.runtime.session import default_threads
 
     return 1 if (default_threads() if cores is None else int(cores)) <= 2 else DECODE_WORKERS
