@@ -1,9 +1,10 @@
 """Image reading and preprocessing to the networks' input convention (numpy + OpenCV).
 
 Decoding: 8-bit gray, RGB and RGBA PNGs (KITTI's frames) go through ``imagecodecs`` where it is
-installed (a default dependency: about 17% less CPU than OpenCV's decoder on a 1242x375 frame,
-``undemon-bench`` prints both; it releases the GIL, so decoding threads run in parallel); every
-other file, and every PNG without imagecodecs, through OpenCV. Both give the same pixels.
+installed (a default dependency: 8-12% less CPU than OpenCV's decoder on a 1242x375 frame, which
+``undemon-bench`` prints for both, ``benchmarks/issue12/summary.md``; it releases the GIL, so
+decoding threads run in parallel); every other file, and every PNG without imagecodecs, through
+OpenCV. Both give the same pixels.
 
 Arrays in this package are RGB (H, W, 3), gray (H, W) or (H, W, 1), or RGBA (H, W, 4), of dtype
 uint8 (0..255), uint16 (0..65535) or float (0..1). The networks take float32 RGB in [0, 1],

@@ -69,8 +69,8 @@ class PoseNetSource:
 def stack_channels_last(frames: Sequence[np.ndarray]) -> np.ndarray:
     """[H, W, 3n] float32 of n frames [H, W, 3] stacked on channels (``np.concatenate(axis=2)``).
 
-    Each pixel's 3 floats are copied as one 12-byte item: 2x faster than numpy's concatenate
-    along the last axis (0.9 vs 2.0 ms for three 256x512 frames), which copies float by float.
+    Each pixel's 3 floats are copied as one 12-byte item, where numpy's concatenate along the last
+    axis copies float by float (several times slower for 3-channel frames).
     """
     arrays = [np.ascontiguousarray(f, dtype=np.float32) for f in frames]
     h, w, c = arrays[0].shape
