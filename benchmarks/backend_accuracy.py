@@ -85,8 +85,9 @@ def main() -> int:
                      "seconds": time.perf_counter() - t0})
         depth_cols = (f"{d['abs_rel']:8.4f} {d['sq_rel']:7.4f} {d['rmse']:6.3f} {d['d1']:7.4f}" if d
                       else f"{'-':>8s} {'-':>7s} {'-':>6s} {'-':>7s}")
-        pose_cols = (f"{p['ate_snippet_m']:10.4f} {p['t_err_pct']:8.2f} {p.get('r_err_deg_per_100m', float('nan')):7.2f}"
-                     if p else f"{'-':>10s} {'-':>8s} {'-':>7s}")
+        r_err = p.get("r_err_deg_per_100m", float("nan")) if p else float("nan")
+        pose_cols = (f"{p['ate_snippet_m']:10.4f} {p['t_err_pct']:8.2f} {r_err:7.2f}" if p
+                     else f"{'-':>10s} {'-':>8s} {'-':>7s}")
         print(f"{backend:12s} {precision:9s} {depth_cols} {pose_cols}")
     ref = rows[0]
     print("relative to onnxruntime fp32 (Abs Rel / snippet ATE / t_err): " + "; ".join(

@@ -41,6 +41,7 @@ def decode_workers(cores: int | None = None) -> int:
 
     return 1 if (default_threads() if cores is None else int(cores)) <= 2 else DECODE_WORKERS
 
+
 @dataclass
 class DepthJobSummary:
     """Totals of a depth run."""

@@ -40,6 +40,10 @@ __all__ = ["OdometrySummary", "MapOptions", "sequence_timestamps", "run_odometry
 
 #: threads decoding a folder's frames (in order): with the pose network alone, decoding is the bottleneck
 DECODE_WORKERS = 2
+KITTI_NAME = "poses_kitti.txt"
+TUM_NAME = "poses_tum.txt"
+PLOT_NAME = "trajectory.png"
+DEFAULT_RATE_HZ = 10.0
 
 
 def pose_only_threads(cores: int | None = None) -> int:
@@ -51,10 +55,6 @@ def pose_only_threads(cores: int | None = None) -> int:
     from undemon.runtime.session import default_threads
 
     return max(1, (default_threads() if cores is None else int(cores)) - DECODE_WORKERS)
-KITTI_NAME = "poses_kitti.txt"
-TUM_NAME = "poses_tum.txt"
-PLOT_NAME = "trajectory.png"
-DEFAULT_RATE_HZ = 10.0
 
 
 @dataclass(frozen=True)

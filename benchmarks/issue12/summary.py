@@ -51,8 +51,8 @@ def figures(records: list[dict]) -> dict[str, str]:
         out["depth: CPU ms per image outside the network"] = (
             f"{depth['outside_network_ms']:.1f} (" + ", ".join(f"{k} {v:.1f}" for k, v in stages.items()
                                                                 if k != "network") + ")")
-        out["depth: images/s / the 2-core bound"] = (f"{depth['images_per_s']:.1f} / {depth['bound_images_per_s']:.1f}"
-                                                     f" = {100 * depth['images_per_s'] / depth['bound_images_per_s']:.0f}%")
+        rate, bound = depth["images_per_s"], depth["bound_images_per_s"]
+        out["depth: images/s / the 2-core bound"] = f"{rate:.1f} / {bound:.1f} = {100 * rate / bound:.0f}%"
     decode = _row(records, "disp", "png decode")
     if decode:
         out["PNG decode CPU ms (decoders alternating)"] = ", ".join(

@@ -1,9 +1,9 @@
 """Latency statistics and the interleaved block timing loop (numpy only).
 
 ``time_blocks``: in each round every runner runs one block of ``block`` consecutive timed calls
-(after untimed calls for at least ``warm_ms`` of wall time, at least one), runner after runner, the order rotating from round to round, so that
-load changes on a shared machine hit all runners alike (compare them as ratios). Before each
-block the loop sleeps ``settle`` seconds, longer than any thread pool here spin-waits after its
+(after untimed calls for at least ``warm_ms`` of wall time, at least one), runner after runner,
+the order rotating from round to round, so that load changes on a shared machine hit all
+runners alike (compare them as ratios). Before each block the loop sleeps ``settle`` seconds, longer than any thread pool here spin-waits after its
 last call (onnxruntime's intra-op pool, OpenMP's 200 ms block time): every runner starts its
 block from idle threads and none spins into another's block. The CPU time this process burns
 during the second half of each pause is recorded per runner (``spin_ms``): about 0 when the
