@@ -28,7 +28,7 @@ from undemon.errors import BadInputError
 from undemon.formats.image_check import (MAX_IMAGE_PIXELS, PNG_MAGIC, check_pixel_count, image_size_from_header,
                                           png_layout)
 from undemon.formats.sequence import IMAGE_SUFFIXES
-from undemon.preprocess import resize, to_unit_float
+from undemon.preprocess import resize, to_chw_unit, to_unit_float
 
 __all__ = ["IMAGE_SUFFIXES", "MAX_IMAGE_PIXELS", "read_image", "fast_png_decoder", "NO_FAST_PNG_ENV", "to_rgb",
            "to_rgb8", "resize", "to_unit_float", "to_network_input", "ChannelOrder"]
@@ -132,9 +132,7 @@ def to_rgb(image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:
 
 def to_network_input(image: np.ndarray, height: int, width: int, order: ChannelOrder = "rgb") -> np.ndarray:
     """Network input [1, 3, height, width] float32 RGB in [0, 1] from any supported image."""
-    rgb = resize(to_rgb(image, order), width, height)
-    # channels first in the input's dtype (uint8: a quarter of the bytes), then one pass to float
-    return to_unit_float(np.ascontiguousarray(rgb.transpose(2, 0, 1)))[None]
+    return to_chw_unit(to_rgb(image, order), height, width)[None]
 
 
 def to_rgb8(image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:

@@ -50,6 +50,11 @@ class PoseNetSource:
             return to_unit_float(resize(to_rgb(frame, self.order), meta.input_width, meta.input_height))
         return to_network_input(frame, meta.input_height, meta.input_width, self.order)[0]
 
+    def prepared_from(self, network_input: np.ndarray) -> np.ndarray:
+        """``prepare``'s result from a ``to_network_input`` array [1, 3, H_net, W_net] of the same size
+        and channel order (a view: the depth network's input serves the pose network too)."""
+        return network_input[0].transpose(1, 2, 0) if self.channels_last else network_input[0]
+
     def relative_poses(self, window: Sequence[Any]) -> np.ndarray:
         """[n-1, 4, 4] T_{target->source} for the n prepared frames of ``window`` (time order)."""
         if len(window) != self.snippet:

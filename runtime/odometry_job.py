@@ -147,7 +147,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
         image = read_image(frame) if isinstance(frame, Path) else frame
         x_depth = depth.network_input(image) if depth is not None else None
         if x_depth is not None and shares_input:  # the same resize and scaling: computed once
-            return index, image, x_depth, x_depth[0].transpose(1, 2, 0) if pose_source.channels_last else x_depth[0]
+            return index, image, x_depth, pose_source.prepared_from(x_depth)
         # PoseNetSource.prepare is a pure function of the frame; any other source's prepare runs in
         # frame order on the main thread (Odometry.push), as the PoseSource protocol promises
         return index, image, x_depth, pose_source.prepare(image) if prepare_here else None

@@ -43,5 +43,6 @@ def to_unit_float(image: np.ndarray) -> np.ndarray:
 
 
 def to_chw_unit(rgb: np.ndarray, height: int, width: int) -> np.ndarray:
-    """RGB [h, w, 3] (uint8, uint16 or float) -> float32 [3, height, width] in [0, 1]."""
+    """RGB [h, w, 3] (uint8, uint16 or float) -> float32 [3, height, width] in [0, 1] (channels
+    first in the input's dtype, a quarter of float32's bytes for uint8, then one pass to float)."""
     return to_unit_float(np.ascontiguousarray(resize(rgb, width, height).transpose(2, 0, 1)))
