@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from undemon.cli.common import run_cli, version_option
+from undemon.errors import BadInputError
 
 EXAMPLES = """
 \b
@@ -14,6 +15,7 @@ Examples:
   undemon-synth data/synth --sequences 6 --frames 200
   undemon-train --data data/synth --out runs/small --width-mult 0.25 --height 128 --width 256 --steps 5000
   undemon-train --data data/synth --out runs/small --resume          # continue after a stop
+  undemon-train --data my_rig/ --out runs/tuned --init models/default --steps 2000   # fine-tune
   torchrun --nproc_per_node 2 -m undemon.cli.train --data /kitti/raw --out runs/paper   # DDP
 """
 
@@ -54,6 +56,10 @@ Examples:
               help="Stop (with a checkpoint) after this many minutes; --resume continues.")
 @click.option("--stop-at", type=int, default=None,
               help="Stop (with a checkpoint) at this step, keeping the schedule of --steps; --resume continues.")
+@click.option("--init", "init", type=click.Path(path_type=Path), default=None,
+              help="Start from the weights of a checkpoint (.pt) or an exported model folder (the bundled "
+                   "models/default too) with a fresh optimiser: fine-tuning, or training that adds up across "
+                   "runs. The network's shape options come from it.")
 @click.option("--resume", is_flag=True, default=False,
               help="Continue exactly from OUT/last.pt with its saved options (--steps may change the total).")
 @run_cli
@@ -62,7 +68,7 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
          pose_translation_scale: float | None, snippet: str | None, lr: float | None, device: str | None, precision: str | None,
          compile_loss: bool | None, threads: int | None,
          log_every: int | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
-         time_budget: float | None, stop_at: int | None, resume: bool) -> None:
+         time_budget: float | None, stop_at: int | None, init: Path | None, resume: bool) -> None:
     """Train DispNet + PoseNet without labels from stereo video (UnDEMoN).
 
     Spatial (left-right) and temporal (snippet) SSIM + L1 reconstruction under a generalised
@@ -77,8 +83,22 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
                  "pose_width_mult": pose_width_mult, "pose_translation_scale": pose_translation_scale, "precision": precision, "compile_loss": compile_loss, "threads": threads,
                  "log_every": log_every, "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,
                  "use_temporal": False if stereo_only else None}
+    weights = None
+    if init is not None:
+        from undemon.train.init_weights import load_init
+
+        if resume:
+            raise BadInputError("--init starts a new run from given weights and --resume continues this run: "
+                                "use one of them")
+        weights = load_init(init)
+        for key, value in weights.net_config.items():  # the network's shape is the weights'
+            given = overrides.get(key)
+            if given is not None and given != value:
+                raise BadInputError(f"{init}: --init weights have {key.replace('_', '-')} {value}, "
+                                    f"not {given}: leave the option out or give {value}")
+            overrides[key] = value
     cfg = load_config(config, overrides)
-    last = Trainer(cfg, data, out, resume=resume, resume_steps=steps).run(
+    last = Trainer(cfg, data, out, resume=resume, resume_steps=steps, init=weights).run(
         stop_at=stop_at, time_budget_s=time_budget * 60 if time_budget else None)
     click.echo(f"done: {last}", err=True)
 

@@ -66,10 +66,10 @@ def camera_for_image(camera: Camera | None, fallback: Camera, width: int, height
     if not all(np.isfinite(values)) or cam.fx <= 0 or cam.fy <= 0 or cam.width <= 0 or cam.height <= 0:
         raise BadInputError(f"camera ({cam.source}): intrinsics must be finite with fx, fy > 0, got "
                             f"fx={cam.fx} fy={cam.fy} cx={cam.cx} cy={cam.cy} at {cam.width}x{cam.height}")
-    if (cam.width, cam.height) == (width, height):
-        return cam
     if camera is None:  # the training camera: fitted, square pixels (undemon.runtime.intrinsics)
         return default_camera(cam, width, height)
+    if (cam.width, cam.height) == (width, height):
+        return cam
     if not cam.same_aspect(width, height):
         raise BadInputError(f"camera ({cam.source}) is for {cam.width}x{cam.height} images but the image is "
                             f"{width}x{height} (another aspect ratio)")

@@ -5,8 +5,8 @@
 2. a KITTI calibration file where the KITTI layouts put it (``SEQ/calib.txt`` for
    ``SEQ/image_2/*.png``, ``DATE/calib_cam_to_cam.txt`` for ``DATE/DRIVE/image_02/data/*.png``;
    ``undemon.formats.find_calibration``), taken to be at the input image's resolution;
-3. the model's training camera fitted to the image (``Camera.fitted``: scaled by the width, so an
-   image of another aspect ratio keeps square pixels).
+3. the model's training camera fitted to the image (``Camera.fitted``: fx scaled by the width,
+   square pixels, fy = fx, at every aspect ratio).
 
 ``Camera.source`` records the choice so that the run can print it.
 """
@@ -48,8 +48,8 @@ class CameraFlags:
             raise BadInputError("--fy/--cx/--cy given without --fx")
         fx = float(self.fx)
         fy = float(self.fy) if self.fy is not None else fx
-        cx = float(self.cx) if self.cx is not None else width / 2.0
-        cy = float(self.cy) if self.cy is not None else height / 2.0
+        cx = float(self.cx) if self.cx is not None else (width - 1) / 2.0  # the image centre (undemon.camera)
+        cy = float(self.cy) if self.cy is not None else (height - 1) / 2.0
         if not all(math.isfinite(v) for v in (fx, fy, cx, cy)) or fx <= 0 or fy <= 0:
             raise BadInputError(f"--fx/--fy must be finite and > 0 (got fx={fx}, fy={fy})")
         if not (0 <= cx <= width and 0 <= cy <= height):
@@ -98,10 +98,12 @@ def resolve_camera(input_path: str | Path | None, width: int, height: int, flags
 
 def default_camera(training: Camera, width: int, height: int) -> Camera:
     """The model's training camera for a ``width`` x ``height`` image (``Camera.fitted``), its source
-    saying how it was fitted (another aspect ratio: focal lengths scaled by the width, square pixels)."""
+    saying how it was fitted (fx scaled by the width, square pixels)."""
     cam = training.fitted(width, height)
     how = f"model training camera scaled to {width}x{height}"
     if not training.same_aspect(width, height):
         how += (f" (aspect ratio {width / height:.2f}, trained at {training.width / training.height:.2f}: "
                 "fx scaled by the width, square pixels: fy = fx)")
+    elif abs(training.fy - training.fx) > 1e-6 * training.fx:
+        how += " (square pixels: fy = fx)"
     return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height, source=how)

@@ -36,14 +36,15 @@ def test_order_of_preference(tmp_path: Path) -> None:
     cam = resolve_camera(image, 1242, 375, None, TRAINING)  # no flags: the calibration file
     assert cam.fx == 700.0 and cam.cx == 600.0 and "calib.txt" in cam.source and (cam.width, cam.height) == (1242, 375)
     cam = resolve_camera(image, 1242, 375, flags, TRAINING)  # explicit flags win, and the camera line says so
-    assert (cam.fx, cam.cx) == (500.0, 621.0) and cam.source.startswith("flags")
+    assert (cam.fx, cam.cx) == (500.0, 620.5)  # the image centre: (W - 1) / 2 and cam.source.startswith("flags")
     assert "win over the calibration file" in cam.source and "calib.txt" in cam.source
     loose = tmp_path / "loose.png"
     cam = resolve_camera(loose, 1000, 500, flags, TRAINING)  # no calibration: the flags
-    assert (cam.fx, cam.fy, cam.cx, cam.cy) == (500.0, 500.0, 500.0, 250.0) and cam.source.startswith("flags")
+    assert (cam.fx, cam.fy, cam.cx, cam.cy) == (500.0, 500.0, 499.5, 249.5) and cam.source.startswith("flags")
     cam = resolve_camera(loose, 512, 256, None, TRAINING)  # nothing: the training camera, scaled
-    assert (cam.fx, cam.fy, cam.cx, cam.cy) == (360.0, 350.0, 254.0, 126.0)
-    assert cam.source == "model training camera scaled to 512x256"
+    # fx by the width, square pixels; the principal point as a pixel centre: (c + 0.5) * 2 - 0.5
+    assert (cam.fx, cam.fy, cam.cx, cam.cy) == (360.0, 360.0, 254.5, 126.5)
+    assert cam.source == "model training camera scaled to 512x256 (square pixels: fy = fx)"
 
 
 def test_raw_drive_calibration(tmp_path: Path) -> None:
@@ -93,15 +94,18 @@ def test_the_training_camera_keeps_square_pixels_on_another_aspect_ratio() -> No
     kitti = Camera(721.5, 721.5, 609.6, 172.9, 1242, 375, source="training")
     cam = resolve_camera(None, 4032, 3024, None, kitti)  # a 4:3 phone photo
     assert cam.fx == pytest.approx(721.5 * 4032 / 1242) and cam.fy == pytest.approx(cam.fx)  # was fy = 5818
-    assert cam.cx == pytest.approx(609.6 * 4032 / 1242) and cam.cy == pytest.approx(172.9 * 3024 / 375)
+    assert cam.cx == pytest.approx(610.1 * 4032 / 1242 - 0.5) and cam.cy == pytest.approx(173.4 * 3024 / 375 - 0.5)
     assert "square pixels" in cam.source and "aspect ratio 1.33" in cam.source
     same = resolve_camera(None, 621, 188, None, kitti)  # the same aspect ratio: plain scaling, no remark
-    assert same.fx == pytest.approx(721.5 / 2) and "square" not in same.source
+    assert same.fx == pytest.approx(721.5 / 2) and same.fy == same.fx and "square" not in same.source
     # a camera recorded at the network size (squashed KITTI frames): square pixels on a KITTI image
     net = Camera(148.72, 246.28, 125.64, 59.00, 256, 128, source="training")
     on_kitti = resolve_camera(None, 1242, 375, None, net)
     assert on_kitti.fx == pytest.approx(721.5, abs=0.1) and on_kitti.fy == pytest.approx(on_kitti.fx)
-    assert resolve_camera(None, 512, 256, None, net).fy == pytest.approx(2 * 246.28)  # same aspect: scaled
+    # no jump at the training aspect ratio: square pixels there too, and on the network's own size
+    for w, h in ((512, 256), (510, 256), (514, 256), (256, 128)):
+        fit = resolve_camera(None, w, h, None, net)
+        assert fit.fx == pytest.approx(148.72 * w / 256) and fit.fy == fit.fx
     # the Python API (no resolve_camera) fits the training camera the same way
     from undemon.runtime.depth import camera_for_image
 

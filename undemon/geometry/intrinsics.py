@@ -1,7 +1,8 @@
 """Pinhole intrinsics for resized images and for the network's output pyramid.
 
-Convention (KITTI / monodepth, as ``undemon.camera.Camera.scaled``): resizing an image by
-(sx, sy) scales fx and cx by sx, fy and cy by sy.
+Convention (``undemon.camera``: pixel centres at integer coordinates, as ``cv2.resize`` and
+``F.interpolate(align_corners=False)`` map pixels): resizing an image by (sx, sy) scales fx by
+sx and fy by sy and maps the principal point as a pixel coordinate, cx' = (cx + 0.5) * sx - 0.5.
 """
 
 from __future__ import annotations
@@ -21,12 +22,13 @@ def _check_k(K: Tensor, where: str) -> None:
 def scale_intrinsics(K: Tensor, sx: float, sy: float) -> Tensor:
     """K [..., 3, 3] (pixels) for the image resized by ``sx`` horizontally, ``sy`` vertically.
 
-    Rows 0 (fx, skew, cx) are multiplied by sx and row 1 (fy, cy) by sy; row 2 is kept.
+    K' = A @ K with A the pixel map x' = sx * x + (sx - 1) / 2, y' = sy * y + (sy - 1) / 2: fx and
+    skew times sx, fy times sy, cx' = (cx + 0.5) * sx - 0.5 (``undemon.camera.resized_coordinate``).
     Returns a new tensor; differentiable w.r.t. K.
     """
     _check_k(K, "scale_intrinsics")
-    scale = K.new_tensor([[sx], [sy], [1.0]])
-    return K * scale
+    A = K.new_tensor([[sx, 0.0, 0.5 * sx - 0.5], [0.0, sy, 0.5 * sy - 0.5], [0.0, 0.0, 1.0]])
+    return A @ K
 
 
 def intrinsics_pyramid(K: Tensor, num_scales: int = 4) -> list[Tensor]:

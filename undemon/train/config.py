@@ -55,6 +55,8 @@ class TrainConfig:
     compile_loss: bool = False  # torch.compile each scale's loss terms (undemon.losses.UndemonLoss)
     channels_last: bool = True  # DispNet in channels_last memory format when it runs in bf16 on a CPU
     threads: int = 0  # torch intra-op threads on CPU; 0 = all cores
+    init: str = ""  # --init: the checkpoint or model folder the weights started from ("" = random)
+    init_steps: int = 0  # training steps behind those weights (theirs and their own init's): steps add up
     extra: dict[str, Any] = field(default_factory=dict)
 
     def validate(self) -> "TrainConfig":

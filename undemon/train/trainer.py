@@ -26,6 +26,7 @@ from undemon.losses import LossWeights, UndemonLoss
 from undemon.train.checkpoint import build_networks, load_checkpoint, save_checkpoint
 from undemon.train.config import TrainConfig
 from undemon.train.distributed import DistInfo, init_distributed, shutdown_distributed
+from undemon.train.init_weights import ARCHITECTURE_KEYS, InitWeights
 from undemon.train.precision import resolve_autocast_dtype
 from undemon.train.sampler import ResumableDistributedSampler
 from undemon.train.validate import validate_depth
@@ -72,11 +73,16 @@ class Trainer:
     """Train on a KITTI raw / odometry root into ``run_dir`` (``step_%07d.pt`` + ``last.pt``)."""
 
     def __init__(self, cfg: TrainConfig, data_root: Path, run_dir: Path, resume: bool = False,
-                 log: Callable[[str], None] | None = None, resume_steps: int | None = None) -> None:
+                 log: Callable[[str], None] | None = None, resume_steps: int | None = None,
+                 init: InitWeights | None = None) -> None:
         """``resume``: continue from ``run_dir/last.pt`` with its saved config (``cfg`` gives only the
         device, threads, log interval and loss compilation; the precision stays the saved one);
         ``resume_steps`` changes the total number of steps of the resumed run, and moves the
-        learning-rate halvings with it (None: keep)."""
+        learning-rate halvings with it (None: keep). ``init``: start a new run from these weights
+        (``undemon.train.init_weights``), with a fresh optimiser; ``cfg`` must have its network shape."""
+        if init is not None and resume:
+            raise BadInputError("--init starts a new run from given weights and --resume continues this run: "
+                                "use one of them")
         self.data_root, self.run_dir = Path(data_root), Path(run_dir)
         self.device = pick_device(cfg.device)
         self.dist: DistInfo = init_distributed(self.device.type)
@@ -98,6 +104,15 @@ class Trainer:
             if "precision" not in state["config"]:  # written before --precision: fp32 on CPUs
                 saved.precision = "auto" if self.device.type == "cuda" else "fp32"
             cfg = saved.validate()
+        if init is not None:
+            ours = {k: getattr(cfg, k) for k in ARCHITECTURE_KEYS}
+            if ours["pose_width_mult"] is None:
+                ours["pose_width_mult"] = cfg.width_mult
+            wrong = {k: (ours[k], v) for k, v in init.net_config.items() if ours[k] != v}
+            if wrong:
+                detail = ", ".join(f"{k} {a} (the weights: {b})" for k, (a, b) in wrong.items())
+                raise BadInputError(f"{init.source}: --init weights are for another network: {detail}")
+            cfg.init, cfg.init_steps = init.source, init.step
         self.cfg = cfg
         if self.dist.is_main:
             self._check_writable()
@@ -123,6 +138,10 @@ class Trainer:
         milestones = sorted({max(1, int(round(m * cfg.steps))) for m in cfg.lr_milestones})
         self.scheduler = torch.optim.lr_scheduler.MultiStepLR(self.optimizer, milestones, gamma=cfg.lr_gamma)
         self.step = 0
+        self._init_validation = init is not None
+        if init is not None:
+            self.disp_net.load_state_dict(init.disp_state, strict=True)
+            self.pose_net.load_state_dict(init.pose_state, strict=True)
         if state is not None:
             self.disp_net.load_state_dict(state["disp_net"])
             self.pose_net.load_state_dict(state["pose_net"])
@@ -269,6 +288,15 @@ class Trainer:
             with open(self.run_dir / "log.jsonl", "a", encoding="utf-8") as handle:
                 handle.write(json.dumps(record) + "\n")
 
+    def _validate(self) -> None:
+        """Depth metrics on the validation drives, logged (nothing without a validation set)."""
+        if self.val_set is None:
+            return
+        metrics = validate_depth(self.disp_net, self.val_set, self.device, self.cfg.val_max_samples)
+        if metrics is not None:
+            self._append_log({"step": self.step, "val": metrics})
+            self.log(f"val step {self.step}: " + " ".join(f"{k} {v:.3f}" for k, v in metrics.items()))
+
     # -------------------------------------------------------------------- run
     def _on_signal(self, signum: int, _frame: Any) -> None:
         self._stop_signal = signum
@@ -289,6 +317,9 @@ class Trainer:
                          f"device {self.device} ({self._precision_name()}, {torch.get_num_threads()} threads), "
                          f"from step {self.step} to {cfg.steps}; a line after the first step, then every "
                          f"{cfg.log_every}")
+            if self.dist.is_main and self._init_validation and cfg.init:
+                self.log(f"weights from {cfg.init} ({cfg.init_steps} steps behind them); fresh optimiser")
+                self._validate()
             t0, seen = time.perf_counter(), 0
             first_step = self.step + 1
             batches = self._batches()
@@ -307,11 +338,8 @@ class Trainer:
                     t0, seen = time.perf_counter(), 0
                 if self.step % cfg.checkpoint_every == 0 or self.step == cfg.steps:
                     self.save()
-                if self.val_set is not None and (self.step % cfg.val_every == 0 or self.step == cfg.steps):
-                    metrics = validate_depth(self.disp_net, self.val_set, self.device, cfg.val_max_samples)
-                    if metrics is not None:
-                        self._append_log({"step": self.step, "val": metrics})
-                        self.log(f"val step {self.step}: " + " ".join(f"{k} {v:.3f}" for k, v in metrics.items()))
+                if self.step % cfg.val_every == 0 or self.step == cfg.steps:
+                    self._validate()
                 out_of_time = time_budget_s is not None and time.perf_counter() - started >= time_budget_s
                 if (stop_at is not None and self.step >= stop_at) or out_of_time:
                     if self.step % cfg.checkpoint_every:

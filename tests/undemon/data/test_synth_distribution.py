@@ -111,6 +111,20 @@ def test_presets_use_disjoint_random_streams() -> None:
     assert c.scene.road.lane_width >= 3.6 and c.scene.road.lanes >= 2
 
 
+def test_sensor_noise_is_salted_by_the_preset() -> None:
+    """Held-out drive k must not share its per-frame noise (and velodyne dropout) with training drive k."""
+    import dataclasses
+
+    held = make_sequence(seed=0, index=0, frames=2, height=32, width=64, preset="heldout", photos=False)
+    assert held.stream == get_preset("heldout").stream != get_preset("train").stream
+    as_train = dataclasses.replace(held, stream=get_preset("train").stream)  # same scene, train's noise stream
+    a, b = held.render(0), as_train.render(0)
+    np.testing.assert_array_equal(a.depth, b.depth)  # the scene itself is the same
+    noise_diff = np.abs(a.left.astype(int) - b.left.astype(int))
+    assert noise_diff.mean() > 0.5  # the noise draws differ across the image
+    np.testing.assert_array_equal(held.render(0).left, a.left)  # and each preset's draw is reproducible
+
+
 def test_obstacles_on_the_road_come_close_but_clear_the_path() -> None:
     near, count = 0, 0
     for seed in range(4):

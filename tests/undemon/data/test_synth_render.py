@@ -30,7 +30,27 @@ def _bilinear_row(img: np.ndarray, y: np.ndarray, x: np.ndarray) -> np.ndarray:
 def test_intrinsics_scaled_from_kitti() -> None:
     cam = synth_camera(512, 256)
     assert cam.fx == pytest.approx(721.5377 * 512 / 1242) and cam.fy == pytest.approx(721.5377 * 256 / 375)
-    assert cam.cx == pytest.approx(609.5593 * 512 / 1242) and cam.cy == pytest.approx(172.854 * 256 / 375)
+    # pixel centres at integer coordinates (undemon.camera): c' = (c + 0.5) * s - 0.5
+    assert cam.cx == pytest.approx(610.0593 * 512 / 1242 - 0.5) and cam.cy == pytest.approx(173.354 * 256 / 375 - 0.5)
+
+
+def test_scaled_camera_renders_the_resized_image(seq) -> None:
+    """One pixel convention for renderer, resize and intrinsics: a 2x2-supersampled render with the
+    camera scaled to half size is the area-resized full-size render, sample for sample."""
+    from undemon.camera import Camera
+    from undemon.preprocess import resize
+
+    big = seq.camera
+    small = big.scaled(W // 2, H // 2)
+    pose = seq.trajectory.poses[5]
+    full, _, _ = render_view(seq.scene, pose, big, 1, blur_sigma=0.0)
+    half, _, _ = render_view(seq.scene, pose, small, 2, blur_sigma=0.0)
+    resized = resize(full.astype(np.float32), W // 2, H // 2)
+    assert np.abs(half - resized).max() < 1e-4
+    # the former rule (cx * s, a quarter pixel off at half size) does not reproduce it
+    old = Camera(small.fx, small.fy, big.cx * 0.5, big.cy * 0.5, W // 2, H // 2)
+    shifted, _, _ = render_view(seq.scene, pose, old, 2, blur_sigma=0.0)
+    assert np.abs(shifted - resized).mean() > 20 * np.abs(half - resized).mean() + 1e-3
 
 
 def test_stereo_photo_consistency(seq) -> None:

@@ -28,7 +28,8 @@ def test_intrinsics_pyramid_halves_per_level():
     assert len(levels) == 4
     for s, Ks in enumerate(levels):
         f = 0.5**s
-        expected = _k(100.0 * f, 90.0 * f, 64.0 * f, 32.0 * f)
+        # pixel centres at integer coordinates: c' = (c + 0.5) * f - 0.5
+        expected = _k(100.0 * f, 90.0 * f, 64.5 * f - 0.5, 32.5 * f - 0.5)
         torch.testing.assert_close(Ks, expected.expand(3, 3, 3))
 
 
@@ -37,3 +38,13 @@ def test_intrinsics_bad_shape():
         scale_intrinsics(torch.eye(4), 0.5, 0.5)
     with pytest.raises(BadInputError, match="num_scales"):
         intrinsics_pyramid(torch.eye(3), 0)
+
+
+def test_scaling_maps_the_principal_point_as_a_pixel_centre():
+    """cx' = (cx + 0.5) * s - 0.5: the image centre stays the centre, the first pixel's edge stays the edge."""
+    cam = Camera(100.0, 100.0, (640 - 1) / 2, (480 - 1) / 2, 640, 480)
+    half = cam.scaled(320, 240)
+    assert (half.cx, half.cy) == ((320 - 1) / 2, (240 - 1) / 2)
+    K = scale_intrinsics(_k(100.0, 100.0, -0.5, -0.5), 0.25, 0.5)
+    assert (K[0, 2].item(), K[1, 2].item()) == (-0.5, -0.5)
+    assert (K[0, 0].item(), K[1, 1].item()) == (25.0, 50.0)

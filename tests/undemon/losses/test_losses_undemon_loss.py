@@ -129,13 +129,21 @@ def _shrink(x, f):
     return torch.nn.functional.interpolate(x.flatten(0, 1), scale_factor=f, mode="area").unflatten(0, x.shape[:2])
 
 
+def _quarter_size_k(K: torch.Tensor) -> torch.Tensor:
+    """K of the image area-resized to 1/4: focal lengths x 0.25, principal point as a pixel centre."""
+    out = K * torch.tensor([[0.25], [0.25], [1.0]])
+    out[..., 0, 2] = (K[..., 0, 2] + 0.5) * 0.25 - 0.5
+    out[..., 1, 2] = (K[..., 1, 2] + 0.5) * 0.25 - 0.5
+    return out
+
+
 def test_coarse_scales_use_area_resized_images_and_scaled_k():
     """Scale 2's terms equal the scale-0 terms of a batch pre-shrunk 4x with area interpolation."""
     batch = _random_batch(b=1, n=3, h=32, w=64, seed=4)
     disps = _pyramid(1, 32, 64, seed=4, scales=3, grad=False)
     poses = _poses(1, 3, seed=4).detach()
     small = {"left": _shrink(batch["left"], 0.25), "right": _shrink(batch["right"], 0.25),
-             "K": batch["K"] * torch.tensor([[0.25], [0.25], [1.0]]), "baseline": batch["baseline"]}
+             "K": _quarter_size_k(batch["K"]), "baseline": batch["baseline"]}
     # scale-0 weights that make the direct call weigh smoothness as scale 2 does (0.1 / 4)
     _, direct = UndemonLoss(LossWeights(num_scales=1, smoothness=0.1 / 4))([disps[2]], small, poses)
     _, three = UndemonLoss(LossWeights(num_scales=3))(disps, batch, poses)

@@ -31,8 +31,7 @@ def synth_camera(width: int, height: int) -> Camera:
     """Left-camera intrinsics at ``width`` x ``height``: KITTI's, scaled per axis."""
     fx, fy, cx, cy = _KITTI_K
     kw, kh = KITTI_SIZE
-    return Camera(fx * width / kw, fy * height / kh, cx * width / kw, cy * height / kh, int(width), int(height),
-                  source="undemon-synth")
+    return Camera(fx, fy, cx, cy, kw, kh, source="undemon-synth").scaled(width, height)
 
 
 def projection_matrices(camera: Camera, baseline_m: float = BASELINE_M) -> tuple[np.ndarray, np.ndarray]:

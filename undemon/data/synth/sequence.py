@@ -52,6 +52,7 @@ class SynthSequence:
     velo_to_cam: np.ndarray
     exposures: np.ndarray
     supersample: int = 1
+    stream: int = 0  # the preset's salt (presets.SynthSettings.stream): the sensor noise draws on it too
 
     @property
     def frames(self) -> int:
@@ -62,7 +63,7 @@ class SynthSequence:
         pose = self.trajectory.poses[i]
         rgb_l, hits, grey = render_view(self.scene, pose, self.camera, self.supersample)
         rgb_r, _, _ = render_view(self.scene, right_pose(pose, self.baseline_m), self.camera, self.supersample)
-        rng = np.random.default_rng([self.seed, self.index, i, 1])
+        rng = np.random.default_rng([self.seed, self.index, i, 1, 7919 * self.stream + 1])
         exposure = float(self.exposures[i])
         left = to_uint8(rgb_l, exposure, rng, NOISE_SIGMA)
         right = to_uint8(rgb_r, exposure, rng, NOISE_SIGMA)
@@ -95,7 +96,8 @@ def make_sequence(seed: int, index: int, frames: int, height: int, width: int, s
     camera = synth_camera(width, height)
     return SynthSequence(seed=int(seed), index=int(index), scene=scene, trajectory=trajectory, camera=camera,
                          baseline_m=BASELINE_M, velo_to_cam=velo_to_cam(),
-                         exposures=np.asarray(scene.lighting.exposure(trajectory.times)), supersample=supersample)
+                         exposures=np.asarray(scene.lighting.exposure(trajectory.times)), supersample=supersample,
+                         stream=cfg.stream)
 
 
 def render_sequence_frames(count: int, height: int, width: int, seed: int = 0, index: int = 0,

@@ -1,0 +1,126 @@
+"""Starting weights for a new training run (``undemon-train --init``): a checkpoint or a model folder.
+
+A run started with ``--init`` takes the DispNet and PoseNet weights of an earlier run (a
+``.pt`` checkpoint of ``undemon-train``) or of an exported model folder (``model.json`` with
+``disp.onnx`` and ``pose.onnx``, the bundled ``models/default`` included), with a fresh optimiser
+and schedule. The network's shape options (``ARCHITECTURE_KEYS``) come from the source; the rest
+of the recipe is the new run's.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from undemon.errors import ModelError
+from undemon.model_format import MODEL_FILES, SUMMARY_FILE
+from undemon.nets.pose_net import OUTPUT_SCALE
+from undemon.train.checkpoint import build_networks, load_checkpoint
+
+__all__ = ["ARCHITECTURE_KEYS", "InitWeights", "load_init", "onnx_state_dict"]
+
+ARCHITECTURE_KEYS = ("height", "width", "snippet", "width_mult", "min_channels", "pose_width_mult",
+                     "pose_translation_scale")
+"""Training options that fix the networks' parameters (or, for the translation factor, what they mean)."""
+
+
+@dataclass(frozen=True)
+class InitWeights:
+    """Weights to start from: ``net_config`` holds the ``ARCHITECTURE_KEYS`` of the source."""
+
+    source: str
+    net_config: dict[str, Any]
+    disp_state: dict[str, torch.Tensor]
+    pose_state: dict[str, torch.Tensor]
+    step: int  # training steps behind these weights, over every run that led to them
+
+
+def load_init(path: str | Path) -> InitWeights:
+    """The weights in a checkpoint file or an exported model folder.
+
+    Raises:
+        ModelError: neither a readable checkpoint nor a model folder with both ONNX files, or
+            weights that do not fit the networks the source's config describes.
+    """
+    p = Path(path)
+    if p.is_dir() or p.name == SUMMARY_FILE:
+        return _from_model_folder(p if p.is_dir() else p.parent)
+    if not p.exists():
+        raise ModelError(f"{p}: --init: no such checkpoint or model folder")
+    state = load_checkpoint(p)
+    config = _architecture(state["config"], str(p))
+    steps = int(state["step"]) + int(state["config"].get("init_steps", 0))
+    return InitWeights(str(p), config, dict(state["disp_net"]), dict(state["pose_net"]), steps)
+
+
+def _architecture(config: dict[str, Any], source: str) -> dict[str, Any]:
+    out = {k: config[k] for k in ARCHITECTURE_KEYS if k in config}
+    missing = [k for k in ("height", "width", "snippet", "width_mult") if k not in out]
+    if missing:
+        raise ModelError(f"{source}: its training config lacks {', '.join(missing)}")
+    out.setdefault("min_channels", 16)
+    if out.get("pose_width_mult") is None:
+        out["pose_width_mult"] = out["width_mult"]
+    out.setdefault("pose_translation_scale", OUTPUT_SCALE)  # what build_networks gives such a config
+    return out
+
+
+def _from_model_folder(folder: Path) -> InitWeights:
+    summary = folder / SUMMARY_FILE
+    try:
+        meta = json.loads(summary.read_text(encoding="utf-8"))
+        config = meta["config"]
+    except FileNotFoundError:
+        raise ModelError(f"{folder}: --init: not a model folder (no {SUMMARY_FILE}) and not a checkpoint") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ModelError(f"{summary}: not a readable model summary ({type(exc).__name__}: {exc})") from None
+    net_config = _architecture(config, str(summary))
+    disp, pose = build_networks(net_config)
+    states = {}
+    for kind, net in (("disp", disp), ("pose", pose)):
+        onnx_path = folder / MODEL_FILES[kind]
+        if not onnx_path.is_file():
+            raise ModelError(f"{onnx_path}: --init needs the fp32 {kind} network of the model folder")
+        state = onnx_state_dict(onnx_path)
+        try:
+            net.load_state_dict(state, strict=True)
+        except RuntimeError as exc:
+            raise ModelError(f"{onnx_path}: its weights do not fit the network that {SUMMARY_FILE} describes: "
+                             f"{str(exc).splitlines()[0]}") from None
+        states[kind] = net.state_dict()
+    steps = int(meta.get("step", 0)) + int(config.get("init_steps", 0))
+    return InitWeights(str(folder), net_config, states["disp"], states["pose"], steps)
+
+
+def onnx_state_dict(path: Path) -> dict[str, torch.Tensor]:
+    """The torch state dict of the network an exported ONNX file holds (its initializers keep the
+    torch names under ``net.``; each bias is taken from the node that uses the weight).
+
+    Raises ModelError for a file that onnx cannot read.
+    """
+    import onnx
+    from onnx import numpy_helper
+
+    try:
+        model = onnx.load(str(path))
+    except Exception as exc:  # noqa: BLE001 - onnx raises DecodeError, OSError and more for bad files
+        raise ModelError(f"{path}: not a readable ONNX file ({type(exc).__name__})") from None
+    inits = {t.name: t for t in model.graph.initializer}
+    # the exporter stores identical tensors (e.g. all-zero biases) once and passes them on through
+    # Identity nodes that keep the torch names
+    for node in model.graph.node:
+        if node.op_type == "Identity" and node.input and node.input[0] in inits:
+            inits.setdefault(node.output[0], inits[node.input[0]])
+    state: dict[str, torch.Tensor] = {}
+    for node in model.graph.node:
+        weight = node.input[1] if node.op_type in ("Conv", "Gemm") and len(node.input) > 1 else ""
+        if weight in inits and weight.startswith("net.") and weight.endswith(".weight"):
+            prefix = weight[len("net."):-len(".weight")]
+            state[f"{prefix}.weight"] = torch.from_numpy(numpy_helper.to_array(inits[weight]).copy())
+            if len(node.input) > 2 and node.input[2] in inits:
+                state[f"{prefix}.bias"] = torch.from_numpy(numpy_helper.to_array(inits[node.input[2]]).copy())
+    return state
