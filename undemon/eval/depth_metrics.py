@@ -155,8 +155,8 @@ def evaluate_depth_maps(gt_list: Sequence[np.ndarray], pred_list: Sequence[np.nd
     min_depth < gt < max_depth inside ``crop`` (and inside ``masks[i]`` where given; the KITTI
     split passes ``gt_disp > 0`` here with ``crop=None``). With ``median_scaling`` pred is
     multiplied by median(gt) / median(pred) over the valid pixels; then pred is clipped to
-    [min_depth, max_depth] (monodepth's order; +inf predictions count as max_depth, NaN is an
-    error). Per-image dicts also hold ``scale`` (1.0 without median scaling) and ``valid_px``;
+    [min_depth, max_depth] (monodepth's order; a pixel without predicted depth, NaN, inf or
+    <= 0, counts as max_depth, see :func:`evaluate_depth_map`). Per-image dicts also hold ``scale`` (1.0 without median scaling) and ``valid_px``;
     an image without a valid pixel gets NaN metrics and is left out of the mean. The mean dict
     holds the means of the metrics and of ``scale`` and ``num_images`` (the images that had
     valid pixels).
@@ -177,7 +177,9 @@ def d1_all(gt_disp_px: np.ndarray, pred_disp_px: np.ndarray) -> float:
     """KITTI 2015 D1-all in percent: bad pixels have |dd| >= 3 px and |dd| / d_gt >= 5 %.
 
     gt_disp_px: [H, W] ground-truth disparity in pixels (<= 0 = none); pred_disp_px: [H, W]
-    predicted disparity in pixels at the same resolution.
+    predicted disparity in pixels at the same resolution. A ground-truth pixel whose predicted
+    disparity is invalid (NaN as a ``_depth.npy`` converts back, inf, or <= 0) is bad, so saved
+    depth maps and a model's disparities count the same pixels.
     """
     gt = np.asarray(gt_disp_px, dtype=np.float64)
     pred = np.asarray(pred_disp_px, dtype=np.float64)
@@ -186,6 +188,9 @@ def d1_all(gt_disp_px: np.ndarray, pred_disp_px: np.ndarray) -> float:
     mask = np.isfinite(gt) & (gt > 0)
     if not mask.any():
         raise BadInputError("D1-all: no valid ground-truth disparity")
-    dd = np.abs(gt[mask] - pred[mask])
-    bad = (dd >= 3.0) & (dd / gt[mask] >= 0.05)
+    p = pred[mask]
+    invalid = invalid_mask(p)
+    with np.errstate(invalid="ignore"):
+        dd = np.abs(gt[mask] - p)
+        bad = invalid | ((dd >= 3.0) & (dd / gt[mask] >= 0.05))
     return float(100.0 * bad.sum() / mask.sum())

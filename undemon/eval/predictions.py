@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -101,8 +102,7 @@ def model_predictor(disparity_of: Callable[[Path], np.ndarray], baseline_m: floa
     """
 
     def predict(i: int, s: DepthSample) -> tuple[np.ndarray, np.ndarray]:
-        s.baseline = baseline_m
-        return disparity_to_depth(disparity_of(s.image), s)
+        return disparity_to_depth(disparity_of(s.image), replace(s, baseline=baseline_m))
 
     return predict
 

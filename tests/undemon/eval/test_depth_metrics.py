@@ -140,3 +140,36 @@ def test_uncapped_ground_truth_for_the_kitti_split():
     assert m["valid_px"] == 16 and m["abs_rel"] == pytest.approx(0.5)
     m = evaluate_depth_map(gt, np.full((4, 4), 120.0, np.float32), crop=None, cap_gt=False)
     assert m["abs_rel"] == pytest.approx(0.2)  # the prediction is still clipped to 80 m
+
+
+def test_d1_all_counts_pixels_without_a_predicted_disparity_as_bad():
+    """A NaN difference fails both threshold tests: it must still count as bad (an all-NaN
+    prediction is 100 % bad, not 0 %)."""
+    gt = np.full((2, 3), 50.0)
+    assert d1_all(gt, np.full((2, 3), np.nan)) == pytest.approx(100.0)
+    pred = np.array([[50.0, np.nan, np.inf], [0.0, -2.0, 51.0]])
+    # exact, NaN, inf, zero, negative, 1 px off -> 4 of 6 bad
+    assert d1_all(gt, pred) == pytest.approx(100.0 * 4 / 6)
+
+
+def test_d1_all_is_the_same_from_saved_depths_and_from_a_model(tmp_path):
+    """undemon-eval depth --pred (a STEM_depth.npy, NaN where there is no depth) and --model (the
+    network's disparity, <= 0 there) judge the same pixels bad."""
+    from undemon.eval.depth_data import DepthSample
+    from undemon.eval.predictions import folder_predictor, model_predictor
+
+    h, w, fx, b = 4, 8, 100.0, 0.5
+    gt_disp = np.full((h, w), 20.0, np.float32)
+    disp_fraction = np.full((h, w), 20.0 / w, np.float32)
+    disp_fraction[0, :3] = 0.0  # the network gave no depth here
+    disp_fraction[1, 0] = -0.01
+    depth = np.where(disp_fraction > 0, fx * b / np.maximum(disp_fraction * w, 1e-9), np.nan).astype(np.float32)
+    np.save(tmp_path / "f_depth.npy", depth)
+    sample = DepthSample("f", gt_depth=fx * b / gt_disp, fx=fx, baseline=b, image=tmp_path / "f.png",
+                         gt_disp_px=gt_disp)
+    from_model = model_predictor(lambda _path: disp_fraction, 0.54)(0, sample)[1]  # its own baseline
+    from_files = folder_predictor(tmp_path, ["f"])(0, sample)[1]
+    expected = 100.0 * 4 / (h * w)
+    assert d1_all(gt_disp, from_model) == pytest.approx(expected)
+    assert d1_all(gt_disp, from_files) == pytest.approx(expected)
+    assert sample.baseline == b  # the predictor does not change the shared sample
