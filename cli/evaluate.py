@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -57,6 +56,7 @@ Examples:
   undemon-eval depth --data data/synth --split data/synth/splits/test_files.txt --gt-source png --pred d.npy
   undemon-eval depth --data /kitti/stereo2015 --split kitti --pred disps.npz --json kitti.json
   undemon-eval depth --data data/synth --split data/synth/splits/test_files.txt --pred out/ --velodyne-offset 0
+  undemon-eval depth --data /kitti/object --split object --model m/   # image_2/, velodyne/, calib/
 \b
 Predictions (--pred), one map per split line in split order:
   DIR           the --out folder of undemon-infer depth run on the split's images:
@@ -65,9 +65,14 @@ Predictions (--pred), one map per split line in split order:
                 depths in metres if the name ends in _depth.npy or with --pred-kind depth
   FILE.npz      "disp" (fraction of width) or "depth" ([N, H, W] metres)
 Disparities are resized to each ground-truth image and converted with that frame's camera
-from calib_cam_to_cam.txt: depth = f_x * b / (d * W). Without --pred, the model (--model, or
-the bundled one) is run on each split image; its disparity is converted the same way with the
-model's training baseline b. A predicted pixel without depth (NaN, as undemon-infer writes
+(calib_cam_to_cam.txt; stereo 2015: calib_cam_to_cam/NNNNNN.txt; object layout: calib/NNNNNN.txt):
+depth = f_x * b / (d * W). Without --pred, the model (--model, or the bundled one) is run on
+each split image; its disparity is converted the same way with the model's training baseline b.
+D1-all (KITTI split) judges the model's own disparity: saved depths are converted back with the
+frame's f_x and the model's baseline (--baseline, else that of --model or the bundled model).
+The object layout (split lines training/image_2/NNNNNN.png, or --split object for every frame
+with a scan) is scored as the Eigen split: velodyne/NNNNNN.bin projected with the frame's
+calib/NNNNNN.txt (P2 R0_rect Tr_velo_to_cam), --crop, --max-depth, metric. A predicted pixel without depth (NaN, as undemon-infer writes
 it) counts as --max-depth, never dropped (per_image: invalid_pred_px). JSON keys: abs_rel,
 sq_rel, rmse, rmse_log, d1, d2, d3 (+ d1_all on the KITTI split), num_images, per_image.
 """
@@ -96,21 +101,19 @@ def _read_poses(path: Path) -> np.ndarray:
     return np.asarray(read_kitti_poses(path), dtype=np.float64)
 
 
-def _run_odometry(seq_dir: Path, model: Path | None) -> tuple[np.ndarray, np.ndarray]:
-    """(camera-to-world poses [N, 4, 4], per-window predictions [N-n+1, n, 4, 4]) of
-    ``undemon-infer odometry``'s job over ``seq_dir`` (its outputs go to a temporary folder)."""
+def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """(poses, per-window predictions) of ``undemon-infer odometry``'s job over ``seq_dir``; a frame
+    folder that does not hold the ``frames`` poses of ``gt_path`` is refused before the run."""
     from undemon.cli.common import progress_wrapper
-    from undemon.eval.pose_windows import WindowRecorder
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.inputs import open_sequence
     from undemon.runtime.motion import PoseNetSource
-    from undemon.runtime.odometry_job import KITTI_NAME, run_odometry_job
+    from undemon.runtime.odometry_job import trajectory_and_windows
 
     seq = open_sequence(seq_dir)
-    source = WindowRecorder(PoseNetSource(ModelBundle.load(model, need=("pose",))))
-    with tempfile.TemporaryDirectory(prefix="undemon-eval-") as tmp:
-        run_odometry_job(seq, Path(tmp), source, wrap=progress_wrapper("odometry"))
-        return _read_poses(Path(tmp) / KITTI_NAME), source.windows()
+    seq.check_frame_count(frames, gt_path)
+    source = PoseNetSource(ModelBundle.load(model, need=("pose",)))
+    return trajectory_and_windows(seq, source, wrap=progress_wrapper("odometry"))
 
 
 @main.command(epilog=POSE_EXAMPLES, context_settings=CONTEXT)
@@ -137,7 +140,7 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
          model: Path | None, snippet: int, scale_align: bool, json_path: Path | None,
          plot_path: Path | None) -> None:
     """Pose metrics of predicted trajectories against KITTI ground truth, per sequence and mean."""
-    from undemon.eval.plots import save_trajectory_panels
+    from undemon.eval.plots import check_plot_name, save_trajectory_panels
     from undemon.eval.pose_metrics import MOTION_KEYS, POSE_METRIC_KEYS, SFM_SNIPPET_KEYS, evaluate_trajectory
     from undemon.eval.report import write_json
     from undemon.eval.tables import format_pose_table, mean_over_sequences
@@ -150,6 +153,8 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
     if names and len(names) != len(gts):
         raise BadInputError(f"{len(names)} --seq name(s) for {len(gts)} --gt file(s)")
     check_output_files(json_path, plot_path)
+    if plot_path is not None:
+        check_plot_name(plot_path)
     seq_names = list(names) if names else [Path(g).stem for g in gts]
     if len(set(seq_names)) != len(seq_names):
         seq_names = [f"{i}:{n}" for i, n in enumerate(seq_names)]
@@ -160,7 +165,7 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
         G = _read_poses(gt_path)
         windows = None
         if seq_dir is not None:
-            P, windows = _run_odometry(seq_dir, model)
+            P, windows = _run_odometry(seq_dir, model, gt_path, G.shape[0])
             pred_src = str(seq_dir)
             if windows.shape[1] != snippet:
                 click.echo(f"note: {name}: the pose model sees {windows.shape[1]}-frame windows, --snippet is "
@@ -209,11 +214,20 @@ def _model_disparity(model: Path | None):  # noqa: ANN202
     return (lambda path: estimator.disparity_fraction(read_image(path))), float(estimator.metadata.baseline_m)
 
 
+def _model_disparity_baseline(model: Path | None) -> float:
+    """The training baseline (metres) of ``model`` (None: the bundled one), to turn saved depths back
+    into the model's disparities."""
+    from undemon.runtime.bundle import ModelBundle
+
+    return float(ModelBundle.load(model, need=("disp",), threads=1).disp.metadata.baseline_m)
+
+
 @main.command(epilog=DEPTH_EXAMPLES, context_settings=CONTEXT)
 @click.option("--data", "data", type=click.Path(path_type=Path), required=True,
               help="KITTI raw root (DATE/DATE_drive_NNNN_sync), or the stereo 2015 root for --split kitti.")
 @click.option("--split", "split", required=True,
-              help="eigen (697 Eigen test images), kitti (200 stereo 2015 images) or a split file.")
+              help="eigen (697 Eigen test images), kitti (200 stereo 2015 images), object (every frame of a "
+                   "KITTI object layout with a scan) or a split file.")
 @click.option("--pred", "pred_path", type=click.Path(path_type=Path), default=None,
               help="Saved predictions: undemon-infer depth's --out folder, or a .npy / .npz (see below).")
 @click.option("--pred-kind", type=click.Choice(["auto", "disp", "depth"]), default="auto", show_default=True,
@@ -245,7 +259,8 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
           json_path: Path | None) -> None:
     """Depth metrics (Abs Rel, Sq Rel, RMSE, RMSE log, delta < 1.25^k; D1-all on the KITTI split)."""
     from undemon.cli.common import progress
-    from undemon.eval.depth_data import raw_depth_samples, read_depth_split, split_image_stems, stereo2015_samples
+    from undemon.eval.depth_data import (object_samples, object_split, raw_depth_samples, read_depth_split,
+                                         split_image_stems, stereo2015_samples)
     from undemon.eval.depth_metrics import d1_all, evaluate_depth_map, mean_depth_metrics
     from undemon.eval.predictions import model_predictor, predictor_for
     from undemon.eval.report import write_json
@@ -258,15 +273,20 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
     if baseline is not None and not baseline > 0:
         raise BadInputError(f"--baseline must be positive, got {baseline}")
     check_output_files(json_path)
-    kind_split, entries = read_depth_split(split)
+    kind_split, entries = ("object", object_split(data)) if split == "object" else read_depth_split(split)
     stereo = kind_split == "stereo2015"
     if pred_path is not None:
-        predict = predictor_for(pred_path, split_image_stems(kind_split, entries), pred_kind)
+        back = baseline if baseline is not None or not stereo else _model_disparity_baseline(model)
+        predict = predictor_for(pred_path, split_image_stems(kind_split, entries), pred_kind,
+                                disparity_baseline_m=back)
     else:
         disparity_of, model_baseline = _model_disparity(model)
         predict = model_predictor(disparity_of, baseline if baseline is not None else model_baseline)
-    samples = stereo2015_samples(data, entries) if stereo else \
-        raw_depth_samples(data, entries, gt_source, int(velodyne_offset))
+    if kind_split == "object":
+        samples = object_samples(data, entries, int(velodyne_offset))
+    else:
+        samples = stereo2015_samples(data, entries) if stereo else \
+            raw_depth_samples(data, entries, gt_source, int(velodyne_offset))
 
     # one image at a time: ground truth and prediction maps are not kept (697 x 375 x 1242 on KITTI)
     per: list[dict[str, Any]] = []
@@ -290,8 +310,8 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
     row = f"kitti {max_depth:g} m" if stereo else f"{crop} {max_depth:g} m"
     if median_scaling:
         row += " (median)"
-    click.echo(f"depth: {len(per)} images, split {split}, ground truth "
-               f"{'stereo 2015 disparity' if stereo else gt_source}")
+    truth = {"stereo2015": "stereo 2015 disparity", "object": "velodyne, each frame's calib/"}.get(kind_split, gt_source)
+    click.echo(f"depth: {len(per)} images, split {split}, ground truth {truth}")
     click.echo(format_depth_table({row: mean}))
     if median_scaling:
         scales = [m["scale"] for m in per if m["valid_px"] > 0]

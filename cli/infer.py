@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
+import numpy as np
 
 from undemon.cli.common import log as _log
 from undemon.cli.common import progress_wrapper, run_cli, version_option
@@ -230,7 +231,10 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
         raise BadInputError("--save ply is for undemon-infer depth; odometry fuses point clouds with --map")
     seq = open_sequence(seq_dir)
     flags = _camera_flags(fx, fy, cx, cy)
-    gt_positions = read_kitti_poses(gt)[:, :3, 3] if gt is not None else None
+    gt_poses = read_kitti_poses(gt) if gt is not None else None
+    if gt_poses is not None:
+        seq.check_frame_count(len(gt_poses), gt)
+    gt_positions = gt_poses[:, :3, 3] if gt_poses is not None else None
     outputs = {(out / KITTI_NAME).resolve(), (out / TUM_NAME).resolve()}
     if gt is not None and gt.resolve() in outputs:
         raise BadInputError(f"{gt}: the ground truth would be overwritten by the outputs; choose another --out")
@@ -255,27 +259,22 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
                   else "; no invalid depth pixels")
     if summary.map_dropped:
         extra += f" ({summary.map_dropped} points dropped: outside the grid or over --max-voxels)"
-    if gt_positions is not None:
-        extra += "; " + _against_ground_truth(out / KITTI_NAME, gt)
+    if gt_poses is not None:
+        extra += "; " + _against_ground_truth(read_kitti_poses(out / KITTI_NAME), gt_poses, out / KITTI_NAME, gt)
     click.echo(f"odometry: {summary.frames} frames, {summary.fps:.1f} frames/s, path length "
                f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
 
 
-def _against_ground_truth(pred_path: Path, gt_path: Path) -> str:
-    """'ground truth L m (+x%), step r ..., ATE ...' of the written trajectory against --gt (same frames)."""
-    from undemon.eval.kitti_devkit import trajectory_distances
-    from undemon.eval.pose_metrics import ate_rmse, step_correlation
-    from undemon.formats.poses import read_kitti_poses
+def _against_ground_truth(pred: np.ndarray, gt: np.ndarray, pred_path: Path, gt_path: Path) -> str:
+    """'ground truth L m (+x%), step correlation r, ATE ...' of the written trajectory against --gt
+    (BadInputError when they list different frame counts, e.g. a video whose count was an estimate)."""
+    from undemon.eval.pose_metrics import ground_truth_comparison
 
-    pred, gt = read_kitti_poses(pred_path), read_kitti_poses(gt_path)
-    n = min(len(pred), len(gt))
-    if n < 2:
-        return "ground truth: fewer than 2 common frames"
-    gt_len, pred_len = float(trajectory_distances(gt[:n])[-1]), float(trajectory_distances(pred[:n])[-1])
-    rel = f" ({100 * (pred_len / gt_len - 1):+.0f}%)" if gt_len > 0 else ""
-    r = step_correlation(gt[:n], pred[:n])
-    return (f"ground truth {gt_len:.2f} m over the same {n} frames{rel}, step correlation "
-            f"{'n/a' if r != r else f'{r:.2f}'}, ATE (SE3-aligned) {ate_rmse(gt[:n], pred[:n], 'se3'):.2f} m")
+    c = ground_truth_comparison(gt, pred, str(gt_path), str(pred_path))
+    rel = f" ({100 * (c['length_ratio'] - 1):+.0f}%)" if c["length_ratio"] == c["length_ratio"] else ""
+    r = c["step_corr"]
+    return (f"ground truth {c['gt_length_m']:.2f} m over the same {int(c['frames'])} frames{rel}, step correlation "
+            f"{'n/a' if r != r else f'{r:.2f}'}, ATE (SE3-aligned) {c['ate_se3_rmse_m']:.2f} m")
 
 
 if __name__ == "__main__":

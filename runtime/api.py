@@ -20,6 +20,7 @@ import numpy as np
 
 from undemon.camera import Camera
 from undemon.errors import BadInputError
+from undemon.eval.pose_metrics import path_length
 from undemon.runtime.bundle import ModelBundle
 from undemon.runtime.depth import DepthEstimator, DepthResult
 from undemon.runtime.image import ChannelOrder, read_image
@@ -52,7 +53,7 @@ class Trajectory:
     @property
     def path_length_m(self) -> float:
         """Length of the camera path (metres)."""
-        return float(np.linalg.norm(np.diff(self.positions, axis=0), axis=1).sum()) if len(self.poses) > 1 else 0.0
+        return path_length(self.poses)
 
 
 def _image(image: ImageLike) -> np.ndarray:
@@ -98,6 +99,11 @@ class Model:
         if self._pose is None:
             self._pose = PoseNetSource(self._bundle("pose"))
         return self._pose
+
+    def pose_source(self) -> PoseNetSource:
+        """The pose network (opened on first use) as a ``PoseSource``, for streaming odometry:
+        ``undemon.runtime.odometry.Odometry(model.pose_source())`` takes frames one at a time."""
+        return self._pose_source()
 
     def describe(self) -> str:
         """Which backend and precision each opened network runs, one line per network."""

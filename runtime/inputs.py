@@ -141,6 +141,13 @@ class FrameSequence:
             for f in self.files:
                 yield read_image(f)
 
+    def check_frame_count(self, count: int, what: str | os.PathLike[str]) -> None:
+        """Raise BadInputError when ``what`` (ground-truth poses, say) lists ``count`` frames and this
+        folder holds another number. A video's count is the container's estimate: not checked here."""
+        if self.files and count != self.length:
+            raise BadInputError(f"{what}: {count} poses, but {self.source} has {self.length} frames "
+                                "(the ground truth must list the same frames)")
+
     def frame_name(self, index: int) -> str:
         """File stem of frame ``index`` (``%06d`` for videos)."""
         return self.files[index].stem if self.files else f"{index:06d}"

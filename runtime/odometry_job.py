@@ -11,6 +11,7 @@ preprocessed ahead on background threads and depth files written on a writer thr
 
 from __future__ import annotations
 
+import tempfile
 import time
 from collections.abc import Sequence, Callable, Iterable
 from dataclasses import dataclass
@@ -22,6 +23,9 @@ import numpy as np
 from undemon.camera import Camera
 from undemon.errors import BadInputError
 from undemon.eval.plots import draw_trajectory
+from undemon.eval.pose_metrics import path_length
+from undemon.eval.pose_windows import WindowRecorder
+from undemon.formats.poses import read_kitti_poses
 from undemon.formats.sequence import read_times
 from undemon.runtime.depth import DepthEstimator
 from undemon.runtime.image import read_image, to_rgb8
@@ -36,7 +40,7 @@ from undemon.runtime.pose_log import PoseLog
 from undemon.runtime.writers import DEFAULT_SAVE, write_depth_outputs, write_png
 
 __all__ = ["OdometrySummary", "MapOptions", "sequence_timestamps", "run_odometry_job", "pose_only_threads",
-           "KITTI_NAME", "TUM_NAME", "PLOT_NAME"]
+           "trajectory_and_windows", "KITTI_NAME", "TUM_NAME", "PLOT_NAME"]
 
 #: threads decoding a folder's frames (in order): with the pose network alone, decoding is the bottleneck
 DECODE_WORKERS = 2
@@ -133,7 +137,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
     depth_dir = out_dir / "depth"
     voxels = VoxelMap(map_options.voxel_m, map_options.max_voxels) if map_options else None
     pending: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # frame -> camera-frame points awaiting a pose
-    positions: list[np.ndarray] = []
+    trajectory: list[np.ndarray] = []  # camera-to-world poses as written
     odo = Odometry(pose_source)
     prepare_here = isinstance(pose_source, PoseNetSource)
     shares_input = depth is not None and prepare_here and _same_network_input(depth, pose_source)
@@ -156,9 +160,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
         for pose in poses:
             index = log_file.count
             log_file.append(pose, stamp(index))
-            if positions:
-                summary.path_length_m += float(np.linalg.norm(pose[:3, 3] - positions[-1]))
-            positions.append(pose[:3, 3].copy())
+            trajectory.append(np.asarray(pose, dtype=np.float64).copy())
             if voxels is not None and index in pending:
                 xyz, rgb = pending.pop(index)
                 voxels.add(xyz @ pose[:3, :3].T + pose[:3, 3], rgb)
@@ -204,10 +206,23 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
             raise BadInputError(f"{seq.source}: no frames")
         emit(odo.finish(), log_file)
     summary.seconds = time.perf_counter() - start
-    write_png(out_dir / PLOT_NAME, draw_trajectory(np.array(positions), gt_positions,
+    written = np.stack(trajectory)
+    summary.path_length_m = path_length(written)
+    write_png(out_dir / PLOT_NAME, draw_trajectory(written[:, :3, 3], gt_positions,
                                                    title=f"{seq.source.name}: {summary.frames} frames (x-z, m)"))
     if voxels is not None and map_options is not None:
         xyz, rgb = voxels.points()
         write_ply(map_options.path, xyz, rgb)
         summary.map_voxels, summary.map_dropped = len(voxels), voxels.dropped
     return summary
+
+
+def trajectory_and_windows(seq: FrameSequence, pose_source: PoseSource,
+                           wrap: Callable[[Iterable, int], Iterable] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(camera-to-world poses [N, 4, 4] as ``run_odometry_job`` writes them, the pose network's own
+    prediction per window [N-n+1, n, 4, 4] relative to each window's first frame) of ``seq``; the
+    job's files go to a temporary folder (``undemon-eval pose --seq-dir``)."""
+    recorder = WindowRecorder(pose_source)
+    with tempfile.TemporaryDirectory(prefix="undemon-odometry-") as tmp:
+        run_odometry_job(seq, Path(tmp), recorder, wrap=wrap)
+        return np.asarray(read_kitti_poses(Path(tmp) / KITTI_NAME), dtype=np.float64), recorder.windows()

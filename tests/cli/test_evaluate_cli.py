@@ -10,6 +10,7 @@ from click.testing import CliRunner
 
 from undemon.cli.evaluate import main
 from undemon.formats import write_cam_to_cam, write_velo_to_cam
+from cli_checks import one_line_error
 
 POSE_KEYS = ("ate_snippet_m", "ate_se3_rmse_m", "ate_sim3_rmse_m", "rpe_trans_rmse_m", "t_err_pct",
              "r_err_deg_per_100m")
@@ -220,3 +221,10 @@ def test_depth_and_pose_run_a_model(synth_both, tiny_model_dir, tmp_path):
     res = _run(["pose", "--gt", synth_both / "poses" / "00.txt", "--seq-dir", synth_both / "sequences" / "00",
                 "--model", tmp_path / "no_model"])
     assert res.exit_code == 2 and "no_model" in res.output
+
+
+def test_pose_plot_format_is_checked_before_any_work(tmp_path):
+    """A --plot name OpenCV cannot write fails first (exit 3), not after the poses are read and scored."""
+    gt = _write_poses(tmp_path / "gt.txt", _line(50, 1.0))
+    res = _run(["pose", "--gt", gt, "--pred", tmp_path / "missing.txt", "--plot", tmp_path / "t.svg"])
+    one_line_error(res, 3, "t.svg: cannot write the plot in this format", ".png")

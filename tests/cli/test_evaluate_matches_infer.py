@@ -105,3 +105,13 @@ def test_eval_depth_reads_the_folder_undemon_infer_depth_writes(raw_drive: Path,
 def test_a_folder_cannot_serve_a_split_with_repeated_image_names(tmp_path: Path) -> None:
     with pytest.raises(BadInputError, match="0000000005 in two folders"):
         folder_predictor(tmp_path, ["0000000005", "0000000006", "0000000005"])
+
+
+def test_seq_dir_with_another_frame_count_is_refused_before_the_run(frames_f1_to_f12: Path,
+                                                                    tmp_path: Path) -> None:
+    """The frame count is checked before the model is opened (here: a folder that does not exist)."""
+    lines = [" ".join(["1", "0", "0", "0", "0", "1", "0", "0", "0", "0", "1", f"{i}"]) + "\n" for i in range(5)]
+    gt = tmp_path / "gt.txt"
+    gt.write_text("".join(lines))
+    res = run(eval_main, "pose", "--gt", gt, "--seq-dir", frames_f1_to_f12, "--model", tmp_path / "no_model")
+    one_line_error(res, 2, f"{gt}: 5 poses, but {frames_f1_to_f12} has {FRAMES} frames")

@@ -171,3 +171,38 @@ def test_folder_of_frames_video_and_bad_sequences(sequence: tuple[Path, Path], t
     assert res.exit_code == 2 and "sequence folder not found" in res.output
     res = _run("odometry", frames, "--out", tmp_path / "o6", "--model", tiny_model_dir / "disp.onnx")
     assert res.exit_code == 2 and "is a depth model" in res.output
+
+
+def test_ground_truth_with_another_frame_count_is_refused_before_any_work(sequence: tuple[Path, Path],
+                                                                          tmp_path: Path) -> None:
+    """--gt must list the sequence's frames, as undemon-eval pose requires; the count is checked
+    before the model is opened (here: a model folder that does not exist) and before --out exists."""
+    from cli_checks import one_line_error
+
+    seq, gt_file = sequence
+    lines = gt_file.read_text().splitlines(keepends=True)
+    for name, kept in (("fewer", lines[:-2]), ("more", lines + lines[-1:])):
+        gt = tmp_path / f"{name}.txt"
+        gt.write_text("".join(kept))
+        res = _run("odometry", seq, "--out", tmp_path / name, "--model", tmp_path / "no_model", "--gt", gt)
+        one_line_error(res, 2, f"{gt}: {len(kept)} poses, but {seq} has {FRAMES} frames")
+        assert not (tmp_path / name).exists()
+
+
+def test_the_comparison_with_ground_truth_needs_the_same_frames() -> None:
+    """The summary's figures against hand-derived values; another frame count is refused."""
+    from undemon.errors import BadInputError
+    from undemon.eval.pose_metrics import ground_truth_comparison
+
+    gt = np.tile(np.eye(4), (4, 1, 1))
+    gt[:, 2, 3] = [0.0, 1.0, 3.0, 4.0]  # steps 1, 2, 1
+    pred = gt.copy()
+    pred[:, 2, 3] = [0.0, 2.0, 6.0, 8.0]  # twice as far, steps 2, 4, 2
+    c = ground_truth_comparison(gt, pred)
+    assert c["frames"] == 4 and c["gt_length_m"] == pytest.approx(4.0) and c["length_m"] == pytest.approx(8.0)
+    assert c["length_ratio"] == pytest.approx(2.0) and c["step_corr"] == pytest.approx(1.0)
+    # SE3 alignment cannot scale: the best fit leaves |z - mean| residuals of the doubled path
+    offsets = (pred[:, 2, 3] - pred[:, 2, 3].mean()) - (gt[:, 2, 3] - gt[:, 2, 3].mean())
+    assert c["ate_se3_rmse_m"] == pytest.approx(float(np.sqrt(np.mean(offsets ** 2))))
+    with pytest.raises(BadInputError, match="gt.txt: 4 poses, but p.txt has 3 frames"):
+        ground_truth_comparison(gt, pred[:3], "gt.txt", "p.txt")

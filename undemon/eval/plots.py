@@ -17,7 +17,10 @@ import numpy as np
 from undemon.atomic import atomic_path
 from undemon.errors import OutputError
 
-__all__ = ["draw_trajectory", "nice_step", "save_trajectory_panels"]
+__all__ = ["draw_trajectory", "nice_step", "save_trajectory_panels", "PLOT_SUFFIXES", "check_plot_name"]
+
+#: the figure formats written (by file name)
+PLOT_SUFFIXES: tuple[str, ...] = (".png", ".jpg", ".jpeg")
 
 _EST = (40, 80, 230)  # BGR: red-orange
 _GT = (60, 160, 60)  # green
@@ -96,6 +99,13 @@ def draw_trajectory(positions: np.ndarray, gt_positions: np.ndarray | None = Non
     return img
 
 
+def check_plot_name(path: Path) -> None:
+    """Refuse, before any work, a figure name whose format is not written (OutputError, exit 3)."""
+    if Path(path).suffix.lower() not in PLOT_SUFFIXES:
+        raise OutputError(f"{path}: cannot write the plot in this format; use a name ending in "
+                          f"{', '.join(PLOT_SUFFIXES)}")
+
+
 def save_trajectory_panels(path: Path, panels: Sequence[tuple[str, np.ndarray, np.ndarray]], size: int = 640) -> None:
     """Write one top-view panel per (name, gt [N, 4, 4], pred [N, 4, 4]) camera-to-world poses,
     side by side, to ``path`` (.png / .jpg), atomically.
@@ -103,6 +113,7 @@ def save_trajectory_panels(path: Path, panels: Sequence[tuple[str, np.ndarray, n
     Raises:
         OutputError: (exit 3) the file cannot be written there or under that name.
     """
+    check_plot_name(path)
     canvas = np.concatenate([draw_trajectory(np.asarray(P)[:, :3, 3], np.asarray(G)[:, :3, 3], size=size,
                                              title=f"sequence {name}") for name, G, P in panels], axis=1)
     with atomic_path(path) as tmp:

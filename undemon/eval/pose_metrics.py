@@ -24,7 +24,8 @@ from undemon.eval.kitti_devkit import DEVKIT_LENGTHS, kitti_devkit_errors, traje
 
 __all__ = ["POSE_METRIC_KEYS", "MOTION_KEYS", "SFM_SNIPPET_KEYS", "snippet_ate", "snippet_rotation_error", "snippet_ate_windows",
            "snippet_rotation_error_windows", "windows_from_relative", "umeyama", "ate_rmse", "rpe",
-           "kitti_devkit_errors", "step_correlation", "evaluate_trajectory"]
+           "kitti_devkit_errors", "step_correlation", "evaluate_trajectory", "path_length",
+           "ground_truth_comparison"]
 
 #: The keys of :func:`evaluate_trajectory` that hold numbers, in table order.
 POSE_METRIC_KEYS: tuple[str, ...] = ("ate_snippet_m", "re_snippet_rad", "ate_se3_rmse_m", "ate_sim3_rmse_m",
@@ -188,6 +189,32 @@ def step_correlation(gt: np.ndarray, pred: np.ndarray) -> float:
     return float(np.corrcoef(sg, sp)[0, 1])
 
 
+def path_length(poses: np.ndarray) -> float:
+    """Length in metres of the camera path of [N, 4, 4] poses (0 for one frame)."""
+    return float(trajectory_distances(poses)[-1])
+
+
+def ground_truth_comparison(gt: np.ndarray, pred: np.ndarray, gt_name: str = "ground truth",
+                            pred_name: str = "prediction") -> dict[str, float]:
+    """How a trajectory follows its ground truth, for a one-line summary (``undemon-infer odometry --gt``).
+
+    gt, pred: [N, 4, 4] camera-to-world poses of the same N >= 2 frames (BadInputError
+    otherwise, naming ``gt_name`` and ``pred_name``). Returns frames, gt_length_m, length_m,
+    length_ratio (NaN for a ground truth that stands still), step_corr (:func:`step_correlation`)
+    and ate_se3_rmse_m.
+    """
+    G, P = as_poses(gt, gt_name), as_poses(pred, pred_name)
+    if G.shape[0] != P.shape[0]:
+        raise BadInputError(f"{gt_name}: {G.shape[0]} poses, but {pred_name} has {P.shape[0]} frames "
+                            "(the ground truth must list the same frames)")
+    if G.shape[0] < 2:
+        raise BadInputError(f"{gt_name}: {G.shape[0]} pose, need at least 2 to compare a trajectory")
+    gt_len, pred_len = path_length(G), path_length(P)
+    return {"frames": float(G.shape[0]), "gt_length_m": gt_len, "length_m": pred_len,
+            "length_ratio": pred_len / gt_len if gt_len > 0 else float("nan"),
+            "step_corr": step_correlation(G, P), "ate_se3_rmse_m": ate_rmse(G, P, "se3")}
+
+
 def evaluate_trajectory(gt: np.ndarray, pred: np.ndarray, snippet: int = 3,
                         scale_align: bool = False, windows: np.ndarray | None = None) -> dict[str, Any]:
     """All pose metrics of one sequence.
@@ -202,7 +229,7 @@ def evaluate_trajectory(gt: np.ndarray, pred: np.ndarray, snippet: int = 3,
     ``ate_snippet_sfm_m`` and ``re_snippet_sfm_rad``.
     """
     G, P = _pair(gt, pred)
-    length = float(trajectory_distances(G)[-1])
+    length = path_length(G)
     notes: list[str] = []
     t_err, r_err = kitti_devkit_errors(G, P)
     if math.isnan(t_err):
@@ -226,7 +253,7 @@ def evaluate_trajectory(gt: np.ndarray, pred: np.ndarray, snippet: int = 3,
         "t_err_pct": t_err,
         "r_err_deg_per_100m": r_err,
         "step_corr": step_correlation(G, P),
-        "length_ratio": float(trajectory_distances(P)[-1]) / length if length > 0 else float("nan"),
+        "length_ratio": path_length(P) / length if length > 0 else float("nan"),
         **extra,
         "num_frames": int(G.shape[0]),
         "length_m": length,
