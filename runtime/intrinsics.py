@@ -3,7 +3,9 @@
 1. the flags ``--fx --fy --cx --cy`` (pixels of the input image; fy defaults to fx, cx / cy to the
    image centre): what the user says wins;
 2. a KITTI calibration file where the KITTI layouts put it (``SEQ/calib.txt`` for
-   ``SEQ/image_2/*.png``, ``DATE/calib_cam_to_cam.txt`` for ``DATE/DRIVE/image_02/data/*.png``;
+   ``SEQ/image_2/*.png``, ``DATE/calib_cam_to_cam.txt`` for ``DATE/DRIVE/image_02/data/*.png``, and
+   per frame ``training/calib_cam_to_cam/000000.txt`` for stereo 2015's ``training/image_2/000000_10.png``
+   and ``training/calib/000008.txt`` for the object benchmark's ``training/image_2/000008.png``;
    ``undemon.formats.find_calibration``), taken to be at the input image's resolution;
 3. the model's training camera fitted to the image (``Camera.fitted``: fx scaled by the width,
    square pixels, fy = fx, at every aspect ratio).
@@ -21,7 +23,8 @@ from pathlib import Path
 from undemon.camera import Camera
 from undemon.errors import BadInputError
 
-__all__ = ["CameraFlags", "resolve_camera", "calibration_camera", "default_camera"]
+__all__ = ["CameraFlags", "resolve_camera", "calibration_camera", "default_camera", "implausible",
+           "camera_log_lines", "PLAUSIBLE_FOV_DEG", "PLAUSIBLE_PIXEL_ASPECT"]
 
 
 @dataclass(frozen=True)
@@ -38,34 +41,77 @@ class CameraFlags:
         """Whether any flag was given."""
         return any(v is not None for v in (self.fx, self.fy, self.cx, self.cy))
 
+    def check(self) -> None:
+        """Refuse, before any image is read, flags that describe no camera: fy/cx/cy without fx, a
+        value that is not a finite number, a focal length that is not positive (BadInputError)."""
+        if self.given and self.fx is None:
+            raise BadInputError("--fy/--cx/--cy need --fx")
+        for name in ("fx", "fy", "cx", "cy"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if not math.isfinite(float(value)):
+                raise BadInputError(f"--{name} must be a finite number of pixels (got {value})")
+            if name in ("fx", "fy") and not float(value) > 0:
+                raise BadInputError(f"--{name} must be > 0 pixels (got {value})")
+
     def camera(self, width: int, height: int) -> Camera:
         """The camera these flags describe for a ``width`` x ``height`` image.
 
-        Raises BadInputError when fx is missing, a value is not finite/positive, or the
-        principal point lies outside the image.
+        Raises BadInputError for the flags :meth:`check` refuses, or a principal point outside
+        the image.
         """
+        self.check()
         if self.fx is None:
-            raise BadInputError("--fy/--cx/--cy given without --fx")
+            raise BadInputError("no --fx given")
         fx = float(self.fx)
         fy = float(self.fy) if self.fy is not None else fx
         cx = float(self.cx) if self.cx is not None else (width - 1) / 2.0  # the image centre (undemon.camera)
         cy = float(self.cy) if self.cy is not None else (height - 1) / 2.0
-        if not all(math.isfinite(v) for v in (fx, fy, cx, cy)) or fx <= 0 or fy <= 0:
-            raise BadInputError(f"--fx/--fy must be finite and > 0 (got fx={fx}, fy={fy})")
         if not (0 <= cx <= width and 0 <= cy <= height):
             raise BadInputError(f"principal point ({cx}, {cy}) lies outside the {width}x{height} image")
         return Camera(fx, fy, cx, cy, int(width), int(height), source="flags --fx/--fy/--cx/--cy")
 
 
+#: horizontal fields of view (degrees) outside which a camera is reported as implausible
+PLAUSIBLE_FOV_DEG = (1.0, 160.0)
+#: pixel aspect ratios fy / fx outside which a camera is reported as implausible
+PLAUSIBLE_PIXEL_ASPECT = (0.5, 2.0)
+
+
+def implausible(camera: Camera) -> str | None:
+    """Why ``camera`` is unlikely to be a real camera's for its image size (a horizontal field of
+    view outside ``PLAUSIBLE_FOV_DEG``, pixels far from square), or None when it looks real."""
+    fov = math.degrees(2.0 * math.atan(camera.width / (2.0 * camera.fx)))
+    aspect = camera.fy / camera.fx
+    problems = []
+    if not PLAUSIBLE_FOV_DEG[0] <= fov <= PLAUSIBLE_FOV_DEG[1]:
+        problems.append(f"fx={camera.fx:g} px gives a {fov:.3g} degree horizontal field of view over "
+                        f"{camera.width} px (expected {PLAUSIBLE_FOV_DEG[0]:g}-{PLAUSIBLE_FOV_DEG[1]:g})")
+    if not PLAUSIBLE_PIXEL_ASPECT[0] <= aspect <= PLAUSIBLE_PIXEL_ASPECT[1]:
+        problems.append(f"fy/fx = {aspect:.3g} (pixels are nearly square on real cameras)")
+    if not problems:
+        return None
+    return "; ".join(problems) + "; depth scales with fx: check the intrinsics"
+
+
+def camera_log_lines(camera: Camera) -> list[str]:
+    """The lines a run prints for the camera it uses: ``camera: SOURCE (fx=...)`` and, for an
+    implausible one, a ``warning:`` line (``implausible``)."""
+    lines = [f"camera: {camera.source} (fx={camera.fx:.2f} fy={camera.fy:.2f} cx={camera.cx:.2f} "
+             f"cy={camera.cy:.2f} px at {camera.width}x{camera.height})"]
+    why = implausible(camera)
+    if why is not None:
+        lines.append(f"warning: implausible camera: {why}")
+    return lines
+
+
 @functools.lru_cache(maxsize=64)
 def calibration_camera(calib: Path, width: int, height: int) -> Camera:
     """Left colour camera (P2 / P_rect_02) of a KITTI calibration file, for a ``width`` x ``height`` image."""
-    from undemon.formats.calib import camera_from_cam_to_cam, camera_from_odometry_calib
+    from undemon.formats.calib import camera_from_calibration
 
-    if calib.name == "calib_cam_to_cam.txt":
-        camera, _ = camera_from_cam_to_cam(calib, width, height)
-    else:
-        camera, _ = camera_from_odometry_calib(calib, width, height)
+    camera, _ = camera_from_calibration(calib, width, height)
     if not (0 <= camera.cx <= width and 0 <= camera.cy <= height):
         raise BadInputError(f"{calib}: principal point ({camera.cx:.1f}, {camera.cy:.1f}) lies outside the "
                             f"{width}x{height} image: the calibration does not fit these images")

@@ -4,8 +4,9 @@ Every reader raises ``undemon.errors.BadInputError`` naming the file and the pro
 writer writes atomically (``undemon.atomic``). Conventions: DESIGN.md section 6.
 """
 
-from undemon.formats.calib import (camera_from_cam_to_cam, camera_from_odometry_calib, find_calibration,
-                                   read_cam_to_cam, read_odometry_calib, read_velo_to_cam,
+from undemon.formats.calib import (camera_from_calibration, camera_from_cam_to_cam, camera_from_odometry_calib,
+                                   find_calibration, read_cam_to_cam, read_object_calib, read_odometry_calib,
+                                   read_velo_to_cam,
                                    stereo_from_projections, write_cam_to_cam, write_odometry_calib,
                                    write_velo_to_cam)
 from undemon.formats.depth_png import (read_depth_png, read_disparity_png, write_depth_png,
@@ -19,7 +20,7 @@ from undemon.formats.velodyne import read_velodyne, write_velodyne
 __all__ = [
     "read_odometry_calib", "write_odometry_calib", "read_cam_to_cam", "write_cam_to_cam",
     "read_velo_to_cam", "write_velo_to_cam", "stereo_from_projections", "camera_from_odometry_calib",
-    "camera_from_cam_to_cam", "find_calibration",
+    "camera_from_cam_to_cam", "camera_from_calibration", "read_object_calib", "find_calibration",
     "read_kitti_poses", "write_kitti_poses", "format_kitti_pose_line", "format_tum_line", "read_tum", "write_tum",
     "rotation_to_quaternion", "quaternion_to_rotation",
     "read_velodyne", "write_velodyne",

@@ -1,4 +1,6 @@
-"""KITTI calibration files: odometry ``calib.txt``, raw ``calib_cam_to_cam.txt`` and ``calib_velo_to_cam.txt``.
+"""KITTI calibration files: odometry ``calib.txt``, raw ``calib_cam_to_cam.txt`` and ``calib_velo_to_cam.txt``,
+and the per-frame files of stereo 2015 (``calib_cam_to_cam/NNNNNN.txt``, raw's format) and of the 3D
+object benchmark (``calib/NNNNNN.txt``: P0..P3, R0_rect, Tr_velo_to_cam, Tr_imu_to_velo).
 
 Conventions (DESIGN.md section 6): P2 is the left colour camera, P3 the right one, both
 rectified 3x4 projections in pixels; baseline_m = P3[0,3]/-P3[0,0] - P2[0,3]/-P2[0,0] (metres,
@@ -13,6 +15,7 @@ Example::
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -26,7 +29,8 @@ from undemon.formats._text import check_matrix, format_numbers, parse_key_values
 __all__ = [
     "read_odometry_calib", "write_odometry_calib", "read_cam_to_cam", "write_cam_to_cam",
     "read_velo_to_cam", "write_velo_to_cam", "stereo_from_projections",
-    "camera_from_odometry_calib", "camera_from_cam_to_cam", "find_calibration",
+    "camera_from_odometry_calib", "camera_from_cam_to_cam", "camera_from_calibration", "read_object_calib",
+    "find_calibration",
 ]
 
 _ODOMETRY_KEYS = ("P0", "P1", "P2", "P3", "Tr")
@@ -54,6 +58,21 @@ def _odometry_matrices(path: PathLike, required: tuple[str, ...]) -> dict[str, n
 def read_odometry_calib(path: PathLike) -> dict[str, np.ndarray]:
     """KITTI odometry ``calib.txt`` -> {"P0".."P3": 3x4, "Tr": 3x4 velodyne -> camera 0} (float64)."""
     return _odometry_matrices(path, _ODOMETRY_KEYS)
+
+
+def read_object_calib(path: PathLike) -> dict[str, np.ndarray]:
+    """3D object benchmark ``calib/NNNNNN.txt`` -> {"P0".."P3": 3x4, "R0_rect": 3x3, "Tr_velo_to_cam": 3x4}.
+
+    A velodyne point X (homogeneous) lands on camera 2's pixel ``P2 @ R0_rect @ Tr_velo_to_cam @ X``
+    (R0_rect padded to 4x4). Float64.
+    """
+    raw = parse_key_values(path, "calibration")
+    missing = [k for k in ("P2", "P3", "R0_rect", "Tr_velo_to_cam") if k not in raw]
+    if missing:
+        raise BadInputError(f"{path}: missing {', '.join(missing)} (not a KITTI object calib/NNNNNN.txt?)")
+    out = {k: _reshape(raw[k], (3, 4), path, k) for k in ("P0", "P1", "P2", "P3", "Tr_velo_to_cam") if k in raw}
+    out["R0_rect"] = _reshape(raw["R0_rect"], (3, 3), path, "R0_rect")
+    return out
 
 
 def write_odometry_calib(path: PathLike, P0: np.ndarray, P1: np.ndarray, P2: np.ndarray, P3: np.ndarray,
@@ -172,6 +191,15 @@ def camera_from_cam_to_cam(path: PathLike, width: int | None = None,
     return _camera(calib["P_rect_02"], calib["P_rect_03"], width, height, path)
 
 
+def camera_from_calibration(path: PathLike, width: int, height: int) -> tuple[Camera, float]:
+    """(left colour camera, baseline in metres) of any file ``find_calibration`` returns, for
+    ``width`` x ``height`` images: read as ``calib_cam_to_cam`` when it holds P_rect_02 (raw, stereo
+    2015), else as an odometry / object file (P2, P3)."""
+    if "P_rect_02" in parse_key_values(path, "calibration"):
+        return camera_from_cam_to_cam(path, width, height)
+    return camera_from_odometry_calib(path, width, height)
+
+
 def find_calibration(image_or_seq_path: PathLike) -> Path | None:
     """The calibration file of the left colour camera of a KITTI image or folder, or None.
 
@@ -181,8 +209,12 @@ def find_calibration(image_or_seq_path: PathLike) -> Path | None:
       or the sequence folder ``SEQ`` (holding ``image_2/``);
     * raw: ``DATE/calib_cam_to_cam.txt`` for an image ``DATE/DRIVE/image_02/data/x.png``, the
       folders ``.../image_02/data`` and ``.../image_02``, or the drive folder ``DATE/DRIVE``
-      (holding ``image_02/``).
+      (holding ``image_02/``);
+    * stereo 2015 (one file per frame): ``training/calib_cam_to_cam/000000.txt`` for an image
+      ``training/image_2/000000_10.png`` (or ``_11``);
+    * 3D object (one file per frame): ``training/calib/000008.txt`` for ``training/image_2/000008.png``.
 
+    A folder of per-frame layouts has no single calibration (None); each image finds its own.
     Any other place (a ``calib.txt`` next to a loose photo, or folders further up) is not looked at.
     """
     p = Path(image_or_seq_path)
@@ -201,8 +233,13 @@ def find_calibration(image_or_seq_path: PathLike) -> Path | None:
 def _layout_candidates(image: Path) -> list[Path]:
     """The places of the calibration file of an image (or of a folder's child ``_``) in the KITTI layouts."""
     folder = image.parent
-    if folder.name == "image_2":  # SEQ/image_2/x.png
-        return [folder.parent / "calib.txt"]
+    if folder.name == "image_2":  # SEQ/image_2/x.png; per frame: training/image_2/000000_10.png, 000008.png
+        frame = re.fullmatch(r"(\d+)(_\d+)?", image.stem)
+        per_frame = []
+        if frame is not None:
+            per_frame = [folder.parent / "calib_cam_to_cam" / f"{frame.group(1)}.txt"] if frame.group(2) else \
+                [folder.parent / "calib" / f"{image.stem}.txt"]
+        return per_frame + [folder.parent / "calib.txt"]
     if folder.name == "data" and folder.parent.name == "image_02":  # DATE/DRIVE/image_02/data/x.png
         return [folder.parent.parent.parent / "calib_cam_to_cam.txt"]
     if folder.name == "image_02":  # the folder DATE/DRIVE/image_02 given

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from undemon.errors import BadInputError
-from undemon.formats import (camera_from_cam_to_cam, camera_from_odometry_calib, find_calibration, read_cam_to_cam,
-                             read_odometry_calib, read_velo_to_cam, stereo_from_projections, write_cam_to_cam,
-                             write_odometry_calib, write_velo_to_cam)
+from undemon.formats import (camera_from_calibration, camera_from_cam_to_cam, camera_from_odometry_calib,
+                             find_calibration, read_cam_to_cam, read_object_calib, read_odometry_calib,
+                             read_velo_to_cam, stereo_from_projections, write_cam_to_cam, write_odometry_calib,
+                             write_velo_to_cam)
 
 # A calib_cam_to_cam.txt in KITTI raw's format (numbers of the 2011_09_26 recording day).
 CAM_TO_CAM = """calib_time: 09-Jan-2012 13:57:47
@@ -59,6 +60,7 @@ Tr: 4.276802385584e-04 -9.999672484946e-01 -8.084491683471e-03 -1.198459927713e-
 
 def _write(tmp_path: Path, name: str, text: str) -> Path:
     path = tmp_path / name
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
     return path
 
@@ -188,3 +190,59 @@ def test_find_calibration_odometry_and_raw(tmp_path: Path) -> None:
     assert find_calibration(tmp_path / "a" / "x.png") is None
     assert find_calibration(lonely / "x.png") is None
     assert find_calibration(seq / "image_3" / "000000.png") is None  # camera 3: calib.txt's P2 is not its camera
+
+
+def _object_calib_text() -> str:
+    """A 3D-object ``calib/NNNNNN.txt`` in the benchmark's format, built from the raw files above
+    (P0, P2, P3 = P_rect_00, 02, 03, P1 = camera 1 0.54 m right of camera 0, R0_rect = R_rect_00,
+    Tr_velo_to_cam = velo_to_cam, an IMU line)."""
+    raw = {ln.split(":")[0]: ln.split(":", 1)[1].split() for ln in CAM_TO_CAM.splitlines() if ":" in ln}
+    raw["P_rect_01"] = list(raw["P_rect_00"])
+    raw["P_rect_01"][3] = "-3.875744e+02"
+    velo = {ln.split(":")[0]: ln.split(":", 1)[1].split() for ln in VELO_TO_CAM.splitlines() if ":" in ln}
+    R, T = np.array(velo["R"], float).reshape(3, 3), np.array(velo["T"], float)
+    tr = " ".join(f"{v:.12e}" for v in np.hstack([R, T[:, None]]).ravel())
+    lines = [f"P{i}: " + " ".join(f"{float(v):.12e}" for v in raw[f"P_rect_0{i}"]) for i in range(4)]
+    lines += ["R0_rect: " + " ".join(f"{float(v):.12e}" for v in raw["R_rect_00"]), f"Tr_velo_to_cam: {tr}",
+              "Tr_imu_to_velo: " + " ".join(f"{v:.12e}" for v in np.hstack([np.eye(3), np.ones((3, 1))]).ravel())]
+    return "\n".join(lines) + "\n"
+
+
+def test_object_calib_read_and_its_camera(tmp_path: Path) -> None:
+    path = _write(tmp_path, "000008.txt", _object_calib_text())
+    calib = read_object_calib(path)
+    assert calib["R0_rect"].shape == (3, 3) and calib["Tr_velo_to_cam"].shape == (3, 4)
+    assert calib["R0_rect"][0, 1] == pytest.approx(9.837760e-03)
+    assert calib["Tr_velo_to_cam"][2, 3] == pytest.approx(-2.717806e-01)
+    cam, baseline = camera_from_calibration(path, 1242, 375)
+    assert (cam.fx, cam.cx, cam.cy) == (721.5377, 609.5593, 172.854)
+    # (-(-339.5242) + 44.85728) / 721.5377: camera 2 sits 6 cm left of camera 0, camera 3 47 cm right of it
+    assert baseline == pytest.approx((339.5242 + 44.85728) / 721.5377, rel=1e-9)
+    raw = camera_from_calibration(_write(tmp_path, "calib_cam_to_cam.txt", CAM_TO_CAM), 1242, 375)
+    assert raw[0].fx == cam.fx and raw[1] == pytest.approx(baseline)  # the same day, read from raw's format
+    with pytest.raises(BadInputError, match="missing R0_rect, Tr_velo_to_cam"):
+        read_object_calib(_write(tmp_path, "odo.txt", ODOMETRY.replace("Tr:", "Xr:")))
+
+
+def test_find_calibration_per_frame_layouts(tmp_path: Path) -> None:
+    """Stereo 2015: training/calib_cam_to_cam/000000.txt for image_2/000000_10.png and _11.png; the
+    object benchmark: training/calib/000008.txt for image_2/000008.png; a folder of them has none."""
+    stereo = tmp_path / "stereo2015" / "training"
+    (stereo / "image_2").mkdir(parents=True)
+    for frame in ("000000", "000001"):
+        _write(stereo / "calib_cam_to_cam", f"{frame}.txt", CAM_TO_CAM)
+    assert find_calibration(stereo / "image_2" / "000000_10.png") == stereo / "calib_cam_to_cam" / "000000.txt"
+    assert find_calibration(stereo / "image_2" / "000001_11.png") == stereo / "calib_cam_to_cam" / "000001.txt"
+    assert find_calibration(stereo / "image_2" / "000002_10.png") is None  # no file for that frame
+    assert find_calibration(stereo / "image_2") is None and find_calibration(stereo) is None
+    obj = tmp_path / "object" / "training"
+    (obj / "image_2").mkdir(parents=True)
+    _write(obj / "calib", "000008.txt", _object_calib_text())
+    assert find_calibration(obj / "image_2" / "000008.png") == obj / "calib" / "000008.txt"
+    assert find_calibration(obj / "image_2" / "000009.png") is None
+    assert find_calibration(obj / "image_3" / "000008.png") is None  # camera 3: P2 is not its camera
+    assert find_calibration(obj / "image_2" / "photo.png") is None  # not a frame name
+    # an odometry sequence keeps its one calib.txt
+    _write(obj, "calib.txt", ODOMETRY)
+    assert find_calibration(obj / "image_2" / "000008.png") == obj / "calib" / "000008.txt"  # the frame's own wins
+    assert find_calibration(obj / "image_2" / "000009.png") == obj / "calib.txt"
