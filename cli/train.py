@@ -52,6 +52,11 @@ Examples:
 @click.option("--checkpoint-every", type=int, default=None, help="Steps between checkpoints [1000].")
 @click.option("--val-every", type=int, default=None, help="Steps between validations [1000].")
 @click.option("--stereo-only", is_flag=True, default=False, help="Drop the temporal (pose) loss.")
+@click.option("--stereo-warmup", type=float, default=None,
+              help="Fraction of the steps trained on the stereo loss alone; the temporal loss joins after [0].")
+@click.option("--full-res-loss/--per-scale-loss", default=None,
+              help="Reconstruct every scale at the input size from the upsampled disparity (monodepth2), or "
+                   "at each scale's own size (the paper) [per-scale].")
 @click.option("--time-budget", type=float, default=None,
               help="Stop (with a checkpoint) after this many minutes; --resume continues.")
 @click.option("--stop-at", type=int, default=None,
@@ -68,6 +73,7 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
          pose_translation_scale: float | None, snippet: str | None, lr: float | None, device: str | None, precision: str | None,
          compile_loss: bool | None, threads: int | None,
          log_every: int | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
+         stereo_warmup: float | None, full_res_loss: bool | None,
          time_budget: float | None, stop_at: int | None, init: Path | None, resume: bool) -> None:
     """Train DispNet + PoseNet without labels from stereo video (UnDEMoN).
 
@@ -82,7 +88,8 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
                  "width_mult": width_mult, "snippet": int(snippet) if snippet else None, "lr": lr,
                  "pose_width_mult": pose_width_mult, "pose_translation_scale": pose_translation_scale, "precision": precision, "compile_loss": compile_loss, "threads": threads,
                  "log_every": log_every, "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,
-                 "use_temporal": False if stereo_only else None}
+                 "use_temporal": False if stereo_only else None, "stereo_warmup": stereo_warmup,
+                 "full_res_loss": full_res_loss}
     weights = None
     if init is not None:
         from undemon.train.init_weights import load_init

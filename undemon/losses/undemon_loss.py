@@ -42,6 +42,9 @@ class LossWeights:
 
     ``smoothness`` is the weight at scale 0; scale s uses smoothness / 2**s.
     ``temporal_reduction``: "sum" over the n-1 source frames (paper) or "mean".
+    ``full_resolution``: the reconstruction and left-right terms of every scale are computed at
+    the input size on the bilinearly upsampled disparity (monodepth2), not on images resized to
+    the scale (the paper); the smoothness term stays at each scale.
     """
 
     spatial: float = 1.0
@@ -56,6 +59,7 @@ class LossWeights:
     temporal_reduction: Literal["sum", "mean"] = "sum"
     temporal_right: bool = False
     smooth_charbonnier: bool = False
+    full_resolution: bool = False  # reconstruct every scale at the input size (upsampled disparities)
 
     def __post_init__(self) -> None:
         for name in ("spatial", "temporal", "smoothness", "lr_consistency", "charbonnier_eps"):
@@ -139,6 +143,11 @@ class UndemonLoss:
         ap = dict(alpha=w.ssim_alpha, charb_alpha=w.charbonnier_alpha, eps=w.charbonnier_eps)
         size = (int(disp.shape[-2]), int(disp.shape[-1]))
         left_s, right_s = _resize(left, size), _resize(right, size)
+        smooth_inputs = ((disp[:, 0:1], left_s[:, 0]), (disp[:, 1:2], right_s[:, 0]))
+        if w.full_resolution and size != tuple(left.shape[-2:]):
+            size = (int(left.shape[-2]), int(left.shape[-1]))
+            disp = F.interpolate(disp, size=size, mode="bilinear", align_corners=False)  # fraction of width
+            left_s, right_s = left, right
         d_l, d_r = disp[:, 0:1], disp[:, 1:2]
         terms = {}
         pairs = stereo_pairs(left_s[:, 0], right_s[:, 0], d_l, d_r)
@@ -156,7 +165,7 @@ class UndemonLoss:
         terms["spatial"] = w.spatial * (losses[0] + losses[1])
         smooth = sum(smoothness_loss(d, img, w.smooth_charbonnier, w.charbonnier_alpha,
                                      w.charbonnier_eps)
-                     for d, img in ((d_l, left_s[:, 0]), (d_r, right_s[:, 0])))
+                     for d, img in smooth_inputs)
         terms["smooth"] = w.smoothness / 2**s * smooth
         if w.use_lr_consistency:
             terms["left_right"] = w.lr_consistency * lr_consistency_loss(d_l, d_r, w.charbonnier_alpha,

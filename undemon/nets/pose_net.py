@@ -15,12 +15,16 @@ from torch import nn
 
 from undemon.nets.layers import conv_relu, init_relu_convs, scaled_channels
 
-__all__ = ["PoseNet", "SUPPORTED_SNIPPETS"]
+__all__ = ["PoseNet", "SUPPORTED_SNIPPETS", "TRANSLATION_SCALE", "OUTPUT_SCALE"]
 
 CONV_CHANNELS = (16, 32, 64, 128, 256, 256, 512)
 CONV_KERNELS = (7, 5, 3, 3, 3, 3, 3)
 FC_FEATURES = 512
-OUTPUT_SCALE = 0.1  # the paper's factor on both heads
+OUTPUT_SCALE = 0.1  # the paper's factor on both heads (the rotation head keeps it)
+TRANSLATION_SCALE = 1.0
+"""The factor on the translation head that undemon trains with by default (the paper: 0.1, which
+leaves the steps near zero for thousands of Adam steps; benchmarks/training.md). Checkpoints
+written before the option existed were trained with ``OUTPUT_SCALE``."""
 SUPPORTED_SNIPPETS = (2, 3, 5)
 
 
@@ -32,13 +36,14 @@ class PoseNet(nn.Module):
         height, width: the fixed input size (multiples of 128).
         width_mult: channel multiplier for the convs and the FC layer (1.0 = paper size).
         min_channels: floor on every layer's width when narrowing.
-        translation_scale, rotation_scale: factors on the two heads' outputs (paper: 0.1 each).
+        translation_scale, rotation_scale: factors on the two heads' outputs (paper: 0.1 each;
+            undemon's default translation factor is ``TRANSLATION_SCALE``).
             With Adam the weights move about ``lr`` a step whatever the gradient's size, so the
             factor sets how fast the output can move: metres a step for translation.
     """
 
     def __init__(self, snippet: int = 3, height: int = 256, width: int = 512, width_mult: float = 1.0,
-                 min_channels: int = 8, translation_scale: float = OUTPUT_SCALE,
+                 min_channels: int = 8, translation_scale: float = TRANSLATION_SCALE,
                  rotation_scale: float = OUTPUT_SCALE) -> None:
         super().__init__()
         if snippet not in SUPPORTED_SNIPPETS:

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from undemon.errors import BadInputError
+from undemon.nets.pose_net import TRANSLATION_SCALE
 
 __all__ = ["TrainConfig", "load_config"]
 
@@ -23,7 +24,7 @@ class TrainConfig:
     width_mult: float = 1.0
     min_channels: int = 16
     pose_width_mult: float | None = None  # None: same as width_mult
-    pose_translation_scale: float = 1.0  # factor on the PoseNet translation head (paper 0.1; benchmarks/training.md)
+    pose_translation_scale: float = TRANSLATION_SCALE  # factor on the translation head (paper 0.1; nets.pose_net)
     batch_size: int = 4
     steps: int = 200_000
     lr: float = 1e-4  # the authors' code; the paper's 1e-3 collapsed the disparity in our trials
@@ -33,6 +34,8 @@ class TrainConfig:
     lr_gamma: float = 0.5
     augment: bool = True
     use_temporal: bool = True
+    stereo_warmup: float = 0.0  # fraction of the steps trained on the stereo loss alone before the temporal one joins
+    full_res_loss: bool = False  # every scale's reconstruction at the input size (monodepth2), not per-scale images
     use_lr_consistency: bool = True
     appearance_weight: float = 1.0  # lambda_ap of the spatial (stereo) term
     temporal_weight: float = 1.0
@@ -72,6 +75,8 @@ class TrainConfig:
             raise BadInputError(f"--precision must be auto, fp32 or bf16, got {self.precision!r}")
         if self.threads < 0:
             raise BadInputError(f"--threads must be >= 0 (0 = all cores), got {self.threads}")
+        if not 0.0 <= self.stereo_warmup < 1.0:
+            raise BadInputError(f"--stereo-warmup must be a fraction of the steps in [0, 1), got {self.stereo_warmup}")
         if not self.width_mult > 0 or not self.lr > 0:
             raise BadInputError("width_mult and lr must be positive")
         return self

@@ -24,7 +24,7 @@ from undemon.data.snippets import read_rgb
 from undemon.geometry.intrinsics import scale_intrinsics
 from undemon.geometry.pose import pose_vec_to_mat
 from undemon.losses.temporal import temporal_loss
-from undemon.nets.pose_net import PoseNet
+from undemon.nets.pose_net import TRANSLATION_SCALE, PoseNet
 from undemon.preprocess import resize, to_chw_unit
 from undemon.snippet import target_first_order
 
@@ -56,7 +56,7 @@ class ProbeConfig:
     lr: float = 1e-4
     width_mult: float = 0.25
     min_channels: int = 8
-    translation_scale: float = 0.1  # the PoseNet's factor on its translation head (paper 0.1)
+    translation_scale: float = TRANSLATION_SCALE  # the PoseNet's factor on its translation head (training's default)
     seed: int = 0
     threads: int = 0
     log_every: int = 50

@@ -51,7 +51,8 @@ def loss_weights(cfg: TrainConfig) -> LossWeights:
     return LossWeights(spatial=cfg.appearance_weight, temporal=cfg.temporal_weight,
                        smoothness=cfg.smoothness_weight, lr_consistency=cfg.lr_consistency_weight,
                        use_lr_consistency=cfg.use_lr_consistency, charbonnier_alpha=cfg.charbonnier_alpha,
-                       charbonnier_eps=cfg.charbonnier_eps, ssim_alpha=cfg.ssim_alpha)
+                       charbonnier_eps=cfg.charbonnier_eps, ssim_alpha=cfg.ssim_alpha,
+                       full_resolution=cfg.full_res_loss)
 
 
 def format_step_line(step: int, steps: int, parts: dict[str, float], rate: float, learning_rate: float,
@@ -226,7 +227,7 @@ class Trainer:
                             enabled=self.amp_dtype is not None):
             disps = self.disp_model(left[:, c].contiguous(memory_format=self.memory_format))
             poses = None
-            if self.cfg.use_temporal:
+            if self.cfg.use_temporal and self.step >= round(self.cfg.stereo_warmup * self.cfg.steps):
                 order = target_first_order(n)
                 poses = self.pose_model(left[:, order].flatten(1, 2))
         disps = [d.float() for d in disps]

@@ -177,3 +177,30 @@ def test_bad_inputs():
         LossWeights(smoothness=-1.0)
     with pytest.raises(BadInputError, match="temporal_reduction"):
         LossWeights(temporal_reduction="max")
+
+
+def test_full_resolution_loss_reconstructs_coarse_scales_at_the_input_size():
+    """Scale 2 under ``full_resolution``: reconstruction and left-right terms of the upsampled
+    disparity against the full-size batch; smoothness of the coarse disparity at its own size."""
+    import torch.nn.functional as F
+
+    batch = _random_batch(b=1, n=3, h=32, w=64, seed=5)
+    disps = _pyramid(1, 32, 64, seed=5, scales=3, grad=False)
+    poses = _poses(1, 3, seed=5).detach()
+    up = F.interpolate(disps[2], size=(32, 64), mode="bilinear", align_corners=False)
+    _, three = UndemonLoss(LossWeights(num_scales=3, full_resolution=True))(disps, batch, poses)
+    _, two = UndemonLoss(LossWeights(num_scales=2, full_resolution=True))(disps, batch, poses)
+    _, at_full = UndemonLoss(LossWeights(num_scales=1))([up], batch, poses)
+    for key in ("spatial", "temporal", "left_right"):
+        assert (three[key] - two[key]).item() == pytest.approx(at_full[key].item(), rel=1e-4)
+    small = {"left": _shrink(batch["left"], 0.25), "right": _shrink(batch["right"], 0.25),
+             "K": _quarter_size_k(batch["K"]), "baseline": batch["baseline"]}
+    _, coarse = UndemonLoss(LossWeights(num_scales=1, smoothness=0.1 / 4))([disps[2]], small, poses)
+    assert (three["smooth"] - two["smooth"]).item() == pytest.approx(coarse["smooth"].item(), rel=1e-4)
+    # and it is not the per-scale objective
+    _, per_scale = UndemonLoss(LossWeights(num_scales=3))(disps, batch, poses)
+    assert abs(per_scale["spatial"].item() - three["spatial"].item()) > 1e-4
+    # scale 0 is the same either way
+    _, one_full = UndemonLoss(LossWeights(num_scales=1, full_resolution=True))(disps, batch, poses)
+    _, one = UndemonLoss(LossWeights(num_scales=1))(disps, batch, poses)
+    assert one_full["spatial"].item() == pytest.approx(one["spatial"].item(), rel=1e-6)

@@ -1,11 +1,11 @@
-"""The pose-collapse guard (issue 11): with exact depth, the PoseNet's steps follow the true steps.
+"""The pose-collapse guard: with exact depth, the PoseNet's steps follow the true steps.
 
 The bundled model of 2026-12-13 predicted ~1 m a frame whatever the car did. With the rendered
 depth in place of the DispNet's, the temporal loss alone must teach a small PoseNet, in a few
 hundred steps on one tiny drive with stops and speed changes, per-frame steps that correlate
 with the true ones; with the paper's 0.1 factor on the translation head (under Adam at lr 1e-4) the steps stay
-near zero for longer than this whole test (benchmarks/training.md), so the test also guards the
-factor 1.0 that training now uses.
+near zero for longer than this whole test (benchmarks/training.md), so the test runs the probe
+with training's own default factor and fails when that default goes back to 0.1.
 """
 
 from __future__ import annotations
@@ -16,6 +16,8 @@ import numpy as np
 import pytest
 
 from undemon.data.synth import generate
+from undemon.nets import PoseNet
+from undemon.train.config import TrainConfig
 from undemon.train.pose_probe import ProbeConfig, load_probe_drive, pearson, step_lengths, train_pose_probe
 
 
@@ -33,8 +35,10 @@ def test_tiny_drive_has_speed_changes(tiny_drive) -> None:
 
 @pytest.mark.slow
 def test_pose_steps_follow_the_true_steps_with_exact_depth(tiny_drive) -> None:
-    cfg = ProbeConfig(steps=300, batch_size=4, lr=1e-4, width_mult=0.25, translation_scale=1.0, seed=0,
-                      threads=1, log_every=100)
+    # training's default factor, whatever it is: the probe, the trainer and the network share it
+    default = TrainConfig().pose_translation_scale
+    assert ProbeConfig().translation_scale == default == PoseNet().translation_scale
+    cfg = ProbeConfig(steps=300, batch_size=4, lr=1e-4, width_mult=0.25, seed=0, threads=1, log_every=100)
     net = train_pose_probe([tiny_drive], cfg, log=lambda _: None)
     pred, true = step_lengths(net, tiny_drive)
     assert cfg.history[-1]["loss"] < cfg.history[0]["loss"]

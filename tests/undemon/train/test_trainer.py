@@ -125,3 +125,17 @@ def test_precision_auto_follows_the_cpu_flags() -> None:
     assert resolve_autocast_dtype("bf16", cpu, cpu_flags=()) == torch.bfloat16
     with pytest.raises(BadInputError, match="--precision"):
         resolve_autocast_dtype("fp16", cpu)
+
+
+def test_stereo_warmup_keeps_the_pose_net_still_until_the_temporal_loss_joins(tiny_kitti_raw: Path,
+                                                                             tmp_path: Path) -> None:
+    trainer = Trainer(tiny_config(steps=4, stereo_warmup=0.5, augment=False), tiny_kitti_raw, tmp_path / "run",
+                      log=lambda _: None)
+    pose0 = [p.detach().clone() for p in trainer.pose_net.parameters()]
+    trainer.run(stop_at=2)
+    assert all(torch.equal(a, b) for a, b in zip(pose0, trainer.pose_net.parameters()))
+    trainer.run()
+    assert any(not torch.equal(a, b) for a, b in zip(pose0, trainer.pose_net.parameters()))
+    log = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
+    temporal = {r["step"]: r["temporal"] for r in log if "temporal" in r}
+    assert temporal[1] == temporal[2] == 0.0 and temporal[3] > 0 and temporal[4] > 0
