@@ -102,8 +102,7 @@ def _camera_flags(fx: float | None, fy: float | None, cx: float | None, cy: floa
     from undemon.runtime.intrinsics import CameraFlags
 
     flags = CameraFlags(fx, fy, cx, cy)
-    if flags.given and fx is None:
-        raise BadInputError("--fy/--cx/--cy need --fx")
+    flags.check()
     return flags
 
 
@@ -242,6 +241,9 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     if map_path is not None:
         check_output_dir(map_path.parent if str(map_path.parent) else Path("."))
     need_depth = write_depth or map_path is not None
+    if flags.given and not need_depth:
+        _log("note: --fx/--fy/--cx/--cy are used for depth only (--depth, --map); the pose network takes "
+             "no intrinsics")
     if threads is None and not need_depth and seq.files:
         threads = pose_only_threads()
     bundle = ModelBundle.load(model, need=("pose", "disp") if need_depth else ("pose",), threads=threads,

@@ -20,7 +20,7 @@ from undemon.errors import BadInputError
 from undemon.runtime.depth import DepthEstimator
 from undemon.runtime.image import read_image, to_rgb8
 from undemon.runtime.inputs import InputItem, VideoReader
-from undemon.runtime.intrinsics import CameraFlags, resolve_camera
+from undemon.runtime.intrinsics import CameraFlags, camera_log_lines, resolve_camera
 from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefetch, opencv_threads,
                                       sigterm_as_interrupt)
 from undemon.runtime.writers import DEFAULT_SAVE, output_names, write_depth_outputs
@@ -195,8 +195,8 @@ def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEst
                 skip(path, exc)
                 continue
             if camera.source not in summary.cameras:
-                log(f"camera: {camera.source} (fx={camera.fx:.2f} fy={camera.fy:.2f} cx={camera.cx:.2f} "
-                    f"cy={camera.cy:.2f} px at {w}x{h})")
+                for line in camera_log_lines(camera):
+                    log(line)
             summary.cameras[camera.source] = summary.cameras.get(camera.source, 0) + 1
             t0 = time.perf_counter()
             disp_net = estimator.run_network(x)

@@ -30,7 +30,7 @@ from undemon.formats.sequence import read_times
 from undemon.runtime.depth import DepthEstimator
 from undemon.runtime.image import read_image, to_rgb8
 from undemon.runtime.inputs import FrameSequence
-from undemon.runtime.intrinsics import CameraFlags, resolve_camera
+from undemon.runtime.intrinsics import CameraFlags, camera_log_lines, resolve_camera
 from undemon.runtime.motion import PoseNetSource
 from undemon.runtime.odometry import Odometry, PoseSource
 from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefetch, opencv_threads,
@@ -182,8 +182,8 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                 if depth is not None:
                     where = seq.files[0] if seq.files else seq.source
                     summary.camera = resolve_camera(where, w, h, flags, depth.metadata.camera)
-                    log(f"camera: {summary.camera.source} (fx={summary.camera.fx:.2f} fy={summary.camera.fy:.2f} "
-                        f"cx={summary.camera.cx:.2f} cy={summary.camera.cy:.2f} px at {w}x{h})")
+                    for line in camera_log_lines(summary.camera):
+                        log(line)
             elif (w, h) != size:
                 raise BadInputError(f"{seq.frame_name(index)}: frame is {w}x{h} but the sequence started at "
                                     f"{size[0]}x{size[1]} (mixed sizes)")

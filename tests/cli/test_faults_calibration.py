@@ -103,11 +103,14 @@ def test_bad_raw_calibration(tiny_model_dir: Path, tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("flags, message", [
-    (["--fx", "0"], "--fx/--fy must be finite and > 0"),
-    (["--fx", "-300"], "--fx/--fy must be finite and > 0"),
-    (["--fx", "nan"], "--fx/--fy must be finite and > 0"),
-    (["--fx", "300", "--fy", "inf"], "--fx/--fy must be finite and > 0"),
-    (["--fx", "300", "--cx", "1000"], "principal point (1000.0, 32.0) lies outside the 128x64 image"),
+    (["--fx", "0"], "--fx must be > 0 pixels (got 0.0)"),
+    (["--fx", "-300"], "--fx must be > 0 pixels (got -300.0)"),
+    (["--fx", "nan"], "--fx must be a finite number of pixels (got nan)"),
+    (["--fx", "300", "--fy", "inf"], "--fy must be a finite number of pixels (got inf)"),
+    (["--fx", "700", "--cy", "nan"], "--cy must be a finite number of pixels (got nan)"),
+    (["--fx", "700", "--cx", "-inf"], "--cx must be a finite number of pixels (got -inf)"),
+    (["--fx", "300", "--fy", "-2"], "--fy must be > 0 pixels (got -2.0)"),
+    (["--fx", "300", "--cx", "1000"], "principal point (1000.0, 31.5) lies outside the 128x64 image"),
     (["--fx", "300", "--cy", "-1"], "lies outside the 128x64 image"),
     (["--cx", "10"], "--fy/--cx/--cy need --fx"),
 ])
@@ -117,6 +120,43 @@ def test_bad_intrinsics_flags(flags: list[str], message: str, tiny_model_dir: Pa
     out = tmp_path / "out"
     _one_line_error(_run(infer_main, "depth", image, "--out", out, "--model", tiny_model_dir, *flags), 2, message)
     assert not list(out.glob("frame_*"))
+
+
+@pytest.mark.parametrize("flags", [["--fx", "-1"], ["--fx", "700", "--cy", "nan"], ["--cx", "10"]])
+def test_odometry_refuses_bad_intrinsics_flags_even_without_depth(flags: list[str], tiny_model_dir: Path,
+                                                                   tmp_path: Path) -> None:
+    seq = _sequence(tmp_path / "seq", None)
+    _one_line_error(_run(infer_main, "odometry", seq, "--out", tmp_path / "out", "--model", tiny_model_dir,
+                         *flags), 2, f"--{flags[-2].lstrip('-')}" if flags[0] != "--cx" else "need --fx")
+    assert _outputs(tmp_path / "out") == []
+
+
+def test_odometry_says_that_intrinsics_flags_without_depth_are_not_used(tiny_model_dir: Path,
+                                                                         tmp_path: Path) -> None:
+    seq = _sequence(tmp_path / "seq", None)
+    res = _run(infer_main, "odometry", seq, "--out", tmp_path / "out", "--model", tiny_model_dir, "--fx", "100")
+    assert res.exit_code == 0, res.output
+    assert "note: --fx/--fy/--cx/--cy are used for depth only" in res.output
+    res = _run(infer_main, "odometry", seq, "--out", tmp_path / "o2", "--model", tiny_model_dir, "--fx", "100",
+               "--depth")
+    assert res.exit_code == 0 and "used for depth only" not in res.output and "fx=100.00" in res.output
+
+
+@pytest.mark.parametrize("flags, expect", [
+    (["--fx", "1e30"], "1e+30 px gives a"),
+    (["--fx", "0.001"], "0.001 px gives a 180 degree horizontal field of view over 128 px"),
+    (["--fx", "100", "--fy", "400"], "fy/fx = 4"),
+])
+def test_implausible_intrinsics_are_warned_about(flags: list[str], expect: str, tiny_model_dir: Path,
+                                                 tmp_path: Path) -> None:
+    image = tmp_path / "frame.png"
+    cv2.imwrite(str(image), np.full((H, W, 3), 90, np.uint8))
+    res = _run(infer_main, "depth", image, "--out", tmp_path / "out", "--model", tiny_model_dir, *flags)
+    assert res.exit_code == 0, res.output
+    warnings = [ln for ln in res.output.splitlines() if ln.startswith("warning: implausible camera")]
+    assert len(warnings) == 1 and expect in warnings[0], res.output
+    res = _run(infer_main, "depth", image, "--out", tmp_path / "ok", "--model", tiny_model_dir, "--fx", "100")
+    assert res.exit_code == 0 and "warning" not in res.output  # a 65 degree field of view: no warning
 
 
 def test_bad_timestamps_and_ground_truth_for_odometry(tiny_model_dir: Path, tmp_path: Path) -> None:

@@ -59,7 +59,7 @@ def test_raw_drive_calibration(tmp_path: Path) -> None:
 
 
 def test_bad_flags_and_bad_calibration(tmp_path: Path) -> None:
-    with pytest.raises(BadInputError, match="without --fx"):
+    with pytest.raises(BadInputError, match="--fy/--cx/--cy need --fx"):
         resolve_camera(None, 100, 50, CameraFlags(cx=3.0), TRAINING)
     with pytest.raises(BadInputError, match="outside the 100x50 image"):
         resolve_camera(None, 100, 50, CameraFlags(fx=50.0, cx=300.0), TRAINING)
