@@ -310,7 +310,8 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
     row = f"kitti {max_depth:g} m" if stereo else f"{crop} {max_depth:g} m"
     if median_scaling:
         row += " (median)"
-    truth = {"stereo2015": "stereo 2015 disparity", "object": "velodyne, each frame's calib/"}.get(kind_split, gt_source)
+    truth = {"stereo2015": "stereo 2015 disparity", "object": "velodyne, each frame's calib/"}.get(kind_split,
+                                                                                                   gt_source)
     click.echo(f"depth: {len(per)} images, split {split}, ground truth {truth}")
     click.echo(format_depth_table({row: mean}))
     if median_scaling:

@@ -10,6 +10,12 @@ disparity ``training/disp_noc_0/NNNNNN_10.png`` / 256 in pixels, depth = f_x b /
 f_x and b from ``training/calib_cam_to_cam/NNNNNN.txt`` (monodepth's focal table by image width
 and b = 0.54 m when that file is missing).
 
+3D object layout (KITTI object benchmark, a split line = ``training/image_2/NNNNNN.png``, or
+``--split object``: every ``image_2/*.png`` of the data folder with a scan): ground truth from
+``training/velodyne/NNNNNN.bin`` projected with that frame's ``training/calib/NNNNNN.txt``
+(``P2 @ R0_rect @ Tr_velo_to_cam``, the same convention as the Eigen split), evaluated as the
+Eigen split is (crop, cap, metric); f_x and b from the same file.
+
 Saved predictions (``.npy`` / ``.npz``), one map per split line, in split order:
 ``.npy`` = [N, H, W] maps ([H, W] for one; [N, 1, H, W] and [N, 2, H, W] use channel 0 = left),
 disparities as a fraction of the image width (the network's output) unless the reader is told
@@ -35,7 +41,7 @@ from undemon.errors import BadInputError
 from undemon.eval.velodyne_gt import velodyne_to_depth_map
 
 __all__ = ["DepthSample", "KITTI_STEREO_FOCAL_BY_WIDTH", "read_depth_split", "split_image_stems",
-           "raw_depth_samples", "stereo2015_samples", "load_predictions", "disparity_to_depth"]
+           "raw_depth_samples", "stereo2015_samples", "object_split", "object_samples", "load_predictions", "disparity_to_depth"]
 
 #: monodepth's fallback focal lengths (pixels) of KITTI stereo 2015 images by image width.
 KITTI_STEREO_FOCAL_BY_WIDTH: dict[int, float] = {1242: 721.5377, 1241: 718.856, 1224: 707.0493,
@@ -95,11 +101,12 @@ def _gt_png_path(root: Path, folder: str, cam: str, frame: int) -> Path:
 
 
 def read_depth_split(split: str | Path) -> tuple[str, list]:
-    """("raw", SplitEntry list) or ("stereo2015", relative image paths) of a depth split.
+    """("raw", SplitEntry list), ("stereo2015" or "object", relative image paths) of a depth split.
 
     ``split``: "eigen" (the packaged Eigen test split), "kitti" (the packaged stereo 2015 split)
     or a split file; a file whose every line is ``.../image_2/NNNNNN_NN.png`` is a stereo 2015
-    split, any other is read as KITTI raw lines (``DATE/DRIVE FRAME SIDE``).
+    split, one of ``.../image_2/NNNNNN.png`` lines an object-layout split ("object"), any other is
+    read as KITTI raw lines (``DATE/DRIVE FRAME SIDE``).
     """
     from undemon.formats import packaged_split, read_split
 
@@ -116,12 +123,14 @@ def read_depth_split(split: str | Path) -> tuple[str, list]:
         raise BadInputError(f"{path}: split file is empty")
     if all(re.fullmatch(r"(.*/)?image_2/\d+_\d+\.png", ln) for ln in lines):  # training/image_2/000000_10.png
         return "stereo2015", lines
+    if all(re.fullmatch(r"(.*/)?image_2/\d+\.(png|jpg)", ln) for ln in lines):  # training/image_2/000008.png
+        return "object", lines
     return "raw", list(read_split(path))
 
 
 def split_image_stems(kind: str, entries: Sequence) -> list[str]:
     """The image file name (without extension) of each split line, in order (as ``undemon-infer`` names outputs)."""
-    if kind == "stereo2015":
+    if kind in ("stereo2015", "object"):
         return [Path(str(e).strip()).stem for e in entries]
     return [f"{e.frame:010d}" for e in entries]
 
@@ -192,6 +201,54 @@ def stereo2015_samples(root: Path, entries: Sequence[str]) -> Iterator[DepthSamp
             raise BadInputError(f"{calib}: calibration not found and no known focal length for width {w}")
         depth = np.nan_to_num(depth_from_disparity_px(disp, fx, baseline), nan=0.0)  # ground truth: 0 = none
         yield DepthSample(str(rel), depth, float(fx), float(baseline), root / rel, gt_disp_px=disp)
+
+
+def object_split(root: Path) -> list[str]:
+    """The split lines (relative to ``root``) of every frame of an object-layout folder with a scan:
+    ``image_2/*.png|jpg`` of ``root`` (or of ``root/training``) whose ``velodyne/STEM.bin`` exists."""
+    root = Path(root)
+    base = next((b for b in (root, root / "training") if (b / "image_2").is_dir()), None)
+    if base is None:
+        raise BadInputError(f"{root}: no image_2/ folder (the KITTI object layout: image_2/, velodyne/, calib/)")
+    images = sorted(p for p in (base / "image_2").iterdir() if p.suffix in (".png", ".jpg") and
+                    re.fullmatch(r"\d+", p.stem) and (base / "velodyne" / f"{p.stem}.bin").is_file())
+    if not images:
+        raise BadInputError(f"{base / 'image_2'}: no NNNNNN.png frame with a scan in {base / 'velodyne'}")
+    return [str(p.relative_to(root)) for p in images]
+
+
+def _image_size(path: Path) -> tuple[int, int]:
+    """(width, height) of an image, from its header where it has one."""
+    from undemon.formats.image_check import image_size_from_header
+
+    size = image_size_from_header(_require(path, "image").read_bytes(), path)
+    if size is None:
+        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        if image is None:
+            raise BadInputError(f"{path}: cannot read image")
+        size = (int(image.shape[1]), int(image.shape[0]))
+    return size
+
+
+def object_samples(root: Path, entries: Sequence[str], pixel_offset: int = 1) -> Iterator[DepthSample]:
+    """KITTI object-layout samples for lines like ``training/image_2/000008.png``: the frame's scan
+    projected with its own ``calib/NNNNNN.txt`` at the image's size (``pixel_offset`` as in
+    :func:`raw_depth_samples`)."""
+    from undemon.formats import read_object_calib, read_velodyne, stereo_from_projections
+
+    root = Path(root)
+    for line in entries:
+        rel = Path(str(line).strip())
+        image = root / rel
+        base = rel.parent.parent
+        calib_path = _require(root / base / "calib" / f"{rel.stem}.txt", "object calibration")
+        calib = read_object_calib(calib_path)
+        fx, _, _, _, baseline = stereo_from_projections(calib["P2"], calib["P3"], str(calib_path))
+        velo = read_velodyne(_require(root / base / "velodyne" / f"{rel.stem}.bin", "velodyne scan"))
+        width, height = _image_size(image)
+        gt = velodyne_to_depth_map(velo, calib["P2"], calib["R0_rect"], calib["Tr_velo_to_cam"], height, width,
+                                   pixel_offset)
+        yield DepthSample(str(rel), gt.astype(np.float32), float(fx), float(abs(baseline)), image)
 
 
 def load_predictions(path: Path) -> tuple[np.ndarray, str]:

@@ -13,7 +13,9 @@ ground truth's size, for split line ``i``; pixels without a prediction are NaN i
 * a disparity function (a model): ``model_predictor``.
 
 Disparities are resized (bilinear) to the ground truth and converted with that frame's camera
-(f_x, baseline); depths are resized and converted back to disparity for D1-all.
+(f_x, baseline); depths are resized and converted back to disparity for D1-all with the frame's
+f_x and the baseline of the model that predicted them (``disparity_baseline_m``; default: the
+frame's), so that D1-all judges the network's own disparity, as it does for a model run here.
 """
 
 from __future__ import annotations
@@ -39,15 +41,17 @@ Predictor = Callable[[int, DepthSample], tuple[np.ndarray, np.ndarray]]
 INFER_DEPTH_SUFFIX = "_depth.npy"
 
 
-def _depth_at(depth: np.ndarray, s: DepthSample) -> tuple[np.ndarray, np.ndarray]:
-    """(depth m, disparity px) at the sample's size from a depth map in metres at any size."""
+def _depth_at(depth: np.ndarray, s: DepthSample, baseline_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(depth m, disparity px) at the sample's size from a depth map in metres at any size; the
+    disparity with the frame's f_x and ``baseline_m`` (None: the frame's baseline)."""
     d = np.asarray(depth, dtype=np.float32)
     if d.shape != (s.height, s.width):
         d = cv2.resize(d, (s.width, s.height), interpolation=cv2.INTER_LINEAR)
-    return d, disparity_px_from_depth(d, s.fx, s.baseline)
+    return d, disparity_px_from_depth(d, s.fx, s.baseline if baseline_m is None else baseline_m)
 
 
-def file_predictor(pred_path: Path, count: int, kind: str = "auto") -> Predictor:
+def file_predictor(pred_path: Path, count: int, kind: str = "auto", *,
+                   disparity_baseline_m: float | None = None) -> Predictor:
     """Predictor from one ``.npy`` / ``.npz`` holding a map per split line (see the module docstring).
 
     kind: "auto" (by file: ``.npz`` key, ``*_depth.npy`` = depth, other ``.npy`` = disparity),
@@ -61,12 +65,12 @@ def file_predictor(pred_path: Path, count: int, kind: str = "auto") -> Predictor
 
     def predict(i: int, s: DepthSample) -> tuple[np.ndarray, np.ndarray]:
         m = np.asarray(maps[i], dtype=np.float32)
-        return disparity_to_depth(m, s) if kind == "disp" else _depth_at(m, s)
+        return disparity_to_depth(m, s) if kind == "disp" else _depth_at(m, s, disparity_baseline_m)
 
     return predict
 
 
-def folder_predictor(folder: Path, stems: Sequence[str]) -> Predictor:
+def folder_predictor(folder: Path, stems: Sequence[str], *, disparity_baseline_m: float | None = None) -> Predictor:
     """Predictor from ``undemon-infer depth``'s output folder: ``folder/STEM_depth.npy`` per split image.
 
     Raises BadInputError before any work when two split images share a STEM (one folder cannot
@@ -89,7 +93,7 @@ def folder_predictor(folder: Path, stems: Sequence[str]) -> Predictor:
         maps, _ = load_predictions(files[i])
         if maps.shape[0] != 1:
             raise BadInputError(f"{files[i]}: expected one [H, W] depth map, got shape {maps.shape}")
-        return _depth_at(maps[0], s)
+        return _depth_at(maps[0], s, disparity_baseline_m)
 
     return predict
 
@@ -107,12 +111,13 @@ def model_predictor(disparity_of: Callable[[Path], np.ndarray], baseline_m: floa
     return predict
 
 
-def predictor_for(pred_path: Path, stems: Sequence[str], kind: str = "auto") -> Predictor:
+def predictor_for(pred_path: Path, stems: Sequence[str], kind: str = "auto", *,
+                  disparity_baseline_m: float | None = None) -> Predictor:
     """``folder_predictor`` for a folder, else ``file_predictor`` (``stems``: the split's image names,
-    ``undemon.eval.depth_data.split_image_stems``)."""
+    ``undemon.eval.depth_data.split_image_stems``; ``disparity_baseline_m``: depths -> disparities)."""
     if Path(pred_path).is_dir():
         if kind == "disp":
             raise BadInputError(f"{pred_path}: a folder of predictions holds depths ({INFER_DEPTH_SUFFIX}), "
                                 "not disparities")
-        return folder_predictor(pred_path, stems)
-    return file_predictor(pred_path, len(stems), kind)
+        return folder_predictor(pred_path, stems, disparity_baseline_m=disparity_baseline_m)
+    return file_predictor(pred_path, len(stems), kind, disparity_baseline_m=disparity_baseline_m)
