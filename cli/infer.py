@@ -53,7 +53,9 @@ with --save (comma-separated) [npy,color]:
 Camera intrinsics, in order of preference: --fx/--fy/--cx/--cy (pixels of the input image;
 fy defaults to fx, cx/cy to the image centre), then a KITTI calibration file where the KITTI
 layouts put it (SEQ/calib.txt for SEQ/image_2/*.png, DATE/calib_cam_to_cam.txt for
-DATE/DRIVE/image_02/data/*.png; nowhere else), then the model's training camera scaled to the
+DATE/DRIVE/image_02/data/*.png, and each frame's own file in stereo 2015 and the object benchmark:
+training/calib_cam_to_cam/000000.txt for training/image_2/000000_10.png, training/calib/000008.txt
+for training/image_2/000008.png; nowhere else), then the model's training camera scaled to the
 image (another aspect ratio: fx scaled by the width, square pixels: fy = fx). The run
 prints which one it used ("camera: ..."). Depth = fx * baseline / disparity_px, baseline =
 the training rig's.
