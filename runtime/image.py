@@ -30,7 +30,7 @@ from undemon.formats.image_check import (MAX_IMAGE_PIXELS, PNG_MAGIC, check_pixe
 from undemon.formats.sequence import IMAGE_SUFFIXES
 from undemon.preprocess import resize, to_chw_unit, to_unit_float
 
-__all__ = ["IMAGE_SUFFIXES", "MAX_IMAGE_PIXELS", "read_image", "fast_png_decoder", "NO_FAST_PNG_ENV", "to_rgb",
+__all__ = ["IMAGE_SUFFIXES", "MAX_IMAGE_PIXELS", "read_image", "decode_image", "fast_png_decoder", "NO_FAST_PNG_ENV", "to_rgb",
            "to_rgb8", "resize", "to_unit_float", "to_network_input", "ChannelOrder"]
 
 ChannelOrder = Literal["rgb", "bgr"]
@@ -89,6 +89,17 @@ def read_image(path: str | os.PathLike[str]) -> np.ndarray:
         data = p.read_bytes()
     except OSError as exc:
         raise BadInputError(f"{p}: cannot read image: {exc.strerror or exc}") from None
+    return decode_image(data, p)
+
+
+def decode_image(data: bytes, name: str | os.PathLike[str] = "image") -> np.ndarray:
+    """``read_image`` of a file's bytes (an upload): RGB (H, W, 3) or gray (H, W), uint8 or uint16.
+
+    Raises BadInputError naming ``name`` for empty data, a truncated or corrupt PNG / JPEG, an
+    image larger than ``MAX_IMAGE_PIXELS`` (checked from the header, before decoding) or
+    anything OpenCV cannot decode.
+    """
+    p = name
     if not data:
         raise BadInputError(f"{p}: image file is empty (0 bytes)")
     image_size_from_header(data, p)  # truncated / corrupt PNG and JPEG, oversized images: before decoding

@@ -1,0 +1,147 @@
+"""`undemon-serve`: depth and odometry over HTTP (needs the serve extra: starlette, uvicorn)."""
+
+from __future__ import annotations
+
+import socket
+from pathlib import Path
+
+import click
+
+from undemon.cli.common import log as _log
+from undemon.cli.common import run_cli, version_option
+from undemon.errors import BadInputError, OutputError
+
+__all__ = ["main"]
+
+CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
+SERVE_MODULES = ("starlette", "uvicorn", "multipart")
+
+EXAMPLES = """
+\b
+Examples:
+  undemon-serve                                   # the bundled model on http://127.0.0.1:8000
+  undemon-serve --model export/ --port 8080 --token "$(cat token.txt)"
+  curl -s -H 'Content-Type: image/png' --data-binary @samples/street.png \\
+       'http://127.0.0.1:8000/depth?format=json'
+  curl -s -F image=@samples/street.png -o depth.npy http://127.0.0.1:8000/depth
+\b
+Endpoints: POST /depth (an image -> depth as .npy, KITTI 16-bit PNG, colour JPEG or JSON, by
+format= or Accept), POST /odometry (a video or multipart frames -> poses, KITTI and TUM),
+WebSocket /odometry/stream (frames one at a time -> the pose so far), GET /healthz, /readyz,
+/metrics (Prometheus), /docs and /openapi.json; the page at / shows the depth, the 3D points
+and trajectories.
+\b
+Load: --workers inference workers (one per core by default, each with its own copy of the
+model) behind a queue of --queue-size requests; when it is full the answer is 503 with
+Retry-After. Limits: --max-upload-mb (413 before reading), --max-megapixels (413 from the image
+header), --read-timeout (408). Errors are one-line JSON: {"error": "...", "status": 400}.
+\b
+Security: binds to 127.0.0.1 unless --host says otherwise; --token (or UNDEMON_SERVE_TOKEN)
+requires 'Authorization: Bearer TOKEN' on every endpoint but /healthz, /readyz and the static
+page; CORS is off unless --cors-origin is given. No request names a file on the server.
+\b
+A missing or broken --model folder stops the start with "error: ..." and exit code 2. SIGTERM
+or Ctrl-C: stop accepting, finish the requests in flight (up to --drain-timeout), exit 143 / 130.
+"""
+
+
+def _check_extra() -> None:
+    import importlib.util
+
+    missing = [m for m in SERVE_MODULES if importlib.util.find_spec(m) is None]
+    if missing:
+        raise BadInputError(f"undemon-serve needs {', '.join(missing)}, which the runtime install leaves out: "
+                            f"install the serve extra with: pip install \"undemon[serve]\"")
+
+
+def _listen(host: str, port: int) -> socket.socket:
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((host, port))
+    except OSError as exc:
+        sock.close()
+        raise OutputError(f"{host}:{port}: cannot listen there ({exc.strerror or exc})") from None
+    sock.listen(512)
+    sock.set_inheritable(True)
+    return sock
+
+
+@click.command(epilog=EXAMPLES, context_settings=CONTEXT)
+@click.option("--model", type=click.Path(path_type=Path), default=None,
+              help="Model folder from undemon-export [the bundled model].")
+@click.option("--host", default="127.0.0.1", show_default=True,
+              help="Address to listen on (0.0.0.0: every interface; put a token or a proxy in front).")
+@click.option("--port", type=click.IntRange(0, 65535), default=8000, show_default=True,
+              help="TCP port (0: a free one, printed at start).")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Inference workers [one per core].")
+@click.option("--threads", type=click.IntRange(min=1), default=None,
+              help="Inference threads per worker [cores / workers].")
+@click.option("--queue-size", type=click.IntRange(min=0), default=16, show_default=True,
+              help="Requests that may wait for a worker; more are answered 503 with Retry-After.")
+@click.option("--max-upload-mb", type=click.FloatRange(min=0, min_open=True), default=32.0, show_default=True,
+              help="Largest request body (MB); larger ones get 413 before they are read.")
+@click.option("--max-megapixels", type=click.FloatRange(min=0, min_open=True), default=16.0, show_default=True,
+              help="Largest image (from its header, before decoding): 413 above it.")
+@click.option("--max-frames", type=click.IntRange(min=2), default=2000, show_default=True,
+              help="Most frames in one /odometry request.")
+@click.option("--read-timeout", type=click.FloatRange(min=0, min_open=True), default=30.0, show_default=True,
+              help="Seconds a request body may take to arrive (then 408).")
+@click.option("--max-connections", type=click.IntRange(min=1), default=64, show_default=True,
+              help="Open connections at most (more: 503 from the HTTP server).")
+@click.option("--drain-timeout", type=click.FloatRange(min=0), default=30.0, show_default=True,
+              help="Seconds to finish the requests in flight after SIGTERM.")
+@click.option("--token", envvar="UNDEMON_SERVE_TOKEN", default=None, show_envvar=True,
+              help="Require 'Authorization: Bearer TOKEN' (all but /healthz, /readyz and the page).")
+@click.option("--cors-origin", "cors_origins", multiple=True, metavar="ORIGIN",
+              help="Allow browser scripts from ORIGIN (repeatable; '*' for any) [CORS off].")
+@click.option("--backend", type=click.Choice(["auto", "onnxruntime", "openvino"]), default="auto",
+              show_default=True, help="Inference backend (as undemon-infer).")
+@click.option("--precision", type=click.Choice(["auto", "fp32", "bf16", "int8"]), default="auto",
+              show_default=True, help="Arithmetic (as undemon-infer).")
+@click.option("--access-log", is_flag=True, default=False, help="Log every request on stderr.")
+@version_option
+@run_cli
+def main(model: Path | None, host: str, port: int, workers: int | None, threads: int | None, queue_size: int,
+         max_upload_mb: float, max_megapixels: float, max_frames: int, read_timeout: float, max_connections: int,
+         drain_timeout: float, token: str | None, cors_origins: tuple[str, ...], backend: str, precision: str,
+         access_log: bool) -> None:
+    """Serve metric depth and odometry over HTTP, with a page to look at them."""
+    _check_extra()
+    import uvicorn
+
+    from undemon.runtime.serve import ServeConfig, create_app
+    from undemon.runtime.serve.app import load_models
+    from undemon.runtime.serve.config import default_workers
+
+    if token is not None and not token.strip():
+        raise BadInputError("--token / UNDEMON_SERVE_TOKEN is empty")
+    config = ServeConfig(model=model, backend=backend, precision=precision,
+                         workers=workers or default_workers(), threads=threads, queue_size=queue_size,
+                         max_upload_bytes=int(max_upload_mb * 1024 * 1024), max_pixels=int(max_megapixels * 1e6),
+                         max_frames=max_frames, read_timeout_s=read_timeout, token=token.strip() if token else None,
+                         cors_origins=tuple(cors_origins))
+    sock = _listen(host, port)
+    models = load_models(config)
+    _log(models[0].describe())
+    app = create_app(config, models)
+    bound = sock.getsockname()[1]
+    shown = f"[{host}]" if ":" in host else host
+    _log(f"serving on http://{shown}:{bound} ({config.workers} workers x {config.worker_threads} threads, queue "
+         f"{config.queue_size}{', token required' if config.token else ''}"
+         f"{', CORS ' + ' '.join(cors_origins) if cors_origins else ''}); page at /, API at /docs")
+    server = uvicorn.Server(uvicorn.Config(
+        app, log_level="warning", access_log=access_log, lifespan="off", limit_concurrency=max_connections,
+        timeout_graceful_shutdown=drain_timeout, ws_max_size=config.max_upload_bytes, timeout_keep_alive=5,
+        proxy_headers=False, server_header=False))
+    try:
+        server.run(sockets=[sock])
+    finally:
+        app.state.service.pool.close()
+        sock.close()
+
+
+if __name__ == "__main__":
+    main()
