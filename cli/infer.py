@@ -87,9 +87,9 @@ Outputs in --out [undemon_out/]:
   depth/           per-frame depth files (with --depth; which ones: --save [npy,color])
 \b
 The pose files are written as the run goes (poses_kitti.txt.partial, poses_tum.txt.partial,
-flushed every frame) and renamed at the end; an interrupted run (Ctrl-C or SIGTERM, exit 130 /
-143) still renames them, so they hold every pose computed so far; after a hard kill the .partial
-files hold them.
+flushed every frame) and get their final names when the run completes. A run that stops early
+(bad input: exit 2; Ctrl-C / SIGTERM: exit 130 / 143; a hard kill) keeps every pose computed so
+far in the .partial files, and says so ("stopped early: ...").
 \b
 Bad input stops the run with "error: FILE: problem" and exit code 2, keeping the poses so far:
 an unreadable or truncated frame, a frame whose size differs from the first frame's (mixed

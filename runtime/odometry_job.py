@@ -11,9 +11,10 @@ preprocessed ahead on background threads and depth files written on a writer thr
 
 from __future__ import annotations
 
+import contextlib
 import tempfile
 import time
-from collections.abc import Sequence, Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -115,6 +116,19 @@ def _same_network_input(depth: DepthEstimator, pose_source: PoseSource) -> bool:
     return (d.input_height, d.input_width) == (p.input_height, p.input_width) and pose_source.order == "rgb"
 
 
+@contextlib.contextmanager
+def _note_if_stopped(log_file: PoseLog, log: Callable[[str], None]) -> Iterator[None]:
+    """Log where the poses of a run that stopped early are (PoseLog keeps them as ``.partial``)."""
+    try:
+        yield
+    except BaseException:
+        if log_file.count:
+            kitti, tum = log_file.partials
+            log(f"stopped early: the poses of the first {log_file.count} frames are in {kitti} and {tum.name} "
+                "(.partial: not the whole sequence)")
+        raise
+
+
 def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource, *,
                      depth: DepthEstimator | None = None, write_depth: bool = False,
                      map_options: MapOptions | None = None, flags: CameraFlags | None = None,
@@ -170,8 +184,8 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
         resolve_camera(seq.files[0], first.shape[1], first.shape[0], flags, depth.metadata.camera)
     keys = enumerate(seq.files) if seq.files else enumerate(seq)  # a video decodes in order, on one thread
     workers = DECODE_WORKERS if seq.files else 1
-    with sigterm_as_interrupt(), opencv_threads(IO_OPENCV_THREADS), \
-            PoseLog(out_dir / KITTI_NAME, out_dir / TUM_NAME) as log_file, \
+    log_file = PoseLog(out_dir / KITTI_NAME, out_dir / TUM_NAME)
+    with sigterm_as_interrupt(), opencv_threads(IO_OPENCV_THREADS), log_file, _note_if_stopped(log_file, log), \
             Prefetch(keys, load, workers=workers, label=lambda k: seq.frame_name(k[0])) as prefetch, \
             BackgroundWriter() as writer:
         frames: Iterable = prefetch if wrap is None else wrap(prefetch, seq.length)

@@ -1,12 +1,13 @@
-"""Incremental trajectory files that survive interruption.
+"""Incremental trajectory files that survive interruption and say when they are incomplete.
 
 ``PoseLog`` appends one line per pose to ``poses_kitti.txt.partial`` and ``poses_tum.txt.partial``
-and flushes after every pose, so a run that is killed keeps every pose it had computed in
-those readable files (complete lines; ``undemon.formats.read_kitti_poses`` reads them). ``close()``
-renames them to ``poses_kitti.txt`` / ``poses_tum.txt``; leaving the ``with`` block by an exception
-(Ctrl-C included) also renames them, so an interrupted run ends with the poses so far under the
-final names and no ``.partial`` file. Only a hard kill (SIGKILL, power loss) leaves ``.partial``
-files behind; a new run replaces them.
+(created with their folder at the first pose) and flushes after every pose, so a run that is
+killed keeps every pose it had computed in those readable files (complete lines;
+``undemon.formats.read_kitti_poses`` reads them). ``close()`` (a run that finished) renames
+them to ``poses_kitti.txt`` / ``poses_tum.txt``. Leaving the ``with`` block by an exception
+(bad input, Ctrl-C, SIGTERM) keeps the ``.partial`` names: the poses so far are there, and the
+name says they are not the whole sequence. A run that stopped before its first pose leaves
+no file; the first pose of a new run replaces old ``.partial`` files.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 from types import TracebackType
+from typing import TextIO
 
 import numpy as np
 
@@ -39,14 +41,22 @@ class PoseLog:
         self.partials = tuple(p.with_name(p.name + PARTIAL_SUFFIX) for p in self.paths)
         self.fsync_every = int(fsync_every)
         self.count = 0
-        try:
-            self._handles = [open(p, "w", encoding="utf-8") for p in self.partials]
-        except OSError as exc:
-            raise OutputError(f"{exc.filename}: cannot write the trajectory: {exc.strerror}") from None
+        self._handles: list[TextIO] = []
         self._closed = False
+
+    def _open(self) -> None:
+        try:
+            for p in self.partials:
+                p.parent.mkdir(parents=True, exist_ok=True)
+                self._handles.append(open(p, "w", encoding="utf-8"))
+        except OSError as exc:
+            self._release()
+            raise OutputError(f"{exc.filename}: cannot write the trajectory: {exc.strerror}") from None
 
     def append(self, pose: np.ndarray, timestamp: float) -> None:
         """Write one camera-to-world pose [4, 4] with its timestamp (seconds)."""
+        if not self._handles:
+            self._open()
         kitti, tum = self._handles
         kitti.write(format_kitti_pose_line(pose) + "\n")
         tum.write(format_tum_line(timestamp, pose) + "\n")
@@ -56,20 +66,36 @@ class PoseLog:
             if self.fsync_every and self.count % self.fsync_every == 0:
                 os.fsync(h.fileno())
 
-    def close(self) -> None:
-        """Flush, fsync and rename the ``.partial`` files to their final names."""
-        if self._closed:
-            return
-        self._closed = True
-        for h, partial, final in zip(self._handles, self.partials, self.paths):
+    def _release(self) -> None:
+        """Flush, fsync and close the ``.partial`` files (kept under those names)."""
+        for h in self._handles:
             h.flush()
             os.fsync(h.fileno())
             h.close()
-            os.replace(partial, final)
+
+    def close(self) -> None:
+        """The run is complete: rename the ``.partial`` files to their final names."""
+        if self._closed:
+            return
+        self._closed = True
+        self._release()
+        if self._handles:
+            for partial, final in zip(self.partials, self.paths):
+                os.replace(partial, final)
+
+    def abandon(self) -> None:
+        """The run stopped early: keep the poses so far under the ``.partial`` names."""
+        if self._closed:
+            return
+        self._closed = True
+        self._release()
 
     def __enter__(self) -> "PoseLog":
         return self
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
-        self.close()
+        if exc_type is None:
+            self.close()
+        else:
+            self.abandon()

@@ -11,13 +11,15 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-from undemon.atomic import atomic_path, atomic_save_npy, atomic_write_bytes
+from undemon.atomic import atomic_save_npy, atomic_write_bytes
 from undemon.errors import BadInputError, OutputError
 from undemon.formats.depth_png import write_depth_png
 from undemon.runtime.depth import DepthResult
@@ -57,16 +59,18 @@ def parse_save(text: str | Sequence[str] | None, ply: bool = False) -> tuple[str
 
 
 def check_output_dir(out_dir: Path) -> None:
-    """Create ``out_dir`` and prove it writable before any work; OutputError (exit 3) otherwise."""
-    probe = out_dir / ".undemon-write-test"
+    """Prove before any work that ``out_dir`` can be written, without creating it (its files'
+    atomic writes create it, so a run that fails before its first output leaves no empty
+    folder); OutputError (exit 3) otherwise. A folder that does not exist yet is proved
+    through its nearest existing parent."""
     blocker = next((p for p in (out_dir, *out_dir.parents) if p.exists() and not p.is_dir()), None)
     if blocker is not None:
         raise OutputError(f"{out_dir}: output folder cannot be written: {blocker} is a file, not a folder")
+    existing = next((p for p in (out_dir, *out_dir.parents) if p.is_dir()), Path("."))
     try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        with atomic_path(probe) as tmp:
-            tmp.write_bytes(b"")
-        probe.unlink()
+        fd, probe = tempfile.mkstemp(prefix=".undemon-write-test-", dir=existing)
+        os.close(fd)
+        os.unlink(probe)
     except OSError as exc:
         raise OutputError(f"{out_dir}: output folder cannot be written ({exc.strerror or exc})") from None
 

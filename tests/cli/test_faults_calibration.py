@@ -119,7 +119,7 @@ def test_bad_intrinsics_flags(flags: list[str], message: str, tiny_model_dir: Pa
     cv2.imwrite(str(image), np.full((H, W, 3), 90, np.uint8))
     out = tmp_path / "out"
     _one_line_error(_run(infer_main, "depth", image, "--out", out, "--model", tiny_model_dir, *flags), 2, message)
-    assert not list(out.glob("frame_*"))
+    assert not out.exists()  # no empty output folder
 
 
 @pytest.mark.parametrize("flags", [["--fx", "-1"], ["--fx", "700", "--cy", "nan"], ["--cx", "10"]])

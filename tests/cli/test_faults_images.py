@@ -92,8 +92,7 @@ def test_unreadable_image_is_one_line_exit_2_and_writes_nothing(bad: dict[str, P
     for target in (bad[name], bad[name].parent):  # the file, and the folder holding it
         res = _run(infer_main, "depth", target, "--out", out, "--model", tiny_model_dir)
         _one_line_error(res, 2, name, problem)
-        assert not [p for p in out.iterdir() if not p.name.startswith(".")], "partial outputs"
-        _no_leftovers(out)
+        assert not out.exists(), "a failed run left its output folder"  # created only for a first output
     with pytest.raises(BadInputError, match=re.escape(problem)):
         read_image(bad[name])
 
@@ -221,9 +220,10 @@ def test_odometry_bad_frame_mid_sequence_names_it_and_keeps_the_poses_so_far(fra
     out = tmp_path / "out"
     res = _run(infer_main, "odometry", seq, "--out", out, "--model", tiny_model_dir, "--depth")
     _one_line_error(res, 2, "000004.png", "truncated PNG")
-    poses = read_kitti_poses(out / "poses_kitti.txt")  # frames 0..2 were determined before frame 4 was read
+    poses = read_kitti_poses(out / "poses_kitti.txt.partial")  # frames 0..2 were determined before frame 4
     assert 1 <= len(poses) <= 4 and np.allclose(poses[0], np.eye(4)) and np.isfinite(poses).all()
-    assert not list(out.glob("*.partial"))
+    assert not (out / "poses_kitti.txt").exists()  # incomplete: the name says so
+    assert f"stopped early: the poses of the first {len(poses)} frames" in res.output
     _no_leftovers(out)
 
 
@@ -249,7 +249,7 @@ def test_eval_seq_dir_and_export_check_image_name_the_bad_file(frames: list[byte
     _one_line_error(res, 2, "000002.png", "not a readable image")
     res = _run(export_main, tiny_checkpoint, "--out", tmp_path / "export", "--check-image", bad["truncated.jpg"])
     _one_line_error(res, 2, "truncated.jpg", "truncated JPEG")
-    assert not [p for p in (tmp_path / "export").iterdir() if not p.name.startswith(".")]  # nothing exported
+    assert not (tmp_path / "export").exists()  # nothing exported, no empty folder
 
 
 def test_stderr_is_only_our_line_for_a_truncated_png(bad: dict[str, Path], tiny_model_dir: Path,

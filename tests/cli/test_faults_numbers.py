@@ -155,9 +155,9 @@ def test_non_finite_poses_stop_the_run_and_keep_the_finite_poses(models: Path, t
     errors = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
     assert len(errors) == 1 and "non-finite" in errors[0] and "frames 4..6" in errors[0], res.output
     assert "pose.onnx" in errors[0]
-    poses = read_kitti_poses(out / "poses_kitti.txt")  # frames 0..5 were known before the bad window
+    poses = read_kitti_poses(out / "poses_kitti.txt.partial")  # frames 0..5 were known before the bad window
     assert len(poses) == 6 and np.isfinite(poses).all()
     np.testing.assert_allclose(poses[:, 2, 3], STEP_M * np.arange(6), atol=1e-9)  # camera centres, forward
-    assert not list(out.glob("*.partial"))
-    text = (out / "poses_kitti.txt").read_text() + (out / "poses_tum.txt").read_text()
+    assert not (out / "poses_kitti.txt").exists() and "stopped early: the poses of the first 6 frames" in res.output
+    text = (out / "poses_kitti.txt.partial").read_text() + (out / "poses_tum.txt.partial").read_text()
     assert "nan" not in text.lower() and "inf" not in text.lower()

@@ -65,7 +65,7 @@ def test_infer_depth_and_odometry(place: dict[str, Path], tiny_model_dir: Path) 
                   "blocker.txt/out")
     _output_error(_run(infer_main, "odometry", p["frames"], "--out", p["root"] / "odo", "--model", p["nowhere"],
                        "--map", p["blocked"] / "map.ply"), "blocker.txt/out")
-    (p["root"] / "odo").rmdir()  # created by the --out check, left empty
+    assert not (p["root"] / "odo").exists()  # the --out check does not create the folder
     _untouched(p)
 
 

@@ -102,9 +102,11 @@ def test_odometry_keeps_the_poses_so_far(frames: Path, tiny_model_dir: Path, tmp
     code, stderr = _interrupt(["odometry", str(frames), "--out", str(out), "--model", str(tiny_model_dir), "--depth"],
                               ready, signum)
     _clean_stop(code, stderr, signum)
-    assert not list(out.glob("*.partial"))  # renamed to the final names
-    poses = read_kitti_poses(out / "poses_kitti.txt")
-    stamps, tum = read_tum(out / "poses_tum.txt")
+    # the poses so far keep the .partial names: nothing under the final names looks complete
+    assert not (out / "poses_kitti.txt").exists() and not (out / "poses_tum.txt").exists()
+    poses = read_kitti_poses(partial)
+    stamps, tum = read_tum(out / "poses_tum.txt.partial")
+    assert f"stopped early: the poses of the first {len(poses)} frames are in {partial}" in stderr
     assert 3 <= len(poses) < N and len(stamps) == len(poses)
     assert np.isfinite(poses).all() and np.allclose(poses[0], np.eye(4))
     np.testing.assert_allclose(stamps, np.arange(len(poses)) / 10.0)

@@ -129,10 +129,10 @@ def test_interrupted_run_keeps_the_poses_so_far(sequence: tuple[Path, Path], tmp
     gt = read_kitti_poses(gt_file)
     with pytest.raises(KeyboardInterrupt):
         run_odometry_job(open_sequence(seq), tmp_path, KnownPoses(gt, stop_at=5))
-    kept = read_kitti_poses(tmp_path / "poses_kitti.txt")  # frames 0..4 were determined before the stop
+    kept = read_kitti_poses(tmp_path / "poses_kitti.txt.partial")  # frames 0..4 were determined before the stop
     assert len(kept) == 5
     np.testing.assert_allclose(kept, gt[:5], atol=1e-7)
-    assert not list(tmp_path.glob("*.partial"))
+    assert not (tmp_path / "poses_kitti.txt").exists()
 
 
 def test_folder_of_frames_video_and_bad_sequences(sequence: tuple[Path, Path], tiny_model_dir: Path,

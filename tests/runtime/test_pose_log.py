@@ -30,11 +30,21 @@ def test_partial_files_readable_then_renamed(tmp_path: Path) -> None:
     np.testing.assert_allclose(tum, poses, atol=1e-8)
 
 
-def test_interruption_keeps_the_poses_so_far(tmp_path: Path) -> None:
+def test_interruption_keeps_the_poses_so_far_under_the_partial_names(tmp_path: Path) -> None:
+    """A run that stopped early must not look complete: its files keep the .partial names."""
     with pytest.raises(KeyboardInterrupt):
         with PoseLog(tmp_path / "k.txt", tmp_path / "t.txt") as log:
             log.append(np.eye(4), 0.0)
             log.append(np.eye(4), 0.1)
             raise KeyboardInterrupt
-    assert len(read_kitti_poses(tmp_path / "k.txt")) == 2
-    assert not list(tmp_path.glob("*.partial"))
+    assert len(read_kitti_poses(tmp_path / "k.txt.partial")) == 2
+    assert len(read_tum(tmp_path / "t.txt.partial")[0]) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["k.txt.partial", "t.txt.partial"]
+
+
+def test_no_file_and_no_folder_before_the_first_pose(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    with pytest.raises(ValueError):
+        with PoseLog(out / "k.txt", out / "t.txt"):
+            raise ValueError("the first frame was bad")
+    assert not out.exists()
