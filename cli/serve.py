@@ -48,7 +48,13 @@ or Ctrl-C: stop accepting, finish the requests in flight (up to --drain-timeout)
 def _check_extra() -> None:
     import importlib.util
 
-    missing = [m for m in SERVE_MODULES if importlib.util.find_spec(m) is None]
+    def absent(name: str) -> bool:
+        try:
+            return importlib.util.find_spec(name) is None
+        except ImportError:
+            return True
+
+    missing = [m for m in SERVE_MODULES if absent(m)]
     if missing:
         raise BadInputError(f"undemon-serve needs {', '.join(missing)}, which the runtime install leaves out: "
                             f"install the serve extra with: pip install \"undemon[serve]\"")

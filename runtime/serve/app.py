@@ -10,6 +10,7 @@ when the queue is full.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import tempfile
 from collections.abc import Awaitable, Callable
@@ -257,6 +258,8 @@ def build_app(config: ServeConfig, models: list | None = None) -> Starlette:
     from undemon.runtime.serve.stream import stream_endpoint
 
     service = Service(config, models if models is not None else load_models(config))
+    for name in ("python_multipart", "multipart"):  # malformed bodies are answered 400; no log line each
+        logging.getLogger(name).setLevel(logging.ERROR)
 
     async def not_found(request: Request, exc: Exception) -> Response:
         status = getattr(exc, "status_code", 404)

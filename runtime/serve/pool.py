@@ -88,6 +88,8 @@ class InferencePool:
             loop.call_soon_threadsafe(self._release, model, time.perf_counter() - start)
 
         future = self._executor.submit(job, model)
+        # registered before wrap_future's own callback: the model is back in the queue before the
+        # caller resumes (a request right after an answer finds it free)
         future.add_done_callback(release)
         return await asyncio.wrap_future(future)
 
