@@ -112,7 +112,7 @@
     const p = state.points;
     if (!p) return;
     const cy = Math.cos(state.yaw), sy = Math.sin(state.yaw), cp = Math.cos(state.pitch), sp = Math.sin(state.pitch);
-    const dist = p.centre * 1.6 / state.zoom, f = 0.9 * W;
+    const dist = p.centre * 2.2 / state.zoom, f = 0.9 * W;
     let drawn = 0;
     for (let k = 0; k < p.n; k++) {
       let x = p.xyz[3 * k], y = p.xyz[3 * k + 1], z = p.xyz[3 * k + 2] - p.centre;
