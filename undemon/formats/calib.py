@@ -193,8 +193,14 @@ def camera_from_cam_to_cam(path: PathLike, width: int | None = None,
 
 def camera_from_calibration(path: PathLike, width: int, height: int) -> tuple[Camera, float]:
     """(left colour camera, baseline in metres) of any file ``find_calibration`` returns, for
-    ``width`` x ``height`` images: read as ``calib_cam_to_cam`` when it holds P_rect_02 (raw, stereo
-    2015), else as an odometry / object file (P2, P3)."""
+    ``width`` x ``height`` images: a plain folder's ``calib.yaml`` / OpenCV file by its suffix
+    (``undemon.formats.stereo_calib``); read as ``calib_cam_to_cam`` when it holds P_rect_02 (raw,
+    stereo 2015), else as an odometry / object file (P2, P3)."""
+    from undemon.formats.stereo_calib import is_stereo_calibration, read_stereo_calibration
+
+    if is_stereo_calibration(path):
+        rig = read_stereo_calibration(path)
+        return rig.camera(width, height), rig.baseline_m
     if "P_rect_02" in parse_key_values(path, "calibration"):
         return camera_from_cam_to_cam(path, width, height)
     return camera_from_odometry_calib(path, width, height)
@@ -212,12 +218,20 @@ def find_calibration(image_or_seq_path: PathLike) -> Path | None:
       (holding ``image_02/``);
     * stereo 2015 (one file per frame): ``training/calib_cam_to_cam/000000.txt`` for an image
       ``training/image_2/000000_10.png`` (or ``_11``);
-    * 3D object (one file per frame): ``training/calib/000008.txt`` for ``training/image_2/000008.png``.
+    * 3D object (one file per frame): ``training/calib/000008.txt`` for ``training/image_2/000008.png``;
+    * a plain stereo folder: ``DIR/calib.yaml`` (``.yml``, ``.xml``) for ``DIR/left/x.png``, the
+      folder ``DIR/left`` or ``DIR`` (holding ``left/``), else the same file one folder up (drives
+      ``ROOT/<drive>/left`` sharing ``ROOT/calib.yaml``).
 
     A folder of per-frame layouts has no single calibration (None); each image finds its own.
     Any other place (a ``calib.txt`` next to a loose photo, or folders further up) is not looked at.
     """
+    from undemon.formats.stereo_calib import find_stereo_calibration
+
     p = Path(image_or_seq_path)
+    drive = _plain_drive(p)
+    if drive is not None:
+        return find_stereo_calibration(drive) or find_stereo_calibration(drive.parent)
     if p.is_dir():
         if (p / "image_2").is_dir():
             candidates = [p / "calib.txt"]
@@ -228,6 +242,14 @@ def find_calibration(image_or_seq_path: PathLike) -> Path | None:
     else:
         candidates = _layout_candidates(p)
     return next((c for c in candidates if c.is_file()), None)
+
+
+def _plain_drive(p: Path) -> Path | None:
+    """The plain stereo folder (holding ``left/``) of an image ``DIR/left/x.png``, the folder
+    ``DIR/left`` or ``DIR`` itself; None for anything else."""
+    if p.is_dir():
+        return p if (p / "left").is_dir() else p.parent if p.name == "left" else None
+    return p.parent.parent if p.parent.name == "left" else None
 
 
 def _layout_candidates(image: Path) -> list[Path]:

@@ -2,7 +2,8 @@
 
 Frame order is natural (numbers compared by value: ``f2`` < ``f10``); hidden files (``.name``)
 are never frames. A KITTI odometry sequence keeps its left colour frames in ``SEQ/image_2/``, a
-raw drive in ``DRIVE/image_02/data/``; any other folder is its own frame folder. ``times.txt``
+raw drive in ``DRIVE/image_02/data/``, a plain stereo folder in ``DIR/left/``; any other folder is its
+own frame folder. ``times.txt``
 (KITTI odometry) holds one timestamp in seconds per frame.
 """
 
@@ -40,9 +41,9 @@ def list_folder_images(folder: Path) -> list[Path]:
 
 def frame_folder(sequence: Path) -> Path:
     """The folder holding a sequence's frames: ``SEQ/image_2`` (KITTI odometry), ``DRIVE/image_02/data``
-    (KITTI raw) when present, else ``sequence`` itself."""
+    (KITTI raw), ``DIR/left`` (a plain stereo folder) when present, else ``sequence`` itself."""
     p = Path(sequence)
-    return next((f for f in (p / "image_2", p / "image_02" / "data") if f.is_dir()), p)
+    return next((f for f in (p / "image_2", p / "image_02" / "data", p / "left") if f.is_dir()), p)
 
 
 def read_times(path: Path) -> np.ndarray:
