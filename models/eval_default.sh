@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Held-out evaluation of a model folder (models/README.md quotes these outputs).
 # Usage: models/eval_default.sh MODEL_DIR WORK_DIR OUT_DIR
-#   WORK_DIR holds synth/, heldout/ and heldout-wide/ as models/build_default.sh makes them.
+#   WORK_DIR holds synth/, heldout/ and heldout-wide/ as models/build_default.sh (or the README's
+#   undemon-synth commands) make them; every frame of every held-out drive is scored.
 # Writes OUT_DIR/*.txt (what each command printed) and OUT_DIR/*.json, plus figures in OUT_DIR/.
 set -euo pipefail
 model=$1; work=$2; out=$3
@@ -14,7 +15,8 @@ for set in heldout heldout-wide; do
   split="$work/$set/eval_frames.txt"
   if [ ! -f "$split" ]; then
     for d in $(ls "$work/$set/2000_01_01" | grep drive); do
-      for i in $(seq 0 149); do echo "2000_01_01/$d $i l"; done
+      frames=$(ls "$work/$set/2000_01_01/$d/image_02/data" | wc -l)
+      for i in $(seq 0 $((frames - 1))); do echo "2000_01_01/$d $i l"; done
     done > "$work/$set/all_frames.txt"
     python "$bench/clean_split.py" "$work/$set" "$work/$set/all_frames.txt" "$split"
   fi
