@@ -72,7 +72,9 @@ D1-all (KITTI split) judges the model's own disparity: saved depths are converte
 frame's f_x and the model's baseline (--baseline, else that of --model or the bundled model).
 The object layout (split lines training/image_2/NNNNNN.png, or --split object for every frame
 with a scan) is scored as the Eigen split: velodyne/NNNNNN.bin projected with the frame's
-calib/NNNNNN.txt (P2 R0_rect Tr_velo_to_cam), --crop, --max-depth, metric. A predicted pixel without depth (NaN, as undemon-infer writes
+calib/NNNNNN.txt (P2 R0_rect Tr_velo_to_cam), --crop, --max-depth, metric. A plain stereo
+folder (--split plain: left/ and depth/ PNGs, calib.yaml, as undemon-synth --layout plain writes)
+is scored the same way against its depth/ PNGs. A predicted pixel without depth (NaN, as undemon-infer writes
 it) counts as --max-depth, never dropped (per_image: invalid_pred_px). JSON keys: abs_rel,
 sq_rel, rmse, rmse_log, d1, d2, d3 (+ d1_all on the KITTI split), num_images, per_image.
 """
@@ -227,7 +229,8 @@ def _model_disparity_baseline(model: Path | None) -> float:
               help="KITTI raw root (DATE/DATE_drive_NNNN_sync), or the stereo 2015 root for --split kitti.")
 @click.option("--split", "split", required=True,
               help="eigen (697 Eigen test images), kitti (200 stereo 2015 images), object (every frame of a "
-                   "KITTI object layout with a scan) or a split file.")
+                   "KITTI object layout with a scan), plain (every left frame of a plain stereo folder with a "
+                   "depth/ PNG) or a split file.")
 @click.option("--pred", "pred_path", type=click.Path(path_type=Path), default=None,
               help="Saved predictions: undemon-infer depth's --out folder, or a .npy / .npz (see below).")
 @click.option("--pred-kind", type=click.Choice(["auto", "disp", "depth"]), default="auto", show_default=True,
@@ -259,8 +262,8 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
           json_path: Path | None) -> None:
     """Depth metrics (Abs Rel, Sq Rel, RMSE, RMSE log, delta < 1.25^k; D1-all on the KITTI split)."""
     from undemon.cli.common import progress
-    from undemon.eval.depth_data import (object_samples, object_split, raw_depth_samples, read_depth_split,
-                                         split_image_stems, stereo2015_samples)
+    from undemon.eval.depth_data import (object_samples, object_split, plain_samples, plain_split, raw_depth_samples,
+                                         read_depth_split, split_image_stems, stereo2015_samples)
     from undemon.eval.depth_metrics import d1_all, evaluate_depth_map, mean_depth_metrics
     from undemon.eval.predictions import model_predictor, predictor_for
     from undemon.eval.report import write_json
@@ -273,7 +276,10 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
     if baseline is not None and not baseline > 0:
         raise BadInputError(f"--baseline must be positive, got {baseline}")
     check_output_files(json_path)
-    kind_split, entries = ("object", object_split(data)) if split == "object" else read_depth_split(split)
+    if split in ("object", "plain"):
+        kind_split, entries = split, object_split(data) if split == "object" else plain_split(data)
+    else:
+        kind_split, entries = read_depth_split(split)
     stereo = kind_split == "stereo2015"
     if pred_path is not None:
         back = baseline if baseline is not None or not stereo else _model_disparity_baseline(model)
@@ -284,6 +290,8 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
         predict = model_predictor(disparity_of, baseline if baseline is not None else model_baseline)
     if kind_split == "object":
         samples = object_samples(data, entries, int(velodyne_offset))
+    elif kind_split == "plain":
+        samples = plain_samples(data, entries)
     else:
         samples = stereo2015_samples(data, entries) if stereo else \
             raw_depth_samples(data, entries, gt_source, int(velodyne_offset))
@@ -310,8 +318,8 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
     row = f"kitti {max_depth:g} m" if stereo else f"{crop} {max_depth:g} m"
     if median_scaling:
         row += " (median)"
-    truth = {"stereo2015": "stereo 2015 disparity", "object": "velodyne, each frame's calib/"}.get(kind_split,
-                                                                                                   gt_source)
+    truth = {"stereo2015": "stereo 2015 disparity", "object": "velodyne, each frame's calib/",
+             "plain": "depth/ PNGs"}.get(kind_split, gt_source)
     click.echo(f"depth: {len(per)} images, split {split}, ground truth {truth}")
     click.echo(format_depth_table({row: mean}))
     if median_scaling:

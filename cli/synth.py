@@ -37,6 +37,8 @@ disjoint from train's for every --seed); keep those folders out of training.
 Layouts:
   raw       OUT_DIR/2000_01_01/2000_01_01_drive_NNNN_sync/image_02/data/%010d.png ...
   odometry  OUT_DIR/sequences/NN/image_2/%06d.png ..., OUT_DIR/poses/NN.txt
+  plain     OUT_DIR/left/%06d.png, right/, calib.yaml, depth/, poses.txt (a rig's own folder;
+            several drives: OUT_DIR/NN/left/ ...), what undemon-train reads from a stereo camera
 
 \b
 Example:
@@ -49,7 +51,7 @@ Example:
 @click.command(help=_HELP, context_settings={"help_option_names": ["-h", "--help"]})
 @version_option
 @click.argument("out_dir", type=click.Path(path_type=Path, file_okay=True, dir_okay=True))
-@click.option("--layout", type=click.Choice(["raw", "odometry", "both"]), default="both", show_default=True,
+@click.option("--layout", type=click.Choice(["raw", "odometry", "both", "plain"]), default="both", show_default=True,
               help="Folder layout(s) to write.")
 @click.option("--sequences", type=click.IntRange(min=1), default=4, show_default=True, help="Number of drives.")
 @click.option("--frames", type=click.IntRange(min=1), default=100, show_default=True, help="Frames per drive (10 Hz).")

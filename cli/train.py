@@ -23,7 +23,8 @@ Examples:
 @click.command(epilog=EXAMPLES, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @version_option
 @click.option("--data", "data", type=click.Path(path_type=Path), required=True,
-              help="KITTI raw root (DATE/..._sync) or KITTI odometry root (sequences/NN); the generator's output is both.")
+              help="KITTI raw root (DATE/..._sync), KITTI odometry root (sequences/NN), or a plain stereo folder "
+                   "(left/, right/, calib.yaml; or <drive>/left ...); the generator writes all of them.")
 @click.option("--out", "out", type=click.Path(path_type=Path), required=True,
               help="Run folder: checkpoints step_*.pt and last.pt, log.jsonl.")
 @click.option("--config", "config", type=click.Path(path_type=Path), default=None,
@@ -39,6 +40,8 @@ Examples:
               help="Factor on the PoseNet's translation head [1.0; the paper: 0.1, which leaves the steps near "
                    "zero for thousands of steps at lr 1e-4 (benchmarks/training.md)].")
 @click.option("--snippet", type=click.Choice(["2", "3", "5"]), default=None, help="Frames per snippet [3].")
+@click.option("--frame-step", type=int, default=None,
+              help="Frames between a snippet's frames [1]; a 30 fps camera: 3 (KITTI is 10 Hz).")
 @click.option("--lr", type=float, default=None, help="Adam learning rate [1e-4].")
 @click.option("--device", type=str, default=None, help="auto (CUDA when present), cpu, cuda, cuda:1 [auto].")
 @click.option("--precision", type=click.Choice(["auto", "fp32", "bf16"]), default=None,
@@ -70,7 +73,7 @@ Examples:
 @run_cli
 def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_size: int | None,
          height: int | None, width: int | None, width_mult: float | None, pose_width_mult: float | None,
-         pose_translation_scale: float | None, snippet: str | None, lr: float | None, device: str | None, precision: str | None,
+         pose_translation_scale: float | None, snippet: str | None, frame_step: int | None, lr: float | None, device: str | None, precision: str | None,
          compile_loss: bool | None, threads: int | None,
          log_every: int | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
          stereo_warmup: float | None, full_res_loss: bool | None,
@@ -86,6 +89,7 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
 
     overrides = {"steps": steps, "batch_size": batch_size, "height": height, "width": width,
                  "width_mult": width_mult, "snippet": int(snippet) if snippet else None, "lr": lr,
+                 "frame_step": frame_step,
                  "pose_width_mult": pose_width_mult, "pose_translation_scale": pose_translation_scale, "precision": precision, "compile_loss": compile_loss, "threads": threads,
                  "log_every": log_every, "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,
                  "use_temporal": False if stereo_only else None, "stereo_warmup": stereo_warmup,
@@ -105,6 +109,10 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
                                     f"not {given}: leave the option out or give {value}")
             overrides[key] = value
     cfg = load_config(config, overrides)
+    from undemon.data.plain_layout import training_notes
+
+    for note in training_notes(data, cfg.frame_step):
+        click.echo(note, err=True)
     last = Trainer(cfg, data, out, resume=resume, resume_steps=steps, init=weights).run(
         stop_at=stop_at, time_budget_s=time_budget * 60 if time_budget else None)
     click.echo(f"done: {last}", err=True)

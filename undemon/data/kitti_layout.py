@@ -3,7 +3,9 @@
 KITTI raw: ``DATE/DATE_drive_NNNN_sync/image_02|image_03/data/%010d.png`` with
 ``DATE/calib_cam_to_cam.txt``; frames chosen by an Eigen-style split list, or every frame of every
 drive that is not an Eigen test scene. KITTI odometry: ``sequences/NN/image_2|image_3/%06d.png``
-with ``sequences/NN/calib.txt``. The synthetic generator writes both layouts.
+with ``sequences/NN/calib.txt``. The synthetic generator writes both layouts. A plain stereo
+folder (``DIR/left``, ``DIR/right``, ``calib.yaml``) goes to ``undemon.data.plain_layout``.
+Snippet frames are ``frame_step`` frames apart (1: consecutive).
 """
 
 from __future__ import annotations
@@ -36,7 +38,8 @@ def detect_layout(root: Path) -> str:
     if (root / "sequences").is_dir() and any((root / "sequences").glob("*/image_2")):
         return "odometry"
     raise BadInputError(f"{root}: not a KITTI layout (expected DATE/calib_cam_to_cam.txt of KITTI raw, "
-                        f"or sequences/NN/image_2 of KITTI odometry)")
+                        f"or sequences/NN/image_2 of KITTI odometry) nor a plain stereo folder (left/, right/, "
+                        f"calib.yaml)")
 
 
 def _image(folder: Path, stem: str) -> Path | None:
@@ -66,9 +69,9 @@ def _camera_from_projections(P2, P3, width: int, height: int, source: str) -> tu
     return Camera(fx, fy, cx, cy, width, height, source=source), float(baseline)
 
 
-def _snippet_offsets(snippet: int) -> range:
+def _snippet_offsets(snippet: int, frame_step: int = 1) -> list[int]:
     c = target_index(snippet)
-    return range(-c, snippet - c)
+    return [i * int(frame_step) for i in range(-c, snippet - c)]
 
 
 def default_split(root: Path, which: str) -> Path | None:
@@ -78,7 +81,7 @@ def default_split(root: Path, which: str) -> Path | None:
 
 
 def raw_snippets(root: Path, snippet: int = 3, split: Path | None = None,
-                 exclude_scenes: set[str] | None = None) -> list[SnippetSource]:
+                 exclude_scenes: set[str] | None = None, frame_step: int = 1) -> list[SnippetSource]:
     """Snippets of a KITTI raw root, centred on the split's frames (or every frame of every drive).
 
     Frames whose neighbours are missing are skipped; a split entry's side is ignored (both images
@@ -104,7 +107,7 @@ def raw_snippets(root: Path, snippet: int = 3, split: Path | None = None,
     for folder, frame in centres:
         drive = root / folder
         left, right = [], []
-        for off in _snippet_offsets(snippet):
+        for off in _snippet_offsets(snippet, frame_step):
             stem = f"{frame + off:010d}"
             lp, rp = _image(drive / "image_02" / "data", stem), _image(drive / "image_03" / "data", stem)
             if lp is None or rp is None:
@@ -128,7 +131,8 @@ def raw_snippets(root: Path, snippet: int = 3, split: Path | None = None,
     return sources
 
 
-def odometry_snippets(root: Path, snippet: int = 3, sequences: list[str] | None = None) -> list[SnippetSource]:
+def odometry_snippets(root: Path, snippet: int = 3, sequences: list[str] | None = None,
+                      frame_step: int = 1) -> list[SnippetSource]:
     """Snippets over KITTI odometry sequences (default: all but the test sequences 09 and 10)."""
     from undemon.formats import read_odometry_calib
 
@@ -149,7 +153,7 @@ def odometry_snippets(root: Path, snippet: int = 3, sequences: list[str] | None 
         by_index = dict(frames)
         for idx, _ in frames:
             left, right = [], []
-            for off in _snippet_offsets(snippet):
+            for off in _snippet_offsets(snippet, frame_step):
                 lp = by_index.get(idx + off)
                 rp = _image(seq / "image_3", f"{idx + off:06d}")
                 if lp is None or rp is None:
@@ -162,22 +166,28 @@ def odometry_snippets(root: Path, snippet: int = 3, sequences: list[str] | None 
     return sources
 
 
-def find_snippets(root: Path, snippet: int = 3, which: str = "train") -> list[SnippetSource]:
-    """The ``which`` ("train" or "val") snippets of a KITTI raw or odometry root.
+def find_snippets(root: Path, snippet: int = 3, which: str = "train", frame_step: int = 1) -> list[SnippetSource]:
+    """The ``which`` ("train" or "val") snippets of a KITTI raw or odometry root or a plain stereo folder.
 
     Raw: ``root/splits/{which}_files.txt`` when present; else, for "train", every drive that is not
-    an Eigen test scene, and for "val", none. Odometry: training sequences; no validation.
+    an Eigen test scene, and for "val", none. Odometry: training sequences; no validation. Plain:
+    every drive, checked first (``undemon.data.stereo_checks``); no validation.
     """
+    from undemon.data.plain_layout import is_plain_layout, plain_snippets
     from undemon.formats import packaged_split
 
     root = Path(root)
+    if int(frame_step) < 1:
+        raise BadInputError(f"--frame-step must be >= 1, got {frame_step}")
+    if is_plain_layout(root):
+        return plain_snippets(root, snippet, frame_step) if which == "train" else []
     layout = detect_layout(root)
     if layout == "raw":
         split = default_split(root, which)
         if split is not None:
-            return raw_snippets(root, snippet, split)
+            return raw_snippets(root, snippet, split, frame_step=frame_step)
         if which != "train":
             return []
         test_scenes = set(Path(packaged_split("test_scenes_eigen.txt")).read_text().split())
-        return raw_snippets(root, snippet, None, exclude_scenes=test_scenes)
-    return odometry_snippets(root, snippet) if which == "train" else []
+        return raw_snippets(root, snippet, None, exclude_scenes=test_scenes, frame_step=frame_step)
+    return odometry_snippets(root, snippet, frame_step=frame_step) if which == "train" else []

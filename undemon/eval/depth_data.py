@@ -16,6 +16,10 @@ and b = 0.54 m when that file is missing).
 (``P2 @ R0_rect @ Tr_velo_to_cam``, the same convention as the Eigen split), evaluated as the
 Eigen split is (crop, cap, metric); f_x and b from the same file.
 
+A plain stereo folder (``--split plain``: ``DIR/left/*.png`` or ``DIR/<drive>/left/*.png`` with
+``depth/STEM.png`` beside ``left/``, metres x 256, as ``undemon-synth --layout plain`` writes):
+that ground truth, f_x and b from the folder's ``calib.yaml``, scored as the Eigen split.
+
 Saved predictions (``.npy`` / ``.npz``), one map per split line, in split order:
 ``.npy`` = [N, H, W] maps ([H, W] for one; [N, 1, H, W] and [N, 2, H, W] use channel 0 = left),
 disparities as a fraction of the image width (the network's output) unless the reader is told
@@ -41,7 +45,8 @@ from undemon.errors import BadInputError
 from undemon.eval.velodyne_gt import velodyne_to_depth_map
 
 __all__ = ["DepthSample", "KITTI_STEREO_FOCAL_BY_WIDTH", "read_depth_split", "split_image_stems",
-           "raw_depth_samples", "stereo2015_samples", "object_split", "object_samples", "load_predictions", "disparity_to_depth"]
+           "raw_depth_samples", "stereo2015_samples", "object_split", "object_samples", "plain_split",
+           "plain_samples", "load_predictions", "disparity_to_depth"]
 
 #: monodepth's fallback focal lengths (pixels) of KITTI stereo 2015 images by image width.
 KITTI_STEREO_FOCAL_BY_WIDTH: dict[int, float] = {1242: 721.5377, 1241: 718.856, 1224: 707.0493,
@@ -130,7 +135,7 @@ def read_depth_split(split: str | Path) -> tuple[str, list]:
 
 def split_image_stems(kind: str, entries: Sequence) -> list[str]:
     """The image file name (without extension) of each split line, in order (as ``undemon-infer`` names outputs)."""
-    if kind in ("stereo2015", "object"):
+    if kind in ("stereo2015", "object", "plain"):
         return [Path(str(e).strip()).stem for e in entries]
     return [f"{e.frame:010d}" for e in entries]
 
@@ -249,6 +254,40 @@ def object_samples(root: Path, entries: Sequence[str], pixel_offset: int = 1) ->
         gt = velodyne_to_depth_map(velo, calib["P2"], calib["R0_rect"], calib["Tr_velo_to_cam"], height, width,
                                    pixel_offset)
         yield DepthSample(str(rel), gt.astype(np.float32), float(fx), float(abs(baseline)), image)
+
+
+def plain_split(root: Path) -> list[str]:
+    """The split lines (relative to ``root``) of every left frame of a plain stereo folder that has a
+    ground-truth ``depth/STEM.png`` beside its ``left/``."""
+    from undemon.formats.plain import plain_drives
+
+    root = Path(root)
+    lines = [str(f.relative_to(root)) for d in plain_drives(root) for f in d.left
+             if (d.folder / "depth" / f"{f.stem}.png").is_file()]
+    if not lines:
+        raise BadInputError(f"{root}: no depth/STEM.png ground truth beside left/ (undemon-synth --layout plain "
+                            "writes it; a rig's own folder has none: evaluate its poses, or give a split)")
+    return lines
+
+
+def plain_samples(root: Path, entries: Sequence[str]) -> Iterator[DepthSample]:
+    """Samples of a plain stereo folder for lines like ``left/000003.png`` or ``00/left/000003.png``:
+    ``depth/STEM.png`` ground truth, camera and baseline from the drive's ``calib.yaml``."""
+    from undemon.formats import find_calibration, read_depth_png
+    from undemon.formats.stereo_calib import read_stereo_calibration
+
+    root = Path(root)
+    for line in entries:
+        rel = Path(str(line).strip())
+        image = root / rel
+        drive = image.parent.parent
+        gt = read_depth_png(_require(drive / "depth" / f"{rel.stem}.png", "ground-truth depth PNG"))
+        calib = find_calibration(image)
+        if calib is None:
+            raise BadInputError(f"{drive}: no calib.yaml for {rel}")
+        rig = read_stereo_calibration(calib)
+        camera = rig.camera(gt.shape[1], gt.shape[0])
+        yield DepthSample(str(rel), gt.astype(np.float32), float(camera.fx), float(rig.baseline_m), image)
 
 
 def load_predictions(path: Path) -> tuple[np.ndarray, str]:

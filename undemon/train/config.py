@@ -21,6 +21,7 @@ class TrainConfig:
     height: int = 256
     width: int = 512
     snippet: int = 3
+    frame_step: int = 1  # frames between a snippet's frames (a 30 fps rig: 3 gives KITTI's 10 Hz)
     width_mult: float = 1.0
     min_channels: int = 16
     pose_width_mult: float | None = None  # None: same as width_mult
@@ -68,6 +69,8 @@ class TrainConfig:
             raise BadInputError(f"--height/--width must be positive multiples of 128, got {self.height}x{self.width}")
         if self.snippet not in (2, 3, 5):
             raise BadInputError(f"--snippet must be 2, 3 or 5, got {self.snippet}")
+        if int(self.frame_step) != self.frame_step or self.frame_step < 1:
+            raise BadInputError(f"--frame-step must be an integer >= 1, got {self.frame_step}")
         for name in ("batch_size", "steps", "checkpoint_every", "val_every", "log_every"):
             if getattr(self, name) <= 0:
                 raise BadInputError(f"{name} must be positive, got {getattr(self, name)}")

@@ -121,9 +121,10 @@ class Trainer:
             torch.set_num_threads(cfg.threads or max(1, torch.get_num_threads() // self.dist.world_size))
         torch.manual_seed(cfg.seed)
 
-        self.train_set = StereoSnippets(find_snippets(self.data_root, cfg.snippet, "train"), cfg.height, cfg.width,
+        self.train_set = StereoSnippets(find_snippets(self.data_root, cfg.snippet, "train", cfg.frame_step),
+                                        cfg.height, cfg.width,
                                         augment=cfg.augment, seed=cfg.seed, cache_bytes=cfg.cache_mb << 20)
-        val_sources = find_snippets(self.data_root, cfg.snippet, "val")
+        val_sources = find_snippets(self.data_root, cfg.snippet, "val", cfg.frame_step)
         self.val_set = (StereoSnippets(val_sources, cfg.height, cfg.width, with_depth=True)
                         if val_sources and self.dist.is_main else None)
         self.camera, self.baseline, rigs = self.train_set.rig_at_training_size()

@@ -233,7 +233,13 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
     ``progress(done, total)`` is called after each frame; ``workers`` > 1 renders frames in that
     many processes (same bytes as one). Deterministic in ``seed``. Raises BadInputError for bad
     arguments or an output path that is a file, OutputError when the folder cannot be written.
+    ``layout="plain"`` writes a plain stereo folder instead (``undemon.data.synth.plain_writer``).
     """
+    if layout == "plain":
+        from undemon.data.synth.plain_writer import generate_plain
+
+        return generate_plain(out_dir, sequences=sequences, frames=frames, height=height, width=width, seed=seed,
+                              progress=progress, workers=workers, preset=preset, photos=photos)
     _check_args(layout, sequences, frames, height, width, seed)
     cfg = get_preset(preset)
     if photos:

@@ -1,0 +1,72 @@
+"""Write synthetic drives as a plain stereo folder (``undemon-synth --layout plain``): the layout
+a rig of one's own produces (``undemon.data.plain_layout``), with the generator's ground truth.
+
+One drive (``sequences=1``)::
+
+    OUT/left/%06d.png, OUT/right/%06d.png    rectified RGB frames, 10 Hz
+    OUT/calib.yaml                           fx, fy, cx, cy (pixels), baseline (metres), fps
+    OUT/depth/%06d.png                       left depth, uint16 = m x 256, 0 = none (for evaluation)
+    OUT/poses.txt, OUT/times.txt             left-camera poses (KITTI lines), timestamps (seconds)
+
+Several: the same under ``OUT/NN/`` per drive (NN = %02d). The frames are the generator's KITTI
+odometry output (same seed, same pixels), moved into place.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+from undemon.atomic import atomic_write_text
+from undemon.formats.calib import camera_from_odometry_calib
+
+__all__ = ["generate_plain", "calib_yaml_text"]
+
+_MOVED = {"image_2": "left", "image_3": "right", "depth_2": "depth"}
+
+
+def calib_yaml_text(fx: float, fy: float, cx: float, cy: float, baseline_m: float, fps: float) -> str:
+    """``calib.yaml`` in undemon's plain form (readable by ``cv2.FileStorage``)."""
+    return (f"# rectified stereo rig: pixels of the stored frames, baseline in metres\n"
+            f"fx: {fx:.6f}\nfy: {fy:.6f}\ncx: {cx:.6f}\ncy: {cy:.6f}\nbaseline: {baseline_m:.6f}\nfps: {fps:g}\n")
+
+
+def generate_plain(out_dir: str | os.PathLike[str], sequences: int = 1, **kwargs):  # noqa: ANN003, ANN201
+    """``undemon.data.synth.generate`` in the plain layout (see the module docstring); the other
+    arguments are ``generate``'s. Returns its ``SynthSummary`` with ``layout="plain"``."""
+    from dataclasses import replace
+
+    from undemon.data.synth.writer import generate, prepare_out_dir
+
+    out = prepare_out_dir(out_dir)
+    staging = out / ".undemon-synth-odometry"
+    if staging.exists():
+        shutil.rmtree(staging)
+    try:
+        summary = generate(staging, layout="odometry", sequences=sequences, **kwargs)
+        for k in range(sequences):
+            seq = staging / "sequences" / f"{k:02d}"
+            drive = out if sequences == 1 else out / f"{k:02d}"
+            drive.mkdir(parents=True, exist_ok=True)
+            for src, dst in _MOVED.items():
+                if (drive / dst).exists():
+                    shutil.rmtree(drive / dst)
+                os.replace(seq / src, drive / dst)
+            os.replace(seq / "times.txt", drive / "times.txt")
+            os.replace(staging / "poses" / f"{k:02d}.txt", drive / "poses.txt")
+            first = sorted((drive / "left").iterdir())[0]
+            import cv2
+
+            h, w = cv2.imread(str(first), cv2.IMREAD_UNCHANGED).shape[:2]
+            cam, baseline = camera_from_odometry_calib(seq / "calib.txt", w, h)
+            atomic_write_text(drive / "calib.yaml", calib_yaml_text(cam.fx, cam.fy, cam.cx, cam.cy, baseline, 10.0))
+        info = json.loads((staging / "synth.json").read_text())
+        info.update({"layout": "plain", "drives": [f"{k:02d}" for k in range(sequences)] if sequences > 1 else ["."]})
+        info.pop("splits", None)
+        atomic_write_text(out / "synth.json", json.dumps(info, indent=2) + "\n")
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    files = sum(1 for _ in out.rglob("*") if _.is_file())
+    return replace(summary, out_dir=out, layout="plain", files=files)
