@@ -28,7 +28,7 @@ from typing import Protocol
 import numpy as np
 
 from undemon.cpu import BF16_FLAGS, INT8_FLAGS, cpu_flags
-from undemon.errors import BadInputError, ModelError
+from undemon.errors import BadInputError, ModelError, first_line
 
 __all__ = ["BACKENDS", "PRECISIONS", "Session", "Choice", "cpu_flags", "openvino_available", "choose",
            "open_backend_session", "OrtSession", "OpenVinoSession", "BF16_FLAGS", "INT8_FLAGS"]
@@ -141,12 +141,6 @@ def choose(backend: str = "auto", precision: str = "auto", *, has_int8_file: boo
     return Choice(backend, precision, "; ".join(reasons) if reasons else "as asked")
 
 
-def _first_line(exc: BaseException, limit: int = 200) -> str:
-    lines = str(exc).strip().splitlines()
-    line = lines[0] if lines else type(exc).__name__
-    return line if len(line) <= limit else line[:limit] + "..."
-
-
 def _check_file(p: Path) -> None:
     if not p.is_file():
         raise ModelError(f"{p}: model file not found")
@@ -219,7 +213,7 @@ class OpenVinoSession:
             model = core.read_model(str(self.path))
         except Exception as exc:  # noqa: BLE001 - OpenVINO raises RuntimeError with long texts
             raise ModelError(f"{self.path}: not a readable ONNX model (truncated or another format): "
-                             f"{_first_line(exc)}") from None
+                             f"{first_line(exc)}") from None
         self._meta = _ov_metadata(model) or _ort_metadata(self.path)
         if channels_last is None:
             channels_last = self._meta.get("kind") == "pose"
@@ -239,7 +233,7 @@ class OpenVinoSession:
         try:
             compiled = core.compile_model(model, "CPU", config)
         except Exception as exc:  # noqa: BLE001
-            raise ModelError(f"{self.path}: OpenVINO cannot compile this model: {_first_line(exc)}") from None
+            raise ModelError(f"{self.path}: OpenVINO cannot compile this model: {first_line(exc)}") from None
         self._request = compiled.create_infer_request()
         inputs = compiled.inputs
         self.input_names = tuple(i.get_any_name() for i in inputs)

@@ -12,6 +12,7 @@ no file; the first pose of a new run replaces old ``.partial`` files.
 
 from __future__ import annotations
 
+import contextlib
 import os
 from pathlib import Path
 from types import TracebackType
@@ -19,6 +20,7 @@ from typing import TextIO
 
 import numpy as np
 
+from undemon.atomic import write_failure
 from undemon.errors import OutputError
 from undemon.formats.poses import format_kitti_pose_line, format_tum_line
 
@@ -50,31 +52,47 @@ class PoseLog:
                 p.parent.mkdir(parents=True, exist_ok=True)
                 self._handles.append(open(p, "w", encoding="utf-8"))
         except OSError as exc:
-            self._release()
-            raise OutputError(f"{exc.filename}: cannot write the trajectory: {exc.strerror}") from None
+            self._release(strict=False)
+            raise write_failure(exc.filename or self.partials[0], exc) or OutputError(f"{exc.filename}: cannot write the trajectory: {exc.strerror}") from None
 
     def append(self, pose: np.ndarray, timestamp: float) -> None:
         """Write one camera-to-world pose [4, 4] with its timestamp (seconds)."""
         if not self._handles:
             self._open()
         kitti, tum = self._handles
-        kitti.write(format_kitti_pose_line(pose) + "\n")
-        tum.write(format_tum_line(timestamp, pose) + "\n")
+        try:
+            kitti.write(format_kitti_pose_line(pose) + "\n")
+            tum.write(format_tum_line(timestamp, pose) + "\n")
+            for h in self._handles:
+                h.flush()
+                if self.fsync_every and (self.count + 1) % self.fsync_every == 0:
+                    os.fsync(h.fileno())
+        except OSError as exc:
+            raise write_failure(self.partials[0], exc) or OutputError(
+                f"{self.partials[0]}: cannot write the trajectory: {exc.strerror or exc}") from None
         self.count += 1
-        for h in self._handles:
-            h.flush()
-            if self.fsync_every and self.count % self.fsync_every == 0:
-                os.fsync(h.fileno())
 
-    def _release(self) -> None:
-        """Flush, fsync and close the ``.partial`` files (kept under those names)."""
-        for h in self._handles:
-            h.flush()
-            os.fsync(h.fileno())
-            h.close()
+    def _release(self, strict: bool = True) -> None:
+        """Flush, fsync and close the ``.partial`` files (kept under those names). A failure raises
+        OutputError after every file is closed; ``strict=False`` (the run already failed) raises
+        nothing and keeps what reached the files."""
+        failed: tuple[Path, OSError] | None = None
+        for h, partial in zip(self._handles, self.partials):
+            try:
+                h.flush()
+                os.fsync(h.fileno())
+            except OSError as exc:
+                failed = failed or (partial, exc)
+            with contextlib.suppress(OSError):
+                h.close()
+        if failed is not None and strict:
+            partial, exc = failed
+            raise write_failure(partial, exc) or OutputError(
+                f"{partial}: cannot write the trajectory: {exc.strerror or exc}") from None
 
     def close(self) -> None:
-        """The run is complete: rename the ``.partial`` files to their final names."""
+        """The run is complete: rename the ``.partial`` files to their final names (kept as
+        ``.partial`` when the last lines cannot be written)."""
         if self._closed:
             return
         self._closed = True
@@ -88,7 +106,7 @@ class PoseLog:
         if self._closed:
             return
         self._closed = True
-        self._release()
+        self._release(strict=False)
 
     def __enter__(self) -> "PoseLog":
         return self

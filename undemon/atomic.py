@@ -1,19 +1,26 @@
 """Atomic file output: write to a temporary file in the target folder, then rename.
 
-A crash or Ctrl-C during a write leaves the earlier file (or none), never a partial one.
+A crash or Ctrl-C during a write leaves the earlier file (or none), never a partial one. A write
+that fails for lack of space (a full device, a quota, the file size limit) raises
+``OutputError`` (exit 3) naming the file and the cause (``write_failure``).
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
+import re
+import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
+from undemon.errors import OutputError
+
 __all__ = ["atomic_path", "atomic_open", "atomic_write_bytes", "atomic_write_text", "atomic_save_npy",
-           "is_temp_file"]
+           "is_temp_file", "write_failure"]
 
 _TMP_PREFIX = ".undemon-tmp-"
 # mkstemp creates files 0600; outputs get the usual 0666 & ~umask. Read once, before any thread
@@ -27,6 +34,32 @@ def is_temp_file(path: str | os.PathLike[str]) -> bool:
     return Path(path).name.startswith(_TMP_PREFIX)
 
 
+#: numpy's message for a short write (``ndarray.tofile``), which carries no errno
+_SHORT_WRITE = re.compile(r"^(\d+) requested and (\d+) written$")
+
+
+def write_failure(path: str | os.PathLike[str], exc: OSError) -> OutputError | None:
+    """The OutputError for a write of ``path`` that failed for lack of space, or None for any other
+    OSError: ENOSPC / EDQUOT ("no space left on device", "disk quota exceeded"), EFBIG (the file
+    size limit) and numpy's errno-less short write ("N requested and M written": a full device
+    when the folder has no space left, else a size limit)."""
+    where = Path(path)
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        reason = "no space left on device" if exc.errno == errno.ENOSPC else "disk quota exceeded"
+    elif exc.errno == errno.EFBIG:
+        reason = "file too large (the file size limit, ulimit -f, or the file system's)"
+    elif exc.errno is None and _SHORT_WRITE.match(str(exc)):
+        try:
+            free = shutil.disk_usage(where.parent).free
+        except OSError:
+            free = 0
+        reason = ("no space left on device" if free < (1 << 20) else
+                  "the write stopped short with space left on the device (the file size limit, ulimit -f?)")
+    else:
+        return None
+    return OutputError(f"{where}: cannot write: {reason}")
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it is renamed onto ``path``.
@@ -36,17 +69,26 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     KeyboardInterrupt) the temporary file is removed and ``path`` is untouched.
     """
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=_TMP_PREFIX, suffix=target.suffix, dir=target.parent)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp_name = tempfile.mkstemp(prefix=_TMP_PREFIX, suffix=target.suffix, dir=target.parent)
+    except OSError as exc:
+        full = write_failure(target, exc)
+        if full is not None:
+            raise full from None
+        raise
     os.close(fd)
     tmp = Path(tmp_name)
     try:
         os.chmod(tmp, 0o666 & ~_UMASK)
         yield tmp
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
+        full = write_failure(target, exc) if isinstance(exc, OSError) else None
+        if full is not None:
+            raise full from None
         raise
 
 

@@ -7,6 +7,8 @@ layer (``undemon.cli.common.run_cli``) prints ``error: <message>`` and exits wit
 
 from __future__ import annotations
 
+import re
+
 __all__ = ["UndemonError", "BadInputError", "ModelError", "OutputError", "DivergenceError", "first_line",
            "FIRST_LINE_LIMIT"]
 
@@ -43,15 +45,26 @@ class DivergenceError(UndemonError):
 FIRST_LINE_LIMIT = 200
 
 
-def first_line(exc: BaseException | str, limit: int = FIRST_LINE_LIMIT) -> str:
-    """The first non-empty line of ``exc``'s message (or of a string), cut to ``limit`` characters
-    with ``...``; the exception's class name when the message is empty.
+#: lines of a library's message that only say where in its sources it was raised (OpenVINO:
+#: "Exception from src/inference/src/cpp/core.cpp:84:", "Check '...' failed at src/...cpp:561:")
+_SOURCE_LOCATION = re.compile(r"^(Exception from \S+:\d+:?|Check '.*' failed at \S+:\d+:?)$")
 
-    For quoting a library's exception (onnxruntime, torch, onnx) inside one ``error:`` line.
+
+def first_line(exc: BaseException | str, limit: int = FIRST_LINE_LIMIT) -> str:
+    """The first informative line of ``exc``'s message (or of a string), cut to ``limit``
+    characters with ``...``; the exception's class name when the message is empty.
+
+    Lines that only name a source location (OpenVINO's ``Exception from src/...cpp:84:``) are
+    skipped, and a line ending in ``:`` is joined with the one after it, the detail it
+    introduces. For quoting a library's exception (onnxruntime, OpenVINO, torch, onnx) inside one
+    ``error:`` line.
     """
     text = str(exc)
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
-    if not lines:
+    useful = [ln for ln in lines if not _SOURCE_LOCATION.match(ln)] or lines
+    if not useful:
         return type(exc).__name__ if isinstance(exc, BaseException) else ""
-    line = lines[0]
+    line = useful[0]
+    if line.endswith(":") and len(useful) > 1:
+        line = f"{line} {useful[1]}"
     return line if len(line) <= limit else line[: max(limit - 3, 0)] + "..."

@@ -82,6 +82,24 @@ CASES = ["missing folder", "no disp.onnx", "empty", "truncated", "text", "png as
          "swapped folder", "newer format", "not undemon", "bad number", "metadata vs graph"]
 
 
+@pytest.mark.parametrize("backend", ["onnxruntime", "openvino"])
+def test_a_truncated_model_says_what_is_wrong_on_every_backend(backend: str, bad_models: dict,
+                                                              tmp_path: Path) -> None:
+    """OpenVINO's message starts with source locations ("Exception from src/...core.cpp:84:"): the
+    error line quotes what it says about the model instead."""
+    import cv2
+    import numpy as np
+
+    pytest.importorskip(backend)
+    model, message = bad_models["truncated"]
+    image = tmp_path / "frame.png"
+    cv2.imwrite(str(image), np.full((32, 64, 3), 100, np.uint8))
+    res = _run(infer_main, "depth", image, "--out", tmp_path / "out", "--model", model, "--backend", backend)
+    line = _one_line_error(res, 2, message)
+    detail = line.split("(truncated or another format): ", 1)[1]
+    assert detail and not detail.startswith("Exception from") and not detail.rstrip().endswith(":"), line
+
+
 @pytest.mark.parametrize("case", CASES)
 def test_bad_depth_model_for_infer_and_eval(case: str, bad_models: dict, tmp_path: Path) -> None:
     import cv2
@@ -92,7 +110,7 @@ def test_bad_depth_model_for_infer_and_eval(case: str, bad_models: dict, tmp_pat
     cv2.imwrite(str(image), np.full((32, 64, 3), 100, np.uint8))
     out = tmp_path / "out"
     _one_line_error(_run(infer_main, "depth", image, "--out", out, "--model", model), 2, message)
-    assert not [p for p in out.iterdir() if not p.name.startswith(".")]
+    assert not out.exists()  # refused before any output: no folder either
     split = tmp_path / "split.txt"
     split.write_text("2000_01_01/2000_01_01_drive_0000_sync 0000000000 l\n")
     (tmp_path / "data").mkdir()
@@ -122,7 +140,7 @@ def test_bad_pose_models_for_odometry_and_bench(tiny_model_dir: Path, bad_models
     for model, message in cases:
         out = tmp_path / "out"
         _one_line_error(_run(infer_main, "odometry", seq, "--out", out, "--model", model), 2, message)
-        assert not list(out.glob("poses_*"))  # refused before any output
+        assert not out.exists()  # refused before any output
     bench = ("--quick", "--no-end-to-end", "--no-profile", "--runtime", "onnxruntime-fp32")
     for case in ("missing folder", "truncated", "swapped folder", "newer format"):
         model, message = bad_models[case]
@@ -189,7 +207,7 @@ def test_bad_checkpoint_for_export(case: str, bad_checkpoints: tuple[dict, Path]
     out = tmp_path / "export"
     _one_line_error(_run(export_main, path, "--out", out), 2, path.name, message)
     assert not marker.exists(), "the checkpoint's code ran"
-    assert not out.exists() or not [p for p in out.iterdir() if not p.name.startswith(".")]
+    assert not out.exists()
 
 
 @pytest.mark.parametrize("case", ["truncated", "text", "foreign", "newer", "payload", "raw payload"])

@@ -91,3 +91,64 @@ def test_eval_and_bench_output_files(place: dict[str, Path]) -> None:
     _output_error(_run(bench_main, "--model", p["nowhere"], "--quick", "--work", p["blocked"]), "blocker.txt is a file")
     p["folder"].rmdir()
     _untouched(p)
+
+
+# ------------------------------------------------------------------------ running out of space
+
+
+@pytest.fixture()
+def small_device(tmp_path: Path):  # noqa: ANN201
+    """A 64 KiB tmpfs (a real full device: ENOSPC, and numpy's errno-less short write). Mounting
+    needs root, which the suite has (see above); elsewhere the test is skipped."""
+    import subprocess
+
+    mount = tmp_path / "small"
+    mount.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here (needs root)")
+    try:
+        yield mount
+    finally:
+        subprocess.run(["umount", str(mount)], check=True)
+
+
+def test_a_full_device_is_named_with_the_file(place: dict[str, Path], small_device: Path,
+                                              tiny_model_dir: Path) -> None:
+    out = small_device / "out"
+    res = _run(infer_main, "depth", _large_image(place["folder"]), "--out", out, "--model", tiny_model_dir, "--save", "npy")
+    line = _output_error_line(res)
+    assert f"{out / '000000_depth.npy'}: cannot write: no space left on device" in line, line
+    assert "requested and" not in line and not [f for f in small_device.rglob("*") if is_temp_file(f)]
+
+
+def _output_error_line(res) -> str:  # noqa: ANN001
+    return one_line_error(res, 3)
+
+
+def _large_image(folder: Path) -> Path:
+    """A 256x512 frame: its float32 depth map (512 KiB) does not fit in 64 KiB."""
+    path = folder / "000000.png"
+    cv2.imwrite(str(path), np.random.default_rng(0).integers(0, 256, (256, 512, 3), dtype=np.uint8))
+    return path
+
+
+def test_the_file_size_limit_is_named_with_the_file(place: dict[str, Path], tiny_model_dir: Path) -> None:
+    """A real process under ``ulimit -f`` (64 KiB): the depth map's write stops short."""
+    import resource
+    import signal
+    import subprocess
+    import sys
+
+    def limit() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # EFBIG / a short write instead of the signal
+        resource.setrlimit(resource.RLIMIT_FSIZE, (64 * 1024, 64 * 1024))
+
+    out = place["root"] / "out"
+    proc = subprocess.run([sys.executable, "-m", "undemon.cli.infer", "depth", str(_large_image(place["folder"])), "--out",
+                           str(out), "--model", str(tiny_model_dir), "--save", "npy"],
+                          capture_output=True, text=True, timeout=120, preexec_fn=limit)
+    assert proc.returncode == 3, proc.stderr
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"error: {out / '000000_depth.npy'}: cannot write: "), proc.stderr
+    assert "ulimit -f" in last and "Traceback" not in proc.stderr

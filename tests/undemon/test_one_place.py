@@ -74,6 +74,30 @@ def test_first_line() -> None:
     assert first_line("a" * 10, limit=8) == "aaaaa..."
 
 
+def test_first_line_skips_source_locations() -> None:
+    """OpenVINO's reading error of a truncated ONNX file, as it prints it: the location lines go,
+    the line that introduces the detail keeps it."""
+    text = ("Exception from src/inference/src/cpp/core.cpp:84:\nCheck 'm_model->ParseFromIstream(&model_file)' "
+            "failed at src/frontends/onnx/frontend/src/core/graph_iterator_proto.cpp:561:\nFrontEnd API failed "
+            "with GeneralFailure:\nModel can't be parsed\n\n")
+    assert first_line(RuntimeError(text)) == "FrontEnd API failed with GeneralFailure: Model can't be parsed"
+    assert first_line("Exception from src/a.cpp:1:") == "Exception from src/a.cpp:1:"  # nothing else to say
+
+
+def test_every_session_quotes_library_errors_through_first_line() -> None:
+    """No module keeps its own copy (backends had _first_line)."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    for folder in ("undemon", "runtime", "export", "cli"):
+        for path in sorted((root / folder).rglob("*.py")):
+            names = {n.name for n in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+                     if isinstance(n, ast.FunctionDef)}
+            if path != root / "undemon" / "errors.py":
+                assert not names & {"first_line", "_first_line"}, path
+
+
 def test_model_and_checkpoint_errors_quote_one_truncated_line(tmp_path) -> None:  # noqa: ANN001
     """The onnxruntime session quotes its loader's message through first_line (limit 200)."""
     from undemon.errors import ModelError
