@@ -99,7 +99,7 @@ def test_depth_is_exact_first_hit(seq) -> None:
     hits = trace(seq.scene, pose, cam.fx, cam.fy, cam.cx, cam.cy, np.arange(W, dtype=float), np.arange(H, dtype=float))
     scene = seq.scene
     ground = np.flatnonzero(hits.kind.ravel() == GROUND)
-    assert ground.size > 0.2 * H * W
+    assert ground.size > 0.1 * H * W  # enough road to check (parked cars and hedges hide much of it)
     np.testing.assert_allclose(hits.point(ground)[:, 1], CAMERA_HEIGHT_M, atol=1e-9)
     sky = hits.kind == SKY
     assert np.all(np.isinf(hits.depth[sky])) and np.all(np.isfinite(hits.depth[~sky]))

@@ -52,6 +52,10 @@ class SynthSettings:
     jump_seconds: tuple[float, float] = (1.5, 5.0)     # time between exposure jumps
     photo_textures: tuple[str, ...] = ("brick", "grass", "gravel", "coffee", "chelsea", "astronaut", "camera")
     photo_probability: float = 0.5
+    road_photos: tuple[str, ...] = ("gravel",)   # photos (of photo_textures) that may grain the asphalt
+    leaf_photos: tuple[str, ...] = ("grass",)    # ... and the foliage of trees and hedges
+    residential_probability: float = 0.75        # narrow streets of houses, parking both sides, trees, hedges
+    residential_lane_width: tuple[float, float] = (2.7, 3.3)
 
 
 PRESETS: dict[str, SynthSettings] = {
@@ -62,7 +66,8 @@ PRESETS: dict[str, SynthSettings] = {
         cruise_speed=(14.0, 26.0), knot_seconds=(2.0, 5.0), max_curvature=1.0 / 12.0,
         lane_width=(3.6, 4.4), lanes_per_side=(2, 3), sidewalk=(4.0, 8.0), setback_extra=(4.0, 14.0),
         gap_probability=0.35, max_pitch_deg=2.5, max_roll_deg=1.8, exposure_jumps=(0.55, 1.6),
-        photo_textures=("rocket", "coins", "moon", "immunohistochemistry", "page"), photo_probability=0.6),
+        photo_textures=("rocket", "coins", "moon", "immunohistochemistry", "page"), photo_probability=0.6,
+        road_photos=("moon",), leaf_photos=(), residential_probability=0.0),
 }
 DEFAULT_PRESET = "train"
 

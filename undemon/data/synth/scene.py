@@ -27,22 +27,22 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from undemon.data.synth import props
+from undemon.data.synth.kinds import (BOX, BUILDING, CABIN, CAR, CROWN, GROUND, HEDGE, N_PARAMS, PHOTO, PHOTO_MODE,
+                                      PHOTO_SIZE, PHOTO_V, POLE, ROOF, SIGN, SKY, TRUNK, WALL, WHEEL)
 from undemon.data.synth.path import StreetPath, Trajectory
 from undemon.data.synth.presets import SynthSettings, get_preset
 from undemon.data.synth.rig import CAMERA_HEIGHT_M
+from undemon.data.synth.shadow import ShadowMap, make_shadow_map
 
 __all__ = ["Scene", "RoadLayout", "Lighting", "StreetUV", "make_scene", "road_layout", "footprint_distance",
-           "CLEARANCE_M", "BUILDING", "CAR", "CABIN", "POLE", "TRUNK", "CROWN", "BOX", "WALL", "GROUND", "SKY"]
+           "CLEARANCE_M", "BUILDING", "CAR", "CABIN", "POLE", "TRUNK", "CROWN", "BOX", "WALL", "WHEEL", "HEDGE",
+           "SIGN", "ROOF", "GROUND", "SKY", "N_PARAMS", "PHOTO", "PHOTO_SIZE", "PHOTO_V", "PHOTO_MODE"]
 
-SKY, GROUND, BUILDING, CAR, CABIN, POLE, TRUNK, CROWN, BOX, WALL = -1, 0, 1, 2, 3, 4, 5, 6, 7, 8
-N_PARAMS = 14  # material parameters a prism: buildings see _facade_params; others r, g, b, texture offset
-PHOTO, PHOTO_SIZE = 12, 13  # parameter slots: photographic texture index (-1 = none), its size in metres
 CLEARANCE_M = 1.0  # least horizontal distance from the camera's path to any object's footprint
 
 _FACADE_COLOURS = np.array([[0.78, 0.70, 0.58], [0.62, 0.34, 0.26], [0.55, 0.55, 0.53], [0.85, 0.83, 0.78],
                             [0.50, 0.56, 0.62], [0.72, 0.56, 0.40], [0.66, 0.62, 0.50], [0.45, 0.40, 0.38]])
-_CAR_COLOURS = np.array([[0.75, 0.75, 0.76], [0.10, 0.10, 0.11], [0.55, 0.05, 0.05], [0.12, 0.20, 0.45],
-                         [0.90, 0.90, 0.88], [0.35, 0.36, 0.38], [0.20, 0.35, 0.22], [0.70, 0.55, 0.15]])
 
 
 @dataclass(frozen=True)
@@ -59,6 +59,7 @@ class RoadLayout:
     lane_lines: tuple[float, ...] = ()  # dashed lines between lanes of one direction
     photo_road: int = -1               # photographic texture index modulating the asphalt (-1 = none)
     photo_side: int = -1               # ... and the sidewalks
+    residential: bool = False          # a narrow street of houses, front gardens, hedges and trees
 
 
 @dataclass(frozen=True)
@@ -136,6 +137,7 @@ class Scene:
     texture_seed: int
     ground_y: float = CAMERA_HEIGHT_M
     photos: tuple[str, ...] = ()  # names of the photographic textures (skimage.data) the params index
+    shadow: ShadowMap | None = None  # sun shadows and contact darkening on the road (undemon.data.synth.shadow)
 
     @functools.cached_property
     def edge_table(self) -> np.ndarray:
@@ -163,13 +165,13 @@ class _Builder:
         self.groups: list[int] = []  # object of each row: a car body and its cabin, a trunk and its crown share one
 
     def quad_street(self, u0: float, u1: float, v0: float, v1: float, y_top: float, y_bottom: float, kind: int,
-                    params: np.ndarray, front_is_u: bool = False) -> None:
+                    params: np.ndarray, front_is_u: bool = False, joined: bool = False) -> None:
         """Footprint with corners at street coordinates (u0,v0) (u1,v0) (u1,v1) (u0,v1).
 
         With ``front_is_u`` the texture coordinate along the first edge is the street's u.
         """
         pts = self.street.to_world(np.array([u0, u1, u1, u0]), np.array([v0, v0, v1, v1]))
-        self._add(pts, y_top, y_bottom, kind, params, (u0, u1) if front_is_u else None)
+        self._add(pts, y_top, y_bottom, kind, params, (u0, u1) if front_is_u else None, joined)
 
     def box_at(self, uc: float, vc: float, length: float, width: float, y_top: float, y_bottom: float, kind: int,
                params: np.ndarray, yaw_offset: float = 0.0, joined: bool = False) -> None:
@@ -179,7 +181,13 @@ class _Builder:
         """
         c = self.street.to_world(uc, vc)
         h = float(self.street.at(uc)[1]) + yaw_offset
-        f, r = np.array([np.sin(h), np.cos(h)]), np.array([np.cos(h), -np.sin(h)])
+        self.box_world(c, h, length, width, y_top, y_bottom, kind, params, joined)
+
+    def box_world(self, centre: np.ndarray, heading: float, length: float, width: float, y_top: float,
+                  y_bottom: float, kind: int, params: np.ndarray, joined: bool = False) -> None:
+        """Rectangle of ``length`` along ``heading`` and ``width`` across, centred at world (x, z) ``centre``."""
+        c = np.asarray(centre, np.float64)
+        f, r = np.array([np.sin(heading), np.cos(heading)]), np.array([np.cos(heading), -np.sin(heading)])
         pts = np.stack([c - f * length / 2 - r * width / 2, c + f * length / 2 - r * width / 2,
                         c + f * length / 2 + r * width / 2, c - f * length / 2 + r * width / 2])
         self._add(pts, y_top, y_bottom, kind, params, None, joined)
@@ -213,9 +221,14 @@ class _Builder:
                     y_top=np.array([r[1] for r in self.rows]), y_bottom=np.array([r[2] for r in self.rows]),
                     kind=np.array([r[3] for r in self.rows], dtype=np.int16),
                     edge_a0=np.stack([r[4] for r in self.rows]), edge_alen=np.stack([r[5] for r in self.rows]),
-                    params=np.stack([np.pad(r[6], (0, N_PARAMS - r[6].size)) if r[6].size > PHOTO else
-                                     np.r_[r[6], np.zeros(PHOTO - r[6].size), -1.0, 0.0].astype(np.float32)
-                                     for r in self.rows]))
+                    params=np.stack([_full_params(r[6]) for r in self.rows]))
+
+
+def _full_params(p: np.ndarray) -> np.ndarray:
+    """A material row padded to N_PARAMS; a short row (no photo slot) gets photo index -1."""
+    if p.size <= PHOTO:
+        p = np.r_[p, np.zeros(PHOTO - p.size), -1.0]
+    return np.pad(p, (0, N_PARAMS - p.size)).astype(np.float32)
 
 
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -265,6 +278,13 @@ def _pick_photo(rng: np.random.Generator, photos: int, probability: float) -> in
     return i % photos if photos and r < probability else -1
 
 
+def _pick_named(rng: np.random.Generator, names: tuple[str, ...], wanted: tuple[str, ...], probability: float) -> int:
+    """Index in ``names`` of one of the ``wanted`` photos, or -1 (same random numbers either way)."""
+    r, i = rng.random(), int(rng.integers(1 << 30))
+    options = [j for j, n in enumerate(names) if n in wanted]
+    return options[i % len(options)] if options and r < probability else -1
+
+
 def _facade_params(rng: np.random.Generator, start_u: float, photo: int = -1) -> np.ndarray:
     base = _FACADE_COLOURS[rng.integers(len(_FACADE_COLOURS))] * rng.uniform(0.85, 1.1, 3)
     return np.array([*np.clip(base, 0.05, 0.95),
@@ -278,77 +298,107 @@ def _facade_params(rng: np.random.Generator, start_u: float, photo: int = -1) ->
                      rng.uniform(0, 1000),       # 10 texture offset (noise differs between buildings)
                      rng.uniform(0.0, 1.0),      # 11 window tint
                      photo,                      # 12 photographic texture (-1 = none)
-                     rng.uniform(3.0, 8.0)])     # 13 metres the photo spans
+                     rng.uniform(1.5, 8.0),      # 13 metres the photo spans (its scale)
+                     rng.uniform(0.0, 40.0),     # 14 vertical crop offset, metres
+                     float(rng.random() < 0.7)])  # 15 photo as luminance detail (1) or tinted colour (0)
 
 
 def _buildings(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
-               y_ground: float, cfg: SynthSettings | None = None, photos: int = 0, sidewalk: float = 3.0) -> None:
+               y_ground: float, cfg: SynthSettings | None = None, photos: int = 0, sidewalk: float = 3.0,
+               residential: bool = False) -> None:
+    """Facades behind the sidewalk; on a residential street, detached houses behind front gardens
+    (some with a roof step), 6-13 m high with gaps between them."""
     cfg = cfg or get_preset("train")
     u = u_lo
     min_setback = abs(curb) + max(sidewalk, 2.6)  # leaves room for poles, trees and boxes on the sidewalk
     while u < u_hi:
-        if rng.random() < cfg.gap_probability:  # an alley or a gap between buildings
-            u += rng.uniform(*cfg.gap_length)
+        gap_p, gap = (0.45, (2.0, 9.0)) if residential else (cfg.gap_probability, cfg.gap_length)
+        if rng.random() < gap_p:  # an alley, a drive or a gap between buildings
+            u += rng.uniform(*gap)
             continue
-        length = rng.uniform(8.0, 30.0)
-        setback = min_setback + rng.uniform(*cfg.setback_extra)
+        if residential:
+            length, height = rng.uniform(8.0, 16.0), rng.uniform(6.0, 13.0)
+            setback = min_setback + rng.uniform(1.5, 7.0)
+        else:
+            length, height = rng.uniform(8.0, 30.0), rng.uniform(5.0, 25.0)
+            setback = min_setback + rng.uniform(*cfg.setback_extra)
         depth = rng.uniform(8.0, 14.0)
-        height = rng.uniform(5.0, 25.0)
         photo = _pick_photo(rng, photos, cfg.photo_probability)
         params = _facade_params(rng, u, photo)
+        roof = residential and rng.random() < 0.7
+        roof_h, roof_in = rng.uniform(1.5, 3.5), rng.uniform(1.2, 2.5)
+        roof_colour = np.array([[0.45, 0.18, 0.12], [0.30, 0.30, 0.32], [0.55, 0.30, 0.20]][int(rng.integers(3))])
+        roof_params = np.r_[roof_colour * rng.uniform(0.7, 1.2, 3), rng.uniform(0, 1000)]
         pieces = max(1, int(np.ceil(length / 4.0)))
         edges = np.linspace(u, u + length, pieces + 1)
         for a, c in zip(edges[:-1], edges[1:]):
             # Front edge first: texture coordinate along it is the street coordinate u.
             b.quad_street(a, c, side * setback, side * (setback + depth), y_ground - height, y_ground,
                           BUILDING, params, front_is_u=True)
+            if roof:
+                b.quad_street(a, c, side * (setback + roof_in), side * (setback + depth - roof_in),
+                              y_ground - height - roof_h, y_ground - height + 0.01, ROOF, roof_params, joined=True)
         u += length
 
 
 def _parked_cars(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
-                 y_ground: float) -> None:
+                 y_ground: float, dense: bool = False) -> None:
+    """Cars parked nose to tail in the parking lane, 0.5-3 m apart, with longer gaps (drives)."""
     u = u_lo + rng.uniform(0.0, 6.0)
+    empty, (g0, g1) = (0.1, (0.5, 2.0)) if dense else (0.25, (0.8, 3.0))
     while u < u_hi:
-        if rng.random() < 0.25:
-            u += rng.uniform(4.0, 15.0)
+        if rng.random() < empty:
+            u += rng.uniform(3.0, 10.0) if dense else rng.uniform(4.0, 15.0)
             continue
-        length, width = rng.uniform(3.8, 4.8), rng.uniform(1.65, 1.9)
-        vc = side * (abs(curb) - 0.25 - width / 2 - rng.uniform(0.0, 0.2))
-        colour = _CAR_COLOURS[rng.integers(len(_CAR_COLOURS))] * rng.uniform(0.85, 1.1)
-        params = np.array([*np.clip(colour, 0.02, 0.95), rng.uniform(0, 1000)])
-        yaw = rng.normal(0.0, 0.02)
-        body_h, cabin_h = rng.uniform(0.95, 1.1), rng.uniform(1.4, 1.6)
-        b.box_at(u + length / 2, vc, length, width, y_ground - body_h, y_ground, CAR, params, yaw)
-        cabin_len = length * rng.uniform(0.45, 0.6)
-        b.box_at(u + length / 2 - 0.1 * length, vc, cabin_len, width * 0.86, y_ground - cabin_h,
-                 y_ground - body_h + 0.01, CABIN, params, yaw, joined=True)
-        u += length + rng.uniform(0.8, 3.0)
+        width = 1.9  # the widest but vans: they stand up to 5 cm further out
+        vc = side * (abs(curb) - 0.25 - width / 2 - rng.uniform(0.0, 0.25))
+        heading = float(b.street.at(u + 2.4)[1]) + rng.normal(0.0, 0.02) + (np.pi if rng.random() < 0.5 else 0.0)
+        centre = b.street.to_world(u + 2.5, vc)
+        length = props.car(b, rng, centre, heading, y_ground)
+        u += 2.5 + length / 2 + rng.uniform(g0, g1)
 
 
 def _poles(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
            y_ground: float) -> None:
+    """Street lights (a pole, an arm over the road, a lamp) and thin sign posts near the curb."""
     u = u_lo + rng.uniform(0.0, 10.0)
-    while u < u_hi:  # street lights and sign posts near the curb
-        size, height = rng.uniform(0.15, 0.28), rng.uniform(3.5, 8.0)
-        shade = rng.uniform(0.3, 0.7)
-        b.box_at(u, side * (abs(curb) + 0.5), size, size, y_ground - height, y_ground, POLE,
-                 np.array([shade, shade, shade * rng.uniform(0.95, 1.1), rng.uniform(0, 1000)]))
-        u += rng.uniform(12.0, 35.0)
+    while u < u_hi:
+        heading = float(b.street.at(u)[1])
+        if rng.random() < 0.55:
+            centre = b.street.to_world(u, side * (abs(curb) + 0.5))
+            inward = b.street.to_world(u, side * (abs(curb) - 0.5)) - centre
+            props.street_light(b, rng, centre, heading, inward / max(float(np.linalg.norm(inward)), 1e-9), y_ground)
+        else:
+            props.sign_post(b, rng, b.street.to_world(u, side * (abs(curb) + 0.35)), heading, y_ground)
+        u += rng.uniform(10.0, 30.0)
 
 
 def _trees(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
-           y_ground: float) -> None:
+           y_ground: float, dense: bool = False, leaf: int = -1) -> None:
+    """Street trees on the sidewalk (every 7-25 m)."""
     u = u_lo + rng.uniform(0.0, 15.0)
-    while u < u_hi:  # trunk + crown
-        if rng.random() < 0.5:
-            trunk_h, crown = rng.uniform(2.4, 3.2), rng.uniform(2.0, 2.8)
-            vc = side * (abs(curb) + 1.2)
-            tint = np.array([0.22, 0.38, 0.14]) * rng.uniform(0.7, 1.2, 3)
-            b.box_at(u, vc, 0.3, 0.3, y_ground - trunk_h - 0.3, y_ground, TRUNK,
-                     np.array([0.30, 0.22, 0.15, rng.uniform(0, 1000)]))
-            b.box_at(u, vc, crown, crown, y_ground - trunk_h - crown * rng.uniform(0.9, 1.4), y_ground - trunk_h,
-                     CROWN, np.array([*tint, rng.uniform(0, 1000)]), rng.uniform(-0.3, 0.3), joined=True)
-        u += rng.uniform(10.0, 25.0)
+    while u < u_hi:
+        if rng.random() < (0.75 if dense else 0.5):
+            props.tree(b, rng, b.street.to_world(u, side * (abs(curb) + rng.uniform(0.9, 1.4))), y_ground,
+                       leaf_photo=leaf)
+        u += rng.uniform(7.0, 15.0) if dense else rng.uniform(10.0, 25.0)
+
+
+def _gardens(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
+             y_ground: float, sidewalk: float, leaf: int = -1) -> None:
+    """Hedges along the sidewalk's outer edge and big trees in the front gardens behind them."""
+    edge = abs(curb) + max(sidewalk, 2.6)
+    u = u_lo + rng.uniform(0.0, 5.0)
+    while u < u_hi:
+        length = rng.uniform(4.0, 20.0)
+        if rng.random() < 0.6:
+            props.hedge(b, rng, u, u + length, side * (edge + 0.6), y_ground, leaf)
+        u += length + rng.uniform(1.0, 8.0)
+    u = u_lo + rng.uniform(0.0, 10.0)
+    while u < u_hi:
+        props.tree(b, rng, b.street.to_world(u, side * (edge + rng.uniform(2.5, 5.0))), y_ground, big=True,
+                   leaf_photo=leaf)
+        u += rng.uniform(6.0, 22.0)
 
 
 def _boxes(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
@@ -385,8 +435,8 @@ def _obstacles(b: _Builder, rng: np.random.Generator, road: RoadLayout, trajecto
     u = max(u_lo, 8.0) + rng.uniform(*cfg.obstacle_spacing) * 0.3
     while u < u_hi:
         kind = rng.choice(["car", "box", "wall"], p=[0.45, 0.3, 0.25])
-        length = {"car": rng.uniform(3.8, 4.8), "box": rng.uniform(0.6, 1.6), "wall": rng.uniform(1.5, 6.0)}[kind]
-        width = {"car": rng.uniform(1.65, 1.9), "box": rng.uniform(0.6, 1.4), "wall": rng.uniform(0.3, 0.6)}[kind]
+        length = {"car": rng.uniform(4.8, 5.2), "box": rng.uniform(0.6, 1.6), "wall": rng.uniform(1.5, 6.0)}[kind]
+        width = {"car": rng.uniform(1.9, 2.0), "box": rng.uniform(0.6, 1.4), "wall": rng.uniform(0.3, 0.6)}[kind]
         us = np.linspace(u - length / 2 - 1.5, u + length / 2 + 1.5, 12)
         path = trajectory.lateral(us) if trajectory is not None else np.zeros_like(us)
         offsets = np.array(lanes) + rng.uniform(-0.3, 0.3)
@@ -396,12 +446,8 @@ def _obstacles(b: _Builder, rng: np.random.Generator, road: RoadLayout, trajecto
             vc = float(clear[int(rng.integers(len(clear)))])
             photo = _pick_photo(rng, photos, 0.5)
             if kind == "car":
-                colour = _CAR_COLOURS[rng.integers(len(_CAR_COLOURS))] * rng.uniform(0.85, 1.1)
-                params = np.array([*np.clip(colour, 0.02, 0.95), rng.uniform(0, 1000)])
-                b.box_at(u, vc, length, width, y_ground - rng.uniform(0.95, 1.1), y_ground, CAR, params,
-                         rng.normal(0.0, 0.05))
-                b.box_at(u - 0.1 * length, vc, length * 0.5, width * 0.86, y_ground - rng.uniform(1.4, 1.6),
-                         y_ground - 0.94, CABIN, params, joined=True)
+                heading = float(b.street.at(u)[1]) + rng.normal(0.0, 0.05) + (np.pi if rng.random() < 0.5 else 0.0)
+                props.car(b, rng, b.street.to_world(u, vc), heading, y_ground)
             else:
                 height = rng.uniform(0.5, 1.4) if kind == "box" else rng.uniform(0.8, 2.5)
                 colour = np.array([0.55, 0.45, 0.3]) * rng.uniform(0.5, 1.5, 3)
@@ -438,10 +484,19 @@ def _exposure_jumps(light: Lighting, rng: np.random.Generator, cfg: SynthSetting
 
 
 def road_layout(rng: np.random.Generator, cfg: SynthSettings, u_hi: float) -> tuple[RoadLayout, bool, bool, float, float]:
-    """(layout, parking right, parking left, sidewalk right, sidewalk left) of a random street."""
+    """(layout, parking right, parking left, sidewalk right, sidewalk left) of a random street.
+
+    A residential street (``cfg.residential_probability``) has one narrow lane a direction and
+    parking on both sides (mostly), like KITTI's residential drives.
+    """
+    residential = bool(rng.random() < cfg.residential_probability)
     lane_w = float(rng.uniform(*cfg.lane_width))
     lanes = int(rng.integers(cfg.lanes_per_side[0], cfg.lanes_per_side[1] + 1))
     park_right, park_left = bool(rng.random() < 0.7), bool(rng.random() < 0.5)
+    if residential:
+        lane_w = float(rng.uniform(*cfg.residential_lane_width))
+        lanes = 1
+        park_right, park_left = bool(rng.random() < 0.92), bool(rng.random() < 0.85)
     curb_right = lane_w / 2 + (2.3 if park_right else 0.4)
     far_edge = -(2 * lanes - 0.5) * lane_w
     curb_left = far_edge - (2.3 if park_left else 0.4)
@@ -455,9 +510,11 @@ def road_layout(rng: np.random.Generator, cfg: SynthSettings, u_hi: float) -> tu
         edges.append(lane_w / 2)
     lane_lines = tuple(-(j + 0.5) * lane_w for j in range(2 * lanes - 1) if j != lanes - 1)
     sidewalks = float(rng.uniform(*cfg.sidewalk)), float(rng.uniform(*cfg.sidewalk))
+    if residential:
+        sidewalks = float(rng.uniform(1.4, 2.6)), float(rng.uniform(1.4, 2.6))
     road = RoadLayout(curb_left=curb_left, curb_right=curb_right, centre_line=-(lanes - 0.5) * lane_w,
                       edge_lines=tuple(edges), crossings=tuple(crossings), lane_width=lane_w, lanes=lanes,
-                      lane_lines=lane_lines)
+                      lane_lines=lane_lines, residential=residential)
     return road, park_right, park_left, sidewalks[0], sidewalks[1]
 
 
@@ -505,22 +562,32 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
     names = cfg.photo_textures if photos else ()
     n_photo = len(names)
     pick = streams[13]
-    road = dataclasses.replace(road, photo_road=_pick_photo(pick, n_photo, 0.5), photo_side=_pick_photo(pick, n_photo, 0.6))
+    road = dataclasses.replace(road, photo_road=_pick_named(pick, names, cfg.road_photos, 0.8),
+                               photo_side=_pick_photo(pick, n_photo, 0.6))
+    leaf = _pick_named(pick, names, cfg.leaf_photos, 0.7)
+    res = road.residential
     u_lo = max(float(street.u[0]) + 5.0, -40.0)
     u_hi = min(u_hi, float(street.u[-1]) - 5.0)
     b = _Builder(street)
     for j, (side, curb, parking, walk) in enumerate(((1.0, road.curb_right, park_right, walk_right),
                                                     (-1.0, road.curb_left, park_left, walk_left))):
-        _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, n_photo, walk)
+        _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, n_photo, walk, res)
         if parking:
-            _parked_cars(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground)
+            _parked_cars(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res)
         _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)
-        _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground)
-        _boxes(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground)
-        _walls(b, streams[14 + j], side, curb, u_lo, u_hi, y_ground, n_photo, walk)
+        _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res, leaf=leaf)
+        if res:
+            _gardens(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground, walk, leaf)
+        else:
+            _boxes(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground)
+            _walls(b, streams[14 + j], side, curb, u_lo, u_hi, y_ground, n_photo, walk)
     _obstacles(b, streams[12], road, trajectory, u_lo, u_hi, y_ground, n_photo, cfg)
     if trajectory is not None:  # last, so that no random number moves: see the module docstring
         b.drop_near(street.to_world(trajectory.lane_u, trajectory.lane_v), CLEARANCE_M)
     light = _exposure_jumps(_lighting(streams[1]), pick, cfg)
-    return Scene(street=street, road=road, lighting=light, uv=_street_uv(street),
-                 texture_seed=texture_seed, ground_y=y_ground, photos=tuple(names), **b.arrays())
+    arrays = b.arrays()
+    uv = _street_uv(street)
+    shadow = make_shadow_map(street, uv, arrays["corners"], arrays["y_top"], arrays["y_bottom"], arrays["kind"],
+                             light.sun_dir, y_ground)
+    return Scene(street=street, road=road, lighting=light, uv=uv, texture_seed=texture_seed, ground_y=y_ground,
+                 photos=tuple(names), shadow=shadow, **arrays)

@@ -15,16 +15,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from undemon.camera import Camera
+from undemon.data.synth.lens import PLAIN, Lens, apply_lens, draw_lens
 from undemon.data.synth.lidar import velodyne_points
 from undemon.data.synth.path import Trajectory, make_street, make_trajectory
 from undemon.data.synth.presets import DEFAULT_PRESET, SynthSettings, get_preset
-from undemon.data.synth.render import render_view, right_pose, to_uint8
+from undemon.data.synth.render import render_view, right_pose
 from undemon.data.synth.rig import BASELINE_M, synth_camera, velo_to_cam
 from undemon.data.synth.scene import Scene, make_scene, road_layout
 
 __all__ = ["SynthSequence", "SynthFrame", "make_sequence", "render_sequence_frames"]
 
-NOISE_SIGMA = 0.8  # sensor noise, grey levels of 255
 _STREET_STEP_M = 200.0
 
 
@@ -53,6 +53,7 @@ class SynthSequence:
     exposures: np.ndarray
     supersample: int = 1
     stream: int = 0  # the preset's salt (presets.SynthSettings.stream): the sensor noise draws on it too
+    lens: Lens = PLAIN  # vignetting, blur, noise, JPEG of this drive's camera (undemon.data.synth.lens)
 
     @property
     def frames(self) -> int:
@@ -65,25 +66,30 @@ class SynthSequence:
         rgb_r, _, _ = render_view(self.scene, right_pose(pose, self.baseline_m), self.camera, self.supersample)
         rng = np.random.default_rng([self.seed, self.index, i, 1, 7919 * self.stream + 1])
         exposure = float(self.exposures[i])
-        left = to_uint8(rgb_l, exposure, rng, NOISE_SIGMA)
-        right = to_uint8(rgb_r, exposure, rng, NOISE_SIGMA)
+        left = apply_lens(rgb_l, self.lens, exposure, rng)
+        right = apply_lens(rgb_r, self.lens, exposure, rng)
         depth = hits.depth.astype(np.float32)
-        scan = velodyne_points(depth, grey, self.camera, self.velo_to_cam, rng)
+        # The scan draws on its own stream: the lens (its noise and JPEG draws) never moves it.
+        scan_rng = np.random.default_rng([self.seed, self.index, i, 2, 7919 * self.stream + 1])
+        scan = velodyne_points(depth, grey, self.camera, self.velo_to_cam, scan_rng)
         return SynthFrame(left=left, right=right, depth=depth, velodyne=scan)
 
 
 def make_sequence(seed: int, index: int, frames: int, height: int, width: int, supersample: int = 1,
-                  preset: str | SynthSettings = DEFAULT_PRESET, photos: bool = True) -> SynthSequence:
+                  preset: str | SynthSettings = DEFAULT_PRESET, photos: bool = True,
+                  lens: bool = True) -> SynthSequence:
     """The sequence ``index`` of generator seed ``seed``: ``frames`` frames at ``width`` x ``height``.
 
     ``preset``: a name of ``undemon.data.synth.presets.PRESETS``; ``photos=False`` renders with
-    the procedural textures only (no scikit-image needed).
+    the procedural textures only (no scikit-image needed); ``lens=False``: no vignetting, blur or
+    JPEG (light sensor noise only), the same scene and depth.
     """
     cfg = get_preset(preset)
     root = np.random.default_rng([int(seed), int(index), 7919 * cfg.stream + 1])
     street_rng, path_rng, scene_rng, layout_rng = (np.random.default_rng(int(s))
                                                    for s in root.integers(0, 2 ** 63 - 1, size=4))
     texture_seed = int(root.integers(1 << 30))
+    drive_lens = draw_lens(np.random.default_rng(int(root.integers(0, 2 ** 63 - 1))))
     # At least 250 m of street beyond the last frame (at most max_speed / 10 m a frame), in steps of
     # 200 m so that drives of similar length share the very same street.
     length = _STREET_STEP_M * np.ceil((cfg.max_speed / 10.0 * frames + 260.0) / _STREET_STEP_M)
@@ -97,7 +103,7 @@ def make_sequence(seed: int, index: int, frames: int, height: int, width: int, s
     return SynthSequence(seed=int(seed), index=int(index), scene=scene, trajectory=trajectory, camera=camera,
                          baseline_m=BASELINE_M, velo_to_cam=velo_to_cam(),
                          exposures=np.asarray(scene.lighting.exposure(trajectory.times)), supersample=supersample,
-                         stream=cfg.stream)
+                         stream=cfg.stream, lens=drive_lens if lens else PLAIN)
 
 
 def render_sequence_frames(count: int, height: int, width: int, seed: int = 0, index: int = 0,

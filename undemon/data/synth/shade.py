@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from undemon.data.synth import materials
 from undemon.data.synth import photo as photo_tex
+from undemon.data.synth.kinds import (BOX, BUILDING, CABIN, CAR, CROWN, GROUND, HEDGE, PHOTO, PHOTO_MODE, PHOTO_SIZE,
+                                      PHOTO_V, POLE, ROOF, SIGN, SKY, TRUNK, WALL, WHEEL)
 from undemon.data.synth.noise import fbm, hash2, pulse_coverage, value_noise
-from undemon.data.synth.scene import (BOX, BUILDING, CABIN, CAR, CROWN, GROUND, PHOTO, PHOTO_SIZE, POLE, SKY, TRUNK,
-                                      WALL, Scene)
+from undemon.data.synth.scene import Scene
 from undemon.data.synth.trace import Hits
 
 __all__ = ["shade"]
@@ -24,33 +26,27 @@ __all__ = ["shade"]
 _F32 = np.float32
 
 
-def _box_coverage(x: np.ndarray, lo: float | np.ndarray, hi: float | np.ndarray, fp: np.ndarray) -> np.ndarray:
-    """Fraction of [x - fp/2, x + fp/2] inside [lo, hi] (box-filtered step pair)."""
-    fp = np.maximum(fp, _F32(1e-6))
-    half = fp * _F32(0.5)
-    return (np.maximum(np.minimum(x + half, hi) - np.maximum(x - half, lo), _F32(0)) / fp).astype(_F32, copy=False)
-
-
-def _mix(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
-    w = np.asarray(w, _F32)[..., None] if np.ndim(w) else _F32(w)
-    return a + (b - a) * w
-
-
-def _fade(fp: np.ndarray, size: float | np.ndarray) -> np.ndarray:
-    """1 while features of ``size`` metres span >= 4 pixels, 0 below 2 pixels."""
-    return np.clip(2.0 - 4.0 * fp / size, 0.0, 1.0).astype(_F32)
+_box_coverage, _mix, _fade = materials.box_coverage, materials.mix, materials.fade
 
 
 def _photo(scene: Scene, ids: np.ndarray, a: np.ndarray, b: np.ndarray, fp: np.ndarray,
-           size: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-    """(colour [n, 3], used [n] bool) of the photographic textures ``ids`` (-1 = none) at (a, b) metres."""
+           size: np.ndarray | float, detail: np.ndarray | bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(colour [n, 3], used [n] bool) of the photographic textures ``ids`` (-1 = none) at (a, b) metres.
+
+    Where ``detail`` is set, the colour is the photo's luminance over its mean (grey, mean 1): a
+    detail pattern to multiply a material's own colour with.
+    """
     ids = np.asarray(ids).astype(np.int64)
     out = np.zeros((ids.size, 3), _F32)
     used = ids >= 0
     size = np.broadcast_to(np.asarray(size, np.float64), ids.shape)
+    detail = np.broadcast_to(np.asarray(detail, bool), ids.shape)
     for t in np.unique(ids[used]):
         m = ids == t
-        out[m] = photo_tex.sample(photo_tex.load(scene.photos[int(t)]), a[m], b[m], fp[m], size[m])
+        photo = photo_tex.load(scene.photos[int(t)])
+        col = photo_tex.sample(photo, a[m], b[m], fp[m], size[m])
+        lum = col.mean(axis=1, keepdims=True) / max(float(photo.mean.mean()), 1e-3)
+        out[m] = np.where(detail[m][:, None], lum, col)
     return out, used
 
 
@@ -66,8 +62,9 @@ def _facade(a, b, fa, fb, p, front, height, seed, scene: Scene | None = None) ->
     stains = fbm(an * 0.5, b * 0.15, seed + 3, 0.5, 2, fiso)  # weathering streaks running down the wall
     albedo = base * ((0.35 + 1.3 * grain) * (0.55 + 0.9 * courses) * (0.75 + 0.5 * stains))[:, None]
     if scene is not None and scene.photos and np.any(p[:, PHOTO] >= 0):
-        tex, used = _photo(scene, p[:, PHOTO], an, b, fiso, p[:, PHOTO_SIZE])
-        tinted = tex * (0.5 + base) * (0.75 + 0.5 * stains)[:, None]
+        mode = p[:, PHOTO_MODE] > 0.5
+        tex, used = _photo(scene, p[:, PHOTO], an, b + p[:, PHOTO_V], fiso, p[:, PHOTO_SIZE], mode)
+        tinted = tex * np.where(mode[:, None], base, 0.5 + base) * (0.75 + 0.5 * stains)[:, None]
         albedo = np.where(used[:, None], tinted, albedo)
     bricks = (p[:, 7] > 0.5) & (p[:, PHOTO] < 0)
     if np.any(bricks):
@@ -107,32 +104,6 @@ def _facade(a, b, fa, fb, p, front, height, seed, scene: Scene | None = None) ->
     plinth = _box_coverage(b, -1.0, 0.45, fb)
     albedo = _mix(albedo, base * 0.55, np.maximum(cornice, plinth))
     return albedo
-
-
-def _car(a, b, fp, p, alen, side, seed) -> np.ndarray:
-    """Car body: on sides ``a`` is metres along the edge and ``b`` the height; tops use world (x, z)."""
-    body = p[:, 0:3] * (0.6 + 0.8 * fbm(a + p[:, 3], b, seed + 21, 1.0, 6, fp, gain=0.7))[:, None]
-    long_side = (alen > 2.5) & side
-    wheels = (_box_coverage(a, 0.55, 1.25, fp) + _box_coverage(a, alen - 1.25, alen - 0.55, fp))
-    wheels = wheels * _box_coverage(b, -1.0, 0.68, fp) * long_side
-    sill = _box_coverage(b, -1.0, 0.3, fp) * side
-    seam = pulse_coverage(a, np.maximum(alen, 1.0) / 2, 0.0, 0.02, fp) * _box_coverage(b, 0.3, 0.95, fp) * long_side
-    lamp = (_box_coverage(b, 0.6, 0.8, fp) * (1 - long_side) * side)
-    albedo = _mix(body, body * 0.4, np.maximum(sill, seam))
-    albedo = _mix(albedo, np.array([0.85, 0.75, 0.55], _F32), lamp * (_box_coverage(a, 0.1, 0.45, fp)
-                                                                    + _box_coverage(a, alen - 0.45, alen - 0.1, fp)))
-    tyre = np.array([0.05, 0.05, 0.05], _F32) + np.array([0.25, 0.25, 0.26], _F32) * _box_coverage(
-        b, 0.2, 0.45, fp)[:, None]
-    return _mix(albedo, tyre, np.clip(wheels, 0, 1))
-
-
-def _cabin(a, b, fp, p, alen, side, seed) -> np.ndarray:
-    body = p[:, 0:3]
-    glass = np.array([0.08, 0.10, 0.13], _F32) * (0.3 + 1.6 * fbm(a + p[:, 3], b, seed + 31, 0.8, 5, fp,
-                                                                  gain=0.7))[:, None]
-    pillar = (_box_coverage(a, -1.0, 0.12, fp) + _box_coverage(a, alen - 0.12, alen + 1.0, fp)
-              + pulse_coverage(a, np.maximum(alen, 0.5) / 2, -0.04, 0.08, fp) * (alen > 1.5))
-    return _mix(glass, body, np.clip(pillar, 0, 1) * side)
 
 
 def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray:
@@ -184,8 +155,8 @@ def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray
     pavement = np.array([0.62, 0.60, 0.56], _F32) * (tone * (0.4 + 1.2 * grain))[:, None]
     pavement = _mix(pavement, pavement * 0.5, joints)
     if road.photo_side >= 0 and scene.photos:
-        tex, _ = _photo(scene, np.full(u.shape, road.photo_side), u, v, fp_n, 3.0)
-        pavement = _mix(pavement, tex * (0.6 + 0.8 * grain)[:, None], np.float32(0.8))
+        tex, _ = _photo(scene, np.full(u.shape, road.photo_side), u, v, fp_n, 3.0, True)
+        pavement = pavement * np.clip(0.3 + 0.7 * tex, 0.2, 2.0)
     kerb = np.array([0.70, 0.70, 0.68], _F32) * (0.85 + 0.3 * grain)[:, None]
     w_right = _box_coverage(v, road.curb_right, 1e6, fp_v)
     w_left = _box_coverage(v, -1e6, road.curb_left, fp_v)
@@ -262,9 +233,24 @@ def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
         if cls == BUILDING:
             top_h = (scene.ground_y - scene.y_top[obj[sl]]).astype(_F32)
             albedo[sl] = _facade(a, b, fp_a[sl], fp_b[sl], q, (face[sl] == 0).astype(_F32), top_h, seed + 100, scene)
-        elif cls in (CAR, CABIN):
-            fn = _car if cls == CAR else _cabin
-            albedo[sl] = fn(local[sl], b, f, q, alen[sl], sd, seed + 200)
+        elif cls == CAR:
+            top_h = (scene.ground_y - scene.y_top[obj[sl]]).astype(_F32)
+            albedo[sl] = materials.car_body(local[sl], b, f, q, alen[sl], sd, face[sl], top_h, seed + 200)
+        elif cls == CABIN:
+            albedo[sl] = materials.car_glass(local[sl], b, f, q, alen[sl], sd, seed + 200)
+        elif cls == WHEEL:
+            albedo[sl] = materials.wheel(local[sl], b, f, q, alen[sl], sd, seed + 200)
+        elif cls in (CROWN, HEDGE):
+            tex = None
+            if scene.photos and np.any(q[:, PHOTO] >= 0):
+                lum, used = _photo(scene, q[:, PHOTO], a + q[:, 3], b + q[:, PHOTO_V], f, q[:, PHOTO_SIZE], True)
+                tex = np.where(used, lum[:, 0], 1.0)
+            albedo[sl] = materials.foliage(a, b, f, q, seed + (321 if cls == CROWN else 331), tex)
+        elif cls == SIGN:
+            top_h = (scene.ground_y - scene.y_top[obj[sl]]).astype(_F32)
+            albedo[sl] = materials.sign(local[sl], b, f, q, alen[sl], sd, top_h, seed)
+        elif cls == ROOF:
+            albedo[sl] = materials.roof(a, b, f, q, seed)
         elif cls == POLE:
             g = fbm((local[sl] + q[:, 3]) * 4, b, seed + 301, 0.5, 5, f)
             alb = q[:, 0:3] * (0.75 + 0.5 * g)[:, None]
@@ -272,9 +258,6 @@ def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
         elif cls == TRUNK:
             g = fbm((local[sl] + q[:, 3]) * 3, b * 0.5, seed + 311, 1.0, 6, f)
             albedo[sl] = q[:, 0:3] * (0.5 + 1.0 * g)[:, None]
-        elif cls == CROWN:
-            g = fbm(local[sl] + q[:, 3], b, seed + 321, 0.8, 6, f, gain=0.65)
-            albedo[sl] = q[:, 0:3] * np.clip((g - 0.3) * 2.5, 0.15, 1.3)[:, None]
         elif cls in (BOX, WALL):
             g = fbm(local[sl] + q[:, 3], b, seed + 331, 1.0, 6, f)
             if cls == BOX:
@@ -284,12 +267,16 @@ def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
                 joints = pulse_coverage(local[sl], 2.0, 0.0, 0.02, f) * sd
                 alb = _mix(q[:, 0:3] * (0.45 + 1.1 * g)[:, None], q[:, 0:3] * 0.5, joints)
             if scene.photos:
-                tex, used = _photo(scene, q[:, PHOTO], a + q[:, 3], b, f, q[:, PHOTO_SIZE])
+                mode = q[:, PHOTO_MODE] > 0.5
+                tex, used = _photo(scene, q[:, PHOTO], a + q[:, 3], b + q[:, PHOTO_V], f, q[:, PHOTO_SIZE], mode)
+                tex = np.where(mode[:, None], tex * q[:, 0:3], tex)
                 alb = np.where(used[:, None], tex * (0.85 + 0.3 * g)[:, None], alb)
             albedo[sl] = alb
     light = scene.lighting
     sun = light.sun_dir.astype(_F32)
     lambert = np.clip(nx * sun[0] + ny * sun[1] + nz * sun[2], 0.0, 1.0)
+    leafy = np.isin(k, (CROWN, HEDGE))  # foliage scatters: softer than a flat face's Lambertian light
+    lambert = np.where(leafy, 0.3 + 0.55 * lambert, lambert).astype(_F32)
     ao = np.where(side, 1.0 - 0.35 * np.exp(-np.maximum(height, 0.0) / _F32(0.6)), _F32(1.0))
     lit = light.ambient_rgb.astype(_F32)[None, :] * ao[:, None] + light.sun_rgb.astype(_F32)[None, :] * lambert[:, None]
     return idx, albedo, lit
@@ -320,8 +307,14 @@ def shade(scene: Scene, hits: Hits, fx: float, fy: float) -> tuple[np.ndarray, n
         fp_long = (depth * norm / (fy * np.maximum(cos, 1e-3))).astype(_F32)   # along the view (foreshortened)
         heading = np.arctan2(ray[:, 0], ray[:, 2])
         albedo = _road(x, z, fp_long, fp_lat, heading, scene, scene.texture_seed)
-        lit = light.ambient_rgb + light.sun_rgb * max(0.0, -float(light.sun_dir[1]))
-        rgb[idx] = albedo * lit.astype(_F32)
+        sun = light.sun_rgb * max(0.0, -float(light.sun_dir[1]))
+        if scene.shadow is not None:
+            sunlit, sky = scene.shadow.lookup(*scene.uv.lookup(x, z))
+            lit = (light.ambient_rgb.astype(_F32)[None, :] * sky[:, None]
+                   + sun.astype(_F32)[None, :] * sunlit[:, None])
+        else:
+            lit = (light.ambient_rgb + sun).astype(_F32)[None, :]
+        rgb[idx] = albedo * lit
         grey[idx] = albedo.mean(axis=1)
 
     idx = np.flatnonzero(kind > 0)

@@ -22,6 +22,7 @@ from undemon.data.synth.scene import GROUND, SKY, Scene
 __all__ = ["Hits", "trace", "pixel_rays"]
 
 _NEAR = 0.05  # metres
+_MAX_BANDS = 16  # row bands with their own candidate lists (a car hides what is behind it in the low rows only)
 
 
 @dataclass
@@ -83,6 +84,30 @@ def _in_wedge(rel: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarra
     return ~((c_left < 0).all(axis=2) | (c_right < 0).all(axis=2))
 
 
+def _wedge_overlap(rel: np.ndarray, normals: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """[W, M] True where footprints (corners ``rel`` [M, 4, 2] from the camera) meet the wedges.
+
+    The same set as ``_in_wedge`` (up to footprints that only touch a bound), by angular
+    intervals: a convex footprint that does not contain the camera spans the angles from its
+    smallest to its largest corner angle; a footprint spanning more than pi (around the camera)
+    or containing it meets every wedge.
+    """
+    ref = left[len(left) // 2] + right[len(right) // 2]
+    ref = ref / np.linalg.norm(ref)
+
+    def angle(v: np.ndarray) -> np.ndarray:
+        return np.arctan2(_cross(ref, v), v[..., 0] * ref[0] + v[..., 1] * ref[1])
+
+    corner = angle(rel)                                           # [M, 4]
+    lo, hi = corner.min(axis=1), corner.max(axis=1)
+    inside = (np.einsum("mec,mec->me", normals, rel) >= 0).all(axis=1)
+    wide = inside | (hi - lo > np.pi)
+    lo, hi = np.where(wide, -np.inf, lo - 1e-9), np.where(wide, np.inf, hi + 1e-9)
+    a, b = angle(left), angle(right)
+    c_lo, c_hi = np.minimum(a, b)[:, None], np.maximum(a, b)[:, None]
+    return (hi[None, :] >= c_lo) & (lo[None, :] <= c_hi)
+
+
 def _entry_distance(rel: np.ndarray, normals: np.ndarray, direction: np.ndarray) -> np.ndarray:
     """Entry horizontal distances [P] of unit directions [P, 2] into footprints (``rel``, ``normals`` [P, 4, 2]);
     inf where the direction misses."""
@@ -97,48 +122,66 @@ def _entry_distance(rel: np.ndarray, normals: np.ndarray, direction: np.ndarray)
     return np.where(hit, np.maximum(t_in, 0.0), np.inf)
 
 
-def _candidates(scene: Scene, origin: np.ndarray, rays: np.ndarray, cam_y: float) -> np.ndarray:
-    """[W, K] prism indices (-1 = none) that may be the first hit of some pixel of each column."""
+def _candidates(scene: Scene, origin: np.ndarray, rays: np.ndarray, cam_y: float,
+                bands: list[tuple[int, int]]) -> list[np.ndarray]:
+    """Per row band (r0, r1): [W, K] prism indices (-1 = none) that may be the first hit of some
+    pixel of each column's rows r0..r1-1, nearest first."""
     left, right = _column_wedges(rays)
     rel_all = scene.corners - origin[None, None, :]
     # Whole-image prefilter: the wedge from the leftmost to the rightmost column bound.
     idx = np.nonzero(_in_wedge(rel_all, left[:1], right[-1:])[0])[0]
     W = rays.shape[1]
     if idx.size == 0:
-        return np.full((W, 0), -1)
+        return [np.full((W, 0), -1) for _ in bands]
     rel = rel_all[idx]
-    meets = _in_wedge(rel, left, right)                          # [W, M]
-    # Nearest horizontal distance from the camera to each footprint (a lower bound on any entry).
+    normals = scene.normals[idx]
+    meets = _wedge_overlap(rel, normals, left, right)             # [W, M]
+    # Nearest horizontal distance from the camera to each footprint (a lower bound on any entry),
+    # and the farthest (its farthest corner: an upper bound on any exit).
     a, b = rel, np.roll(rel, -1, axis=1)
     ab = b - a
     s = np.clip(-np.sum(a * ab, axis=2) / np.maximum(np.sum(ab * ab, axis=2), 1e-12), 0.0, 1.0)
     nearest = np.linalg.norm(a + s[..., None] * ab, axis=2).min(axis=1)          # [M]
-    inside = (np.einsum("mec,mec->me", scene.normals[idx], rel) >= 0).all(axis=1)
+    inside = (np.einsum("mec,mec->me", normals, rel) >= 0).all(axis=1)
     nearest = np.where(inside, 0.0, nearest)
+    farthest = np.linalg.norm(rel, axis=2).max(axis=1)
     # Covering: both bounding directions enter the footprint, so every ray between them does, at a
     # horizontal distance <= the larger entry (entry distance is convex in the direction); and
     # every pixel of the column then meets the side face at that distance.
     pw, pm = np.nonzero(meets)                                    # only the (column, prism) pairs that meet
-    normals = scene.normals[idx]
     s_pair = np.maximum(_entry_distance(rel[pm], normals[pm], left[pw]),
                         _entry_distance(rel[pm], normals[pm], right[pw]))
-    s_max = np.full(meets.shape, np.inf)
-    s_max[pw, pm] = s_pair                                        # [W, M], inf if a bound misses
+    near_p, far_p = nearest[pm], farthest[pm]
+    top, bottom = scene.y_top[idx][pm], scene.y_bottom[idx][pm]
+    grounded = bottom >= scene.ground_y - 1e-9
+    finite = np.isfinite(s_pair) & (s_pair > _NEAR)
     horiz = np.linalg.norm(rays[..., [0, 2]], axis=2)
     slope = rays[..., 1] / horiz                                  # [H, W] world y per horizontal metre
-    lo_slope, hi_slope = slope.min(axis=0)[:, None], slope.max(axis=0)[:, None]
-    top, bottom = scene.y_top[idx][None, :], scene.y_bottom[idx][None, :]
-    with np.errstate(invalid="ignore"):
-        above_top = np.minimum(cam_y, cam_y + s_max * lo_slope) >= top
-        below_bottom = (bottom >= scene.ground_y - 1e-9) | (np.maximum(cam_y, cam_y + s_max * hi_slope) <= bottom)
-    covers = meets & np.isfinite(s_max) & above_top & below_bottom & (s_max > _NEAR)
-    cover_at = np.where(covers, s_max, np.inf).min(axis=1, keepdims=True)        # [W, 1]
-    keep = meets & (nearest[None, :] <= cover_at)
-    count = keep.sum(axis=1)
-    kmax = int(count.max())
-    order = np.argsort(np.where(keep, nearest[None, :], np.inf), axis=1, kind="stable")[:, :kmax]
-    kept = np.take_along_axis(keep, order, axis=1)
-    return np.where(kept, idx[order], -1)
+    out = []
+    for r0, r1 in bands:
+        lo_slope, hi_slope = slope[r0:r1].min(axis=0)[pw], slope[r0:r1].max(axis=0)[pw]
+        with np.errstate(invalid="ignore"):
+            above_top = np.minimum(cam_y, cam_y + s_pair * lo_slope) >= top
+            below_bottom = grounded | (np.maximum(cam_y, cam_y + s_pair * hi_slope) <= bottom)
+        covers = finite & above_top & below_bottom
+        cover_at = np.full(W, np.inf)
+        np.minimum.at(cover_at, pw[covers], s_pair[covers])
+        # Every ray of the band passes above the prism's top or below its bottom over [nearest, farthest].
+        over = cam_y + np.maximum(near_p * hi_slope, far_p * hi_slope) < top - 1e-9
+        under = cam_y + np.minimum(near_p * lo_slope, far_p * lo_slope) > bottom + 1e-9
+        sel = np.flatnonzero(~over & ~under & (near_p <= cover_at[pw]))
+        if sel.size == 0:
+            out.append(np.full((W, 0), -1))
+            continue
+        sel = sel[np.lexsort((pm[sel], near_p[sel], pw[sel]))]
+        cols = pw[sel]
+        count = np.bincount(cols, minlength=W)
+        start = np.concatenate([[0], np.cumsum(count)[:-1]])
+        rank = np.arange(sel.size) - start[cols]
+        cand = np.full((W, int(count.max())), -1)
+        cand[cols, rank] = idx[pm[sel]]
+        out.append(cand)
+    return out
 
 
 def trace(scene: Scene, pose: np.ndarray, fx: float, fy: float, cx: float, cy: float,
@@ -151,7 +194,9 @@ def trace(scene: Scene, pose: np.ndarray, fx: float, fy: float, cx: float, cy: f
     rays = pixel_rays(pose, fx, fy, cx, cy, xs, ys)
     H, W = rays.shape[:2]
     origin = np.array([C[0], C[2]])
-    obj = _candidates(scene, origin, rays, C[1])
+    band = max(8, -(-H // _MAX_BANDS))
+    bands = [(r0, min(r0 + band, H)) for r0 in range(0, H, band)]
+    candidates = _candidates(scene, origin, rays, C[1], bands)
     hx, hy, hz = rays[..., 0], rays[..., 1], rays[..., 2]
     with np.errstate(divide="ignore"):
         inv_y = 1.0 / np.where(np.abs(hy) < 1e-12, 1e-12, hy)                    # [H, W]
@@ -159,40 +204,43 @@ def trace(scene: Scene, pose: np.ndarray, fx: float, fy: float, cx: float, cy: f
     best_obj = np.full((H, W), -1, np.int64)
     best_face = np.full((H, W), -1, np.int8)
     num_all = np.einsum("nec,nec->ne", scene.normals, scene.corners - origin[None, None, :])  # [N, 4]
-    for k in range(obj.shape[1]):
-        cols = np.nonzero(obj[:, k] >= 0)[0]
-        if cols.size == 0:
-            continue
-        sl = slice(int(cols[0]), int(cols[-1]) + 1)   # contiguous range; columns without a candidate are masked
-        present = obj[sl, k] >= 0
-        o = np.maximum(obj[sl, k], 0)
-        n = scene.normals[o]                            # [w, 4, 2]
-        num = num_all[o]                                # [w, 4]
-        ax, az = hx[:, sl], hz[:, sl]
-        t_in = np.full(ax.shape, -np.inf)
-        t_out = np.full(ax.shape, np.inf)
-        edge = np.zeros(ax.shape, np.int8)
-        ok = np.broadcast_to(present[None, :], ax.shape).copy()
-        with np.errstate(divide="ignore", invalid="ignore"):
-            for e in range(4):
-                den = ax * n[None, :, e, 0] + az * n[None, :, e, 1]
-                t = num[None, :, e] / den
-                enter = (den < 0) & (t > t_in)
-                np.copyto(t_in, t, where=enter)
-                np.copyto(edge, np.int8(e), where=enter)
-                np.minimum(t_out, np.where(den > 0, t, np.inf), out=t_out)
-                ok &= ~((den == 0) & (num[None, :, e] < 0))
-        t1 = (scene.y_top[o] - C[1])[None, :] * inv_y[:, sl]
-        t2 = (scene.y_bottom[o] - C[1])[None, :] * inv_y[:, sl]
-        lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
-        z_in = np.maximum(t_in, _NEAR)
-        zs = np.maximum(z_in, lo)
-        view = best[:, sl]
-        hit = ok & (t_in > -np.inf) & (zs <= np.minimum(t_out, hi)) & (zs < view) & (t_out > z_in)
-        np.copyto(view, zs, where=hit)
-        np.copyto(best_obj[:, sl], np.broadcast_to(o[None, :], hit.shape), where=hit)
-        face = np.where(lo > z_in, np.where(hy[:, sl] > 0, 4, 5), edge).astype(np.int8)
-        np.copyto(best_face[:, sl], face, where=hit)
+    for (r0, r1), obj in zip(bands, candidates):
+        rows = slice(r0, r1)
+        for k in range(obj.shape[1]):
+            cols = np.nonzero(obj[:, k] >= 0)[0]
+            if cols.size == 0:
+                continue
+            sl = slice(int(cols[0]), int(cols[-1]) + 1)   # contiguous range; columns without a candidate are masked
+            present = obj[sl, k] >= 0
+            o = np.maximum(obj[sl, k], 0)
+            n = scene.normals[o]                            # [w, 4, 2]
+            num = num_all[o]                                # [w, 4]
+            ax, az, ay = hx[rows, sl], hz[rows, sl], hy[rows, sl]
+            t_in = np.full(ax.shape, -np.inf)
+            t_out = np.full(ax.shape, np.inf)
+            edge = np.zeros(ax.shape, np.int8)
+            ok = np.broadcast_to(present[None, :], ax.shape).copy()
+            with np.errstate(divide="ignore", invalid="ignore"):
+                for e in range(4):
+                    den = ax * n[None, :, e, 0] + az * n[None, :, e, 1]
+                    t = num[None, :, e] / den
+                    enter = (den < 0) & (t > t_in)
+                    np.copyto(t_in, t, where=enter)
+                    np.copyto(edge, np.int8(e), where=enter)
+                    np.minimum(t_out, np.where(den > 0, t, np.inf), out=t_out)
+                    ok &= ~((den == 0) & (num[None, :, e] < 0))
+            iy = inv_y[rows, sl]
+            t1 = (scene.y_top[o] - C[1])[None, :] * iy
+            t2 = (scene.y_bottom[o] - C[1])[None, :] * iy
+            lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
+            z_in = np.maximum(t_in, _NEAR)
+            zs = np.maximum(z_in, lo)
+            view = best[rows, sl]
+            hit = ok & (t_in > -np.inf) & (zs <= np.minimum(t_out, hi)) & (zs < view) & (t_out > z_in)
+            np.copyto(view, zs, where=hit)
+            np.copyto(best_obj[rows, sl], np.broadcast_to(o[None, :], hit.shape), where=hit)
+            face = np.where(lo > z_in, np.where(ay > 0, 4, 5), edge).astype(np.int8)
+            np.copyto(best_face[rows, sl], face, where=hit)
     has = best_obj >= 0
     kind = np.where(has, scene.kind[np.maximum(best_obj, 0)], SKY).astype(np.int16)
     down = hy > 0
