@@ -15,19 +15,12 @@ import cv2
 import numpy as np
 
 from undemon.errors import BadInputError
-from undemon.formats.sequence import IMAGE_SUFFIXES, frame_folder, is_image_file, list_folder_images, natural_key
+from undemon.formats.sequence import (IMAGE_SUFFIXES, VIDEO_SUFFIXES, frame_folder, is_image_file, is_video_file,
+                                      list_folder_images, natural_key)
 from undemon.runtime.image import read_image
 
 __all__ = ["VIDEO_SUFFIXES", "natural_key", "is_image_file", "is_video_file", "list_folder_images",
            "InputItem", "expand_inputs", "VideoReader", "FrameSequence", "open_sequence"]
-
-VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v", ".mpg", ".mpeg", ".wmv", ".flv")
-
-
-def is_video_file(path: Path) -> bool:
-    """Whether ``path`` has a video suffix."""
-    return path.suffix.lower() in VIDEO_SUFFIXES
-
 
 @dataclass(frozen=True)
 class InputItem:
@@ -84,7 +77,8 @@ def expand_inputs(paths: Sequence[str | os.PathLike[str]]) -> list[InputItem]:
 
 
 class VideoReader:
-    """Frames of a video file (anything OpenCV reads) as RGB uint8 arrays."""
+    """Frames of a video file (anything OpenCV reads) as RGB uint8 arrays; of a side-by-side stereo
+    video (``side_by_side: 1`` in the ``calib.yaml`` beside it), the left half of each frame."""
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
@@ -99,6 +93,9 @@ class VideoReader:
         cap.release()
         if not ok:
             raise BadInputError(f"{self.path}: not a readable video")
+        from undemon.formats.stereo_calib import side_by_side_calibration
+
+        self.side_by_side = side_by_side_calibration(self.path) is not None
 
     def __iter__(self) -> Iterator[np.ndarray]:
         cap = cv2.VideoCapture(str(self.path))
@@ -109,6 +106,8 @@ class VideoReader:
                 if not ok:
                     break
                 n += 1
+                if self.side_by_side:
+                    frame = frame[:, : frame.shape[1] // 2]
                 yield cv2.cvtColor(frame, cv2.COLOR_BGR2RGB) if frame.ndim == 3 else frame
             if n == 0:
                 raise BadInputError(f"{self.path}: video has no decodable frames")

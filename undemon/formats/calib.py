@@ -221,7 +221,8 @@ def find_calibration(image_or_seq_path: PathLike) -> Path | None:
     * 3D object (one file per frame): ``training/calib/000008.txt`` for ``training/image_2/000008.png``;
     * a plain stereo folder: ``DIR/calib.yaml`` (``.yml``, ``.xml``) for ``DIR/left/x.png``, the
       folder ``DIR/left`` or ``DIR`` (holding ``left/``), else the same file one folder up (drives
-      ``ROOT/<drive>/left`` sharing ``ROOT/calib.yaml``).
+      ``ROOT/<drive>/left`` sharing ``ROOT/calib.yaml``); for a side-by-side video ``DIR/v.mp4``
+      when that file says ``side_by_side: 1``.
 
     A folder of per-frame layouts has no single calibration (None); each image finds its own.
     Any other place (a ``calib.txt`` next to a loose photo, or folders further up) is not looked at.
@@ -246,10 +247,15 @@ def find_calibration(image_or_seq_path: PathLike) -> Path | None:
 
 def _plain_drive(p: Path) -> Path | None:
     """The plain stereo folder (holding ``left/``) of an image ``DIR/left/x.png``, the folder
-    ``DIR/left`` or ``DIR`` itself; None for anything else."""
+    ``DIR/left`` or ``DIR`` itself, or of a side-by-side video; None for anything else."""
     if p.is_dir():
         return p if (p / "left").is_dir() else p.parent if p.name == "left" else None
-    return p.parent.parent if p.parent.name == "left" else None
+    if p.parent.name == "left":
+        return p.parent.parent
+    from undemon.formats.sequence import is_video_file
+    from undemon.formats.stereo_calib import side_by_side_calibration
+
+    return p.parent if is_video_file(p) and p.is_file() and side_by_side_calibration(p) is not None else None
 
 
 def _layout_candidates(image: Path) -> list[Path]:

@@ -17,10 +17,11 @@ import numpy as np
 
 from undemon.errors import BadInputError
 
-__all__ = ["IMAGE_SUFFIXES", "natural_key", "is_image_file", "list_folder_images", "frame_folder",
-           "read_times"]
+__all__ = ["IMAGE_SUFFIXES", "VIDEO_SUFFIXES", "natural_key", "is_image_file", "is_video_file",
+           "list_folder_images", "frame_folder", "read_times"]
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".ppm", ".pgm", ".pnm")
+VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v", ".mpg", ".mpeg", ".wmv", ".flv")
 
 
 def natural_key(path: str | os.PathLike[str]) -> list[object]:
@@ -31,6 +32,11 @@ def natural_key(path: str | os.PathLike[str]) -> list[object]:
 def is_image_file(path: Path) -> bool:
     """Whether ``path`` has an image suffix."""
     return Path(path).suffix.lower() in IMAGE_SUFFIXES
+
+
+def is_video_file(path: Path) -> bool:
+    """Whether ``path`` has a video suffix."""
+    return Path(path).suffix.lower() in VIDEO_SUFFIXES
 
 
 def list_folder_images(folder: Path) -> list[Path]:

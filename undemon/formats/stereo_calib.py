@@ -5,7 +5,9 @@ Two forms are accepted, in pixels of the stored frames and metres:
 
 * undemon's own: ``fx``, ``fy`` (default fx), ``cx``, ``cy``, ``baseline`` (metres, > 0: the right
   camera's distance to the right of the left one), optionally ``fps`` and ``width`` / ``height``
-  (the frame size the numbers refer to; default: the frames' size)::
+  (the frame size the numbers refer to; default: the frames' size), and ``side_by_side: 1`` for a
+  video whose frames hold the left image in their left half and the right one in the other (the
+  intrinsics are then those of one half)::
 
       fx: 718.9
       cx: 607.2
@@ -40,7 +42,7 @@ from undemon.camera import Camera
 from undemon.errors import BadInputError
 
 __all__ = ["CALIB_NAMES", "StereoCalibration", "read_stereo_calibration", "find_stereo_calibration",
-           "is_stereo_calibration", "MAX_BASELINE_M"]
+           "is_stereo_calibration", "side_by_side_calibration", "MAX_BASELINE_M"]
 
 #: the file names a plain folder's calibration may have, in order of preference
 CALIB_NAMES = ("calib.yaml", "calib.yml", "calib.xml")
@@ -64,6 +66,7 @@ class StereoCalibration:
     size: tuple[int, int] | None
     source: str
     has_rectification_inputs: bool = False
+    side_by_side: bool = False
 
     def camera(self, width: int, height: int) -> Camera:
         """The left camera for ``width`` x ``height`` frames (scaled from ``size`` when that differs;
@@ -202,6 +205,7 @@ def read_stereo_calibration(path: PathLike) -> StereoCalibration:
                                 "P1 and P2 (stereoRectify), or K1 and T")
         fps = _node(fs, p, "fps")
         size = _size(fs, p)
+        side_by_side = _node(fs, p, "side_by_side")
     finally:
         fs.release()
     if not (fx > 0 and fy > 0):
@@ -211,4 +215,13 @@ def read_stereo_calibration(path: PathLike) -> StereoCalibration:
     if size is not None and not (size[0] > 0 and size[1] > 0):
         raise BadInputError(f"{p}: image size {size[0]}x{size[1]} is not positive")
     return StereoCalibration(float(fx), float(fy), float(cx), float(cy), float(baseline),
-                             None if fps is None else float(fps), size, str(p), raw_model)
+                             None if fps is None else float(fps), size, str(p), raw_model, bool(side_by_side))
+
+
+def side_by_side_calibration(video: PathLike) -> StereoCalibration | None:
+    """The calibration beside ``video`` when it says ``side_by_side: 1``, else None."""
+    calib = find_stereo_calibration(Path(video).parent)
+    if calib is None:
+        return None
+    rig = read_stereo_calibration(calib)
+    return rig if rig.side_by_side else None

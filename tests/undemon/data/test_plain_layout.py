@@ -101,3 +101,36 @@ def test_fast_cameras_get_a_frame_step_note_and_drives_keep_their_own_rig(rig: P
     assert [s.left[0].parent.parent.name for s in snippets] == ["far", "near"]
     assert [s.baseline_m for s in snippets] == [pytest.approx(0.12), pytest.approx(0.54)]
     assert np.allclose(snippets[0].camera.matrix, snippets[1].camera.matrix)
+
+
+def test_a_side_by_side_video_trains_and_runs_as_its_two_halves(rig: Path, tmp_path: Path,
+                                                                  tiny_model_dir: Path) -> None:
+    from undemon.cli.infer import main as infer_main
+    from undemon.formats import find_calibration
+    from undemon.runtime.inputs import VideoReader
+
+    drive = tmp_path / "sbs"
+    drive.mkdir()
+    video = drive / "stereo.avi"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (2 * W, H))
+    pairs = [(cv2.imread(str(rig / "left" / f.name)), cv2.imread(str(rig / "right" / f.name)))
+             for f in sorted((rig / "left").glob("*.png"))]
+    for left, right in pairs:
+        writer.write(np.hstack([left, right]))
+    writer.release()
+    (drive / "calib.yaml").write_text((rig / "calib.yaml").read_text() + "side_by_side: 1\n")
+    snippets = find_snippets(drive, snippet=3)
+    assert len(snippets) == 1 and snippets[0].camera.width == W  # one eye's half
+    assert snippets[0].left[0].parent == drive / ".undemon-frames" / "stereo" / "left"
+    left0 = cv2.imread(str(snippets[0].left[0]))
+    assert left0.shape == (H, W, 3) and np.abs(left0.astype(int) - pairs[0][0]).mean() < 8  # MJPG, not exact
+    assert np.abs(cv2.imread(str(snippets[0].right[0])).astype(int) - pairs[0][1]).mean() < 8
+    stamp = (drive / ".undemon-frames" / "stereo" / "source.txt").stat().st_mtime_ns
+    assert find_snippets(drive, snippet=3)[0].left == snippets[0].left  # split once, then reused
+    assert (drive / ".undemon-frames" / "stereo" / "source.txt").stat().st_mtime_ns == stamp
+    # the runtime reads the left half, with the rig's camera
+    assert next(iter(VideoReader(video))).shape == (H, W, 3)
+    assert find_calibration(video) == drive / "calib.yaml"
+    res = run(infer_main, "depth", video, "--out", tmp_path / "depth", "--model", tiny_model_dir)
+    assert res.exit_code == 0, res.output
+    assert "sbs/calib.yaml" in res.output and np.load(tmp_path / "depth" / "stereo_000000_depth.npy").shape == (H, W)
