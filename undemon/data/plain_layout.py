@@ -8,7 +8,8 @@ One drive::
 
 or several, ``DIR/<drive>/left|right/`` with ``DIR/<drive>/calib.yaml`` or one shared
 ``DIR/calib.yaml``; or one side-by-side video per drive folder (``side_by_side: 1`` in its
-``calib.yaml``), split once into ``DIR/.undemon-frames/`` before training. Drives with different rigs train together: each snippet carries its own
+``calib.yaml``), split once into ``DIR/.undemon-frames/`` before training. Frames whose
+calibration is OpenCV's ``K1, D1, K2, D2, R, T`` alone are rectified once first (``undemon.data.rectify``). Drives with different rigs train together: each snippet carries its own
 camera and baseline. Snippet frames are ``frame_step`` frames apart (a 30 fps rig with step 3
 sees KITTI's 10 Hz). Before any training the pairs are checked (``undemon.data.stereo_checks``).
 The folder listing is ``undemon.formats.plain``; this module turns it into snippets.
@@ -46,6 +47,10 @@ def plain_snippets(root: Path, snippet: int = 3, frame_step: int = 1, check: boo
     for drive in plain_drives(root):
         if drive.video is not None:
             drive = split_side_by_side(drive)
+        if drive.rig.raw_frames:
+            from undemon.data.rectify import rectify_drive
+
+            drive = rectify_drive(drive, *check_counts_and_sizes(drive))
         camera = check_drive(drive) if check else drive.rig.camera(*check_counts_and_sizes(drive))
         n = len(drive.left)
         for t in range(n):
@@ -106,5 +111,8 @@ def training_notes(root: Path, frame_step: int = 1) -> list[str]:
 
     if not is_plain_layout(Path(root)):
         return []
-    note = frame_rate_note(plain_drives(Path(root)), int(frame_step))
-    return [note] if note else []
+    drives = plain_drives(Path(root))
+    notes = [f"note: {d.calib_path}: K1, D1, K2, D2, R, T without P1/P2: the frames are rectified first (into "
+             f"{d.folder / '.undemon-frames' / 'rectified'}, once)" for d in drives if d.rig.raw_frames]
+    note = frame_rate_note(drives, int(frame_step))
+    return notes + ([note] if note else [])

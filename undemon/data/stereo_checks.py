@@ -130,9 +130,11 @@ def check_rectified(drive: PlainDrive, pairs: int = _SAMPLED_PAIRS) -> tuple[flo
                             "cannot check the rectification (textureless frames, or not a stereo pair?)")
     offset, disparity = float(np.median(dy)), float(np.median(dx))
     if offset > MAX_VERTICAL_OFFSET_PX:
-        hint = ("the calibration holds K1, D1, K2, D2, R, T: rectify the frames with cv2.stereoRectify and "
-                "cv2.initUndistortRectifyMap, then give P1 and P2" if drive.rig.has_rectification_inputs else
-                "rectify them (OpenCV stereoCalibrate + stereoRectify) and train on the rectified frames")
+        hint = (f"{Path(drive.rig.source).name} holds K1, D1, K2, D2, R, T: without P1 and P2 in it, undemon-train "
+                "rectifies the frames itself (P1/P2 say the frames are rectified already)"
+                if drive.rig.has_rectification_inputs else
+                "rectify them (OpenCV stereoCalibrate + stereoRectify + initUndistortRectifyMap), or give the "
+                "calibration as OpenCV's K1, D1, K2, D2, R, T for undemon-train to rectify them")
         raise BadInputError(f"{drive.folder}: left and right frames are not rectified: matched features are "
                             f"{offset:.1f} px apart vertically (median over {dy.size} matches, at most "
                             f"{MAX_VERTICAL_OFFSET_PX:g} px allowed); {hint}")

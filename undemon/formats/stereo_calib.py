@@ -17,11 +17,11 @@ Two forms are accepted, in pixels of the stored frames and metres:
 
 * OpenCV's stereo calibration as ``cv2.FileStorage`` writes it after ``stereoCalibrate`` and
   ``stereoRectify``: the rectified projections ``P1``, ``P2`` (camera = P1, baseline =
-  -P2[0,3] / P2[0,0]); or, for frames that are already rectified and undistorted, ``K1`` and
-  ``T`` (camera = K1, baseline = -T[0]). ``image_width`` / ``image_height`` or ``imageSize`` name
+  -P2[0,3] / P2[0,0]); or ``K1`` and ``T`` (camera = K1, baseline = -T[0]) for frames that are
+  already rectified and undistorted. ``image_width`` / ``image_height`` or ``imageSize`` name
   the size; ``T`` is in the calibration target's units (metres expected; millimetres are refused
-  with the factor to use). ``K1, D1, K2, D2, R, T`` alone describe a rig whose frames still need
-  rectifying: ``has_rectification_inputs`` says so, for the message that suggests it.
+  with the factor to use). ``K1, D1, K2, D2, R, T`` without ``P1``/``P2`` describe frames that
+  still need rectifying (``raw_frames``; ``undemon.data.rectify`` rectifies them before training).
 
 Example::
 
@@ -42,7 +42,7 @@ from undemon.camera import Camera
 from undemon.errors import BadInputError
 
 __all__ = ["CALIB_NAMES", "StereoCalibration", "read_stereo_calibration", "find_stereo_calibration",
-           "is_stereo_calibration", "side_by_side_calibration", "MAX_BASELINE_M"]
+           "is_stereo_calibration", "side_by_side_calibration", "calib_yaml_text", "MAX_BASELINE_M"]
 
 #: the file names a plain folder's calibration may have, in order of preference
 CALIB_NAMES = ("calib.yaml", "calib.yml", "calib.xml")
@@ -67,6 +67,7 @@ class StereoCalibration:
     source: str
     has_rectification_inputs: bool = False
     side_by_side: bool = False
+    raw_frames: bool = False  # K1, D1, K2, D2, R, T without P1/P2: the frames still need rectifying
 
     def camera(self, width: int, height: int) -> Camera:
         """The left camera for ``width`` x ``height`` frames (scaled from ``size`` when that differs;
@@ -82,6 +83,13 @@ class StereoCalibration:
             raise BadInputError(f"{self.source}: principal point ({cam.cx:.1f}, {cam.cy:.1f}) lies outside the "
                                 f"{cam.width}x{cam.height} frames: the calibration does not fit them")
         return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height, source=f"calibration file {self.source}")
+
+
+def calib_yaml_text(fx: float, fy: float, cx: float, cy: float, baseline_m: float, fps: float | None) -> str:
+    """``calib.yaml`` in undemon's own form (``fps`` None: left out), readable by ``cv2.FileStorage``."""
+    text = (f"# rectified stereo rig: pixels of the stored frames, baseline in metres\n"
+            f"fx: {fx:.6f}\nfy: {fy:.6f}\ncx: {cx:.6f}\ncy: {cy:.6f}\nbaseline: {baseline_m:.6f}\n")
+    return text + (f"fps: {fps:g}\n" if fps is not None else "")
 
 
 def is_stereo_calibration(path: PathLike) -> bool:
@@ -179,6 +187,7 @@ def read_stereo_calibration(path: PathLike) -> StereoCalibration:
         P1, P2 = _node(fs, p, "P1", (3, 4)), _node(fs, p, "P2", (3, 4))
         K1, T = _node(fs, p, "K1", (3, 3)), _node(fs, p, "T", (3,))
         raw_model = all(not fs.getNode(k).empty() for k in ("K1", "D1", "K2", "D2", "R", "T"))
+        raw_frames = raw_model and fx is None and (P1 is None or P2 is None)
         if fx is not None:
             fy = _node(fs, p, "fy")
             cx, cy, baseline = _node(fs, p, "cx"), _node(fs, p, "cy"), _node(fs, p, "baseline")
@@ -215,7 +224,8 @@ def read_stereo_calibration(path: PathLike) -> StereoCalibration:
     if size is not None and not (size[0] > 0 and size[1] > 0):
         raise BadInputError(f"{p}: image size {size[0]}x{size[1]} is not positive")
     return StereoCalibration(float(fx), float(fy), float(cx), float(cy), float(baseline),
-                             None if fps is None else float(fps), size, str(p), raw_model, bool(side_by_side))
+                             None if fps is None else float(fps), size, str(p), raw_model, bool(side_by_side),
+                             raw_frames)
 
 
 def side_by_side_calibration(video: PathLike) -> StereoCalibration | None:

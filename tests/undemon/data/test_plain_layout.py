@@ -134,3 +134,33 @@ def test_a_side_by_side_video_trains_and_runs_as_its_two_halves(rig: Path, tmp_p
     res = run(infer_main, "depth", video, "--out", tmp_path / "depth", "--model", tiny_model_dir)
     assert res.exit_code == 0, res.output
     assert "sbs/calib.yaml" in res.output and np.load(tmp_path / "depth" / "stereo_000000_depth.npy").shape == (H, W)
+
+
+def test_raw_frames_with_opencvs_calibration_are_rectified_once_before_training(rig: Path, tmp_path: Path) -> None:
+    """The right camera rolled 1 degree and pitched 0.4 (its frames: the rectified ones seen through
+    that rotation, K R K^-1), calibrated as stereoCalibrate leaves it: K1, D1, K2, D2, R, T."""
+    from undemon.data.rectify import RECTIFIED
+    from undemon.formats.stereo_calib import read_stereo_calibration
+
+    raw = _copy(rig, tmp_path / "raw")
+    cam = read_stereo_calibration(rig / "calib.yaml")
+    K = np.array([[cam.fx, 0, cam.cx], [0, cam.fy, cam.cy], [0, 0, 1]])
+    R = cv2.Rodrigues(np.array([np.radians(0.4), 0.0, np.radians(1.0)]))[0]
+    for f in sorted((raw / "right").glob("*.png")):
+        cv2.imwrite(str(f), cv2.warpPerspective(cv2.imread(str(f)), K @ R @ np.linalg.inv(K), (W, H)))
+    (raw / "calib.yaml").unlink()
+    fs = cv2.FileStorage(str(raw / "calib.xml"), cv2.FILE_STORAGE_WRITE)
+    for key, value in (("K1", K), ("D1", np.zeros((1, 5))), ("K2", K), ("D2", np.zeros((1, 5))), ("R", R),
+                       ("T", R @ np.array([[-0.54], [0.0], [0.0]]))):
+        fs.write(key, value)
+    fs.release()
+    with pytest.raises(BadInputError, match="not rectified"):  # as they are
+        check_rectified(plain_drives(raw)[0])
+    assert "the frames are rectified first" in training_notes(raw)[0]
+    snippets = plain_snippets(raw)
+    assert snippets[0].left[0] == raw / RECTIFIED / "left" / "000000.png"
+    assert snippets[0].baseline_m == pytest.approx(0.54, rel=1e-6)
+    offset, disparity, _ = check_rectified(plain_drives(raw / RECTIFIED)[0])
+    assert offset < 0.5 and disparity > 1.0
+    again = plain_snippets(raw)  # rectified once: the files are kept
+    assert (raw / RECTIFIED / "source.txt").is_file() and again[0].left == snippets[0].left

@@ -21,16 +21,11 @@ from pathlib import Path
 
 from undemon.atomic import atomic_write_text
 from undemon.formats.calib import camera_from_odometry_calib
+from undemon.formats.stereo_calib import calib_yaml_text
 
-__all__ = ["generate_plain", "calib_yaml_text"]
+__all__ = ["generate_plain"]
 
 _MOVED = {"image_2": "left", "image_3": "right", "depth_2": "depth"}
-
-
-def calib_yaml_text(fx: float, fy: float, cx: float, cy: float, baseline_m: float, fps: float) -> str:
-    """``calib.yaml`` in undemon's plain form (readable by ``cv2.FileStorage``)."""
-    return (f"# rectified stereo rig: pixels of the stored frames, baseline in metres\n"
-            f"fx: {fx:.6f}\nfy: {fy:.6f}\ncx: {cx:.6f}\ncy: {cy:.6f}\nbaseline: {baseline_m:.6f}\nfps: {fps:g}\n")
 
 
 def generate_plain(out_dir: str | os.PathLike[str], sequences: int = 1, **kwargs):  # noqa: ANN003, ANN201
