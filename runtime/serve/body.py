@@ -82,6 +82,8 @@ async def read_form(request: Request, body: bytes, max_files: int) -> FormData:
         parser = MultiPartParser(request.headers, stream(), max_files=max_files, max_fields=100)
         return await parser.parse()
     except MultiPartException as exc:
+        if exc.message.startswith("Too many files"):
+            raise HttpError(413, f"more than {max_files} file{'s' if max_files != 1 else ''} in one request") from None
         raise HttpError(400, f"malformed multipart body: {exc.message}") from None
     except Exception as exc:  # noqa: BLE001 - python-multipart's own errors on broken framing
         raise HttpError(400, f"malformed multipart body: {exc}") from None

@@ -159,6 +159,12 @@ def test_malformed_multipart(server: ServerProcess) -> None:
     form, ctype = multipart([("frames", "a.png", SMALL)])
     status, _, body = server.request("POST", "/odometry", form, {"Content-Type": ctype})
     assert "at least 2 frames" in error_of(400, body)["error"]
+    form, ctype = multipart([("image", "a.png", SMALL), ("image", "b.png", SMALL)])
+    status, body = post_depth(server, form, ctype)
+    assert "more than 1 file in one request" in error_of(413, body)["error"]
+    form, ctype = multipart([("frames", "a.png", SMALL), ("frames", "b.png", SMALL[:50])])
+    status, _, body = server.request("POST", "/odometry", form, {"Content-Type": ctype})
+    assert "b.png: truncated PNG" in error_of(400, body)["error"]
     still_serving(server)
 
 
