@@ -2,12 +2,14 @@
 
 A bundle is what ``undemon-export`` writes (file names: ``undemon.model_format``). ``ModelBundle.load``
 opens the ONNX files a task needs on the chosen backend and precision (``undemon.runtime.backends``),
-checks their metadata (kind, format version, input size) and keeps one session per file. With no
+checks their metadata (kind, format version, input size) and the folder's ``model.json``
+(``check_summary``), and keeps one session per file. With no
 path it loads the bundled default model from the package ``undemon.models`` (folder ``models/default/``).
 """
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -17,11 +19,11 @@ from pathlib import Path
 import numpy as np
 
 from undemon.camera import Camera
-from undemon.errors import ModelError
-from undemon.model_format import INT8_FILES, IO_NAMES, KINDS, MODEL_FILES, ModelMetadata
+from undemon.errors import ModelError, first_line
+from undemon.model_format import FORMAT_VERSION, INT8_FILES, IO_NAMES, KINDS, MODEL_FILES, SUMMARY_FILE, ModelMetadata
 from undemon.runtime.backends import Choice, Session, choose, open_backend_session
 
-__all__ = ["OnnxModel", "ModelBundle", "default_model_dir", "model_file", "MODEL_FILES", "INT8_FILES", "PRECISIONS"]
+__all__ = ["OnnxModel", "ModelBundle", "default_model_dir", "check_summary", "wrong_kind", "MODEL_FILES", "INT8_FILES", "PRECISIONS"]
 
 #: "auto" = the fastest this CPU and installation allow (``undemon.runtime.backends.choose``)
 PRECISIONS = ("auto", "fp32", "bf16", "int8")
@@ -31,15 +33,6 @@ _PURPOSE = {"disp": "depth", "pose": "ego-motion"}
 def default_model_dir() -> Path:
     """Folder of the bundled default model (``undemon/models/default``); may not exist."""
     return Path(str(resources.files("undemon.models") / "default"))
-
-
-def model_file(folder: Path, kind: str, precision: str = "auto") -> Path:
-    """The ``kind`` model file of a bundle folder: ``INT8_FILES`` when ``precision`` is "int8",
-    or "auto" and that file exists; else ``MODEL_FILES`` (fp32 and bf16 run the fp32 file)."""
-    if precision not in PRECISIONS:
-        raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
-    int8 = folder / INT8_FILES[kind]
-    return int8 if precision == "int8" or (precision == "auto" and int8.is_file()) else folder / MODEL_FILES[kind]
 
 
 @dataclass
@@ -169,8 +162,9 @@ class ModelBundle:
             file = location / (INT8_FILES[kind] if choice.precision == "int8" else MODEL_FILES[kind])
             model = OnnxModel.open(file, threads, backend=choice.backend, precision=choice.precision)
             if model.metadata.kind != kind:
-                raise ModelError(_wrong_kind(file, model.metadata.kind, kind))
+                raise ModelError(wrong_kind(file, model.metadata.kind, kind))
             models[kind], choices[kind] = model, choice
+        check_summary(location, [m.path for m in models.values()])
         return cls(location, models.get("disp"), models.get("pose"), choices)
 
     @classmethod
@@ -185,7 +179,7 @@ class ModelBundle:
         model = OnnxModel.open(file, threads, backend=choice.backend, precision=choice.precision)
         for kind in need:
             if model.metadata.kind != kind:
-                raise ModelError(_wrong_kind(file, model.metadata.kind, kind))
+                raise ModelError(wrong_kind(file, model.metadata.kind, kind))
         return cls(file.parent, **{model.metadata.kind: model}, choices={model.metadata.kind: choice})
 
     def describe(self) -> str:
@@ -240,7 +234,42 @@ def _file_precision(path: Path) -> str:
     return "int8" if path.name in INT8_FILES.values() or path.name.endswith("_int8.onnx") else "fp32"
 
 
-def _wrong_kind(file: Path, actual: str, wanted: str) -> str:
-    names = {"disp": "depth", "pose": "pose"}
-    return (f"{file}: is a {names[actual]} model (kind={actual} in its metadata), not a {names[wanted]} model; "
-            f"use {MODEL_FILES[wanted]} from the export folder")
+def wrong_kind(file: Path, actual: str, wanted: str) -> str:
+    """The message for a model file of kind ``actual`` given where a ``wanted`` one is needed."""
+    return (f"{file}: is the {_PURPOSE[actual]} model (kind={actual} in its metadata), not the {_PURPOSE[wanted]} "
+            f"model; use {MODEL_FILES[wanted]} from the export folder")
+
+
+def check_summary(folder: Path, opened: Iterable[Path]) -> None:
+    """Refuse a model folder whose ``model.json`` (``SUMMARY_FILE``, written by ``undemon-export``)
+    is missing, unreadable, of another format or a newer version, or lists another size for a
+    file that was ``opened`` (a folder that mixes files of two exports). ModelError naming the file."""
+    path = folder / SUMMARY_FILE
+    if not path.is_file():
+        raise ModelError(f"{folder}: no {SUMMARY_FILE} in this model folder (undemon-export writes it beside the "
+                         f".onnx files); export the model again, or pass one .onnx file as --model")
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ModelError(f"{path}: not a readable model summary ({first_line(exc)})") from None
+    if not isinstance(summary, dict) or summary.get("format") != "undemon-model":
+        raise ModelError(f"{path}: not an undemon model summary (\"format\": \"undemon-model\" expected)")
+    version = summary.get("format_version")
+    if not isinstance(version, int) or isinstance(version, bool):
+        raise ModelError(f"{path}: format_version must be an integer, got {version!r}")
+    if version > FORMAT_VERSION:
+        raise ModelError(f"{path}: model format version {version} is newer than this undemon reads "
+                         f"({FORMAT_VERSION}); upgrade undemon")
+    listed: dict[str, object] = {}
+    for section in ("files", "int8"):
+        entries = summary.get(section) or {}
+        if not isinstance(entries, dict):
+            raise ModelError(f"{path}: \"{section}\" must be an object")
+        for entry in entries.values():
+            if isinstance(entry, dict) and isinstance(entry.get("file"), str):
+                listed[entry["file"]] = entry.get("bytes")
+    for file in opened:
+        size = listed.get(file.name)
+        if isinstance(size, int) and size != file.stat().st_size:
+            raise ModelError(f"{path}: lists {file.name} with {size} bytes, but the file has {file.stat().st_size}: "
+                             "the folder mixes files of different exports")

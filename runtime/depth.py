@@ -15,7 +15,7 @@ import numpy as np
 from undemon.camera import Camera
 from undemon.disparity import disparity_and_depth
 from undemon.errors import BadInputError, ModelError
-from undemon.runtime.bundle import ModelBundle, OnnxModel
+from undemon.runtime.bundle import ModelBundle, OnnxModel, wrong_kind
 from undemon.runtime.image import ChannelOrder, resize, to_network_input
 from undemon.runtime.intrinsics import default_camera
 
@@ -86,7 +86,7 @@ class DepthEstimator:
     def __init__(self, model: ModelBundle | OnnxModel) -> None:
         self.model = model.disp if isinstance(model, ModelBundle) else model
         if self.model.metadata.kind != "disp":
-            raise ModelError(f"{self.model.path}: is a {self.model.metadata.kind} model, not a depth model")
+            raise ModelError(wrong_kind(self.model.path, self.model.metadata.kind, "disp"))
         self.metadata = self.model.metadata
 
     def network_input(self, image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:

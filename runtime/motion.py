@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from undemon.errors import BadInputError, ModelError
-from undemon.runtime.bundle import ModelBundle, OnnxModel
+from undemon.runtime.bundle import ModelBundle, OnnxModel, wrong_kind
 from undemon.runtime.image import ChannelOrder, resize, to_network_input, to_rgb, to_unit_float
 from undemon.runtime.transforms import pose_vec_to_mat
 from undemon.snippet import target_first_order
@@ -33,7 +33,7 @@ class PoseNetSource:
     def __init__(self, model: ModelBundle | OnnxModel, order: ChannelOrder = "rgb") -> None:
         self.model = model.pose if isinstance(model, ModelBundle) else model
         if self.model.metadata.kind != "pose":
-            raise ModelError(f"{self.model.path}: is a {self.model.metadata.kind} model, not a pose model")
+            raise ModelError(wrong_kind(self.model.path, self.model.metadata.kind, "pose"))
         self.snippet = self.model.metadata.snippet
         self.target_index = self.model.metadata.target_index
         self.order = order

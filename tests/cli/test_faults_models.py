@@ -6,6 +6,8 @@ is checked not to have happened). Each: a one-line error naming the file, exit c
 
 from __future__ import annotations
 
+import json
+
 import os
 import pickle
 import shutil
@@ -40,8 +42,14 @@ def _with_props(src: Path, dst: Path, **changes: str | None) -> Path:
     return dst
 
 
-def _bundle(root: Path, name: str, disp: bytes | Path | None, pose: bytes | Path | None) -> Path:
-    """A model folder ``root/name`` with the given disp.onnx / pose.onnx (bytes, a file to copy, None)."""
+#: the least ``model.json`` a model folder needs
+SUMMARY = '{"format": "undemon-model", "format_version": 1}'
+
+
+def _bundle(root: Path, name: str, disp: bytes | Path | None, pose: bytes | Path | None,
+            summary: str | None = SUMMARY) -> Path:
+    """A model folder ``root/name`` with the given disp.onnx / pose.onnx (bytes, a file to copy, None)
+    and ``summary`` as its model.json (None: none)."""
     folder = root / name
     folder.mkdir(parents=True)
     for file, what in (("disp.onnx", disp), ("pose.onnx", pose)):
@@ -49,6 +57,8 @@ def _bundle(root: Path, name: str, disp: bytes | Path | None, pose: bytes | Path
             shutil.copy(what, folder / file)
         elif what is not None:
             (folder / file).write_bytes(what)
+    if summary is not None:
+        (folder / "model.json").write_text(summary)
     return folder
 
 
@@ -69,17 +79,30 @@ def bad_models(tiny_model_dir: Path, tmp_path_factory: pytest.TempPathFactory) -
         "truncated": (_bundle(root, "truncated", data[: len(data) // 2], pose), "not a readable ONNX model"),
         "text": (_bundle(root, "text", b"hello, not a model", pose), "not a readable ONNX model"),
         "png as model": (_bundle(root, "png", b"\x89PNG\r\n\x1a\n" + bytes(64), pose), "not a readable ONNX model"),
-        "pose as depth": (pose, "is a pose model"),
-        "swapped folder": (_bundle(root, "swapped", pose, disp), "is a pose model"),
+        "pose as depth": (pose, "is the ego-motion model"),
+        "swapped folder": (_bundle(root, "swapped", pose, disp), "is the ego-motion model"),
         "newer format": (_bundle(root, "newer", newer, pose), "newer format"),
         "not undemon": (_bundle(root, "plain", plain, pose), "not an undemon model"),
         "bad number": (_bundle(root, "bad_number", nan, pose), "fx_px='twelve' is not a valid number"),
         "metadata vs graph": (_bundle(root, "size", size, pose), "does not match its metadata"),
+        "no model.json": (_bundle(root, "no_summary", disp, pose, summary=None), "no model.json in this model folder"),
+        "model.json not JSON": (_bundle(root, "bad_summary", disp, pose, summary="{ not json"),
+                                "model.json: not a readable model summary"),
+        "model.json of another format": (_bundle(root, "other_summary", disp, pose, summary='{"format": "keras"}'),
+                                         "model.json: not an undemon model summary"),
+        "model.json newer": (_bundle(root, "newer_summary", disp, pose,
+                                     summary='{"format": "undemon-model", "format_version": 9}'),
+                             "model.json: model format version 9 is newer"),
+        "mixed exports": (_bundle(root, "mixed", disp, pose, summary=json.dumps(
+            {"format": "undemon-model", "format_version": 1,
+             "files": {"disp": {"file": "disp.onnx", "bytes": disp.stat().st_size + 1}}})),
+                          "model.json: lists disp.onnx with"),
     }
 
 
 CASES = ["missing folder", "no disp.onnx", "empty", "truncated", "text", "png as model", "pose as depth",
-         "swapped folder", "newer format", "not undemon", "bad number", "metadata vs graph"]
+         "swapped folder", "newer format", "not undemon", "bad number", "metadata vs graph", "no model.json",
+         "model.json not JSON", "model.json of another format", "model.json newer", "mixed exports"]
 
 
 @pytest.mark.parametrize("backend", ["onnxruntime", "openvino"])
@@ -132,8 +155,8 @@ def test_bad_pose_models_for_odometry_and_bench(tiny_model_dir: Path, bad_models
     cases = [
         (_bundle(root, "no_pose", disp, None), "no pose.onnx in this model folder"),
         (_bundle(root, "trunc_pose", disp, pose_data[:1000]), "not a readable ONNX model"),
-        (disp, "is a depth model"),
-        (bad_models["swapped folder"][0], "is a depth model"),
+        (disp, "is the depth model"),
+        (bad_models["swapped folder"][0], "is the depth model"),
         (_bundle(root, "newer_pose", disp, _with_props(pose, root / "np" / "pose.onnx", undemon_format_version="9")),
          "newer format"),
     ]

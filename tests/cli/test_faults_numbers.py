@@ -103,6 +103,7 @@ def models(tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = tmp_path_factory.mktemp("nan_models")
     nan_disp_model(folder / "disp.onnx")
     nan_pose_model(folder / "pose.onnx")
+    (folder / "model.json").write_text(f'{{"format": "undemon-model", "format_version": {FORMAT_VERSION}}}')
     return folder
 
 

@@ -156,7 +156,7 @@ def test_errors_are_one_line_with_exit_codes(tiny_model_dir: Path, tmp_path: Pat
     cases = [
         ([tmp_path / "missing.png"], "missing.png: input not found"),
         ([tmp_path / "fake.png"], "fake.png: not a readable image"),
-        ([good, "--model", tiny_model_dir / "pose.onnx"], "is a pose model"),
+        ([good, "--model", tiny_model_dir / "pose.onnx"], "is the ego-motion model"),
         ([good, "--model", tmp_path / "nomodel"], "model folder not found"),
     ]
     (tmp_path / "fake.png").write_text("I am text")

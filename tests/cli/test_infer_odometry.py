@@ -170,7 +170,7 @@ def test_folder_of_frames_video_and_bad_sequences(sequence: tuple[Path, Path], t
     res = _run("odometry", tmp_path / "nothing", "--out", tmp_path / "o5", "--model", tiny_model_dir)
     assert res.exit_code == 2 and "sequence folder not found" in res.output
     res = _run("odometry", frames, "--out", tmp_path / "o6", "--model", tiny_model_dir / "disp.onnx")
-    assert res.exit_code == 2 and "is a depth model" in res.output
+    assert res.exit_code == 2 and "is the depth model" in res.output
 
 
 def test_ground_truth_with_another_frame_count_is_refused_before_any_work(sequence: tuple[Path, Path],

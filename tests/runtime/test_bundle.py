@@ -43,11 +43,11 @@ def test_load_folder_and_session_settings(tiny_model_dir: Path) -> None:
 
 
 def test_pose_model_given_as_depth_model_is_refused(tiny_model_dir: Path, tmp_path: Path) -> None:
-    with pytest.raises(ModelError, match=r"pose.onnx: is a pose model .*not a depth model"):
+    with pytest.raises(ModelError, match=r"pose.onnx: is the ego-motion model .*not the depth model"):
         ModelBundle.load(tiny_model_dir / "pose.onnx", need=("disp",))
     # a folder whose disp.onnx is really a pose graph
     shutil.copy(tiny_model_dir / "pose.onnx", tmp_path / "disp.onnx")
-    with pytest.raises(ModelError, match="is a pose model"):
+    with pytest.raises(ModelError, match="is the ego-motion model"):
         ModelBundle.load(tmp_path, need=("disp",))
     single = ModelBundle.load(tiny_model_dir / "disp.onnx", need=("disp",))
     assert single.has("disp") and not single.has("pose")

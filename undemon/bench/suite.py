@@ -112,11 +112,11 @@ def _record(model: str, runtime: str, height: int | None, width: int | None, thr
 
 
 def _metadata(path: Path, kind: str | None = None) -> ModelMetadata:
-    from undemon.runtime.bundle import OnnxModel
+    from undemon.runtime.bundle import OnnxModel, wrong_kind
 
     meta = OnnxModel.open(path, 1, backend="onnxruntime").metadata
     if kind is not None and meta.kind != kind:
-        raise ModelError(f"{path}: is a {meta.kind} model (kind={meta.kind} in its metadata), not a {kind} model")
+        raise ModelError(wrong_kind(path, meta.kind, kind))
     return meta
 
 
