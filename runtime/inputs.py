@@ -169,5 +169,10 @@ def open_sequence(path: str | os.PathLike[str]) -> FrameSequence:
     folder = frame_folder(p)
     files = list_folder_images(folder)
     if not files:
+        drives = sorted(d.name for d in p.iterdir() if d.is_dir() and (d / "left").is_dir())
+        if drives:  # a plain stereo folder of several drives
+            raise BadInputError(f"{p}: holds {len(drives)} drives ({', '.join(drives[:3])}"
+                                f"{', ...' if len(drives) > 3 else ''}), no frames of its own: give one drive, "
+                                f"e.g. {p / drives[0]}")
         raise BadInputError(f"{folder}: folder holds no frames (images)")
     return FrameSequence(p, files, None, len(files), p)
