@@ -94,7 +94,8 @@ def _listen(host: str, port: int) -> socket.socket:
 @click.option("--max-frames", type=click.IntRange(min=2), default=2000, show_default=True,
               help="Most frames in one /odometry request.")
 @click.option("--read-timeout", type=click.FloatRange(min=0, min_open=True), default=30.0, show_default=True,
-              help="Seconds a request body may take to arrive (then 408).")
+              help="Seconds a request's headers, and then its body, may take to arrive (then the connection is "
+                   "closed, or 408).")
 @click.option("--max-connections", type=click.IntRange(min=1), default=64, show_default=True,
               help="Open connections at most (more: 503 from the HTTP server).")
 @click.option("--drain-timeout", type=click.FloatRange(min=0), default=30.0, show_default=True,
@@ -121,6 +122,7 @@ def main(model: Path | None, host: str, port: int, workers: int | None, threads:
     from undemon.runtime.serve import ServeConfig, create_app
     from undemon.runtime.serve.app import load_models
     from undemon.runtime.serve.config import default_workers
+    from undemon.runtime.serve.protocol import header_timeout_protocol
 
     if token is not None and not token.strip():
         raise BadInputError("--token / UNDEMON_SERVE_TOKEN is empty")
@@ -141,7 +143,7 @@ def main(model: Path | None, host: str, port: int, workers: int | None, threads:
     server = uvicorn.Server(uvicorn.Config(
         app, log_level="warning", access_log=access_log, lifespan="off", limit_concurrency=max_connections,
         timeout_graceful_shutdown=drain_timeout, ws_max_size=config.max_upload_bytes, timeout_keep_alive=5,
-        proxy_headers=False, server_header=False))
+        proxy_headers=False, server_header=False, http=header_timeout_protocol(read_timeout)))
     try:
         server.run(sockets=[sock])
     finally:

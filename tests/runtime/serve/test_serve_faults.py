@@ -199,6 +199,16 @@ def test_client_too_slow_gets_408(tight: ServerProcess) -> None:
     still_serving(tight)
 
 
+@pytest.mark.parametrize("sent", [b"", b"POST /depth HTTP/1.1\r\nHost: local"])
+def test_client_too_slow_with_its_headers_is_cut_off(tight: ServerProcess, sent: bytes) -> None:
+    start = time.monotonic()
+    with tight.raw() as sock:
+        sock.sendall(sent)
+        assert raw_response(sock, timeout=10) == b""  # closed, nothing sent
+    assert time.monotonic() - start < 5
+    still_serving(tight)
+
+
 def test_queue_full_gives_503_with_retry_after(tight: ServerProcess) -> None:
     """The one worker busy with a long odometry request and no queue: the next request gets 503."""
     import threading
