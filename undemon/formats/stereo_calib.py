@@ -75,7 +75,7 @@ class StereoCalibration:
         cam = Camera(self.fx, self.fy, self.cx, self.cy, *(self.size or (int(width), int(height))),
                      source=f"calibration file {self.source}")
         if (cam.width, cam.height) != (int(width), int(height)):
-            if abs(cam.width * int(height) - cam.height * int(width)) > max(cam.width, int(width)) // 100 + 1:
+            if abs((cam.width / cam.height) / (int(width) / int(height)) - 1.0) > 0.01:  # 1 %: rounding of a resize
                 raise BadInputError(f"{self.source}: calibrated at {cam.width}x{cam.height}, but the frames are "
                                     f"{width}x{height} (another aspect ratio: crop or recalibrate)")
             cam = cam.scaled(int(width), int(height))
@@ -124,7 +124,7 @@ def _node(fs, path: Path, key: str, shape: tuple[int, ...] | None = None) -> np.
     if node.empty() or node.isNone():
         return None
     if shape is None:
-        if node.isSeq():  # imageSize: [w, h]
+        if node.isSeq() and key == "imageSize":  # [w, h]
             return np.array([node.at(i).real() for i in range(node.size())], dtype=np.float64)
         if not (node.isReal() or node.isInt()):
             raise BadInputError(f"{path}: {key} is not a number")

@@ -88,6 +88,7 @@ def test_calib_yaml_fields(tmp_path: Path) -> None:
     ("fx: -700\ncx: 640\ncy: 360\nbaseline: 0.12\n", "focal lengths must be > 0"),
     ("fx: 700\ncx: 640\ncy: 360\nbaseline: 0.12\nfps: 0\n", "fps 0 is not positive"),
     ("width: 640\n", "no camera found"),
+    ("fx: [700, 701]\ncx: 640\ncy: 360\nbaseline: 0.12\n", "fx is not a number"),
     ("fx: [1, 2\n", "not a YAML/XML calibration OpenCV can read"),
 ])
 def test_calibration_errors_name_the_file_and_the_fix(tmp_path: Path, text: str, message: str) -> None:
@@ -104,6 +105,7 @@ def test_opencv_millimetres_and_frames_of_another_shape_are_refused(tmp_path: Pa
     _opencv_rig(tmp_path / "rig.yaml")
     with pytest.raises(BadInputError, match="calibrated at 1280x720, but the frames are 640x480"):
         read_stereo_calibration(tmp_path / "rig.yaml").camera(640, 480)
+    assert read_stereo_calibration(tmp_path / "rig.yaml").camera(427, 240).width == 427  # a resize's rounding
 
 
 def test_plain_folders_find_their_calibration(tmp_path: Path) -> None:
