@@ -295,7 +295,8 @@ def main() -> None:
            f"{report['training_paused']}", f"command: {report['command']}"]
     for k, r in enumerate(report["rounds"]):
         out.append(f"round {k}: CLI {r['cli']['stdout']} -> {r['cli']['images_per_s']:.1f} images/s; server "
-                   f"{r['serve']['ok_per_s']:.1f} answers/s ({r['serve']['statuses']}, p50 {r['serve']['p50_ms']:.0f} ms, "
+                   f"{r['serve']['ok_per_s']:.1f} answers/s ({r['serve']['statuses']}, "
+                   f"p50 {r['serve']['p50_ms']:.0f} ms, "
                    f"p99 {r['serve']['p99_ms']:.0f} ms); ratio {100 * r['ratio']:.0f}%")
     for key in ("serve", "serve_small_queue"):
         r = report[key]

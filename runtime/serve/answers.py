@@ -15,8 +15,8 @@ from undemon.runtime.depth import DepthResult
 from undemon.runtime.serve.errors import HttpError
 from undemon.runtime.writers import JPEG_QUALITY, colorize_disparity
 
-__all__ = ["DEPTH_FORMATS", "DEPTH_HEADERS", "choose_format", "encode_depth", "depth_headers", "depth_stats", "odometry_answer",
-           "pose_row"]
+__all__ = ["DEPTH_FORMATS", "DEPTH_HEADERS", "choose_format", "encode_depth", "depth_headers", "depth_stats",
+           "odometry_answer", "pose_row"]
 
 #: format name -> media type of the answer
 DEPTH_FORMATS = {"npy": "application/x-npy", "png16": "image/png", "jpeg": "image/jpeg", "json": "application/json"}

@@ -128,7 +128,8 @@ class Service:
         def job(model) -> tuple[bytes, dict[str, str]]:  # noqa: ANN001 - undemon.runtime.api.Model
             result = model.depth(decode_image(data, name), camera)
             if fmt == "json":
-                return json.dumps(depth_stats(result, model.describe()), separators=(",", ":")).encode(), depth_headers(result)
+                stats = depth_stats(result, model.describe())
+                return json.dumps(stats, separators=(",", ":")).encode(), depth_headers(result)
             return encode_depth(result, fmt), depth_headers(result)
 
         content, headers = await self.pool.run(job)

@@ -79,7 +79,8 @@ def test_token_on_the_websocket(env_token: ServerProcess) -> None:
 
 
 def test_token_flag_wins_over_the_environment() -> None:
-    srv = start_server("--workers", "1", "--token", "from-the-flag", env={"UNDEMON_SERVE_TOKEN": "from-the-environment"})
+    srv = start_server("--workers", "1", "--token", "from-the-flag",
+                       env={"UNDEMON_SERVE_TOKEN": "from-the-environment"})
     try:
         assert srv.request("GET", "/metrics", headers={"Authorization": "Bearer from-the-environment"})[0] == 401
         assert srv.request("GET", "/metrics", headers={"Authorization": "Bearer from-the-flag"})[0] == 200
