@@ -1,8 +1,12 @@
 """Synthetic rectified stereo video of street scenes with exact ground truth (numpy + OpenCV, torch-free).
 
-A street (1-3 lanes a direction, facades with gaps, parked and stopped cars, poles, trees, boxes,
-walls, road obstacles, sky at infinity) is ray-cast analytically and exactly for a KITTI-like rig
-(baseline 0.54 m) at 10 Hz. The distribution is a preset (``undemon.data.synth.presets``):
+A street (mostly a narrow residential one like KITTI's: cars parked nose to tail on both sides,
+houses behind front gardens, hedges, trees, street lights and sign posts; else 1-3 lanes a
+direction, facades with gaps, parked and stopped cars, boxes, walls, road obstacles; sky at
+infinity; sun shadows on the road) is ray-cast analytically and exactly for a KITTI-like rig
+(1.65 m above the road, KITTI's intrinsics, baseline 0.54 m) at 10 Hz, and each drive's camera
+has its own vignetting, blur, noise and JPEG compression (``undemon.data.synth.lens``; the depth
+stays exact). The distribution is a preset (``undemon.data.synth.presets``):
 ``train`` (default) drives at 0-20 m/s with stops and starts, turns both ways down to a 15 m
 radius, pitches and rolls over bumps, has exposure jumps and photographic textures from
 scikit-image's bundled images (``undemon.data.synth.photo``, loaded at run time) beside the

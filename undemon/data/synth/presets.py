@@ -6,15 +6,17 @@ signs), lane changes, bumps that pitch and roll the camera (up to ~1.5 and ~1 de
 jumps, streets of 1-2 lanes a direction with varied sidewalks and setbacks, gaps between
 buildings, obstacles (cars, boxes, walls) on the road 2-40 m ahead, and photographic textures
 (scikit-image's bundled brick, grass, gravel, coffee, chelsea, astronaut, camera) beside the
-procedural ones.
+procedural ones: facades from brick, gravel and grass (cropped, scaled and tinted per facade),
+the asphalt's grain from gravel, leaves from grass. Three streets in four are residential (one
+narrow lane a direction, parking on both sides, gardens, hedges and trees).
 
 ``heldout`` is the same distribution drawn from other random streams: a drive of any seed and
 index under ``heldout`` shares no random numbers with any ``train`` drive. ``heldout-wide`` is
 outside the training range (never use it for training): mostly fast, 14-26 m/s targets (up to
 2.6 m a frame) with rarer stops,
 wider streets (2-3 lanes a direction, farther facades), sharper curves (12 m radius), stronger
-bumps and exposure changes, and photographic textures that ``train`` never uses (rocket, coins,
-moon, immunohistochemistry, page).
+bumps and exposure changes, no residential streets, and photographic textures that ``train``
+never uses (rocket, coins, moon, immunohistochemistry, page; procedural leaves).
 """
 
 from __future__ import annotations
@@ -53,6 +55,7 @@ class SynthSettings:
     photo_textures: tuple[str, ...] = ("brick", "grass", "gravel", "coffee", "chelsea", "astronaut", "camera")
     photo_probability: float = 0.5
     road_photos: tuple[str, ...] = ("gravel",)   # photos (of photo_textures) that may grain the asphalt
+    facade_photos: tuple[str, ...] = ("brick", "gravel", "grass")  # ... that may texture a facade
     leaf_photos: tuple[str, ...] = ("grass",)    # ... and the foliage of trees and hedges
     residential_probability: float = 0.75        # narrow streets of houses, parking both sides, trees, hedges
     residential_lane_width: tuple[float, float] = (2.7, 3.3)
@@ -67,7 +70,8 @@ PRESETS: dict[str, SynthSettings] = {
         lane_width=(3.6, 4.4), lanes_per_side=(2, 3), sidewalk=(4.0, 8.0), setback_extra=(4.0, 14.0),
         gap_probability=0.35, max_pitch_deg=2.5, max_roll_deg=1.8, exposure_jumps=(0.55, 1.6),
         photo_textures=("rocket", "coins", "moon", "immunohistochemistry", "page"), photo_probability=0.6,
-        road_photos=("moon",), leaf_photos=(), residential_probability=0.0),
+        road_photos=("moon",), facade_photos=("moon", "page", "coins", "rocket"), leaf_photos=(),
+        residential_probability=0.0),
 }
 DEFAULT_PRESET = "train"
 

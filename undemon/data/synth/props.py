@@ -10,7 +10,7 @@ World y is down; ``y_ground`` is the road plane. Sizes are metres.
   4.2-4.8 m long, 1.7-1.9 m wide and 1.4-1.6 m high; one in ten is a van or SUV (to 5.1 x 2.0 x
   2.0 m). Material slots: 0-2 paint, 3 noise offset, 4 wheel inset from the ends, 5 wheel
   diameter, 6 facing (+1: the nose at the footprint's +heading end), 7 body bottom above the road.
-- A tree: a trunk and a crown of three stacked, turned blocks (an irregular, roundish outline).
+- A tree: a trunk and a crown of four stacked, turned blocks (an irregular, roundish outline).
 - A hedge: a low leafy block along the street.
 - A street light: a pole, an arm over the road and a lamp head; a sign post: a thin post with
   a sign plate facing along the street.
@@ -84,11 +84,11 @@ def tree(b, rng: np.random.Generator, centre: np.ndarray, y_ground: float, big: 
                  rng.uniform(1.2, 3.0), rng.uniform(0, 50), 1.0]
     top = y_ground - trunk_h
     yaw = rng.uniform(0, np.pi / 2)
-    layers = ((0.78, 0.0, 0.4), (1.0, 0.22, 0.78), (0.62, 0.62, 1.0))
+    layers = ((0.55, 0.0, 0.25), (0.88, 0.12, 0.55), (1.0, 0.4, 0.82), (0.62, 0.7, 1.0))
     for j, (w, lo, hi) in enumerate(layers):
         jitter = np.clip(rng.normal(0.0, 0.08 * crown, 2), -0.4, 0.4)
         size = crown * w * rng.uniform(0.9, 1.1)
-        b.box_world(centre + jitter, yaw + j * np.pi / 4 + rng.normal(0, 0.1), size, size * rng.uniform(0.85, 1.0),
+        b.box_world(centre + jitter, yaw + j * np.pi / 3 + rng.normal(0, 0.1), size, size * rng.uniform(0.85, 1.0),
                     top - hi * crown_h, top - lo * crown_h, CROWN, leaf, joined=True)
 
 
@@ -96,7 +96,7 @@ def hedge(b, rng: np.random.Generator, u0: float, u1: float, v_centre: float, y_
           leaf_photo: int = -1) -> None:
     """A hedge from street u0 to u1 (pieces of at most 3 m that follow the street) at lateral v_centre."""
     height, depth = rng.uniform(0.7, 1.9), rng.uniform(0.5, 1.1)
-    tint = np.array([0.16, 0.30, 0.10]) * rng.uniform(0.6, 1.3, 3)
+    tint = np.array([0.15, 0.24, 0.10]) * rng.uniform(0.75, 1.25, 3) * rng.uniform(0.6, 1.1)
     leaf = np.r_[np.clip(tint, 0.03, 0.8), rng.uniform(0, 1000), np.zeros(PHOTO - 4), leaf_photo,
                  rng.uniform(0.8, 2.0), rng.uniform(0, 50), 1.0]
     pieces = max(1, int(np.ceil((u1 - u0) / 3.0)))

@@ -1,19 +1,23 @@
-"""A random street scene: road layout, prisms (buildings, cars, poles, trees, boxes), lighting.
+"""A random street scene: road layout, prisms (buildings, cars, trees, hedges, poles, signs, boxes), lighting.
 
 Every solid is a vertical prism: a convex quadrilateral footprint in the (x, z) ground plane and
-a vertical extent [y_top, y_bottom] (world y is down; the road is y = +1.65). The road has 1-3
-lanes a direction (preset), 2.8-4.4 m wide, optional parking lanes and sidewalks of varied
-width. Buildings follow the street behind the sidewalks (split into pieces of at most 4 m along
-it so the footprints stay convex and close to the curve), with gaps of 3-25 m between them;
-parked cars stand in parking lanes, poles, trees, boxes and low walls on the sidewalks, and
-obstacles (stopped cars, boxes, barrier walls) on the road wherever the camera's path keeps
-clear of them, so they pass 2-40 m in front of and beside it. Materials are parameter rows that
-``shade`` turns into textures; a row may name a photographic texture (``Scene.photos``).
+a vertical extent [y_top, y_bottom] (world y is down; the road is y = +1.65). Most streets of the
+``train`` preset are residential, like KITTI's: one 2.7-3.3 m lane a direction, cars parked nose
+to tail on both sides, detached houses (some with a roof step) behind front gardens with hedges
+and big trees, street trees, street lights and sign posts. The others have 1-3 lanes a direction
+(preset), 2.8-4.4 m wide, optional parking lanes and sidewalks of varied width, facades that
+follow the street behind the sidewalks (split into pieces of at most 4 m along it so the
+footprints stay convex and close to the curve) with gaps of 3-25 m, boxes and low walls on the
+sidewalks, and obstacles (stopped cars, boxes, barrier walls) on the road wherever the camera's
+path keeps clear of them, so they pass 2-40 m in front of and beside it. Cars, trees and street
+lights are built in ``undemon.data.synth.props``. Materials are parameter rows that ``shade``
+turns into textures; a row may name a photographic texture (``Scene.photos``). The sun's
+shadows on the road are a map fixed in the world (``undemon.data.synth.shadow``).
 
 Objects are placed in street coordinates, and a street that curves back on itself (a loop, or
 the inside of a sharp bend, where a lateral offset beyond the radius folds over the centre line)
 puts objects of one stretch onto the road of another. So, last, every object (a car with its
-cabin, a tree with its crown) whose footprint comes within ``CLEARANCE_M`` of the camera's whole
+cabin and wheels, a tree with its crown) whose footprint comes within ``CLEARANCE_M`` of the camera's whole
 planned path (``Trajectory.lane_u``/``lane_v``, the full street, so a longer drive on the same
 street keeps the same scene) is dropped: no camera centre is ever closer than that to a solid.
 """
@@ -60,6 +64,7 @@ class RoadLayout:
     photo_road: int = -1               # photographic texture index modulating the asphalt (-1 = none)
     photo_side: int = -1               # ... and the sidewalks
     residential: bool = False          # a narrow street of houses, front gardens, hedges and trees
+    asphalt: tuple[float, float, float] = (0.30, 0.30, 0.31)  # mean albedo of the road surface
 
 
 @dataclass(frozen=True)
@@ -298,16 +303,17 @@ def _facade_params(rng: np.random.Generator, start_u: float, photo: int = -1) ->
                      rng.uniform(0, 1000),       # 10 texture offset (noise differs between buildings)
                      rng.uniform(0.0, 1.0),      # 11 window tint
                      photo,                      # 12 photographic texture (-1 = none)
-                     rng.uniform(1.5, 8.0),      # 13 metres the photo spans (its scale)
+                     rng.uniform(1.0, 4.5),      # 13 metres the photo spans (its scale)
                      rng.uniform(0.0, 40.0),     # 14 vertical crop offset, metres
-                     float(rng.random() < 0.7)])  # 15 photo as luminance detail (1) or tinted colour (0)
+                     float(rng.random() < 0.85)])  # 15 photo as luminance detail (1) or tinted colour (0)
 
 
 def _buildings(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
-               y_ground: float, cfg: SynthSettings | None = None, photos: int = 0, sidewalk: float = 3.0,
+               y_ground: float, cfg: SynthSettings | None = None, names: tuple[str, ...] = (), sidewalk: float = 3.0,
                residential: bool = False) -> None:
     """Facades behind the sidewalk; on a residential street, detached houses behind front gardens
-    (some with a roof step), 6-13 m high with gaps between them."""
+    (some with a roof step), 6-13 m high with gaps between them. ``names``: the scene's photos
+    (``cfg.facade_photos`` of them may texture a facade)."""
     cfg = cfg or get_preset("train")
     u = u_lo
     min_setback = abs(curb) + max(sidewalk, 2.6)  # leaves room for poles, trees and boxes on the sidewalk
@@ -323,7 +329,7 @@ def _buildings(b: _Builder, rng: np.random.Generator, side: float, curb: float, 
             length, height = rng.uniform(8.0, 30.0), rng.uniform(5.0, 25.0)
             setback = min_setback + rng.uniform(*cfg.setback_extra)
         depth = rng.uniform(8.0, 14.0)
-        photo = _pick_photo(rng, photos, cfg.photo_probability)
+        photo = _pick_named(rng, names, cfg.facade_photos, cfg.photo_probability)
         params = _facade_params(rng, u, photo)
         roof = residential and rng.random() < 0.7
         roof_h, roof_in = rng.uniform(1.5, 3.5), rng.uniform(1.2, 2.5)
@@ -565,13 +571,15 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
     road = dataclasses.replace(road, photo_road=_pick_named(pick, names, cfg.road_photos, 0.8),
                                photo_side=_pick_photo(pick, n_photo, 0.6))
     leaf = _pick_named(pick, names, cfg.leaf_photos, 0.7)
+    grey = pick.uniform(0.27, 0.48)
+    road = dataclasses.replace(road, asphalt=tuple(float(c) for c in grey * pick.uniform(0.95, 1.05, 3)))
     res = road.residential
     u_lo = max(float(street.u[0]) + 5.0, -40.0)
     u_hi = min(u_hi, float(street.u[-1]) - 5.0)
     b = _Builder(street)
     for j, (side, curb, parking, walk) in enumerate(((1.0, road.curb_right, park_right, walk_right),
                                                     (-1.0, road.curb_left, park_left, walk_left))):
-        _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, n_photo, walk, res)
+        _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, names, walk, res)
         if parking:
             _parked_cars(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res)
         _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)

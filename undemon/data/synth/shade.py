@@ -125,7 +125,7 @@ def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray
     # Longitudinal streaks (tyre polish, rolled aggregate): long along u, fine across v.
     streaks = fbm(u * 0.05, v, seed + 45, 1.0, 5, np.maximum(fp_u * 0.05, fp_v), gain=0.75)
     speckle = fbm(x, z, seed + 44, 6.0, 3, fp_n, gain=0.8)  # aggregate, visible close to the camera
-    asphalt = np.array([0.30, 0.30, 0.31], _F32) * (np.maximum(0.1 + 1.7 * grain, 0.1) * (0.3 + 1.4 * streaks)
+    asphalt = np.array(scene.road.asphalt, _F32) * (np.maximum(0.1 + 1.7 * grain, 0.1) * (0.3 + 1.4 * streaks)
                                                     * (0.4 + 1.2 * speckle))[:, None]
     patches = value_noise(x * 0.12, z * 0.12, seed + 43)
     lane = road.lane_width

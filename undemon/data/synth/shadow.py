@@ -58,12 +58,14 @@ def _hull(points: np.ndarray) -> np.ndarray:
 
 
 def _densify(poly: np.ndarray, step: float) -> np.ndarray:
-    """The closed polygon ``poly`` [K, 2] with points every ``step`` metres along its edges."""
-    out = []
-    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
-        n = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
-        out.append(a + (b - a) * (np.arange(n) / n)[:, None])
-    return np.concatenate(out)
+    """The closed polygon ``poly`` [K, 2] with points at most ``step`` metres apart along its edges."""
+    seg = np.roll(poly, -1, axis=0) - poly
+    n = np.maximum(1, np.ceil(np.linalg.norm(seg, axis=1) / step).astype(np.int64))
+    if np.all(n == 1):
+        return poly
+    k = np.repeat(np.arange(len(poly)), n)
+    f = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+    return poly[k] + seg[k] * (f / n[k])[:, None]
 
 
 def make_shadow_map(street, uv, corners: np.ndarray, y_top: np.ndarray, y_bottom: np.ndarray, kind: np.ndarray,
@@ -81,24 +83,34 @@ def make_shadow_map(street, uv, corners: np.ndarray, y_top: np.ndarray, y_bottom
     touch = np.zeros((nu, nv), np.uint8)
     scale = float(1 << _SHIFT) / res
 
-    def to_cells(xz: np.ndarray) -> np.ndarray:
-        u, v = uv.lookup(xz[:, 0], xz[:, 1])
-        # fillPoly's points are (x, y) = (column, row) = (v, u).
-        return np.round(np.stack([(v - v0) * scale, (u - u0) * scale], axis=1)).astype(np.int32)
-
     centre = corners.mean(axis=1)
     cu, cv = uv.lookup(centre[:, 0], centre[:, 1])
-    near = (np.abs(cv) < V_RANGE_M + 30.0) & (cu > u0 - 30.0) & (cu < u1 + 30.0)
+    near = np.flatnonzero((np.abs(cv) < V_RANGE_M + 30.0) & (cu > u0 - 30.0) & (cu < u1 + 30.0))
     reach = 40.0 / max(float(np.linalg.norm(offset)), 1e-6)  # heights beyond this cast 40 m shadows
-    for n in np.flatnonzero(near):
+    lo = np.minimum(np.maximum(h_bottom, 0.0), reach)
+    hi = np.minimum(np.maximum(h_top, 0.0), reach)
+    shadows, feet, tones = [], [], []
+    for n in near:
         foot = corners[n]
-        lo, hi = min(max(h_bottom[n], 0.0), reach), min(max(h_top[n], 0.0), reach)
-        hull = _hull(np.concatenate([foot + offset * lo, foot + offset * hi]))
-        cv2.fillPoly(lit, [to_cells(_densify(hull, 2.0))], 0, lineType=cv2.LINE_8, shift=_SHIFT)
+        shadows.append(_densify(_hull(np.concatenate([foot + offset * lo[n], foot + offset * hi[n]])), 2.0))
         if h_bottom[n] < 0.7 and kind[n] in (CAR, WHEEL) or (h_bottom[n] < 0.05 and kind[n] != BUILDING):
-            cv2.fillPoly(touch, [to_cells(_densify(foot, 1.0))], 255, lineType=cv2.LINE_8, shift=_SHIFT)
-        elif h_bottom[n] < 0.05:  # a facade: a narrower darkening at its foot
-            cv2.fillPoly(touch, [to_cells(_densify(foot, 1.0))], 160, lineType=cv2.LINE_8, shift=_SHIFT)
+            feet.append(_densify(foot, 1.0))
+            tones.append(255)
+        elif h_bottom[n] < 0.05:  # a facade: a lighter darkening at its foot
+            feet.append(_densify(foot, 1.0))
+            tones.append(160)
+    # One street-coordinate look-up for all polygon points, then one fill per polygon.
+    polys = shadows + feet
+    if polys:
+        pts = np.concatenate(polys)
+        u, v = uv.lookup(pts[:, 0], pts[:, 1])
+        cells = np.round(np.stack([(v - v0) * scale, (u - u0) * scale], axis=1)).astype(np.int32)
+        ends = np.cumsum([len(q) for q in polys])
+        cells = np.split(cells, ends[:-1])
+        for c in cells[:len(shadows)]:
+            cv2.fillPoly(lit, [c], 0, lineType=cv2.LINE_8, shift=_SHIFT)
+        for c, tone in zip(cells[len(shadows):], tones):
+            cv2.fillPoly(touch, [c], tone, lineType=cv2.LINE_8, shift=_SHIFT)
     lit = cv2.GaussianBlur(lit, (0, 0), 0.6)
     occl = cv2.GaussianBlur(touch, (0, 0), 3.5).astype(np.float32)
     ambient = np.clip(255.0 - 0.8 * occl, 0, 255).astype(np.uint8)

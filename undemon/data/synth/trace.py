@@ -23,6 +23,7 @@ __all__ = ["Hits", "trace", "pixel_rays"]
 
 _NEAR = 0.05  # metres
 _MAX_BANDS = 16  # row bands with their own candidate lists (a car hides what is behind it in the low rows only)
+_MIN_BAND_ROWS = 32  # thinner bands cost more in per-candidate overhead than they save (measured at 128 and 375 rows)
 
 
 @dataclass
@@ -194,7 +195,7 @@ def trace(scene: Scene, pose: np.ndarray, fx: float, fy: float, cx: float, cy: f
     rays = pixel_rays(pose, fx, fy, cx, cy, xs, ys)
     H, W = rays.shape[:2]
     origin = np.array([C[0], C[2]])
-    band = max(8, -(-H // _MAX_BANDS))
+    band = max(_MIN_BAND_ROWS, -(-H // _MAX_BANDS))
     bands = [(r0, min(r0 + band, H)) for r0 in range(0, H, band)]
     candidates = _candidates(scene, origin, rays, C[1], bands)
     hx, hy, hz = rays[..., 0], rays[..., 1], rays[..., 2]
