@@ -3,7 +3,7 @@
 ``run_cli`` turns ``undemon.errors.UndemonError`` into ``error: <message>`` on stderr (one line)
 and the error's ``exit_code``, so users never see a traceback for a bad input or an interrupted
 run. Other cases: OSError exit 1; MemoryError exit 1; a missing module of the train extra (torch,
-onnx, onnxscript: ``undemon-train`` / ``undemon-export`` without ``pip install "undemon[train]"``)
+onnx, onnxscript: ``undemon-train`` / ``undemon-export`` without ``pip install ".[train]"``)
 names the extra to install, exit 2; any other exception ``error: internal error
 ...`` exit 1 (``UNDEMON_TRACEBACK=1`` shows the traceback instead). SIGINT (Ctrl-C) and SIGTERM
 both raise ``KeyboardInterrupt`` in the command, so that it stops the same clean way (``with``
@@ -34,6 +34,7 @@ import click
 
 from undemon.errors import UndemonError
 from undemon.signals import interrupt_on_signals
+from undemon.wording import install_hint
 
 __all__ = ["run_cli", "version_option", "progress", "progress_wrapper", "log", "fail", "check_output_files"]
 
@@ -43,7 +44,7 @@ __all__ = ["run_cli", "version_option", "progress", "progress_wrapper", "log", "
 os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # AV_LOG_QUIET
 os.environ.setdefault("OPENCV_LOG_LEVEL", "SILENT")
 
-#: the modules of the ``train`` extra (``pip install "undemon[train]"``): training and export need them
+#: the modules of the ``train`` extra (``pip install ".[train]"``): training and export need them
 TRAIN_EXTRA_MODULES = ("torch", "onnx", "onnxscript")
 
 T = TypeVar("T")
@@ -92,7 +93,7 @@ def run_cli(fn: F) -> F:
                     raise
                 _internal_error(exc)
             fail(f"{_command_name()} needs {missing}, which the runtime install leaves out: install the train extra "
-                 f"with: pip install \"undemon[train]\"", 2)
+                 f"with: {install_hint('train')}", 2)
         except (click.exceptions.ClickException, click.exceptions.Abort, click.exceptions.Exit):
             raise
         except Exception as exc:  # a bug: one line unless asked for the traceback

@@ -10,6 +10,7 @@ import numpy as np
 
 from undemon.cli.common import check_output_files, run_cli, version_option
 from undemon.errors import BadInputError
+from undemon.wording import counted
 
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
@@ -188,7 +189,8 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
             click.echo(f"note: {name}: {note}", err=True)
 
     sfm = any(SFM_SNIPPET_KEYS[0] in m for m in per_seq.values())
-    click.echo(f"pose: {len(per_seq)} sequence(s), {snippet}-frame snippets (ATE snip: windows of the chained "
+    click.echo(f"pose: {counted(len(per_seq), 'sequence')}, {snippet}-frame snippets (ATE snip: windows of the "
+               f"chained "
                f"trajectory{'; ATE win: the network per window (SfMLearner)' if sfm else ''})"
                f"{', scale-aligned' if scale_align else ', no scale fit (metric)'}")
     click.echo(format_pose_table(per_seq))
@@ -320,7 +322,7 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
         row += " (median)"
     truth = {"stereo2015": "stereo 2015 disparity", "object": "velodyne, each frame's calib/",
              "plain": "depth/ PNGs"}.get(kind_split, gt_source)
-    click.echo(f"depth: {len(per)} images, split {split}, ground truth {truth}")
+    click.echo(f"depth: {counted(len(per), 'image')}, split {split}, ground truth {truth}")
     click.echo(format_depth_table({row: mean}))
     if median_scaling:
         scales = [m["scale"] for m in per if m["valid_px"] > 0]

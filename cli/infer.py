@@ -10,6 +10,7 @@ import numpy as np
 from undemon.cli.common import log as _log
 from undemon.cli.common import progress_wrapper, run_cli, version_option
 from undemon.errors import BadInputError
+from undemon.wording import counted
 
 __all__ = ["main", "DEFAULT_OUT"]
 
@@ -180,11 +181,10 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
     estimator = DepthEstimator(bundle)
     summary = run_depth_job(items, out, estimator, flags=flags, save=kinds, skip_bad=skip_bad, log=_log,
                             wrap=progress_wrapper("depth"))
-    invalid = (f"; {summary.invalid_pixels} invalid pixels in {summary.images_with_invalid} images"
-               if summary.invalid_pixels else "; no invalid pixels")
+    invalid = (f"; {counted(summary.invalid_pixels, 'invalid pixel')} in "
+               f"{counted(summary.images_with_invalid, 'image')}" if summary.invalid_pixels else "; no invalid pixels")
     skipped = f"; {len(summary.skipped)} skipped (bad input)" if summary.skipped else ""
-    plural = "s" if summary.images != 1 else ""
-    click.echo(f"depth: {summary.images} image{plural}, mean {summary.mean_ms:.1f} ms per image (network "
+    click.echo(f"depth: {counted(summary.images, 'image')}, mean {summary.mean_ms:.1f} ms per image (network "
                f"{summary.mean_model_ms:.1f} ms){invalid}{skipped}; outputs in {out}")
 
 
@@ -259,13 +259,14 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     _log(f"timestamps: {summary.timestamps_from}")
     extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
     if need_depth:
-        extra += (f"; {summary.invalid_pixels} invalid depth pixels (non-finite disparity)" if summary.invalid_pixels
+        extra += (f"; {counted(summary.invalid_pixels, 'invalid depth pixel')} (non-finite disparity)"
+                  if summary.invalid_pixels
                   else "; no invalid depth pixels")
     if summary.map_dropped:
         extra += f" ({summary.map_dropped} points dropped: outside the grid or over --max-voxels)"
     if gt_poses is not None:
         extra += "; " + _against_ground_truth(read_kitti_poses(out / KITTI_NAME), gt_poses, out / KITTI_NAME, gt)
-    click.echo(f"odometry: {summary.frames} frames, {summary.fps:.1f} frames/s, path length "
+    click.echo(f"odometry: {counted(summary.frames, 'frame')}, {summary.fps:.1f} frames/s, path length "
                f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
 
 
@@ -277,7 +278,8 @@ def _against_ground_truth(pred: np.ndarray, gt: np.ndarray, pred_path: Path, gt_
     c = ground_truth_comparison(gt, pred, str(gt_path), str(pred_path))
     rel = f" ({100 * (c['length_ratio'] - 1):+.0f}%)" if c["length_ratio"] == c["length_ratio"] else ""
     r = c["step_corr"]
-    return (f"ground truth {c['gt_length_m']:.2f} m over the same {int(c['frames'])} frames{rel}, step correlation "
+    return (f"ground truth {c['gt_length_m']:.2f} m over the same {counted(int(c['frames']), 'frame')}{rel}, "
+            f"step correlation "
             f"{'n/a' if r != r else f'{r:.2f}'}, ATE (SE3-aligned) {c['ate_se3_rmse_m']:.2f} m")
 
 

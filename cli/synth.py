@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from undemon.cli.common import run_cli, version_option
+from undemon.wording import counted
 
 __all__ = ["main"]
 
@@ -77,6 +78,7 @@ def main(out_dir: Path, layout: str, sequences: int, frames: int, height: int, w
         summary = generate(out_dir, layout=layout, sequences=sequences, frames=frames, height=height, width=width,
                            seed=seed, progress=lambda done, _total: bar.update(1), workers=workers,
                            preset=preset, photos=textures == "photo")
-    click.echo(f"wrote {summary.sequences} sequences x {summary.frames} frames ({summary.width}x{summary.height}, "
+    click.echo(f"wrote {counted(summary.sequences, 'sequence')} x {counted(summary.frames, 'frame')} "
+               f"({summary.width}x{summary.height}, "
                f"{layout}, preset {preset}) to {summary.out_dir}: {summary.files} files in {summary.seconds:.1f} s "
                f"({summary.frames_per_second:.1f} frames/s)")

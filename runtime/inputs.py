@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 
 from undemon.errors import BadInputError
+from undemon.wording import counted
 from undemon.formats.sequence import (IMAGE_SUFFIXES, VIDEO_SUFFIXES, frame_folder, is_image_file, is_video_file,
                                       list_folder_images, natural_key)
 from undemon.runtime.image import read_image
@@ -144,7 +145,8 @@ class FrameSequence:
         """Raise BadInputError when ``what`` (ground-truth poses, say) lists ``count`` frames and this
         folder holds another number. A video's count is the container's estimate: not checked here."""
         if self.files and count != self.length:
-            raise BadInputError(f"{what}: {count} poses, but {self.source} has {self.length} frames "
+            raise BadInputError(f"{what}: {counted(count, 'pose')}, but {self.source} has "
+                                f"{counted(self.length, 'frame')} "
                                 "(the ground truth must list the same frames)")
 
     def frame_name(self, index: int) -> str:

@@ -39,6 +39,7 @@ from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefe
 from undemon.runtime.pointcloud import VoxelMap, depth_to_points, write_ply
 from undemon.runtime.pose_log import PoseLog
 from undemon.runtime.writers import DEFAULT_SAVE, write_depth_outputs, write_png
+from undemon.wording import counted
 
 __all__ = ["OdometrySummary", "MapOptions", "sequence_timestamps", "run_odometry_job", "pose_only_threads",
            "trajectory_and_windows", "KITTI_NAME", "TUM_NAME", "PLOT_NAME"]
@@ -99,7 +100,7 @@ def sequence_timestamps(seq: FrameSequence) -> tuple[Callable[[int], float], str
     if seq.video is None and times.is_file():
         values = read_times(times)
         if len(values) < seq.length:
-            raise BadInputError(f"{times}: {len(values)} timestamps for {seq.length} frames")
+            raise BadInputError(f"{times}: {counted(len(values), 'timestamp')} for {counted(seq.length, 'frame')}")
         return (lambda i: float(values[i])), str(times)
     if seq.video is not None and seq.video.fps > 0:
         rate = seq.video.fps
@@ -124,7 +125,8 @@ def _note_if_stopped(log_file: PoseLog, log: Callable[[str], None]) -> Iterator[
     except BaseException:
         if log_file.count:
             kitti, tum = log_file.partials
-            log(f"stopped early: the poses of the first {log_file.count} frames are in {kitti} and {tum.name} "
+            log(f"stopped early: the poses of the first {counted(log_file.count, 'frame')} are in {kitti} and "
+                f"{tum.name} "
                 "(.partial: not the whole sequence)")
         raise
 
@@ -222,8 +224,8 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
     summary.seconds = time.perf_counter() - start
     written = np.stack(trajectory)
     summary.path_length_m = path_length(written)
-    write_png(out_dir / PLOT_NAME, draw_trajectory(written[:, :3, 3], gt_positions,
-                                                   title=f"{seq.source.name}: {summary.frames} frames (x-z, m)"))
+    title = f"{seq.source.name}: {counted(summary.frames, 'frame')} (x-z, m)"
+    write_png(out_dir / PLOT_NAME, draw_trajectory(written[:, :3, 3], gt_positions, title=title))
     if voxels is not None and map_options is not None:
         xyz, rgb = voxels.points()
         write_ply(map_options.path, xyz, rgb)

@@ -53,7 +53,7 @@ def test_train_and_export_without_torch_name_the_extra(name: str, args: list[str
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"error: {name} needs torch"), proc.stderr
-    assert 'pip install "undemon[train]"' in lines[0] and "internal error" not in lines[0]
+    assert 'pip install ".[train]" in the undemon checkout' in lines[0] and "internal error" not in lines[0]
 
 
 def _images(folder: Path, n: int) -> Path:

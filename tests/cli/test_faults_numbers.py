@@ -129,7 +129,7 @@ def test_non_finite_disparity_is_invalid_everywhere_and_counted(models: Path, tm
     assert res.exit_code == 0, res.output
     invalid = int((~masks["valid"]).sum())
     assert 0 < invalid < H * W
-    assert f"{invalid} invalid pixels in 1 images" in res.output
+    assert f"{invalid} invalid pixels in 1 image;" in res.output
     assert f"img.png: {invalid} invalid pixels" in res.output
     depth = np.load(out / "img_depth.npy")
     assert np.array_equal(np.isnan(depth), ~masks["valid"])  # NaN, inf and 0 disparity: all NaN depth

@@ -209,7 +209,7 @@ def test_infer_and_eval_depth_on_the_object_layout(object_layout, tiny_model_dir
     res = run(eval_main, "depth", "--data", root, "--split", "object", "--model", tiny_model_dir,
               "--json", tmp_path / "model.json")
     assert res.exit_code == 0, res.output
-    assert "1 images, split object, ground truth velodyne" in res.output
+    assert "1 image, split object, ground truth velodyne" in res.output
     (tmp_path / "split.txt").write_text("training/image_2/000008.png\n")
     res = run(eval_main, "depth", "--data", root, "--split", tmp_path / "split.txt", "--pred", tmp_path / "pred",
               "--json", tmp_path / "folder.json")

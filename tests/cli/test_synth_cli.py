@@ -32,6 +32,7 @@ def test_synth_cli_layout_option(tmp_path: Path) -> None:
                                        "--height", "32", "--width", "64"])
     assert result.exit_code == 0, result.output
     assert (tmp_path / "sequences" / "00" / "calib.txt").is_file() and not (tmp_path / "2000_01_01").exists()
+    assert "wrote 1 sequence x 1 frame (64x32" in result.output  # not "1 sequences x 1 frames"
 
 
 def test_synth_cli_help_has_example() -> None:

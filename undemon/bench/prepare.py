@@ -14,6 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from undemon.errors import BadInputError
+from undemon.wording import install_hint
 
 __all__ = ["synthetic_frames", "random_init_model", "PAPER_CONFIG", "kitti_camera"]
 
@@ -75,7 +76,7 @@ def random_init_model(work: Path, height: int, width: int, calib_dir: Path,
         from undemon.export.random_init import export_random_init
     except ImportError as exc:
         raise BadInputError(f"--random-init builds the network with PyTorch and onnx ({exc.name} is not installed: "
-                            f"pip install \"undemon[train]\"); pass --model DIR (an undemon-export folder) "
+                            f"{install_hint('train')}); pass --model DIR (an undemon-export folder) "
                             f"instead") from None
 
     config = {"height": height, "width": width, **PAPER_CONFIG}

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from undemon.errors import first_line
+from undemon.wording import install_hint
 from undemon.runtime.backends import BACKENDS, PRECISIONS
 
 __all__ = ["Runner", "Skipped", "backend_runner", "opencv_runner", "torch_runner", "RUNTIMES", "BACKEND_RUNTIMES",
@@ -109,7 +110,7 @@ def torch_runner(kind: str, path: Path, x: np.ndarray, threads: int) -> Runner |
 
         from undemon.export.torch_rebuild import torch_module
     except ImportError as exc:
-        return Skipped(kind, "torch-eager", f"{exc.name or 'torch'} is not installed (pip install \"undemon[train]\")")
+        return Skipped(kind, "torch-eager", f"{exc.name or 'torch'} is not installed ({install_hint('train')})")
     try:
         net = torch_module(kind, path)
     except Exception as exc:  # noqa: BLE001 - config / state-dict mismatches: report, do not crash

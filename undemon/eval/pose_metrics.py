@@ -21,6 +21,7 @@ import numpy as np
 from undemon.errors import BadInputError
 from undemon.eval.alignment import as_poses, rotation_angle, umeyama
 from undemon.eval.kitti_devkit import DEVKIT_LENGTHS, kitti_devkit_errors, trajectory_distances
+from undemon.wording import counted
 
 __all__ = ["POSE_METRIC_KEYS", "MOTION_KEYS", "SFM_SNIPPET_KEYS", "snippet_ate", "snippet_rotation_error", "snippet_ate_windows",
            "snippet_rotation_error_windows", "windows_from_relative", "umeyama", "ate_rmse", "rpe",
@@ -205,7 +206,8 @@ def ground_truth_comparison(gt: np.ndarray, pred: np.ndarray, gt_name: str = "gr
     """
     G, P = as_poses(gt, gt_name), as_poses(pred, pred_name)
     if G.shape[0] != P.shape[0]:
-        raise BadInputError(f"{gt_name}: {G.shape[0]} poses, but {pred_name} has {P.shape[0]} frames "
+        raise BadInputError(f"{gt_name}: {counted(G.shape[0], 'pose')}, but {pred_name} has "
+                            f"{counted(P.shape[0], 'frame')} "
                             "(the ground truth must list the same frames)")
     if G.shape[0] < 2:
         raise BadInputError(f"{gt_name}: {G.shape[0]} pose, need at least 2 to compare a trajectory")
