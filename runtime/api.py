@@ -25,8 +25,9 @@ from undemon.runtime.bundle import ModelBundle
 from undemon.runtime.depth import DepthEstimator, DepthResult
 from undemon.runtime.image import ChannelOrder, read_image
 from undemon.runtime.inputs import open_sequence
+from undemon.runtime.intrinsics import resolve_camera
 from undemon.runtime.motion import PoseNetSource
-from undemon.runtime.odometry import chain_trajectory
+from undemon.runtime.odometry import Odometry
 
 __all__ = ["Model", "Trajectory", "ImageLike"]
 
@@ -115,9 +116,16 @@ class Model:
         Args:
             image: a file path or an array (``order`` "bgr" for arrays from ``cv2.imread``).
             camera: its intrinsics (at its size, or another size of the same aspect ratio); None:
-                the model's training camera scaled to the image.
+                for a file path, the KITTI calibration file where the KITTI layouts put it (as
+                ``undemon-infer depth`` finds it, ``undemon.runtime.intrinsics.resolve_camera``),
+                else the model's training camera scaled to the image.
         """
-        return self._depth_estimator()(_image(image), camera, order)
+        estimator = self._depth_estimator()
+        array = _image(image)
+        if camera is None and not isinstance(image, np.ndarray):
+            h, w = array.shape[:2]
+            camera = resolve_camera(Path(image), w, h, None, estimator.metadata.camera)
+        return estimator(array, camera, order)
 
     def odometry(self, frames: str | os.PathLike[str] | Sequence[ImageLike]) -> Trajectory:
         """Camera-to-world trajectory of a sequence: a folder (KITTI sequence, KITTI raw drive, or
@@ -130,11 +138,17 @@ class Model:
             seq = open_sequence(frames)
             names = tuple(p.stem for p in seq.files) if seq.files else None
             images: Iterable[np.ndarray] = seq
+            labels = [str(p) for p in seq.files] or None
         else:
             items = list(frames)
             names = tuple(Path(f).stem if not isinstance(f, np.ndarray) else str(i) for i, f in enumerate(items))
             images = (_image(f) for f in items)
-        poses = list(chain_trajectory(self._pose_source(), images))
+            labels = [f"frame {i}" if isinstance(f, np.ndarray) else str(f) for i, f in enumerate(items)]
+        odo = Odometry(self._pose_source())
+        poses = []
+        for i, image in enumerate(images):  # mixed sizes are refused, as undemon-infer odometry does
+            poses += odo.push(image, name=labels[i] if labels else f"frame {i}")
+        poses += odo.finish()
         if len(poses) < 2:
             raise BadInputError(f"odometry needs at least 2 frames, got {len(poses)}")
         poses = np.stack(poses)

@@ -31,7 +31,21 @@ from undemon.errors import BadInputError, ModelError, UndemonError
 from undemon.runtime.transforms import invert_transform
 from undemon.snippet import source_indices
 
-__all__ = ["PoseSource", "Odometry", "chain_trajectory"]
+__all__ = ["PoseSource", "Odometry", "chain_trajectory", "check_frame_size"]
+
+
+def check_frame_size(first: tuple[int, int] | None, frame: Any, name: str) -> tuple[int, int] | None:
+    """The sequence's frame size (width, height): ``first``, or this frame's when it is the first
+    array. Raises BadInputError naming ``name`` for a frame of another size: mixed sizes mean
+    another camera or crop, and the poses would not chain (they are refused, never resized)."""
+    shape = getattr(frame, "shape", None)
+    if shape is None or len(shape) < 2:
+        return first
+    size = (int(shape[1]), int(shape[0]))
+    if first is not None and size != first:
+        raise BadInputError(f"{name}: frame is {size[0]}x{size[1]} but the sequence started at "
+                            f"{first[0]}x{first[1]} (mixed sizes)")
+    return first or size
 
 
 class PoseSource(Protocol):
@@ -74,15 +88,18 @@ class Odometry:
         self._next_pose: np.ndarray | None = None  # C_{k+1}, the last pose emitted by a window
         self._last_rel: dict[int, np.ndarray] = {}  # window index -> T_{k->j} of the last window
         self._finished = False
+        self._size: tuple[int, int] | None = None
 
-    def push(self, frame: Any, prepared: Any = None) -> list[np.ndarray]:
+    def push(self, frame: Any, prepared: Any = None, name: str | None = None) -> list[np.ndarray]:
         """Add the next frame; returns the camera-to-world poses that became known.
 
         ``prepared``: ``source.prepare(frame)`` when the caller computed it already (on a worker
-        thread, beside the network); None: computed here.
+        thread, beside the network); None: computed here. A frame array of another size than the
+        first is refused (``check_frame_size``; ``name`` names it, default "frame INDEX").
         """
         if self._finished:
             raise RuntimeError("Odometry.push after finish")
+        self._size = check_frame_size(self._size, frame, name or f"frame {self.frames_pushed}")
         self._window.append(self.source.prepare(frame) if prepared is None else prepared)
         self.frames_pushed += 1
         out: list[np.ndarray] = []

@@ -33,7 +33,7 @@ from undemon.runtime.image import read_image, to_rgb8
 from undemon.runtime.inputs import FrameSequence
 from undemon.runtime.intrinsics import CameraFlags, camera_log_lines, resolve_camera
 from undemon.runtime.motion import PoseNetSource
-from undemon.runtime.odometry import Odometry, PoseSource
+from undemon.runtime.odometry import Odometry, PoseSource, check_frame_size
 from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefetch, opencv_threads,
                                       sigterm_as_interrupt)
 from undemon.runtime.pointcloud import VoxelMap, depth_to_points, write_ply
@@ -200,9 +200,8 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                     summary.camera = resolve_camera(where, w, h, flags, depth.metadata.camera)
                     for line in camera_log_lines(summary.camera):
                         log(line)
-            elif (w, h) != size:
-                raise BadInputError(f"{seq.frame_name(index)}: frame is {w}x{h} but the sequence started at "
-                                    f"{size[0]}x{size[1]} (mixed sizes)")
+            else:
+                check_frame_size(size, frame, seq.frame_name(index))  # before its depth outputs
             if depth is not None:
                 result = depth.result(depth.run_network(x_depth), w, h, summary.camera)
                 summary.invalid_pixels += result.n_invalid
@@ -214,7 +213,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                     pending[index] = depth_to_points(result.depth_m, result.camera, to_rgb8(frame),
                                                      stride=map_options.stride, max_depth_m=map_options.max_depth_m)
             t0 = time.perf_counter()
-            poses = odo.push(frame, x_pose)
+            poses = odo.push(frame, x_pose, seq.frame_name(index))
             summary.pose_seconds += time.perf_counter() - t0
             emit(poses, log_file)
             summary.frames += 1

@@ -50,3 +50,39 @@ def test_api_matches_the_runtime_and_refuses_bad_input(tmp_path: Path) -> None:
         model.odometry(frames[:1])
     with pytest.raises(BadInputError):
         model.depth(tmp_path / "missing.png")
+
+
+def test_api_depth_takes_the_calibration_file_that_undemon_infer_depth_takes(tmp_path: Path) -> None:
+    """A frame of a KITTI sequence folder: Model.depth(path) finds SEQ/calib.txt as the command
+    does (fx 700 px, not the fitted training camera) and gives the depth map the command writes."""
+    from undemon.cli.infer import main as infer_main
+    from undemon.formats import write_odometry_calib
+    from cli_checks import run
+
+    image = tmp_path / "seq" / "image_2" / "000000.png"
+    image.parent.mkdir(parents=True)
+    image.write_bytes((ROOT / "samples" / "street.png").read_bytes())
+    P2 = np.array([[700.0, 0, 600.0, 0], [0, 700.0, 180.0, 0], [0, 0, 1, 0]])
+    P3 = P2.copy()
+    P3[0, 3] = -700.0 * 0.54
+    write_odometry_calib(tmp_path / "seq" / "calib.txt", P2, P2, P2, P3, np.eye(4))
+    model = ud.Model.load(backend="onnxruntime", precision="fp32", threads=1)
+    got = model.depth(image)
+    assert got.camera.fx == pytest.approx(700.0) and "calib.txt" in got.camera.source
+    res = run(infer_main, "depth", image, "--out", tmp_path / "out", "--backend", "onnxruntime", "--precision",
+              "fp32", "--threads", 1, "--save", "npy")
+    assert res.exit_code == 0 and "camera: calibration file" in res.output, res.output
+    np.testing.assert_array_equal(got.depth_m, np.load(tmp_path / "out" / "000000_depth.npy"))
+    array = model.depth(ud.read_image(image))  # an array has no file beside it: the training camera
+    assert array.camera.fx != pytest.approx(700.0)
+
+
+def test_api_odometry_refuses_mixed_sizes_as_the_command_does() -> None:
+    import cv2
+
+    frames = [ud.read_image(f) for f in sorted((ROOT / "samples" / "sequence" / "image_2").glob("*.png"))[:4]]
+    h, w = frames[0].shape[:2]
+    frames[2] = cv2.resize(frames[2], (w // 2, h // 2))
+    model = ud.Model.load(backend="onnxruntime", precision="fp32", threads=1)
+    with pytest.raises(BadInputError, match=rf"frame 2: frame is {w // 2}x{h // 2} but the sequence started at {w}x{h}"):
+        model.odometry(frames)
