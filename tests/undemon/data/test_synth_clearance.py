@@ -84,3 +84,19 @@ def test_footprint_distance() -> None:
     np.testing.assert_allclose(footprint_distance(square, corner), [0.0])
     corner = np.array([[4.0, 0.0], [0.0, 4.0]])
     np.testing.assert_allclose(footprint_distance(square, corner), [np.sqrt(2.0)])
+
+
+def test_no_footprint_collapses_on_the_inside_of_a_tight_curve() -> None:
+    """heldout-wide drive 1 of seed 0 curves tighter than its setbacks: footprints folded to a
+    segment there were traced as half-planes, a wall 5 cm in front of the camera on ~30% of the
+    image in frames 40-46 and 129-141."""
+    from undemon.data.synth.render import render_view
+
+    seq = make_sequence(seed=0, index=1, frames=150, height=32, width=64, preset="heldout-wide", photos=False)
+    c = seq.scene.corners
+    area = 0.5 * np.abs(np.sum(c[:, :, 0] * np.roll(c[:, :, 1], -1, 1) - np.roll(c[:, :, 0], -1, 1) * c[:, :, 1],
+                               axis=1))
+    assert area.min() >= 0.01
+    for i in (43, 135):
+        _, hits, _ = render_view(seq.scene, seq.trajectory.poses[i], seq.camera)
+        assert hits.depth.min() > 1.0, (i, hits.depth.min())

@@ -218,7 +218,26 @@ class _Builder:
         self.rows = [self.rows[i] for i in keep]
         self.groups = [self.groups[i] for i in keep]
 
+    def drop_degenerate(self, min_area_m2: float = 0.01) -> None:
+        """Drop every object (all rows of its group) with a footprint of (almost) no area.
+
+        On the inner side of a curve tighter than an object's distance from the centre line, the
+        street's offset curve folds onto itself and a footprint collapses to a segment; the
+        tracer would take such a prism for a half-plane (its two edge normals point the same way)
+        and draw a wall right in front of the camera.
+        """
+        if not self.rows:
+            return
+        c = np.stack([r[0] for r in self.rows])
+        area = 0.5 * np.abs(np.sum(c[:, :, 0] * np.roll(c[:, :, 1], -1, 1) - np.roll(c[:, :, 0], -1, 1) * c[:, :, 1],
+                                   axis=1))
+        drop = set(np.asarray(self.groups)[area < min_area_m2].tolist())
+        keep = [i for i, g in enumerate(self.groups) if g not in drop]
+        self.rows = [self.rows[i] for i in keep]
+        self.groups = [self.groups[i] for i in keep]
+
     def arrays(self) -> dict[str, np.ndarray]:
+        self.drop_degenerate()
         if not self.rows:
             raise ValueError("empty scene")
         corners = np.stack([r[0] for r in self.rows])
