@@ -96,7 +96,11 @@ def test_no_footprint_collapses_on_the_inside_of_a_tight_curve() -> None:
     c = seq.scene.corners
     area = 0.5 * np.abs(np.sum(c[:, :, 0] * np.roll(c[:, :, 1], -1, 1) - np.roll(c[:, :, 0], -1, 1) * c[:, :, 1],
                                axis=1))
-    assert area.min() >= 0.01
+    edges = np.linalg.norm(np.roll(c, -1, axis=1) - c, axis=2)
+    assert (area / edges.max(axis=1)).min() >= 0.01  # at least 1 cm wide (sign posts are 5-8 cm, plates 3 cm)
+    e = np.roll(c, -1, axis=1) - c
+    turn = e[..., 0] * np.roll(e, -1, axis=1)[..., 1] - e[..., 1] * np.roll(e, -1, axis=1)[..., 0]
+    assert np.all((turn > 0).all(axis=1) | (turn < 0).all(axis=1))  # convex, not folded
     for i in (43, 135):
         _, hits, _ = render_view(seq.scene, seq.trajectory.poses[i], seq.camera)
         assert hits.depth.min() > 1.0, (i, hits.depth.min())

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from undemon.data.synth import make_sequence
+from undemon.data.synth import BASELINE_M, make_sequence
 from undemon.data.synth.path import make_street, make_trajectory
 from undemon.data.synth.presets import PRESETS, get_preset
 from undemon.data.synth.scene import BOX, CAR, WALL
@@ -76,7 +76,14 @@ def test_exposure_changes_between_frames_same_for_the_stereo_pair() -> None:
     # brightness up to parallax, while frames across a jump differ by it.
     i = int(np.argmax(np.abs(np.diff(e))))
     a, b = seq.render(i), seq.render(i + 1)
-    assert abs(a.left.mean() / a.right.mean() - 1) < 0.06
+    # Compare each left pixel with the right pixel that sees the same point (x - fx b / Z; the
+    # sky at the same x): the close parked cars shift by up to a tenth of this small image.
+    ys, xs = np.nonzero(np.ones_like(a.depth, bool))
+    z = a.depth[ys, xs]
+    xr = np.round(xs - np.where(np.isfinite(z), seq.camera.fx * BASELINE_M / z, 0.0)).astype(int)
+    ok = xr >= 0
+    matched = a.left[ys[ok], xs[ok]].astype(float).mean() / a.right[ys[ok], xr[ok]].astype(float).mean()
+    assert abs(matched - 1) < 0.06
     assert abs(b.left.mean() / a.left.mean() - e[i + 1] / e[i]) < 0.5 * abs(e[i + 1] / e[i] - 1) + 0.03
 
 

@@ -55,17 +55,18 @@ def car_body(a, b, fp, p, alen, side, face, top, seed) -> np.ndarray:
     paint = p[:, 0:3]
     body = paint * (0.7 + 0.6 * fbm(a + p[:, 3], b, seed + 21, 1.0, 5, fp, gain=0.6))[:, None]
     inset, diameter, facing, lift = p[:, 4], p[:, 5], p[:, 6], p[:, 7]
+    trim = lift < 0                             # the shoulder block: paint, seams and handles only
     long_side = (alen > 2.5) & side
-    end = (alen <= 2.5) & side & (b < 1.2)     # the end faces of the lower body (not of the roof block)
+    end = (alen <= 2.5) & side & (b < 1.2) & ~trim     # the end faces of the lower body (not of the roof block)
     r = diameter * 0.5
     arch = np.maximum(disc_coverage(a, b, inset, r, r + 0.07, fp),
-                      disc_coverage(a, b, alen - inset, r, r + 0.07, fp)) * long_side
+                      disc_coverage(a, b, alen - inset, r, r + 0.07, fp)) * (long_side & ~trim)
     rim = np.maximum(disc_coverage(a, b, inset, r, r * 0.58, fp),
                      disc_coverage(a, b, alen - inset, r, r * 0.58, fp)) * long_side
     sill = box_coverage(b, -1.0, lift + 0.08, fp) * side
     seam = pulse_coverage(a, np.maximum(alen, 1.0) / 2, 0.0, 0.02, fp) * box_coverage(b, lift + 0.1, top - 0.05,
                                                                                       fp) * long_side
-    handle = (box_coverage(b, top - 0.2, top - 0.14, fp) * long_side
+    handle = (box_coverage(b, top - 0.2, top - 0.14, fp) * (long_side & ~trim)
               * (box_coverage(a, alen * 0.36, alen * 0.42, fp) + box_coverage(a, alen * 0.6, alen * 0.66, fp)))
     albedo = mix(body, body * 0.35, np.clip(sill + seam + handle, 0, 1))
     front = ((face == 1) == (facing > 0)).astype(_F32)

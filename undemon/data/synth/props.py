@@ -5,11 +5,13 @@ Each function adds the prisms of one object to a scene builder (``scene._Builder
 but the first part ``joined`` to it, so the clearance rule keeps or drops the object whole.
 World y is down; ``y_ground`` is the road plane. Sizes are metres.
 
-- A car: a body raised on two axle blocks (wheels, 0.6-0.7 m), a two-step cabin (glass house
-  and roof, shorter and narrower, so the windscreen and rear window slope in steps). Cars are
+- A car: a body raised on two axle blocks (wheels, 0.6-0.7 m) up to the bonnet, a shoulder
+  behind the bonnet up to the belt line, a two-step cabin (glass house and roof, shorter and
+  narrower, so the windscreen and rear window slope in steps). Cars are
   4.2-4.8 m long, 1.7-1.9 m wide and 1.4-1.6 m high; one in ten is a van or SUV (to 5.1 x 2.0 x
   2.0 m). Material slots: 0-2 paint, 3 noise offset, 4 wheel inset from the ends, 5 wheel
-  diameter, 6 facing (+1: the nose at the footprint's +heading end), 7 body bottom above the road.
+  diameter, 6 facing (+1: the nose at the footprint's +heading end), 7 body bottom above the road
+  (-1: a trim block, the shoulder between the bonnet and the belt line).
 - A tree: a trunk and a crown of four stacked, turned blocks (an irregular, roundish outline).
 - A hedge: a low leafy block along the street.
 - A street light: a pole, an arm over the road and a lamp head; a sign post: a thin post with
@@ -51,7 +53,14 @@ def car(b, rng: np.random.Generator, centre: np.ndarray, heading: float, y_groun
     facing = 1.0 if rng.random() < 0.5 else -1.0
     params = np.array([*np.clip(colour, 0.02, 0.95), rng.uniform(0, 1000), inset, wheel, facing, lift])
     f, r = _frame(heading)
-    b.box_world(centre, heading, length, width, y_ground - belt, y_ground - lift, CAR, params, joined=first_joined)
+    # The body up to the bonnet, and a shoulder from behind the bonnet to the tail up to the belt line.
+    bonnet = belt - (rng.uniform(0.03, 0.07) if van else rng.uniform(0.08, 0.16))
+    bonnet_len = length * (rng.uniform(0.1, 0.15) if van else rng.uniform(0.2, 0.27))
+    b.box_world(centre, heading, length, width, y_ground - bonnet, y_ground - lift, CAR, params, joined=first_joined)
+    trim = params.copy()
+    trim[7] = -1.0  # a trim block: paint only (no arches, lamps or plate)
+    b.box_world(centre - f * facing * bonnet_len / 2, heading, length - bonnet_len, width - 0.02, y_ground - belt,
+                y_ground - bonnet + 0.01, CAR, trim, joined=True)
     # The glass house sits a little towards the rear; the roof is shorter and narrower.
     cab_len = length * (rng.uniform(0.6, 0.75) if van else rng.uniform(0.5, 0.58))
     shift = -facing * length * (0.02 if van else rng.uniform(0.04, 0.09))

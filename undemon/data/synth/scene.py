@@ -218,20 +218,20 @@ class _Builder:
         self.rows = [self.rows[i] for i in keep]
         self.groups = [self.groups[i] for i in keep]
 
-    def drop_degenerate(self, min_area_m2: float = 0.01) -> None:
-        """Drop every object (all rows of its group) with a footprint of (almost) no area.
+    def drop_degenerate(self, min_width_m: float = 0.01) -> None:
+        """Drop every object (all rows of its group) with a footprint that is not strictly convex
+        or thinner than ``min_width_m`` (area over its longest edge).
 
         On the inner side of a curve tighter than an object's distance from the centre line, the
-        street's offset curve folds onto itself and a footprint collapses to a segment; the
-        tracer would take such a prism for a half-plane (its two edge normals point the same way)
-        and draw a wall right in front of the camera.
+        street's offset curve folds onto itself and a footprint collapses to a segment or folds
+        into a bow-tie; the tracer would take such a prism for a half-plane (its two edge normals
+        point the same way) and draw a wall right in front of the camera. Thin posts (5 cm
+        across) and sign plates (3 cm) stay.
         """
         if not self.rows:
             return
-        c = np.stack([r[0] for r in self.rows])
-        area = 0.5 * np.abs(np.sum(c[:, :, 0] * np.roll(c[:, :, 1], -1, 1) - np.roll(c[:, :, 0], -1, 1) * c[:, :, 1],
-                                   axis=1))
-        drop = set(np.asarray(self.groups)[area < min_area_m2].tolist())
+        bad = ~_proper_footprints(np.stack([r[0] for r in self.rows]), min_width_m)
+        drop = set(np.asarray(self.groups)[bad].tolist())
         keep = [i for i, g in enumerate(self.groups) if g not in drop]
         self.rows = [self.rows[i] for i in keep]
         self.groups = [self.groups[i] for i in keep]
@@ -246,6 +246,20 @@ class _Builder:
                     kind=np.array([r[3] for r in self.rows], dtype=np.int16),
                     edge_a0=np.stack([r[4] for r in self.rows]), edge_alen=np.stack([r[5] for r in self.rows]),
                     params=np.stack([_full_params(r[6]) for r in self.rows]))
+
+
+def _proper_footprints(corners: np.ndarray, min_width_m: float = 0.01) -> np.ndarray:
+    """[N] True where the quadrilaterals ``corners`` [N, 4, 2] turn the same way at every corner
+    (sine of the turn above 1e-3) and are at least ``min_width_m`` wide (area / longest edge)."""
+    e = np.roll(corners, -1, axis=1) - corners
+    en = np.roll(e, -1, axis=1)
+    lens = np.linalg.norm(e, axis=2)
+    sin = (e[..., 0] * en[..., 1] - e[..., 1] * en[..., 0]) / np.maximum(lens * np.roll(lens, -1, axis=1), 1e-12)
+    convex = np.all(sin > 1e-3, axis=1) | np.all(sin < -1e-3, axis=1)
+    c = corners
+    area = 0.5 * np.abs(np.sum(c[:, :, 0] * np.roll(c[:, :, 1], -1, 1) - np.roll(c[:, :, 0], -1, 1) * c[:, :, 1],
+                               axis=1))
+    return convex & (area / np.maximum(lens.max(axis=1), 1e-12) >= min_width_m)
 
 
 def _full_params(p: np.ndarray) -> np.ndarray:
