@@ -43,7 +43,8 @@ def test_the_readme_walkthrough_runs_as_written(tmp_path: Path) -> None:
     outputs = []
     for command in commands:
         small = _small(command)
-        proc = subprocess.run(shlex.split(small), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+        proc = subprocess.run(shlex.split(small), cwd=tmp_path, env=env, capture_output=True, text=True,
+                              timeout=1200)  # ~10 s each on 2 idle cores; generous for a loaded machine
         assert proc.returncode == 0, f"{small}\n{proc.stdout}\n{proc.stderr}"
         outputs.append(proc.stdout + proc.stderr)
     # fine-tuned from the bundled weights, on both drives, then exported and run
