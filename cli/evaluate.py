@@ -75,9 +75,10 @@ The object layout (split lines training/image_2/NNNNNN.png, or --split object fo
 with a scan) is scored as the Eigen split: velodyne/NNNNNN.bin projected with the frame's
 calib/NNNNNN.txt (P2 R0_rect Tr_velo_to_cam), --crop, --max-depth, metric. A plain stereo
 folder (--split plain: left/ and depth/ PNGs, calib.yaml, as undemon-synth --layout plain writes)
-is scored the same way against its depth/ PNGs. A predicted pixel without depth (NaN, as undemon-infer writes
-it) counts as --max-depth, never dropped (per_image: invalid_pred_px). JSON keys: abs_rel,
-sq_rel, rmse, rmse_log, d1, d2, d3 (+ d1_all on the KITTI split), num_images, per_image.
+is scored the same way against its depth/ PNGs. A predicted pixel without depth (NaN, as
+undemon-infer writes it) counts as --max-depth, never dropped (per_image: invalid_pred_px).
+JSON keys: abs_rel, sq_rel, rmse, rmse_log, d1, d2, d3 (+ d1_all on the KITTI split),
+num_images, per_image.
 """
 
 
