@@ -149,3 +149,14 @@ def test_kitti_camera_height_and_field_of_view() -> None:
     seq = make_sequence(0, 0, 5, 24, 80, photos=False)
     assert np.allclose(seq.trajectory.poses[0][:3, 3], 0.0)
     assert seq.scene.ground_y == CAMERA_HEIGHT_M
+
+
+def test_auto_exposure_brightens_shaded_streets_the_same_at_any_size() -> None:
+    """Each drive's gain brings frame 0 to 70-115 grey levels (KITTI's frame: 89), whatever the image size."""
+    means = []
+    for index in range(4):
+        small = make_sequence(1, index, 2, 24, 80, photos=False)
+        large = make_sequence(1, index, 2, 60, 200, photos=False)
+        np.testing.assert_allclose(small.exposures, large.exposures)
+        means.append(float(make_sequence(1, index, 1, 48, 160, photos=False, lens=False).render(0).left.mean()))
+    assert all(50.0 < m < 130.0 for m in means), means

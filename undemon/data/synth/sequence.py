@@ -26,6 +26,8 @@ from undemon.data.synth.scene import Scene, make_scene, road_layout
 __all__ = ["SynthSequence", "SynthFrame", "make_sequence", "render_sequence_frames"]
 
 _STREET_STEP_M = 200.0
+_AUTO_LEVEL = (70.0, 115.0)  # grey levels the auto exposure aims frame 0's mean at (KITTI's frame 000008: 89)
+_AUTO_GAIN = (0.6, 2.2)
 
 
 @dataclass(frozen=True)
@@ -75,6 +77,15 @@ class SynthSequence:
         return SynthFrame(left=left, right=right, depth=depth, velodyne=scan)
 
 
+def _auto_exposure(scene: Scene, pose: np.ndarray, target: float) -> float:
+    """The camera's gain for a drive: frame 0's mean brightness (a preview at a fixed 160x48, so
+    the gain does not depend on the image size) brought to ``target`` grey levels, within
+    ``_AUTO_GAIN``; KITTI's camera exposes each scene so, a shaded street as brightly as an open one."""
+    preview = render_view(scene, pose, synth_camera(160, 48), blur_sigma=0.0)[0]
+    level = 255.0 * float(np.mean(preview))
+    return float(np.clip(target / max(level, 1e-3), *_AUTO_GAIN))
+
+
 def make_sequence(seed: int, index: int, frames: int, height: int, width: int, supersample: int = 1,
                   preset: str | SynthSettings = DEFAULT_PRESET, photos: bool = True,
                   lens: bool = True) -> SynthSequence:
@@ -90,6 +101,7 @@ def make_sequence(seed: int, index: int, frames: int, height: int, width: int, s
                                                    for s in root.integers(0, 2 ** 63 - 1, size=4))
     texture_seed = int(root.integers(1 << 30))
     drive_lens = draw_lens(np.random.default_rng(int(root.integers(0, 2 ** 63 - 1))))
+    target_level = float(np.random.default_rng(int(root.integers(0, 2 ** 63 - 1))).uniform(*_AUTO_LEVEL))
     # At least 250 m of street beyond the last frame (at most max_speed / 10 m a frame), in steps of
     # 200 m so that drives of similar length share the very same street.
     length = _STREET_STEP_M * np.ceil((cfg.max_speed / 10.0 * frames + 260.0) / _STREET_STEP_M)
@@ -100,9 +112,11 @@ def make_sequence(seed: int, index: int, frames: int, height: int, width: int, s
     scene = make_scene(scene_rng, street, u_hi=length, texture_seed=texture_seed, settings=cfg,
                        trajectory=trajectory, photos=photos, layout=layout)
     camera = synth_camera(width, height)
+    gain = _auto_exposure(scene, trajectory.poses[0], target_level)
     return SynthSequence(seed=int(seed), index=int(index), scene=scene, trajectory=trajectory, camera=camera,
                          baseline_m=BASELINE_M, velo_to_cam=velo_to_cam(),
-                         exposures=np.asarray(scene.lighting.exposure(trajectory.times)), supersample=supersample,
+                         exposures=gain * np.asarray(scene.lighting.exposure(trajectory.times)),
+                         supersample=supersample,
                          stream=cfg.stream, lens=drive_lens if lens else PLAIN)
 
 
