@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from import_blocker import blocking_env
+from undemon.cpu import cpu_flags
 from undemon.errors import BadInputError, ModelError
 from undemon.runtime.backends import choose, openvino_available
 from undemon.runtime.bundle import ModelBundle, default_model_dir
@@ -34,6 +35,9 @@ AVX2 = frozenset({"avx2"})
 needs_openvino = pytest.mark.skipif(not openvino_available(), reason="openvino is not installed")
 #: (disparity mean, disparity max) relative tolerance per precision
 DISP_TOL = {"fp32": (1e-5, 1e-4), "bf16": (5e-3, 5e-2), "int8": (2.5e-2, 0.25)}
+#: OpenVINO computes in bf16 only where the CPU has it natively; elsewhere (AVX2 only, e.g. AMD Zen 3)
+#: a bf16 request runs fp32, so its answers equal fp32's there
+NATIVE_BF16 = bool(cpu_flags() & {"amx_bf16", "avx512_bf16"})
 
 
 def test_auto_prefers_openvino_int8_then_bf16_then_fp32() -> None:
@@ -107,7 +111,7 @@ def test_depth_agrees_with_onnxruntime_fp32(backend: str, precision: str, refere
     rel = np.abs(_disparities(bundle, images) - d_ref) / d_ref
     mean_tol, max_tol = DISP_TOL[precision]
     assert rel.mean() <= mean_tol and rel.max() <= max_tol, (rel.mean(), rel.max())
-    if precision != "fp32":  # the precision really changes the arithmetic
+    if precision == "int8" or (precision == "bf16" and NATIVE_BF16):  # the precision really changes the arithmetic
         assert rel.mean() > 1e-5
 
 
@@ -122,7 +126,8 @@ def test_poses_agree_with_onnxruntime_fp32(backend: str, precision: str, referen
         assert diff.max() <= 1e-5
     else:
         assert diff[:, :3].max() <= 0.01 * step and diff[:, 3:].max() <= 1e-3, diff
-        assert diff.max() > 1e-6  # bf16 really ran
+        if NATIVE_BF16:
+            assert diff.max() > 1e-6  # bf16 really ran
 
 
 @needs_openvino
