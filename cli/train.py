@@ -69,7 +69,9 @@ Examples:
                    "models/default too) with a fresh optimiser: fine-tuning, or training that adds up across "
                    "runs. The network's shape options come from it.")
 @click.option("--resume", is_flag=True, default=False,
-              help="Continue exactly from OUT/last.pt with its saved options (--steps may change the total).")
+              help="Continue exactly from OUT/last.pt with its saved options (--steps may change the total; "
+                   "--threads, --log-every and --compile-loss may change; other options given are ignored, "
+                   "with a note).")
 @run_cli
 def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_size: int | None,
          height: int | None, width: int | None, width_mult: float | None, pose_width_mult: float | None,
@@ -109,11 +111,14 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
                                     f"not {given}: leave the option out or give {value}")
             overrides[key] = value
     cfg = load_config(config, overrides)
+    defaults = load_config(None, {})
+    given = {k for k, v in overrides.items() if v is not None} | {  # flags, and what --config sets
+        k for k in vars(cfg) if getattr(cfg, k) != getattr(defaults, k)}
     from undemon.data.plain_layout import training_notes
 
     for note in training_notes(data, cfg.frame_step):
         click.echo(note, err=True)
-    last = Trainer(cfg, data, out, resume=resume, resume_steps=steps, init=weights).run(
+    last = Trainer(cfg, data, out, resume=resume, resume_steps=steps, init=weights, given=given).run(
         stop_at=stop_at, time_budget_s=time_budget * 60 if time_budget else None)
     click.echo(f"done: {last}", err=True)
 

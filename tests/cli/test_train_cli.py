@@ -32,6 +32,27 @@ def test_short_run_then_resume(tmp_path: Path) -> None:
     assert sorted(p.name for p in run.glob("*.pt")) == ["last.pt", "step_0000002.pt", "step_0000004.pt"]
 
 
+def test_resume_keeps_every_saved_option(tmp_path: Path) -> None:
+    """--resume without --log-every / --threads keeps the run's own (they fell back to the defaults,
+    20 and all cores); an option that cannot change on resume is reported as ignored."""
+    data = tmp_path / "synth"
+    generate(data, layout="odometry", sequences=1, frames=5, height=128, width=256, seed=5)
+    run = tmp_path / "run"
+    result = CliRunner().invoke(main, ["--data", str(data), "--out", str(run), "--steps", "3", "--stop-at", "1",
+                                       "--precision", "fp32", "--threads", "1", "--log-every", "3", *TINY])
+    assert result.exit_code == 0, result.output
+    result = CliRunner().invoke(main, ["--data", str(data), "--out", str(run), "--resume", "--lr", "0.5",
+                                       "--device", "cpu"])
+    assert result.exit_code == 0, result.output
+    assert "(fp32, 1 threads)" in result.output and "then every 3" in result.output, result.output
+    saved = load_checkpoint(run / "last.pt")["config"]
+    assert saved["log_every"] == 3 and saved["threads"] == 1 and saved["lr"] == 1e-4
+    assert "note: --resume keeps the run's saved options: --lr 0.5 ignored (saved: 0.0001)" in result.output
+    result = CliRunner().invoke(main, ["--data", str(data), "--out", str(run), "--resume", "--steps", "4",
+                                       "--log-every", "2", "--device", "cpu"])
+    assert result.exit_code == 0 and "then every 2" in result.output  # given again: the new value
+
+
 def test_not_a_kitti_folder(tmp_path: Path) -> None:
     (tmp_path / "holiday_photos").mkdir()
     result = CliRunner().invoke(main, ["--data", str(tmp_path / "holiday_photos"), "--out", str(tmp_path / "r"),

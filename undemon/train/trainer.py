@@ -10,7 +10,7 @@ import json
 import signal
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -70,14 +70,20 @@ def format_step_line(step: int, steps: int, parts: dict[str, float], rate: float
     return f"{head} {rate:.1f} img/s, learning rate {learning_rate:.3g}, eta {eta_min:.1f} min"
 
 
+#: the options a resumed run takes from the command line (numerics-neutral); the others are the saved ones
+RESUME_OPTIONS = frozenset({"threads", "log_every", "compile_loss"})
+
+
 class Trainer:
     """Train on a KITTI raw / odometry root into ``run_dir`` (``step_%07d.pt`` + ``last.pt``)."""
 
     def __init__(self, cfg: TrainConfig, data_root: Path, run_dir: Path, resume: bool = False,
                  log: Callable[[str], None] | None = None, resume_steps: int | None = None,
-                 init: InitWeights | None = None) -> None:
+                 init: InitWeights | None = None, given: Iterable[str] | None = None) -> None:
         """``resume``: continue from ``run_dir/last.pt`` with its saved config (``cfg`` gives only the
-        device, threads, log interval and loss compilation; the precision stays the saved one);
+        device, and the threads, log interval and loss compilation named in ``given``, the options
+        the user gave: all of them when None; any other given option that differs is reported as
+        ignored; the precision stays the saved one);
         ``resume_steps`` changes the total number of steps of the resumed run, and moves the
         learning-rate halvings with it (None: keep). ``init``: start a new run from these weights
         (``undemon.train.init_weights``), with a fresh optimiser; ``cfg`` must have its network shape."""
@@ -100,8 +106,14 @@ class Trainer:
             if resume_steps is not None:
                 saved.steps = int(resume_steps)
             saved.device = cfg.device
-            # numerics-neutral (within float rounding): may change on resume
-            saved.threads, saved.log_every, saved.compile_loss = cfg.threads, cfg.log_every, cfg.compile_loss
+            named = set(RESUME_OPTIONS) if given is None else set(given)
+            for key in RESUME_OPTIONS & named:  # numerics-neutral (within float rounding): may change on resume
+                setattr(saved, key, getattr(cfg, key))
+            ignored = sorted(k for k in named - RESUME_OPTIONS - {"steps", "device"}
+                             if hasattr(saved, k) and getattr(saved, k) != getattr(cfg, k))
+            if ignored:
+                self.log("note: --resume keeps the run's saved options: " + ", ".join(
+                    f"--{k.replace('_', '-')} {getattr(cfg, k)} ignored (saved: {getattr(saved, k)})" for k in ignored))
             if "precision" not in state["config"]:  # written before --precision: fp32 on CPUs
                 saved.precision = "auto" if self.device.type == "cuda" else "fp32"
             cfg = saved.validate()
@@ -319,6 +331,9 @@ class Trainer:
                          f"device {self.device} ({self._precision_name()}, {torch.get_num_threads()} threads), "
                          f"from step {self.step} to {cfg.steps}; a line after the first step, then every "
                          f"{cfg.log_every}")
+                if cfg.compile_loss:  # torch.compile runs on the first call: minutes without a line otherwise
+                    self.log("compiling the loss (torch.compile): the first step takes a few minutes; its line "
+                             "follows")
             if self.dist.is_main and self._init_validation and cfg.init:
                 self.log(f"weights from {cfg.init} ({cfg.init_steps} steps behind them); fresh optimiser")
                 self._validate()

@@ -139,3 +139,24 @@ def test_stereo_warmup_keeps_the_pose_net_still_until_the_temporal_loss_joins(ti
     log = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
     temporal = {r["step"]: r["temporal"] for r in log if "temporal" in r}
     assert temporal[1] == temporal[2] == 0.0 and temporal[3] > 0 and temporal[4] > 0
+
+
+def test_compiling_the_loss_is_announced_before_the_first_step(tiny_kitti_raw: Path, tmp_path: Path) -> None:
+    """torch.compile runs inside the first step (minutes): the run says so before it starts. The
+    log callback stops the run at that line, so the test does not pay for the compilation."""
+
+    class Seen(Exception):
+        pass
+
+    lines: list[str] = []
+
+    def log(message: str) -> None:
+        lines.append(message)
+        if message.startswith("compiling the loss"):
+            raise Seen
+
+    trainer = Trainer(tiny_config(steps=2, compile_loss=True), tiny_kitti_raw, tmp_path / "run", log=log)
+    with pytest.raises(Seen):
+        trainer.run()
+    assert trainer.step == 0 and lines[0].startswith("training ") and "first step takes a few minutes" in lines[1]
+    assert not any(line.startswith("step ") for line in lines)
