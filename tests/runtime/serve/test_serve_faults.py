@@ -136,6 +136,18 @@ def test_oversized_chunked_upload(tight: ServerProcess) -> None:
     still_serving(tight)
 
 
+def test_broken_video_leaves_no_temporary_file(server: ServerProcess) -> None:
+    import tempfile
+
+    before = set(Path(tempfile.gettempdir()).glob("undemon-serve-*"))
+    for data in (b"", b"\0\0\0\x18ftypmp42" + b"\x13" * 5000):  # empty; an mp4 header and noise
+        status, _, body = server.request("POST", "/odometry", data, {"Content-Type": "video/mp4"})
+        message = error_of(400, body)["error"]
+        assert "video" in message and tempfile.gettempdir() not in message  # no server path in the answer
+    assert set(Path(tempfile.gettempdir()).glob("undemon-serve-*")) == before
+    still_serving(server)
+
+
 def test_wrong_content_type(server: ServerProcess) -> None:
     for ctype in ("text/plain", "application/json", "application/x-www-form-urlencoded"):
         status, body = post_depth(server, SMALL, ctype)
@@ -222,14 +234,15 @@ def test_queue_full_gives_503_with_retry_after(tight: ServerProcess) -> None:
         answer=tight.request("POST", "/odometry", form, {"Content-Type": ctype}, timeout=120)))
     worker.start()
     deadline = time.monotonic() + 30
-    while tight.json("GET", "/readyz")[1]["busy"] < 1 and time.monotonic() < deadline:
-        time.sleep(0.01)
-    status, ready = tight.json("GET", "/readyz")
-    assert status == 503 and ready["status"] == "busy"
+    while tight.json("GET", "/readyz")[1]["busy"] < 1 and worker.is_alive() and time.monotonic() < deadline:
+        time.sleep(0.005)
+    ready_status, ready = tight.json("GET", "/readyz")
     status, headers, body = tight.request("POST", "/depth", SMALL, {"Content-Type": "image/png"})
+    assert worker.is_alive(), "the odometry request ended before the test could see its worker busy"
     worker.join(120)
+    assert ready_status == 503 and ready["status"] == "busy"
     assert status == 503 and int(headers["retry-after"]) >= 1
     assert "queue is full" in error_of(503, body)["error"]
     assert result["answer"][0] == 200 and json.loads(result["answer"][2])["frames"] == 150
-    assert "undemon_rejected_total 1" in tight.metrics() or "undemon_rejected_total 2" in tight.metrics()
+    assert "\nundemon_rejected_total 1\n" in tight.metrics()
     still_serving(tight)

@@ -21,7 +21,9 @@ def test_sigterm_drains_in_flight_requests_and_exits_143() -> None:
     in_flight = server.raw()
     in_flight.sendall(f"POST /depth?format=json HTTP/1.1\r\nHost: localhost\r\nContent-Type: image/png\r\n"
                       f"Content-Length: {len(data)}\r\n\r\n".encode() + data[:1000])
-    time.sleep(0.3)  # the request is being read
+    deadline = time.monotonic() + 30
+    while "\nundemon_in_flight 2\n" not in server.metrics() and time.monotonic() < deadline:
+        time.sleep(0.02)  # until the server reads that request (2 in flight: it and this /metrics)
     server.proc.send_signal(signal.SIGTERM)
     deadline = time.monotonic() + 10
     refused = False
