@@ -152,7 +152,8 @@ def test_kitti_camera_height_and_field_of_view() -> None:
 
 
 def test_auto_exposure_brightens_shaded_streets_the_same_at_any_size() -> None:
-    """Each drive's gain brings frame 0 to 70-115 grey levels (KITTI's frame: 89), whatever the image size."""
+    """Each drive's gain brings frame 0 to 70-115 grey levels (KITTI's frame: 89), whatever the image
+    size; the auto exposure follows the scene later in the drive (metered every 20 frames)."""
     means = []
     for index in range(4):
         small = make_sequence(1, index, 2, 24, 80, photos=False)
@@ -160,3 +161,9 @@ def test_auto_exposure_brightens_shaded_streets_the_same_at_any_size() -> None:
         np.testing.assert_allclose(small.exposures, large.exposures)
         means.append(float(make_sequence(1, index, 1, 48, 160, photos=False, lens=False).render(0).left.mean()))
     assert all(50.0 < m < 130.0 for m in means), means
+    seq = make_sequence(0, 2, 61, 48, 160, photos=False, lens=False)
+    lighting = np.asarray(seq.scene.lighting.exposure(seq.trajectory.times))
+    gain = seq.exposures / lighting
+    assert np.ptp(gain[:20]) < 1e-9 and np.ptp(gain) > 0.05      # constant until the second metering
+    late = [float(seq.render(i).left.mean() / lighting[i]) for i in (35, 55)]
+    assert all(45.0 < m < 140.0 for m in late), late

@@ -28,6 +28,7 @@ __all__ = ["SynthSequence", "SynthFrame", "make_sequence", "render_sequence_fram
 _STREET_STEP_M = 200.0
 _AUTO_LEVEL = (70.0, 115.0)  # grey levels the auto exposure aims frame 0's mean at (KITTI's frame 000008: 89)
 _AUTO_GAIN = (0.6, 2.2)
+_AE_EVERY, _AE_RAMP = 20, 10  # frames between meterings, frames the gain takes to follow one
 
 
 @dataclass(frozen=True)
@@ -78,12 +79,27 @@ class SynthSequence:
 
 
 def _auto_exposure(scene: Scene, pose: np.ndarray, target: float) -> float:
-    """The camera's gain for a drive: frame 0's mean brightness (a preview at a fixed 160x48, so
+    """The camera's gain at ``pose``: the view's mean brightness (a preview at a fixed 160x48, so
     the gain does not depend on the image size) brought to ``target`` grey levels, within
     ``_AUTO_GAIN``; KITTI's camera exposes each scene so, a shaded street as brightly as an open one."""
     preview = render_view(scene, pose, synth_camera(160, 48), blur_sigma=0.0)[0]
     level = 255.0 * float(np.mean(preview))
     return float(np.clip(target / max(level, 1e-3), *_AUTO_GAIN))
+
+
+def _auto_exposure_track(scene: Scene, poses: np.ndarray, target: float) -> np.ndarray:
+    """[N] gain per frame of a slow, causal auto exposure: metered at frames 0, 20, 40, ...; after
+    each metering the gain moves (geometrically) to the new value over the next ``_AE_RAMP`` frames.
+
+    The gain of frame i depends on frames <= i only, so a shorter drive is a prefix of a longer one.
+    """
+    n = len(poses)
+    metered = np.array([_auto_exposure(scene, poses[k], target) for k in range(0, n, _AE_EVERY)])
+    i = np.arange(n)
+    k = i // _AE_EVERY
+    prev = metered[np.maximum(k - 1, 0)]
+    a = np.where(k == 0, 1.0, np.clip((i - k * _AE_EVERY) / _AE_RAMP, 0.0, 1.0))
+    return prev * (metered[k] / prev) ** a
 
 
 def make_sequence(seed: int, index: int, frames: int, height: int, width: int, supersample: int = 1,
@@ -112,7 +128,7 @@ def make_sequence(seed: int, index: int, frames: int, height: int, width: int, s
     scene = make_scene(scene_rng, street, u_hi=length, texture_seed=texture_seed, settings=cfg,
                        trajectory=trajectory, photos=photos, layout=layout)
     camera = synth_camera(width, height)
-    gain = _auto_exposure(scene, trajectory.poses[0], target_level)
+    gain = _auto_exposure_track(scene, trajectory.poses, target_level)
     return SynthSequence(seed=int(seed), index=int(index), scene=scene, trajectory=trajectory, camera=camera,
                          baseline_m=BASELINE_M, velo_to_cam=velo_to_cam(),
                          exposures=gain * np.asarray(scene.lighting.exposure(trajectory.times)),
