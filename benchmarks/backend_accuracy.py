@@ -1,4 +1,4 @@
-"""Held-out accuracy of a model on every backend x precision (issue 12): depth and pose metrics.
+"""Held-out accuracy of a model on every backend x precision: depth and pose metrics.
 
     python benchmarks/backend_accuracy.py HELDOUT_ROOT [--model DIR] [--json OUT.json]
 

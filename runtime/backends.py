@@ -190,7 +190,7 @@ class OpenVinoSession:
     into the graph's NCHW inside the compiled model, folded into the first layer's reorder).
     None: channels-last for pose models (metadata kind "pose"): their input is 3n channels at full
     resolution (4.7 MB at 256x512), and reordering it from NCHW was a fifth of the network's
-    time (paper-size, bf16: p50 2.05 -> 1.62 ms, ``benchmarks/issue12/pose_input_layout.txt``;
+    time (paper-size, bf16: p50 2.05 -> 1.62 ms, ``benchmarks/runtime-2026-12-15/pose_input_layout.txt``;
     the same outputs to the bit). ``run`` still accepts NCHW input
     (transposed first: a copy); ``run_channels_last`` takes NHWC on every session.
     """
@@ -267,7 +267,7 @@ class OpenVinoSession:
         names = list(outputs) if outputs is not None else list(self.output_names)
         # share_inputs: OpenVINO reads the array in place instead of copying it into its own tensor
         # first (the paper-size pose input is 4.7 MB: p50 2.40 -> 2.05 ms, NHWC 1.62 ms,
-        # benchmarks/issue12/pose_input_layout.txt); safe, as infer() returns only when the run
+        # benchmarks/runtime-2026-12-15/pose_input_layout.txt); safe, as infer() returns only when the run
         # is over and the array is not touched meanwhile
         result = self._request.infer({0: np.ascontiguousarray(x, dtype=np.float32)}, share_inputs=True)
         # copies: the request's output buffers are reused by the next run

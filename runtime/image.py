@@ -2,7 +2,7 @@
 
 Decoding: 8-bit gray, RGB and RGBA PNGs (KITTI's frames) go through ``imagecodecs`` where it is
 installed (a default dependency: 8-12% less CPU than OpenCV's decoder on a 1242x375 frame, which
-``undemon-bench`` prints for both, ``benchmarks/issue12/summary.md``; it releases the GIL, so
+``undemon-bench`` prints for both, ``benchmarks/runtime-2026-12-15/summary.md``; it releases the GIL, so
 decoding threads run in parallel); every other file, and every PNG without imagecodecs, through
 OpenCV. Both give the same pixels.
 

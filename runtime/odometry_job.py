@@ -56,7 +56,7 @@ def pose_only_threads(cores: int | None = None) -> int:
     """Inference threads for an odometry run of the pose network alone on ``cores`` cores (default:
     this machine's): the cores the ``DECODE_WORKERS`` leave, at least 1. On 2 cores one inference
     thread gave 94.4 frames/s against 89.8 for two (paper-size PoseNet, 300 1242x375 PNGs, median
-    of 5 alternating runs: ``benchmarks/issue12/pipeline_threads_odometry.txt``): decoding is most
+    of 5 alternating runs: ``benchmarks/runtime-2026-12-15/pipeline_threads_odometry.txt``): decoding is most
     of the CPU, and a second inference thread mostly waits for a core."""
     from undemon.runtime.session import default_threads
 

@@ -68,7 +68,7 @@ def test_quick_json_records(tiny_int8: Path, tmp_path: Path) -> None:
     assert {"gemm-numpy-fp32", "gemm-onnxruntime-fp32", "gemm-onnxruntime-int8"} <= set(gemm)
     assert min(gemm.values()) > 0
     text = result.output
-    assert "p50 ms" in text and "targets (issue 12):" in text and "import undemon.runtime" in text
+    assert "p50 ms" in text and "performance targets:" in text and "import undemon.runtime" in text
     assert "method: " in text and "spin-waiting" in text and "undemon-infer loads: backend: " in text
     assert "what undemon-infer loads / the fastest" in text and ("[met]" in text or "[missed]" in text)
 

@@ -1,4 +1,4 @@
-"""The concepts written once (issue 13, item 12), each tested where it lives and where it is used:
+"""The concepts written once, each tested where it lives and where it is used:
 the target-first snippet order, SIGTERM as KeyboardInterrupt, the first line of an exception."""
 
 from __future__ import annotations

@@ -313,7 +313,7 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
         e2e = _end_to_end(config, folder, work, chosen, result, log)
     result.targets = evaluate_targets(stats, chosen, e2e, seconds, info.flags, sizes.get("disp"))
     out.append("")
-    out.append("targets (issue 12):")
+    out.append("performance targets:")
     out += [f"  {t_.line()}" for t_ in result.targets]
 
 

@@ -1,4 +1,4 @@
-"""The targets of issue 12, checked against one benchmark run (met / missed, and by how much)."""
+"""The package's own performance targets, checked against one benchmark run (met / missed, and by how much)."""
 
 from __future__ import annotations
 

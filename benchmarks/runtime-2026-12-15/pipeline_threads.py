@@ -1,7 +1,7 @@
 """Thread counts of the folder pipelines on this machine, alternating: the defaults' evidence.
 
-    python benchmarks/issue12/pipeline_threads.py odometry FRAMES_DIR [--model DIR] [--rounds 5]
-    python benchmarks/issue12/pipeline_threads.py depth FRAMES_DIR [--model DIR] [--rounds 3]
+    python benchmarks/runtime-2026-12-15/pipeline_threads.py odometry FRAMES_DIR [--model DIR] [--rounds 5]
+    python benchmarks/runtime-2026-12-15/pipeline_threads.py depth FRAMES_DIR [--model DIR] [--rounds 3]
 
 odometry: the pose network alone (runtime.odometry_job.run_odometry_job) with 1 and with 2
 inference threads (``pose_only_threads`` picks 1 on 2 cores). depth: the depth job

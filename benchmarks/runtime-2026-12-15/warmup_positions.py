@@ -1,6 +1,6 @@
 """Latency of a short network by position after a pause: why undemon-bench warms each block up.
 
-    python benchmarks/issue12/warmup_positions.py POSE_ONNX [--blocks 30] [--calls 12]
+    python benchmarks/runtime-2026-12-15/warmup_positions.py POSE_ONNX [--blocks 30] [--calls 12]
 
 Sleeps 0.3 s (the benchmark's settle pause), then times ``--calls`` back-to-back runs of the
 pose network on OpenVINO bf16 (2 threads, the layout undemon-infer feeds), ``--blocks`` times;

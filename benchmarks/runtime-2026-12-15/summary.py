@@ -1,6 +1,6 @@
-"""Side-by-side table of undemon-bench runs (their --json records): the figures issue 12 judges.
+"""Side-by-side table of undemon-bench runs (their --json records): the figures the performance targets judge.
 
-    python benchmarks/issue12/summary.py RUN.json [RUN.json ...] > summary.md
+    python benchmarks/runtime-2026-12-15/summary.py RUN.json [RUN.json ...] > summary.md
 
 One column per run, one row per figure, read from the records as undemon-bench wrote them; the
 last rows give each run's host speed (its own fastest onnxruntime fp32 GEMM probe), since this

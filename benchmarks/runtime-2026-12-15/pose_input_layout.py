@@ -1,6 +1,6 @@
 """The paper-size PoseNet on OpenVINO bf16: how its input reaches the network, side by side.
 
-    python benchmarks/issue12/pose_input_layout.py POSE_ONNX [--runs 50]
+    python benchmarks/runtime-2026-12-15/pose_input_layout.py POSE_ONNX [--runs 50]
 
 Three ways, timed in undemon-bench's interleaved blocks (undemon.bench.stats.time_blocks):
 NCHW float32 copied into OpenVINO's tensor (before this change), NCHW read in place

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The issue-12 report's benchmark run: `undemon-bench` with the lead's background training paused.
 #
-#   benchmarks/issue12/run_bench.sh OUT_PREFIX [undemon-bench options...]
+#   benchmarks/runtime-2026-12-15/run_bench.sh OUT_PREFIX [undemon-bench options...]
 #
 # Pauses the process in /tmp/undemon-train.pid (SIGSTOP) for the run and always resumes it
 # (SIGCONT), also when the benchmark fails or is interrupted; the run is capped at 330 s so the

@@ -1,6 +1,6 @@
 """A model folder's DispNet (default: the bundled one), OpenVINO int8 against bf16, interleaved.
 
-    python benchmarks/issue12/bundled_int8_vs_bf16.py [--runs 150] [--model DIR]
+    python benchmarks/runtime-2026-12-15/bundled_int8_vs_bf16.py [--runs 150] [--model DIR]
 
 The same loop as undemon-bench (undemon.bench.stats.time_blocks: 0.3 s settle pause, 20 ms warm-up
 per block), with more runs than a benchmark run gives this pair, whose p50s are within noise there.

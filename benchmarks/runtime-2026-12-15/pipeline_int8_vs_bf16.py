@@ -1,6 +1,6 @@
 """undemon-infer depth on a folder with the bundled DispNet in OpenVINO int8 and in bf16, alternating.
 
-    python benchmarks/issue12/pipeline_int8_vs_bf16.py FRAMES_DIR [--rounds 3]
+    python benchmarks/runtime-2026-12-15/pipeline_int8_vs_bf16.py FRAMES_DIR [--rounds 3]
 
 Runs the depth job (runtime.depth_job.run_depth_job: decoding threads, network, writer thread;
 the default outputs) over every PNG of FRAMES_DIR once per precision per round, and prints the
