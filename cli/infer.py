@@ -241,7 +241,7 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
         raise BadInputError(f"{gt}: the ground truth would be overwritten by the outputs; choose another --out")
     check_output_dir(out)
     if map_path is not None:
-        check_output_dir(map_path.parent if str(map_path.parent) else Path("."))
+        check_output_dir(map_path.parent)  # Path("map.ply").parent is Path(".")
     need_depth = write_depth or map_path is not None
     if flags.given and not need_depth:
         _log("note: --fx/--fy/--cx/--cy are used for depth only (--depth, --map); the pose network takes "

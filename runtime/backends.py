@@ -189,9 +189,9 @@ class OpenVinoSession:
     ``channels_last``: the input is taken as NHWC ([1, H, W, C]; OpenVINO's preprocessing turns it
     into the graph's NCHW inside the compiled model, folded into the first layer's reorder).
     None: channels-last for pose models (metadata kind "pose"): their input is 3n channels at full
-    resolution (4.7 MB at 256x512), and reordering it from NCHW was a fifth of the network's
-    time (paper-size, bf16: p50 2.05 -> 1.62 ms, ``benchmarks/runtime-2026-12-15/pose_input_layout.txt``;
-    the same outputs to the bit). ``run`` still accepts NCHW input
+    resolution (4.7 MB at 256x512), and reordering it from NCHW took a fifth of the network's
+    time, for the same outputs to the bit (``benchmarks/runtime-2026-12-15/pose_input_layout.txt``).
+    ``run`` still accepts NCHW input
     (transposed first: a copy); ``run_channels_last`` takes NHWC on every session.
     """
 
@@ -266,9 +266,9 @@ class OpenVinoSession:
     def _infer(self, x: np.ndarray, outputs: Sequence[str] | None) -> list[np.ndarray]:
         names = list(outputs) if outputs is not None else list(self.output_names)
         # share_inputs: OpenVINO reads the array in place instead of copying it into its own tensor
-        # first (the paper-size pose input is 4.7 MB: p50 2.40 -> 2.05 ms, NHWC 1.62 ms,
-        # benchmarks/runtime-2026-12-15/pose_input_layout.txt); safe, as infer() returns only when the run
-        # is over and the array is not touched meanwhile
+        # first (faster for the 4.7 MB paper-size pose input: benchmarks/runtime-2026-12-15/
+        # pose_input_layout.txt); safe, as infer() returns only when the run is over and the array
+        # is not touched meanwhile
         result = self._request.infer({0: np.ascontiguousarray(x, dtype=np.float32)}, share_inputs=True)
         # copies: the request's output buffers are reused by the next run
         return [np.array(result[self._outputs[n]], dtype=np.float32, copy=True) for n in names]

@@ -34,8 +34,7 @@ DECODE_WORKERS = 2
 
 def decode_workers(cores: int | None = None) -> int:
     """Decoding threads of a folder run on ``cores`` cores (default: this machine's): 1 on 2 cores,
-    beside the network's and the writer's threads (the bundled model on 300 1242x375 PNGs: 72.6
-    images/s against 62.0 with 2, median of 3 alternating runs,
+    beside the network's and the writer's threads (faster on 2 cores than 2 decoding threads:
     ``benchmarks/runtime-2026-12-15/pipeline_threads_depth.txt``), ``DECODE_WORKERS`` from 3 cores on."""
     from undemon.runtime.session import default_threads
 

@@ -29,6 +29,7 @@ from undemon.eval.pose_windows import WindowRecorder
 from undemon.formats.poses import read_kitti_poses
 from undemon.formats.sequence import read_times
 from undemon.runtime.depth import DepthEstimator
+from undemon.runtime.depth_job import DECODE_WORKERS  # one count for both jobs
 from undemon.runtime.image import read_image, to_rgb8
 from undemon.runtime.inputs import FrameSequence
 from undemon.runtime.intrinsics import CameraFlags, camera_log_lines, resolve_camera
@@ -44,8 +45,6 @@ from undemon.wording import counted
 __all__ = ["OdometrySummary", "MapOptions", "sequence_timestamps", "run_odometry_job", "pose_only_threads",
            "trajectory_and_windows", "KITTI_NAME", "TUM_NAME", "PLOT_NAME"]
 
-#: threads decoding a folder's frames (in order): with the pose network alone, decoding is the bottleneck
-DECODE_WORKERS = 2
 KITTI_NAME = "poses_kitti.txt"
 TUM_NAME = "poses_tum.txt"
 PLOT_NAME = "trajectory.png"
@@ -55,9 +54,8 @@ DEFAULT_RATE_HZ = 10.0
 def pose_only_threads(cores: int | None = None) -> int:
     """Inference threads for an odometry run of the pose network alone on ``cores`` cores (default:
     this machine's): the cores the ``DECODE_WORKERS`` leave, at least 1. On 2 cores one inference
-    thread gave 94.4 frames/s against 89.8 for two (paper-size PoseNet, 300 1242x375 PNGs, median
-    of 5 alternating runs: ``benchmarks/runtime-2026-12-15/pipeline_threads_odometry.txt``): decoding is most
-    of the CPU, and a second inference thread mostly waits for a core."""
+    thread is faster than two (``benchmarks/runtime-2026-12-15/pipeline_threads_odometry.txt``):
+    decoding is most of the CPU, and a second inference thread mostly waits for a core."""
     from undemon.runtime.session import default_threads
 
     return max(1, (default_threads() if cores is None else int(cores)) - DECODE_WORKERS)

@@ -10,10 +10,9 @@ during the second half of each pause is recorded per runner (``spin_ms``): about
 pause was long enough.
 
 Why a warm-up of some milliseconds rather than one call: after the pause the first calls of a
-short network are slow while the cores wake up (measured, paper-size PoseNet on OpenVINO after a
-0.3 s sleep, median per position: 3.93, 2.40, 2.09, 1.95, then 1.74-2.02 ms from the fifth
-call on: ``benchmarks/runtime-2026-12-15/warmup_positions.txt``); the pause is there to keep one runtime's
-spinning threads out of another's block, not to time a waking machine.
+short network are slow while the cores wake up (the paper-size PoseNet on OpenVINO after a 0.3 s
+sleep, per call position: ``benchmarks/runtime-2026-12-15/warmup_positions.txt``); the pause is
+there to keep one runtime's spinning threads out of another's block, not to time a waking machine.
 """
 
 from __future__ import annotations
