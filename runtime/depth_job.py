@@ -76,7 +76,7 @@ def plan_outputs(items: Sequence[InputItem], out_dir: Path, save: Sequence[str] 
     for item in items:
         stem = item.path.stem
         if stem in stems:
-            raise BadInputError(f"{item.path} and {stems[stem]} would write the same outputs ({stem}_depth.npy, "
+            raise BadInputError(f"{item.path} and {stems[stem]} would write the same outputs ({output_names(stem)[0]}, "
                                 f"...) in {out_dir}; rename one or run them separately")
         stems[stem] = item.path
     out = out_dir.resolve()

@@ -21,6 +21,7 @@ import numpy as np
 
 from undemon.atomic import atomic_save_npy, atomic_write_bytes
 from undemon.errors import BadInputError, OutputError
+from undemon.eval.predictions import INFER_DEPTH_SUFFIX  # the name undemon-eval depth --pred reads
 from undemon.formats.depth_png import write_depth_png
 from undemon.runtime.depth import DepthResult
 from undemon.runtime.pointcloud import depth_to_points, write_ply
@@ -32,7 +33,7 @@ __all__ = ["check_output_dir", "output_names", "colorize_disparity", "write_png"
 SAVE_KINDS = ("npy", "depth16", "color", "ply")
 DEFAULT_SAVE = ("npy", "color")
 #: file name suffix of each kind (after the stem)
-SUFFIXES = {"npy": "_depth.npy", "depth16": "_depth.png", "color": "_disp.jpg", "ply": ".ply"}
+SUFFIXES = {"npy": INFER_DEPTH_SUFFIX, "depth16": "_depth.png", "color": "_disp.jpg", "ply": ".ply"}
 JPEG_QUALITY = 90
 #: pixels sampled for the colour scale's percentile (a strided subset of a bigger map; the 99th
 #: percentile of 16k samples is within a fraction of a colour level of the whole map's)
