@@ -46,7 +46,8 @@ def test_quick_json_records(tiny_int8: Path, tmp_path: Path) -> None:
         r = latency[key]
         assert (r["height"], r["width"], r["threads"], r["runs"]) == (128, 256, 1, 3)
         assert 0 < r["min_ms"] <= r["p50_ms"] <= r["p90_ms"]
-        assert r["floor_ms"] > 0 and isinstance(r["floor_beaten"], bool) and r["spin_ms"] >= 0
+        assert r["floor_ms"] > 0 and r["spin_ms"] >= 0
+        assert r["floor_beaten"] is (r["min_ms"] < r["floor_ms"])  # the verdict follows the two figures
     assert latency[("disp", "onnxruntime-int8")]["file"] == "disp_int8.onnx"
     assert sum(r["chosen_by_auto"] for r in latency.values() if r["model"] == "disp") == 1
     skipped = {(r["model"], r["runtime"]): r["skipped"] for r in records if r.get("skipped")}
