@@ -95,7 +95,7 @@ def test_cli_runner_exit_2_one_line_no_output(index: int, tiny_model_dir: Path, 
     errors = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
     assert len(errors) == 1 and str(image) in errors[0], (kind, res.output)
     assert "Traceback" not in res.output and isinstance(res.exception, SystemExit)
-    assert [p.name for p in out.iterdir()] == []  # no output, not even a temporary file
+    assert not out.exists()  # no output folder: no file, not even a temporary one
 
 
 def test_stderr_capture_sees_libpng(capfd: pytest.CaptureFixture) -> None:
