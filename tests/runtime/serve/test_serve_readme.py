@@ -48,7 +48,7 @@ def test_readme_curl_calls(server: ServerProcess, tmp_path: Path) -> None:
     assert (tmp_path / "street_depth.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "street_disp.jpg").read_bytes()[:3] == b"\xff\xd8\xff"
     assert json.loads(outputs[3].stdout)["camera"]["fx"] == 721.54
-    assert f"{json.loads(outputs[4].stdout)['path_length_m']:.2f}" == "13.66"  # as undemon-infer odometry
+    assert f"{json.loads(outputs[4].stdout)['path_length_m']:.2f}" == "11.12"  # as undemon-infer odometry
     assert "undemon_requests_total" in outputs[-1].stdout
 
 
@@ -59,4 +59,4 @@ def test_readme_websocket_snippet(server: ServerProcess) -> None:
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert len(lines) == 21 and lines[0] == "[0.0, 0.0, 0.0]"
-    assert f"{float(lines[-1]):.2f}" == "13.66"
+    assert f"{float(lines[-1]):.2f}" == "11.12"

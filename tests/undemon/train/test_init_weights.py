@@ -44,8 +44,10 @@ def _inputs(config: dict, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("folder", [BUNDLED], ids=["bundled-default"])
 def test_the_bundled_models_weights_reproduce_its_onnx_outputs(folder: Path) -> None:
     init = load_init(folder)
-    config = json.loads((folder / "model.json").read_text())["config"]
-    assert init.net_config["width_mult"] == config["width_mult"] and init.step == config.get("init_steps", 0) + 6000
+    summary = json.loads((folder / "model.json").read_text())
+    config = summary["config"]
+    assert init.net_config["width_mult"] == config["width_mult"]
+    assert init.step == config.get("init_steps", 0) + summary["step"] > summary["step"] > 0  # steps add up
     disp, pose = build_networks(init.net_config)
     disp.load_state_dict(init.disp_state)
     pose.load_state_dict(init.pose_state)
