@@ -1,49 +1,50 @@
 #!/usr/bin/env bash
-# Rebuild the bundled default model from scratch on a CPU (models/README.md explains each step).
-# Usage: models/build_default.sh [WORK_DIR]   (WORK_DIR default: ./build-default; ~2 GB of data)
+# Continue the bundled default model on freshly rendered drives, as its last run was made
+# (models/README.md explains each step; benchmarks/training/run-2026-12-16-1908-residential/ holds
+# that run's commands, data and learning curve).
+# Usage: models/build_default.sh [WORK_DIR]   (WORK_DIR default: ./build-default; ~1 GB of data)
 # Each step is skipped when its output exists, so the script resumes where it stopped.
+# INIT (default: models/default) is the model whose weights training starts from; STEPS (7000) the
+# schedule, BUDGET_MIN (82) the wall-clock limit of one training start.
 set -euo pipefail
 work=${1:-build-default}
 here=$(cd "$(dirname "$0")" && pwd)
 bench=$(cd "$here/../benchmarks" && pwd)
+init=${INIT:-$here/default}
 mkdir -p "$work"
 
-# 1. Synthetic stereo street video (preset train: 0-2 m a frame with stops, curves both ways,
-#    bumps, exposure jumps, photographic textures): 26 drives x 180 frames at 128x256
-#    (drives 0-23 train, 24 val, 25 test), and held-out drives never trained on.
+# 1. Synthetic stereo street video with the generator of this checkout (preset train: residential
+#    streets 3 in 4, parked cars, trees, lens effects, 0-2 m a frame with stops): 26 drives x 100
+#    frames at 128x256 (drives 0-23 train, 24 val, 25 test), and the held-out drives.
 [ -f "$work/synth/synth.json" ] || \
-  undemon-synth "$work/synth" --layout both --sequences 26 --frames 180 --height 128 --width 256 --seed 0 --workers 2
+  undemon-synth "$work/synth" --layout raw --sequences 26 --frames 100 --height 128 --width 256 --seed 0 --workers 2
 [ -f "$work/heldout/synth.json" ] || \
   undemon-synth "$work/heldout" --layout both --preset heldout --sequences 3 --frames 150 --height 128 --width 256 --seed 0
 [ -f "$work/heldout-wide/synth.json" ] || \
   undemon-synth "$work/heldout-wide" --layout both --preset heldout-wide --sequences 2 --frames 150 --height 128 --width 256 --seed 0
-# The first version of the rich presets drives the camera through an obstacle in 4% of the frames:
-# leave those (and their snippet neighbours) out of the split lists.
+# Drop any frame where the camera sits inside an object (none in the 2026-12-16 drives).
 for s in train val test; do
   [ -f "$work/synth/splits/${s}_files_all.txt" ] || {
     cp "$work/synth/splits/${s}_files.txt" "$work/synth/splits/${s}_files_all.txt"
     python "$bench/clean_split.py" "$work/synth" "$work/synth/splits/${s}_files_all.txt" "$work/synth/splits/${s}_files.txt"; }
 done
-
-# 2. Train: DispNet at 1/4 and 1/2 width side by side (one thread each: equal wall-clock), PoseNet
-#    at the paper's full width, bf16 autocast where the CPU has it, compiled loss, 68 minutes each
-#    (the split lists cleaned first). Rerunning resumes a stopped run.
-for w in 0.25 0.5; do
-  steps=$([ "$w" = 0.25 ] && echo "${STEPS_Q:-6000}" || echo "${STEPS_H:-5000}")
-  args=(--data "$work/synth" --out "$work/run-w$w" --height 128 --width 256 --width-mult "$w" --pose-width-mult 1.0
-        --batch-size 4 --steps "$steps" --checkpoint-every 250 --val-every 250 --threads 1 --compile-loss
-        --log-every 50 --time-budget "${BUDGET_MIN:-68}")
-  [ -f "$work/run-w$w/last.pt" ] && args+=(--resume)
-  undemon-train "${args[@]}" > "$work/run-w$w.log" 2>&1 &
+# The raw layout keeps each drive's poses beside it; the pose baselines read them as poses/NN.txt.
+mkdir -p "$work/synth/poses"
+i=0
+for d in $(ls "$work/synth/2000_01_01" | grep drive); do
+  ln -sfn "../2000_01_01/$d/poses.txt" "$work/synth/poses/$(printf %02d $i).txt"; i=$((i + 1))
 done
-wait
 
-# 3. Export fp32 + int8 (calibrated on training frames) of the width that models/README.md chose
-#    (1/4: the 1/2-width files do not fit the 40 MB budget of models/).
-W=${W:-0.25}
-# int8 calibration frames spread over every training drive: one drive's frames (the first build)
-# cost +5.5% held-out Abs Rel against fp32, all 26 drives +0.0% (models/README.md)
-undemon-export "$work/run-w$W/last.pt" --out "$work/default" --int8 --calib "$work/synth/sequences" --calib-frames 64
+# 2. Train from the bundled weights (--init: a fresh Adam, the network's shape from the weights),
+#    one thread, compiled loss, halvings at 3/5 and 4/5 of STEPS. Rerunning resumes a stopped run.
+args=(--data "$work/synth" --out "$work/run" --batch-size 4 --steps "${STEPS:-7000}" --checkpoint-every 250
+      --val-every 250 --threads 1 --compile-loss --log-every 50 --time-budget "${BUDGET_MIN:-82}" --lr 1e-4)
+if [ -f "$work/run/last.pt" ]; then args+=(--resume); else args+=(--init "$init"); fi
+undemon-train "${args[@]}" > "$work/run.log" 2>&1
+
+# 3. Export fp32 + int8, calibrated on 64 frames spread over every training drive (one drive's
+#    frames cost a model 5.5% held-out Abs Rel: benchmarks/runtime-2026-12-15/accuracy.txt).
+undemon-export "$work/run/last.pt" --out "$work/default" --int8 --calib "$work/synth/2000_01_01" --calib-frames 64
 
 # 4. Held-out metrics (every command and its output: models/eval_default.sh).
 "$here/eval_default.sh" "$work/default" "$work" "$work/eval"
