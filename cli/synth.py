@@ -23,14 +23,17 @@ Same --seed, same bytes.
 
 \b
 Presets (--preset):
-  train         (default) speeds 0-20 m/s (0-2 m a frame) with stops and starts, curves of
-                both signs down to 15 m radius, lane changes, bumps (pitch <= 1.5 deg, roll
-                <= 1 deg), exposure jumps (gain 0.7-1.35), photographic textures brick, grass,
-                gravel, coffee, chelsea, astronaut, camera (scikit-image) + procedural ones.
+  train         (default) 3 streets in 4 residential (one lane each way, cars parked nose to
+                tail on both sides, houses behind front gardens, hedges, trees, street lights
+                and sign posts, sun shadows), the rest wider town streets; per-drive lens
+                effects (vignetting, blur, noise, JPEG) and auto exposure; speeds 0-20 m/s
+                (0-2 m a frame) with stops and starts, curves of both signs down to 15 m
+                radius, lane changes, bumps (pitch <= 1.5 deg, roll <= 1 deg), exposure jumps;
+                facade photos brick, grass, gravel (scikit-image) + procedural textures.
   heldout       the train settings from random streams no train drive uses (any seed).
-  heldout-wide  outside the training range, never train on it: mostly 14-26 m/s, 2-3 lanes a
-                direction, far facades, 12 m curves, stronger bumps and exposure jumps,
-                textures rocket, coins, moon, immunohistochemistry, page.
+  heldout-wide  outside the training range, never train on it: no residential streets, mostly
+                14-26 m/s, 2-3 lanes a direction, far facades, 12 m curves, stronger bumps and
+                exposure jumps, facade photos moon, page, coins, rocket.
 Held-out drives: render them with --preset heldout / heldout-wide (their random streams are
 disjoint from train's for every --seed); keep those folders out of training.
 
