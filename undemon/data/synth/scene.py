@@ -213,10 +213,7 @@ class _Builder:
         if not self.rows or len(path_xz) < 2:
             return
         near = footprint_distance(np.stack([r[0] for r in self.rows]), path_xz, reach=clearance) < clearance
-        drop = set(np.asarray(self.groups)[near].tolist())
-        keep = [i for i, g in enumerate(self.groups) if g not in drop]
-        self.rows = [self.rows[i] for i in keep]
-        self.groups = [self.groups[i] for i in keep]
+        self._drop_groups(near)
 
     def drop_degenerate(self, min_width_m: float = 0.01) -> None:
         """Drop every object (all rows of its group) with a footprint that is not strictly convex
@@ -231,7 +228,11 @@ class _Builder:
         if not self.rows:
             return
         bad = ~_proper_footprints(np.stack([r[0] for r in self.rows]), min_width_m)
-        drop = set(np.asarray(self.groups)[bad].tolist())
+        self._drop_groups(bad)
+
+    def _drop_groups(self, rows: np.ndarray) -> None:
+        """Drop the objects (every row of their groups) that own any of the rows flagged in ``rows`` [N] bool."""
+        drop = set(np.asarray(self.groups)[rows].tolist())
         keep = [i for i, g in enumerate(self.groups) if g not in drop]
         self.rows = [self.rows[i] for i in keep]
         self.groups = [self.groups[i] for i in keep]
