@@ -28,20 +28,10 @@ from undemon.atomic import atomic_path
 from undemon.camera import Camera
 from undemon.eval.depth_metrics import compute_depth_metrics, garg_crop_mask
 from undemon.eval.velodyne_gt import velodyne_to_depth_map
+from undemon.formats import read_object_calib, read_velodyne
 from undemon.runtime.api import Model
 
 MIN_DEPTH, MAX_DEPTH, NEAR_M = 1e-3, 80.0, 10.0
-
-
-def read_object_calib(path: Path) -> dict[str, np.ndarray]:
-    """P0-P3 [3, 4], R0_rect [3, 3], Tr_velo_to_cam [3, 4] of a KITTI object calibration file."""
-    out = {}
-    for line in path.read_text().splitlines():
-        key, _, values = line.partition(":")
-        if values.strip():
-            out[key.strip()] = np.array([float(v) for v in values.split()])
-    return {"P2": out["P2"].reshape(3, 4), "R0_rect": out["R0_rect"].reshape(3, 3),
-            "Tr_velo_to_cam": out["Tr_velo_to_cam"].reshape(3, 4)}
 
 
 def spearman(a: np.ndarray, b: np.ndarray) -> float:
@@ -69,7 +59,7 @@ def main() -> None:
     bgr = cv2.imread(str(image_path), cv2.IMREAD_COLOR)
     h, w = bgr.shape[:2]
     calib = read_object_calib(args.root / "calib" / f"{args.frame_id}.txt")
-    points = np.fromfile(args.root / "velodyne" / f"{args.frame_id}.bin", dtype=np.float32).reshape(-1, 4)
+    points = read_velodyne(args.root / "velodyne" / f"{args.frame_id}.bin")
     gt = velodyne_to_depth_map(points, calib["P2"], calib["R0_rect"], calib["Tr_velo_to_cam"], h, w)
     P2 = calib["P2"]
     camera = Camera(P2[0, 0], P2[1, 1], P2[0, 2], P2[1, 2], w, h, source="the frame's P2")
