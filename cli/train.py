@@ -98,11 +98,10 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
                  "full_res_loss": full_res_loss}
     weights = None
     if init is not None:
-        from undemon.train.init_weights import load_init
+        from undemon.train.init_weights import INIT_WITH_RESUME, load_init
 
         if resume:
-            raise BadInputError("--init starts a new run from given weights and --resume continues this run: "
-                                "use one of them")
+            raise BadInputError(INIT_WITH_RESUME)
         weights = load_init(init)
         for key, value in weights.net_config.items():  # the network's shape is the weights'
             given = overrides.get(key)

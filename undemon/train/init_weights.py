@@ -21,11 +21,13 @@ from undemon.model_format import MODEL_FILES, SUMMARY_FILE
 from undemon.nets.pose_net import OUTPUT_SCALE
 from undemon.train.checkpoint import build_networks, load_checkpoint
 
-__all__ = ["ARCHITECTURE_KEYS", "InitWeights", "load_init", "onnx_state_dict"]
+__all__ = ["ARCHITECTURE_KEYS", "INIT_WITH_RESUME", "InitWeights", "load_init", "onnx_state_dict"]
 
 ARCHITECTURE_KEYS = ("height", "width", "snippet", "width_mult", "min_channels", "pose_width_mult",
                      "pose_translation_scale")
 """Training options that fix the networks' parameters (or, for the translation factor, what they mean)."""
+
+INIT_WITH_RESUME = "--init starts a new run from given weights and --resume continues this run: use one of them"
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from undemon.losses import LossWeights, UndemonLoss
 from undemon.train.checkpoint import build_networks, load_checkpoint, save_checkpoint
 from undemon.train.config import TrainConfig
 from undemon.train.distributed import DistInfo, init_distributed, shutdown_distributed
-from undemon.train.init_weights import ARCHITECTURE_KEYS, InitWeights
+from undemon.train.init_weights import ARCHITECTURE_KEYS, INIT_WITH_RESUME, InitWeights
 from undemon.train.precision import resolve_autocast_dtype
 from undemon.train.sampler import ResumableDistributedSampler
 from undemon.train.validate import validate_depth
@@ -88,8 +88,7 @@ class Trainer:
         learning-rate halvings with it (None: keep). ``init``: start a new run from these weights
         (``undemon.train.init_weights``), with a fresh optimiser; ``cfg`` must have its network shape."""
         if init is not None and resume:
-            raise BadInputError("--init starts a new run from given weights and --resume continues this run: "
-                                "use one of them")
+            raise BadInputError(INIT_WITH_RESUME)
         self.data_root, self.run_dir = Path(data_root), Path(run_dir)
         self.device = pick_device(cfg.device)
         self.dist: DistInfo = init_distributed(self.device.type)
