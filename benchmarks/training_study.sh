@@ -13,7 +13,8 @@
 # Every arm: `undemon-train` from random weights, DispNet at 1/4 width, PoseNet full width,
 # 128x256, batch 4, constant learning rate (benchmarks/training/study.toml: no halvings inside
 # so short a run), validation every 50 steps on the data's val drive, then the ARGS of the arm
-# (later options win). Each arm's last.pt stays in $STUDY_RUNS (default /tmp/undemon-study) for
+# (later options win). STUDY_CONFIG replaces study.toml, e.g. to keep the halvings in a run that
+# goes on after the study (--resume). Each arm's last.pt stays in $STUDY_RUNS (default /tmp/undemon-study) for
 # an export and a held-out evaluation.
 # Raw logs and each arm's log.jsonl go to benchmarks/training/study-DATE-TIME-NAME/ (never
 # overwritten); `python benchmarks/training_study_table.py` builds the table from all of them.
@@ -23,19 +24,21 @@ here=$(cd "$(dirname "$0")" && pwd)
 stamp=$(date -u +%Y-%m-%d-%H%M)
 out="$here/training/study-$stamp-$name"
 runs=${STUDY_RUNS:-/tmp/undemon-study}/$stamp-$name
+config=${STUDY_CONFIG:-$here/training/study.toml}
 mkdir -p "$out" "$runs"
 {
   echo "date: $(date -u +%Y-%m-%dT%H:%M:%SZ)"
   echo "cpu: $(lscpu | sed -n 's/^Model name: *//p') ($(nproc) cores)"
   echo "commit: $(git -C "$here/.." rev-parse HEAD)"
   echo "data: $data"
+  echo "config: $config"
   echo "steps per arm: $steps (unless the arm says otherwise), side by side, one thread each"
 } > "$out/README.txt"
 pids=()
 for arm in "$@"; do
   label=${arm%%=*}; args=${arm#*=}
   # shellcheck disable=SC2086
-  cmd=(undemon-train --data "$data" --out "$runs/$label" --config "$here/training/study.toml"
+  cmd=(undemon-train --data "$data" --out "$runs/$label" --config "$config"
        --height 128 --width 256 --width-mult 0.25 --pose-width-mult 1.0 --batch-size 4 --steps "$steps"
        --threads 1 --compile-loss --log-every 25 --val-every 50 --checkpoint-every 100000 $args)
   echo "arm $label: ${cmd[*]}" >> "$out/README.txt"
