@@ -110,3 +110,28 @@ def test_model_and_checkpoint_errors_quote_one_truncated_line(tmp_path) -> None:
     message = str(info.value)
     assert "\n" not in message and message.startswith(f"{bad}: not a readable ONNX model")
     assert len(message) <= len(f"{bad}: not a readable ONNX model (truncated or another format): ") + FIRST_LINE_LIMIT
+
+
+def test_one_step_length_correlation() -> None:
+    """The pose probe's correlation is the evaluation's: NaN for constant steps (the probe said 0),
+    and the same r as Pearson's formula otherwise."""
+    pytest.importorskip("torch")
+    from undemon.eval.pose_metrics import length_correlation, step_correlation
+    from undemon.train.pose_probe import pearson
+
+    steps = np.array([1.0, 1.2, 0.9, 1.5, 1.1])
+    other = np.array([0.5, 0.7, 0.3, 0.9, 0.6])
+    a, b = steps - steps.mean(), other - other.mean()
+    r = (a * b).sum() / np.sqrt((a * a).sum() * (b * b).sum())
+    assert pearson(steps, other) == pytest.approx(r, abs=1e-12) == length_correlation(steps, other)
+    constant = np.full(5, 1.3)
+    assert np.isnan(pearson(constant, steps)) and np.isnan(pearson(steps, constant))
+
+    def drive(step_lengths: np.ndarray) -> np.ndarray:  # straight ahead along z
+        poses = np.tile(np.eye(4), (len(step_lengths) + 1, 1, 1))
+        poses[:, 2, 3] = np.concatenate([[0.0], np.cumsum(step_lengths)])
+        return poses
+
+    assert step_correlation(drive(steps), drive(other)) == pytest.approx(r, abs=1e-12)
+    assert np.isnan(step_correlation(drive(steps), drive(constant)))
+

@@ -25,7 +25,7 @@ from undemon.wording import counted
 
 __all__ = ["POSE_METRIC_KEYS", "MOTION_KEYS", "SFM_SNIPPET_KEYS", "snippet_ate", "snippet_rotation_error", "snippet_ate_windows",
            "snippet_rotation_error_windows", "windows_from_relative", "umeyama", "ate_rmse", "rpe",
-           "kitti_devkit_errors", "step_correlation", "evaluate_trajectory", "path_length",
+           "kitti_devkit_errors", "step_correlation", "length_correlation", "evaluate_trajectory", "path_length",
            "ground_truth_comparison"]
 
 #: The keys of :func:`evaluate_trajectory` that hold numbers, in table order.
@@ -183,11 +183,19 @@ def step_correlation(gt: np.ndarray, pred: np.ndarray) -> float:
     trajectories: 1 when the prediction follows every speed change, ~0 for a constant speed.
     NaN when either has constant steps (e.g. standing still) or N < 3."""
     G, P = _pair(gt, pred)
-    sg = np.linalg.norm(np.diff(G[:, :3, 3], axis=0), axis=1)
-    sp = np.linalg.norm(np.diff(P[:, :3, 3], axis=0), axis=1)
-    if len(sg) < 2 or sg.std() <= 1e-6 * (1 + sg.mean()) or sp.std() <= 1e-6 * (1 + sp.mean()):
-        return float("nan")  # constant steps (to a micrometre: file rounding) follow nothing
-    return float(np.corrcoef(sg, sp)[0, 1])
+    return length_correlation(np.linalg.norm(np.diff(G[:, :3, 3], axis=0), axis=1),
+                              np.linalg.norm(np.diff(P[:, :3, 3], axis=0), axis=1))
+
+
+def length_correlation(a: np.ndarray, b: np.ndarray) -> float:
+    """Pearson correlation of two [N] step lengths (metres); NaN when N < 2 or either is constant
+    (to a micrometre, a file's rounding): constant steps follow nothing."""
+    a, b = np.asarray(a, np.float64).ravel(), np.asarray(b, np.float64).ravel()
+    if a.shape != b.shape:
+        raise BadInputError(f"step lengths: {a.size} against {b.size}")
+    if len(a) < 2 or a.std() <= 1e-6 * (1 + abs(a.mean())) or b.std() <= 1e-6 * (1 + abs(b.mean())):
+        return float("nan")
+    return float(np.corrcoef(a, b)[0, 1])
 
 
 def path_length(poses: np.ndarray) -> float:

@@ -21,6 +21,7 @@ import torch.nn.functional as F
 from undemon.data.kitti_layout import odometry_snippets
 from undemon.formats import read_depth_png, read_kitti_poses
 from undemon.data.snippets import read_rgb
+from undemon.eval.pose_metrics import length_correlation
 from undemon.geometry.intrinsics import scale_intrinsics
 from undemon.geometry.pose import pose_vec_to_mat
 from undemon.losses.temporal import temporal_loss
@@ -146,7 +147,7 @@ def step_lengths(net: torch.nn.Module, drive: ProbeDrive, forward_index: int = -
 
 
 def pearson(a: np.ndarray, b: np.ndarray) -> float:
-    """Pearson correlation of two [N] arrays (0 when either is constant)."""
-    a, b = np.asarray(a, np.float64) - np.mean(a), np.asarray(b, np.float64) - np.mean(b)
-    den = float(np.sqrt((a * a).sum() * (b * b).sum()))
-    return float((a * b).sum() / den) if den > 0 else 0.0
+    """Pearson correlation of predicted and true step lengths [N] (metres), the evaluation's
+    ``length_correlation``: NaN when either is constant. A pose net that predicts one step for
+    every frame follows nothing, and NaN fails every ``r > x`` check the probe is judged by."""
+    return length_correlation(a, b)
