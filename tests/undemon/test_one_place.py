@@ -135,3 +135,43 @@ def test_one_step_length_correlation() -> None:
     assert step_correlation(drive(steps), drive(other)) == pytest.approx(r, abs=1e-12)
     assert np.isnan(step_correlation(drive(steps), drive(constant)))
 
+
+def test_one_image_reader(tmp_path) -> None:  # noqa: ANN001
+    """The training data, the runtime and the data checks read images through formats.image: the
+    same pixels (a gray 16-bit PNG too) and the same one-line errors."""
+    import ast
+
+    import cv2
+    from pathlib import Path
+
+    pytest.importorskip("torch")
+    from undemon.data.snippets import read_rgb
+    from undemon.errors import BadInputError
+    from undemon.formats.image import image_size, read_image
+    from undemon.preprocess import to_rgb8
+    from undemon.runtime import image as runtime_image
+
+    assert runtime_image.read_image is read_image
+    gray16 = (np.arange(12 * 20, dtype=np.uint16).reshape(12, 20) * 271).astype(np.uint16)
+    cv2.imwrite(str(tmp_path / "g.png"), gray16)
+    np.testing.assert_array_equal(read_rgb(tmp_path / "g.png"), to_rgb8(read_image(tmp_path / "g.png")))
+    assert read_rgb(tmp_path / "g.png").shape == (12, 20, 3) and image_size(tmp_path / "g.png") == (20, 12)
+    (tmp_path / "t.png").write_bytes(b"\x89PNG\r\n\x1a\n\x00\x00")
+    for path in (tmp_path / "t.png", tmp_path / "missing.png"):
+        errors = []
+        for reader in (read_rgb, read_image, image_size):
+            with pytest.raises(BadInputError) as info:
+                reader(path)
+            errors.append(str(info.value))
+        assert len(set(errors)) == 1 and "\n" not in errors[0] and errors[0].startswith(f"{path}: "), errors
+    # no other module decodes image files itself (depth PNGs have their own format; the generator's
+    # lens encodes and decodes a JPEG in memory)
+    root = Path(__file__).resolve().parents[2]
+    allowed = {root / "undemon" / "formats" / "image.py", root / "undemon" / "formats" / "depth_png.py",
+               root / "undemon" / "data" / "synth" / "lens.py"}
+    for folder in ("undemon", "runtime", "export", "cli"):
+        for path in sorted((root / folder).rglob("*.py")):
+            calls = {n.attr for n in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+                     if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name) and n.value.id == "cv2"}
+            if path not in allowed:
+                assert not calls & {"imread", "imdecode"}, path

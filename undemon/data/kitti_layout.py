@@ -13,12 +13,10 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import cv2
-
 from undemon.camera import Camera
 from undemon.data.snippets import SnippetSource
 from undemon.errors import BadInputError
-from undemon.formats.image_check import image_size_from_header
+from undemon.formats.image import image_size
 from undemon.snippet import target_index
 
 __all__ = ["detect_layout", "raw_snippets", "odometry_snippets", "find_snippets", "default_split",
@@ -48,16 +46,6 @@ def _image(folder: Path, stem: str) -> Path | None:
         if p.is_file():
             return p
     return None
-
-
-def _image_size(path: Path) -> tuple[int, int]:
-    size = image_size_from_header(path.read_bytes(), path)  # PNG / JPEG: checked, not decoded
-    if size is not None:
-        return size
-    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    if image is None:
-        raise BadInputError(f"{path}: cannot read image")
-    return image.shape[1], image.shape[0]
 
 
 def _camera_from_projections(P2, P3, width: int, height: int, source: str) -> tuple[Camera, float]:
@@ -119,7 +107,7 @@ def raw_snippets(root: Path, snippet: int = 3, split: Path | None = None,
             if date not in cameras:
                 calib_path = root / date / "calib_cam_to_cam.txt"
                 calib = read_cam_to_cam(calib_path)
-                w, h = _image_size(left[0])
+                w, h = image_size(left[0])
                 cameras[date] = _camera_from_projections(calib["P_rect_02"], calib["P_rect_03"], w, h,
                                                          str(calib_path))
             camera, baseline = cameras[date]
@@ -148,7 +136,7 @@ def odometry_snippets(root: Path, snippet: int = 3, sequences: list[str] | None 
         if not frames:
             continue
         calib = read_odometry_calib(seq / "calib.txt")
-        w, h = _image_size(frames[0][1])
+        w, h = image_size(frames[0][1])
         camera, baseline = _camera_from_projections(calib["P2"], calib["P3"], w, h, str(seq / "calib.txt"))
         by_index = dict(frames)
         for idx, _ in frames:

@@ -19,6 +19,7 @@ import numpy as np
 
 from undemon.atomic import atomic_write_text
 from undemon.errors import BadInputError
+from undemon.formats.image import read_image
 from undemon.formats.plain import PlainDrive
 from undemon.formats.sequence import list_folder_images
 from undemon.formats.stereo_calib import calib_yaml_text, read_stereo_calibration
@@ -61,10 +62,9 @@ def rectify_drive(drive: PlainDrive, width: int, height: int) -> PlainDrive:
             (out / side).mkdir(parents=True)
         for side, files, (mx, my) in (("left", drive.left, maps[0]), ("right", drive.right, maps[1])):
             for f in files:
-                image = cv2.imread(str(f), cv2.IMREAD_COLOR)
-                if image is None:
-                    raise BadInputError(f"{f}: cannot read image")
-                cv2.imwrite(str(out / side / f"{f.stem}.png"), cv2.remap(image, mx, my, cv2.INTER_LINEAR))
+                image = cv2.remap(read_image(f), mx, my, cv2.INTER_LINEAR)
+                cv2.imwrite(str(out / side / f"{f.stem}.png"),
+                            cv2.cvtColor(image, cv2.COLOR_RGB2BGR) if image.ndim == 3 else image)
         baseline = -float(P2[0, 3]) / float(P2[0, 0])
         atomic_write_text(out / "calib.yaml", calib_yaml_text(P1[0, 0], P1[1, 1], P1[0, 2], P1[1, 2], baseline,
                                                              drive.rig.fps))

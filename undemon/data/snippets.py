@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 import torch
 from torch.utils.data import Dataset
@@ -20,8 +19,8 @@ from torch.utils.data import Dataset
 from undemon.camera import Camera
 from undemon.data.augment import augment_snippet
 from undemon.errors import BadInputError
-from undemon.formats.image_check import image_size_from_header
-from undemon.preprocess import resize, to_chw_unit
+from undemon.formats.image import read_image
+from undemon.preprocess import resize, to_chw_unit, to_rgb8
 
 __all__ = ["SnippetSource", "StereoSnippets", "read_rgb"]
 
@@ -42,16 +41,9 @@ class SnippetSource:
 
 
 def read_rgb(path: Path) -> np.ndarray:
-    """Read an image as RGB uint8 [H, W, 3]; BadInputError naming the file if unreadable."""
-    try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise BadInputError(f"{path}: cannot read image ({exc.strerror or exc})") from None
-    image_size_from_header(data, path)  # truncated / corrupt PNG or JPEG: a message, nothing from libpng
-    image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR) if data else None
-    if image is None:
-        raise BadInputError(f"{path}: cannot read image (empty or not an image)")
-    return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+    """An image file as RGB uint8 [H, W, 3] (``undemon.formats.image.read_image``, the runtime's
+    reader; gray replicated, 16-bit rescaled); BadInputError naming the file if unreadable."""
+    return to_rgb8(read_image(path))
 
 
 class StereoSnippets(Dataset):

@@ -27,12 +27,13 @@ import numpy as np
 
 from undemon.camera import Camera
 from undemon.errors import BadInputError
-from undemon.formats.image_check import image_size_from_header
+from undemon.formats.image import image_size, read_image
+from undemon.preprocess import to_rgb8
 
 if TYPE_CHECKING:
     from undemon.data.plain_layout import PlainDrive
 
-__all__ = ["MAX_VERTICAL_OFFSET_PX", "MAX_SNIPPET_HZ", "PairOffsets", "frame_size", "pair_offsets",
+__all__ = ["MAX_VERTICAL_OFFSET_PX", "MAX_SNIPPET_HZ", "PairOffsets", "pair_offsets",
            "check_counts_and_sizes", "check_rectified", "check_drive", "frame_rate_note"]
 
 #: largest accepted median vertical offset between matched features of a left/right pair (pixels)
@@ -51,27 +52,8 @@ class PairOffsets:
     dx: np.ndarray
 
 
-def frame_size(path: Path) -> tuple[int, int]:
-    """(width, height) of an image, from its header where it has one."""
-    try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise BadInputError(f"{path}: cannot read image ({exc.strerror or exc})") from None
-    size = image_size_from_header(data, path)
-    if size is None:
-        image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED) if data else None
-        if image is None:
-            raise BadInputError(f"{path}: cannot read image")
-        size = (int(image.shape[1]), int(image.shape[0]))
-    return size
-
-
 def _gray(path: Path) -> np.ndarray:
-    data = Path(path).read_bytes()
-    image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_GRAYSCALE) if data else None
-    if image is None:
-        raise BadInputError(f"{path}: cannot read image")
-    return image
+    return cv2.cvtColor(to_rgb8(read_image(path)), cv2.COLOR_RGB2GRAY)
 
 
 def pair_offsets(left: np.ndarray, right: np.ndarray) -> PairOffsets:
@@ -105,10 +87,10 @@ def check_counts_and_sizes(drive: PlainDrive) -> tuple[int, int]:
     if len(left) != len(right):
         raise BadInputError(f"{drive.folder}: {len(left)} left frames but {len(right)} right frames: every left "
                             "frame needs its right frame (matched by natural sort of the names)")
-    size = frame_size(left[0])
+    size = image_size(left[0])
     for i in sorted({int(round(v)) for v in np.linspace(0, len(left) - 1, min(len(left), 8))}):
         for path in (left[i], right[i]):
-            other = frame_size(path)
+            other = image_size(path)
             if other != size:
                 raise BadInputError(f"{path}: {other[0]}x{other[1]}, but {left[0].name} is {size[0]}x{size[1]}: "
                                     "left and right frames must all have one size (resize or crop them alike)")

@@ -43,6 +43,7 @@ import numpy as np
 from undemon.disparity import depth_from_disparity_px
 from undemon.errors import BadInputError
 from undemon.eval.velodyne_gt import velodyne_to_depth_map
+from undemon.formats.image import image_size
 
 __all__ = ["DepthSample", "KITTI_STEREO_FOCAL_BY_WIDTH", "read_depth_split", "split_image_stems",
            "raw_depth_samples", "stereo2015_samples", "object_split", "object_samples", "plain_split",
@@ -222,19 +223,6 @@ def object_split(root: Path) -> list[str]:
     return [str(p.relative_to(root)) for p in images]
 
 
-def _image_size(path: Path) -> tuple[int, int]:
-    """(width, height) of an image, from its header where it has one."""
-    from undemon.formats.image_check import image_size_from_header
-
-    size = image_size_from_header(_require(path, "image").read_bytes(), path)
-    if size is None:
-        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-        if image is None:
-            raise BadInputError(f"{path}: cannot read image")
-        size = (int(image.shape[1]), int(image.shape[0]))
-    return size
-
-
 def object_samples(root: Path, entries: Sequence[str], pixel_offset: int = 1) -> Iterator[DepthSample]:
     """KITTI object-layout samples for lines like ``training/image_2/000008.png``: the frame's scan
     projected with its own ``calib/NNNNNN.txt`` at the image's size (``pixel_offset`` as in
@@ -250,7 +238,7 @@ def object_samples(root: Path, entries: Sequence[str], pixel_offset: int = 1) ->
         calib = read_object_calib(calib_path)
         fx, _, _, _, baseline = stereo_from_projections(calib["P2"], calib["P3"], str(calib_path))
         velo = read_velodyne(_require(root / base / "velodyne" / f"{rel.stem}.bin", "velodyne scan"))
-        width, height = _image_size(image)
+        width, height = image_size(image)
         gt = velodyne_to_depth_map(velo, calib["P2"], calib["R0_rect"], calib["Tr_velo_to_cam"], height, width,
                                    pixel_offset)
         yield DepthSample(str(rel), gt.astype(np.float32), float(fx), float(abs(baseline)), image)

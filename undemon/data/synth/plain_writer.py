@@ -21,6 +21,7 @@ from pathlib import Path
 
 from undemon.atomic import atomic_write_text
 from undemon.formats.calib import camera_from_odometry_calib
+from undemon.formats.image import image_size
 from undemon.formats.stereo_calib import calib_yaml_text
 
 __all__ = ["generate_plain"]
@@ -52,9 +53,7 @@ def generate_plain(out_dir: str | os.PathLike[str], sequences: int = 1, **kwargs
             os.replace(seq / "times.txt", drive / "times.txt")
             os.replace(staging / "poses" / f"{k:02d}.txt", drive / "poses.txt")
             first = sorted((drive / "left").iterdir())[0]
-            import cv2
-
-            h, w = cv2.imread(str(first), cv2.IMREAD_UNCHANGED).shape[:2]
+            w, h = image_size(first)
             cam, baseline = camera_from_odometry_calib(seq / "calib.txt", w, h)
             atomic_write_text(drive / "calib.yaml", calib_yaml_text(cam.fx, cam.fy, cam.cx, cam.cy, baseline, 10.0))
         info = json.loads((staging / "synth.json").read_text())

@@ -1,4 +1,4 @@
-"""runtime/image.py's two PNG decoders: imagecodecs (8-bit gray / RGB / RGBA) and OpenCV (the rest,
+"""undemon/formats/image.py's two PNG decoders: imagecodecs (8-bit gray / RGB / RGBA) and OpenCV (the rest,
 and everything without imagecodecs) give the same pixels; what the fast path refuses still reads."""
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ import pytest
 
 from undemon.errors import BadInputError
 from undemon.formats.image_check import png_layout
-from undemon.runtime import image as image_module
-from undemon.runtime.image import NO_FAST_PNG_ENV, fast_png_decoder, read_image
+from undemon.formats import image as image_module
+from undemon.formats.image import NO_FAST_PNG_ENV, fast_png_decoder, read_image
 
 
 def _textured(h: int = 45, w: int = 70, channels: int = 3, seed: int = 0) -> np.ndarray:
