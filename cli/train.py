@@ -34,6 +34,8 @@ Examples:
 @click.option("--height", type=int, default=None, help="Training height, multiple of 128 [256].")
 @click.option("--width", type=int, default=None, help="Training width, multiple of 128 [512].")
 @click.option("--width-mult", type=float, default=None, help="Channel multiplier; 1.0 = paper size [1.0].")
+@click.option("--decoder-norm", type=click.Choice(["none", "group"]), default=None,
+              help="Normalisation after each DispNet decoder conv: none (the paper) or GroupNorm [none].")
 @click.option("--pose-width-mult", type=float, default=None,
               help="PoseNet channel multiplier [same as --width-mult]; 1.0 = paper size.")
 @click.option("--pose-translation-scale", type=float, default=None,
@@ -74,7 +76,8 @@ Examples:
                    "with a note).")
 @run_cli
 def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_size: int | None,
-         height: int | None, width: int | None, width_mult: float | None, pose_width_mult: float | None,
+         height: int | None, width: int | None, width_mult: float | None, decoder_norm: str | None,
+         pose_width_mult: float | None,
          pose_translation_scale: float | None, snippet: str | None, frame_step: int | None, lr: float | None, device: str | None, precision: str | None,
          compile_loss: bool | None, threads: int | None,
          log_every: int | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
@@ -90,7 +93,7 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
     from undemon.train.trainer import Trainer
 
     overrides = {"steps": steps, "batch_size": batch_size, "height": height, "width": width,
-                 "width_mult": width_mult, "snippet": int(snippet) if snippet else None, "lr": lr,
+                 "width_mult": width_mult, "decoder_norm": decoder_norm, "snippet": int(snippet) if snippet else None, "lr": lr,
                  "frame_step": frame_step,
                  "pose_width_mult": pose_width_mult, "pose_translation_scale": pose_translation_scale, "precision": precision, "compile_loss": compile_loss, "threads": threads,
                  "log_every": log_every, "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,

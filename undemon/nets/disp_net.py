@@ -1,6 +1,6 @@
 """The UnDEMoN disparity network (paper section 3.4; DESIGN.md section 3).
 
-DispNet-style encoder-decoder, ReLU, no normalisation. Encoder: 7 conv pairs (first conv
+DispNet-style encoder-decoder, ReLU, no normalisation (optionally GroupNorm in the decoder). Encoder: 7 conv pairs (first conv
 stride 2) with 32..512 channels; decoder: 7 upsampling stages with skips from the encoder
 and, at the 3 finest stages, the upsampled coarser disparity. Output: 4 scales, each
 [B, 2, H/2^s, W/2^s] (channel 0 = left disparity, 1 = right), as a fraction of image width in
@@ -15,9 +15,11 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from undemon.nets.layers import UpConv, conv_relu, init_relu_convs, scaled_channels
+from undemon.nets.layers import NORMS, UpConv, conv_relu, init_relu_convs, scaled_channels
 
-__all__ = ["DispNet", "DISP_MAX", "DISP_MIN"]
+__all__ = ["DispNet", "DISP_MAX", "DISP_MIN", "DECODER_NORMS"]
+
+DECODER_NORMS = NORMS
 
 ENCODER_CHANNELS = (32, 64, 128, 256, 512, 512, 512)
 ENCODER_KERNELS = (7, 5, 3, 3, 3, 3, 3)
@@ -56,10 +58,16 @@ class DispNet(nn.Module):
         width_mult: channel multiplier (1.0 = the paper's 31.6M-parameter network).
         min_channels: floor on every stage's channel count when narrowing.
         num_outputs: scales returned (4 for training; 1 = finest only, for export).
+        decoder_norm: "none" (the paper) or "group": GroupNorm after every decoder conv (the
+            up-convs and the i-convs; not the disparity heads).
     """
 
-    def __init__(self, width_mult: float = 1.0, min_channels: int = 16, num_outputs: int = NUM_SCALES) -> None:
+    def __init__(self, width_mult: float = 1.0, min_channels: int = 16, num_outputs: int = NUM_SCALES,
+                 decoder_norm: str = "none") -> None:
         super().__init__()
+        if decoder_norm not in DECODER_NORMS:
+            raise ValueError(f"decoder_norm must be one of {', '.join(DECODER_NORMS)}, got {decoder_norm!r}")
+        self.decoder_norm = decoder_norm
         if not 1 <= num_outputs <= NUM_SCALES:
             raise ValueError(f"num_outputs must be 1..{NUM_SCALES}, got {num_outputs}")
         self.width_mult = float(width_mult)
@@ -82,8 +90,8 @@ class DispNet(nn.Module):
             skip_level = len(enc) - 2 - i
             skip_ch = enc[skip_level] if skip_level >= 0 else 0
             disp_ch = 2 if i >= 4 else 0  # stages 4, 5, 6 get the upsampled coarser disparity
-            self.upconvs.append(UpConv(in_ch, ch))
-            self.iconvs.append(conv_relu(ch + skip_ch + disp_ch, ch, 3))
+            self.upconvs.append(UpConv(in_ch, ch, norm=decoder_norm))
+            self.iconvs.append(conv_relu(ch + skip_ch + disp_ch, ch, 3, norm=decoder_norm))
             if i >= 3:
                 self.disp_heads[str(i)] = _DispHead(ch)
             in_ch = ch

@@ -91,7 +91,8 @@ def _blocked(message: str) -> str:
 
 def build_networks(config: dict[str, Any]) -> tuple[DispNet, PoseNet]:
     """The DispNet and PoseNet that a checkpoint ``config`` describes (random weights)."""
-    disp = DispNet(width_mult=float(config["width_mult"]), min_channels=int(config.get("min_channels", 16)))
+    disp = DispNet(width_mult=float(config["width_mult"]), min_channels=int(config.get("min_channels", 16)),
+                   decoder_norm=str(config.get("decoder_norm", "none")))
     pose_width_mult = config.get("pose_width_mult")  # None (a TrainConfig default): same as width_mult
     pose = PoseNet(snippet=int(config["snippet"]), height=int(config["height"]), width=int(config["width"]),
                    width_mult=float(pose_width_mult if pose_width_mult is not None else config["width_mult"]),

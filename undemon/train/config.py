@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from undemon.errors import BadInputError
+from undemon.nets.disp_net import DECODER_NORMS
 from undemon.nets.pose_net import TRANSLATION_SCALE
 
 __all__ = ["TrainConfig", "load_config"]
@@ -24,6 +25,7 @@ class TrainConfig:
     frame_step: int = 1  # frames between a snippet's frames (a 30 fps rig: 3 gives KITTI's 10 Hz)
     width_mult: float = 1.0
     min_channels: int = 16
+    decoder_norm: str = "none"  # DispNet decoder: none (the paper) or group (GroupNorm; nets.disp_net)
     pose_width_mult: float | None = None  # None: same as width_mult
     pose_translation_scale: float = TRANSLATION_SCALE  # factor on the translation head (paper 0.1; nets.pose_net)
     batch_size: int = 4
@@ -76,6 +78,8 @@ class TrainConfig:
                 raise BadInputError(f"{name} must be positive, got {getattr(self, name)}")
         if self.precision not in ("auto", "fp32", "bf16"):
             raise BadInputError(f"--precision must be auto, fp32 or bf16, got {self.precision!r}")
+        if self.decoder_norm not in DECODER_NORMS:
+            raise BadInputError(f"--decoder-norm must be one of {', '.join(DECODER_NORMS)}, got {self.decoder_norm!r}")
         if self.threads < 0:
             raise BadInputError(f"--threads must be >= 0 (0 = all cores), got {self.threads}")
         if not 0.0 <= self.stereo_warmup < 1.0:

@@ -23,8 +23,8 @@ from undemon.train.checkpoint import build_networks, load_checkpoint
 
 __all__ = ["ARCHITECTURE_KEYS", "INIT_WITH_RESUME", "InitWeights", "load_init", "onnx_state_dict"]
 
-ARCHITECTURE_KEYS = ("height", "width", "snippet", "width_mult", "min_channels", "pose_width_mult",
-                     "pose_translation_scale")
+ARCHITECTURE_KEYS = ("height", "width", "snippet", "width_mult", "min_channels", "decoder_norm",
+                     "pose_width_mult", "pose_translation_scale")
 """Training options that fix the networks' parameters (or, for the translation factor, what they mean)."""
 
 INIT_WITH_RESUME = "--init starts a new run from given weights and --resume continues this run: use one of them"
@@ -65,6 +65,7 @@ def _architecture(config: dict[str, Any], source: str) -> dict[str, Any]:
     if missing:
         raise ModelError(f"{source}: its training config lacks {', '.join(missing)}")
     out.setdefault("min_channels", 16)
+    out.setdefault("decoder_norm", "none")
     if out.get("pose_width_mult") is None:
         out["pose_width_mult"] = out["width_mult"]
     out.setdefault("pose_translation_scale", OUTPUT_SCALE)  # what build_networks gives such a config
@@ -81,6 +82,9 @@ def _from_model_folder(folder: Path) -> InitWeights:
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ModelError(f"{summary}: not a readable model summary ({type(exc).__name__}: {exc})") from None
     net_config = _architecture(config, str(summary))
+    if net_config["decoder_norm"] != "none":  # its affine parameters are folded into the graph's constants
+        raise ModelError(f"{folder}: --init reads an exported folder only for a DispNet without a decoder "
+                         f"normalisation (this one has {net_config['decoder_norm']}): start from its checkpoint (.pt)")
     disp, pose = build_networks(net_config)
     states = {}
     for kind, net in (("disp", disp), ("pose", pose)):

@@ -199,7 +199,8 @@ class Trainer:
     def _net_config(self) -> dict[str, Any]:
         cfg = self.cfg
         return {"height": cfg.height, "width": cfg.width, "width_mult": cfg.width_mult, "snippet": cfg.snippet,
-                "min_channels": cfg.min_channels, "pose_translation_scale": cfg.pose_translation_scale,
+                "min_channels": cfg.min_channels, "decoder_norm": cfg.decoder_norm,
+                "pose_translation_scale": cfg.pose_translation_scale,
                 "pose_width_mult": cfg.pose_width_mult if cfg.pose_width_mult is not None else cfg.width_mult}
 
     def _check_writable(self) -> None:

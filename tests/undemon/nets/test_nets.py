@@ -82,3 +82,25 @@ def test_width_multiplier_keeps_channel_floor() -> None:
     net = DispNet(width_mult=0.25)  # default floor 16: the 16-channel full-resolution stage stays 16
     assert net.iconvs[-1][0].out_channels == 16
     assert n_params(net) < n_params(DispNet(width_mult=0.5)) < n_params(DispNet())
+
+
+def test_decoder_group_norm_sits_in_the_decoder_only() -> None:
+    torch.manual_seed(0)
+    plain = DispNet(width_mult=0.25)
+    normed = DispNet(width_mult=0.25, decoder_norm="group")
+    norms = [name for name, m in normed.named_modules() if isinstance(m, torch.nn.GroupNorm)]
+    assert len(norms) == 14  # after the up-conv and the i-conv of each of the 7 decoder stages
+    assert all(name.startswith(("upconvs.", "iconvs.")) for name in norms)
+    assert not any(isinstance(m, torch.nn.GroupNorm) for m in plain.modules())
+    # without it the parameters keep the paper network's names (exported folders load into it)
+    assert "iconvs.0.0.weight" in plain.state_dict() and "iconvs.0.1.weight" not in plain.state_dict()
+    assert "iconvs.0.1.weight" in normed.state_dict()  # the GroupNorm's scale
+    x = torch.rand(2, 3, 128, 256)
+    out = normed(x)
+    assert [tuple(d.shape) for d in out] == [(2, 2, 128 // 2**s, 256 // 2**s) for s in range(4)]
+    # GroupNorm has no batch statistics: an image's output does not depend on the rest of its batch
+    normed.eval()
+    with torch.no_grad():
+        torch.testing.assert_close(normed(x[:1])[0], normed(x)[0][:1], rtol=1e-4, atol=1e-6)
+    with pytest.raises(ValueError, match="decoder_norm must be one of none, group"):
+        DispNet(decoder_norm="batch")

@@ -122,3 +122,29 @@ def test_init_from_a_broken_folder_is_one_line(tiny_model_dir: Path, tmp_path: P
     empty.mkdir()
     with pytest.raises(ModelError, match="not a model folder"):
         load_init(empty)
+
+
+def test_a_decoder_norm_network_continues_from_its_checkpoint_not_its_folder(tiny_kitti_raw: Path,
+                                                                            tmp_path: Path) -> None:
+    cfg = TrainConfig(height=128, width=256, width_mult=0.0625, min_channels=4, decoder_norm="group", batch_size=2,
+                      steps=1, val_every=1000, checkpoint_every=1, log_every=1, device="cpu", threads=1).validate()
+    Trainer(cfg, tiny_kitti_raw, tmp_path / "run", log=lambda _: None).run()
+    init = load_init(tmp_path / "run" / "last.pt")
+    assert init.net_config["decoder_norm"] == "group"
+    disp, _ = build_networks(init.net_config)
+    disp.load_state_dict(init.disp_state)  # the GroupNorm's parameters are in the checkpoint
+    assert any(isinstance(m, torch.nn.GroupNorm) for m in disp.modules())
+    from undemon.export import export_checkpoint
+
+    export_checkpoint(tmp_path / "run" / "last.pt", tmp_path / "model")
+    with pytest.raises(ModelError, match="without a decoder normalisation .* start from its checkpoint"):
+        load_init(tmp_path / "model")
+    with pytest.raises(BadInputError, match="--decoder-norm must be one of none, group"):
+        TrainConfig(decoder_norm="batch").validate()
+
+
+def test_the_commands_decoder_norm_choices_are_the_networks() -> None:
+    from undemon.nets.disp_net import DECODER_NORMS
+
+    option = next(p for p in train_main.params if p.name == "decoder_norm")
+    assert tuple(option.type.choices) == DECODER_NORMS
