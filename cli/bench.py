@@ -9,6 +9,7 @@ import click
 
 from undemon.bench.runners import BACKEND_RUNTIMES, RUNTIMES
 from undemon.cli.common import check_output_files, run_cli, version_option
+from undemon.precision import CHOICES as PRECISION_CHOICES
 
 __all__ = ["main"]
 
@@ -71,7 +72,7 @@ Benchmark on a quiet machine: other processes inflate every figure (the ratios h
               help="Only these runtimes (repeatable) [all].")
 @click.option("--backend", type=click.Choice(["auto", "onnxruntime", "openvino"]), default="auto", show_default=True,
               help="Only this backend's rows (and no torch / OpenCV rows); auto = every installed backend.")
-@click.option("--precision", type=click.Choice(["auto", "fp32", "bf16", "int8"]), default="auto", show_default=True,
+@click.option("--precision", type=click.Choice(PRECISION_CHOICES), default="auto", show_default=True,
               help="Only this precision's backend rows; auto = every precision.")
 @click.option("--end-to-end/--no-end-to-end", default=True, show_default=True,
               help="Run undemon-infer depth / odometry on a folder of PNGs.")

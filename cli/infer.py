@@ -11,6 +11,7 @@ from undemon.cli.common import log as _log
 from undemon.cli.common import progress_wrapper, run_cli, version_option
 from undemon.errors import BadInputError
 from undemon.wording import counted
+from undemon.precision import CHOICES as PRECISION_CHOICES
 
 __all__ = ["main", "DEFAULT_OUT"]
 
@@ -122,7 +123,7 @@ def camera_options(func):  # noqa: ANN001, ANN201
 
 def backend_options(func):  # noqa: ANN001, ANN201
     """--backend/--precision."""
-    func = click.option("--precision", type=click.Choice(["auto", "fp32", "bf16", "int8"]), default="auto",
+    func = click.option("--precision", type=click.Choice(PRECISION_CHOICES), default="auto",
                         show_default=True,
                         help="Arithmetic: auto = the fastest this CPU allows (int8 when the model has an int8 "
                              "file, else bf16 on OpenVINO with AMX/AVX512-BF16, else fp32).")(func)

@@ -10,6 +10,7 @@ import click
 from undemon.cli.common import log as _log
 from undemon.cli.common import run_cli, version_option
 from undemon.errors import BadInputError, OutputError
+from undemon.precision import CHOICES as PRECISION_CHOICES
 
 __all__ = ["main"]
 
@@ -106,7 +107,7 @@ def _listen(host: str, port: int) -> socket.socket:
               help="Allow browser scripts from ORIGIN (repeatable; '*' for any) [CORS off].")
 @click.option("--backend", type=click.Choice(["auto", "onnxruntime", "openvino"]), default="auto",
               show_default=True, help="Inference backend (as undemon-infer).")
-@click.option("--precision", type=click.Choice(["auto", "fp32", "bf16", "int8"]), default="auto",
+@click.option("--precision", type=click.Choice(PRECISION_CHOICES), default="auto",
               show_default=True, help="Arithmetic (as undemon-infer).")
 @click.option("--access-log", is_flag=True, default=False, help="Log every request on stderr.")
 @version_option

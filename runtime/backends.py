@@ -29,12 +29,14 @@ import numpy as np
 
 from undemon.cpu import BF16_FLAGS, INT8_FLAGS, cpu_flags
 from undemon.errors import BadInputError, ModelError, first_line
+from undemon.precision import ARITHMETIC, CHOICES
 
 __all__ = ["BACKENDS", "PRECISIONS", "Session", "Choice", "cpu_flags", "openvino_available", "choose",
            "open_backend_session", "OrtSession", "OpenVinoSession", "BF16_FLAGS", "INT8_FLAGS"]
 
 BACKENDS = ("onnxruntime", "openvino")
-PRECISIONS = ("fp32", "bf16", "int8")
+#: what a session computes in (``undemon.precision``)
+PRECISIONS = ARITHMETIC
 #: a test hook: set to "1" to act as if OpenVINO were not installed
 NO_OPENVINO_ENV = "UNDEMON_NO_OPENVINO"
 
@@ -105,7 +107,7 @@ def choose(backend: str = "auto", precision: str = "auto", *, has_int8_file: boo
     """
     if backend not in ("auto", *BACKENDS):
         raise BadInputError(f"backend must be auto, {', '.join(BACKENDS)}; got {backend!r}")
-    if precision not in ("auto", *PRECISIONS):
+    if precision not in CHOICES:
         raise BadInputError(f"precision must be auto, {', '.join(PRECISIONS)}; got {precision!r}")
     flags = cpu_flags() if flags is None else flags
     have_ov = openvino_available() if openvino is None else openvino

@@ -21,12 +21,13 @@ import numpy as np
 from undemon.camera import Camera
 from undemon.errors import ModelError, first_line
 from undemon.model_format import FORMAT_VERSION, INT8_FILES, IO_NAMES, KINDS, MODEL_FILES, SUMMARY_FILE, ModelMetadata
+from undemon.precision import CHOICES
 from undemon.runtime.backends import Choice, Session, choose, open_backend_session
 
 __all__ = ["OnnxModel", "ModelBundle", "default_model_dir", "check_summary", "wrong_kind", "MODEL_FILES", "INT8_FILES", "PRECISIONS"]
 
 #: "auto" = the fastest this CPU and installation allow (``undemon.runtime.backends.choose``)
-PRECISIONS = ("auto", "fp32", "bf16", "int8")
+PRECISIONS = CHOICES
 _PURPOSE = {"disp": "depth", "pose": "ego-motion"}
 
 

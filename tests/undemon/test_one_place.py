@@ -175,3 +175,29 @@ def test_one_image_reader(tmp_path) -> None:  # noqa: ANN001
                      if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name) and n.value.id == "cv2"}
             if path not in allowed:
                 assert not calls & {"imread", "imdecode"}, path
+
+
+def test_one_set_of_precisions() -> None:
+    """The runtime's, the bundle's, training's and every command's precisions derive from
+    undemon.precision; training's lack int8 only."""
+    import ast
+    from pathlib import Path
+
+    from undemon.cli import bench, infer, serve
+    from undemon.precision import ARITHMETIC, CHOICES, TRAINING
+    from undemon.runtime import backends, bundle
+
+    assert backends.PRECISIONS == ARITHMETIC and bundle.PRECISIONS == CHOICES == ("auto", *ARITHMETIC)
+    assert set(CHOICES) - set(TRAINING) == {"int8"}
+    for command in (infer.depth, infer.odometry, bench.main, serve.main):
+        choices = [p.type.choices for p in command.params if p.name == "precision"]
+        assert choices and tuple(choices[0]) == CHOICES, command.name
+    root = Path(__file__).resolve().parents[2]
+    # the training command's own files (undemon/train/config.py, cli/train.py) still spell training's set
+    skip = {root / "undemon" / "precision.py", root / "undemon" / "train" / "config.py", root / "cli" / "train.py"}
+    for folder in ("undemon", "runtime", "export", "cli"):
+        for path in sorted((root / folder).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                if path not in skip and isinstance(node, (ast.Tuple, ast.List)):
+                    names = {e.value for e in node.elts if isinstance(e, ast.Constant)}
+                    assert len(names & set(CHOICES)) < 3, f"{path}:{node.lineno} spells the precisions again"

@@ -15,10 +15,14 @@ import torch
 
 from undemon.cpu import BF16_FLAGS, cpu_flags as read_cpu_flags
 from undemon.errors import BadInputError
+from undemon.precision import TRAINING
 
 __all__ = ["PRECISIONS", "resolve_autocast_dtype"]
 
-PRECISIONS = ("auto", "fp32", "bf16")
+#: inference's choices but int8 (``undemon.precision``)
+PRECISIONS = TRAINING
+
+
 def resolve_autocast_dtype(precision: str, device: torch.device, cuda_amp: bool = True,
                            cpu_flags: Collection[str] | None = None) -> torch.dtype | None:
     """The autocast dtype for ``precision`` on ``device`` (None: plain fp32).
