@@ -22,7 +22,7 @@ from undemon.errors import BadInputError
 from undemon.formats.sequence import IMAGE_SUFFIXES, is_image_file, natural_key
 from undemon.runtime.image import read_image, to_network_input
 from undemon.model_format import ModelMetadata
-from undemon.export.check_inputs import stack_snippet
+from undemon.runtime.motion import stack_pose_input
 
 __all__ = ["CalibrationSet", "find_calibration_images", "calibration_set"]
 
@@ -87,7 +87,7 @@ def _inputs(windows: Sequence[Sequence[Path]], meta: ModelMetadata) -> Iterator[
         if meta.kind == "disp":
             yield frames[0][None]
         else:
-            yield stack_snippet(frames, meta.target_index)
+            yield stack_pose_input(frames, meta.target_index)
 
 
 def calibration_set(calib_dir: str | os.PathLike[str], meta: ModelMetadata, count: int = 32,

@@ -13,9 +13,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from undemon.runtime.image import read_image, to_network_input
-from undemon.snippet import target_first_order
 
-__all__ = ["random_input", "image_frames", "synthetic_frames", "real_frames", "stack_snippet"]
+__all__ = ["random_input", "image_frames", "synthetic_frames", "real_frames"]
 
 
 def random_input(shape: Sequence[int], seed: int = 0) -> np.ndarray:
@@ -52,9 +51,3 @@ def real_frames(paths: Sequence[str | os.PathLike[str]], count: int, height: int
     while len(frames) < count:
         frames = frames + frames
     return label, frames
-
-
-def stack_snippet(frames: Sequence[np.ndarray], target_index: int) -> np.ndarray:
-    """[1, 3n, H, W] pose-network input: frames (time order) restacked target first."""
-    order = target_first_order(len(frames), target_index)
-    return np.concatenate([frames[i] for i in order], axis=0)[None]

@@ -23,12 +23,13 @@ import undemon
 from undemon.atomic import atomic_write_bytes, atomic_write_text
 from undemon.camera import Camera
 from undemon.errors import BadInputError, ModelError, first_line
-from undemon.export.check_inputs import random_input, real_frames, stack_snippet
+from undemon.export.check_inputs import random_input, real_frames
 from undemon.export.equivalence import ATOL, RTOL, CheckRecord, compare_with_onnxruntime
 from undemon.export.onnx_io import DEFAULT_OPSET, check_onnx, set_metadata, to_onnx
 from undemon.export.wrappers import DispExport, PoseExport
 from undemon.runtime.image import read_image
 from undemon.model_format import FORMAT_VERSION, MODEL_FILES, SUMMARY_FILE, ModelMetadata
+from undemon.runtime.motion import stack_pose_input
 from undemon.runtime.writers import check_output_dir
 from undemon.snippet import target_index
 from undemon.train.checkpoint import build_networks, file_sha256, load_checkpoint
@@ -144,7 +145,7 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
             if kind == "disp":
                 inputs += [(f"{label} {i}", f[None]) for i, f in enumerate(frames[:2])]
             else:
-                inputs.append((label, stack_snippet(frames[:snippet], target_index(snippet))))
+                inputs.append((label, stack_pose_input(frames[:snippet], target_index(snippet))))
         elif kind == "disp":
             result.notes.append("no real check input (no --check-image and no synthetic generator): random only")
         records = compare_with_onnxruntime(MODEL_FILES[kind], module, data, inputs, rtol, atol)

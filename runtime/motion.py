@@ -18,7 +18,7 @@ from undemon.runtime.image import ChannelOrder, resize, to_network_input, to_rgb
 from undemon.runtime.transforms import pose_vec_to_mat
 from undemon.snippet import target_first_order
 
-__all__ = ["PoseNetSource", "estimate_motion", "stack_channels_last"]
+__all__ = ["PoseNetSource", "estimate_motion", "stack_pose_input", "stack_channels_last"]
 
 
 class PoseNetSource:
@@ -59,16 +59,20 @@ class PoseNetSource:
         """[n-1, 4, 4] T_{target->source} for the n prepared frames of ``window`` (time order)."""
         if len(window) != self.snippet:
             raise BadInputError(f"the pose model needs {self.snippet} frames, got {len(window)}")
-        order = target_first_order(self.snippet, self.target_index)
-        if self.channels_last:
-            x = stack_channels_last([window[i] for i in order])[None]
-            vec = self.model.run_channels_last(x, ["poses"])["poses"][0].astype(np.float64)
-        else:
-            x = np.concatenate([window[i] for i in order], axis=0)[None]
-            vec = self.model.run(x, ["poses"])["poses"][0].astype(np.float64)
+        x = stack_pose_input(window, self.target_index, self.channels_last)
+        run = self.model.run_channels_last if self.channels_last else self.model.run
+        vec = run(x, ["poses"])["poses"][0].astype(np.float64)
         if not np.isfinite(vec).all():
             raise ModelError(f"{self.model.path}: the pose model returned non-finite values")
         return pose_vec_to_mat(vec)
+
+
+def stack_pose_input(frames: Sequence[np.ndarray], target_index: int, channels_last: bool = False) -> np.ndarray:
+    """The pose network's input of n frames in time order, restacked target first
+    (``undemon.snippet.target_first_order``): [1, 3n, H, W] of [3, H, W] frames, or with
+    ``channels_last`` [1, H, W, 3n] of [H, W, 3] frames."""
+    ordered = [frames[i] for i in target_first_order(len(frames), target_index)]
+    return (stack_channels_last(ordered) if channels_last else np.concatenate(ordered, axis=0))[None]
 
 
 def stack_channels_last(frames: Sequence[np.ndarray]) -> np.ndarray:

@@ -24,13 +24,26 @@ def test_snippet_order(n: int, target: int, order: list[int]) -> None:
 
 
 def test_the_pose_inputs_are_stacked_in_that_order() -> None:
-    """The export check, the int8 calibration set and the runtime all stack frames via the one order."""
-    from undemon.export.check_inputs import stack_snippet
+    """The export check, the int8 calibration set and the runtime all stack frames with one
+    function, in the one order, channels first or last."""
+    import ast
+    from pathlib import Path
+
+    from undemon.runtime.motion import stack_pose_input
 
     frames = [np.full((3, 2, 2), i, np.float32) for i in range(5)]
-    stacked = stack_snippet(frames, target_index(5))
+    stacked = stack_pose_input(frames, target_index(5))
     assert stacked.shape == (1, 15, 2, 2)
     assert [int(stacked[0, 3 * k, 0, 0]) for k in range(5)] == target_first_order(5)
+    last = stack_pose_input([f.transpose(1, 2, 0) for f in frames], target_index(5), channels_last=True)
+    np.testing.assert_array_equal(last, stacked.transpose(0, 2, 3, 1))
+    root = Path(__file__).resolve().parents[2]
+    for folder in ("runtime", "export"):
+        for path in sorted((root / folder).rglob("*.py")):
+            tree = ast.parse(path.read_text(encoding="utf-8"))
+            callers = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
+            if "target_first_order" in callers:
+                assert path.name == "motion.py", f"{path} orders a pose input itself"
 
 
 def test_sigterm_raises_keyboard_interrupt_inside_and_handlers_come_back() -> None:
