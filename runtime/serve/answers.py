@@ -9,6 +9,7 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
+from undemon.eval.pose_metrics import path_length
 from undemon.formats.depth_png import encode_png16
 from undemon.formats.poses import format_kitti_pose_line, format_tum_line
 from undemon.runtime.depth import DepthResult
@@ -109,8 +110,7 @@ def pose_row(pose: np.ndarray) -> list[float]:
 def odometry_answer(poses: np.ndarray, names: Sequence[str], timestamps: Sequence[float], timestamps_from: str,
                     describe: str) -> dict:
     """JSON of a trajectory: poses (KITTI rows), the KITTI and TUM files' text, path length, timestamps."""
-    positions = poses[:, :3, 3]
-    length = float(np.linalg.norm(np.diff(positions, axis=0), axis=1).sum()) if len(poses) > 1 else 0.0
+    length = path_length(poses) if len(poses) else 0.0
     return {"frames": len(poses), "names": list(names), "timestamps": [float(t) for t in timestamps],
             "timestamps_from": timestamps_from, "path_length_m": length,
             "poses": [pose_row(p) for p in poses],

@@ -18,6 +18,7 @@ import numpy as np
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
 from undemon.errors import UndemonError
+from undemon.eval.pose_metrics import path_length
 from undemon.runtime.image import decode_image
 from undemon.runtime.odometry import Odometry
 from undemon.runtime.serve.answers import pose_row
@@ -56,11 +57,8 @@ def stream_endpoint(service: Any) -> Callable[[WebSocket], Any]:
         size: tuple[int, int] | None = None
         frames = 0
 
-        def path_length() -> float:
-            if len(poses) < 2:
-                return 0.0
-            pos = np.stack([p[:3, 3] for p in poses])
-            return float(np.linalg.norm(np.diff(pos, axis=0), axis=1).sum())
+        def path_length_m() -> float:
+            return path_length(np.stack(poses)) if poses else 0.0
 
         async def send_error(status: int, message: str, **extra: Any) -> None:
             await ws.send_json(error_body(status, message) | extra)
@@ -91,7 +89,7 @@ def stream_endpoint(service: Any) -> Callable[[WebSocket], Any]:
                     continue
                 poses += new
                 await ws.send_json({"done": True, "frames": frames, "poses": [pose_row(p) for p in poses],
-                                    "path_length_m": path_length()})
+                                    "path_length_m": path_length_m()})
                 await ws.close(1000)
                 return
             name = f"frame {frames}"
@@ -118,7 +116,7 @@ def stream_endpoint(service: Any) -> Callable[[WebSocket], Any]:
             poses += new
             await ws.send_json({"frame": frames - 1, "new_poses": [pose_row(p) for p in new],
                                 "pose": pose_row(poses[-1]) if poses else None, "poses_known": len(poses),
-                                "path_length_m": path_length()})
+                                "path_length_m": path_length_m()})
 
     return odometry_stream
 

@@ -214,3 +214,60 @@ def test_one_set_of_precisions() -> None:
                 if path not in skip and isinstance(node, (ast.Tuple, ast.List)):
                     names = {e.value for e in node.elts if isinstance(e, ast.Constant)}
                     assert len(names & set(CHOICES)) < 3, f"{path}:{node.lineno} spells the precisions again"
+
+
+def _py_files(*folders: str):  # noqa: ANN202
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    return root, [p for folder in folders for p in sorted((root / folder).rglob("*.py"))]
+
+
+def test_path_length_depth_name_workers_and_fx_check_are_written_once() -> None:
+    """Path length (kitti_devkit.step_lengths), the per-image depth file's suffix, DECODE_WORKERS
+    and the missing---fx check each stand in one module; the others use it."""
+    import ast
+
+    from undemon.eval import pose_metrics
+    from undemon.eval.predictions import INFER_DEPTH_SUFFIX
+    from undemon.runtime import api, depth_job, odometry_job, writers
+    from undemon.runtime.serve import answers
+
+    for user in (api, odometry_job, answers):
+        assert user.path_length is pose_metrics.path_length, user.__name__
+    assert odometry_job.DECODE_WORKERS is depth_job.DECODE_WORKERS
+    assert writers.output_names("x", ("npy",)) == ["x" + INFER_DEPTH_SUFFIX]
+    root, files = _py_files("undemon", "runtime", "export", "cli")
+    homes = {"np.diff": "kitti_devkit.py", "_depth.npy": "predictions.py", "DECODE_WORKERS": "depth_job.py",
+             "need --fx": "intrinsics.py"}
+    seen: set[str] = set()
+    for path in files:
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        found = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Call) and ast.unparse(node.func) == "np.linalg.norm" and node.args \
+                    and ast.unparse(node.args[0]).startswith("np.diff("):
+                found.add("np.diff")  # a step length computed again
+            elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+                found |= {k for k in ("_depth.npy", "need --fx") if node.value == k or node.value.endswith(k)}
+            elif isinstance(node, ast.Assign) and any(ast.unparse(t) == "DECODE_WORKERS" for t in node.targets):
+                found.add("DECODE_WORKERS")
+            elif isinstance(node, ast.FunctionDef) and node.name.lstrip("_") in ("path_length", "first_line"):
+                assert path.name in ("pose_metrics.py", "errors.py"), f"{path}: {node.name} again"
+        for what in found:
+            assert path.name == homes[what], f"{path} has its own {what}"
+        seen |= found
+    assert seen == set(homes)  # the scan finds each in its home
+
+
+def test_one_translation_scale_default() -> None:
+    """PoseNet, the training config and the pose probe start from the same translation factor."""
+    pytest.importorskip("torch")
+    import inspect
+
+    from undemon.nets.pose_net import TRANSLATION_SCALE, PoseNet
+    from undemon.train.config import TrainConfig
+    from undemon.train.pose_probe import ProbeConfig
+
+    assert inspect.signature(PoseNet).parameters["translation_scale"].default == TRANSLATION_SCALE
+    assert TrainConfig().pose_translation_scale == ProbeConfig().translation_scale == TRANSLATION_SCALE

@@ -20,7 +20,7 @@ import numpy as np
 
 from undemon.errors import BadInputError
 from undemon.eval.alignment import as_poses, rotation_angle, umeyama
-from undemon.eval.kitti_devkit import DEVKIT_LENGTHS, kitti_devkit_errors, trajectory_distances
+from undemon.eval.kitti_devkit import DEVKIT_LENGTHS, kitti_devkit_errors, step_lengths, trajectory_distances
 from undemon.wording import counted
 
 __all__ = ["POSE_METRIC_KEYS", "MOTION_KEYS", "SFM_SNIPPET_KEYS", "snippet_ate", "snippet_rotation_error", "snippet_ate_windows",
@@ -183,8 +183,7 @@ def step_correlation(gt: np.ndarray, pred: np.ndarray) -> float:
     trajectories: 1 when the prediction follows every speed change, ~0 for a constant speed.
     NaN when either has constant steps (e.g. standing still) or N < 3."""
     G, P = _pair(gt, pred)
-    return length_correlation(np.linalg.norm(np.diff(G[:, :3, 3], axis=0), axis=1),
-                              np.linalg.norm(np.diff(P[:, :3, 3], axis=0), axis=1))
+    return length_correlation(step_lengths(G), step_lengths(P))
 
 
 def length_correlation(a: np.ndarray, b: np.ndarray) -> float:
