@@ -298,9 +298,10 @@ class Trainer:
         return path
 
     def _append_log(self, record: dict[str, Any]) -> None:
+        """One line of log.jsonl; ``time`` (Unix seconds) lets runs be compared at equal wall clock."""
         if self.dist.is_main:
             with open(self.run_dir / "log.jsonl", "a", encoding="utf-8") as handle:
-                handle.write(json.dumps(record) + "\n")
+                handle.write(json.dumps({**record, "time": round(time.time(), 2)}) + "\n")
 
     def _validate(self) -> None:
         """Depth metrics on the validation drives, logged (nothing without a validation set)."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import pytest
@@ -45,6 +46,8 @@ def test_training_steps_lower_the_loss(tiny_kitti_raw: Path, tmp_path: Path) -> 
     losses = [r for r in log if "total" in r]
     assert [r["step"] for r in losses] == list(range(1, 26))
     assert {"total", "spatial", "temporal", "smooth", "left_right", "learning_rate"} <= set(losses[-1])
+    times = [r["time"] for r in log]  # Unix seconds of every line, in order: runs compare at equal wall clock
+    assert times == sorted(times) and abs(times[-1] - time.time()) < 600
     state = load_checkpoint(tmp_path / "run" / "last.pt")
     assert state["step"] == 25 and state["baseline_m"] == pytest.approx(0.54, rel=1e-6)
     assert state["camera"]["width"] == 256
