@@ -3,8 +3,10 @@
 Usage: python benchmarks/training_study_table.py [STUDY_DIR ...]   (default: every study-*/ folder)
 
 For each run of ``benchmarks/training_study.sh`` (one folder, arms side by side at equal wall
-clock) it prints, per arm, the steps reached, the validation Abs Rel at a few common steps, the
-last validation (Abs Rel, RMSE, d1) and the best; it draws each run's validation curves (Abs Rel
+clock) it prints, per arm, the steps reached, the minutes of training (start-up and compilation
+left out), the validation Abs Rel at a few common steps, the last validation (Abs Rel, RMSE, d1)
+and the best, and, where ``ARM.eval/`` holds an arm's held-out evaluation (``undemon-eval`` JSON
+files: depth_heldout.json, pose_heldout_NN.json, real_kitti_000008.json), those metrics; it draws each run's validation curves (Abs Rel
 against step) to ``FOLDER/curves.png`` and writes the whole table to
 ``benchmarks/training/study_summary.md``. Compare arms only within one run.
 """
@@ -22,19 +24,46 @@ HERE = Path(__file__).resolve().parent / "training"
 COLOURS = [(40, 80, 230), (60, 160, 60), (200, 120, 30), (160, 60, 160), (30, 160, 200), (90, 90, 90)]
 
 
-def arm_curve(log: Path) -> tuple[list[tuple[int, dict]], int, float]:
-    """(validations [(step, metrics)], last training step, median images/s) of one arm's log.jsonl
-    (the first logged step, which includes start-up and compilation, is left out of the speed)."""
-    vals, last, rates = [], 0, []
+def arm_curve(log: Path, batch: int) -> tuple[list[tuple[int, dict]], int, float, float]:
+    """(validations [(step, metrics)], last training step, median images/s, training minutes) of
+    one arm's log.jsonl. The first logged step (start-up and compilation) is left out of both the
+    speed and the minutes; each later interval lasts (its steps x ``batch``) / its images/s."""
+    vals, last, rates, seconds = [], 0, [], 0.0
     for line in log.read_text().splitlines():
         rec = json.loads(line)
         if "val" in rec:
             vals.append((int(rec["step"]), rec["val"]))
         elif "total" in rec:
-            if last > 0 and rec.get("images_per_s"):
+            step = int(rec["step"])
+            if last > 0 and rec.get("images_per_s") and step > last:
                 rates.append(float(rec["images_per_s"]))
-            last = max(last, int(rec["step"]))
-    return vals, last, float(np.median(rates)) if rates else float("nan")
+                seconds += (step - last) * batch / float(rec["images_per_s"])
+            last = max(last, step)
+    return vals, last, float(np.median(rates)) if rates else float("nan"), seconds / 60
+
+
+def arm_batch(readme: str, label: str) -> int:
+    """The arm's --batch-size from its command in README.txt (the last one given wins)."""
+    for line in readme.splitlines():
+        if line.startswith(f"arm {label}:"):
+            words = line.split()
+            sizes = [words[i + 1] for i, w in enumerate(words[:-1]) if w == "--batch-size"]
+            if sizes:
+                return int(sizes[-1])
+    return 4
+
+
+def heldout_cells(folder: Path) -> str | None:
+    """'heldout Abs Rel / d1 | step r / t_err % / length x | real Abs Rel' from an arm's eval folder."""
+    if not (folder / "depth_heldout.json").is_file():
+        return None
+    depth = json.loads((folder / "depth_heldout.json").read_text())
+    poses = [json.loads(p.read_text()) for p in sorted(folder.glob("pose_heldout_[0-9]*.json"))]
+    mean = lambda key: float(np.mean([p[key] for p in poses])) if poses else float("nan")  # noqa: E731
+    real = folder / "real_kitti_000008.json"
+    real_abs = json.loads(real.read_text())["metrics"]["abs_rel"] if real.is_file() else float("nan")
+    return (f"{depth['abs_rel']:.3f} / {depth['d1']:.3f} | {mean('step_corr'):.2f} / {mean('t_err_pct'):.1f} / "
+            f"{mean('length_ratio'):.2f} | {real_abs:.3f}")
 
 
 def draw(curves: dict[str, list[tuple[int, dict]]], path: Path, size: tuple[int, int] = (720, 420)) -> None:
@@ -78,33 +107,39 @@ def main() -> None:
     out = ["# Recipe study: every side-by-side run", "",
            "Built by `python benchmarks/training_study_table.py` from the raw logs in each folder "
            "(`README.txt` there: the machine, the commit, every arm's command). Validation Abs Rel on the "
-           "data's validation drive (64 frames, metric, no median scaling) at common steps, and each "
+           "data's validation drive (metric, no median scaling; 64 frames unless the run's config says "
+           "otherwise) at common steps, and each "
            "arm's training speed (images/s over its logged intervals; the arms of a run shared the CPU "
            "side by side, so compare speeds and curves within a run only).", ""]
     for folder in folders:
         logs = sorted(folder.glob("*.log.jsonl"))
         if not logs:
             continue
-        curves, lasts, speeds = {}, {}, {}
+        readme = (folder / "README.txt").read_text() if (folder / "README.txt").is_file() else ""
+        curves, lasts, speeds, minutes, evals = {}, {}, {}, {}, {}
         for log in logs:
             label = log.name[: -len(".log.jsonl")]
-            curves[label], lasts[label], speeds[label] = arm_curve(log)
+            curves[label], lasts[label], speeds[label], minutes[label] = arm_curve(log, arm_batch(readme, label))
+            evals[label] = heldout_cells(folder / f"{label}.eval")
+        with_eval = any(evals.values())
         common = sorted(set.intersection(*[{s for s, _ in c} for c in curves.values()]))
         shown = [s for s in common if s > 0]
         shown = shown[:: max(1, len(shown) // 5)][-5:] if shown else []
-        readme = (folder / "README.txt").read_text() if (folder / "README.txt").is_file() else ""
-        head = [ln for ln in readme.splitlines() if ln.startswith(("date:", "cpu:", "steps per arm"))]
+        head = [ln for ln in readme.splitlines() if ln.startswith(("date:", "cpu:", "steps per arm", "config:",
+                                                                     "note:"))]
         out += [f"## {folder.name}", "", *[f"- {ln}" for ln in head], "",
-                "| arm | steps | images/s | " + " | ".join(f"step {s}" for s in shown)
-                + " | last: Abs Rel / RMSE / d1 | best Abs Rel |",
-                "|---|---|---|" + "---|" * len(shown) + "---|---|"]
+                "| arm | steps | minutes | images/s | " + " | ".join(f"step {s}" for s in shown)
+                + " | last: Abs Rel / RMSE / d1 | best Abs Rel |"
+                + (" held-out Abs Rel / d1 | step r / t_err % / length x | real frame Abs Rel |" if with_eval else ""),
+                "|---|---|---|---|" + "---|" * len(shown) + "---|---|" + ("---|---|---|" if with_eval else "")]
         for label, curve in curves.items():
             last = curve[-1][1] if curve else None
             best = min((m["abs_rel"] for _, m in curve), default=float("nan"))
             tail = f"{last['abs_rel']:.3f} / {last['rmse']:.2f} / {last['d1']:.3f}" if last else "-"
-            out.append(f"| {label} | {lasts[label]} | {speeds[label]:.2f} | "
+            out.append(f"| {label} | {lasts[label]} | {minutes[label]:.0f} | {speeds[label]:.2f} | "
                        + " | ".join(at_step(curve, s) for s in shown)
-                       + f" | {tail} | {best:.3f} |")
+                       + f" | {tail} | {best:.3f} |"
+                       + (f" {evals[label] or '- | - | -'} |" if with_eval else ""))
         out += ["", f"![{folder.name}]({folder.name}/curves.png)", ""]
         draw(curves, folder / "curves.png")
     text = "\n".join(out) + "\n"
