@@ -41,7 +41,7 @@ FLOORS: tuple[tuple[str, ...], ...] = (
 )
 #: source folder -> the package it holds (pyproject.toml's package-dir)
 FOLDERS = {"undemon": "undemon", "export": "undemon.export", "runtime": "undemon.runtime", "cli": "undemon.cli",
-           "models": "undemon.models"}
+           "models": "undemon.models", "bench": "undemon.bench"}
 
 
 def _unit(module: str) -> str | None:
@@ -84,8 +84,8 @@ def upward_imports(module: str, tree: ast.AST) -> list[str]:
     bad = []
     for name in sorted(_imported_modules(tree)):
         unit = _unit(name)
-        if unit is None or unit == own or (module.startswith(unit + ".") and unit != "undemon"):
-            continue  # another library, the same package, or a parent package (runtime.serve -> runtime)
+        if unit is None or unit == own:
+            continue  # another library, or the same package (a parent package obeys the floors too)
         if _floor(unit) > _floor(own) or (_floor(unit) == _floor(own) and _floor(own) > 0):
             bad.append(f"{name} (floor {_floor(unit)})")
     return bad
@@ -115,11 +115,15 @@ def test_the_floor_check_catches_an_upward_import() -> None:
         ["undemon.train.trainer (floor 3)"]  # across: training and runtime stay apart
     assert upward_imports("undemon.eval.plots", ast.parse("from undemon import bench")) == ["undemon.bench (floor 5)"]
     assert upward_imports("undemon.runtime.serve.app", ast.parse("from undemon.runtime.bundle import X")) == []
+    assert upward_imports("undemon.bench.stages", ast.parse("from undemon.runtime.image import read_image")) == []
+    assert upward_imports("undemon.bench.stages", ast.parse("import undemon.cli.common")) == \
+        ["undemon.cli.common (floor 6)"]
+    assert _module_name(ROOT / "bench" / "stages.py") == "undemon.bench.stages"  # bench/ is undemon.bench
     assert upward_imports("undemon.errors", ast.parse("import undemon.atomic, numpy")) == []
 
 
 def test_bench_imports_point_down_and_spawn_no_cli() -> None:
-    files = sorted((ROOT / "undemon" / "bench").glob("*.py"))
+    files = sorted((ROOT / "bench").glob("*.py"))
     assert len(files) > 5
     for path in files:
         up = [m for m in _imports(path) if m.startswith(("undemon.cli", "undemon.train"))]
