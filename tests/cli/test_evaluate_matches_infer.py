@@ -41,23 +41,70 @@ def frames_f1_to_f12(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return folder
 
 
+def _ate_se3(g: np.ndarray, p: np.ndarray) -> float:
+    """Position RMSE (m) after the rigid motion that best maps p [N, 3] onto g [N, 3] (Horn / Kabsch)."""
+    mg, mp = g.mean(0), p.mean(0)
+    u, _, vt = np.linalg.svd((g - mg).T @ (p - mp))
+    d = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+    rot = u @ d @ vt
+    return float(np.sqrt(np.mean(np.sum((g - (p - mp) @ rot.T - mg) ** 2, axis=1))))
+
+
+def _window_ate(g: list[np.ndarray], p: list[np.ndarray]) -> float:
+    """sqrt(sum_j ||g_j - p_j||^2) / n of one window's positions relative to its first frame."""
+    return float(np.sqrt(sum(np.sum((a - b) ** 2) for a, b in zip(g, p))) / len(g))
+
+
 def test_seq_dir_gives_the_trajectory_of_undemon_infer_odometry(frames_f1_to_f12: Path, tiny_model_dir: Path,
                                                                 tmp_path: Path) -> None:
+    """Scored against the drive's own ground truth (the generator's poses/00.txt): --seq-dir and
+    --pred of undemon-infer's poses give the same figures, and each figure is the one numpy gives
+    here from the poses and from the pose network run window by window."""
+    from undemon.runtime.bundle import ModelBundle
+    from undemon.runtime.image import read_image
+    from undemon.runtime.motion import PoseNetSource
+
+    gt = frames_f1_to_f12.parent / "poses" / "00.txt"
+    G = read_kitti_poses(gt)
+    assert G.shape == (FRAMES, 4, 4) and np.linalg.norm(G[-1, :3, 3]) > 1.0  # the car moves
     res = run(infer_main, "odometry", frames_f1_to_f12, "--out", tmp_path / "odo", "--model", tiny_model_dir)
     assert res.exit_code == 0, res.output
-    infer_poses = tmp_path / "odo" / "poses_kitti.txt"
-    assert read_kitti_poses(infer_poses).shape == (FRAMES, 4, 4)  # the hidden file is not a frame
-    res = run(eval_main, "pose", "--gt", infer_poses, "--seq-dir", frames_f1_to_f12, "--model", tiny_model_dir,
-              "--json", tmp_path / "p.json")
-    assert res.exit_code == 0, res.output
-    seq = json.loads((tmp_path / "p.json").read_text())["sequences"]["poses_kitti"]
-    assert seq["num_frames"] == FRAMES
-    # the same frames in the same order through the same job: the same trajectory to the bit
-    assert seq["ate_se3_rmse_m"] == pytest.approx(0.0, abs=1e-9)
-    assert seq["rpe_trans_rmse_m"] == pytest.approx(0.0, abs=1e-9)
-    assert seq["ate_snippet_m"] == pytest.approx(0.0, abs=1e-9)
-    # the network's per-window predictions were kept: the SfMLearner form is there too
-    assert isinstance(seq["ate_snippet_sfm_m"], float) and "ATE win m" in res.output
+    P = read_kitti_poses(tmp_path / "odo" / "poses_kitti.txt")
+    assert P.shape == (FRAMES, 4, 4)  # the hidden file is not a frame
+    figures, outputs = {}, {}
+    for name, source in (("seq", ["--seq-dir", frames_f1_to_f12, "--model", tiny_model_dir]),
+                         ("pred", ["--pred", tmp_path / "odo" / "poses_kitti.txt"])):
+        res = run(eval_main, "pose", "--gt", gt, "--seq", "d", *source, "--json", tmp_path / f"{name}.json")
+        assert res.exit_code == 0, res.output
+        figures[name] = json.loads((tmp_path / f"{name}.json").read_text())["sequences"]["d"]
+        outputs[name] = res.output
+    seq, pred = figures["seq"], figures["pred"]
+    assert seq["num_frames"] == pred["num_frames"] == FRAMES
+    assert "ATE win m" in outputs["seq"] and "ATE win m" not in outputs["pred"]
+    # the reference: the whole trajectory rigidly aligned, and the chained trajectory's 3-frame windows
+    ate = _ate_se3(G[:, :3, 3], P[:, :3, 3])
+    assert ate > 1e-3  # a random-weight model: far from the truth, so agreeing figures mean something
+    rel = [[np.linalg.inv(T[k]) @ T[k + j] for j in range(3)] for T in (G, P) for k in range(FRAMES - 2)]
+    g_rel, p_rel = rel[:FRAMES - 2], rel[FRAMES - 2:]
+    snip = np.mean([_window_ate([a[:3, 3] for a in gw], [b[:3, 3] for b in pw]) for gw, pw in zip(g_rel, p_rel)])
+    for m in (seq, pred):
+        assert m["ate_se3_rmse_m"] == pytest.approx(ate, rel=1e-6, abs=1e-9)
+        assert m["ate_snippet_m"] == pytest.approx(snip, rel=1e-6)
+    assert seq["rpe_trans_rmse_m"] == pytest.approx(pred["rpe_trans_rmse_m"], rel=1e-9)
+    # SfMLearner's form: each window scored with the network's own prediction for it
+    source = PoseNetSource(ModelBundle.load(tiny_model_dir, need=("pose",)))
+    files = sorted(frames_f1_to_f12.glob("f*.png"), key=lambda f: int(f.stem[1:]))
+    prepared = [source.prepare(read_image(f)) for f in files]
+    c = source.target_index
+    sfm = []
+    for k, gw in enumerate(g_rel):
+        rel_pred = source.relative_poses(prepared[k:k + 3])  # T_{c->j}, j != c in time order
+        T = [*rel_pred[:c], np.eye(4), *rel_pred[c:]]
+        window = [T[0] @ np.linalg.inv(t) for t in T]  # camera j in camera 0's frame
+        sfm.append(_window_ate([a[:3, 3] for a in gw], [b[:3, 3] for b in window]))
+    assert seq["ate_snippet_sfm_m"] == pytest.approx(float(np.mean(sfm)), rel=1e-5)
+    assert seq["ate_snippet_sfm_m"] != pytest.approx(seq["ate_snippet_m"], rel=1e-3)  # not the chained form
+    assert "ate_snippet_sfm_m" not in pred  # a pose file holds no per-window predictions
 
 
 @pytest.fixture(scope="module")
