@@ -209,16 +209,6 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
 # ---------------------------------------------------------------------------------------- depth
 
 
-def _model_disparity(model: Path | None):  # noqa: ANN202
-    """(image path -> disparity [h, w] fraction of width, the model's training baseline in metres)."""
-    from undemon.runtime.bundle import ModelBundle
-    from undemon.runtime.depth import DepthEstimator
-    from undemon.runtime.image import read_image
-
-    estimator = DepthEstimator(ModelBundle.load(model, need=("disp",)))
-    return (lambda path: estimator.disparity_fraction(read_image(path))), float(estimator.metadata.baseline_m)
-
-
 def _model_disparity_baseline(model: Path | None) -> float:
     """The training baseline (metres) of ``model`` (None: the bundled one), to turn saved depths back
     into the model's disparities."""
@@ -289,8 +279,12 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
         predict = predictor_for(pred_path, split_image_stems(kind_split, entries), pred_kind,
                                 disparity_baseline_m=back)
     else:
-        disparity_of, model_baseline = _model_disparity(model)
-        predict = model_predictor(disparity_of, baseline if baseline is not None else model_baseline)
+        from undemon.runtime.bundle import ModelBundle
+        from undemon.runtime.depth import DepthEstimator
+
+        estimator = DepthEstimator(ModelBundle.load(model, need=("disp",)))
+        predict = model_predictor(estimator.file_disparity_fraction,
+                                  baseline if baseline is not None else float(estimator.metadata.baseline_m))
     if kind_split == "object":
         samples = object_samples(data, entries, int(velodyne_offset))
     elif kind_split == "plain":

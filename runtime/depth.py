@@ -8,6 +8,7 @@ depth_m = f_x * b / disparity_px (DESIGN.md section 6).
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +17,7 @@ from undemon.camera import Camera
 from undemon.disparity import disparity_and_depth
 from undemon.errors import BadInputError, ModelError
 from undemon.runtime.bundle import ModelBundle, OnnxModel, wrong_kind
-from undemon.runtime.image import ChannelOrder, resize, to_network_input
+from undemon.runtime.image import ChannelOrder, read_image, resize, to_network_input
 from undemon.runtime.intrinsics import default_camera
 
 __all__ = ["DepthResult", "DepthEstimator", "estimate_depth", "depth_from_disparity", "camera_for_image"]
@@ -101,6 +102,10 @@ class DepthEstimator:
     def disparity_fraction(self, image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:
         """Left disparity (fraction of width), (H_net, W_net) float32, at the network size."""
         return self.run_network(self.network_input(image, order))
+
+    def file_disparity_fraction(self, path: str | os.PathLike[str]) -> np.ndarray:
+        """``disparity_fraction`` of an image file (BadInputError naming a file it cannot read)."""
+        return self.disparity_fraction(read_image(path))
 
     def result(self, disp_net: np.ndarray, width: int, height: int, camera: Camera | None = None) -> DepthResult:
         """DepthResult at ``width`` x ``height`` (the input image's size) from ``run_network``'s output."""
