@@ -13,7 +13,7 @@ import json
 import logging
 import os
 import tempfile
-from collections.abc import Awaitable, Callable
+from collections.abc import Awaitable, Callable, Sequence
 from importlib import resources
 from pathlib import Path
 
@@ -100,18 +100,20 @@ class Service:
         pose = models[0].pose_source()
         self.snippet, self.target_index = int(pose.snippet), int(pose.target_index)
 
-    async def _body(self, request: Request) -> bytes:
-        return await read_body(request, self.config.max_upload_bytes, self.config.read_timeout_s)
+    async def _accepted(self, request: Request, types: Sequence[str], wanted: str) -> tuple[str, bytes]:
+        """(media type, body) of a request sent as multipart/form-data or one of ``types`` (else 415:
+        "send ``wanted``"), read once a worker or a queue place is free (else 503)."""
+        mtype = media_type(request)
+        if mtype != "multipart/form-data" and mtype not in types:
+            raise HttpError(415, f"Content-Type {mtype or '(none)'!r}: send {wanted}")
+        self.pool.check()
+        return mtype, await read_body(request, self.config.max_upload_bytes, self.config.read_timeout_s)
 
     async def depth(self, request: Request) -> Response:
         """POST /depth: image bytes (or multipart field ``image``) -> depth in the chosen format."""
         fmt = choose_format(request.query_params.get("format"), request.headers.get("accept"))
-        mtype = media_type(request)
-        if mtype != "multipart/form-data" and mtype not in IMAGE_TYPES:
-            raise HttpError(415, f"Content-Type {mtype or '(none)'!r}: send image/png, image/jpeg, "
-                                 "application/octet-stream or multipart/form-data with a field 'image'")
-        self.pool.check()
-        body = await self._body(request)
+        mtype, body = await self._accepted(request, IMAGE_TYPES, "image/png, image/jpeg, application/octet-stream or "
+                                                                 "multipart/form-data with a field 'image'")
         params = {k: v for k, v in request.query_params.items() if k in ("fx", "fy", "cx", "cy")}
         if mtype == "multipart/form-data":
             form = await read_form(request, body, max_files=1)
@@ -137,12 +139,9 @@ class Service:
 
     async def odometry(self, request: Request) -> Response:
         """POST /odometry: a video, or multipart frames (field ``frames``, in time order) -> JSON trajectory."""
-        mtype = media_type(request)
-        if mtype != "multipart/form-data" and mtype not in VIDEO_TYPES:
-            raise HttpError(415, f"Content-Type {mtype or '(none)'!r}: send a video ({', '.join(VIDEO_TYPES[:3])}, "
-                                 "...) or multipart/form-data with the frames in fields 'frames'")
-        self.pool.check()
-        body = await self._body(request)
+        mtype, body = await self._accepted(request, VIDEO_TYPES,
+                                           f"a video ({', '.join(VIDEO_TYPES[:3])}, ...) or multipart/form-data "
+                                           "with the frames in fields 'frames'")
         if mtype in VIDEO_TYPES:
             return await self._odometry_video(body, VIDEO_SUFFIX[mtype])
         form = await read_form(request, body, max_files=self.config.max_frames)
