@@ -16,6 +16,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from torch_blocker import BLOCK_TORCH
@@ -103,6 +104,20 @@ def start_server(*args: str, env: dict[str, str] | None = None, timeout: float =
             return ServerProcess(proc, match.group(1), int(match.group(2)), lines)
     proc.kill()
     raise AssertionError(f"undemon-serve did not start within {timeout} s: {''.join(lines)}")
+
+
+def server_fixture(*args: str, env: dict[str, str] | None = None):  # noqa: ANN201 - a pytest fixture
+    """A module-scoped fixture: ``start_server(*args, env=env)``, stopped after the module's tests
+    (``server = server_fixture("--workers", "2")`` in a test module)."""
+    import pytest
+
+    @pytest.fixture(scope="module")
+    def fixture() -> Iterator[ServerProcess]:
+        srv = start_server(*args, env=env)
+        yield srv
+        srv.stop()
+
+    return fixture
 
 
 def multipart(parts: list[tuple[str, str | None, bytes]], boundary: str = "undemonTestBoundary7") -> tuple[bytes, str]:

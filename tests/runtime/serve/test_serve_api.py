@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 import pytest
 
-from serve_process import ServerProcess, multipart, start_server
+from serve_process import ServerProcess, multipart, server_fixture
 
 ROOT = Path(__file__).resolve().parents[3]
 STREET = ROOT / "samples" / "street.png"
@@ -22,11 +22,7 @@ SEQUENCE = ROOT / "samples" / "sequence"
 VIDEO = ROOT / "runtime" / "serve" / "static" / "samples" / "sequence.mp4"
 
 
-@pytest.fixture(scope="module")
-def server() -> ServerProcess:
-    srv = start_server("--workers", "2")
-    yield srv
-    srv.stop()
+server = server_fixture("--workers", "2")
 
 
 @pytest.fixture(scope="module")

@@ -14,26 +14,18 @@ import cv2
 import numpy as np
 import pytest
 
-from serve_process import ServerProcess, multipart, start_server
+from serve_process import ServerProcess, multipart, server_fixture
 
 ROOT = Path(__file__).resolve().parents[3]
 STREET = ROOT / "samples" / "street.png"
 SMALL = cv2.imencode(".png", cv2.resize(cv2.imread(str(STREET)), (310, 94), interpolation=cv2.INTER_AREA))[1].tobytes()
 
 
-@pytest.fixture(scope="module")
-def server() -> ServerProcess:
-    srv = start_server("--workers", "1")
-    yield srv
-    srv.stop()
+server = server_fixture("--workers", "1")
 
 
-@pytest.fixture(scope="module")
-def tight() -> ServerProcess:
-    """One worker, no queue, a 1 s read timeout and a 4 MB upload limit."""
-    srv = start_server("--workers", "1", "--queue-size", "0", "--read-timeout", "1", "--max-upload-mb", "4")
-    yield srv
-    srv.stop()
+#: one worker, no queue, a 1 s read timeout and a 4 MB upload limit
+tight = server_fixture("--workers", "1", "--queue-size", "0", "--read-timeout", "1", "--max-upload-mb", "4")
 
 
 def error_of(status: int, body: bytes) -> dict:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from serve_process import ServerProcess, start_server
+from serve_process import ServerProcess, server_fixture
 
 ROOT = Path(__file__).resolve().parents[3]
 STREET = ROOT / "samples" / "street.png"
@@ -34,11 +34,7 @@ def _need_browser() -> None:
         pytest.skip(f"no {', '.join(missing)}")
 
 
-@pytest.fixture(scope="module")
-def server() -> ServerProcess:
-    srv = start_server("--workers", "2")
-    yield srv
-    srv.stop()
+server = server_fixture("--workers", "2")
 
 
 @pytest.fixture(scope="module")

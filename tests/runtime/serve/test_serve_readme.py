@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from serve_process import ServerProcess, start_server
+from serve_process import ServerProcess, server_fixture
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -23,11 +23,7 @@ def _section() -> str:
     return text.split("## Service: undemon-serve", 1)[1].split("\n## ", 1)[0]
 
 
-@pytest.fixture(scope="module")
-def server() -> ServerProcess:
-    srv = start_server("--workers", "1")
-    yield srv
-    srv.stop()
+server = server_fixture("--workers", "1")
 
 
 def _here(text: str, server: ServerProcess) -> str:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from serve_process import ServerProcess, start_server
+from serve_process import ServerProcess, server_fixture, start_server
 
 ROOT = Path(__file__).resolve().parents[3]
 STREET = ROOT / "samples" / "street.png"
@@ -18,19 +18,11 @@ PROTECTED = [("POST", "/depth"), ("POST", "/odometry"), ("GET", "/metrics"), ("G
 PUBLIC = ["/healthz", "/readyz", "/", "/docs", "/static/viewer.js"]
 
 
-@pytest.fixture(scope="module")
-def plain() -> ServerProcess:
-    srv = start_server("--workers", "1")
-    yield srv
-    srv.stop()
+plain = server_fixture("--workers", "1")
 
 
-@pytest.fixture(scope="module")
-def env_token() -> ServerProcess:
-    srv = start_server("--workers", "1", "--cors-origin", "http://app.example",
-                       env={"UNDEMON_SERVE_TOKEN": "from-the-environment"})
-    yield srv
-    srv.stop()
+env_token = server_fixture("--workers", "1", "--cors-origin", "http://app.example",
+                           env={"UNDEMON_SERVE_TOKEN": "from-the-environment"})
 
 
 def _listening_addresses(port: int) -> set[str]:
