@@ -33,7 +33,9 @@ Examples:
 @click.option("--batch-size", type=int, default=None, help="Images per step per process [4].")
 @click.option("--height", type=int, default=None, help="Training height, multiple of 128 [256].")
 @click.option("--width", type=int, default=None, help="Training width, multiple of 128 [512].")
-@click.option("--width-mult", type=float, default=None, help="Channel multiplier; 1.0 = paper size [1.0].")
+@click.option("--width-mult", type=float, default=None,
+              help="Channel multiplier; 1.0 = paper size [1.0]. With --init, a larger one widens the weights' "
+                   "DispNet: the same disparities before the first step, new channels that start silent.")
 @click.option("--decoder-norm", type=click.Choice(["none", "group"]), default=None,
               help="Normalisation after each DispNet decoder conv: none (the paper) or GroupNorm [none].")
 @click.option("--pose-width-mult", type=float, default=None,
@@ -106,6 +108,10 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
         if resume:
             raise BadInputError(INIT_WITH_RESUME)
         weights = load_init(init)
+        if width_mult is not None and width_mult > weights.net_config["width_mult"]:
+            from undemon.train.init_weights import widened
+
+            weights = widened(weights, width_mult)  # the same disparities; the new channels start silent
         for key, value in weights.net_config.items():  # the network's shape is the weights'
             given = overrides.get(key)
             if given is not None and given != value:

@@ -21,7 +21,7 @@ from undemon.model_format import MODEL_FILES, SUMMARY_FILE
 from undemon.nets.pose_net import OUTPUT_SCALE
 from undemon.train.checkpoint import build_networks, load_checkpoint
 
-__all__ = ["ARCHITECTURE_KEYS", "INIT_WITH_RESUME", "InitWeights", "load_init", "onnx_state_dict"]
+__all__ = ["ARCHITECTURE_KEYS", "INIT_WITH_RESUME", "InitWeights", "load_init", "onnx_state_dict", "widened"]
 
 ARCHITECTURE_KEYS = ("height", "width", "snippet", "width_mult", "min_channels", "decoder_norm",
                      "pose_width_mult", "pose_translation_scale")
@@ -130,3 +130,19 @@ def onnx_state_dict(path: Path) -> dict[str, torch.Tensor]:
             if len(node.input) > 2 and node.input[2] in inits:
                 state[f"{prefix}.bias"] = torch.from_numpy(numpy_helper.to_array(inits[node.input[2]]).copy())
     return state
+
+
+def widened(init: InitWeights, width_mult: float, seed: int = 0) -> InitWeights:
+    """``init`` with its DispNet widened to ``width_mult`` (``undemon.train.widen``): the same
+    disparities before the first step; the new channels' own filters come from ``seed``."""
+    from undemon.train.widen import widen_disp_state
+
+    if width_mult == init.net_config["width_mult"]:
+        return init
+    trained, _ = build_networks(init.net_config)
+    config = {**init.net_config, "width_mult": float(width_mult)}
+    torch.manual_seed(seed)
+    wider, _ = build_networks(config)
+    state = widen_disp_state(init.disp_state, trained, wider)
+    return InitWeights(f"{init.source} (DispNet widened from {init.net_config['width_mult']:g} to {width_mult:g})",
+                       config, state, init.pose_state, init.step)
