@@ -82,7 +82,10 @@ def test_each_block_is_warmed_up_for_its_milliseconds() -> None:
     timing = time_blocks({"r": two_ms}, runs=3, block=3, settle=0.01, warmup=0, warm_ms=12)
     assert timing.warm_ms == 12 and timing.stats["r"].runs == 3
     untimed = len(calls) - 3
-    assert 5 <= untimed <= 8  # ~12 ms of 2 ms calls before the block, not one call
+    starts = [t - calls[0] for t in calls]
+    # untimed calls until 12 ms have passed by the clock, however long a 2 ms sleep takes on a loaded
+    # machine (it counted 5-8 calls: 4 at load 9), then the block
+    assert untimed >= 1 and starts[untimed - 1] < 0.012 <= starts[untimed] + 0.001, (untimed, starts)
     big: list[int] = []
     time_blocks({"big": lambda: (big.append(1), time.sleep(0.03))}, runs=2, block=2, settle=0.01, warmup=0,
                 warm_ms=12)
@@ -102,9 +105,25 @@ def test_spin_check_sees_a_thread_that_keeps_spinning() -> None:
                 pass
         threading.Thread(target=burn, daemon=True).start()
 
+    def busy_thread_cpu_ms(seconds: float) -> float:
+        """CPU ms a busy thread gets here in ``seconds`` now (a share of a core: less on a loaded machine)."""
+        def burn_until(end: float) -> None:
+            while time.perf_counter() < end:
+                pass
+
+        thread = threading.Thread(target=burn_until, args=(time.perf_counter() + seconds,))
+        cpu0 = time.process_time()
+        thread.start()
+        thread.join()
+        return 1000.0 * (time.process_time() - cpu0)
+
+    reference = busy_thread_cpu_ms(0.15)  # the spin check's window: the second half of the 0.3 s pause
     timing = time_blocks({"spinner": spin, "quiet": lambda: None}, runs=2, block=1, settle=0.3, warmup=0)
     stop.set()
-    assert timing.spin_ms["spinner"] > 10 and timing.spin_ms["quiet"] < timing.spin_ms["spinner"]
+    # the spinner's thread is seen burning for a good part of what a busy thread gets now (it was
+    # "> 10 ms", which a busy thread at nice 15 and load 9 does not get in 0.15 s)
+    assert timing.spin_ms["spinner"] > 0.25 * reference, (timing.spin_ms, reference)
+    assert timing.spin_ms["quiet"] < timing.spin_ms["spinner"]
 
 
 def test_handwritten_onnx_probes_are_valid_and_compute_the_product(tmp_path: Path) -> None:
