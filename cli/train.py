@@ -8,6 +8,7 @@ import click
 
 from undemon.cli.common import run_cli, version_option
 from undemon.errors import BadInputError
+from undemon.precision import TRAINING as TRAINING_PRECISIONS
 
 EXAMPLES = """
 \b
@@ -48,7 +49,7 @@ Examples:
               help="Frames between a snippet's frames [1]; a 30 fps camera: 3 (KITTI is 10 Hz).")
 @click.option("--lr", type=float, default=None, help="Adam learning rate [1e-4].")
 @click.option("--device", type=str, default=None, help="auto (CUDA when present), cpu, cuda, cuda:1 [auto].")
-@click.option("--precision", type=click.Choice(["auto", "fp32", "bf16"]), default=None,
+@click.option("--precision", type=click.Choice(TRAINING_PRECISIONS), default=None,
               help="Networks' arithmetic. auto: bf16 autocast on a CPU with AMX-BF16 or AVX512-BF16, fp32 on "
                    "other CPUs, mixed precision on CUDA [auto]. Losses and weights stay fp32.")
 @click.option("--compile-loss/--no-compile-loss", default=None,

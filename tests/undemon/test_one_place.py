@@ -196,18 +196,18 @@ def test_one_set_of_precisions() -> None:
     import ast
     from pathlib import Path
 
-    from undemon.cli import bench, infer, serve
+    from undemon.cli import bench, infer, serve, train
     from undemon.precision import ARITHMETIC, CHOICES, TRAINING
     from undemon.runtime import backends, bundle
 
     assert backends.PRECISIONS == ARITHMETIC and bundle.PRECISIONS == CHOICES == ("auto", *ARITHMETIC)
     assert set(CHOICES) - set(TRAINING) == {"int8"}
-    for command in (infer.depth, infer.odometry, bench.main, serve.main):
+    for command, wanted in ((infer.depth, CHOICES), (infer.odometry, CHOICES), (bench.main, CHOICES),
+                            (serve.main, CHOICES), (train.main, TRAINING)):
         choices = [p.type.choices for p in command.params if p.name == "precision"]
-        assert choices and tuple(choices[0]) == CHOICES, command.name
+        assert choices and tuple(choices[0]) == wanted, command.name
     root = Path(__file__).resolve().parents[2]
-    # the training command's own files (undemon/train/config.py, cli/train.py) still spell training's set
-    skip = {root / "undemon" / "precision.py", root / "undemon" / "train" / "config.py", root / "cli" / "train.py"}
+    skip = {root / "undemon" / "precision.py"}
     for folder in ("undemon", "runtime", "export", "cli"):
         for path in sorted((root / folder).rglob("*.py")):
             for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):

@@ -11,6 +11,7 @@ from typing import Any
 from undemon.errors import BadInputError
 from undemon.nets.disp_net import DECODER_NORMS
 from undemon.nets.pose_net import TRANSLATION_SCALE
+from undemon.precision import TRAINING
 
 __all__ = ["TrainConfig", "load_config"]
 
@@ -76,8 +77,8 @@ class TrainConfig:
         for name in ("batch_size", "steps", "checkpoint_every", "val_every", "log_every"):
             if getattr(self, name) <= 0:
                 raise BadInputError(f"{name} must be positive, got {getattr(self, name)}")
-        if self.precision not in ("auto", "fp32", "bf16"):
-            raise BadInputError(f"--precision must be auto, fp32 or bf16, got {self.precision!r}")
+        if self.precision not in TRAINING:
+            raise BadInputError(f"--precision must be one of {', '.join(TRAINING)}, got {self.precision!r}")
         if self.decoder_norm not in DECODER_NORMS:
             raise BadInputError(f"--decoder-norm must be one of {', '.join(DECODER_NORMS)}, got {self.decoder_norm!r}")
         if self.threads < 0:
