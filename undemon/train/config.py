@@ -31,7 +31,7 @@ class TrainConfig:
     pose_translation_scale: float = TRANSLATION_SCALE  # factor on the translation head (paper 0.1; nets.pose_net)
     batch_size: int = 4
     steps: int = 200_000
-    lr: float = 1e-4  # the authors' code; the paper's 1e-3 collapsed the disparity in our trials
+    lr: float = 1e-4  # the authors' code; the paper's 1e-3 sat at near-zero disparity for 150 steps (benchmarks/training.md section 6)
     beta1: float = 0.9
     beta2: float = 0.99
     lr_milestones: tuple[float, ...] = (0.6, 0.8)  # halve at 3/5 and 4/5 of the steps
