@@ -97,10 +97,14 @@ def test_init_cli(tiny_checkpoint: Path, tiny_model_dir: Path, tiny_kitti_raw: P
     assert "weights from" in result.output and "3 steps behind them" in result.output
     state = load_checkpoint(tmp_path / "a" / "last.pt")
     assert state["config"]["width_mult"] == 0.0625 and state["config"]["init_steps"] == 3
-    # a shape option that contradicts the weights: one line, exit 2
+    # a shape option that contradicts the weights: one line, exit 2 (a wider --width-mult widens instead:
+    # test_widen.py)
     result = runner.invoke(train_main, [*base, "--out", str(tmp_path / "b"), "--init", str(tiny_model_dir),
-                                        "--width-mult", "0.5"])
-    assert result.exit_code == 2 and "width-mult 0.0625, not 0.5" in result.output
+                                        "--width-mult", "0.03125"])
+    assert result.exit_code == 2 and "width-mult 0.0625, not 0.03125" in result.output
+    result = runner.invoke(train_main, [*base, "--out", str(tmp_path / "b"), "--init", str(tiny_model_dir),
+                                        "--height", "256"])
+    assert result.exit_code == 2 and "height 128, not 256" in result.output
     assert not (tmp_path / "b").exists()
     result = runner.invoke(train_main, [*base, "--out", str(tmp_path / "a"), "--init", str(tiny_checkpoint),
                                         "--resume"])
