@@ -1,8 +1,8 @@
 """The UnDEMoN disparity network (paper section 3.4; DESIGN.md section 3).
 
-DispNet-style encoder-decoder, ReLU, no normalisation (optionally GroupNorm in the decoder). Encoder: 7 conv pairs (first conv
-stride 2) with 32..512 channels; decoder: 7 upsampling stages with skips from the encoder
-and, at the 3 finest stages, the upsampled coarser disparity. Output: 4 scales, each
+DispNet-style encoder-decoder, ReLU, no normalisation (optionally GroupNorm in the decoder).
+Encoder: 7 conv pairs (first conv stride 2) with 32..512 channels; decoder: 7 upsampling stages
+with skips from the encoder and, at the 3 finest stages, the upsampled coarser disparity. Output: 4 scales, each
 [B, 2, H/2^s, W/2^s] (channel 0 = left disparity, 1 = right), as a fraction of image width in
 [1e-5, 0.3]. H and W must be multiples of 128.
 """
@@ -76,10 +76,14 @@ class DispNet(nn.Module):
         enc = [scaled_channels(c, width_mult, min_channels) for c in ENCODER_CHANNELS]
         dec = [scaled_channels(c, width_mult, min_channels) for c in DECODER_CHANNELS]
 
+        # the channels of the parts each conv reads, in forward's concatenation order, keyed by the
+        # conv's parameter prefix (undemon.train.widen maps a trained network's channels with it)
+        self.input_parts: dict[str, tuple[int, ...]] = {}
         self.encoder = nn.ModuleList()
         in_ch = 3
-        for ch, k in zip(enc, ENCODER_KERNELS):
+        for j, (ch, k) in enumerate(zip(enc, ENCODER_KERNELS)):
             self.encoder.append(nn.Sequential(conv_relu(in_ch, ch, k, stride=2), conv_relu(ch, ch, k)))
+            self.input_parts[f"encoder.{j}.0.0"], self.input_parts[f"encoder.{j}.1.0"] = (in_ch,), (ch,)
             in_ch = ch
 
         # Decoder stage i upsamples to encoder level 5 - i (level -1 = input resolution).
@@ -90,10 +94,13 @@ class DispNet(nn.Module):
             skip_level = len(enc) - 2 - i
             skip_ch = enc[skip_level] if skip_level >= 0 else 0
             disp_ch = 2 if i >= 4 else 0  # stages 4, 5, 6 get the upsampled coarser disparity
+            parts = tuple(c for c in (ch, skip_ch, disp_ch) if c)
             self.upconvs.append(UpConv(in_ch, ch, norm=decoder_norm))
-            self.iconvs.append(conv_relu(ch + skip_ch + disp_ch, ch, 3, norm=decoder_norm))
+            self.iconvs.append(conv_relu(sum(parts), ch, 3, norm=decoder_norm))
+            self.input_parts[f"upconvs.{i}.conv.0"], self.input_parts[f"iconvs.{i}.0"] = (in_ch,), parts
             if i >= 3:
                 self.disp_heads[str(i)] = _DispHead(ch)
+                self.input_parts[f"disp_heads.{i}.conv"] = (ch,)
             in_ch = ch
         init_relu_convs(self)
         for head in self.disp_heads.values():

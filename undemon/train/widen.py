@@ -15,41 +15,11 @@ from __future__ import annotations
 import torch
 
 from undemon.errors import BadInputError
-from undemon.nets.disp_net import DECODER_CHANNELS, ENCODER_CHANNELS, DispNet
-from undemon.nets.layers import scaled_channels
+from undemon.nets.disp_net import DispNet
 
 __all__ = ["widen_disp_state"]
 
 Segments = list[tuple[int, int]]  # (channels in the wider network, channels in the trained one) per input part
-
-
-def _channels(net: DispNet) -> tuple[list[int], list[int]]:
-    enc = [scaled_channels(c, net.width_mult, net.min_channels) for c in ENCODER_CHANNELS]
-    dec = [scaled_channels(c, net.width_mult, net.min_channels) for c in DECODER_CHANNELS]
-    return enc, dec
-
-
-def _conv_inputs(new: DispNet, old: DispNet) -> dict[str, Segments]:
-    """Each conv's input parts as (new, old) channel counts, keyed by the conv's parameter prefix."""
-    (enc_n, dec_n), (enc_o, dec_o) = _channels(new), _channels(old)
-    parts: dict[str, Segments] = {}
-    for i in range(len(enc_n)):
-        parts[f"encoder.{i}.0.0"] = [(enc_n[i - 1], enc_o[i - 1])] if i else [(3, 3)]
-        parts[f"encoder.{i}.1.0"] = [(enc_n[i], enc_o[i])]
-    prev = (enc_n[-1], enc_o[-1])
-    for i in range(len(dec_n)):
-        parts[f"upconvs.{i}.conv.0"] = [prev]
-        skip_level = len(enc_n) - 2 - i
-        segments = [(dec_n[i], dec_o[i])]
-        if skip_level >= 0:
-            segments.append((enc_n[skip_level], enc_o[skip_level]))
-        if i >= 4:  # the upsampled coarser disparity (left, right)
-            segments.append((2, 2))
-        parts[f"iconvs.{i}.0"] = segments
-        if str(i) in new.disp_heads:
-            parts[f"disp_heads.{i}.conv"] = [(dec_n[i], dec_o[i])]
-        prev = (dec_n[i], dec_o[i])
-    return parts
 
 
 def _old_input_index(segments: Segments) -> torch.Tensor:
@@ -72,7 +42,8 @@ def widen_disp_state(trained: dict[str, torch.Tensor], trained_net: DispNet, wid
         raise BadInputError("widening a DispNet needs one without a decoder normalisation")
     trained_net.load_state_dict(trained, strict=True)
     state = {k: v.detach().clone() for k, v in wider.state_dict().items()}
-    for prefix, segments in _conv_inputs(wider, trained_net).items():
+    for prefix, parts in wider.input_parts.items():
+        segments = list(zip(parts, trained_net.input_parts[prefix]))
         w_old, b_old = trained[f"{prefix}.weight"], trained[f"{prefix}.bias"]
         w_new = state[f"{prefix}.weight"]
         out_old = w_old.shape[0]
