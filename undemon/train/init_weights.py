@@ -141,8 +141,9 @@ def widened(init: InitWeights, width_mult: float, seed: int = 0) -> InitWeights:
         return init
     trained, _ = build_networks(init.net_config)
     config = {**init.net_config, "width_mult": float(width_mult)}
-    torch.manual_seed(seed)
-    wider, _ = build_networks(config)
+    with torch.random.fork_rng(devices=[]):  # the caller's random stream is left as it was
+        torch.manual_seed(seed)
+        wider, _ = build_networks(config)
     state = widen_disp_state(init.disp_state, trained, wider)
     return InitWeights(f"{init.source} (DispNet widened from {init.net_config['width_mult']:g} to {width_mult:g})",
                        config, state, init.pose_state, init.step)
