@@ -39,6 +39,9 @@ Examples:
                    "DispNet: the same disparities before the first step, new channels that start silent.")
 @click.option("--decoder-norm", type=click.Choice(["none", "group"]), default=None,
               help="Normalisation after each DispNet decoder conv: none (the paper) or GroupNorm [none].")
+@click.option("--colour-augment", type=click.Choice(["paper", "wide"]), default=None,
+              help="Colour augmentation: the paper's brightness, gamma and colour changes, or those plus "
+                   "contrast and saturation (wide), for models that meet real photographs [paper].")
 @click.option("--pose-width-mult", type=float, default=None,
               help="PoseNet channel multiplier [same as --width-mult]; 1.0 = paper size.")
 @click.option("--pose-translation-scale", type=float, default=None,
@@ -80,6 +83,7 @@ Examples:
 @run_cli
 def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_size: int | None,
          height: int | None, width: int | None, width_mult: float | None, decoder_norm: str | None,
+         colour_augment: str | None,
          pose_width_mult: float | None,
          pose_translation_scale: float | None, snippet: str | None, frame_step: int | None, lr: float | None, device: str | None, precision: str | None,
          compile_loss: bool | None, threads: int | None,
@@ -96,7 +100,7 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
     from undemon.train.trainer import Trainer
 
     overrides = {"steps": steps, "batch_size": batch_size, "height": height, "width": width,
-                 "width_mult": width_mult, "decoder_norm": decoder_norm, "snippet": int(snippet) if snippet else None, "lr": lr,
+                 "width_mult": width_mult, "decoder_norm": decoder_norm, "colour_augment": colour_augment, "snippet": int(snippet) if snippet else None, "lr": lr,
                  "frame_step": frame_step,
                  "pose_width_mult": pose_width_mult, "pose_translation_scale": pose_translation_scale, "precision": precision, "compile_loss": compile_loss, "threads": threads,
                  "log_every": log_every, "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,

@@ -3,23 +3,34 @@
 Each with p = 0.5: horizontal flip (flip all images and swap left and right; cx -> W - 1 - cx, the
 mirror of the principal point with pixel centres at integer coordinates, ``undemon.geometry.warp``),
 brightness in [0.5, 2.0], gamma in [0.8, 1.2], per-channel colour in [0.8, 1.2]; clipped to [0, 1].
+These are the paper's. ``wide`` adds two more, each with p = 0.5, drawn after the paper's so that
+the paper's draws stay the same: contrast in [0.5, 1.6] about the snippet's mean grey level, and
+saturation in [0.4, 1.6] (a blend with each pixel's grey level). Real street photographs have
+deeper shadows and brighter skies than the synthetic drives; the model should not read depth
+from the contrast.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["augment_snippet"]
+__all__ = ["augment_snippet", "COLOUR_AUGMENTS"]
+
+COLOUR_AUGMENTS = ("paper", "wide")  # the paper's colour changes, or those plus contrast and saturation
+CONTRAST_RANGE = (0.5, 1.6)
+SATURATION_RANGE = (0.4, 1.6)
+_GREY = np.array([0.299, 0.587, 0.114], np.float32)  # RGB weights of the grey level
 
 
-def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray,
-                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.random.Generator,
+                    wide: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Augment a stereo snippet.
 
     Args:
         left, right: [n, 3, H, W] float32 in [0, 1].
         K: [3, 3] intrinsics at the same size.
         rng: the sample's generator (seeded per sample for exact replay).
+        wide: add contrast and saturation changes to the paper's.
     Returns:
         (left, right, K) augmented; inputs are not modified.
     """
@@ -27,6 +38,11 @@ def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray,
     brightness = rng.uniform(0.5, 2.0)
     gamma_value = rng.uniform(0.8, 1.2)
     colours = rng.uniform(0.8, 1.2, size=3).astype(np.float32)
+    contrast = saturation = False
+    if wide:
+        contrast, saturation = rng.random(2) < 0.5
+        contrast_value = np.float32(rng.uniform(*CONTRAST_RANGE))
+        saturation_value = np.float32(rng.uniform(*SATURATION_RANGE))
     K = K.copy()
     if flip:
         left, right = right[..., ::-1], left[..., ::-1]
@@ -41,4 +57,20 @@ def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray,
         if colour:
             x = x * colours[None, :, None, None]
         out.append(np.clip(x, 0.0, 1.0).astype(np.float32))
+    if contrast:  # one pivot for the whole snippet, so every image gets the same change
+        pivot = np.mean([_grey(x).mean() for x in out], dtype=np.float32)
+        out = [np.clip(pivot + contrast_value * (x - pivot), 0.0, 1.0) for x in out]
+    if saturation:
+        out = [_saturate(x, saturation_value) for x in out]
     return out[0], out[1], K
+
+
+def _saturate(images: np.ndarray, factor: np.float32) -> np.ndarray:
+    """RGB images [n, 3, H, W] blended with their grey level: 0 gives grey, 1 the input."""
+    grey = _grey(images)
+    return np.clip(grey + factor * (images - grey), 0.0, 1.0)
+
+
+def _grey(images: np.ndarray) -> np.ndarray:
+    """Grey level [n, 1, H, W] of RGB images [n, 3, H, W]."""
+    return np.einsum("c,nchw->nhw", _GREY, images)[:, None]

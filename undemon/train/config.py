@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from undemon.data.augment import COLOUR_AUGMENTS
 from undemon.errors import BadInputError
 from undemon.nets.disp_net import DECODER_NORMS
 from undemon.nets.pose_net import TRANSLATION_SCALE
@@ -37,6 +38,7 @@ class TrainConfig:
     lr_milestones: tuple[float, ...] = (0.6, 0.8)  # halve at 3/5 and 4/5 of the steps
     lr_gamma: float = 0.5
     augment: bool = True
+    colour_augment: str = "paper"  # paper: its brightness, gamma, colour; wide: plus contrast and saturation (data.augment)
     use_temporal: bool = True
     stereo_warmup: float = 0.0  # fraction of the steps trained on the stereo loss alone before the temporal one joins
     full_res_loss: bool = False  # every scale's reconstruction at the input size (monodepth2), not per-scale images
@@ -81,6 +83,9 @@ class TrainConfig:
             raise BadInputError(f"--precision must be one of {', '.join(TRAINING)}, got {self.precision!r}")
         if self.decoder_norm not in DECODER_NORMS:
             raise BadInputError(f"--decoder-norm must be one of {', '.join(DECODER_NORMS)}, got {self.decoder_norm!r}")
+        if self.colour_augment not in COLOUR_AUGMENTS:
+            raise BadInputError(f"--colour-augment must be one of {', '.join(COLOUR_AUGMENTS)}, "
+                                f"got {self.colour_augment!r}")
         if self.threads < 0:
             raise BadInputError(f"--threads must be >= 0 (0 = all cores), got {self.threads}")
         if not 0.0 <= self.stereo_warmup < 1.0:

@@ -63,3 +63,56 @@ def test_photometric_changes_are_the_same_for_every_image_and_stay_in_range() ->
         for i in range(1, 3):  # every frame of the snippet gets the same change
             np.testing.assert_array_equal(out_l[i], out_l[0])
         np.testing.assert_array_equal(out_l, out_r)  # and both views of the rig
+
+
+def test_wide_keeps_the_papers_draws_and_adds_contrast_and_saturation() -> None:
+    rng = np.random.default_rng(3)
+    left = rng.random((3, 3, 8, 10), dtype=np.float32) * 0.6 + 0.2
+    right = rng.random((3, 3, 8, 10), dtype=np.float32) * 0.6 + 0.2
+    K = np.eye(3, dtype=np.float32)
+    changed = 0
+    for seed in range(40):
+        paper = augment_snippet(left, right, K, np.random.default_rng(seed))
+        # The paper's changes use the first draws, so a paper run replays the same with or without wide.
+        draws = np.random.default_rng(seed)
+        draws.random(4), draws.uniform(), draws.uniform(), draws.uniform(size=3)
+        contrast, saturation = draws.random(2) < 0.5
+        c, s = draws.uniform(0.5, 1.6), draws.uniform(0.4, 1.6)
+        wide_l, wide_r, K_w = augment_snippet(left, right, K, np.random.default_rng(seed), wide=True)
+        np.testing.assert_array_equal(K_w, paper[2])
+        expected = []
+        for x in paper[:2]:
+            expected.append(x.astype(np.float64))
+        grey = np.array([0.299, 0.587, 0.114])
+        if contrast:
+            pivot = np.mean([np.einsum("c,nchw->nhw", grey, x).mean() for x in expected])
+            expected = [np.clip(pivot + c * (x - pivot), 0, 1) for x in expected]
+        if saturation:
+            expected = [np.clip(g + s * (x - g), 0, 1) for x in expected
+                        for g in [np.einsum("c,nchw->nhw", grey, x)[:, None]]]
+        np.testing.assert_allclose(wide_l, expected[0], atol=1e-5)
+        np.testing.assert_allclose(wide_r, expected[1], atol=1e-5)
+        assert wide_l.dtype == np.float32 and wide_l.min() >= 0 and wide_l.max() <= 1
+        changed += bool(contrast or saturation)
+    assert 20 < changed < 40  # each change has p = 0.5
+
+
+def test_wide_changes_every_image_of_a_snippet_alike() -> None:
+    rng = np.random.default_rng(4)
+    base = rng.random((1, 3, 6, 8), dtype=np.float32) * 0.5 + 0.2
+    left = np.repeat(base, 3, axis=0)
+    for seed in range(20):
+        out_l, out_r, _ = augment_snippet(left, left.copy(), np.eye(3, dtype=np.float32),
+                                          np.random.default_rng(seed), wide=True)
+        for i in range(1, 3):
+            np.testing.assert_array_equal(out_l[i], out_l[0])
+        np.testing.assert_array_equal(out_l, out_r)
+
+
+def test_saturation_zero_end_is_grey() -> None:
+    from undemon.data.augment import _saturate
+
+    x = np.random.default_rng(5).random((1, 3, 4, 4), dtype=np.float32)
+    grey = _saturate(x, np.float32(0.0))
+    np.testing.assert_allclose(grey[:, 0], grey[:, 1], atol=1e-6)
+    np.testing.assert_allclose(grey[:, 0], 0.299 * x[:, 0] + 0.587 * x[:, 1] + 0.114 * x[:, 2], atol=1e-6)

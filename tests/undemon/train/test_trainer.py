@@ -163,3 +163,16 @@ def test_compiling_the_loss_is_announced_before_the_first_step(tiny_kitti_raw: P
         trainer.run()
     assert trainer.step == 0 and lines[0].startswith("training ") and "first step takes a few minutes" in lines[1]
     assert not any(line.startswith("step ") for line in lines)
+
+
+def test_wide_colour_augmentation_trains_and_is_kept_on_resume(tiny_kitti_raw: Path, tmp_path: Path) -> None:
+    trainer = Trainer(tiny_config(steps=2, colour_augment="wide"), tiny_kitti_raw, tmp_path / "run", log=lambda _: None)
+    paper = Trainer(tiny_config(steps=2), tiny_kitti_raw, tmp_path / "paper", log=lambda _: None)
+    assert trainer.train_set.wide_colours and not paper.train_set.wide_colours
+    differs = [not torch.equal(trainer.train_set[i]["left"], paper.train_set[i]["left"])
+               for i in range(len(trainer.train_set))]
+    assert any(differs)  # about three snippets in four get a contrast or saturation change
+    trainer.run()
+    assert load_checkpoint(tmp_path / "run" / "last.pt")["config"]["colour_augment"] == "wide"
+    resumed = Trainer(tiny_config(steps=3), tiny_kitti_raw, tmp_path / "run", resume=True, log=lambda _: None)
+    assert resumed.cfg.colour_augment == "wide" and resumed.train_set.wide_colours
