@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from undemon.backend_names import CHOICES as BACKEND_CHOICES
 from undemon.bench.runners import BACKEND_RUNTIMES, RUNTIMES
 from undemon.cli.common import check_output_files, run_cli, version_option
 from undemon.precision import CHOICES as PRECISION_CHOICES
@@ -70,7 +71,7 @@ Benchmark on a quiet machine: other processes inflate every figure (the ratios h
 @click.option("--threads", type=click.IntRange(min=1), default=None, help="Threads for every runtime [all cores].")
 @click.option("--runtime", "runtimes", multiple=True, type=click.Choice(list(RUNTIMES)),
               help="Only these runtimes (repeatable) [all].")
-@click.option("--backend", type=click.Choice(["auto", "onnxruntime", "openvino"]), default="auto", show_default=True,
+@click.option("--backend", type=click.Choice(BACKEND_CHOICES), default="auto", show_default=True,
               help="Only this backend's rows (and no torch / OpenCV rows); auto = every installed backend.")
 @click.option("--precision", type=click.Choice(PRECISION_CHOICES), default="auto", show_default=True,
               help="Only this precision's backend rows; auto = every precision.")

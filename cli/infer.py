@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 import numpy as np
 
+from undemon.backend_names import CHOICES as BACKEND_CHOICES
 from undemon.cli.common import log as _log
 from undemon.cli.common import progress_wrapper, run_cli, version_option
 from undemon.errors import BadInputError
@@ -127,7 +128,7 @@ def backend_options(func):  # noqa: ANN001, ANN201
                         show_default=True,
                         help="Arithmetic: auto = the fastest this CPU allows (int8 when the model has an int8 "
                              "file, else bf16 on OpenVINO with AMX/AVX512-BF16, else fp32).")(func)
-    return click.option("--backend", type=click.Choice(["auto", "onnxruntime", "openvino"]), default="auto",
+    return click.option("--backend", type=click.Choice(BACKEND_CHOICES), default="auto",
                         show_default=True, help="Inference backend: auto = OpenVINO when installed, else "
                                                 "onnxruntime.")(func)
 

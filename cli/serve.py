@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from undemon.backend_names import CHOICES as BACKEND_CHOICES
 from undemon.cli.common import log as _log
 from undemon.cli.common import run_cli, version_option
 from undemon.errors import BadInputError, OutputError
@@ -105,7 +106,7 @@ def _listen(host: str, port: int) -> socket.socket:
               help="Require 'Authorization: Bearer TOKEN' (all but /healthz, /readyz and the page).")
 @click.option("--cors-origin", "cors_origins", multiple=True, metavar="ORIGIN",
               help="Allow browser scripts from ORIGIN (repeatable; '*' for any) [CORS off].")
-@click.option("--backend", type=click.Choice(["auto", "onnxruntime", "openvino"]), default="auto",
+@click.option("--backend", type=click.Choice(BACKEND_CHOICES), default="auto",
               show_default=True, help="Inference backend (as undemon-infer).")
 @click.option("--precision", type=click.Choice(PRECISION_CHOICES), default="auto",
               show_default=True, help="Arithmetic (as undemon-infer).")

@@ -27,6 +27,8 @@ from typing import Protocol
 
 import numpy as np
 
+from undemon.backend_names import BACKENDS
+from undemon.backend_names import CHOICES as BACKEND_CHOICES
 from undemon.cpu import BF16_FLAGS, INT8_FLAGS, cpu_flags
 from undemon.errors import BadInputError, ModelError, first_line
 from undemon.precision import ARITHMETIC, CHOICES
@@ -34,7 +36,6 @@ from undemon.precision import ARITHMETIC, CHOICES
 __all__ = ["BACKENDS", "PRECISIONS", "Session", "Choice", "cpu_flags", "openvino_available", "choose",
            "open_backend_session", "OrtSession", "OpenVinoSession", "BF16_FLAGS", "INT8_FLAGS"]
 
-BACKENDS = ("onnxruntime", "openvino")
 #: what a session computes in (``undemon.precision``)
 PRECISIONS = ARITHMETIC
 #: a test hook: set to "1" to act as if OpenVINO were not installed
@@ -105,7 +106,7 @@ def choose(backend: str = "auto", precision: str = "auto", *, has_int8_file: boo
         BadInputError: an unknown name, OpenVINO asked for but not installed, bf16 on onnxruntime,
             int8 without an int8 file.
     """
-    if backend not in ("auto", *BACKENDS):
+    if backend not in BACKEND_CHOICES:
         raise BadInputError(f"backend must be auto, {', '.join(BACKENDS)}; got {backend!r}")
     if precision not in CHOICES:
         raise BadInputError(f"precision must be auto, {', '.join(PRECISIONS)}; got {precision!r}")
