@@ -117,12 +117,10 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
             from undemon.train.init_weights import widened
 
             weights = widened(weights, width_mult)  # the same disparities; the new channels start silent
-        for key, value in weights.net_config.items():  # the network's shape is the weights'
-            given = overrides.get(key)
-            if given is not None and given != value:
-                raise BadInputError(f"{init}: --init weights have {key.replace('_', '-')} {value}, "
-                                    f"not {given}: leave the option out or give {value}")
-            overrides[key] = value
+        # the network's shape is the weights'; a shape option given that differs: the Trainer refuses it
+        for key, value in weights.net_config.items():
+            if overrides.get(key) is None:
+                overrides[key] = value
     cfg = load_config(config, overrides)
     defaults = load_config(None, {})
     given = {k for k, v in overrides.items() if v is not None} | {  # flags, and what --config sets

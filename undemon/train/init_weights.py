@@ -10,18 +10,20 @@ of the recipe is the new run's.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import torch
 
-from undemon.errors import ModelError
+from undemon.errors import BadInputError, ModelError
 from undemon.model_format import MODEL_FILES, SUMMARY_FILE
 from undemon.nets.pose_net import OUTPUT_SCALE
 from undemon.train.checkpoint import build_networks, load_checkpoint
 
-__all__ = ["ARCHITECTURE_KEYS", "INIT_WITH_RESUME", "InitWeights", "load_init", "onnx_state_dict", "widened"]
+__all__ = ["ARCHITECTURE_KEYS", "INIT_WITH_RESUME", "InitWeights", "check_shape", "load_init", "onnx_state_dict",
+           "widened"]
 
 ARCHITECTURE_KEYS = ("height", "width", "snippet", "width_mult", "min_channels", "decoder_norm",
                      "pose_width_mult", "pose_translation_scale")
@@ -39,6 +41,24 @@ class InitWeights:
     disp_state: dict[str, torch.Tensor]
     pose_state: dict[str, torch.Tensor]
     step: int  # training steps behind these weights, over every run that led to them
+
+
+def check_shape(init: InitWeights, shape: Mapping[str, Any]) -> None:
+    """Refuse a run whose network ``shape`` (``ARCHITECTURE_KEYS`` -> the run's values; a
+    ``pose_width_mult`` of None is the ``width_mult``) is not the one of the ``init`` weights.
+
+    Raises:
+        BadInputError: one line naming each option that differs, the weights' value and the asked one.
+    """
+    ours = dict(shape)
+    if ours.get("pose_width_mult") is None:
+        ours["pose_width_mult"] = ours.get("width_mult")
+    wrong = [(k.replace("_", "-"), v, ours.get(k)) for k, v in init.net_config.items() if ours.get(k) != v]
+    if wrong:
+        have = "; ".join(f"{name} {theirs}, not {asked}" for name, theirs, asked in wrong)
+        give = ", ".join(f"--{name} {theirs}" for name, theirs, _ in wrong)
+        raise BadInputError(f"{init.source}: --init weights have {have}: leave "
+                            f"{'the option' if len(wrong) == 1 else 'these options'} out or give {give}")
 
 
 def load_init(path: str | Path) -> InitWeights:

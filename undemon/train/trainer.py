@@ -26,7 +26,7 @@ from undemon.losses import LossWeights, UndemonLoss
 from undemon.train.checkpoint import build_networks, load_checkpoint, save_checkpoint
 from undemon.train.config import TrainConfig
 from undemon.train.distributed import DistInfo, init_distributed, shutdown_distributed
-from undemon.train.init_weights import ARCHITECTURE_KEYS, INIT_WITH_RESUME, InitWeights
+from undemon.train.init_weights import ARCHITECTURE_KEYS, INIT_WITH_RESUME, InitWeights, check_shape
 from undemon.train.precision import resolve_autocast_dtype
 from undemon.train.sampler import ResumableDistributedSampler
 from undemon.train.validate import validate_depth
@@ -86,7 +86,8 @@ class Trainer:
         ignored; the precision stays the saved one);
         ``resume_steps`` changes the total number of steps of the resumed run, and moves the
         learning-rate halvings with it (None: keep). ``init``: start a new run from these weights
-        (``undemon.train.init_weights``), with a fresh optimiser; ``cfg`` must have its network shape."""
+        (``undemon.train.init_weights``), with a fresh optimiser; ``cfg`` must have its network shape
+        (``init_weights.check_shape``: BadInputError otherwise)."""
         if init is not None and resume:
             raise BadInputError(INIT_WITH_RESUME)
         self.data_root, self.run_dir = Path(data_root), Path(run_dir)
@@ -117,13 +118,7 @@ class Trainer:
                 saved.precision = "auto" if self.device.type == "cuda" else "fp32"
             cfg = saved.validate()
         if init is not None:
-            ours = {k: getattr(cfg, k) for k in ARCHITECTURE_KEYS}
-            if ours["pose_width_mult"] is None:
-                ours["pose_width_mult"] = cfg.width_mult
-            wrong = {k: (ours[k], v) for k, v in init.net_config.items() if ours[k] != v}
-            if wrong:
-                detail = ", ".join(f"{k} {a} (the weights: {b})" for k, (a, b) in wrong.items())
-                raise BadInputError(f"{init.source}: --init weights are for another network: {detail}")
+            check_shape(init, {k: getattr(cfg, k) for k in ARCHITECTURE_KEYS})
             cfg.init, cfg.init_steps = init.source, init.step
         self.cfg = cfg
         if self.dist.is_main:

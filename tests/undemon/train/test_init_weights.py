@@ -83,10 +83,25 @@ def test_trainer_starts_from_an_exported_folder(tiny_model_dir: Path, tiny_kitti
 
 
 def test_init_refuses_another_network(tiny_model_dir: Path, tiny_kitti_raw: Path, tmp_path: Path) -> None:
+    """The Trainer's one check of the shape, the same line through the API and the command."""
     init = load_init(tiny_model_dir)
-    cfg = TrainConfig(**{**init.net_config, "width_mult": 0.25}, steps=2, device="cpu", threads=1).validate()
-    with pytest.raises(BadInputError, match="for another network: width_mult 0.25"):
+    cfg = TrainConfig(**{**init.net_config, "height": 256}, steps=2, device="cpu", threads=1).validate()
+    with pytest.raises(BadInputError) as api:
         Trainer(cfg, tiny_kitti_raw, tmp_path / "run", log=lambda _: None, init=init)
+    assert str(api.value) == (f"{tiny_model_dir}: --init weights have height 128, not 256: leave the option out "
+                              f"or give --height 128")
+    result = CliRunner().invoke(train_main, ["--data", str(tiny_kitti_raw), "--out", str(tmp_path / "run"),
+                                             "--steps", "2", "--threads", "1", "--device", "cpu",
+                                             "--init", str(tiny_model_dir), "--height", "256"])
+    assert result.exit_code == 2 and result.output.strip().splitlines()[-1] == f"error: {api.value}"
+    # every option that differs, in one line
+    cfg = TrainConfig(**{**init.net_config, "width_mult": 0.25, "pose_width_mult": 0.125}, steps=2, device="cpu",
+                      threads=1).validate()
+    with pytest.raises(BadInputError, match=r"have width-mult 0.0625, not 0.25; pose-width-mult 0.0625, not 0.125: "
+                                            r"leave these options out or give --width-mult 0.0625, "
+                                            r"--pose-width-mult 0.0625$"):
+        Trainer(cfg, tiny_kitti_raw, tmp_path / "run", log=lambda _: None, init=init)
+    assert not (tmp_path / "run").exists()
 
 
 def test_init_cli(tiny_checkpoint: Path, tiny_model_dir: Path, tiny_kitti_raw: Path, tmp_path: Path) -> None:
