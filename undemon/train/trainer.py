@@ -28,6 +28,7 @@ from undemon.train.config import TrainConfig
 from undemon.train.distributed import DistInfo, init_distributed, shutdown_distributed
 from undemon.train.init_weights import ARCHITECTURE_KEYS, INIT_WITH_RESUME, InitWeights, check_shape
 from undemon.train.precision import resolve_autocast_dtype
+from undemon.train.run_log import IMAGES_PER_STEP
 from undemon.train.sampler import ResumableDistributedSampler
 from undemon.train.validate import validate_depth
 from undemon.snippet import target_first_order, target_index
@@ -102,6 +103,9 @@ class Trainer:
             if not last.is_file():
                 raise BadInputError(f"{last}: nothing to resume (no checkpoint in {self.run_dir})")
             state = load_checkpoint(last)
+            if "optimizer" not in state:
+                raise BadInputError(f"{last}: averaged weights, with no optimiser state to resume: "
+                                    f"start a new run from them with --init")
             saved = TrainConfig.from_dict(state["config"], str(last))
             if resume_steps is not None:
                 saved.steps = int(resume_steps)
@@ -344,7 +348,7 @@ class Trainer:
                     rate = seen / max(time.perf_counter() - t0, 1e-9)
                     learning_rate = self.optimizer.param_groups[0]["lr"]
                     self._append_log({"step": self.step, "learning_rate": learning_rate, "images_per_s": rate,
-                                      **parts})
+                                      IMAGES_PER_STEP: cfg.batch_size * self.dist.world_size, **parts})
                     if self.dist.is_main:
                         first = time.perf_counter() - t0 if self.step == first_step else None
                         self.log(format_step_line(self.step, cfg.steps, parts, rate, learning_rate,
