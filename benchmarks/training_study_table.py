@@ -3,9 +3,9 @@
 Usage: python benchmarks/training_study_table.py [STUDY_DIR ...]   (default: every study-*/ folder)
 
 For each run of ``benchmarks/training_study.sh`` (one folder, arms side by side at equal wall
-clock) it prints, per arm, the steps reached, the minutes of training (start-up and compilation
-left out), the validation Abs Rel at a few common steps, the last validation (Abs Rel, RMSE, d1)
-and the best, and, where ``ARM.eval/`` holds an arm's held-out evaluation (``undemon-eval`` JSON
+clock) it prints, per arm, the steps reached, the minutes of training (``undemon.train.run_log``:
+start-up and compilation left out), the validation Abs Rel at a few common steps, the last
+validation (Abs Rel, RMSE, d1) and the best, and, where ``ARM.eval/`` holds an arm's held-out evaluation (``undemon-eval`` JSON
 files: depth_heldout.json, pose_heldout_NN.json, real_kitti_000008.json), those metrics; it draws each run's validation curves (Abs Rel
 against step) to ``FOLDER/curves.png`` and writes the whole table to
 ``benchmarks/training/study_summary.md``. Compare arms only within one run.
@@ -20,37 +20,22 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from undemon.train.run_log import read_run_log
+
 HERE = Path(__file__).resolve().parent / "training"
 COLOURS = [(40, 80, 230), (60, 160, 60), (200, 120, 30), (160, 60, 160), (30, 160, 200), (90, 90, 90)]
 
 
-def arm_curve(log: Path, batch: int) -> tuple[list[tuple[int, dict]], int, float, float]:
-    """(validations [(step, metrics)], last training step, median images/s, training minutes) of
-    one arm's log.jsonl. The first logged step (start-up and compilation) is left out of both the
-    speed and the minutes; each later interval lasts (its steps x ``batch``) / its images/s."""
-    vals, last, rates, seconds = [], 0, [], 0.0
-    for line in log.read_text().splitlines():
-        rec = json.loads(line)
-        if "val" in rec:
-            vals.append((int(rec["step"]), rec["val"]))
-        elif "total" in rec:
-            step = int(rec["step"])
-            if last > 0 and rec.get("images_per_s") and step > last:
-                rates.append(float(rec["images_per_s"]))
-                seconds += (step - last) * batch / float(rec["images_per_s"])
-            last = max(last, step)
-    return vals, last, float(np.median(rates)) if rates else float("nan"), seconds / 60
-
-
-def arm_batch(readme: str, label: str) -> int:
-    """The arm's --batch-size from its command in README.txt (the last one given wins)."""
+def arm_batch(readme: str, label: str) -> int | None:
+    """The arm's --batch-size from its command in README.txt (the last one given wins; None: not given),
+    for the logs that do not record their images per step."""
     for line in readme.splitlines():
         if line.startswith(f"arm {label}:"):
             words = line.split()
             sizes = [words[i + 1] for i, w in enumerate(words[:-1]) if w == "--batch-size"]
             if sizes:
                 return int(sizes[-1])
-    return 4
+    return None
 
 
 def heldout_cells(folder: Path) -> str | None:
@@ -119,7 +104,9 @@ def main() -> None:
         curves, lasts, speeds, minutes, evals = {}, {}, {}, {}, {}
         for log in logs:
             label = log.name[: -len(".log.jsonl")]
-            curves[label], lasts[label], speeds[label], minutes[label] = arm_curve(log, arm_batch(readme, label))
+            run = read_run_log(log, arm_batch(readme, label))
+            curves[label] = [(v.step, v.metrics) for v in run.validations]
+            lasts[label], speeds[label], minutes[label] = run.last_step, run.images_per_s, run.minutes
             evals[label] = heldout_cells(folder / f"{label}.eval")
         with_eval = any(evals.values())
         common = sorted(set.intersection(*[{s for s, _ in c} for c in curves.values()]))
