@@ -7,7 +7,9 @@ the devkit's -1 pixel offset, nearest point per pixel), runs the model at KITTI'
 the model it scores two baselines that know nothing of the image: the image row alone (rank
 correlation of depth with the row) and a training set's mean depth per row (``--row-mean``, the
 ``.npz`` of ``benchmarks/row_mean_baseline.py``, resized to the frame). It also gives the LiDAR
-pixels nearer than 10 m (the parked cars of a residential street) their own median ratio.
+pixels nearer than 10 m (the parked cars of a residential street) their own median ratio, and
+splits the pixels at the horizon (the principal point's row): above it are the trees, facades and
+poles, below it the road and the cars.
 
 Usage:
     python benchmarks/real_frame.py ROOT ID --model DIR --out OUT_PREFIX [--row-mean TRAIN.npz]
@@ -46,6 +48,14 @@ def colour(inv_depth: np.ndarray, lo: float, hi: float) -> np.ndarray:
     return cv2.applyColorMap((x * 255).astype(np.uint8), cv2.COLORMAP_MAGMA)
 
 
+def _region(g: np.ndarray, p: np.ndarray) -> dict[str, float | int]:
+    """Pixel count, LiDAR median (m), median ratio model / LiDAR and Abs Rel of one set of pixels."""
+    if g.size == 0:
+        return {"pixels": 0, "lidar_median_m": float("nan"), "median_ratio": float("nan"), "abs_rel": float("nan")}
+    return {"pixels": int(g.size), "lidar_median_m": float(np.median(g)), "median_ratio": float(np.median(p / g)),
+            "abs_rel": float(np.mean(np.abs(p - g) / g))}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("root", type=Path)
@@ -78,6 +88,9 @@ def main() -> None:
     result["near"] = {"pixels": int(near.sum()), "lidar_median_m": float(np.median(g[near])),
                       "pred_median_m": float(np.median(p[near])),
                       "median_ratio": float(np.median(p[near] / g[near]))}
+    above = rows < camera.cy  # above the horizon of a level camera: trees, facades, poles
+    result["above_horizon"] = _region(g[above], p[above])
+    result["below_horizon"] = _region(g[~above], p[~above])
     if args.row_mean is not None:
         means = np.load(args.row_mean)["depth"][0].astype(np.float32)
         prior = cv2.resize(means, (w, h), interpolation=cv2.INTER_LINEAR)
@@ -92,6 +105,10 @@ def main() -> None:
              f"{result['spearman_row_only']:.3f}; model vs row index {result['pred_vs_row_correlation']:.3f}",
              f"LiDAR pixels nearer than {NEAR_M:.0f} m: {near.sum()}, LiDAR median {result['near']['lidar_median_m']:.2f} m, "
              f"model median {result['near']['pred_median_m']:.2f} m (median ratio {result['near']['median_ratio']:.2f})"]
+    for name in ("above", "below"):
+        r = result[f"{name}_horizon"]
+        lines.append(f"LiDAR pixels {name} the horizon (row {camera.cy:.0f}): {r['pixels']}, LiDAR median "
+                     f"{r['lidar_median_m']:.2f} m, median ratio {r['median_ratio']:.2f}, abs_rel {r['abs_rel']:.3f}")
     if "row_mean_metrics" in result:
         lines.append("row mean: " + " ".join(f"{k} {v:.3f}" for k, v in result["row_mean_metrics"].items()))
     text = "\n".join(lines) + "\n"
