@@ -1,0 +1,36 @@
+"""Real frame's top (above the horizon) over synthetic bottoms, and the other way: does the context decide?"""
+import os, sys, numpy as np, cv2, tempfile, glob
+from pathlib import Path
+from undemon.camera import Camera
+from undemon.eval.depth_metrics import garg_crop_mask
+from undemon.eval.velodyne_gt import velodyne_to_depth_map
+from undemon.formats import read_object_calib, read_velodyne
+from undemon.runtime.api import Model
+root = Path(os.environ['REAL_ROOT']); fid = '000008'  # the KITTI 3D-object folder (image_2, velodyne, calib)
+img = root/'image_2'/f'{fid}.png'
+bgr = cv2.imread(str(img)); h, w = bgr.shape[:2]
+calib = read_object_calib(root/'calib'/f'{fid}.txt'); pts = read_velodyne(root/'velodyne'/f'{fid}.bin')
+gt = velodyne_to_depth_map(pts, calib['P2'], calib['R0_rect'], calib['Tr_velo_to_cam'], h, w)
+P2 = calib['P2']; cam = Camera(P2[0,0], P2[1,1], P2[0,2], P2[1,2], w, h, source='P2')
+mask = garg_crop_mask(h, w) & (gt > 1e-3) & (gt < 80)
+ys = np.arange(h)[:, None].repeat(w, 1); cy = int(cam.cy)
+above = mask & (ys < cy); below = mask & (ys >= cy)
+synths = sorted(glob.glob(os.environ['WORK'] + '/heldout/2000_01_01/*/image_02/data/00000000[2468]0.png'))[:8]
+model = Model.load(Path(sys.argv[1]), backend='onnxruntime', precision='fp32')
+def run(x):
+    p_ = Path(tempfile.mkdtemp()) / 'x.png'; cv2.imwrite(str(p_), x)
+    return np.clip(np.nan_to_num(model.depth(str(p_), cam).depth_m, nan=80), 1e-3, 80)
+def score(d, m): return np.mean(np.abs(d[m] - gt[m]) / gt[m]), np.median(d[m] / gt[m])
+d = run(bgr); print('real as is: above %.3f (ratio %.2f), below %.3f (ratio %.2f)' % (*score(d, above), *score(d, below)))
+A, B = [], []
+for s in synths:
+    sy = cv2.resize(cv2.imread(s), (w, h), interpolation=cv2.INTER_LINEAR)
+    top = bgr.copy(); top[cy:] = sy[cy:]      # real above the horizon, synthetic below
+    bot = sy.copy(); bot[cy:] = bgr[cy:]      # synthetic above, real below
+    A.append(score(run(top), above)); B.append(score(run(bot), below))
+A, B = np.array(A), np.array(B)
+print('real top + synthetic bottoms: above abs_rel %.3f-%.3f (median %.3f), ratio %.2f' % (A[:,0].min(), A[:,0].max(), np.median(A[:,0]), np.median(A[:,1])))
+print('synthetic tops + real bottom: below abs_rel %.3f-%.3f (median %.3f), ratio %.2f' % (B[:,0].min(), B[:,0].max(), np.median(B[:,0]), np.median(B[:,1])))
+# the real top flipped upside-down? no: the real top with its lower part greyed
+grey = bgr.copy(); grey[cy:] = 110
+print('real top + grey bottom: above %.3f (ratio %.2f)' % score(run(grey), above))
