@@ -26,6 +26,12 @@ def _section() -> str:
 server = server_fixture("--workers", "1")
 
 
+def _cli_path_length() -> str:
+    """The path length (m, as printed) of the README's verbatim ``undemon-infer odometry`` output."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    return re.search(r"^odometry: \d+ frames, .*?path length ([0-9.]+) m;", text, re.M).group(1)
+
+
 def _here(text: str, server: ServerProcess) -> str:
     return text.replace("127.0.0.1:8000", f"{server.host}:{server.port}").replace("samples/", f"{ROOT}/samples/")
 
@@ -44,7 +50,7 @@ def test_readme_curl_calls(server: ServerProcess, tmp_path: Path) -> None:
     assert (tmp_path / "street_depth.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "street_disp.jpg").read_bytes()[:3] == b"\xff\xd8\xff"
     assert json.loads(outputs[3].stdout)["camera"]["fx"] == 721.54
-    assert f"{json.loads(outputs[4].stdout)['path_length_m']:.2f}" == "11.12"  # as undemon-infer odometry
+    assert f"{json.loads(outputs[4].stdout)['path_length_m']:.2f}" == _cli_path_length()  # as undemon-infer odometry
     assert "undemon_requests_total" in outputs[-1].stdout
 
 
@@ -55,4 +61,4 @@ def test_readme_websocket_snippet(server: ServerProcess) -> None:
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert len(lines) == 21 and lines[0] == "[0.0, 0.0, 0.0]"
-    assert f"{float(lines[-1]):.2f}" == "11.12"
+    assert f"{float(lines[-1]):.2f}" == _cli_path_length()
