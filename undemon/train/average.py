@@ -81,11 +81,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("out", type=Path, help="the averaged checkpoint to write (.pt)")
     parser.add_argument("checkpoints", type=Path, nargs="+", help="checkpoints of one run (same networks)")
     args = parser.parse_args(argv)
-    from undemon.errors import ModelError
-
     try:
         state = average_checkpoints(args.checkpoints, args.out)
-    except (BadInputError, ModelError) as exc:
+    except BadInputError as exc:  # ModelError (an unreadable checkpoint) included
         print(f"error: {exc}", file=sys.stderr)
         return 2
     steps = ", ".join(str(a["step"]) for a in state["averaged_from"])
