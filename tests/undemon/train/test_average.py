@@ -55,7 +55,7 @@ def test_init_and_export_read_the_average(two_checkpoints: list[Path], tmp_path:
     average_checkpoints(two_checkpoints, out)
     init = load_init(out)
     assert init.step == 4 and init.net_config["width_mult"] == load_checkpoint(out)["config"]["width_mult"]
-    from export.exporter import export_checkpoint
+    from undemon.export import export_checkpoint
 
     export_checkpoint(out, tmp_path / "model", log=lambda _: None)
     assert (tmp_path / "model" / "disp.onnx").is_file() and (tmp_path / "model" / "pose.onnx").is_file()
