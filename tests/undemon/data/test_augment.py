@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from undemon.data.augment import augment_snippet
 
@@ -52,13 +53,14 @@ def test_no_flip_keeps_camera_and_views() -> None:
     np.testing.assert_array_equal(K_out, K)
 
 
-def test_photometric_changes_are_the_same_for_every_image_and_stay_in_range() -> None:
+@pytest.mark.parametrize("wide", [False, True])
+def test_photometric_changes_are_the_same_for_every_image_and_stay_in_range(wide: bool) -> None:
     rng = np.random.default_rng(2)
     base = rng.random((1, 3, 4, 6), dtype=np.float32) * 0.4 + 0.1
     left = np.repeat(base, 3, axis=0)
     for seed in range(40):
         out_l, out_r, _ = augment_snippet(left, left.copy(), np.eye(3, dtype=np.float32),
-                                          np.random.default_rng(seed))
+                                          np.random.default_rng(seed), wide=wide)
         assert out_l.min() >= 0.0 and out_l.max() <= 1.0
         for i in range(1, 3):  # every frame of the snippet gets the same change
             np.testing.assert_array_equal(out_l[i], out_l[0])
@@ -95,18 +97,6 @@ def test_wide_keeps_the_papers_draws_and_adds_contrast_and_saturation() -> None:
         assert wide_l.dtype == np.float32 and wide_l.min() >= 0 and wide_l.max() <= 1
         changed += bool(contrast or saturation)
     assert 20 < changed < 40  # each change has p = 0.5
-
-
-def test_wide_changes_every_image_of_a_snippet_alike() -> None:
-    rng = np.random.default_rng(4)
-    base = rng.random((1, 3, 6, 8), dtype=np.float32) * 0.5 + 0.2
-    left = np.repeat(base, 3, axis=0)
-    for seed in range(20):
-        out_l, out_r, _ = augment_snippet(left, left.copy(), np.eye(3, dtype=np.float32),
-                                          np.random.default_rng(seed), wide=True)
-        for i in range(1, 3):
-            np.testing.assert_array_equal(out_l[i], out_l[0])
-        np.testing.assert_array_equal(out_l, out_r)
 
 
 def test_saturation_zero_end_is_grey() -> None:
