@@ -23,8 +23,7 @@ import numpy as np
 from undemon.atomic import atomic_path
 from undemon.camera import Camera
 from undemon.eval.depth_metrics import garg_crop_mask
-from undemon.formats import read_depth_png, read_split
-from undemon.formats.calib import read_cam_to_cam
+from undemon.formats import camera_from_cam_to_cam, read_depth_png, read_split
 from undemon.runtime.api import Model
 
 MIN_DEPTH, MAX_DEPTH = 1e-3, 80.0
@@ -38,29 +37,29 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     model = Model.load(args.model, backend="onnxruntime", precision="fp32")
-    sums = {"above": np.zeros(2), "below": np.zeros(2)}  # [pixels, sum of |p - g| / g]
-    ratios: dict[str, list[np.ndarray]] = {"above": [], "below": []}
+    ratios: dict[str, list[np.ndarray]] = {"above": [], "below": []}  # predicted / true depth per pixel
+    cameras: dict[tuple[Path, int, int], Camera] = {}  # one calibration file per date folder
     entries = read_split(args.split)
     for entry in entries:
         drive = args.root / entry.folder
-        P = read_cam_to_cam(drive.parent / "calib_cam_to_cam.txt")["P_rect_02"].reshape(3, 4)
         gt = read_depth_png(drive / "proj_depth" / "groundtruth" / "image_02" / f"{entry.frame:010d}.png")
         h, w = gt.shape
-        camera = Camera(P[0, 0], P[1, 1], P[0, 2], P[1, 2], w, h, source="calib_cam_to_cam.txt")
+        key = (drive.parent, w, h)
+        if key not in cameras:
+            cameras[key] = camera_from_cam_to_cam(drive.parent / "calib_cam_to_cam.txt", w, h)[0]
+        camera = cameras[key]
         depth = model.depth(str(drive / "image_02" / "data" / f"{entry.frame:010d}.png"), camera).depth_m
         pred = np.clip(np.nan_to_num(depth, nan=MAX_DEPTH), MIN_DEPTH, MAX_DEPTH)
         mask = garg_crop_mask(h, w) & (gt > MIN_DEPTH) & (gt < MAX_DEPTH)
         rows = np.arange(h)[:, None].repeat(w, axis=1)
         for name, region in (("above", mask & (rows < camera.cy)), ("below", mask & (rows >= camera.cy))):
-            g, p = gt[region].astype(np.float64), pred[region].astype(np.float64)
-            sums[name] += [g.size, np.sum(np.abs(p - g) / g)]
-            ratios[name].append((p / g).astype(np.float32))
+            ratios[name].append(pred[region].astype(np.float64) / gt[region].astype(np.float64))
     result = {"model": str(args.model), "frames": len(entries)}
-    total = sum(s[0] for s in sums.values())
-    for name, s in sums.items():
-        r = np.concatenate(ratios[name]) if ratios[name] else np.zeros(0)
-        result[f"{name}_horizon"] = {"pixels": int(s[0]), "share": float(s[0] / max(total, 1)),
-                                     "abs_rel": float(s[1] / max(s[0], 1)),
+    pooled = {name: np.concatenate(r) if r else np.zeros(0) for name, r in ratios.items()}
+    total = sum(r.size for r in pooled.values())
+    for name, r in pooled.items():  # |p - g| / g = |p / g - 1|
+        result[f"{name}_horizon"] = {"pixels": int(r.size), "share": float(r.size / max(total, 1)),
+                                     "abs_rel": float(np.mean(np.abs(r - 1.0))) if r.size else float("nan"),
                                      "median_ratio": float(np.median(r)) if r.size else float("nan")}
     text = "".join(f"{args.root.name} ({len(entries)} frames), pixels {name} the horizon: "
                    f"{r['pixels']} ({r['share']:.0%}), abs_rel {r['abs_rel']:.3f}, median ratio {r['median_ratio']:.2f}\n"
