@@ -275,14 +275,16 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
 def _against_ground_truth(pred: np.ndarray, gt: np.ndarray, pred_path: Path, gt_path: Path) -> str:
     """'ground truth L m (+x%), step correlation r, ATE ...' of the written trajectory against --gt
     (BadInputError when they list different frame counts, e.g. a video whose count was an estimate)."""
-    from undemon.eval.pose_metrics import ground_truth_comparison
+    from undemon.eval.pose_metrics import NEARLY_CONSTANT_SPEED, ground_truth_comparison
 
     c = ground_truth_comparison(gt, pred, str(gt_path), str(pred_path))
     rel = f" ({100 * (c['length_ratio'] - 1):+.0f}%)" if c["length_ratio"] == c["length_ratio"] else ""
-    r = c["step_corr"]
+    r, variation = c["step_corr"], c["gt_speed_variation"]
+    steady = (f" (the ground truth's speed varies by only {100 * variation:.1f}%: little to follow)"
+              if variation < NEARLY_CONSTANT_SPEED and r == r else "")
     return (f"ground truth {c['gt_length_m']:.2f} m over the same {counted(int(c['frames']), 'frame')}{rel}, "
             f"step correlation "
-            f"{'n/a' if r != r else f'{r:.2f}'}, ATE (SE3-aligned) {c['ate_se3_rmse_m']:.2f} m")
+            f"{'n/a' if r != r else f'{r:.2f}'}{steady}, ATE (SE3-aligned) {c['ate_se3_rmse_m']:.2f} m")
 
 
 if __name__ == "__main__":

@@ -206,3 +206,20 @@ def test_the_comparison_with_ground_truth_needs_the_same_frames() -> None:
     assert c["ate_se3_rmse_m"] == pytest.approx(float(np.sqrt(np.mean(offsets ** 2))))
     with pytest.raises(BadInputError, match="gt.txt: 4 poses, but p.txt has 3 frames"):
         ground_truth_comparison(gt, pred[:3], "gt.txt", "p.txt")
+
+
+def test_the_summary_says_when_the_ground_truth_speed_barely_varies() -> None:
+    """The one-line summary keeps the step correlation and says when the ground truth's steps vary
+    by under 5% (so that a prediction's own step noise is what the correlation measures)."""
+    from undemon.cli.infer import _against_ground_truth
+
+    def drive(steps: list[float]) -> np.ndarray:
+        poses = np.tile(np.eye(4), (len(steps) + 1, 1, 1))
+        poses[:, 2, 3] = np.concatenate([[0.0], np.cumsum(steps)])
+        return poses
+
+    pred = drive([0.5, 0.7, 0.6, 0.6])
+    line = _against_ground_truth(pred, drive([0.60, 0.61, 0.59, 0.60]), Path("p.txt"), Path("gt.txt"))
+    assert "step correlation 0.50 (the ground truth's speed varies by only 1.2%: little to follow)," in line
+    line = _against_ground_truth(pred, drive([0.4, 0.8, 0.6, 0.6]), Path("p.txt"), Path("gt.txt"))
+    assert "step correlation 1.00, ATE" in line and "little to follow" not in line

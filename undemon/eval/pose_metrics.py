@@ -26,7 +26,7 @@ from undemon.wording import counted
 __all__ = ["POSE_METRIC_KEYS", "MOTION_KEYS", "SFM_SNIPPET_KEYS", "snippet_ate", "snippet_rotation_error", "snippet_ate_windows",
            "snippet_rotation_error_windows", "windows_from_relative", "umeyama", "ate_rmse", "rpe",
            "kitti_devkit_errors", "step_correlation", "length_correlation", "evaluate_trajectory", "path_length",
-           "ground_truth_comparison"]
+           "ground_truth_comparison", "speed_variation", "NEARLY_CONSTANT_SPEED"]
 
 #: The keys of :func:`evaluate_trajectory` that hold numbers, in table order.
 POSE_METRIC_KEYS: tuple[str, ...] = ("ate_snippet_m", "re_snippet_rad", "ate_se3_rmse_m", "ate_sim3_rmse_m",
@@ -36,6 +36,10 @@ POSE_METRIC_KEYS: tuple[str, ...] = ("ate_snippet_m", "re_snippet_rad", "ate_se3
 MOTION_KEYS: tuple[str, ...] = ("step_corr", "length_ratio")
 #: The keys :func:`evaluate_trajectory` adds when given the network's per-window predictions.
 SFM_SNIPPET_KEYS: tuple[str, ...] = ("ate_snippet_sfm_m", "re_snippet_sfm_rad")
+#: A ground truth whose steps vary by less than this fraction of their mean (std / mean) drives at
+#: a nearly constant speed: a prediction's own step noise is then as large as what there is to
+#: follow, and the step correlation says little.
+NEARLY_CONSTANT_SPEED = 0.05
 
 
 def _pair(gt: np.ndarray, pred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -186,6 +190,15 @@ def step_correlation(gt: np.ndarray, pred: np.ndarray) -> float:
     return length_correlation(step_lengths(G), step_lengths(P))
 
 
+def speed_variation(poses: np.ndarray) -> float:
+    """std / mean of the per-frame step lengths of [N, 4, 4] poses (a fraction; 0.05 = the
+    speed varies by 5%); NaN for fewer than 2 steps or a trajectory that stands still."""
+    steps = step_lengths(np.asarray(poses, np.float64))
+    if len(steps) < 2 or steps.mean() <= 0:
+        return float("nan")
+    return float(steps.std() / steps.mean())
+
+
 def length_correlation(a: np.ndarray, b: np.ndarray) -> float:
     """Pearson correlation of two [N] step lengths (metres); NaN when N < 2 or either is constant
     (to a micrometre, a file's rounding): constant steps follow nothing."""
@@ -208,8 +221,8 @@ def ground_truth_comparison(gt: np.ndarray, pred: np.ndarray, gt_name: str = "gr
 
     gt, pred: [N, 4, 4] camera-to-world poses of the same N >= 2 frames (BadInputError
     otherwise, naming ``gt_name`` and ``pred_name``). Returns frames, gt_length_m, length_m,
-    length_ratio (NaN for a ground truth that stands still), step_corr (:func:`step_correlation`)
-    and ate_se3_rmse_m.
+    length_ratio (NaN for a ground truth that stands still), step_corr (:func:`step_correlation`),
+    gt_speed_variation (:func:`speed_variation` of the ground truth) and ate_se3_rmse_m.
     """
     G, P = as_poses(gt, gt_name), as_poses(pred, pred_name)
     if G.shape[0] != P.shape[0]:
@@ -221,7 +234,8 @@ def ground_truth_comparison(gt: np.ndarray, pred: np.ndarray, gt_name: str = "gr
     gt_len, pred_len = path_length(G), path_length(P)
     return {"frames": float(G.shape[0]), "gt_length_m": gt_len, "length_m": pred_len,
             "length_ratio": pred_len / gt_len if gt_len > 0 else float("nan"),
-            "step_corr": step_correlation(G, P), "ate_se3_rmse_m": ate_rmse(G, P, "se3")}
+            "step_corr": step_correlation(G, P), "gt_speed_variation": speed_variation(G),
+            "ate_se3_rmse_m": ate_rmse(G, P, "se3")}
 
 
 def evaluate_trajectory(gt: np.ndarray, pred: np.ndarray, snippet: int = 3,
@@ -244,6 +258,10 @@ def evaluate_trajectory(gt: np.ndarray, pred: np.ndarray, snippet: int = 3,
     if math.isnan(t_err):
         notes.append(f"trajectory is {length:.1f} m long, not longer than {DEVKIT_LENGTHS[0]:.0f} m: "
                      "no KITTI devkit segment, t_err / r_err are NaN")
+    variation = speed_variation(G)
+    if variation < NEARLY_CONSTANT_SPEED:
+        notes.append(f"the ground truth's speed varies by only {100 * variation:.1f}% (std / mean of its steps): "
+                     "the step correlation says little")
     rpe_t, rpe_r = rpe(G, P, 1)
     extra: dict[str, Any] = {}
     if windows is not None:

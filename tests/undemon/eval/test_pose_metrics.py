@@ -181,3 +181,17 @@ def test_step_correlation_and_length_ratio_by_hand() -> None:
     assert np.isnan(step_correlation(gt, _straight([1.5] * 4)))  # a constant speed follows nothing
     m = evaluate_trajectory(gt, _straight([2.0, 4.0, 0.0, 6.0]), snippet=3)
     assert m["length_ratio"] == pytest.approx(2.0) and m["step_corr"] == pytest.approx(1.0)
+
+
+def test_a_nearly_constant_speed_is_noted_beside_the_step_correlation() -> None:
+    """speed_variation is std / mean of the steps; below 5% evaluate_trajectory says the step
+    correlation says little, above it (and for a ground truth that stands still) it does not."""
+    from undemon.eval.pose_metrics import speed_variation
+
+    steady = _straight([0.60, 0.61, 0.59, 0.60])  # std 0.00707 m, mean 0.6 m: 1.2%
+    assert speed_variation(steady) == pytest.approx(np.std([0.60, 0.61, 0.59, 0.60]) / 0.6)
+    assert np.isnan(speed_variation(_straight([0.0, 0.0, 0.0]))) and np.isnan(speed_variation(_straight([1.0])))
+    notes = evaluate_trajectory(steady, _straight([0.5, 0.7, 0.6, 0.6]), snippet=3)["notes"]
+    assert any("speed varies by only 1.2%" in n and "step correlation says little" in n for n in notes)
+    varied = evaluate_trajectory(_straight([0.4, 0.8, 0.6, 0.6]), _straight([0.5, 0.7, 0.6, 0.6]), snippet=3)
+    assert not any("step correlation" in n for n in varied["notes"])
