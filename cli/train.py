@@ -112,14 +112,18 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
 
         if resume:
             raise BadInputError(INIT_WITH_RESUME)
+        from undemon.train.config import config_file_values
+
         weights = load_init(init)
-        if width_mult is not None and width_mult > weights.net_config["width_mult"]:
+        in_file = config_file_values(config)  # a shape the file sets counts as given, as a flag does
+        asked_width = width_mult if width_mult is not None else in_file.get("width_mult")
+        if isinstance(asked_width, (int, float)) and asked_width > weights.net_config["width_mult"]:
             from undemon.train.init_weights import widened
 
-            weights = widened(weights, width_mult)  # the same disparities; the new channels start silent
-        # the network's shape is the weights'; a shape option given that differs: the Trainer refuses it
+            weights = widened(weights, float(asked_width))  # the same disparities; the new channels start silent
+        # the network's shape is the weights'; a shape given that differs: the Trainer refuses it
         for key, value in weights.net_config.items():
-            if overrides.get(key) is None:
+            if overrides.get(key) is None and key not in in_file:
                 overrides[key] = value
     cfg = load_config(config, overrides)
     defaults = load_config(None, {})

@@ -111,16 +111,21 @@ class TrainConfig:
         return cls(**values)
 
 
+def config_file_values(path: Path | None) -> dict[str, Any]:
+    """The options a TOML config file sets (its top level or its ``[train]`` table); {} for None."""
+    if path is None:
+        return {}
+    try:
+        parsed = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise BadInputError(f"{path}: config file not found") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise BadInputError(f"{path}: not a valid TOML file: {exc}") from None
+    return dict(parsed.get("train", parsed))
+
+
 def load_config(path: Path | None, overrides: dict[str, Any]) -> TrainConfig:
     """Defaults, then the TOML file (top level or a ``[train]`` table), then non-None ``overrides``."""
-    data: dict[str, Any] = {}
-    if path is not None:
-        try:
-            parsed = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise BadInputError(f"{path}: config file not found") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise BadInputError(f"{path}: not a valid TOML file: {exc}") from None
-        data.update(parsed.get("train", parsed))
+    data: dict[str, Any] = config_file_values(path)
     data.update({k: v for k, v in overrides.items() if v is not None})
     return TrainConfig.from_dict(data, str(path) if path else "options").validate()

@@ -128,6 +128,26 @@ def test_init_cli(tiny_checkpoint: Path, tiny_model_dir: Path, tiny_kitti_raw: P
     assert result.exit_code == 2 and "no such checkpoint or model folder" in result.output
 
 
+def test_a_shape_in_the_config_file_counts_as_given(tiny_checkpoint: Path, tiny_kitti_raw: Path,
+                                                    tmp_path: Path) -> None:
+    """A network shape set in --config is checked against the --init weights as the same flag is
+    (not silently replaced by the weights' shape), and a wider width in the file widens them."""
+    runner = CliRunner()
+    base = ["--data", str(tiny_kitti_raw), "--steps", "1", "--batch-size", "2", "--threads", "1", "--device", "cpu",
+            "--init", str(tiny_checkpoint)]
+    tall = tmp_path / "tall.toml"
+    tall.write_text("height = 256\n")
+    result = runner.invoke(train_main, [*base, "--out", str(tmp_path / "a"), "--config", str(tall)])
+    assert result.exit_code == 2 and "height 128, not 256" in result.output
+    assert not (tmp_path / "a").exists()
+    wide = tmp_path / "wide.toml"
+    wide.write_text("[train]\nwidth_mult = 0.125\n")
+    result = runner.invoke(train_main, [*base, "--out", str(tmp_path / "b"), "--config", str(wide)])
+    assert result.exit_code == 0, result.output
+    assert "widened from 0.0625 to 0.125" in result.output
+    assert load_checkpoint(tmp_path / "b" / "last.pt")["config"]["width_mult"] == 0.125
+
+
 def test_init_from_a_broken_folder_is_one_line(tiny_model_dir: Path, tmp_path: Path) -> None:
     broken = tmp_path / "broken"
     shutil.copytree(tiny_model_dir, broken)
