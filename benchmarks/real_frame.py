@@ -56,6 +56,19 @@ def _region(g: np.ndarray, p: np.ndarray) -> dict[str, float | int]:
             "abs_rel": float(np.mean(np.abs(p - g) / g))}
 
 
+def load_frame(root: Path, frame_id: str) -> tuple[Path, np.ndarray, np.ndarray, Camera]:
+    """One frame of a KITTI 3D-object folder: its image path, the image (BGR uint8 [H, W, 3]), the
+    projected LiDAR depth ([H, W] float32 metres, 0 = no point) and the camera of its P2."""
+    image_path = root / "image_2" / f"{frame_id}.png"
+    bgr = cv2.imread(str(image_path), cv2.IMREAD_COLOR)
+    h, w = bgr.shape[:2]
+    calib = read_object_calib(root / "calib" / f"{frame_id}.txt")
+    points = read_velodyne(root / "velodyne" / f"{frame_id}.bin")
+    gt = velodyne_to_depth_map(points, calib["P2"], calib["R0_rect"], calib["Tr_velo_to_cam"], h, w)
+    P2 = calib["P2"]
+    return image_path, bgr, gt, Camera(P2[0, 0], P2[1, 1], P2[0, 2], P2[1, 2], w, h, source="the frame's P2")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("root", type=Path)
@@ -65,14 +78,8 @@ def main() -> None:
     parser.add_argument("--row-mean", type=Path, default=None)
     args = parser.parse_args()
 
-    image_path = args.root / "image_2" / f"{args.frame_id}.png"
-    bgr = cv2.imread(str(image_path), cv2.IMREAD_COLOR)
+    image_path, bgr, gt, camera = load_frame(args.root, args.frame_id)
     h, w = bgr.shape[:2]
-    calib = read_object_calib(args.root / "calib" / f"{args.frame_id}.txt")
-    points = read_velodyne(args.root / "velodyne" / f"{args.frame_id}.bin")
-    gt = velodyne_to_depth_map(points, calib["P2"], calib["R0_rect"], calib["Tr_velo_to_cam"], h, w)
-    P2 = calib["P2"]
-    camera = Camera(P2[0, 0], P2[1, 1], P2[0, 2], P2[1, 2], w, h, source="the frame's P2")
 
     model = Model.load(args.model)
     depth = model.depth(str(image_path), camera).depth_m

@@ -1,17 +1,12 @@
 """How the real frame's error moves when its appearance changes (blur, contrast, colour): which cue the model reads."""
 import os, sys, numpy as np, cv2, tempfile
 from pathlib import Path
-from undemon.camera import Camera
 from undemon.eval.depth_metrics import garg_crop_mask
-from undemon.eval.velodyne_gt import velodyne_to_depth_map
-from undemon.formats import read_object_calib, read_velodyne
 from undemon.runtime.api import Model
+sys.path.insert(0, str(Path(__file__).resolve().parents[3]))  # benchmarks/, for real_frame.load_frame
+from real_frame import load_frame
 root = Path(os.environ['REAL_ROOT']); fid = '000008'  # the KITTI 3D-object folder (image_2, velodyne, calib)
-img = root/'image_2'/f'{fid}.png'
-bgr = cv2.imread(str(img)); h, w = bgr.shape[:2]
-calib = read_object_calib(root/'calib'/f'{fid}.txt'); pts = read_velodyne(root/'velodyne'/f'{fid}.bin')
-gt = velodyne_to_depth_map(pts, calib['P2'], calib['R0_rect'], calib['Tr_velo_to_cam'], h, w)
-P2 = calib['P2']; cam = Camera(P2[0,0], P2[1,1], P2[0,2], P2[1,2], w, h, source='P2')
+img, bgr, gt, cam = load_frame(root, fid); h, w = bgr.shape[:2]
 mask = garg_crop_mask(h, w) & (gt > 1e-3) & (gt < 80)
 ys, _ = np.nonzero(mask); up = ys < 190
 f = bgr.astype(np.float32) / 255
