@@ -1,15 +1,15 @@
 """The real frame's LiDAR pixels above the horizon (rows 150-173 of 375: the scanner sees nothing higher) by thirds of
 the width: LiDAR median, the model's median (fp32 onnxruntime) and their ratio.
 
-    python probes/band_real_frame.py MODEL...   (reads the frame from /work/shared/real_kitti/object_training)
+    REAL_ROOT=<KITTI 3D-object folder> python probes/band_real_frame.py MODEL...
 """
-import sys, numpy as np
+import os, sys, numpy as np
 from pathlib import Path
 sys.path.insert(0, 'benchmarks')
 from real_frame import load_frame
 from undemon.eval.depth_metrics import garg_crop_mask
 from undemon.runtime.api import Model
-img, bgr, gt, cam = load_frame(Path('/work/shared/real_kitti/object_training'), '000008')
+img, bgr, gt, cam = load_frame(Path(os.environ['REAL_ROOT']), '000008')
 h, w = bgr.shape[:2]
 mask = garg_crop_mask(h, w) & (gt > 1e-3) & (gt < 80)
 for m in sys.argv[1:]:
