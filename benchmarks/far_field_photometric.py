@@ -24,25 +24,23 @@ import json
 import sys
 from pathlib import Path
 
-import cv2
 import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from undemon.data.snippets import read_rgb  # noqa: E402
 from undemon.formats.depth_png import read_depth_png  # noqa: E402
+from undemon.geometry.disparity import depth_to_disparity, disparity_to_depth  # noqa: E402
 from undemon.geometry.warp import reconstruct_left  # noqa: E402
 from undemon.losses.appearance import appearance_map  # noqa: E402
+from undemon.preprocess import to_chw_unit  # noqa: E402
 from undemon.train.checkpoint import build_networks, load_checkpoint  # noqa: E402
 
 
-def _image(path: Path) -> torch.Tensor:
-    """[1, 3, H, W] float32 in [0, 1] (RGB) from a PNG."""
-    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if bgr is None:
-        raise SystemExit(f"error: cannot read {path}")
-    rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB).astype(np.float32) / 255.0
-    return torch.from_numpy(rgb).permute(2, 0, 1)[None]
+def _image(path: Path, height: int, width: int) -> torch.Tensor:
+    """[1, 3, H, W] float32 in [0, 1] (RGB), read as the training loader reads a frame."""
+    return torch.from_numpy(to_chw_unit(read_rgb(path), height, width))[None]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -59,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     disp_net.load_state_dict(state["disp_net"])
     disp_net.eval()
     cam = state["camera"]
-    fx_over_w = float(cam["fx"]) / float(cam["width"])
+    fx, width, height = float(cam["fx"]), int(cam["width"]), int(cam["height"])
     baseline = float(state["baseline_m"])
     horizon = int(round(float(cam["cy"])))
 
@@ -72,19 +70,20 @@ def main(argv: list[str] | None = None) -> int:
         folder = date / f"{date.name}_drive_{drive}_sync"
         for frame in args.frames.split(","):
             name = f"{int(frame):010d}.png"
-            left = _image(folder / "image_02" / "data" / name)
-            right = _image(folder / "image_03" / "data" / name)
+            left = _image(folder / "image_02" / "data" / name, height, width)
+            right = _image(folder / "image_03" / "data" / name, height, width)
             depth = torch.from_numpy(read_depth_png(folder / "proj_depth" / "groundtruth" / "image_02" / name))
             with torch.no_grad():
                 pred = disp_net(left)[0][:, :1]
             valid = depth > 0
-            exact = torch.where(valid, fx_over_w * baseline / depth.clamp(min=1e-3), pred[0, 0])[None, None]
+            exact_disp = depth_to_disparity(depth.clamp(min=1e-3)[None, None], fx, baseline, width)
+            exact = torch.where(valid, exact_disp[0, 0], pred[0, 0])[None, None]
             maps = {}
             for v, d in (("pred", pred), ("pred x0.5", pred * 0.5), ("pred x2", pred * 2.0), ("exact", exact)):
                 with torch.no_grad():
                     maps[v] = appearance_map(reconstruct_left(right, d), left).mean(1)[0]  # [H, W]
             rows = torch.arange(depth.shape[0])[:, None].expand_as(depth)
-            pred_depth = fx_over_w * baseline / pred[0, 0]
+            pred_depth = disparity_to_depth(pred, fx, baseline, width)[0, 0]
             for region, mask in (("above", valid & (rows < horizon)), ("below", valid & (rows >= horizon))):
                 counts[region] += int(mask.sum())
                 for v in variants:
