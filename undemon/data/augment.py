@@ -7,11 +7,15 @@ These are the paper's. ``wide`` adds two more, each with p = 0.5, drawn after th
 the paper's draws stay the same: contrast in [0.5, 1.6] about the snippet's mean grey level, and
 saturation in [0.4, 1.6] (a blend with each pixel's grey level). Real street photographs have
 deeper shadows and brighter skies than the synthetic drives; the model should not read depth
-from the contrast.
+from the contrast. ``sharpness`` adds, with p = 0.5 and drawn after all of those, a change of the
+images' sharpness: half the time a Gaussian blur of sigma in [0.5, 1.5] px, half the time an unsharp
+mask (x + a (x - blur_1px(x)), a in [0.3, 1.5]). A real camera's optics, focus and motion blur set
+how fine the texture is, so the model should not read depth from it.
 """
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 __all__ = ["augment_snippet", "COLOUR_AUGMENTS"]
@@ -19,11 +23,13 @@ __all__ = ["augment_snippet", "COLOUR_AUGMENTS"]
 COLOUR_AUGMENTS = ("paper", "wide")  # the paper's colour changes, or those plus contrast and saturation
 CONTRAST_RANGE = (0.5, 1.6)
 SATURATION_RANGE = (0.4, 1.6)
+BLUR_SIGMA_RANGE = (0.5, 1.5)  # pixels at the training size
+SHARPEN_RANGE = (0.3, 1.5)  # unsharp-mask amount, about a 1 px Gaussian
 _GREY = np.array([0.299, 0.587, 0.114], np.float32)  # RGB weights of the grey level
 
 
 def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.random.Generator,
-                    wide: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    wide: bool = False, sharpness: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Augment a stereo snippet.
 
     Args:
@@ -31,6 +37,7 @@ def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.
         K: [3, 3] intrinsics at the same size.
         rng: the sample's generator (seeded per sample for exact replay).
         wide: add contrast and saturation changes to the paper's.
+        sharpness: add a blur or sharpening, the same for every image.
     Returns:
         (left, right, K) augmented; inputs are not modified.
     """
@@ -43,6 +50,11 @@ def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.
         contrast, saturation = rng.random(2) < 0.5
         contrast_value = np.float32(rng.uniform(*CONTRAST_RANGE))
         saturation_value = np.float32(rng.uniform(*SATURATION_RANGE))
+    sharpness_change = False
+    if sharpness:  # drawn last, so the other draws stay those of the same seed without it
+        sharpness_change, blur = rng.random(2) < 0.5
+        blur_sigma = float(rng.uniform(*BLUR_SIGMA_RANGE))
+        sharpen_amount = np.float32(rng.uniform(*SHARPEN_RANGE))
     K = K.copy()
     if flip:
         left, right = right[..., ::-1], left[..., ::-1]
@@ -62,7 +74,22 @@ def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.
         out = [np.clip(pivot + contrast_value * (x - pivot), 0.0, 1.0) for x in out]
     if saturation:
         out = [_saturate(x, saturation_value) for x in out]
+    if sharpness_change:
+        out = [_gaussian(x, blur_sigma) if blur else _unsharp(x, sharpen_amount) for x in out]
     return out[0], out[1], K
+
+
+def _gaussian(images: np.ndarray, sigma: float) -> np.ndarray:
+    """Images [n, 3, H, W] each blurred by a Gaussian of ``sigma`` pixels (edges replicated)."""
+    n, c, h, w = images.shape
+    planes = np.ascontiguousarray(images.reshape(n * c, h, w).transpose(1, 2, 0))
+    blurred = cv2.GaussianBlur(planes, (0, 0), sigma, borderType=cv2.BORDER_REPLICATE)
+    return np.ascontiguousarray(blurred.reshape(h, w, n * c).transpose(2, 0, 1).reshape(n, c, h, w))
+
+
+def _unsharp(images: np.ndarray, amount: np.float32) -> np.ndarray:
+    """Images [n, 3, H, W] sharpened: x + amount (x - blur_1px(x)), clipped to [0, 1]."""
+    return np.clip(images + amount * (images - _gaussian(images, 1.0)), 0.0, 1.0).astype(np.float32)
 
 
 def _saturate(images: np.ndarray, factor: np.float32) -> np.ndarray:

@@ -39,6 +39,7 @@ class TrainConfig:
     lr_gamma: float = 0.5
     augment: bool = True
     colour_augment: str = "paper"  # paper: its brightness, gamma, colour; wide: plus contrast and saturation (data.augment)
+    sharpness_augment: bool = False  # also blur or sharpen the images, p = 0.5 (data.augment)
     use_temporal: bool = True
     stereo_warmup: float = 0.0  # fraction of the steps trained on the stereo loss alone before the temporal one joins
     full_res_loss: bool = False  # every scale's reconstruction at the input size (monodepth2), not per-scale images

@@ -106,3 +106,43 @@ def test_saturation_zero_end_is_grey() -> None:
     grey = _saturate(x, np.float32(0.0))
     np.testing.assert_allclose(grey[:, 0], grey[:, 1], atol=1e-6)
     np.testing.assert_allclose(grey[:, 0], 0.299 * x[:, 0] + 0.587 * x[:, 1] + 0.114 * x[:, 2], atol=1e-6)
+
+
+def _high_frequency_energy(images: np.ndarray) -> float:
+    """Mean squared horizontal and vertical pixel differences of images [n, 3, H, W]."""
+    return float(np.mean(np.diff(images, axis=-1) ** 2) + np.mean(np.diff(images, axis=-2) ** 2))
+
+
+@pytest.mark.parametrize("wide", [False, True])
+def test_sharpness_blurs_or_sharpens_every_image_alike_and_keeps_the_other_draws(wide: bool) -> None:
+    rng = np.random.default_rng(6)
+    base = rng.random((1, 3, 16, 24), dtype=np.float32) * 0.5 + 0.25
+    left = np.repeat(base, 3, axis=0)
+    K = np.eye(3, dtype=np.float32)
+    seen = {"blur": 0, "sharpen": 0, "none": 0}
+    for seed in range(60):
+        plain_l, plain_r, plain_K = augment_snippet(left, left.copy(), K, np.random.default_rng(seed), wide=wide)
+        out_l, out_r, K_s = augment_snippet(left, left.copy(), K, np.random.default_rng(seed), wide=wide,
+                                            sharpness=True)
+        np.testing.assert_array_equal(K_s, plain_K)  # the flip and the colours are those without it
+        for i in range(1, 3):
+            np.testing.assert_array_equal(out_l[i], out_l[0])
+        np.testing.assert_array_equal(out_l, out_r)
+        assert out_l.dtype == np.float32 and out_l.min() >= 0.0 and out_l.max() <= 1.0
+        draws = np.random.default_rng(seed)  # replay: the paper's draws, the wide ones, then these
+        draws.random(4), draws.uniform(), draws.uniform(), draws.uniform(size=3)
+        if wide:
+            draws.random(2), draws.uniform(), draws.uniform()
+        change, blur = draws.random(2) < 0.5
+        before, after = _high_frequency_energy(plain_l), _high_frequency_energy(out_l)
+        if not change:
+            np.testing.assert_array_equal(out_l, plain_l)
+            seen["none"] += 1
+        elif blur:
+            assert after < 0.9 * before, (seed, before, after)
+            assert abs(out_l.mean() - plain_l.mean()) < 0.01  # a blur keeps the mean level
+            seen["blur"] += 1
+        else:
+            assert after > 1.2 * before, (seed, before, after)
+            seen["sharpen"] += 1
+    assert all(count >= 8 for count in seen.values()), seen  # p = 0.5, then blur or sharpen half each

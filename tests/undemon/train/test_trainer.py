@@ -176,3 +176,16 @@ def test_wide_colour_augmentation_trains_and_is_kept_on_resume(tiny_kitti_raw: P
     assert load_checkpoint(tmp_path / "run" / "last.pt")["config"]["colour_augment"] == "wide"
     resumed = Trainer(tiny_config(steps=3), tiny_kitti_raw, tmp_path / "run", resume=True, log=lambda _: None)
     assert resumed.cfg.colour_augment == "wide" and resumed.train_set.wide_colours
+
+
+def test_sharpness_augmentation_trains_and_is_kept_on_resume(tiny_kitti_raw: Path, tmp_path: Path) -> None:
+    trainer = Trainer(tiny_config(steps=2, sharpness_augment=True), tiny_kitti_raw, tmp_path / "run", log=lambda _: None)
+    plain = Trainer(tiny_config(steps=2), tiny_kitti_raw, tmp_path / "plain", log=lambda _: None)
+    assert trainer.train_set.sharpness and not plain.train_set.sharpness
+    differs = [not torch.equal(trainer.train_set[i]["left"], plain.train_set[i]["left"])
+               for i in range(len(trainer.train_set))]
+    assert any(differs) and not all(differs)  # half the snippets are blurred or sharpened
+    trainer.run()
+    assert load_checkpoint(tmp_path / "run" / "last.pt")["config"]["sharpness_augment"] is True
+    resumed = Trainer(tiny_config(steps=3), tiny_kitti_raw, tmp_path / "run", resume=True, log=lambda _: None)
+    assert resumed.cfg.sharpness_augment and resumed.train_set.sharpness
