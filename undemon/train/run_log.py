@@ -6,6 +6,9 @@ seconds, and ``images_per_step``: batch x processes) and one per validation (``s
 the depth metrics). Training minutes are summed over the logged intervals, each lasting its steps
 x images per step / its images/s; the first logged step (start-up and, with ``--compile-loss``,
 the compilation) is left out of the minutes and of the speed, as are validations and checkpoints.
+A resumed run's log goes on in the same file, and its first line after each restart is again one
+step timed with its start-up: a line whose speed is under a tenth of the log's median is such a
+line (start-up takes seconds to minutes, a step well under one), and is left out the same way.
 """
 
 from __future__ import annotations
@@ -51,8 +54,7 @@ def read_run_log(path: str | Path, batch: int | None = None) -> RunLog:
             ``batch`` is given.
     """
     path = Path(path)
-    validations, rates = [], []
-    last, seconds = 0, 0.0
+    validations, steps = [], []
     for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
         if not line.strip():
             continue
@@ -61,16 +63,21 @@ def read_run_log(path: str | Path, batch: int | None = None) -> RunLog:
         except ValueError as exc:
             raise ValueError(f"{path}: line {number} is not JSON ({exc})") from None
         if "val" in rec:
-            validations.append(Validation(int(rec["step"]), seconds / 60, rec["val"]))
+            validations.append((int(rec["step"]), len(steps), rec["val"]))
         elif "total" in rec:
-            step = int(rec["step"])
-            rate = float(rec.get("images_per_s") or 0.0)
-            if last > 0 and rate > 0 and step > last:
-                per_step = rec.get(IMAGES_PER_STEP, batch)
-                if per_step is None:
-                    raise ValueError(f"{path}: line {number} does not record its {IMAGES_PER_STEP} (a log "
-                                     f"written before it was logged): give the run's batch size")
-                rates.append(rate)
-                seconds += (step - last) * int(per_step) / rate
-            last = max(last, step)
+            steps.append((number, int(rec["step"]), float(rec.get("images_per_s") or 0.0), rec.get(IMAGES_PER_STEP, batch)))
+    speeds = [rate for _, _, rate, _ in steps[1:] if rate > 0]
+    floor = statistics.median(speeds) / 10 if speeds else 0.0
+    last, seconds, rates, minutes_before = 0, 0.0, [], []
+    for number, step, rate, per_step in steps:
+        minutes_before.append(seconds / 60)
+        if last > 0 and rate > floor and step > last:
+            if per_step is None:
+                raise ValueError(f"{path}: line {number} does not record its {IMAGES_PER_STEP} (a log "
+                                 f"written before it was logged): give the run's batch size")
+            rates.append(rate)
+            seconds += (step - last) * int(per_step) / rate
+        last = max(last, step)
+    minutes_before.append(seconds / 60)
+    validations = [Validation(step, minutes_before[index], metrics) for step, index, metrics in validations]
     return RunLog(tuple(validations), last, statistics.median(rates) if rates else float("nan"), seconds / 60)

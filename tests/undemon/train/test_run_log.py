@@ -53,3 +53,17 @@ def test_a_log_without_images_per_step_takes_the_batch(run_log: Path, tmp_path: 
         read_run_log(old)
     assert read_run_log(old, batch=2) == read_run_log(run_log)
     assert read_run_log(old, batch=4).minutes == pytest.approx(2 * read_run_log(run_log).minutes, rel=1e-12)
+
+
+def test_a_restart_line_timed_with_its_start_up_is_left_out(tmp_path: Path) -> None:
+    """A run stopped at step 105 and resumed: its line at step 106 timed one step with the
+    compilation (0.02 images/s) and must not count as 6 steps at that speed (20 minutes)."""
+    rows = [(1, 0.01), (50, 5.0), (100, 5.0), (106, 0.02), (150, 8.0), (200, 8.0)]
+    log = tmp_path / "log.jsonl"
+    log.write_text("".join(json.dumps({"step": s, "images_per_s": r, IMAGES_PER_STEP: 4, "total": 1.0}) + "\n"
+                           for s, r in rows) + json.dumps({"step": 200, "val": {"abs_rel": 0.1}}) + "\n")
+    read = read_run_log(log)
+    seconds = 49 * 4 / 5.0 + 50 * 4 / 5.0 + 44 * 4 / 8.0 + 50 * 4 / 8.0  # 1-50, 50-100, 106-150, 150-200; not 100-106
+    assert read.minutes == pytest.approx(seconds / 60, rel=1e-12)
+    assert read.images_per_s == pytest.approx(6.5)  # the median of 5, 5, 8, 8
+    assert read.last_step == 200 and read.validations[0].minutes == pytest.approx(seconds / 60, rel=1e-12)
