@@ -65,7 +65,8 @@ def read_run_log(path: str | Path, batch: int | None = None) -> RunLog:
         if "val" in rec:
             validations.append((int(rec["step"]), len(steps), rec["val"]))
         elif "total" in rec:
-            steps.append((number, int(rec["step"]), float(rec.get("images_per_s") or 0.0), rec.get(IMAGES_PER_STEP, batch)))
+            rate = float(rec.get("images_per_s") or 0.0)
+            steps.append((number, int(rec["step"]), rate, rec.get(IMAGES_PER_STEP, batch)))
     speeds = [rate for _, _, rate, _ in steps[1:] if rate > 0]
     floor = statistics.median(speeds) / 10 if speeds else 0.0
     last, seconds, rates, minutes_before = 0, 0.0, [], []

@@ -179,7 +179,8 @@ def test_wide_colour_augmentation_trains_and_is_kept_on_resume(tiny_kitti_raw: P
 
 
 def test_sharpness_augmentation_trains_and_is_kept_on_resume(tiny_kitti_raw: Path, tmp_path: Path) -> None:
-    trainer = Trainer(tiny_config(steps=2, sharpness_augment=True), tiny_kitti_raw, tmp_path / "run", log=lambda _: None)
+    trainer = Trainer(tiny_config(steps=2, sharpness_augment=True), tiny_kitti_raw, tmp_path / "run",
+                      log=lambda _: None)
     plain = Trainer(tiny_config(steps=2), tiny_kitti_raw, tmp_path / "plain", log=lambda _: None)
     assert trainer.train_set.sharpness and not plain.train_set.sharpness
     differs = [not torch.equal(trainer.train_set[i]["left"], plain.train_set[i]["left"])
