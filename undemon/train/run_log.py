@@ -17,7 +17,6 @@ import json
 import statistics
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 __all__ = ["IMAGES_PER_STEP", "RunLog", "Validation", "read_run_log"]
 
@@ -54,31 +53,31 @@ def read_run_log(path: str | Path, batch: int | None = None) -> RunLog:
             ``batch`` is given.
     """
     path = Path(path)
-    validations, steps = [], []
+    records = []
     for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
         if not line.strip():
             continue
         try:
-            rec: dict[str, Any] = json.loads(line)
+            records.append((number, json.loads(line)))
         except ValueError as exc:
             raise ValueError(f"{path}: line {number} is not JSON ({exc})") from None
+    speeds = [float(rec.get("images_per_s") or 0.0) for _, rec in records if "total" in rec][1:]
+    speeds = [rate for rate in speeds if rate > 0]
+    floor = statistics.median(speeds) / 10 if speeds else 0.0  # slower: a start's first step (start-up)
+    validations, rates = [], []
+    last, seconds = 0, 0.0
+    for number, rec in records:
         if "val" in rec:
-            validations.append((int(rec["step"]), len(steps), rec["val"]))
+            validations.append(Validation(int(rec["step"]), seconds / 60, rec["val"]))
         elif "total" in rec:
+            step = int(rec["step"])
             rate = float(rec.get("images_per_s") or 0.0)
-            steps.append((number, int(rec["step"]), rate, rec.get(IMAGES_PER_STEP, batch)))
-    speeds = [rate for _, _, rate, _ in steps[1:] if rate > 0]
-    floor = statistics.median(speeds) / 10 if speeds else 0.0
-    last, seconds, rates, minutes_before = 0, 0.0, [], []
-    for number, step, rate, per_step in steps:
-        minutes_before.append(seconds / 60)
-        if last > 0 and rate > floor and step > last:
-            if per_step is None:
-                raise ValueError(f"{path}: line {number} does not record its {IMAGES_PER_STEP} (a log "
-                                 f"written before it was logged): give the run's batch size")
-            rates.append(rate)
-            seconds += (step - last) * int(per_step) / rate
-        last = max(last, step)
-    minutes_before.append(seconds / 60)
-    validations = [Validation(step, minutes_before[index], metrics) for step, index, metrics in validations]
+            if last > 0 and rate > floor and step > last:
+                per_step = rec.get(IMAGES_PER_STEP, batch)
+                if per_step is None:
+                    raise ValueError(f"{path}: line {number} does not record its {IMAGES_PER_STEP} (a log "
+                                     f"written before it was logged): give the run's batch size")
+                rates.append(rate)
+                seconds += (step - last) * int(per_step) / rate
+            last = max(last, step)
     return RunLog(tuple(validations), last, statistics.median(rates) if rates else float("nan"), seconds / 60)
