@@ -10,7 +10,10 @@ import click
 from undemon.cli.common import run_cli, version_option
 from undemon.wording import counted
 
-__all__ = ["main"]
+__all__ = ["main", "PRESET_NAMES"]
+
+# The presets of undemon.data.synth.presets.PRESETS, named here so that --help needs no numpy.
+PRESET_NAMES = ["train", "heldout", "heldout-wide", "train-close", "heldout-close"]
 
 _HELP = """Render synthetic rectified stereo drives with exact ground truth into OUT_DIR.
 
@@ -34,8 +37,13 @@ Presets (--preset):
   heldout-wide  outside the training range, never train on it: no residential streets, mostly
                 14-26 m/s, 2-3 lanes a direction, far facades, 12 m curves, stronger bumps and
                 exposure jumps, facade photos moon, page, coins, rocket.
-Held-out drives: render them with --preset heldout / heldout-wide (their random streams are
-disjoint from train's for every --seed); keep those folders out of training.
+  train-close   train with half of the residential streets built closer: houses 1.8-3.5 m
+                behind the sidewalk, fewer gaps, big garden trees every 4-12 m in front of
+                them; drive i is train's drive i (same street, cars, light) with only a close
+                street's frontage changed.
+  heldout-close heldout, built as train-close.
+Held-out drives: render them with --preset heldout / heldout-wide / heldout-close (their random
+streams are disjoint from train's for every --seed); keep those folders out of training.
 
 \b
 Layouts:
@@ -64,7 +72,7 @@ Example:
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Random seed.")
 @click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
               help="Processes rendering frames in parallel (the output does not depend on it).")
-@click.option("--preset", type=click.Choice(["train", "heldout", "heldout-wide"]), default="train",
+@click.option("--preset", type=click.Choice(PRESET_NAMES), default="train",
               show_default=True, help="Distribution of the drives (see Presets above).")
 @click.option("--textures", type=click.Choice(["photo", "procedural"]), default="photo", show_default=True,
               help="photo: photographic textures from scikit-image's bundled images beside the procedural "

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# /work/data6/synth: data5's drives (symlinks) + the 76 new drives as 0100-0175; splits: data5's + frames 1-98 of each new drive
+# OUT (/work/data6/synth): SRC (data5) drives (symlinks) + the 76 new drives as 0100-0175; splits: data5's + frames 1-98 of each new drive
 set -euo pipefail
-src=/work/data5/synth; new=/work/data6/new; out=/work/data6/synth
+src=${SRC:-/work/data5/synth}; new=${NEW:-/work/data6/new}; out=${OUT:-/work/data6/synth}
 rm -rf $out; mkdir -p $out/2000_01_01 $out/splits $out/poses
 cmp $src/2000_01_01/calib_cam_to_cam.txt $new/2000_01_01/calib_cam_to_cam.txt
 cmp $src/2000_01_01/calib_velo_to_cam.txt $new/2000_01_01/calib_velo_to_cam.txt

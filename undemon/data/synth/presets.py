@@ -17,6 +17,15 @@ outside the training range (never use it for training): mostly fast, 14-26 m/s t
 wider streets (2-3 lanes a direction, farther facades), sharper curves (12 m radius), stronger
 bumps and exposure changes, no residential streets, and photographic textures that ``train``
 never uses (rocket, coins, moon, immunohistochemistry, page; procedural leaves).
+
+``train-close`` and ``heldout-close`` are ``train`` and ``heldout`` with half of the residential
+streets built closer: houses 1.8-3.5 m behind the sidewalk's outer edge instead of 1.5-7 m, fewer
+and narrower gaps between them, and big garden trees every 4-12 m between the hedges and the
+facades, so that houses and foliage fill the view above the parked cars at 5-20 m, as on many of
+KITTI's residential streets. They draw on the same random streams as ``train`` and ``heldout``:
+drive i of ``train-close`` is drive i of ``train`` (the same street, drive, cars and light), with
+only the frontage of a close street changed; a drive whose street is not close is the same drive,
+pixel for pixel.
 """
 
 from __future__ import annotations
@@ -59,6 +68,7 @@ class SynthSettings:
     leaf_photos: tuple[str, ...] = ("grass",)    # ... and the foliage of trees and hedges
     residential_probability: float = 0.75        # narrow streets of houses, parking both sides, trees, hedges
     residential_lane_width: tuple[float, float] = (2.7, 3.3)
+    close_frontage_probability: float = 0.0      # residential streets whose houses stand close (see scene)
 
 
 PRESETS: dict[str, SynthSettings] = {
@@ -72,6 +82,8 @@ PRESETS: dict[str, SynthSettings] = {
         photo_textures=("rocket", "coins", "moon", "immunohistochemistry", "page"), photo_probability=0.6,
         road_photos=("moon",), facade_photos=("moon", "page", "coins", "rocket"), leaf_photos=(),
         residential_probability=0.0),
+    "train-close": SynthSettings(name="train-close", stream=0, close_frontage_probability=0.5),
+    "heldout-close": SynthSettings(name="heldout-close", stream=1, close_frontage_probability=0.5),
 }
 DEFAULT_PRESET = "train"
 

@@ -44,6 +44,7 @@ __all__ = ["Scene", "RoadLayout", "Lighting", "StreetUV", "make_scene", "road_la
            "SIGN", "ROOF", "GROUND", "SKY", "N_PARAMS", "PHOTO", "PHOTO_SIZE", "PHOTO_V", "PHOTO_MODE"]
 
 CLEARANCE_M = 1.0  # least horizontal distance from the camera's path to any object's footprint
+_CLOSE_SETBACK = (1.8, 3.5)  # m: front gardens of a close residential street (others: 1.5-7 m)
 
 _FACADE_COLOURS = np.array([[0.78, 0.70, 0.58], [0.62, 0.34, 0.26], [0.55, 0.55, 0.53], [0.85, 0.83, 0.78],
                             [0.50, 0.56, 0.62], [0.72, 0.56, 0.40], [0.66, 0.62, 0.50], [0.45, 0.40, 0.38]])
@@ -64,6 +65,7 @@ class RoadLayout:
     photo_road: int = -1               # photographic texture index modulating the asphalt (-1 = none)
     photo_side: int = -1               # ... and the sidewalks
     residential: bool = False          # a narrow street of houses, front gardens, hedges and trees
+    close_frontage: bool = False       # residential, with the houses and garden trees close to the sidewalk
     asphalt: tuple[float, float, float] = (0.30, 0.30, 0.31)  # mean albedo of the road surface
 
 
@@ -344,21 +346,24 @@ def _facade_params(rng: np.random.Generator, start_u: float, photo: int = -1) ->
 
 def _buildings(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
                y_ground: float, cfg: SynthSettings | None = None, names: tuple[str, ...] = (), sidewalk: float = 3.0,
-               residential: bool = False) -> None:
+               residential: bool = False, close: bool = False) -> None:
     """Facades behind the sidewalk; on a residential street, detached houses behind front gardens
-    (some with a roof step), 6-13 m high with gaps between them. ``names``: the scene's photos
+    (some with a roof step), 6-13 m high with gaps between them; ``close``: short front gardens
+    (``_CLOSE_SETBACK``) and fewer, narrower gaps. ``names``: the scene's photos
     (``cfg.facade_photos`` of them may texture a facade)."""
     cfg = cfg or get_preset("train")
     u = u_lo
     min_setback = abs(curb) + max(sidewalk, 2.6)  # leaves room for poles, trees and boxes on the sidewalk
     while u < u_hi:
         gap_p, gap = (0.45, (2.0, 9.0)) if residential else (cfg.gap_probability, cfg.gap_length)
+        if residential and close:
+            gap_p, gap = 0.3, (1.5, 5.0)
         if rng.random() < gap_p:  # an alley, a drive or a gap between buildings
             u += rng.uniform(*gap)
             continue
         if residential:
             length, height = rng.uniform(8.0, 16.0), rng.uniform(6.0, 13.0)
-            setback = min_setback + rng.uniform(1.5, 7.0)
+            setback = min_setback + (rng.uniform(*_CLOSE_SETBACK) if close else rng.uniform(1.5, 7.0))
         else:
             length, height = rng.uniform(8.0, 30.0), rng.uniform(5.0, 25.0)
             setback = min_setback + rng.uniform(*cfg.setback_extra)
@@ -425,9 +430,11 @@ def _trees(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo
 
 
 def _gardens(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
-             y_ground: float, sidewalk: float, leaf: int = -1) -> None:
-    """Hedges along the sidewalk's outer edge and big trees in the front gardens behind them."""
+             y_ground: float, sidewalk: float, leaf: int = -1, close: bool = False) -> None:
+    """Hedges along the sidewalk's outer edge and big trees in the front gardens behind them;
+    ``close``: the trees every 4-12 m, 0.8-1.4 m behind the edge (in front of the facades)."""
     edge = abs(curb) + max(sidewalk, 2.6)
+    tree_v, tree_gap = ((0.8, 1.4), (4.0, 12.0)) if close else ((2.5, 5.0), (6.0, 22.0))
     u = u_lo + rng.uniform(0.0, 5.0)
     while u < u_hi:
         length = rng.uniform(4.0, 20.0)
@@ -436,9 +443,9 @@ def _gardens(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_
         u += length + rng.uniform(1.0, 8.0)
     u = u_lo + rng.uniform(0.0, 10.0)
     while u < u_hi:
-        props.tree(b, rng, b.street.to_world(u, side * (edge + rng.uniform(2.5, 5.0))), y_ground, big=True,
+        props.tree(b, rng, b.street.to_world(u, side * (edge + rng.uniform(*tree_v))), y_ground, big=True,
                    leaf_photo=leaf)
-        u += rng.uniform(6.0, 22.0)
+        u += rng.uniform(*tree_gap)
 
 
 def _boxes(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
@@ -527,7 +534,8 @@ def road_layout(rng: np.random.Generator, cfg: SynthSettings, u_hi: float) -> tu
     """(layout, parking right, parking left, sidewalk right, sidewalk left) of a random street.
 
     A residential street (``cfg.residential_probability``) has one narrow lane a direction and
-    parking on both sides (mostly), like KITTI's residential drives.
+    parking on both sides (mostly), like KITTI's residential drives; a share of them
+    (``cfg.close_frontage_probability``) has its houses and garden trees close to the sidewalk.
     """
     residential = bool(rng.random() < cfg.residential_probability)
     lane_w = float(rng.uniform(*cfg.lane_width))
@@ -552,9 +560,11 @@ def road_layout(rng: np.random.Generator, cfg: SynthSettings, u_hi: float) -> tu
     sidewalks = float(rng.uniform(*cfg.sidewalk)), float(rng.uniform(*cfg.sidewalk))
     if residential:
         sidewalks = float(rng.uniform(1.4, 2.6)), float(rng.uniform(1.4, 2.6))
+    # Drawn last, and only by presets that build close streets: every other preset's streets stay as they were.
+    close = residential and cfg.close_frontage_probability > 0 and bool(rng.random() < cfg.close_frontage_probability)
     road = RoadLayout(curb_left=curb_left, curb_right=curb_right, centre_line=-(lanes - 0.5) * lane_w,
                       edge_lines=tuple(edges), crossings=tuple(crossings), lane_width=lane_w, lanes=lanes,
-                      lane_lines=lane_lines, residential=residential)
+                      lane_lines=lane_lines, residential=residential, close_frontage=close)
     return road, park_right, park_left, sidewalks[0], sidewalks[1]
 
 
@@ -613,13 +623,14 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
     b = _Builder(street)
     for j, (side, curb, parking, walk) in enumerate(((1.0, road.curb_right, park_right, walk_right),
                                                     (-1.0, road.curb_left, park_left, walk_left))):
-        _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, names, walk, res)
+        _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, names, walk, res,
+                   road.close_frontage)
         if parking:
             _parked_cars(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res)
         _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)
         _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res, leaf=leaf)
         if res:
-            _gardens(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground, walk, leaf)
+            _gardens(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground, walk, leaf, road.close_frontage)
         else:
             _boxes(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground)
             _walls(b, streams[14 + j], side, curb, u_lo, u_hi, y_ground, n_photo, walk)

@@ -21,9 +21,9 @@ from undemon.data.synth.path import Trajectory, make_street, make_trajectory
 from undemon.data.synth.presets import DEFAULT_PRESET, SynthSettings, get_preset
 from undemon.data.synth.render import render_view, right_pose
 from undemon.data.synth.rig import BASELINE_M, synth_camera, velo_to_cam
-from undemon.data.synth.scene import Scene, make_scene, road_layout
+from undemon.data.synth.scene import RoadLayout, Scene, make_scene, road_layout
 
-__all__ = ["SynthSequence", "SynthFrame", "make_sequence", "render_sequence_frames"]
+__all__ = ["SynthSequence", "SynthFrame", "make_sequence", "drive_layout", "render_sequence_frames"]
 
 _STREET_STEP_M = 200.0
 _AUTO_LEVEL = (70.0, 115.0)  # grey levels the auto exposure aims frame 0's mean at (KITTI's frame 000008: 89)
@@ -102,6 +102,26 @@ def _auto_exposure_track(scene: Scene, poses: np.ndarray, target: float) -> np.n
     return prev * (metered[k] / prev) ** a
 
 
+def _drive_streams(seed: int, index: int, cfg: SynthSettings) -> tuple[np.random.Generator, list[np.random.Generator]]:
+    """The drive's root stream and its street, path, scene and layout streams."""
+    root = np.random.default_rng([int(seed), int(index), 7919 * cfg.stream + 1])
+    return root, [np.random.default_rng(int(s)) for s in root.integers(0, 2 ** 63 - 1, size=4)]
+
+
+def _street_length(cfg: SynthSettings, frames: int) -> float:
+    """Metres of street: at least 250 m beyond the last frame (at most max_speed / 10 m a frame), in
+    steps of 200 m so that drives of similar length share the very same street."""
+    return float(_STREET_STEP_M * np.ceil((cfg.max_speed / 10.0 * frames + 260.0) / _STREET_STEP_M))
+
+
+def drive_layout(seed: int, index: int, frames: int, preset: str | SynthSettings = DEFAULT_PRESET) -> RoadLayout:
+    """The road layout of ``make_sequence(seed, index, frames, ...)`` (residential, close frontage,
+    lanes, curbs), without building its scene: milliseconds instead of seconds."""
+    cfg = get_preset(preset)
+    _, streams = _drive_streams(seed, index, cfg)
+    return road_layout(streams[3], cfg, _street_length(cfg, frames))[0]
+
+
 def make_sequence(seed: int, index: int, frames: int, height: int, width: int, supersample: int = 1,
                   preset: str | SynthSettings = DEFAULT_PRESET, photos: bool = True,
                   lens: bool = True) -> SynthSequence:
@@ -112,15 +132,11 @@ def make_sequence(seed: int, index: int, frames: int, height: int, width: int, s
     JPEG (light sensor noise only), the same scene and depth.
     """
     cfg = get_preset(preset)
-    root = np.random.default_rng([int(seed), int(index), 7919 * cfg.stream + 1])
-    street_rng, path_rng, scene_rng, layout_rng = (np.random.default_rng(int(s))
-                                                   for s in root.integers(0, 2 ** 63 - 1, size=4))
+    root, (street_rng, path_rng, scene_rng, layout_rng) = _drive_streams(seed, index, cfg)
     texture_seed = int(root.integers(1 << 30))
     drive_lens = draw_lens(np.random.default_rng(int(root.integers(0, 2 ** 63 - 1))))
     target_level = float(np.random.default_rng(int(root.integers(0, 2 ** 63 - 1))).uniform(*_AUTO_LEVEL))
-    # At least 250 m of street beyond the last frame (at most max_speed / 10 m a frame), in steps of
-    # 200 m so that drives of similar length share the very same street.
-    length = _STREET_STEP_M * np.ceil((cfg.max_speed / 10.0 * frames + 260.0) / _STREET_STEP_M)
+    length = _street_length(cfg, frames)
     street = make_street(street_rng, length_ahead=length + 10.0, max_curvature=cfg.max_curvature)
     layout = road_layout(layout_rng, cfg, length)
     trajectory = make_trajectory(path_rng, street, frames, cfg, lane_width=layout[0].lane_width,

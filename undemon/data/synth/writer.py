@@ -229,7 +229,7 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
     """Render ``sequences`` drives of ``frames`` stereo frames at ``width`` x ``height`` into ``out_dir``.
 
     ``preset``: the distribution of drives (``undemon.data.synth.presets``: train, heldout,
-    heldout-wide); ``photos=False``: procedural textures only (no scikit-image needed).
+    heldout-wide, train-close, heldout-close); ``photos=False``: procedural textures only (no scikit-image needed).
     ``progress(done, total)`` is called after each frame; ``workers`` > 1 renders frames in that
     many processes (same bytes as one). Deterministic in ``seed``. Raises BadInputError for bad
     arguments or an output path that is a file, OutputError when the folder cannot be written.
