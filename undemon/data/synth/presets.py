@@ -21,7 +21,7 @@ never uses (rocket, coins, moon, immunohistochemistry, page; procedural leaves).
 ``train-close`` and ``heldout-close`` are ``train`` and ``heldout`` with half of the residential
 streets built closer: houses 1.8-3.5 m behind the sidewalk's outer edge instead of 1.5-7 m, fewer
 and narrower gaps between them, and big garden trees every 4-12 m between the hedges and the
-facades, so that houses and foliage fill the view above the parked cars at 5-20 m, as on many of
+facades, so that houses and foliage fill more of the view above the parked cars, as on many of
 KITTI's residential streets. They draw on the same random streams as ``train`` and ``heldout``:
 drive i of ``train-close`` is drive i of ``train`` (the same street, drive, cars and light), with
 only the frontage of a close street changed; a drive whose street is not close is the same drive,
