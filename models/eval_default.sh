@@ -6,13 +6,14 @@
 # Writes OUT_DIR/*.txt (what each command printed) and OUT_DIR/*.json, plus figures in OUT_DIR/.
 # BASELINES=0: the model's own depth and pose files only (no row-mean and motion baselines, no
 # figures; WORK_DIR then needs no synth/): what benchmarks/training_study_eval.sh scores arms with.
+# SETS: the held-out folders of WORK_DIR to score (default "heldout heldout-wide").
 set -euo pipefail
 model=$1; work=$2; out=$3; baselines=${BASELINES:-1}
 bench=$(cd "$(dirname "$0")/../benchmarks" && pwd)
 mkdir -p "$out"
 run() { local name=$1; shift; echo "\$ $*" > "$out/$name.txt"; "$@" >> "$out/$name.txt" 2>&1; }
 
-for set in heldout heldout-wide; do
+for set in ${SETS:-heldout heldout-wide}; do
   # every frame of every drive of the set (none is inside an obstacle: clean_split drops 0)
   split="$work/$set/eval_frames.txt"
   if [ ! -f "$split" ]; then

@@ -3,6 +3,8 @@ sidewalk; every other street the same drive as the base preset's, pixel for pixe
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -64,7 +66,7 @@ def _house_fronts(seq, side: float) -> np.ndarray:
 def test_a_close_street_keeps_its_drive_with_nearer_houses_and_more_garden_trees(pair) -> None:
     close, base = pair
     np.testing.assert_array_equal(close.trajectory.poses, base.trajectory.poses)  # the same drive
-    assert close.scene.road == base.scene.road.__class__(**{**base.scene.road.__dict__, "close_frontage": True})
+    assert close.scene.road == dataclasses.replace(base.scene.road, close_frontage=True)
     for side in (1.0, -1.0):  # the farthest fronts (90th percentile): 6.45 m behind the edge, or 3.33 m
         assert np.percentile(_house_fronts(close, side), 90) < np.percentile(_house_fronts(base, side), 90) - 1.5
     assert (close.scene.kind == CROWN).sum() > 1.3 * (base.scene.kind == CROWN).sum()
