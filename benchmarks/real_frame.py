@@ -76,18 +76,21 @@ def main() -> None:
     parser.add_argument("--model", type=Path, default=None, help="model folder [the bundled model]")
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--row-mean", type=Path, default=None)
+    parser.add_argument("--mirror-average", action="store_true",
+                        help="blend with the mirrored image's depth (undemon-infer depth --mirror-average)")
     args = parser.parse_args()
 
     image_path, bgr, gt, camera = load_frame(args.root, args.frame_id)
     h, w = bgr.shape[:2]
 
-    model = Model.load(args.model)
+    model = Model.load(args.model, mirror_average=args.mirror_average)
     depth = model.depth(str(image_path), camera).depth_m
     pred = np.clip(np.nan_to_num(depth, nan=MAX_DEPTH), MIN_DEPTH, MAX_DEPTH)
     mask = garg_crop_mask(h, w) & (gt > MIN_DEPTH) & (gt < MAX_DEPTH)
     g, p = gt[mask].astype(np.float64), pred[mask].astype(np.float64)
     rows = np.nonzero(mask)[0].astype(np.float64)
-    result = {"model": str(args.model or "bundled"), "backend": model.describe(), "lidar_pixels": int(mask.sum()),
+    result = {"model": str(args.model or "bundled"), "backend": model.describe(), "mirror_average": args.mirror_average,
+              "lidar_pixels": int(mask.sum()),
               "metrics": compute_depth_metrics(g, p), "spearman": spearman(g, p),
               "spearman_row_only": spearman(g, -rows),
               "pred_vs_row_correlation": float(np.corrcoef(p, rows)[0, 1])}
@@ -106,7 +109,7 @@ def main() -> None:
 
     lines = [f"frame {image_path.name} ({w}x{h}), camera fx={camera.fx:.2f} px (the frame's P2), "
              f"{result['lidar_pixels']} LiDAR pixels in the Garg crop, 1e-3..80 m, no median scaling",
-             f"model: {result['model']}; {result['backend']}",
+             f"model: {result['model']}; {result['backend']}" + ("; mirror-averaged" if args.mirror_average else ""),
              "model:    " + " ".join(f"{k} {v:.3f}" for k, v in result["metrics"].items()),
              f"rank correlation with the LiDAR: model {result['spearman']:.3f}, image row alone "
              f"{result['spearman_row_only']:.3f}; model vs row index {result['pred_vs_row_correlation']:.3f}",

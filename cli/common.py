@@ -185,3 +185,28 @@ def log(message: str) -> None:
 def progress_wrapper(label: str) -> Callable[[Iterable[T], int], Iterable[T]]:
     """``wrap(iterable, total)`` for the runtime's jobs: ``progress`` for runs of more than one item."""
     return lambda iterable, total: progress(iterable, total=total, label=label) if total > 1 else iterable
+
+
+_MIRROR_HELP = {
+    "depth": "Also run the network on the left-right mirrored image and blend the two disparities "
+             "(monodepth's post-processing; twice the network time).",
+    "odometry": "Also run the networks on the left-right mirrored frames and average: the pose of each "
+                "window with its mirrored window's (mirrored about the training camera's principal "
+                "point), the depth of --depth/--map as undemon-infer depth --mirror-average (twice the "
+                "network time).",
+    "pose": "Also run the pose network on the left-right mirrored windows and average (as undemon-infer "
+            "odometry --mirror-average; twice the network time).",
+}
+
+
+def mirror_option(kind: str):  # noqa: ANN201
+    """--mirror-average for a depth, odometry or pose command."""
+    return click.option("--mirror-average", "mirror_average", is_flag=True, default=False, help=_MIRROR_HELP[kind])
+
+
+def both_directions_option(func):  # noqa: ANN001, ANN201
+    """--both-directions."""
+    return click.option("--both-directions", "both_directions", is_flag=True, default=False,
+                        help="Take each step as the mean of its two estimates: forward from the window centred "
+                             "on its first frame, backward from the next window (no extra network time; each "
+                             "pose is known one frame later).")(func)

@@ -8,7 +8,7 @@ from typing import Any
 import click
 import numpy as np
 
-from undemon.cli.common import check_output_files, run_cli, version_option
+from undemon.cli.common import both_directions_option, check_output_files, mirror_option, run_cli, version_option
 from undemon.errors import BadInputError
 from undemon.wording import counted
 
@@ -105,7 +105,8 @@ def _read_poses(path: Path) -> np.ndarray:
     return np.asarray(read_kitti_poses(path), dtype=np.float64)
 
 
-def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int) -> tuple[np.ndarray, np.ndarray]:
+def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int, mirror_average: bool = False,
+                  both_directions: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(poses, per-window predictions) of ``undemon-infer odometry``'s job over ``seq_dir``; a frame
     folder that does not hold the ``frames`` poses of ``gt_path`` is refused before the run."""
     from undemon.cli.common import progress_wrapper
@@ -116,8 +117,8 @@ def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int)
 
     seq = open_sequence(seq_dir)
     seq.check_frame_count(frames, gt_path)
-    source = PoseNetSource(ModelBundle.load(model, need=("pose",)))
-    return trajectory_and_windows(seq, source, wrap=progress_wrapper("odometry"))
+    source = PoseNetSource(ModelBundle.load(model, need=("pose",)), mirror_average=mirror_average)
+    return trajectory_and_windows(seq, source, wrap=progress_wrapper("odometry"), both_directions=both_directions)
 
 
 @main.command(epilog=POSE_EXAMPLES, context_settings=CONTEXT)
@@ -139,10 +140,12 @@ def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int)
 @click.option("--json", "json_path", type=click.Path(path_type=Path), default=None, help="Write the metrics here.")
 @click.option("--plot", "plot_path", type=click.Path(path_type=Path), default=None,
               help="Write a top-view (x-z) figure of ground truth and prediction, one panel per sequence.")
+@mirror_option("pose")
+@both_directions_option
 @run_cli
 def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...], seq_dir: Path | None,
          model: Path | None, snippet: int, scale_align: bool, json_path: Path | None,
-         plot_path: Path | None) -> None:
+         plot_path: Path | None, mirror_average: bool, both_directions: bool) -> None:
     """Pose metrics of predicted trajectories against KITTI ground truth, per sequence and mean."""
     from undemon.eval.plots import check_plot_name, save_trajectory_panels
     from undemon.eval.pose_metrics import MOTION_KEYS, POSE_METRIC_KEYS, SFM_SNIPPET_KEYS, evaluate_trajectory
@@ -154,6 +157,9 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
             raise BadInputError("--seq-dir takes exactly one --gt and no --pred")
     elif len(preds) != len(gts):
         raise BadInputError(f"{len(gts)} --gt file(s) but {len(preds)} --pred file(s): give one --pred per --gt")
+    elif mirror_average or both_directions:
+        raise BadInputError("--mirror-average and --both-directions change how --seq-dir is run; they do not "
+                            "apply to --pred files")
     if names and len(names) != len(gts):
         raise BadInputError(f"{len(names)} --seq name(s) for {len(gts)} --gt file(s)")
     check_output_files(json_path, plot_path)
@@ -169,7 +175,7 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
         G = _read_poses(gt_path)
         windows = None
         if seq_dir is not None:
-            P, windows = _run_odometry(seq_dir, model, gt_path, G.shape[0])
+            P, windows = _run_odometry(seq_dir, model, gt_path, G.shape[0], mirror_average, both_directions)
             pred_src = str(seq_dir)
             if windows.shape[1] != snippet:
                 click.echo(f"note: {name}: the pose model sees {windows.shape[1]}-frame windows, --snippet is "
@@ -248,11 +254,12 @@ def _model_disparity_baseline(model: Path | None) -> float:
               help="Baseline in metres for disparity -> depth [--pred: each frame's calibration; "
                    "a model: its training baseline].")
 @click.option("--json", "json_path", type=click.Path(path_type=Path), default=None, help="Write the metrics here.")
+@mirror_option("depth")
 @run_cli
 def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model: Path | None, gt_source: str,
           velodyne_offset: str, min_depth: float,
           max_depth: float, crop: str, median_scaling: bool, baseline: float | None,
-          json_path: Path | None) -> None:
+          json_path: Path | None, mirror_average: bool) -> None:
     """Depth metrics (Abs Rel, Sq Rel, RMSE, RMSE log, delta < 1.25^k; D1-all on the KITTI split)."""
     from undemon.cli.common import progress
     from undemon.eval.depth_data import (object_samples, object_split, plain_samples, plain_split, raw_depth_samples,
@@ -268,6 +275,8 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
         raise BadInputError(f"--min-depth {min_depth} and --max-depth {max_depth}: need 0 < min < max")
     if baseline is not None and not baseline > 0:
         raise BadInputError(f"--baseline must be positive, got {baseline}")
+    if mirror_average and pred_path is not None:
+        raise BadInputError("--mirror-average runs the model; it does not apply to --pred predictions")
     check_output_files(json_path)
     if split in ("object", "plain"):
         kind_split, entries = split, object_split(data) if split == "object" else plain_split(data)
@@ -282,7 +291,7 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
         from undemon.runtime.bundle import ModelBundle
         from undemon.runtime.depth import DepthEstimator
 
-        estimator = DepthEstimator(ModelBundle.load(model, need=("disp",)))
+        estimator = DepthEstimator(ModelBundle.load(model, need=("disp",)), mirror_average=mirror_average)
         predict = model_predictor(estimator.file_disparity_fraction,
                                   baseline if baseline is not None else float(estimator.metadata.baseline_m))
     if kind_split == "object":

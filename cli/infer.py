@@ -9,7 +9,7 @@ import numpy as np
 
 from undemon.backend_names import CHOICES as BACKEND_CHOICES
 from undemon.cli.common import log as _log
-from undemon.cli.common import progress_wrapper, run_cli, version_option
+from undemon.cli.common import both_directions_option, mirror_option, progress_wrapper, run_cli, version_option
 from undemon.errors import BadInputError
 from undemon.wording import counted
 from undemon.precision import CHOICES as PRECISION_CHOICES
@@ -161,11 +161,12 @@ def main() -> None:
                    "summary) instead of stopping at the first one with exit code 2.")
 @click.option("--threads", type=click.IntRange(min=1), default=None,
               help="Inference threads [all cores].")
+@mirror_option("depth")
 @backend_options
 @run_cli
 def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | None, fy: float | None,
           cx: float | None, cy: float | None, save: str, ply: bool, skip_bad: bool, threads: int | None,
-          backend: str, precision: str) -> None:
+          mirror_average: bool, backend: str, precision: str) -> None:
     """Metric depth maps for images, folders of images, glob patterns or videos (PATHS...)."""
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.depth import DepthEstimator
@@ -180,7 +181,7 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
     check_output_dir(out)
     bundle = ModelBundle.load(model, need=("disp",), threads=threads, backend=backend, precision=precision)
     _log(bundle.describe())
-    estimator = DepthEstimator(bundle)
+    estimator = DepthEstimator(bundle, mirror_average=mirror_average)
     summary = run_depth_job(items, out, estimator, flags=flags, save=kinds, skip_bad=skip_bad, log=_log,
                             wrap=progress_wrapper("depth"))
     invalid = (f"; {counted(summary.invalid_pixels, 'invalid pixel')} in "
@@ -214,12 +215,14 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
 @click.option("--threads", type=click.IntRange(min=1), default=None,
               help="Inference threads [all cores; a frame folder without --depth or --map: the cores "
                    "left beside the 2 decoding threads, at least 1].")
+@mirror_option("odometry")
+@both_directions_option
 @backend_options
 @run_cli
 def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, write_depth: bool,
              map_path: Path | None, voxel: float, max_voxels: int, map_max_depth: float, save: str,
              fx: float | None, fy: float | None, cx: float | None, cy: float | None, threads: int | None,
-             backend: str, precision: str) -> None:
+             mirror_average: bool, both_directions: bool, backend: str, precision: str) -> None:
     """6-DoF metric trajectory of an image sequence (KITTI sequence folder, frame folder or video)."""
     from undemon.formats.poses import read_kitti_poses
     from undemon.runtime.bundle import ModelBundle
@@ -253,11 +256,12 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     bundle = ModelBundle.load(model, need=("pose", "disp") if need_depth else ("pose",), threads=threads,
                               backend=backend, precision=precision)
     _log(bundle.describe())
-    estimator = DepthEstimator(bundle) if need_depth else None
+    estimator = DepthEstimator(bundle, mirror_average=mirror_average) if need_depth else None
     map_options = MapOptions(map_path, voxel, max_voxels, max_depth_m=map_max_depth) if map_path else None
-    summary = run_odometry_job(seq, out, PoseNetSource(bundle), depth=estimator, write_depth=write_depth,
+    source = PoseNetSource(bundle, mirror_average=mirror_average)
+    summary = run_odometry_job(seq, out, source, depth=estimator, write_depth=write_depth,
                                map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
-                               wrap=progress_wrapper("odometry"), save=kinds)
+                               wrap=progress_wrapper("odometry"), save=kinds, both_directions=both_directions)
     _log(f"timestamps: {summary.timestamps_from}")
     extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
     if need_depth:

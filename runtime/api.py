@@ -65,23 +65,26 @@ class Model:
     """A model folder (or the bundled model) on one backend and precision; see ``Model.load``."""
 
     def __init__(self, path: str | os.PathLike[str] | None, backend: str, precision: str,
-                 threads: int | None) -> None:
+                 threads: int | None, mirror_average: bool = False, both_directions: bool = False) -> None:
         self.path = None if path is None else Path(path)
         self.backend, self.precision, self.threads = backend, precision, threads
+        self.mirror_average, self.both_directions = mirror_average, both_directions
         self._depth: DepthEstimator | None = None
         self._pose: PoseNetSource | None = None
         self._lines: dict[str, str] = {}
 
     @classmethod
     def load(cls, path: str | os.PathLike[str] | None = None, *, backend: str = "auto", precision: str = "auto",
-             threads: int | None = None) -> "Model":
+             threads: int | None = None, mirror_average: bool = False, both_directions: bool = False) -> "Model":
         """The model in ``path`` (an ``undemon-export`` folder; None: the bundled model).
 
         ``backend`` "auto" / "onnxruntime" / "openvino", ``precision`` "auto" / "fp32" / "bf16" /
         "int8" (``undemon.runtime.backends``); the depth network is opened here (errors show at
-        once), the pose network on the first ``odometry`` call.
+        once), the pose network on the first ``odometry`` call. ``mirror_average``: both networks
+        also run on the mirrored images and average (``undemon.runtime.mirror``; twice the network
+        time); ``both_directions``: each odometry step is the mean of its two estimates (``Odometry``).
         """
-        model = cls(path, backend, precision, threads)
+        model = cls(path, backend, precision, threads, mirror_average, both_directions)
         model._depth_estimator()
         return model
 
@@ -93,12 +96,12 @@ class Model:
 
     def _depth_estimator(self) -> DepthEstimator:
         if self._depth is None:
-            self._depth = DepthEstimator(self._bundle("disp"))
+            self._depth = DepthEstimator(self._bundle("disp"), mirror_average=self.mirror_average)
         return self._depth
 
     def _pose_source(self) -> PoseNetSource:
         if self._pose is None:
-            self._pose = PoseNetSource(self._bundle("pose"))
+            self._pose = PoseNetSource(self._bundle("pose"), mirror_average=self.mirror_average)
         return self._pose
 
     def pose_source(self) -> PoseNetSource:
@@ -144,7 +147,7 @@ class Model:
             names = tuple(Path(f).stem if not isinstance(f, np.ndarray) else str(i) for i, f in enumerate(items))
             images = (_image(f) for f in items)
             labels = [f"frame {i}" if isinstance(f, np.ndarray) else str(f) for i, f in enumerate(items)]
-        odo = Odometry(self._pose_source())
+        odo = Odometry(self._pose_source(), self.both_directions)
         poses = []
         for i, image in enumerate(images):  # mixed sizes are refused, as undemon-infer odometry does
             poses += odo.push(image, name=labels[i] if labels else f"frame {i}")

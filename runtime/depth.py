@@ -19,6 +19,7 @@ from undemon.errors import BadInputError, ModelError
 from undemon.runtime.bundle import ModelBundle, OnnxModel, wrong_kind
 from undemon.runtime.image import ChannelOrder, read_image, resize, to_network_input
 from undemon.runtime.intrinsics import default_camera
+from undemon.runtime.mirror import mirror_blend
 
 __all__ = ["DepthResult", "DepthEstimator", "estimate_depth", "depth_from_disparity", "camera_for_image"]
 
@@ -82,13 +83,16 @@ class DepthEstimator:
 
     Args:
         model: a ``ModelBundle`` (its depth model is used) or an ``OnnxModel`` of kind "disp".
+        mirror_average: also run the network on the left-right mirrored image and blend the two
+            disparities (``undemon.runtime.mirror.mirror_blend``): twice the network time.
     """
 
-    def __init__(self, model: ModelBundle | OnnxModel) -> None:
+    def __init__(self, model: ModelBundle | OnnxModel, mirror_average: bool = False) -> None:
         self.model = model.disp if isinstance(model, ModelBundle) else model
         if self.model.metadata.kind != "disp":
             raise ModelError(wrong_kind(self.model.path, self.model.metadata.kind, "disp"))
         self.metadata = self.model.metadata
+        self.mirror_average = mirror_average
 
     def network_input(self, image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:
         """The network input [1, 3, H_net, W_net] float32 of ``image`` (no model call; thread-safe)."""
@@ -96,8 +100,13 @@ class DepthEstimator:
         return to_network_input(image, meta.input_height, meta.input_width, order)
 
     def run_network(self, x: np.ndarray) -> np.ndarray:
-        """Left disparity (fraction of width), (H_net, W_net) float32, of a ``network_input``."""
-        return self.model.run(x, ["disp"])["disp"][0, 0]
+        """Left disparity (fraction of width), (H_net, W_net) float32, of a ``network_input``
+        (with ``mirror_average``, blended with the mirrored input's)."""
+        own = self.model.run(x, ["disp"])["disp"][0, 0]
+        if not self.mirror_average:
+            return own
+        mirrored = self.model.run(np.ascontiguousarray(x[..., ::-1]), ["disp"])["disp"][0, 0]
+        return mirror_blend(own, mirrored[:, ::-1])
 
     def disparity_fraction(self, image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:
         """Left disparity (fraction of width), (H_net, W_net) float32, at the network size."""

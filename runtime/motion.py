@@ -15,7 +15,8 @@ import numpy as np
 from undemon.errors import BadInputError, ModelError
 from undemon.runtime.bundle import ModelBundle, OnnxModel, wrong_kind
 from undemon.runtime.image import ChannelOrder, resize, to_network_input, to_rgb, to_unit_float
-from undemon.runtime.transforms import pose_vec_to_mat
+from undemon.runtime.mirror import mirror_about
+from undemon.runtime.transforms import mean_transform, mirror_transform, pose_vec_to_mat
 from undemon.snippet import target_first_order
 
 __all__ = ["PoseNetSource", "estimate_motion", "stack_pose_input", "stack_channels_last"]
@@ -28,15 +29,21 @@ class PoseNetSource:
     windows is resized only once: [3, H, W], or [H, W, 3] where the session takes its input
     channels-last (OpenVINO; no transposes at all then); ``relative_poses(window)`` stacks a
     window's frames on channels and runs the network.
+
+    ``mirror_average``: also run the network on the window mirrored left-right about the training
+    camera's principal point (``undemon.runtime.mirror.mirror_about``) and return the mean of each
+    motion and the mirrored window's motion mirrored back (twice the network time).
     """
 
-    def __init__(self, model: ModelBundle | OnnxModel, order: ChannelOrder = "rgb") -> None:
+    def __init__(self, model: ModelBundle | OnnxModel, order: ChannelOrder = "rgb",
+                 mirror_average: bool = False) -> None:
         self.model = model.pose if isinstance(model, ModelBundle) else model
         if self.model.metadata.kind != "pose":
             raise ModelError(wrong_kind(self.model.path, self.model.metadata.kind, "pose"))
         self.snippet = self.model.metadata.snippet
         self.target_index = self.model.metadata.target_index
         self.order = order
+        self.mirror_average = mirror_average
 
     @property
     def channels_last(self) -> bool:
@@ -59,6 +66,14 @@ class PoseNetSource:
         """[n-1, 4, 4] T_{target->source} for the n prepared frames of ``window`` (time order)."""
         if len(window) != self.snippet:
             raise BadInputError(f"the pose model needs {self.snippet} frames, got {len(window)}")
+        poses = self._run(window)
+        if not self.mirror_average:
+            return poses
+        cx = self.model.metadata.camera.cx
+        mirrored = self._run([mirror_about(f, cx, self.channels_last) for f in window])
+        return np.stack([mean_transform(np.stack([p, mirror_transform(m)])) for p, m in zip(poses, mirrored)])
+
+    def _run(self, window: Sequence[Any]) -> np.ndarray:
         x = stack_pose_input(window, self.target_index, self.channels_last)
         run = self.model.run_channels_last if self.channels_last else self.model.run
         vec = run(x, ["poses"])["poses"][0].astype(np.float64)

@@ -17,6 +17,11 @@ frames j of the window.
 
 n = 2: windows [t, t+1], target t, T_{t->t+1} directly; n = 3: windows [t-1, t, t+1].
 Memory is constant: only the last n prepared frames and the last window's poses are kept.
+
+``both_directions`` (n >= 3): each pair (k, k+1) whose two neighbouring windows both exist takes
+the mean (``mean_transform``) of T_{k->k+1} from the window centred at k and inv(T_{k+1->k}) from
+the window centred at k+1; so pose k+1 is known one frame later, and the last pair of the stream,
+which only the last window sees, comes from ``finish()``.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from undemon.errors import BadInputError, ModelError, UndemonError
-from undemon.runtime.transforms import invert_transform
+from undemon.runtime.transforms import invert_transform, mean_transform
 from undemon.snippet import source_indices
 
 __all__ = ["PoseSource", "Odometry", "chain_trajectory", "check_frame_size"]
@@ -70,17 +75,23 @@ class Odometry:
     """Feed frames one by one; get camera-to-world poses [4, 4] (float64) as they become known.
 
     ``push`` returns the poses determined by this frame, in frame order (an empty list while
-    waiting for the first full window; two poses when the first window completes for n = 3);
+    waiting for the first full window; two poses when the first window completes for n = 3;
+    with ``both_directions`` each pose one frame later);
     ``finish`` returns the remaining ones. After ``finish`` exactly one pose per pushed frame has
     been returned, frame 0 = identity.
     """
 
-    def __init__(self, source: PoseSource) -> None:
+    def __init__(self, source: PoseSource, both_directions: bool = False) -> None:
         self.source = source
         self.n = int(source.snippet)
         self.c = int(source.target_index)
         if self.n < 2 or not 0 <= self.c < self.n:
             raise BadInputError(f"invalid pose source: snippet {self.n}, target index {self.c}")
+        if both_directions and self.c == 0:
+            raise BadInputError(f"averaging both directions needs windows with a frame before the target; "
+                                f"this pose model takes {self.n}-frame windows with target index {self.c}")
+        self.both_directions = both_directions
+        self._forward: np.ndarray | None = None  # both_directions: T_{k->k+1} of the last window's centre k
         self._window: deque[Any] = deque(maxlen=self.n)
         self.frames_pushed = 0
         self.poses_emitted = 0
@@ -122,6 +133,8 @@ class Odometry:
         out: list[np.ndarray] = []
         if self.frames_pushed >= self.n:
             assert self._centre_pose is not None
+            if self._forward is not None:  # both_directions: the last pair, seen by the last window only
+                out.append(self._centre_pose @ invert_transform(self._forward))
             for j in range(self.c + 2, self.n):
                 out.append(self._centre_pose @ invert_transform(self._last_rel[j]))
         self.poses_emitted += len(out)
@@ -147,18 +160,26 @@ class Odometry:
             centre = rel[0] if self.c > 0 else np.eye(4)  # C_c = T_{c->0}
             for j in range(1, self.c + 1):
                 out.append(centre @ invert_transform(rel[j]))
+        elif self.both_directions:  # pair (k-1, k): the previous window's forward, this one's backward
+            assert self._forward is not None and self._centre_pose is not None
+            step = mean_transform(np.stack([self._forward, invert_transform(rel[self.c - 1])]))
+            centre = self._centre_pose @ invert_transform(step)  # C_k
+            out.append(centre)
         else:  # the centre moved by one; C_k was emitted by the previous window
             centre = self._next_pose
-        self._next_pose = centre @ invert_transform(rel[self.c + 1])  # C_{k+1}
-        out.append(self._next_pose)
+        if self.both_directions:
+            self._forward = rel[self.c + 1]  # T_{k->k+1}, averaged when the next window comes
+        else:
+            self._next_pose = centre @ invert_transform(rel[self.c + 1])  # C_{k+1}
+            out.append(self._next_pose)
         self._centre_pose = centre
         self._last_rel = rel
         return out
 
 
-def chain_trajectory(source: PoseSource, frames: Iterable[Any]) -> Iterator[np.ndarray]:
+def chain_trajectory(source: PoseSource, frames: Iterable[Any], both_directions: bool = False) -> Iterator[np.ndarray]:
     """All camera-to-world poses of ``frames`` (one per frame, frame 0 = identity), streamed."""
-    odo = Odometry(source)
+    odo = Odometry(source, both_directions)
     for frame in frames:
         yield from odo.push(frame)
     yield from odo.finish()

@@ -134,7 +134,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                      map_options: MapOptions | None = None, flags: CameraFlags | None = None,
                      gt_positions: np.ndarray | None = None, log: Callable[[str], None] = lambda _m: None,
                      wrap: Callable[[Iterable, int], Iterable] | None = None,
-                     save: Sequence[str] = DEFAULT_SAVE) -> OdometrySummary:
+                     save: Sequence[str] = DEFAULT_SAVE, both_directions: bool = False) -> OdometrySummary:
     """Run the odometry over ``seq`` and write the outputs (see the module docstring).
 
     Args:
@@ -143,6 +143,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
         flags: camera intrinsics from the command line (see ``undemon.runtime.intrinsics``).
         gt_positions: [M, 3] ground-truth camera centres overlaid on the plot.
         wrap: ``wrap(iterable, total)`` may wrap the frame iterator (a progress bar).
+        both_directions: average each step's two estimates (``Odometry``).
     """
     if (write_depth or map_options is not None) and depth is None:
         raise ValueError("write_depth and map_options need a depth estimator")
@@ -152,7 +153,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
     voxels = VoxelMap(map_options.voxel_m, map_options.max_voxels) if map_options else None
     pending: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # frame -> camera-frame points awaiting a pose
     trajectory: list[np.ndarray] = []  # camera-to-world poses as written
-    odo = Odometry(pose_source)
+    odo = Odometry(pose_source, both_directions)
     prepare_here = isinstance(pose_source, PoseNetSource)
     shares_input = depth is not None and prepare_here and _same_network_input(depth, pose_source)
     size: tuple[int, int] | None = None
@@ -231,11 +232,12 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
 
 
 def trajectory_and_windows(seq: FrameSequence, pose_source: PoseSource,
-                           wrap: Callable[[Iterable, int], Iterable] | None = None) -> tuple[np.ndarray, np.ndarray]:
+                           wrap: Callable[[Iterable, int], Iterable] | None = None,
+                           both_directions: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(camera-to-world poses [N, 4, 4] as ``run_odometry_job`` writes them, the pose network's own
     prediction per window [N-n+1, n, 4, 4] relative to each window's first frame) of ``seq``; the
     job's files go to a temporary folder (``undemon-eval pose --seq-dir``)."""
     recorder = WindowRecorder(pose_source)
     with tempfile.TemporaryDirectory(prefix="undemon-odometry-") as tmp:
-        run_odometry_job(seq, Path(tmp), recorder, wrap=wrap)
+        run_odometry_job(seq, Path(tmp), recorder, wrap=wrap, both_directions=both_directions)
         return np.asarray(read_kitti_poses(Path(tmp) / KITTI_NAME), dtype=np.float64), recorder.windows()

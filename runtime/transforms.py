@@ -10,7 +10,10 @@ import numpy as np
 
 from undemon.errors import BadInputError
 
-__all__ = ["euler_to_matrix", "pose_vec_to_mat", "invert_transform"]
+__all__ = ["euler_to_matrix", "pose_vec_to_mat", "invert_transform", "mean_transform", "mirror_transform"]
+
+# x -> -x: the mirror of a left-right flipped image, as a transform of camera coordinates
+MIRROR_X = np.diag([-1.0, 1.0, 1.0, 1.0])
 
 
 def euler_to_matrix(angles: np.ndarray) -> np.ndarray:
@@ -47,3 +50,27 @@ def invert_transform(T: np.ndarray) -> np.ndarray:
     if T.shape[-2:] != (4, 4):
         raise BadInputError(f"invert_transform: T must be [..., 4, 4], got {T.shape}")
     return np.linalg.inv(T)
+
+
+def mean_transform(transforms: np.ndarray) -> np.ndarray:
+    """The mean [4, 4] of rigid transforms [k, 4, 4]: the mean translation (metres) and the
+    rotation nearest to the mean rotation matrix (the chordal L2 mean; for two rotations less than
+    180 degrees apart it is the midpoint of the arc between them)."""
+    T = np.asarray(transforms, dtype=np.float64)
+    if T.ndim != 3 or T.shape[1:] != (4, 4) or len(T) == 0:
+        raise BadInputError(f"mean_transform: transforms must be [k, 4, 4] with k >= 1, got {T.shape}")
+    u, _, vt = np.linalg.svd(T[:, :3, :3].sum(axis=0))
+    fix = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])  # a rotation, never a reflection
+    out = np.eye(4)
+    out[:3, :3] = u @ fix @ vt
+    out[:3, 3] = T[:, :3, 3].mean(axis=0)
+    return out
+
+
+def mirror_transform(T: np.ndarray) -> np.ndarray:
+    """Transforms [..., 4, 4] seen in the left-right mirror (x -> -x): tx, ry and rz change sign.
+    A motion estimated on mirrored images, mirrored back, is a motion of the original camera."""
+    T = np.asarray(T, dtype=np.float64)
+    if T.shape[-2:] != (4, 4):
+        raise BadInputError(f"mirror_transform: T must be [..., 4, 4], got {T.shape}")
+    return MIRROR_X @ T @ MIRROR_X

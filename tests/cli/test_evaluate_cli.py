@@ -79,6 +79,8 @@ def test_pose_errors_are_one_line_exit_2(tmp_path):
     assert res.exit_code == 2 and "missing.txt" in res.output
     res = _run(["pose", "--gt", gt])
     assert res.exit_code == 2 and "--pred" in res.output
+    res = _run(["pose", "--gt", gt, "--pred", gt, "--both-directions"])
+    one_line_error(res, 2, "do not apply to --pred")
     res = _run(["pose", "--gt", gt, "--pred", gt, "--plot", tmp_path / "plot.nosuchformat"])
     assert res.exit_code == 3 and "cannot write the plot" in res.output
     assert sorted(p.name for p in tmp_path.iterdir()) == ["gt.txt", "short.txt"]  # no partial files
@@ -165,6 +167,8 @@ def test_depth_errors_are_one_line_exit_2(tmp_path):
     assert res.exit_code == 2 and "0000000001.bin" in res.output
     res = _run(["depth", "--data", tmp_path, "--split", tmp_path / "nope.txt", "--pred", tmp_path / "three.npy"])
     assert res.exit_code == 2 and "nope.txt" in res.output
+    res = _run(["depth", "--data", tmp_path, "--split", split, "--pred", tmp_path / "three.npy", "--mirror-average"])
+    one_line_error(res, 2, "does not apply to --pred")
 
 
 def test_depth_kitti_split_adds_d1_all(tmp_path):
@@ -221,6 +225,17 @@ def test_depth_and_pose_run_a_model(synth_both, tiny_model_dir, tmp_path):
     res = _run(["pose", "--gt", synth_both / "poses" / "00.txt", "--seq-dir", synth_both / "sequences" / "00",
                 "--model", tmp_path / "no_model"])
     assert res.exit_code == 2 and "no_model" in res.output
+    # the mirrored runs and the two-way steps change the figures and keep the outputs' form
+    res = _run(["depth", "--data", synth_both, "--split", split, "--model", tiny_model_dir, "--gt-source", "png",
+                "--mirror-average", "--json", tmp_path / "dm.json"])
+    assert res.exit_code == 0, res.output
+    dm = json.loads((tmp_path / "dm.json").read_text())
+    assert dm["num_images"] == 5 and dm["abs_rel"] != d["abs_rel"]
+    res = _run(["pose", "--gt", synth_both / "poses" / "00.txt", "--seq-dir", synth_both / "sequences" / "00",
+                "--model", tiny_model_dir, "--mirror-average", "--both-directions", "--json", tmp_path / "pm.json"])
+    assert res.exit_code == 0, res.output
+    pm = json.loads((tmp_path / "pm.json").read_text())
+    assert pm["sequences"]["00"]["num_frames"] == 5 and pm["ate_se3_rmse_m"] != p["ate_se3_rmse_m"]
 
 
 def test_pose_plot_format_is_checked_before_any_work(tmp_path):

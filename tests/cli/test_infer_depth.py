@@ -185,3 +185,25 @@ def test_save_chooses_the_outputs(tiny_model_dir: Path, tmp_path: Path) -> None:
     assert sorted(p.name for p in (tmp_path / "p").iterdir()) == ["a.ply", "a_depth.npy"]
     res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "x", "--model", tiny_model_dir, "--save", "npy,tiff")
     assert res.exit_code == 2 and "error: --save: unknown output tiff" in res.output
+
+
+def test_mirror_average_blends_the_mirrored_images_disparity(images: dict, tiny_model_dir: Path,
+                                                             tmp_path: Path) -> None:
+    """--mirror-average: the network's disparity blended with the mirrored image's, mirrored back."""
+    from undemon.runtime.mirror import mirror_blend
+
+    path, rgb = images["colour"]
+    res = _run("depth", path, "--out", tmp_path / "m", "--model", tiny_model_dir, "--mirror-average",
+               "--backend", "onnxruntime", "--save", "npy")
+    assert res.exit_code == 0, res.output
+    sess = ort.InferenceSession(str(tiny_model_dir / "disp.onnx"), providers=["CPUExecutionProvider"])
+    x = cv2.resize(rgb, (256, 128), interpolation=cv2.INTER_AREA).transpose(2, 0, 1)[None].astype(np.float32)
+    own = sess.run(["disp"], {"image": x})[0][0, 0]
+    back = sess.run(["disp"], {"image": np.ascontiguousarray(x[..., ::-1])})[0][0, 0][:, ::-1]
+    d = cv2.resize(mirror_blend(own, back), (300, 150), interpolation=cv2.INTER_LINEAR)
+    fx = 180.0 * 300 / 256  # the training camera scaled to the image
+    depth = np.load(tmp_path / "m" / "colour_depth.npy")
+    np.testing.assert_allclose(depth, fx * 0.54 / (d * 300), rtol=1e-4)
+    plain = _run("depth", path, "--out", tmp_path / "p", "--model", tiny_model_dir, "--backend", "onnxruntime",
+                 "--save", "npy")
+    assert plain.exit_code == 0 and not np.allclose(np.load(tmp_path / "p" / "colour_depth.npy"), depth, rtol=1e-3)

@@ -223,3 +223,26 @@ def test_the_summary_says_when_the_ground_truth_speed_barely_varies() -> None:
     assert "step correlation 0.50 (the ground truth's speed varies by only 1.2%: little to follow)," in line
     line = _against_ground_truth(pred, drive([0.4, 0.8, 0.6, 0.6]), Path("p.txt"), Path("gt.txt"))
     assert "step correlation 1.00, ATE" in line and "little to follow" not in line
+
+
+def test_mirror_average_and_both_directions(sequence: tuple[Path, Path], tiny_model_dir: Path,
+                                            tmp_path: Path) -> None:
+    """The flags run the pose network on mirrored windows and average each step's two estimates:
+    the written poses are those of the runtime's pieces put together by hand."""
+    from undemon.runtime.bundle import ModelBundle
+    from undemon.runtime.image import read_image
+    from undemon.runtime.motion import PoseNetSource
+
+    seq, _ = sequence
+    res = _run("odometry", seq, "--out", tmp_path / "both", "--model", tiny_model_dir, "--mirror-average",
+               "--both-directions", "--backend", "onnxruntime")
+    assert res.exit_code == 0, res.output
+    written = read_kitti_poses(tmp_path / "both" / "poses_kitti.txt")
+    source = PoseNetSource(ModelBundle.load(tiny_model_dir, need=("pose",), backend="onnxruntime"),
+                           mirror_average=True)
+    frames = [read_image(p) for p in sorted((seq / "image_2").glob("*.png"))]
+    expected = np.array(list(chain_trajectory(source, frames, both_directions=True)))
+    np.testing.assert_allclose(written, expected, atol=1e-6)
+    plain = _run("odometry", seq, "--out", tmp_path / "plain", "--model", tiny_model_dir, "--backend", "onnxruntime")
+    assert plain.exit_code == 0
+    assert not np.allclose(read_kitti_poses(tmp_path / "plain" / "poses_kitti.txt"), written, atol=1e-5)

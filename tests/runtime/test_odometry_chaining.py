@@ -140,3 +140,58 @@ def test_too_few_frames() -> None:
         odo.finish()
     single = Odometry(KnownPoses(ground_truth(3), 3))
     assert len(single.push(0)) == 1 and single.finish() == []  # one frame: just the identity
+
+
+@pytest.mark.parametrize("snippet", [3, 5])
+def test_both_directions_reproduces_ground_truth(snippet: int) -> None:
+    """Exact relative poses stay exact when each step is the mean of its two estimates."""
+    gt = ground_truth(30)
+    poses = np.array(list(chain_trajectory(KnownPoses(gt, snippet), range(len(gt)), both_directions=True)))
+    np.testing.assert_allclose(poses, gt, rtol=0, atol=1e-9)
+
+
+class OppositeErrors(KnownPoses):
+    """Each window's forward step T_{t->t+1} is 0.1 m too long along z and its backward step
+    T_{t->t-1} belongs to a motion 0.1 m too short: one-way chaining drifts, the mean does not."""
+
+    def relative_poses(self, window: Sequence[int]) -> np.ndarray:
+        out = super().relative_poses(window)
+        t = window[self.target_index]
+        sources = [s for i, s in enumerate(window) if i != self.target_index]
+        for i, s in enumerate(sources):
+            if abs(s - t) == 1:
+                step = out[i] if s > t else invert_transform(out[i])  # T_{k->k+1} of the pair
+                step = step.copy()
+                step[2, 3] += 0.1 if s > t else -0.1
+                out[i] = step if s > t else invert_transform(step)
+        return out
+
+
+def test_both_directions_cancels_opposite_errors() -> None:
+    n = 12
+    gt = np.array([np.eye(4)] * n)
+    for k in range(1, n):
+        gt[k] = gt[k - 1] @ invert_transform(_step(0.0, 1.0))  # straight: 1 m a frame, C_{k+1} = C_k inv(T)
+    one_way = np.array(list(chain_trajectory(OppositeErrors(gt, 3), range(n))))
+    both = np.array(list(chain_trajectory(OppositeErrors(gt, 3), range(n), both_directions=True)))
+    # the middle pairs (1..n-3) are averaged; the first (only the first window's backward step) and
+    # the last (only the last window's forward step) keep their one error each, and they cancel here
+    np.testing.assert_allclose(both[:, :3, 3], gt[:, :3, 3] + np.outer(np.r_[0, [0.1] * (n - 2), 0], [0, 0, 1]),
+                               atol=1e-12)
+    assert abs(one_way[-1, 2, 3] - gt[-1, 2, 3]) > 0.5  # one-way: 0.1 m a frame of drift
+    assert abs(both[-1, 2, 3] - gt[-1, 2, 3]) < 1e-12
+
+
+def test_both_directions_emits_each_pose_one_frame_later() -> None:
+    gt = ground_truth(6)
+    odo = Odometry(KnownPoses(gt, 3), both_directions=True)
+    counts = [len(odo.push(i)) for i in range(6)]
+    assert counts == [1, 0, 1, 1, 1, 1]
+    assert len(odo.finish()) == 1 and odo.poses_emitted == 6
+    five = Odometry(KnownPoses(gt, 5), both_directions=True)
+    assert sum(len(five.push(i)) for i in range(6)) == 4 and len(five.finish()) == 2
+
+
+def test_both_directions_needs_a_frame_before_the_target() -> None:
+    with pytest.raises(BadInputError, match="frame before the target"):
+        Odometry(KnownPoses(ground_truth(3), 2), both_directions=True)
