@@ -196,6 +196,8 @@ _MIRROR_HELP = {
                 "network time).",
     "pose": "Also run the pose network on the left-right mirrored windows and average (as undemon-infer "
             "odometry --mirror-average; twice the network time).",
+    "serve": "Also run the networks on the left-right mirrored inputs and average, for every request (as "
+             "undemon-infer depth and odometry --mirror-average; twice the network time).",
 }
 
 

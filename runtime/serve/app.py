@@ -52,7 +52,8 @@ def load_models(config: ServeConfig) -> list:
     models = []
     for _ in range(config.workers):
         model = Model.load(config.model, backend=config.backend, precision=config.precision,
-                           threads=config.worker_threads)
+                           threads=config.worker_threads, mirror_average=config.mirror_average,
+                           both_directions=config.both_directions)
         model.pose_source()
         models.append(model)
     return models
@@ -171,7 +172,7 @@ class Service:
             import numpy as np
 
             images = (decode_image(data, name) for name, data in frames)
-            poses = np.stack(list(chain_trajectory(model.pose_source(), images)))
+            poses = np.stack(list(chain_trajectory(model.pose_source(), images, model.both_directions)))
             return odometry_answer(poses, [Path(n).stem for n, _ in frames], times[:len(poses)], source,
                                    model.describe())
 

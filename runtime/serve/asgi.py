@@ -5,7 +5,8 @@
 
 ``UNDEMON_MODEL`` (model folder; unset: the bundled model), ``UNDEMON_BACKEND``,
 ``UNDEMON_PRECISION``, ``UNDEMON_SERVE_WORKERS``, ``UNDEMON_SERVE_THREADS``,
-``UNDEMON_SERVE_QUEUE``, ``UNDEMON_SERVE_TOKEN``, ``UNDEMON_SERVE_CORS`` (origins, comma-separated).
+``UNDEMON_SERVE_QUEUE``, ``UNDEMON_SERVE_TOKEN``, ``UNDEMON_SERVE_CORS`` (origins, comma-separated),
+``UNDEMON_SERVE_MIRROR_AVERAGE`` and ``UNDEMON_SERVE_BOTH_DIRECTIONS`` (1 / 0).
 ``undemon-serve`` is the same app under uvicorn with these as options.
 """
 
@@ -33,6 +34,13 @@ def _int(name: str, default: int | None) -> int | None:
     return number
 
 
+def _flag(name: str) -> bool:
+    value = os.environ.get(name, "").strip().lower()
+    if value not in ("", "0", "1", "false", "true", "no", "yes"):
+        raise BadInputError(f"{name}={value!r}: give 1 or 0")
+    return value in ("1", "true", "yes")
+
+
 def config_from_env() -> ServeConfig:
     """The ``ServeConfig`` the environment variables above describe."""
     model = os.environ.get("UNDEMON_MODEL", "").strip()
@@ -41,7 +49,9 @@ def config_from_env() -> ServeConfig:
                        precision=os.environ.get("UNDEMON_PRECISION", "auto"),
                        workers=_int("UNDEMON_SERVE_WORKERS", None) or default_workers(),
                        threads=_int("UNDEMON_SERVE_THREADS", None), queue_size=_int("UNDEMON_SERVE_QUEUE", 16),
-                       token=os.environ.get(TOKEN_ENV, "").strip() or None, cors_origins=cors)
+                       token=os.environ.get(TOKEN_ENV, "").strip() or None, cors_origins=cors,
+                       mirror_average=_flag("UNDEMON_SERVE_MIRROR_AVERAGE"),
+                       both_directions=_flag("UNDEMON_SERVE_BOTH_DIRECTIONS"))
 
 
 def app():  # noqa: ANN201 - starlette.Starlette

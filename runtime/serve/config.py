@@ -33,6 +33,8 @@ class ServeConfig:
         read_timeout_s: the whole body must arrive within this (else 408).
         token: bearer token every endpoint but the health checks and the static page requires.
         cors_origins: origins allowed by CORS (empty: CORS off).
+        mirror_average, both_directions: test-time averaging, as ``undemon-infer --mirror-average
+            --both-directions`` (``undemon.runtime.api.Model.load``).
     """
 
     model: Path | None = None
@@ -47,6 +49,8 @@ class ServeConfig:
     read_timeout_s: float = 30.0
     token: str | None = None
     cors_origins: tuple[str, ...] = ()
+    mirror_average: bool = False
+    both_directions: bool = False
 
     @property
     def worker_threads(self) -> int:

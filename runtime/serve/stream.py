@@ -52,7 +52,7 @@ def stream_endpoint(service: Any) -> Callable[[WebSocket], Any]:
     async def odometry_stream(ws: WebSocket) -> None:
         await ws.accept()
         source = WorkerPoseSource(service.snippet, service.target_index)
-        odo = Odometry(source)
+        odo = Odometry(source, service.config.both_directions)
         poses: list[np.ndarray] = []
         size: tuple[int, int] | None = None
         frames = 0

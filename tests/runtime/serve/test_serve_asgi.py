@@ -48,3 +48,25 @@ def test_uvicorn_factory_serves_the_app_with_the_environment_token() -> None:
     finally:
         proc.terminate()
         proc.wait(30)
+
+
+def test_test_time_averaging_from_the_environment_reaches_every_worker(monkeypatch, tiny_model_dir: Path) -> None:
+    import pytest
+
+    from undemon.errors import BadInputError
+    from undemon.runtime.serve.app import load_models
+    from undemon.runtime.serve.asgi import config_from_env
+
+    monkeypatch.setenv("UNDEMON_MODEL", str(tiny_model_dir))
+    monkeypatch.setenv("UNDEMON_SERVE_WORKERS", "2")
+    assert not config_from_env().mirror_average and not config_from_env().both_directions
+    monkeypatch.setenv("UNDEMON_SERVE_MIRROR_AVERAGE", "1")
+    monkeypatch.setenv("UNDEMON_SERVE_BOTH_DIRECTIONS", "true")
+    config = config_from_env()
+    assert config.mirror_average and config.both_directions
+    models = load_models(config)
+    assert len(models) == 2
+    assert all(m.mirror_average and m.both_directions and m.pose_source().mirror_average for m in models)
+    monkeypatch.setenv("UNDEMON_SERVE_MIRROR_AVERAGE", "maybe")
+    with pytest.raises(BadInputError, match="UNDEMON_SERVE_MIRROR_AVERAGE"):
+        config_from_env()
