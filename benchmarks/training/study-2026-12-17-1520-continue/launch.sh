@@ -7,7 +7,7 @@ export REAL_ROOT=${REAL_ROOT:?the folder of the real KITTI frame in the 3D-objec
 cd /work/main
 nice -n 5 /work/gen-wt-bin/undemon-train --data /work/data7/synth --init /work/runs/resume/final/k10000.pt \
   --config $st/study.toml --lr 1e-4 --threads 2 --compile-loss --log-every 50 --val-every 500 --checkpoint-every 500 \
-  --colour-augment wide --batch-size 4 --steps 10000 --time-budget 85 --out /work/runs/cont/run > /work/runs/cont/run.log 2>&1 &
+  --colour-augment wide --batch-size 4 --steps 5500 --time-budget 85 --out /work/runs/cont/run > /work/runs/cont/run.log 2>&1 &
 echo $! > /work/runs/cont/run.pid
 echo "run started $(date -u +%H:%M:%S)" >> $st/events.txt
 sleep 60
