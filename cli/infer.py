@@ -45,6 +45,7 @@ Examples:
   undemon-infer depth img.png --fx 721.5 --cy 172.8 --ply
   undemon-infer depth frames/ --save depth16          # only the KITTI 16-bit PNGs
   undemon-infer depth img.png --backend onnxruntime --precision fp32
+  undemon-infer depth img.png --mirror-average        # also the mirrored image: twice the time
 \b
 Outputs per image (STEM = the file name without extension), in --out [undemon_out/], chosen
 with --save (comma-separated) [npy,color]:
@@ -80,6 +81,7 @@ Examples:
   undemon-infer odometry kitti/sequences/09 --gt kitti/poses/09.txt --map run09/map.ply --voxel 0.2
   undemon-infer odometry frames/ --depth --out run/    # any folder of frames, natural order
   undemon-infer odometry drive.mp4 --out run/
+  undemon-infer odometry kitti/sequences/09 --mirror-average --both-directions   # averaged
 \b
 Outputs in --out [undemon_out/]:
   poses_kitti.txt  12 numbers a line (row-major 3x4 camera-to-world [R|t], metres), one line per
