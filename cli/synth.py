@@ -77,18 +77,32 @@ Example:
 @click.option("--textures", type=click.Choice(["photo", "procedural"]), default="photo", show_default=True,
               help="photo: photographic textures from scikit-image's bundled images beside the procedural "
                    "ones (needs scikit-image); procedural: procedural only.")
+@click.option("--resume", is_flag=True,
+              help="Finish an interrupted render into OUT_DIR: keep the drives it finished, render the rest "
+                   "(the same options are needed; the result is the bytes of one uninterrupted render).")
 @run_cli
 def main(out_dir: Path, layout: str, sequences: int, frames: int, height: int, width: int, seed: int,
-         workers: int, preset: str, textures: str) -> None:
+         workers: int, preset: str, textures: str, resume: bool) -> None:
     from undemon.data.synth import generate
     from undemon.data.synth.writer import prepare_out_dir
 
     prepare_out_dir(out_dir)
+    if resume:  # other options than the interrupted render's: one line now, not after the progress label
+        from undemon.data.synth.resume import check_resumable
+
+        check_resumable(out_dir, layout, preset, textures == "photo", seed, frames, height, width)
     total = sequences * frames
     with click.progressbar(length=total, label="rendering", file=sys.stderr, show_pos=True) as bar:
-        summary = generate(out_dir, layout=layout, sequences=sequences, frames=frames, height=height, width=width,
-                           seed=seed, progress=lambda done, _total: bar.update(1), workers=workers,
-                           preset=preset, photos=textures == "photo")
+        try:
+            summary = generate(out_dir, layout=layout, sequences=sequences, frames=frames, height=height,
+                               width=width, seed=seed, progress=lambda done, _total: bar.update(done - bar.pos),
+                               workers=workers, preset=preset, photos=textures == "photo", resume=resume)
+        except KeyboardInterrupt:
+            click.echo(f"\nthe drives finished so far are kept in {out_dir}; the same command with --resume "
+                       f"renders the rest", err=True)
+            raise
+    if summary.kept:
+        click.echo(f"kept {counted(summary.kept, 'finished drive')} of the interrupted render")
     click.echo(f"wrote {counted(summary.sequences, 'sequence')} x {counted(summary.frames, 'frame')} "
                f"({summary.width}x{summary.height}, "
                f"{layout}, preset {preset}) to {summary.out_dir}: {summary.files} files in {summary.seconds:.1f} s "

@@ -75,3 +75,55 @@ def test_progress_yields_everything_without_tty(capsys) -> None:
     assert list(progress(iter(range(5)), total=5, label="work")) == [0, 1, 2, 3, 4]
     assert list(progress([1, 2], label="no total")) == [1, 2]
     assert "work" in capsys.readouterr().err
+
+
+def test_synth_cli_interrupted_then_resumed(tmp_path: Path) -> None:
+    """SIGINT part way: exit 130 with the hint; --resume then finishes the render byte for byte."""
+    import hashlib
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from undemon.data.synth import generate
+
+    options = ["--layout", "raw", "--sequences", "3", "--frames", "12", "--height", "32", "--width", "64",
+               "--seed", "5"]
+    out = tmp_path / "synth"
+    proc = subprocess.Popen([sys.executable, "-c", "from undemon.cli.synth import main; main()", str(out), *options],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    first = out / "2000_01_01" / "2000_01_01_drive_0000_sync" / "poses.txt"
+    deadline = time.monotonic() + 120
+    while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "--resume" in err and err.strip().splitlines()[-1] == "interrupted (SIGINT)" and "Traceback" not in err
+    assert not (out / "synth.json").exists()
+
+    result = CliRunner().invoke(main, [str(out), *options, "--resume"])
+    assert result.exit_code == 0, result.output
+    assert "kept 1 finished drive of the interrupted render" in result.output
+
+    fresh = tmp_path / "fresh"
+    generate(fresh, layout="raw", sequences=3, frames=12, height=32, width=64, seed=5)
+
+    def digest(root: Path) -> dict[str, str]:
+        return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+                for p in sorted(root.rglob("*")) if p.is_file()}
+
+    assert digest(out) == digest(fresh)
+
+
+def test_synth_cli_resume_with_other_options_is_one_line(tmp_path: Path) -> None:
+    out = tmp_path / "synth"
+    options = ["--layout", "raw", "--sequences", "1", "--frames", "2", "--height", "32", "--width", "64"]
+    assert CliRunner().invoke(main, [str(out), *options, "--seed", "1"]).exit_code == 0
+    result = CliRunner().invoke(main, [str(out), *options, "--seed", "2", "--resume"])
+    assert result.exit_code == 2
+    assert result.output.strip().splitlines() == [
+        f"error: {out}: cannot resume: rendered with seed 1 (asked: seed 2); give the same options, "
+        f"or render into another folder"]

@@ -9,7 +9,9 @@ One drive (``sequences=1``)::
     OUT/poses.txt, OUT/times.txt             left-camera poses (KITTI lines), timestamps (seconds)
 
 Several: the same under ``OUT/NN/`` per drive (NN = %02d). The frames are the generator's KITTI
-odometry output (same seed, same pixels), moved into place.
+odometry output (same seed, same pixels), rendered into ``OUT/.undemon-synth-odometry/`` and moved
+into place when every drive is done. An interrupted render leaves that folder, for ``resume``
+(a finished plain folder has none, so ``resume`` renders it again).
 """
 
 from __future__ import annotations
@@ -23,25 +25,28 @@ from undemon.atomic import atomic_write_text
 from undemon.formats.calib import camera_from_odometry_calib
 from undemon.formats.image import image_size
 from undemon.formats.stereo_calib import calib_yaml_text
+from undemon.data.synth.resume import PLAIN_STAGING
 
 __all__ = ["generate_plain"]
 
 _MOVED = {"image_2": "left", "image_3": "right", "depth_2": "depth"}
 
 
-def generate_plain(out_dir: str | os.PathLike[str], sequences: int = 1, **kwargs):  # noqa: ANN003, ANN201
+def generate_plain(out_dir: str | os.PathLike[str], sequences: int = 1, resume: bool = False,
+                   **kwargs):  # noqa: ANN003, ANN201
     """``undemon.data.synth.generate`` in the plain layout (see the module docstring); the other
-    arguments are ``generate``'s. Returns its ``SynthSummary`` with ``layout="plain"``."""
+    arguments are ``generate``'s. ``resume``: keep the drives an interrupted render finished.
+    Returns its ``SynthSummary`` with ``layout="plain"``."""
     from dataclasses import replace
 
     from undemon.data.synth.writer import generate, prepare_out_dir
 
     out = prepare_out_dir(out_dir)
-    staging = out / ".undemon-synth-odometry"
-    if staging.exists():
+    staging = out / PLAIN_STAGING
+    if staging.exists() and not resume:
         shutil.rmtree(staging)
+    summary = generate(staging, layout="odometry", sequences=sequences, resume=resume, **kwargs)
     try:
-        summary = generate(staging, layout="odometry", sequences=sequences, **kwargs)
         for k in range(sequences):
             seq = staging / "sequences" / f"{k:02d}"
             drive = out if sequences == 1 else out / f"{k:02d}"

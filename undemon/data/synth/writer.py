@@ -47,6 +47,7 @@ from undemon.formats.depth_png import encode_png16
 from undemon.formats.poses import write_kitti_poses
 from undemon.formats.splits import SplitEntry, write_split
 from undemon.data.synth.presets import DEFAULT_PRESET, get_preset
+from undemon.data.synth.resume import finished_drives, remove_record, render_settings, write_record
 from undemon.data.synth.rig import cam_to_cam_calib, projection_matrices
 from undemon.data.synth.sequence import SynthSequence, make_sequence
 
@@ -74,6 +75,7 @@ class SynthSummary:
     files: int
     drives: list[str] = field(default_factory=list)
     splits: dict[str, Path] = field(default_factory=dict)
+    kept: int = 0  # drives an interrupted render had finished, kept by ``resume`` (not rendered again)
 
 
 def drive_folder(index: int) -> str:
@@ -225,21 +227,24 @@ def _frame_job(out: Path, layout: str, seed: int, index: int, frames: int, heigh
 def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: int = 4, frames: int = 100,
              height: int = 256, width: int = 512, seed: int = 0,
              progress: Callable[[int, int], None] | None = None, workers: int = 1,
-             preset: str = DEFAULT_PRESET, photos: bool = True) -> SynthSummary:
+             preset: str = DEFAULT_PRESET, photos: bool = True, resume: bool = False) -> SynthSummary:
     """Render ``sequences`` drives of ``frames`` stereo frames at ``width`` x ``height`` into ``out_dir``.
 
     ``preset``: the distribution of drives (``undemon.data.synth.presets``: train, heldout,
     heldout-wide, train-close, heldout-close); ``photos=False``: procedural textures only (no scikit-image needed).
     ``progress(done, total)`` is called after each frame; ``workers`` > 1 renders frames in that
-    many processes (same bytes as one). Deterministic in ``seed``. Raises BadInputError for bad
-    arguments or an output path that is a file, OutputError when the folder cannot be written.
+    many processes (same bytes as one). Deterministic in ``seed``. ``resume``: keep the drives that
+    an interrupted render with the same settings finished in ``out_dir`` and render the rest
+    (``undemon.data.synth.resume``; the same bytes as one uninterrupted render). Raises
+    BadInputError for bad arguments, an output path that is a file, or ``resume`` into a folder
+    rendered with other settings; OutputError when the folder cannot be written.
     ``layout="plain"`` writes a plain stereo folder instead (``undemon.data.synth.plain_writer``).
     """
     if layout == "plain":
         from undemon.data.synth.plain_writer import generate_plain
 
         return generate_plain(out_dir, sequences=sequences, frames=frames, height=height, width=width, seed=seed,
-                              progress=progress, workers=workers, preset=preset, photos=photos)
+                              progress=progress, workers=workers, preset=preset, photos=photos, resume=resume)
     _check_args(layout, sequences, frames, height, width, seed)
     cfg = get_preset(preset)
     if photos:
@@ -249,17 +254,26 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
     if int(workers) != workers or workers < 1:
         raise BadInputError(f"workers must be an integer >= 1, got {workers!r}")
     out = prepare_out_dir(out_dir)
+    settings = render_settings(cfg.name, photos, seed, layout, frames, height, width)
+    kept = finished_drives(out, settings, sequences, drive_folder) if resume else set()
     writer = _Writer(out, layout)
     total = sequences * frames
     start = time.perf_counter()
     done = 0
     pool = None
+    seq = None
     if workers > 1:
         methods = multiprocessing.get_all_start_methods()
         ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
         pool = ProcessPoolExecutor(max_workers=int(workers), mp_context=ctx)
     try:
+        write_record(out, settings)
         for k in range(sequences):
+            if k in kept:
+                done += frames
+                if progress is not None:
+                    progress(done, total)
+                continue
             seq = make_sequence(seed, k, frames, height, width, preset=cfg.name, photos=photos)
             writer.calibration(seq)
             if pool is None:
@@ -278,21 +292,28 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
                         progress(done, total)
             writer.trajectory(seq)
         splits = writer.splits(sequences, frames)
+        if seq is None:  # every drive was kept: the rig is the same for all of them
+            seq = make_sequence(seed, sequences - 1, frames, height, width, preset=cfg.name, photos=photos)
         cam = seq.camera
-        info = {"generator": "undemon-synth", "format_version": 2, "preset": cfg.name,
-                "textures": "photo+procedural" if photos else "procedural",
-                "photo_textures": list(cfg.photo_textures) if photos else [], "seed": seed, "layout": layout,
-                "sequences": sequences, "frames": frames, "height": height, "width": width,
-                "frame_rate_hz": 10.0, "date": DATE, "baseline_m": seq.baseline_m,
-                "camera": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "width": width, "height": height},
-                "splits": {name: [drive_folder(k) for k in ks] for name, ks in split_sequences(sequences).items()}}
+        info = {key: settings[key] for key in ("generator", "format_version", "preset", "textures")}
+        info["photo_textures"] = list(cfg.photo_textures) if photos else []
+        info.update({"seed": seed, "layout": layout, "sequences": sequences, "frames": frames, "height": height,
+                     "width": width})
+        info.update({"frame_rate_hz": 10.0, "date": DATE, "baseline_m": seq.baseline_m,
+                     "camera": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "width": width,
+                                "height": height},
+                     "splits": {name: [drive_folder(k) for k in ks]
+                                for name, ks in split_sequences(sequences).items()}})
         writer.text("synth.json", json.dumps(info, indent=2) + "\n")
+        remove_record(out)
     except OSError as exc:
         raise OutputError(f"{out}: cannot write ({exc.strerror or exc}: {exc.filename or ''})") from None
     finally:
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
     seconds = time.perf_counter() - start
+    rendered = (sequences - len(kept)) * frames
     return SynthSummary(out_dir=out, layout=layout, sequences=sequences, frames=frames, height=height, width=width,
-                        seed=seed, seconds=seconds, frames_per_second=total / max(seconds, 1e-9),
-                        files=writer.files, drives=[drive_folder(k) for k in range(sequences)], splits=splits)
+                        seed=seed, seconds=seconds, frames_per_second=rendered / max(seconds, 1e-9),
+                        files=writer.files, drives=[drive_folder(k) for k in range(sequences)], splits=splits,
+                        kept=len(kept))
