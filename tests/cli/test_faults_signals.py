@@ -18,14 +18,9 @@ import cv2
 import numpy as np
 import pytest
 
+from child_signals import default_sigint
 from undemon.atomic import is_temp_file
 from undemon.formats import read_kitti_poses, read_tum
-
-
-def default_sigint() -> None:
-    """A run started in the background (CI under `cmd &`) inherits SIGINT ignored; a user's
-    terminal delivers it. Give the child the terminal's disposition so Ctrl-C is what we test."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 H, W = 128, 256

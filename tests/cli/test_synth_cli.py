@@ -86,6 +86,7 @@ def test_synth_cli_interrupted_then_resumed(tmp_path: Path) -> None:
     import sys
     import time
 
+    from child_signals import default_sigint
     from undemon.data.synth import generate
 
     options = ["--layout", "raw", "--sequences", "3", "--frames", "12", "--height", "32", "--width", "64",
@@ -93,7 +94,7 @@ def test_synth_cli_interrupted_then_resumed(tmp_path: Path) -> None:
     out = tmp_path / "synth"
     proc = subprocess.Popen([sys.executable, "-c", "from undemon.cli.synth import main; main()", str(out), *options],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"}, preexec_fn=default_sigint)
     first = out / "2000_01_01" / "2000_01_01_drive_0000_sync" / "poses.txt"
     deadline = time.monotonic() + 120
     while not first.exists() and proc.poll() is None and time.monotonic() < deadline:

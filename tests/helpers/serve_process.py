@@ -19,6 +19,7 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
+from child_signals import default_sigint
 from torch_blocker import BLOCK_TORCH
 
 __all__ = ["ServerProcess", "start_server", "multipart", "SERVE_WITHOUT_TORCH"]
@@ -89,7 +90,8 @@ def start_server(*args: str, env: dict[str, str] | None = None, timeout: float =
     """``undemon-serve --port 0 ARGS`` in a process without torch, once it listens."""
     cmd = [sys.executable, "-c", SERVE_WITHOUT_TORCH, "--port", "0", *args]
     full_env = {k: v for k, v in os.environ.items() if k != "UNDEMON_SERVE_TOKEN"} | (env or {})
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=full_env)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=full_env,
+                            preexec_fn=default_sigint)
     lines: list[str] = []
     deadline = time.monotonic() + timeout
     assert proc.stderr is not None
