@@ -79,7 +79,6 @@ def test_progress_yields_everything_without_tty(capsys) -> None:
 
 def test_synth_cli_interrupted_then_resumed(tmp_path: Path) -> None:
     """SIGINT part way: exit 130 with the hint; --resume then finishes the render byte for byte."""
-    import hashlib
     import os
     import signal
     import subprocess
@@ -87,6 +86,7 @@ def test_synth_cli_interrupted_then_resumed(tmp_path: Path) -> None:
     import time
 
     from child_signals import default_sigint
+    from tree_digest import tree_digest
     from undemon.data.synth import generate
 
     options = ["--layout", "raw", "--sequences", "3", "--frames", "12", "--height", "32", "--width", "64",
@@ -111,12 +111,7 @@ def test_synth_cli_interrupted_then_resumed(tmp_path: Path) -> None:
 
     fresh = tmp_path / "fresh"
     generate(fresh, layout="raw", sequences=3, frames=12, height=32, width=64, seed=5)
-
-    def digest(root: Path) -> dict[str, str]:
-        return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
-                for p in sorted(root.rglob("*")) if p.is_file()}
-
-    assert digest(out) == digest(fresh)
+    assert tree_digest(out) == tree_digest(fresh)
 
 
 def test_synth_cli_resume_with_other_options_is_one_line(tmp_path: Path) -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
@@ -10,6 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
+from tree_digest import tree_digest
 from undemon.atomic import is_temp_file
 from undemon.errors import BadInputError, OutputError
 from undemon.formats import (camera_from_cam_to_cam, camera_from_odometry_calib, read_cam_to_cam, read_depth_png,
@@ -18,11 +18,6 @@ from undemon.data.synth import generate, split_sequences
 
 K, N, H, W = 3, 4, 64, 128
 DRIVE = "2000_01_01/2000_01_01_drive_{:04d}_sync"
-
-
-def _digest(root: Path) -> dict[str, str]:
-    return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(root.rglob("*")) if p.is_file()}
 
 
 @pytest.fixture(scope="module")
@@ -157,11 +152,11 @@ def test_deterministic_by_seed(out: Path, tmp_path: Path) -> None:
     """Same seed: same bytes (also with 2 worker processes, and a shorter drive is a prefix)."""
     again = tmp_path / "again"
     generate(again, layout="both", sequences=K, frames=N, height=H, width=W, seed=3)
-    assert _digest(again) == _digest(out)
+    assert tree_digest(again) == tree_digest(out)
     parallel = tmp_path / "parallel"
     generate(parallel, layout="odometry", sequences=1, frames=3, height=H, width=W, seed=3, workers=2)
-    odometry = {k: v for k, v in _digest(out).items() if k.startswith("sequences/00/")}
-    assert {k: v for k, v in _digest(parallel).items() if k.startswith("sequences/00/image")} == \
+    odometry = {k: v for k, v in tree_digest(out).items() if k.startswith("sequences/00/")}
+    assert {k: v for k, v in tree_digest(parallel).items() if k.startswith("sequences/00/image")} == \
         {k: v for k, v in odometry.items() if k.startswith("sequences/00/image") and int(k[-10:-4]) < 3}
     other = tmp_path / "other"
     generate(other, layout="raw", sequences=1, frames=2, height=H, width=W, seed=4)

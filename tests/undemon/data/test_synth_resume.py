@@ -2,22 +2,17 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
 import pytest
 
+from tree_digest import tree_digest
 from undemon.data.synth import generate
 from undemon.data.synth.resume import RECORD
 from undemon.errors import BadInputError
 
 K, N, H, W = 3, 3, 32, 64
-
-
-def _digest(root: Path) -> dict[str, str]:
-    return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(root.rglob("*")) if p.is_file()}
 
 
 def _interrupted(root: Path, layout: str, stop_after: int, **kwargs) -> None:
@@ -37,7 +32,7 @@ def fresh(tmp_path_factory) -> dict[str, dict[str, str]]:
     for layout in ("raw", "both", "plain"):
         root = tmp_path_factory.mktemp("fresh") / layout
         generate(root, layout=layout, sequences=K, frames=N, height=H, width=W, seed=5)
-        digests[layout] = _digest(root)
+        digests[layout] = tree_digest(root)
     return digests
 
 
@@ -51,7 +46,7 @@ def test_resume_after_interrupt_gives_the_uninterrupted_bytes(tmp_path: Path, fr
                        progress=lambda done, total: calls.append(done))
     assert summary.kept == 1
     assert calls[0] == N and calls[-1] == K * N  # the kept drive counts as done at once
-    assert _digest(root) == fresh[layout]
+    assert tree_digest(root) == fresh[layout]
     assert not (root / RECORD).exists()
 
 
@@ -69,7 +64,7 @@ def test_resume_of_a_finished_render_keeps_every_drive(tmp_path: Path, fresh) ->
     generate(root, layout="raw", sequences=K, frames=N, height=H, width=W, seed=5)
     summary = generate(root, layout="raw", sequences=K, frames=N, height=H, width=W, seed=5, resume=True)
     assert summary.kept == K
-    assert _digest(root) == fresh["raw"]
+    assert tree_digest(root) == fresh["raw"]
     assert json.loads((root / "synth.json").read_text())["sequences"] == K
 
 
@@ -79,7 +74,7 @@ def test_a_partial_drive_is_rendered_again(tmp_path: Path, fresh) -> None:
     drive1 = root / "2000_01_01" / "2000_01_01_drive_0001_sync"
     assert (drive1 / "image_02" / "data" / f"{0:010d}.png").is_file() and not (drive1 / "poses.txt").exists()
     generate(root, layout="raw", sequences=K, frames=N, height=H, width=W, seed=5, resume=True)
-    assert _digest(root) == fresh["raw"]
+    assert tree_digest(root) == fresh["raw"]
 
 
 @pytest.mark.parametrize("change, word", [({"seed": 6}, "seed"), ({"height": 40}, "height"),
@@ -103,4 +98,4 @@ def test_resume_into_drives_without_a_record_is_refused(tmp_path: Path) -> None:
 def test_resume_into_a_new_folder_renders_everything(tmp_path: Path, fresh) -> None:
     root = tmp_path / "new"
     summary = generate(root, layout="raw", sequences=K, frames=N, height=H, width=W, seed=5, resume=True)
-    assert summary.kept == 0 and _digest(root) == fresh["raw"]
+    assert summary.kept == 0 and tree_digest(root) == fresh["raw"]
