@@ -21,13 +21,13 @@ def test_short_run_then_resume(tmp_path: Path) -> None:
     result = CliRunner().invoke(main, ["--data", str(data), "--out", str(run), "--steps", "4", "--stop-at", "2",
                                        "--precision", "fp32", "--threads", "1", "--log-every", "1",
                                        "--pose-width-mult", "0.125", "--pose-translation-scale", "0.5",
-                                       "--sharpness-augment", *TINY])
+                                       "--sharpness-augment", "--flip-about", "principal-point", *TINY])
     assert result.exit_code == 0, result.output
     assert "(fp32, 1 threads)" in result.output and "first step" in result.output
     saved = load_checkpoint(run / "last.pt")
     assert saved["step"] == 2 and saved["config"]["precision"] == "fp32"
     assert saved["config"]["pose_width_mult"] == 0.125 and saved["config"]["pose_translation_scale"] == 0.5
-    assert saved["config"]["sharpness_augment"] is True
+    assert saved["config"]["sharpness_augment"] is True and saved["config"]["flip_about"] == "principal-point"
     result = CliRunner().invoke(main, ["--data", str(data), "--out", str(run), "--steps", "4", "--resume", *TINY])
     assert result.exit_code == 0, result.output
     assert load_checkpoint(run / "last.pt")["step"] == 4

@@ -11,6 +11,14 @@ from the contrast. ``sharpness`` adds, with p = 0.5 and drawn after all of those
 images' sharpness: half the time a Gaussian blur of sigma in [0.5, 1.5] px, half the time an unsharp
 mask (x + a (x - blur_1px(x)), a in [0.3, 1.5]). A real camera's optics, focus and motion blur set
 how fine the texture is, so the model should not read depth from it.
+
+The flip mirrors about the image centre by default (the paper, monodepth2), which moves the
+principal point from cx to W - 1 - cx: a camera whose cx is off centre (KITTI's is 2.3 px left of
+the centre at 256 wide) then appears as two cameras, and the PoseNet, which never sees K, reads
+the difference as a turn. ``flip_about="principal-point"`` mirrors about the principal point
+instead, to the nearest pixel so that no column is resampled: pixel x shows column s - x with
+s = round(2 cx), the new cx is s - cx (within half a pixel of cx), and the |s - (W - 1)| columns
+that fall outside the image repeat the edge column.
 """
 
 from __future__ import annotations
@@ -18,8 +26,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["augment_snippet", "COLOUR_AUGMENTS"]
+__all__ = ["augment_snippet", "COLOUR_AUGMENTS", "FLIP_CENTRES"]
 
+FLIP_CENTRES = ("centre", "principal-point")  # what the horizontal flip mirrors about
 COLOUR_AUGMENTS = ("paper", "wide")  # the paper's colour changes, or those plus contrast and saturation
 CONTRAST_RANGE = (0.5, 1.6)
 SATURATION_RANGE = (0.4, 1.6)
@@ -29,7 +38,8 @@ _GREY = np.array([0.299, 0.587, 0.114], np.float32)  # RGB weights of the grey l
 
 
 def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.random.Generator,
-                    wide: bool = False, sharpness: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    wide: bool = False, sharpness: bool = False,
+                    flip_about: str = "centre") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Augment a stereo snippet.
 
     Args:
@@ -38,6 +48,7 @@ def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.
         rng: the sample's generator (seeded per sample for exact replay).
         wide: add contrast and saturation changes to the paper's.
         sharpness: add a blur or sharpening, the same for every image.
+        flip_about: "centre" (cx -> W - 1 - cx) or "principal-point" (cx kept within half a pixel).
     Returns:
         (left, right, K) augmented; inputs are not modified.
     """
@@ -57,8 +68,14 @@ def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.
         sharpen_amount = np.float32(rng.uniform(*SHARPEN_RANGE))
     K = K.copy()
     if flip:
-        left, right = right[..., ::-1], left[..., ::-1]
-        K[0, 2] = left.shape[-1] - 1 - K[0, 2]
+        width = left.shape[-1]
+        axis = width - 1 if flip_about == "centre" else int(round(2.0 * float(K[0, 2])))
+        if axis == width - 1:
+            left, right = right[..., ::-1], left[..., ::-1]
+        else:
+            columns = np.clip(axis - np.arange(width), 0, width - 1)
+            left, right = right[..., columns], left[..., columns]
+        K[0, 2] = axis - K[0, 2]
     out = []
     for images in (left, right):
         x = np.ascontiguousarray(images, dtype=np.float32)

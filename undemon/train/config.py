@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from undemon.data.augment import COLOUR_AUGMENTS
+from undemon.data.augment import COLOUR_AUGMENTS, FLIP_CENTRES
 from undemon.errors import BadInputError
 from undemon.nets.disp_net import DECODER_NORMS
 from undemon.nets.pose_net import TRANSLATION_SCALE
@@ -40,6 +40,7 @@ class TrainConfig:
     augment: bool = True
     colour_augment: str = "paper"  # paper: its brightness, gamma, colour; wide: plus contrast and saturation (data.augment)
     sharpness_augment: bool = False  # also blur or sharpen the images, p = 0.5 (data.augment)
+    flip_about: str = "centre"  # the flip mirrors about the image centre (the paper) or the principal point (data.augment)
     use_temporal: bool = True
     stereo_warmup: float = 0.0  # fraction of the steps trained on the stereo loss alone before the temporal one joins
     full_res_loss: bool = False  # every scale's reconstruction at the input size (monodepth2), not per-scale images
@@ -87,6 +88,8 @@ class TrainConfig:
         if self.colour_augment not in COLOUR_AUGMENTS:
             raise BadInputError(f"--colour-augment must be one of {', '.join(COLOUR_AUGMENTS)}, "
                                 f"got {self.colour_augment!r}")
+        if self.flip_about not in FLIP_CENTRES:
+            raise BadInputError(f"--flip-about must be one of {', '.join(FLIP_CENTRES)}, got {self.flip_about!r}")
         if self.threads < 0:
             raise BadInputError(f"--threads must be >= 0 (0 = all cores), got {self.threads}")
         if not 0.0 <= self.stereo_warmup < 1.0:

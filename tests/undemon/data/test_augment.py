@@ -1,4 +1,5 @@
-"""augment_snippet: the flip mirrors the principal point about the pixel-centre span [0, W-1]."""
+"""augment_snippet: the flip mirrors the principal point about the pixel-centre span [0, W-1], or
+keeps it within half a pixel (``flip_about="principal-point"``)."""
 
 from __future__ import annotations
 
@@ -40,6 +41,33 @@ def test_flip_mirrors_images_swaps_views_and_cx_about_pixel_centres() -> None:
     u_mirror = _project(K_f.astype(np.float64), X * [-1, 1, 1])
     np.testing.assert_allclose(u_mirror[:, 0], W - 1 - u[:, 0], atol=1e-5)
     np.testing.assert_allclose(u_mirror[:, 1], u[:, 1], atol=1e-5)
+
+
+def test_flip_about_the_principal_point_keeps_cx_and_the_camera_model() -> None:
+    n, H, W = 2, 6, 20
+    rng = np.random.default_rng(2)
+    left = rng.random((n, 3, H, W), dtype=np.float32)
+    right = rng.random((n, 3, H, W), dtype=np.float32)
+    K = np.array([[15.0, 0, 7.8], [0, 15.0, 3.0], [0, 0, 1]], np.float32)  # cx 1.7 px left of the centre 9.5
+    out_l, out_r, K_f = augment_snippet(left, right, K, _flip_draws(True), flip_about="principal-point")
+    axis = 16  # round(2 cx)
+    assert K_f[0, 2] == np.float32(axis - 7.8) and abs(K_f[0, 2] - K[0, 2]) <= 0.5
+    for x in range(W):  # pixel x shows column 16 - x of the other view; columns past the edge repeat it
+        source = min(max(axis - x, 0), W - 1)
+        np.testing.assert_array_equal(out_l[..., x], right[..., source])
+        np.testing.assert_array_equal(out_r[..., x], left[..., source])
+    # Inside the image, the mirrored scene projects where the pixel went: column u -> 16 - u.
+    X = np.array([[0.2, 0.5, 4.0], [-0.5, 0.1, 7.0], [0.1, -0.2, 2.5]])
+    u = _project(K.astype(np.float64), X)
+    u_mirror = _project(K_f.astype(np.float64), X * [-1, 1, 1])
+    np.testing.assert_allclose(u_mirror[:, 0], axis - u[:, 0], atol=1e-5)
+    # A centred principal point flips exactly as the centre flip does.
+    K_c = K.copy()
+    K_c[0, 2] = (W - 1) / 2
+    centre = augment_snippet(left, right, K_c, _flip_draws(True))
+    principal = augment_snippet(left, right, K_c, _flip_draws(True), flip_about="principal-point")
+    for a, b in zip(centre, principal):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_no_flip_keeps_camera_and_views() -> None:
