@@ -12,14 +12,14 @@ from undemon.data.snippets import StereoSnippets
 from undemon.formats import write_odometry_calib
 
 
-def _sequence(root: Path, name: str, fx: float, baseline: float, frames: int = 3) -> None:
+def _sequence(root: Path, name: str, fx: float, baseline: float, frames: int = 3, cx: float = 100.0) -> None:
     seq = root / "sequences" / name
     rng = np.random.default_rng(int(name))
     for cam in ("image_2", "image_3"):
         (seq / cam).mkdir(parents=True)
         for i in range(frames):
             cv2.imwrite(str(seq / cam / f"{i:06d}.png"), rng.integers(0, 256, (64, 200, 3), dtype=np.uint8))
-    P2 = np.array([[fx, 0, 100.0, 0], [0, fx, 32.0, 0], [0, 0, 1, 0]])
+    P2 = np.array([[fx, 0, cx, 0], [0, fx, 32.0, 0], [0, 0, 1, 0]])
     P3 = P2.copy()
     P3[0, 3] = -fx * baseline
     write_odometry_calib(seq / "calib.txt", P2, P2, P2, P3, np.eye(4))
@@ -67,3 +67,26 @@ def test_frame_cache_gives_the_same_samples_and_decodes_each_file_once(tmp_path:
                 np.testing.assert_array_equal(a[key].numpy(), b[key].numpy())
     plain_reads = 2 * len(plain) * 6
     assert len(reads) == plain_reads + 10  # the cached set read each of its 10 files once
+
+
+def test_flip_about_the_principal_point_keeps_an_off_centre_camera(tmp_path: Path) -> None:
+    """With the centre flip, a flipped sample's cx is W - 1 - cx; about the principal point it stays
+    within half a pixel of cx. The draws are the same: the same samples flip, the others are equal."""
+    _sequence(tmp_path, "00", 700.0, 0.54, frames=12, cx=80.0)
+    sources = odometry_snippets(tmp_path, 3, sequences=["00"])
+    centre = StereoSnippets(sources, 128, 256, augment=True, seed=1)
+    principal = StereoSnippets(sources, 128, 256, augment=True, seed=1, flip_about="principal-point")
+    cx = sources[0].camera.scaled(256, 128).cx
+    flips = 0
+    for i in range(len(centre)):
+        a, b = centre[i], principal[i]
+        if float(a["K"][0, 2]) == np.float32(cx):  # not flipped: the same sample
+            for key in ("left", "right", "K"):
+                np.testing.assert_array_equal(a[key].numpy(), b[key].numpy())
+            continue
+        flips += 1
+        assert abs(float(a["K"][0, 2]) - (255 - cx)) < 1e-4
+        assert abs(float(b["K"][0, 2]) - cx) <= 0.5
+        axis = round(2 * cx)
+        np.testing.assert_array_equal(b["left"].numpy()[..., 10], a["left"].numpy()[..., 255 - axis + 10])
+    assert 0 < flips < len(centre)
