@@ -206,6 +206,15 @@ def mirror_option(kind: str):  # noqa: ANN201
     return click.option("--mirror-average", "mirror_average", is_flag=True, default=False, help=_MIRROR_HELP[kind])
 
 
+def centre_option(func):  # noqa: ANN001, ANN201
+    """--centre-principal-point."""
+    return click.option("--centre-principal-point", "centre_principal_point", is_flag=True, default=False,
+                        help="Shift the pose network's frames so that the training camera's principal point "
+                             "lies on the image centre, and turn the motion back: a network trained with the "
+                             "paper's flip about the image centre otherwise reads an off-centre principal "
+                             "point as a slight constant turn (no extra network time).")(func)
+
+
 def both_directions_option(func):  # noqa: ANN001, ANN201
     """--both-directions."""
     return click.option("--both-directions", "both_directions", is_flag=True, default=False,

@@ -8,7 +8,7 @@ from typing import Any
 import click
 import numpy as np
 
-from undemon.cli.common import both_directions_option, check_output_files, mirror_option, run_cli, version_option
+from undemon.cli.common import both_directions_option, centre_option, check_output_files, mirror_option, run_cli, version_option
 from undemon.errors import BadInputError
 from undemon.wording import counted
 
@@ -106,7 +106,7 @@ def _read_poses(path: Path) -> np.ndarray:
 
 
 def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int, mirror_average: bool = False,
-                  both_directions: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                  both_directions: bool = False, centre_principal_point: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(poses, per-window predictions) of ``undemon-infer odometry``'s job over ``seq_dir``; a frame
     folder that does not hold the ``frames`` poses of ``gt_path`` is refused before the run."""
     from undemon.cli.common import progress_wrapper
@@ -117,7 +117,8 @@ def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int,
 
     seq = open_sequence(seq_dir)
     seq.check_frame_count(frames, gt_path)
-    source = PoseNetSource(ModelBundle.load(model, need=("pose",)), mirror_average=mirror_average)
+    source = PoseNetSource(ModelBundle.load(model, need=("pose",)), mirror_average=mirror_average,
+                           centre_principal_point=centre_principal_point)
     return trajectory_and_windows(seq, source, wrap=progress_wrapper("odometry"), both_directions=both_directions)
 
 
@@ -142,10 +143,11 @@ def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int,
               help="Write a top-view (x-z) figure of ground truth and prediction, one panel per sequence.")
 @mirror_option("pose")
 @both_directions_option
+@centre_option
 @run_cli
 def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...], seq_dir: Path | None,
          model: Path | None, snippet: int, scale_align: bool, json_path: Path | None,
-         plot_path: Path | None, mirror_average: bool, both_directions: bool) -> None:
+         plot_path: Path | None, mirror_average: bool, both_directions: bool, centre_principal_point: bool) -> None:
     """Pose metrics of predicted trajectories against KITTI ground truth, per sequence and mean."""
     from undemon.eval.plots import check_plot_name, save_trajectory_panels
     from undemon.eval.pose_metrics import MOTION_KEYS, POSE_METRIC_KEYS, SFM_SNIPPET_KEYS, evaluate_trajectory
@@ -157,9 +159,9 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
             raise BadInputError("--seq-dir takes exactly one --gt and no --pred")
     elif len(preds) != len(gts):
         raise BadInputError(f"{len(gts)} --gt file(s) but {len(preds)} --pred file(s): give one --pred per --gt")
-    elif mirror_average or both_directions:
-        raise BadInputError("--mirror-average and --both-directions change how --seq-dir is run; they do not "
-                            "apply to --pred files")
+    elif mirror_average or both_directions or centre_principal_point:
+        raise BadInputError("--mirror-average, --both-directions and --centre-principal-point change how "
+                            "--seq-dir is run; they do not apply to --pred files")
     if names and len(names) != len(gts):
         raise BadInputError(f"{len(names)} --seq name(s) for {len(gts)} --gt file(s)")
     check_output_files(json_path, plot_path)
@@ -175,7 +177,8 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
         G = _read_poses(gt_path)
         windows = None
         if seq_dir is not None:
-            P, windows = _run_odometry(seq_dir, model, gt_path, G.shape[0], mirror_average, both_directions)
+            P, windows = _run_odometry(seq_dir, model, gt_path, G.shape[0], mirror_average, both_directions,
+                                        centre_principal_point)
             pred_src = str(seq_dir)
             if windows.shape[1] != snippet:
                 click.echo(f"note: {name}: the pose model sees {windows.shape[1]}-frame windows, --snippet is "

@@ -9,7 +9,7 @@ import numpy as np
 
 from undemon.backend_names import CHOICES as BACKEND_CHOICES
 from undemon.cli.common import log as _log
-from undemon.cli.common import both_directions_option, mirror_option, progress_wrapper, run_cli, version_option
+from undemon.cli.common import both_directions_option, centre_option, mirror_option, progress_wrapper, run_cli, version_option
 from undemon.errors import BadInputError
 from undemon.wording import counted
 from undemon.precision import CHOICES as PRECISION_CHOICES
@@ -219,12 +219,14 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
                    "left beside the 2 decoding threads, at least 1].")
 @mirror_option("odometry")
 @both_directions_option
+@centre_option
 @backend_options
 @run_cli
 def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, write_depth: bool,
              map_path: Path | None, voxel: float, max_voxels: int, map_max_depth: float, save: str,
              fx: float | None, fy: float | None, cx: float | None, cy: float | None, threads: int | None,
-             mirror_average: bool, both_directions: bool, backend: str, precision: str) -> None:
+             mirror_average: bool, both_directions: bool, centre_principal_point: bool, backend: str,
+             precision: str) -> None:
     """6-DoF metric trajectory of an image sequence (KITTI sequence folder, frame folder or video)."""
     from undemon.formats.poses import read_kitti_poses
     from undemon.runtime.bundle import ModelBundle
@@ -260,7 +262,7 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     _log(bundle.describe())
     estimator = DepthEstimator(bundle, mirror_average=mirror_average) if need_depth else None
     map_options = MapOptions(map_path, voxel, max_voxels, max_depth_m=map_max_depth) if map_path else None
-    source = PoseNetSource(bundle, mirror_average=mirror_average)
+    source = PoseNetSource(bundle, mirror_average=mirror_average, centre_principal_point=centre_principal_point)
     summary = run_odometry_job(seq, out, source, depth=estimator, write_depth=write_depth,
                                map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
                                wrap=progress_wrapper("odometry"), save=kinds, both_directions=both_directions)

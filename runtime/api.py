@@ -65,26 +65,31 @@ class Model:
     """A model folder (or the bundled model) on one backend and precision; see ``Model.load``."""
 
     def __init__(self, path: str | os.PathLike[str] | None, backend: str, precision: str,
-                 threads: int | None, mirror_average: bool = False, both_directions: bool = False) -> None:
+                 threads: int | None, mirror_average: bool = False, both_directions: bool = False,
+                 centre_principal_point: bool = False) -> None:
         self.path = None if path is None else Path(path)
         self.backend, self.precision, self.threads = backend, precision, threads
         self.mirror_average, self.both_directions = mirror_average, both_directions
+        self.centre_principal_point = centre_principal_point
         self._depth: DepthEstimator | None = None
         self._pose: PoseNetSource | None = None
         self._lines: dict[str, str] = {}
 
     @classmethod
     def load(cls, path: str | os.PathLike[str] | None = None, *, backend: str = "auto", precision: str = "auto",
-             threads: int | None = None, mirror_average: bool = False, both_directions: bool = False) -> "Model":
+             threads: int | None = None, mirror_average: bool = False, both_directions: bool = False,
+             centre_principal_point: bool = False) -> "Model":
         """The model in ``path`` (an ``undemon-export`` folder; None: the bundled model).
 
         ``backend`` "auto" / "onnxruntime" / "openvino", ``precision`` "auto" / "fp32" / "bf16" /
         "int8" (``undemon.runtime.backends``); the depth network is opened here (errors show at
         once), the pose network on the first ``odometry`` call. ``mirror_average``: both networks
         also run on the mirrored images and average (``undemon.runtime.mirror``; twice the network
-        time); ``both_directions``: each odometry step is the mean of its two estimates (``Odometry``).
+        time); ``both_directions``: each odometry step is the mean of its two estimates (``Odometry``);
+        ``centre_principal_point``: the pose network sees its frames shifted so that the training
+        camera's principal point lies on the image centre (``undemon.runtime.centring``).
         """
-        model = cls(path, backend, precision, threads, mirror_average, both_directions)
+        model = cls(path, backend, precision, threads, mirror_average, both_directions, centre_principal_point)
         model._depth_estimator()
         return model
 
@@ -101,7 +106,8 @@ class Model:
 
     def _pose_source(self) -> PoseNetSource:
         if self._pose is None:
-            self._pose = PoseNetSource(self._bundle("pose"), mirror_average=self.mirror_average)
+            self._pose = PoseNetSource(self._bundle("pose"), mirror_average=self.mirror_average,
+                                       centre_principal_point=self.centre_principal_point)
         return self._pose
 
     def pose_source(self) -> PoseNetSource:

@@ -14,6 +14,7 @@ import numpy as np
 
 from undemon.errors import BadInputError, ModelError
 from undemon.runtime.bundle import ModelBundle, OnnxModel, wrong_kind
+from undemon.runtime.centring import centring_rotation, centring_shift, shift_columns, uncentre
 from undemon.runtime.image import ChannelOrder, resize, to_network_input, to_rgb, to_unit_float
 from undemon.runtime.mirror import mirror_about
 from undemon.runtime.transforms import mean_transform, mirror_transform, pose_vec_to_mat
@@ -33,10 +34,15 @@ class PoseNetSource:
     ``mirror_average``: also run the network on the window mirrored left-right about the training
     camera's principal point (``undemon.runtime.mirror.mirror_about``) and return the mean of each
     motion and the mirrored window's motion mirrored back (twice the network time).
+
+    ``centre_principal_point``: shift the window's frames so that the training camera's principal
+    point lies on the image centre, and turn the motions back into the camera's own frame
+    (``undemon.runtime.centring``; no extra network time). With ``mirror_average`` too, the
+    shifted window is mirrored about the centre.
     """
 
     def __init__(self, model: ModelBundle | OnnxModel, order: ChannelOrder = "rgb",
-                 mirror_average: bool = False) -> None:
+                 mirror_average: bool = False, centre_principal_point: bool = False) -> None:
         self.model = model.pose if isinstance(model, ModelBundle) else model
         if self.model.metadata.kind != "pose":
             raise ModelError(wrong_kind(self.model.path, self.model.metadata.kind, "pose"))
@@ -44,6 +50,10 @@ class PoseNetSource:
         self.target_index = self.model.metadata.target_index
         self.order = order
         self.mirror_average = mirror_average
+        self.centre_principal_point = centre_principal_point
+        camera = self.model.metadata.camera
+        self._shift = centring_shift(camera) if centre_principal_point else 0.0
+        self._turn = centring_rotation(self._shift, camera.fx)
 
     @property
     def channels_last(self) -> bool:
@@ -66,12 +76,15 @@ class PoseNetSource:
         """[n-1, 4, 4] T_{target->source} for the n prepared frames of ``window`` (time order)."""
         if len(window) != self.snippet:
             raise BadInputError(f"the pose model needs {self.snippet} frames, got {len(window)}")
-        poses = self._run(window)
-        if not self.mirror_average:
-            return poses
         cx = self.model.metadata.camera.cx
-        mirrored = self._run([mirror_about(f, cx, self.channels_last) for f in window])
-        return np.stack([mean_transform(np.stack([p, mirror_transform(m)])) for p, m in zip(poses, mirrored)])
+        if self.centre_principal_point:
+            window = [shift_columns(f, self._shift, self.channels_last) for f in window]
+            cx += self._shift
+        poses = self._run(window)
+        if self.mirror_average:
+            mirrored = self._run([mirror_about(f, cx, self.channels_last) for f in window])
+            poses = np.stack([mean_transform(np.stack([p, mirror_transform(m)])) for p, m in zip(poses, mirrored)])
+        return uncentre(poses, self._turn) if self.centre_principal_point else poses
 
     def _run(self, window: Sequence[Any]) -> np.ndarray:
         x = stack_pose_input(window, self.target_index, self.channels_last)

@@ -53,7 +53,8 @@ def load_models(config: ServeConfig) -> list:
     for _ in range(config.workers):
         model = Model.load(config.model, backend=config.backend, precision=config.precision,
                            threads=config.worker_threads, mirror_average=config.mirror_average,
-                           both_directions=config.both_directions)
+                           both_directions=config.both_directions,
+                           centre_principal_point=config.centre_principal_point)
         model.pose_source()
         models.append(model)
     return models

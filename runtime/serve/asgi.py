@@ -6,7 +6,8 @@
 ``UNDEMON_MODEL`` (model folder; unset: the bundled model), ``UNDEMON_BACKEND``,
 ``UNDEMON_PRECISION``, ``UNDEMON_SERVE_WORKERS``, ``UNDEMON_SERVE_THREADS``,
 ``UNDEMON_SERVE_QUEUE``, ``UNDEMON_SERVE_TOKEN``, ``UNDEMON_SERVE_CORS`` (origins, comma-separated),
-``UNDEMON_SERVE_MIRROR_AVERAGE`` and ``UNDEMON_SERVE_BOTH_DIRECTIONS`` (1 / 0).
+``UNDEMON_SERVE_MIRROR_AVERAGE``, ``UNDEMON_SERVE_BOTH_DIRECTIONS`` and
+``UNDEMON_SERVE_CENTRE_PRINCIPAL_POINT`` (1 / 0).
 ``undemon-serve`` is the same app under uvicorn with these as options.
 """
 
@@ -51,7 +52,8 @@ def config_from_env() -> ServeConfig:
                        threads=_int("UNDEMON_SERVE_THREADS", None), queue_size=_int("UNDEMON_SERVE_QUEUE", 16),
                        token=os.environ.get(TOKEN_ENV, "").strip() or None, cors_origins=cors,
                        mirror_average=_flag("UNDEMON_SERVE_MIRROR_AVERAGE"),
-                       both_directions=_flag("UNDEMON_SERVE_BOTH_DIRECTIONS"))
+                       both_directions=_flag("UNDEMON_SERVE_BOTH_DIRECTIONS"),
+                       centre_principal_point=_flag("UNDEMON_SERVE_CENTRE_PRINCIPAL_POINT"))
 
 
 def app():  # noqa: ANN201 - starlette.Starlette

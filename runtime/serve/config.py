@@ -35,6 +35,8 @@ class ServeConfig:
         cors_origins: origins allowed by CORS (empty: CORS off).
         mirror_average, both_directions: test-time averaging, as ``undemon-infer --mirror-average
             --both-directions`` (``undemon.runtime.api.Model.load``).
+        centre_principal_point: the pose network's frames centred, as ``undemon-infer odometry
+            --centre-principal-point``.
     """
 
     model: Path | None = None
@@ -51,6 +53,7 @@ class ServeConfig:
     cors_origins: tuple[str, ...] = ()
     mirror_average: bool = False
     both_directions: bool = False
+    centre_principal_point: bool = False
 
     @property
     def worker_threads(self) -> int:

@@ -243,3 +243,19 @@ def test_pose_plot_format_is_checked_before_any_work(tmp_path):
     gt = _write_poses(tmp_path / "gt.txt", _line(50, 1.0))
     res = _run(["pose", "--gt", gt, "--pred", tmp_path / "missing.txt", "--plot", tmp_path / "t.svg"])
     one_line_error(res, 3, "t.svg: cannot write the plot in this format", ".png")
+
+
+def test_pose_with_the_principal_point_centred(synth_both, tiny_model_dir, tmp_path):
+    """--centre-principal-point changes how --seq-dir is run (and refuses --pred files)."""
+    args = ["pose", "--gt", synth_both / "poses" / "00.txt", "--seq-dir", synth_both / "sequences" / "00",
+            "--model", tiny_model_dir]
+    res = _run([*args, "--json", tmp_path / "p.json"])
+    assert res.exit_code == 0, res.output
+    res = _run([*args, "--centre-principal-point", "--json", tmp_path / "c.json"])
+    assert res.exit_code == 0, res.output
+    plain, centred = (json.loads((tmp_path / n).read_text()) for n in ("p.json", "c.json"))
+    assert centred["sequences"]["00"]["num_frames"] == 5
+    assert centred["ate_se3_rmse_m"] != plain["ate_se3_rmse_m"]
+    res = _run(["pose", "--gt", synth_both / "poses" / "00.txt", "--pred", synth_both / "poses" / "00.txt",
+                "--centre-principal-point"])
+    one_line_error(res, 2, "do not apply to --pred")

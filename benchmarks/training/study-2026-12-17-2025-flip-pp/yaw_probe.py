@@ -52,6 +52,16 @@ def pose_metrics(gt: Path, pred: Path, json_path: Path) -> dict:
     return json.loads(json_path.read_text(encoding="utf-8"))
 
 
+def _mean(values: list) -> float | None:
+    """Mean of the values that are not None (t_err is None on a drive too short for its segments)."""
+    kept = [v for v in values if v is not None]
+    return float(np.mean(kept)) if kept else None
+
+
+def _num(value: float | None, width: int, digits: int) -> str:
+    return f"{value:{width}.{digits}f}" if value is not None else f"{'n/a':>{width}}"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", required=True)
@@ -83,10 +93,11 @@ def main() -> None:
             rows.append({"shift_px": dx, "drive": drive, "a": float(a), "b_deg": float(b),
                          "yaw_sum_pred_deg": float(pred.sum()), "yaw_sum_true_deg": float(true.sum()), "t_err": err,
                          "ate_snippet_m": ate})
-            print(f"{dx:8.2f}  {drive:>5}  {a:6.3f}  {b:+7.4f}  {pred.sum():8.1f} / {true.sum():6.1f}   {err:7.2f}  {ate:10.4f}")
+            print(f"{dx:8.2f}  {drive:>5}  {a:6.3f}  {b:+7.4f}  {pred.sum():8.1f} / {true.sum():6.1f}   {_num(err, 7, 2)}  {ate:10.4f}")
         mine = [r for r in rows if r["shift_px"] == dx]
         print(f"{dx:8.2f}   mean  {np.mean([r['a'] for r in mine]):6.3f}  {np.mean([r['b_deg'] for r in mine]):+7.4f}"
-              f"  {'':19}   {np.mean([r['t_err'] for r in mine]):7.2f}  {np.mean([r['ate_snippet_m'] for r in mine]):10.4f}")
+              f"  {'':19}   {_num(_mean([r['t_err'] for r in mine]), 7, 2)}  {np.mean([r['ate_snippet_m'] for r in mine]):10.4f}"
+              f"   (t_err over the {sum(r['t_err'] is not None for r in mine)} drives that have it)")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
 

@@ -67,6 +67,9 @@ def test_test_time_averaging_from_the_environment_reaches_every_worker(monkeypat
     models = load_models(config)
     assert len(models) == 2
     assert all(m.mirror_average and m.both_directions and m.pose_source().mirror_average for m in models)
+    assert not any(m.pose_source().centre_principal_point for m in models)
+    monkeypatch.setenv("UNDEMON_SERVE_CENTRE_PRINCIPAL_POINT", "1")
+    assert all(m.pose_source().centre_principal_point for m in load_models(config_from_env()))
     monkeypatch.setenv("UNDEMON_SERVE_MIRROR_AVERAGE", "maybe")
     with pytest.raises(BadInputError, match="UNDEMON_SERVE_MIRROR_AVERAGE"):
         config_from_env()

@@ -1,0 +1,104 @@
+"""Test-time centring of the principal point: the shift, the turn it imitates, and the pose source."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from undemon.camera import Camera
+from undemon.runtime import ModelBundle
+from undemon.runtime.centring import centring_rotation, centring_shift, shift_columns, uncentre
+from undemon.runtime.motion import PoseNetSource
+from undemon.runtime.transforms import pose_vec_to_mat
+
+
+def _frames(n: int, h: int = 128, w: int = 256, seed: int = 0) -> list[np.ndarray]:
+    rng = np.random.default_rng(seed)
+    base = rng.uniform(0, 1, (3, h, w + 8 * n)).astype(np.float32)
+    return [np.ascontiguousarray(base[:, :, 8 * i:8 * i + w]) for i in range(n)]  # a scene panning left
+
+
+def test_shift_moves_columns_and_repeats_the_edge() -> None:
+    frame = _frames(1, h=4, w=12)[0]
+    right = shift_columns(frame, 3.0)
+    np.testing.assert_allclose(right[..., 3:], frame[..., :-3], atol=1e-6)
+    np.testing.assert_allclose(right[..., :3], np.repeat(frame[..., :1], 3, axis=-1), atol=1e-6)
+    left = shift_columns(frame, -2.0)
+    np.testing.assert_allclose(left[..., :-2], frame[..., 2:], atol=1e-6)
+    half = shift_columns(frame, 0.5)  # linear interpolation between neighbours
+    np.testing.assert_allclose(half[..., 1:], 0.5 * (frame[..., 1:] + frame[..., :-1]), atol=1e-6)
+    hwc = shift_columns(frame.transpose(1, 2, 0), 0.5, channels_last=True)
+    np.testing.assert_allclose(hwc, half.transpose(1, 2, 0), atol=1e-6)
+
+
+def test_the_shift_puts_the_principal_point_on_the_centre() -> None:
+    cam = Camera(148.7, 246.3, 125.24, 58.7, 256, 128)
+    assert abs(centring_shift(cam) - 2.26) < 1e-9
+    assert centring_shift(Camera(100.0, 100.0, 127.5, 63.5, 256, 128)) == 0.0
+
+
+def test_the_turn_moves_the_image_like_the_shift() -> None:
+    """Seen by the camera turned by centring_rotation(dx, fx), a point on the optical axis lands dx
+    pixels to the right, and one at angle a off the axis dx / cos(a)^2 (the first-order shift of
+    fx tan(a + theta)): 1.6% more at 7 degrees, the edge of a 256-wide KITTI-like view being 41."""
+    fx, dx = 150.0, 2.26
+    R = centring_rotation(dx, fx)
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
+    points = np.array([[0.0, 0.0, 10.0], [1.0, 0.3, 8.0], [-1.5, -0.2, 12.0]])
+    u = fx * points[:, 0] / points[:, 2]
+    turned = points @ R.T
+    u_turned = fx * turned[:, 0] / turned[:, 2]
+    off_axis = np.arctan2(points[:, 0], points[:, 2])
+    np.testing.assert_allclose(u_turned - u, dx / np.cos(off_axis) ** 2, rtol=2e-3)
+    assert abs(u_turned[0] - u[0] - dx) < 1e-9
+
+
+def test_uncentre_undoes_the_motion_seen_by_the_turned_camera() -> None:
+    T = pose_vec_to_mat(np.array([[0.05, -0.01, 1.2, 0.002, 0.03, -0.001]]))
+    R = centring_rotation(2.26, 148.7)
+    R4 = np.eye(4)
+    R4[:3, :3] = R
+    seen = R4 @ T @ R4.T  # the motion in the turned camera's frame
+    np.testing.assert_allclose(uncentre(seen, R), T, atol=1e-12)
+    assert not np.allclose(seen, T, atol=1e-4)  # the turn does move the translation
+
+
+def test_pose_source_runs_the_network_on_shifted_frames_and_turns_back(tiny_model_dir: Path) -> None:
+    bundle = ModelBundle.load(tiny_model_dir, need=("pose",), threads=1)
+    plain = PoseNetSource(bundle)
+    centred = PoseNetSource(bundle, centre_principal_point=True)
+    images = [(255 * f.transpose(1, 2, 0)).astype(np.uint8) for f in _frames(plain.snippet)]
+    window = [plain.prepare(image) for image in images]
+    camera = bundle.pose.metadata.camera
+    dx = centring_shift(camera)
+    assert dx != 0.0
+    by_hand = uncentre(plain.relative_poses([shift_columns(f, dx, plain.channels_last) for f in window]),
+                       centring_rotation(dx, camera.fx))
+    got = centred.relative_poses(window)
+    np.testing.assert_allclose(got, by_hand, atol=1e-9)
+    assert not np.allclose(got, plain.relative_poses(window), atol=1e-6)
+
+
+def test_the_python_api_and_the_cli_pass_the_option_on(tiny_model_dir: Path, tmp_path: Path) -> None:
+    from click.testing import CliRunner
+
+    from undemon.cli.infer import main
+    from undemon.formats.poses import read_kitti_poses
+    from undemon.runtime.api import Model
+    from undemon.runtime.odometry import chain_trajectory
+
+    model = Model.load(tiny_model_dir, backend="onnxruntime", centre_principal_point=True)
+    assert model.pose_source().centre_principal_point
+    frames = [(255 * f.transpose(1, 2, 0)).astype(np.uint8) for f in _frames(5, seed=3)]
+    expected = np.array(list(chain_trajectory(model.pose_source(), frames)))
+    np.testing.assert_allclose(model.odometry(frames).poses, expected, atol=1e-12)
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    import cv2
+    for i, frame in enumerate(frames):
+        cv2.imwrite(str(folder / f"{i:06d}.png"), frame[..., ::-1])
+    res = CliRunner().invoke(main, ["odometry", str(folder), "--out", str(tmp_path / "out"), "--model",
+                                    str(tiny_model_dir), "--backend", "onnxruntime", "--centre-principal-point"])
+    assert res.exit_code == 0, res.output
+    np.testing.assert_allclose(read_kitti_poses(tmp_path / "out" / "poses_kitti.txt"), expected, atol=1e-5)
