@@ -12,11 +12,7 @@ from undemon.runtime.centring import centring_rotation, centring_shift, shift_co
 from undemon.runtime.motion import PoseNetSource
 from undemon.runtime.transforms import pose_vec_to_mat
 
-
-def _frames(n: int, h: int = 128, w: int = 256, seed: int = 0) -> list[np.ndarray]:
-    rng = np.random.default_rng(seed)
-    base = rng.uniform(0, 1, (3, h, w + 8 * n)).astype(np.float32)
-    return [np.ascontiguousarray(base[:, :, 8 * i:8 * i + w]) for i in range(n)]  # a scene panning left
+from panning_frames import panning_frames as _frames
 
 
 def test_shift_moves_columns_and_repeats_the_edge() -> None:

@@ -15,11 +15,7 @@ from undemon.runtime.mirror import mirror_about, mirror_blend
 from undemon.runtime.motion import PoseNetSource
 from undemon.runtime.transforms import mean_transform, mirror_transform
 
-
-def _frames(n: int, h: int = 128, w: int = 256, seed: int = 0) -> list[np.ndarray]:
-    rng = np.random.default_rng(seed)
-    base = rng.uniform(0, 1, (3, h, w + 8 * n)).astype(np.float32)
-    return [np.ascontiguousarray(base[:, :, 8 * i:8 * i + w]) for i in range(n)]  # a scene panning left
+from panning_frames import panning_frames as _frames
 
 
 def test_blend_takes_each_edge_from_one_map_and_the_mean_between() -> None:
