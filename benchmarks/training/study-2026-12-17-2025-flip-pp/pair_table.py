@@ -1,5 +1,6 @@
 """The paired checkpoints of both arms (pair.sh's folders) as one table: yaw offset b and t_err per
-held-out drive, snippet ATE, held-out depth, real frame.   python pair_table.py PAIR_DIR"""
+held-out drive, snippet ATE, held-out depth, real frame.   python pair_table.py PAIR_DIR [ARMS]
+(ARMS: the arms' names, comma-separated, in the order to print them; default g,f)"""
 
 from __future__ import annotations
 
@@ -10,11 +11,12 @@ from pathlib import Path
 import numpy as np
 
 pair = Path(sys.argv[1])
+arms = sys.argv[2].split(",") if len(sys.argv) > 2 else ["g", "f"]
 print("step  arm   b 00 / 01 / 02 (deg/frame)     mean b   t_err 00 / 01 / 02 %   mean   ATE snip m   "
       "held-out Abs Rel / d1   real frame Abs Rel")
 steps = sorted({int(p.name.split("-")[1]) for p in pair.iterdir() if (p / "done").is_file()})
 for step in steps:
-    for arm in ("g", "f"):
+    for arm in arms:
         d = pair / f"{arm}-{step}"
         if not (d / "done").is_file():
             continue
