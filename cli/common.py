@@ -211,8 +211,8 @@ def centre_option(func):  # noqa: ANN001, ANN201
     return click.option("--centre-principal-point", "centre_principal_point", is_flag=True, default=False,
                         help="Shift the pose network's frames so that the training camera's principal point "
                              "lies on the image centre, and turn the motion back: a network trained with the "
-                             "paper's flip about the image centre otherwise reads an off-centre principal "
-                             "point as a slight constant turn (no extra network time).")(func)
+                             "paper's flip about the image centre saw the principal point at two places, and "
+                             "can read that as a slight turn (no extra network time).")(func)
 
 
 def both_directions_option(func):  # noqa: ANN001, ANN201

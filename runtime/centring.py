@@ -3,7 +3,8 @@
 A network trained with the paper's flip augmentation, which mirrors each snippet about the image
 centre, has seen the training camera with its principal point at cx and, mirrored, at W - 1 - cx.
 It never sees K, so where cx is off centre (KITTI's, and the bundled model's, is 2.3 px left of
-the centre at 256 wide) it reads the difference as a slight constant turn. Centring shifts every
+the centre at 256 wide) it can read the difference as a slight turn (benchmarks/training.md
+section 15 measures how much, and where it does not help). Centring shifts every
 frame of a window sideways by dx = (W - 1) / 2 - cx pixels (linear interpolation, edges repeated),
 which puts the principal point on the centre, halfway between the two cameras it was trained on.
 
