@@ -8,7 +8,8 @@ from typing import Any
 import click
 import numpy as np
 
-from undemon.cli.common import both_directions_option, centre_option, check_output_files, mirror_option, run_cli, version_option
+from undemon.cli.common import (both_directions_option, centre_option, check_output_files, mirror_option, run_cli,
+                                 version_option)
 from undemon.errors import BadInputError
 from undemon.wording import counted
 

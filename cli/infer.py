@@ -9,7 +9,8 @@ import numpy as np
 
 from undemon.backend_names import CHOICES as BACKEND_CHOICES
 from undemon.cli.common import log as _log
-from undemon.cli.common import both_directions_option, centre_option, mirror_option, progress_wrapper, run_cli, version_option
+from undemon.cli.common import (both_directions_option, centre_option, mirror_option, progress_wrapper, run_cli,
+                                 version_option)
 from undemon.errors import BadInputError
 from undemon.wording import counted
 from undemon.precision import CHOICES as PRECISION_CHOICES

@@ -28,11 +28,12 @@ for drive_set in ("heldout", "s1"):
         if not got:
             continue
         t = [m["t_err_pct"] for m in got.values() if m["t_err_pct"] is not None]
-        lower = sum(1 for d, m in got.items() if m["t_err_pct"] is not None and d in plain
-                    and m["t_err_pct"] < plain[d]["t_err_pct"])
-        print(f"{label:36} {drive_set:8} {len(got):6d}  {np.mean(t):7.2f}  {np.mean([m['ate_snippet_m'] for m in got.values()]):10.4f}"
-              f"  {np.mean([m['rpe_rot_rmse_deg'] for m in got.values()]):9.4f}  {np.mean([m['step_corr'] for m in got.values()]):6.3f}"
-              f"  {np.mean([m['length_ratio'] for m in got.values()]):8.3f}  {lower} of {len(t)}" if variant != "plain" else
-              f"{label:36} {drive_set:8} {len(got):6d}  {np.mean(t):7.2f}  {np.mean([m['ate_snippet_m'] for m in got.values()]):10.4f}"
-              f"  {np.mean([m['rpe_rot_rmse_deg'] for m in got.values()]):9.4f}  {np.mean([m['step_corr'] for m in got.values()]):6.3f}"
-              f"  {np.mean([m['length_ratio'] for m in got.values()]):8.3f}")
+        means = [np.mean([m[key] for m in got.values()]) for key in ("ate_snippet_m", "rpe_rot_rmse_deg",
+                                                                      "step_corr", "length_ratio")]
+        row = (f"{label:36} {drive_set:8} {len(got):6d}  {np.mean(t):7.2f}  {means[0]:10.4f}  {means[1]:9.4f}"
+               f"  {means[2]:6.3f}  {means[3]:8.3f}")
+        if variant != "plain":
+            lower = sum(1 for d, m in got.items() if m["t_err_pct"] is not None and d in plain
+                        and m["t_err_pct"] < plain[d]["t_err_pct"])
+            row += f"  {lower} of {len(t)}"
+        print(row)
