@@ -18,11 +18,10 @@ from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 
 from undemon.camera import Camera
-from undemon.errors import BadInputError
+from undemon.runtime.mirror import map_columns
 
 __all__ = ["centring_shift", "shift_columns", "centring_rotation", "uncentre"]
 
@@ -37,15 +36,7 @@ def shift_columns(frame: np.ndarray, dx: float, channels_last: bool = False) -> 
     """``frame`` (float32 [3, H, W], or [H, W, 3] with ``channels_last``) moved ``dx`` pixels right:
     pixel x takes the value at x - dx, by linear interpolation; columns whose source lies outside
     the image repeat the edge."""
-    f = np.asarray(frame, dtype=np.float32)
-    if f.ndim != 3:
-        raise BadInputError(f"shift_columns: a [3, H, W] or [H, W, 3] frame expected, got {f.shape}")
-    hwc = f if channels_last else f.transpose(1, 2, 0)
-    h, w = hwc.shape[:2]
-    m = np.array([[1.0, 0.0, float(dx)], [0.0, 1.0, 0.0]])
-    out = cv2.warpAffine(np.ascontiguousarray(hwc), m, (w, h), flags=cv2.INTER_LINEAR,
-                         borderMode=cv2.BORDER_REPLICATE).reshape(h, w, -1)
-    return out if channels_last else np.ascontiguousarray(out.transpose(2, 0, 1))
+    return map_columns(frame, 1.0, dx, channels_last, "shift_columns")
 
 
 def centring_rotation(dx: float, fx: float) -> np.ndarray:

@@ -19,7 +19,7 @@ import numpy as np
 
 from undemon.errors import BadInputError
 
-__all__ = ["mirror_blend", "mirror_about", "EDGE_FRACTION"]
+__all__ = ["mirror_blend", "mirror_about", "map_columns", "EDGE_FRACTION"]
 
 EDGE_FRACTION = 0.05  # fraction of the width at each side edge taken from one map only, and the ramp's length
 
@@ -43,12 +43,21 @@ def mirror_about(frame: np.ndarray, cx: float, channels_last: bool = False) -> n
     """``frame`` (float32 [3, H, W], or [H, W, 3] with ``channels_last``) mirrored about column
     ``cx`` (pixels, pixel centres at integers): pixel x takes the value at 2 cx - x, by linear
     interpolation; columns whose source lies outside the image repeat the edge."""
+    return map_columns(frame, -1.0, 2.0 * float(cx), channels_last, "mirror_about")
+
+
+def map_columns(frame: np.ndarray, scale: float, offset: float, channels_last: bool = False,
+                caller: str = "map_columns") -> np.ndarray:
+    """``frame`` (float32 [3, H, W], or [H, W, 3] with ``channels_last``) with column x moved to
+    scale x + offset (pixels, pixel centres at integers; rows unchanged), by linear interpolation;
+    columns whose source lies outside the image repeat the edge. ``caller`` names the function in
+    the error for a frame of another shape."""
     f = np.asarray(frame, dtype=np.float32)
     if f.ndim != 3:
-        raise BadInputError(f"mirror_about: a [3, H, W] or [H, W, 3] frame expected, got {f.shape}")
+        raise BadInputError(f"{caller}: a [3, H, W] or [H, W, 3] frame expected, got {f.shape}")
     hwc = f if channels_last else f.transpose(1, 2, 0)
     h, w = hwc.shape[:2]
-    m = np.array([[-1.0, 0.0, 2.0 * float(cx)], [0.0, 1.0, 0.0]])
+    m = np.array([[float(scale), 0.0, float(offset)], [0.0, 1.0, 0.0]])
     out = cv2.warpAffine(np.ascontiguousarray(hwc), m, (w, h), flags=cv2.INTER_LINEAR,
                          borderMode=cv2.BORDER_REPLICATE)
     out = out.reshape(h, w, -1)

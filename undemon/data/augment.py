@@ -70,11 +70,8 @@ def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.
     if flip:
         width = left.shape[-1]
         axis = width - 1 if flip_about == "centre" else int(round(2.0 * float(K[0, 2])))
-        if axis == width - 1:
-            left, right = right[..., ::-1], left[..., ::-1]
-        else:
-            columns = np.clip(axis - np.arange(width), 0, width - 1)
-            left, right = right[..., columns], left[..., columns]
+        columns = np.clip(axis - np.arange(width), 0, width - 1)  # the centre flip: W - 1 - x
+        left, right = right[..., columns], left[..., columns]
         K[0, 2] = axis - K[0, 2]
     out = []
     for images in (left, right):
