@@ -42,6 +42,7 @@ class TrainConfig:
     sharpness_augment: bool = False  # also blur or sharpen the images, p = 0.5 (data.augment)
     flip_about: str = "centre"  # the flip mirrors about the image centre (the paper) or the principal point (data.augment)
     use_temporal: bool = True
+    freeze_disp: bool = False  # keep the DispNet's weights (from --init) and train the PoseNet alone
     stereo_warmup: float = 0.0  # fraction of the steps trained on the stereo loss alone before the temporal one joins
     full_res_loss: bool = False  # every scale's reconstruction at the input size (monodepth2), not per-scale images
     use_lr_consistency: bool = True
@@ -94,6 +95,9 @@ class TrainConfig:
             raise BadInputError(f"--threads must be >= 0 (0 = all cores), got {self.threads}")
         if not 0.0 <= self.stereo_warmup < 1.0:
             raise BadInputError(f"--stereo-warmup must be a fraction of the steps in [0, 1), got {self.stereo_warmup}")
+        if self.freeze_disp and (not self.use_temporal or self.stereo_warmup > 0):
+            raise BadInputError("--freeze-disp trains the PoseNet alone on the temporal loss: "
+                                "it cannot be combined with --stereo-only or --stereo-warmup")
         if not self.width_mult > 0 or not self.lr > 0:
             raise BadInputError("width_mult and lr must be positive")
         return self

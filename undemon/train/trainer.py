@@ -124,6 +124,9 @@ class Trainer:
         if init is not None:
             check_shape(init, {k: getattr(cfg, k) for k in ARCHITECTURE_KEYS})
             cfg.init, cfg.init_steps = init.source, init.step
+        if cfg.freeze_disp and init is None and not resume:
+            raise BadInputError("--freeze-disp keeps the DispNet's weights fixed: give them with --init "
+                                "(a checkpoint or an exported model folder)")
         self.cfg = cfg
         if self.dist.is_main:
             self._check_writable()
@@ -147,7 +150,9 @@ class Trainer:
 
         disp, pose = build_networks(self._net_config())
         self.disp_net, self.pose_net = disp.to(self.device), pose.to(self.device)
-        params = list(self.disp_net.parameters()) + (list(self.pose_net.parameters()) if cfg.use_temporal else [])
+        self.disp_net.requires_grad_(not cfg.freeze_disp)
+        params = ([] if cfg.freeze_disp else list(self.disp_net.parameters())) + (
+            list(self.pose_net.parameters()) if cfg.use_temporal else [])
         self.optimizer = torch.optim.Adam(params, lr=cfg.lr, betas=(cfg.beta1, cfg.beta2))
         milestones = sorted({max(1, int(round(m * cfg.steps))) for m in cfg.lr_milestones})
         self.scheduler = torch.optim.lr_scheduler.MultiStepLR(self.optimizer, milestones, gamma=cfg.lr_gamma)
@@ -176,7 +181,8 @@ class Trainer:
         self.pose_model: torch.nn.Module = self.pose_net
         if self.dist.enabled:
             ids = [self.device.index] if self.device.type == "cuda" else None
-            self.disp_model = DistributedDataParallel(self.disp_net, device_ids=ids)
+            if not cfg.freeze_disp:  # DDP wraps only a network with gradients to share
+                self.disp_model = DistributedDataParallel(self.disp_net, device_ids=ids)
             if cfg.use_temporal:
                 self.pose_model = DistributedDataParallel(self.pose_net, device_ids=ids)
         self.sampler = ResumableDistributedSampler(len(self.train_set), cfg.batch_size, cfg.seed,
@@ -239,7 +245,8 @@ class Trainer:
         left = batch["left"]
         with torch.autocast(self.device.type, dtype=self.amp_dtype or torch.float32,
                             enabled=self.amp_dtype is not None):
-            disps = self.disp_model(left[:, c].contiguous(memory_format=self.memory_format))
+            with torch.set_grad_enabled(torch.is_grad_enabled() and not self.cfg.freeze_disp):
+                disps = self.disp_model(left[:, c].contiguous(memory_format=self.memory_format))
             poses = None
             if self.cfg.use_temporal and self.step >= round(self.cfg.stereo_warmup * self.cfg.steps):
                 order = target_first_order(n)
