@@ -212,7 +212,12 @@ def centre_option(func):  # noqa: ANN001, ANN201
                         help="Shift the pose network's frames so that the training camera's principal point "
                              "lies on the image centre, and turn the motion back: a network trained with the "
                              "paper's flip about the image centre saw the principal point at two places, and "
-                             "can read that as a slight turn (no extra network time).")(func)
+                             "can read that as a slight turn (no extra network time). A network trained with "
+                             "the flip about the principal point is left as it is.")(func)
+
+
+NOTHING_TO_CENTRE = ("note: the pose network was trained with the flip about the principal point: "
+                     "--centre-principal-point leaves its frames as they are")
 
 
 def both_directions_option(func):  # noqa: ANN001, ANN201

@@ -79,7 +79,8 @@ def _metadata(kind: str, height: int, width: int, camera: Camera, state: dict, s
     return ModelMetadata(kind=kind, format_version=FORMAT_VERSION, input_height=height, input_width=width,
                          snippet=snippet, target_index=target_index(snippet), baseline_m=float(state["baseline_m"]),
                          fx_px=cam.fx, fy_px=cam.fy, cx_px=cam.cx, cy_px=cam.cy, checkpoint_sha256=sha,
-                         precision="fp32", undemon_version=undemon.__version__)
+                         precision="fp32", undemon_version=undemon.__version__,
+                         flip_about=str(state["config"].get("flip_about", "centre")))
 
 
 def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,

@@ -38,7 +38,9 @@ class PoseNetSource:
     ``centre_principal_point``: shift the window's frames so that the training camera's principal
     point lies on the image centre, and turn the motions back into the camera's own frame
     (``undemon.runtime.centring``; no extra network time). With ``mirror_average`` too, the
-    shifted window is mirrored about the centre.
+    shifted window is mirrored about the centre. A network trained with the flip about the
+    principal point (metadata ``flip_about``) saw one principal point only: nothing is shifted
+    then, and ``centres`` is False.
     """
 
     def __init__(self, model: ModelBundle | OnnxModel, order: ChannelOrder = "rgb",
@@ -50,10 +52,15 @@ class PoseNetSource:
         self.target_index = self.model.metadata.target_index
         self.order = order
         self.mirror_average = mirror_average
-        self.centre_principal_point = centre_principal_point
+        self.centre_principal_point = centre_principal_point and self.model.metadata.flip_about == "centre"
         camera = self.model.metadata.camera
-        self._shift = centring_shift(camera) if centre_principal_point else 0.0
+        self._shift = centring_shift(camera) if self.centre_principal_point else 0.0
         self._turn = centring_rotation(self._shift, camera.fx)
+
+    @property
+    def centres(self) -> bool:
+        """Whether the frames are centred: asked for, and the network was trained with the centre flip."""
+        return self.centre_principal_point
 
     @property
     def channels_last(self) -> bool:

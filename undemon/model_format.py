@@ -35,6 +35,7 @@ FORMAT_VERSION = 1
 INPUT_CONVENTION = "RGB float32 NCHW in [0,1]"
 ROTATION_CONVENTION = "euler_xyz R=Rz*Ry*Rx radians; T_target->source"
 KINDS = ("disp", "pose")
+FLIP_ABOUT = ("centre", "principal-point")  # the training flip's axis (undemon.data.augment.FLIP_CENTRES)
 #: graph input name and required output name per kind
 IO_NAMES = {"disp": ("image", "disp"), "pose": ("snippet", "poses")}
 
@@ -63,6 +64,9 @@ class ModelMetadata:
     undemon_version: str
     input_convention: str = INPUT_CONVENTION
     rotation_convention: str = ROTATION_CONVENTION
+    #: where the training flip mirrored its snippets: "centre" (the paper; also every model written
+    #: before the key existed) or "principal-point" (``undemon.data.augment.FLIP_CENTRES``)
+    flip_about: str = "centre"
 
     @property
     def camera(self) -> Camera:
@@ -80,7 +84,7 @@ class ModelMetadata:
             "baseline_m": repr(float(self.baseline_m)), "fx_px": repr(float(self.fx_px)),
             "fy_px": repr(float(self.fy_px)), "cx_px": repr(float(self.cx_px)), "cy_px": repr(float(self.cy_px)),
             "checkpoint_sha256": self.checkpoint_sha256, "precision": self.precision,
-            "undemon_version": self.undemon_version,
+            "undemon_version": self.undemon_version, "flip_about": self.flip_about,
         }
 
     @classmethod
@@ -115,8 +119,11 @@ class ModelMetadata:
             cx_px=_number(props, "cx_px", float, source), cy_px=_number(props, "cy_px", float, source),
             checkpoint_sha256=props["checkpoint_sha256"], precision=props["precision"],
             undemon_version=props["undemon_version"], input_convention=props["input_convention"],
-            rotation_convention=props["rotation_convention"],
+            rotation_convention=props["rotation_convention"], flip_about=props.get("flip_about", "centre"),
         )
+        if meta.flip_about not in FLIP_ABOUT:
+            raise ModelError(f"{source}: unknown flip_about {meta.flip_about!r} in metadata "
+                             f"(expected one of {', '.join(FLIP_ABOUT)})")
         if meta.input_height <= 0 or meta.input_width <= 0:
             raise ModelError(f"{source}: invalid input size {meta.input_height}x{meta.input_width} in metadata")
         if not (meta.baseline_m > 0 and meta.fx_px > 0 and meta.fy_px > 0):

@@ -62,6 +62,7 @@ def test_files_metadata_and_checker(tiny_model_dir: Path, tiny_checkpoint: Path,
         assert (meta.fx_px, meta.fy_px, meta.cx_px, meta.cy_px) == tuple(cam[k] for k in ("fx", "fy", "cx", "cy"))
         assert (meta.input_height, meta.input_width) == (128, 256)
         assert meta.snippet == 3 and meta.target_index == 1
+        assert props["flip_about"] == "centre"  # the training flip's axis, from the checkpoint's options
         # static shapes, only the outputs the runtime needs
         dims = [[d.dim_value for d in v.type.tensor_type.shape.dim] for v in (*model.graph.input, *model.graph.output)]
         assert all(all(d > 0 for d in shape) for shape in dims)
@@ -150,3 +151,17 @@ def test_bad_checkpoint_size_and_output(tiny_checkpoint: Path, tmp_path: Path, t
         export_checkpoint(mismatched, tmp_path / "o3")
     assert not (tmp_path / "o3" / "disp.onnx").exists()
     assert not [p for p in tmp_path.rglob("*") if is_temp_file(p)]
+
+
+def test_metadata_without_flip_about_reads_as_the_centre_flip_and_an_unknown_one_is_refused(
+        tiny_model_dir: Path) -> None:
+    from undemon.data.augment import FLIP_CENTRES
+    from undemon.errors import ModelError
+    from undemon.model_format import FLIP_ABOUT
+
+    assert FLIP_ABOUT == FLIP_CENTRES  # the runtime's names are the trainer's
+    props = {p.key: p.value for p in onnx.load(str(tiny_model_dir / "pose.onnx")).metadata_props}
+    older = {k: v for k, v in props.items() if k != "flip_about"}  # a model written before the key existed
+    assert ModelMetadata.from_props(older, "pose.onnx").flip_about == "centre"
+    with pytest.raises(ModelError, match="pose.onnx: unknown flip_about 'sideways'"):
+        ModelMetadata.from_props({**props, "flip_about": "sideways"}, "pose.onnx")

@@ -98,3 +98,35 @@ def test_the_python_api_and_the_cli_pass_the_option_on(tiny_model_dir: Path, tmp
                                     str(tiny_model_dir), "--backend", "onnxruntime", "--centre-principal-point"])
     assert res.exit_code == 0, res.output
     np.testing.assert_allclose(read_kitti_poses(tmp_path / "out" / "poses_kitti.txt"), expected, atol=1e-5)
+
+
+def test_a_network_trained_with_the_principal_point_flip_is_not_centred(tiny_checkpoint: Path, tiny_model_dir: Path,
+                                                                         tmp_path: Path) -> None:
+    import torch
+    from click.testing import CliRunner
+
+    from undemon.cli.infer import main
+    from undemon.export import export_checkpoint
+    from undemon.train.checkpoint import load_checkpoint
+
+    state = load_checkpoint(tiny_checkpoint)
+    state["config"]["flip_about"] = "principal-point"
+    torch.save(state, tmp_path / "pp.pt")
+    export_checkpoint(tmp_path / "pp.pt", tmp_path / "pp")
+    bundle = ModelBundle.load(tmp_path / "pp", need=("pose",), threads=1)
+    assert bundle.pose.metadata.flip_about == "principal-point"
+    assert ModelBundle.load(tiny_model_dir, need=("pose",), threads=1).pose.metadata.flip_about == "centre"
+    plain, asked = PoseNetSource(bundle), PoseNetSource(bundle, centre_principal_point=True)
+    assert not asked.centres and PoseNetSource(ModelBundle.load(tiny_model_dir, need=("pose",)),
+                                               centre_principal_point=True).centres
+    window = [plain.prepare((255 * f.transpose(1, 2, 0)).astype(np.uint8)) for f in _frames(plain.snippet)]
+    np.testing.assert_array_equal(asked.relative_poses(window), plain.relative_poses(window))
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    import cv2
+    for i, f in enumerate(_frames(4, seed=2)):
+        cv2.imwrite(str(folder / f"{i:06d}.png"), (255 * f.transpose(1, 2, 0)).astype(np.uint8))
+    res = CliRunner().invoke(main, ["odometry", str(folder), "--out", str(tmp_path / "out"), "--model",
+                                    str(tmp_path / "pp"), "--centre-principal-point"])
+    assert res.exit_code == 0, res.output
+    assert "trained with the flip about the principal point" in res.output
