@@ -1,10 +1,12 @@
 """Training throughput: images/s of full training steps (both nets, the whole loss, Adam), side by side.
 
 Usage: python benchmarks/train_throughput.py DATA_ROOT [--widths 0.25,0.5] [--precisions fp32,bf16]
-       [--compile off,on] [--blocks 3] [--steps-per-block 4] [--threads 2] [--batch-size 4]
+       [--compile off,on] [--freeze off,on --init MODEL] [--blocks 3] [--steps-per-block 4] [--threads 2]
+       [--batch-size 4]
 
 DATA_ROOT: an ``undemon-synth`` folder (128x256 frames). Every variant (DispNet width x precision x
-loss compilation; PoseNet at the same width) is a real ``Trainer`` on the same batches, trained
+loss compilation x ``--freeze-disp``; PoseNet at the same width) is a real ``Trainer`` on the same
+batches (from ``--init``'s weights when given: a frozen DispNet needs them), trained
 with ``Trainer.train_step``; after two warm-up steps (compilation included) the variants run in
 interleaved blocks of ``--steps-per-block`` steps, so that a change in the machine's load hits all
 of them alike. Prints per variant the median and best block rate (images/s) and the ratio to the
@@ -31,6 +33,9 @@ def main() -> None:
     ap.add_argument("--pose-widths", default=None, help="PoseNet widths (default: same as --widths)")
     ap.add_argument("--precisions", default="fp32,bf16")
     ap.add_argument("--compile", default="off")
+    ap.add_argument("--freeze", default="off", help="off,on: also time --freeze-disp (needs --init)")
+    ap.add_argument("--init", type=Path, default=None, help="a model folder or checkpoint whose weights all "
+                    "variants start from (its network shape; --widths must match it)")
     ap.add_argument("--blocks", type=int, default=3)
     ap.add_argument("--steps-per-block", type=int, default=4)
     ap.add_argument("--threads", type=int, default=2)
@@ -46,17 +51,26 @@ def main() -> None:
     widths = [float(w) for w in args.widths.split(",")]
     pose_widths = [float(w) for w in args.pose_widths.split(",")] if args.pose_widths else [None]
     variants = list(itertools.product(widths, pose_widths, args.precisions.split(","),
-                                      [c == "on" for c in args.compile.split(",")]))
+                                      [c == "on" for c in args.compile.split(",")],
+                                      [f == "on" for f in args.freeze.split(",")]))
+    init = None
+    if args.init is not None:
+        from undemon.train.init_weights import load_init
+
+        init = load_init(args.init)
     bf16 = [f for f in BF16_FLAGS if f in cpu_flags()]
     print(f"# {cpu_model_name()}, bf16 flags: {' '.join(bf16) or 'none'}; torch {torch.__version__}, "
           f"{args.threads} threads; 128x256, batch {args.batch_size}, 3-frame snippets, full loss", flush=True)
     tmp = Path(tempfile.mkdtemp(prefix="undemon-tput-"))
     trainers, batches = [], None
-    for i, (w, pw, precision, compiled) in enumerate(variants):
-        cfg = TrainConfig(height=128, width=256, width_mult=w, pose_width_mult=pw, batch_size=args.batch_size,
+    for i, (w, pw, precision, compiled, frozen) in enumerate(variants):
+        shape = dict(init.net_config) if init is not None else {}
+        shape.update(height=128, width=256, width_mult=w, pose_width_mult=pw if pw is not None else w)
+        cfg = TrainConfig(**shape, batch_size=args.batch_size,
                           steps=10**6, precision=precision, compile_loss=compiled, threads=args.threads,
-                          augment=True, val_every=10**6, checkpoint_every=10**6, seed=0).validate()
-        trainer = Trainer(cfg, args.data, tmp / f"v{i}", log=lambda m: None)
+                          augment=True, val_every=10**6, checkpoint_every=10**6, seed=0,
+                          freeze_disp=frozen).validate()
+        trainer = Trainer(cfg, args.data, tmp / f"v{i}", log=lambda m: None, init=init)
         if batches is None:
             it = trainer._batches()
             t0 = time.perf_counter()
@@ -68,6 +82,7 @@ def main() -> None:
         for b in batches[:2]:
             trainer.train_step(b)
         print(f"variant {i}: DispNet x{w} PoseNet x{pw or w} {precision} compile={'on' if compiled else 'off'} "
+              f"freeze-disp={'on' if frozen else 'off'} "
               f"({trainer._precision_name()}): warm-up {time.perf_counter() - t0:.1f} s", flush=True)
         trainers.append(trainer)
     rates: list[list[float]] = [[] for _ in variants]
@@ -80,14 +95,15 @@ def main() -> None:
         print(f"block {block + 1}/{args.blocks}: " + " ".join(f"{r[-1]:.1f}" for r in rates), flush=True)
     rows = []
     base = statistics.median(rates[0])
-    print("\n| DispNet width | PoseNet width | precision | loss compiled | images/s median | best | vs first |")
-    print("|---|---|---|---|---|---|---|")
-    for (w, pw, precision, compiled), r in zip(variants, rates):
+    print("\n| DispNet width | PoseNet width | precision | loss compiled | DispNet frozen | images/s median | best "
+          "| vs first |")
+    print("|---|---|---|---|---|---|---|---|")
+    for (w, pw, precision, compiled, frozen), r in zip(variants, rates):
         med = statistics.median(r)
         rows.append({"width_mult": w, "pose_width_mult": pw or w, "precision": precision, "compile": compiled,
-                     "median": med, "best": max(r), "blocks": r})
-        print(f"| {w} | {pw or w} | {precision} | {'yes' if compiled else 'no'} | {med:.1f} | {max(r):.1f} | "
-              f"{med / base:.2f}x |")
+                     "freeze_disp": frozen, "median": med, "best": max(r), "blocks": r})
+        print(f"| {w} | {pw or w} | {precision} | {'yes' if compiled else 'no'} | {'yes' if frozen else 'no'} | "
+              f"{med:.1f} | {max(r):.1f} | {med / base:.2f}x |")
     if args.json:
         args.json.write_text(json.dumps({"cpu": cpu_model_name(), "threads": args.threads, "rows": rows}, indent=1))
 
