@@ -210,7 +210,7 @@ def centre_option(func):  # noqa: ANN001, ANN201
     """--centre-principal-point."""
     return click.option("--centre-principal-point", "centre_principal_point", is_flag=True, default=False,
                         help="Shift the pose network's frames so that the training camera's principal point "
-                             "lies on the image centre, and turn the motion back: a network trained with the "
+                             "lies on the image centre: a network trained with the "
                              "paper's flip about the image centre saw the principal point at two places, and "
                              "can read that as a slight turn (no extra network time). A network trained with "
                              "the flip about the principal point is left as it is.")(func)

@@ -8,22 +8,21 @@ section 15 measures how much, and where it does not help). Centring shifts every
 frame of a window sideways by dx = (W - 1) / 2 - cx pixels (linear interpolation, edges repeated),
 which puts the principal point on the centre, halfway between the two cameras it was trained on.
 
-A sideways shift of dx pixels is, to first order, what the camera would see turned about its y
-axis by theta = atan(dx / fx): a point X in the camera becomes R X with R = Ry(theta). The network
-then estimates each motion in the turned camera, R T R^-1, so ``uncentre`` turns it back:
-T = R^-1 T' R.
+A shift relabels the pixel columns: every pixel keeps its ray, and the principal point moves to
+cx + dx. The shifted frames are what the same camera, with its principal point on the centre,
+sees from the same poses, so the motions the network returns need no turning back. (A shift looks
+like a turn of the camera by atan(dx / fx) only to first order; motions turned back by it came out
+sliding sideways by about that angle a step: benchmarks/test-time-2026-12-17-2330-heading.)
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
 from undemon.camera import Camera
 from undemon.runtime.mirror import map_columns
 
-__all__ = ["centring_shift", "shift_columns", "centring_rotation", "uncentre"]
+__all__ = ["centring_shift", "shift_columns"]
 
 
 def centring_shift(camera: Camera) -> float:
@@ -37,18 +36,3 @@ def shift_columns(frame: np.ndarray, dx: float, channels_last: bool = False) -> 
     pixel x takes the value at x - dx, by linear interpolation; columns whose source lies outside
     the image repeat the edge."""
     return map_columns(frame, 1.0, dx, channels_last, "shift_columns")
-
-
-def centring_rotation(dx: float, fx: float) -> np.ndarray:
-    """[3, 3] R = Ry(atan(dx / fx)): the turn of the camera that a shift of dx pixels imitates."""
-    theta = math.atan2(float(dx), float(fx))
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def uncentre(transforms: np.ndarray, rotation: np.ndarray) -> np.ndarray:
-    """[..., 4, 4] motions estimated on shifted frames, turned back into the camera's own frame:
-    R^-1 T R for each T (R from ``centring_rotation``)."""
-    R = np.eye(4)
-    R[:3, :3] = rotation
-    return np.einsum("ij,...jk,kl->...il", R.T, np.asarray(transforms, dtype=np.float64), R)

@@ -14,7 +14,7 @@ import numpy as np
 
 from undemon.errors import BadInputError, ModelError
 from undemon.runtime.bundle import ModelBundle, OnnxModel, wrong_kind
-from undemon.runtime.centring import centring_rotation, centring_shift, shift_columns, uncentre
+from undemon.runtime.centring import centring_shift, shift_columns
 from undemon.runtime.image import ChannelOrder, resize, to_network_input, to_rgb, to_unit_float
 from undemon.runtime.mirror import mirror_about
 from undemon.runtime.transforms import mean_transform, mirror_transform, pose_vec_to_mat
@@ -36,8 +36,8 @@ class PoseNetSource:
     motion and the mirrored window's motion mirrored back (twice the network time).
 
     ``centre_principal_point``: shift the window's frames so that the training camera's principal
-    point lies on the image centre, and turn the motions back into the camera's own frame
-    (``undemon.runtime.centring``; no extra network time). With ``mirror_average`` too, the
+    point lies on the image centre (``undemon.runtime.centring``: the same rays, so the motions
+    are the camera's own; no extra network time). With ``mirror_average`` too, the
     shifted window is mirrored about the centre. A network trained with the flip about the
     principal point (metadata ``flip_about``) saw one principal point only: nothing is shifted
     then, and ``centres`` is False.
@@ -53,9 +53,7 @@ class PoseNetSource:
         self.order = order
         self.mirror_average = mirror_average
         self.centre_principal_point = centre_principal_point and self.model.metadata.flip_about == "centre"
-        camera = self.model.metadata.camera
-        self._shift = centring_shift(camera) if self.centre_principal_point else 0.0
-        self._turn = centring_rotation(self._shift, camera.fx)
+        self._shift = centring_shift(self.model.metadata.camera) if self.centre_principal_point else 0.0
 
     @property
     def centres(self) -> bool:
@@ -91,7 +89,7 @@ class PoseNetSource:
         if self.mirror_average:
             mirrored = self._run([mirror_about(f, cx, self.channels_last) for f in window])
             poses = np.stack([mean_transform(np.stack([p, mirror_transform(m)])) for p, m in zip(poses, mirrored)])
-        return uncentre(poses, self._turn) if self.centre_principal_point else poses
+        return poses
 
     def _run(self, window: Sequence[Any]) -> np.ndarray:
         x = stack_pose_input(window, self.target_index, self.channels_last)

@@ -1,4 +1,4 @@
-"""Test-time centring of the principal point: the shift, the turn it imitates, and the pose source."""
+"""Test-time centring of the principal point: the shift and the pose source."""
 
 from __future__ import annotations
 
@@ -8,9 +8,8 @@ import numpy as np
 
 from undemon.camera import Camera
 from undemon.runtime import ModelBundle
-from undemon.runtime.centring import centring_rotation, centring_shift, shift_columns, uncentre
+from undemon.runtime.centring import centring_shift, shift_columns
 from undemon.runtime.motion import PoseNetSource
-from undemon.runtime.transforms import pose_vec_to_mat
 
 from panning_frames import panning_frames as _frames
 
@@ -34,43 +33,17 @@ def test_the_shift_puts_the_principal_point_on_the_centre() -> None:
     assert centring_shift(Camera(100.0, 100.0, 127.5, 63.5, 256, 128)) == 0.0
 
 
-def test_the_turn_moves_the_image_like_the_shift() -> None:
-    """Seen by the camera turned by centring_rotation(dx, fx), a point on the optical axis lands dx
-    pixels to the right, and one at angle a off the axis dx / cos(a)^2 (the first-order shift of
-    fx tan(a + theta)): 1.6% more at 7 degrees, the edge of a 256-wide KITTI-like view being 41."""
-    fx, dx = 150.0, 2.26
-    R = centring_rotation(dx, fx)
-    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
-    points = np.array([[0.0, 0.0, 10.0], [1.0, 0.3, 8.0], [-1.5, -0.2, 12.0]])
-    u = fx * points[:, 0] / points[:, 2]
-    turned = points @ R.T
-    u_turned = fx * turned[:, 0] / turned[:, 2]
-    off_axis = np.arctan2(points[:, 0], points[:, 2])
-    np.testing.assert_allclose(u_turned - u, dx / np.cos(off_axis) ** 2, rtol=2e-3)
-    assert abs(u_turned[0] - u[0] - dx) < 1e-9
-
-
-def test_uncentre_undoes_the_motion_seen_by_the_turned_camera() -> None:
-    T = pose_vec_to_mat(np.array([[0.05, -0.01, 1.2, 0.002, 0.03, -0.001]]))
-    R = centring_rotation(2.26, 148.7)
-    R4 = np.eye(4)
-    R4[:3, :3] = R
-    seen = R4 @ T @ R4.T  # the motion in the turned camera's frame
-    np.testing.assert_allclose(uncentre(seen, R), T, atol=1e-12)
-    assert not np.allclose(seen, T, atol=1e-4)  # the turn does move the translation
-
-
-def test_pose_source_runs_the_network_on_shifted_frames_and_turns_back(tiny_model_dir: Path) -> None:
+def test_pose_source_runs_the_network_on_shifted_frames(tiny_model_dir: Path) -> None:
+    """The motions of the shifted frames come back as the network gives them: a shift keeps every
+    pixel's ray, so there is no turn to undo."""
     bundle = ModelBundle.load(tiny_model_dir, need=("pose",), threads=1)
     plain = PoseNetSource(bundle)
     centred = PoseNetSource(bundle, centre_principal_point=True)
     images = [(255 * f.transpose(1, 2, 0)).astype(np.uint8) for f in _frames(plain.snippet)]
     window = [plain.prepare(image) for image in images]
-    camera = bundle.pose.metadata.camera
-    dx = centring_shift(camera)
+    dx = centring_shift(bundle.pose.metadata.camera)
     assert dx != 0.0
-    by_hand = uncentre(plain.relative_poses([shift_columns(f, dx, plain.channels_last) for f in window]),
-                       centring_rotation(dx, camera.fx))
+    by_hand = plain.relative_poses([shift_columns(f, dx, plain.channels_last) for f in window])
     got = centred.relative_poses(window)
     np.testing.assert_allclose(got, by_hand, atol=1e-9)
     assert not np.allclose(got, plain.relative_poses(window), atol=1e-6)

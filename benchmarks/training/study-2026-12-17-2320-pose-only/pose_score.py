@@ -1,7 +1,7 @@
 """A model folder's odometry on the held-out drive sets, one run and with both test-time flags.
 
 For each set (NAME=ROOT:DRIVES, ROOT a KITTI odometry root with sequences/NN and poses/NN.txt) and
-each variant (one: plain; both: --mirror-average --both-directions), one ``undemon-eval pose
+each variant (one: plain; both: --mirror-average --both-directions; the others: see VARIANTS), one ``undemon-eval pose
 --seq-dir`` call (the real CLI) per drive. Prints per drive and per set: t_err (%),
 snippet ATE (m), step correlation, path length ratio; and the mean t_err over every drive of the
 pooled sets that has one (a drive shorter than the shortest t_err segment has none). Writes every drive's metrics to --json.
@@ -19,7 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-VARIANTS = {"one": [], "both": ["--mirror-average", "--both-directions"]}
+VARIANTS = {"one": [], "both": ["--mirror-average", "--both-directions"],
+            "directions": ["--both-directions"], "centred": ["--centre-principal-point"],
+            "centred-directions": ["--centre-principal-point", "--both-directions"],
+            "centred-both": ["--centre-principal-point", "--mirror-average", "--both-directions"]}
 KEYS = ("t_err_pct", "ate_snippet_m", "step_corr", "length_ratio")
 
 
