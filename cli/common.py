@@ -216,8 +216,12 @@ def centre_option(func):  # noqa: ANN001, ANN201
                              "the flip about the principal point is left as it is.")(func)
 
 
-NOTHING_TO_CENTRE = ("note: the pose network was trained with the flip about the principal point: "
-                     "--centre-principal-point leaves its frames as they are")
+def note_if_not_centred(asked: bool, source: Any) -> None:  # source: undemon.runtime.motion.PoseNetSource
+    """One note line on stderr where --centre-principal-point was given for a pose network that it
+    leaves as it is (one trained with the flip about the principal point)."""
+    if asked and not source.centre_principal_point:
+        log("note: the pose network was trained with the flip about the principal point: "
+            "--centre-principal-point leaves its frames as they are")
 
 
 def both_directions_option(func):  # noqa: ANN001, ANN201

@@ -110,7 +110,7 @@ def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int,
                   both_directions: bool = False, centre_principal_point: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(poses, per-window predictions) of ``undemon-infer odometry``'s job over ``seq_dir``; a frame
     folder that does not hold the ``frames`` poses of ``gt_path`` is refused before the run."""
-    from undemon.cli.common import NOTHING_TO_CENTRE, progress_wrapper
+    from undemon.cli.common import note_if_not_centred, progress_wrapper
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.inputs import open_sequence
     from undemon.runtime.motion import PoseNetSource
@@ -120,8 +120,7 @@ def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int,
     seq.check_frame_count(frames, gt_path)
     source = PoseNetSource(ModelBundle.load(model, need=("pose",)), mirror_average=mirror_average,
                            centre_principal_point=centre_principal_point)
-    if centre_principal_point and not source.centres:
-        click.echo(NOTHING_TO_CENTRE, err=True)
+    note_if_not_centred(centre_principal_point, source)
     return trajectory_and_windows(seq, source, wrap=progress_wrapper("odometry"), both_directions=both_directions)
 
 

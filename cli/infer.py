@@ -8,10 +8,9 @@ import click
 import numpy as np
 
 from undemon.backend_names import CHOICES as BACKEND_CHOICES
-from undemon.cli.common import NOTHING_TO_CENTRE
 from undemon.cli.common import log as _log
-from undemon.cli.common import (both_directions_option, centre_option, mirror_option, progress_wrapper, run_cli,
-                                 version_option)
+from undemon.cli.common import (both_directions_option, centre_option, mirror_option, note_if_not_centred,
+                                 progress_wrapper, run_cli, version_option)
 from undemon.errors import BadInputError
 from undemon.wording import counted
 from undemon.precision import CHOICES as PRECISION_CHOICES
@@ -265,8 +264,7 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     estimator = DepthEstimator(bundle, mirror_average=mirror_average) if need_depth else None
     map_options = MapOptions(map_path, voxel, max_voxels, max_depth_m=map_max_depth) if map_path else None
     source = PoseNetSource(bundle, mirror_average=mirror_average, centre_principal_point=centre_principal_point)
-    if centre_principal_point and not source.centres:
-        _log(NOTHING_TO_CENTRE)
+    note_if_not_centred(centre_principal_point, source)
     summary = run_odometry_job(seq, out, source, depth=estimator, write_depth=write_depth,
                                map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
                                wrap=progress_wrapper("odometry"), save=kinds, both_directions=both_directions)

@@ -40,7 +40,7 @@ class PoseNetSource:
     are the camera's own; no extra network time). With ``mirror_average`` too, the
     shifted window is mirrored about the centre. A network trained with the flip about the
     principal point (metadata ``flip_about``) saw one principal point only: nothing is shifted
-    then, and ``centres`` is False.
+    then, and the attribute ``centre_principal_point`` is False.
     """
 
     def __init__(self, model: ModelBundle | OnnxModel, order: ChannelOrder = "rgb",
@@ -52,13 +52,9 @@ class PoseNetSource:
         self.target_index = self.model.metadata.target_index
         self.order = order
         self.mirror_average = mirror_average
+        # centred only where asked and the network was trained with the centre flip
         self.centre_principal_point = centre_principal_point and self.model.metadata.flip_about == "centre"
         self._shift = centring_shift(self.model.metadata.camera) if self.centre_principal_point else 0.0
-
-    @property
-    def centres(self) -> bool:
-        """Whether the frames are centred: asked for, and the network was trained with the centre flip."""
-        return self.centre_principal_point
 
     @property
     def channels_last(self) -> bool:

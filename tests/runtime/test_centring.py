@@ -90,8 +90,8 @@ def test_a_network_trained_with_the_principal_point_flip_is_not_centred(tiny_che
     assert bundle.pose.metadata.flip_about == "principal-point"
     assert ModelBundle.load(tiny_model_dir, need=("pose",), threads=1).pose.metadata.flip_about == "centre"
     plain, asked = PoseNetSource(bundle), PoseNetSource(bundle, centre_principal_point=True)
-    assert not asked.centres and PoseNetSource(ModelBundle.load(tiny_model_dir, need=("pose",)),
-                                               centre_principal_point=True).centres
+    assert not asked.centre_principal_point and PoseNetSource(ModelBundle.load(tiny_model_dir, need=("pose",)),
+                                                              centre_principal_point=True).centre_principal_point
     window = [plain.prepare((255 * f.transpose(1, 2, 0)).astype(np.uint8)) for f in _frames(plain.snippet)]
     np.testing.assert_array_equal(asked.relative_poses(window), plain.relative_poses(window))
     folder = tmp_path / "frames"
