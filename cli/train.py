@@ -74,6 +74,9 @@ Examples:
               help="Keep the DispNet's weights from --init fixed and train the PoseNet alone, on the temporal "
                    "loss: a pose network for a depth network you keep. The DispNet's backward pass is "
                    "skipped.")
+@click.option("--mirror-consistency", type=float, default=None,
+              help="Weight of a pose term: the motion of each snippet's left-right mirror (about the principal "
+                   "point), mirrored back, must match the snippet's own; metres and degrees; 0 = off [0].")
 @click.option("--stereo-warmup", type=float, default=None,
               help="Fraction of the steps trained on the stereo loss alone; the temporal loss joins after [0].")
 @click.option("--full-res-loss/--per-scale-loss", default=None,
@@ -99,8 +102,8 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
          pose_translation_scale: float | None, snippet: str | None, frame_step: int | None, lr: float | None, device: str | None, precision: str | None,
          compile_loss: bool | None, threads: int | None,
          log_every: int | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
-         freeze_disp: bool | None, stereo_warmup: float | None, full_res_loss: bool | None,
-         time_budget: float | None, stop_at: int | None, init: Path | None, resume: bool) -> None:
+         freeze_disp: bool | None, mirror_consistency: float | None, stereo_warmup: float | None,
+         full_res_loss: bool | None, time_budget: float | None, stop_at: int | None, init: Path | None, resume: bool) -> None:
     """Train DispNet + PoseNet without labels from stereo video (UnDEMoN).
 
     Spatial (left-right) and temporal (snippet) SSIM + L1 reconstruction under a generalised
@@ -116,7 +119,8 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
                  "frame_step": frame_step,
                  "pose_width_mult": pose_width_mult, "pose_translation_scale": pose_translation_scale, "precision": precision, "compile_loss": compile_loss, "threads": threads,
                  "log_every": log_every, "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,
-                 "use_temporal": False if stereo_only else None, "freeze_disp": freeze_disp, "stereo_warmup": stereo_warmup,
+                 "use_temporal": False if stereo_only else None, "freeze_disp": freeze_disp,
+                 "mirror_consistency": mirror_consistency, "stereo_warmup": stereo_warmup,
                  "full_res_loss": full_res_loss}
     weights = None
     if init is not None:

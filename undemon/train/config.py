@@ -43,6 +43,7 @@ class TrainConfig:
     flip_about: str = "centre"  # the flip mirrors about the image centre (the paper) or the principal point (data.augment)
     use_temporal: bool = True
     freeze_disp: bool = False  # keep the DispNet's weights (from --init) and train the PoseNet alone
+    mirror_consistency: float = 0.0  # weight of the pose network's mirror consistency (losses.mirror_consistency); 0 = off
     stereo_warmup: float = 0.0  # fraction of the steps trained on the stereo loss alone before the temporal one joins
     full_res_loss: bool = False  # every scale's reconstruction at the input size (monodepth2), not per-scale images
     use_lr_consistency: bool = True
@@ -98,6 +99,10 @@ class TrainConfig:
         if self.freeze_disp and (not self.use_temporal or self.stereo_warmup > 0):
             raise BadInputError("--freeze-disp trains the PoseNet alone on the temporal loss: "
                                 "it cannot be combined with --stereo-only or --stereo-warmup")
+        if not self.mirror_consistency >= 0:
+            raise BadInputError(f"--mirror-consistency must be >= 0 (0 = off), got {self.mirror_consistency}")
+        if self.mirror_consistency > 0 and not self.use_temporal:
+            raise BadInputError("--mirror-consistency trains the PoseNet: it cannot be combined with --stereo-only")
         if not self.width_mult > 0 or not self.lr > 0:
             raise BadInputError("width_mult and lr must be positive")
         return self

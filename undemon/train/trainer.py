@@ -1,7 +1,9 @@
 """The training loop: single process or DDP under torchrun, exact resume, atomic checkpoints.
 
 One step: DispNet on the left target frame -> 4-scale disparities; PoseNet on the snippet (target
-first) -> T_{target->source}; ``UndemonLoss`` (spatial + temporal + smoothness + LR consistency).
+first) -> T_{target->source}; ``UndemonLoss`` (spatial + temporal + smoothness + LR consistency);
+with ``mirror_consistency`` > 0 the PoseNet also runs on the mirrored snippet, and the two motions'
+disagreement is added (``undemon.losses.mirror_consistency``).
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ from undemon.atomic import atomic_path, is_temp_file
 from undemon.data.kitti_layout import find_snippets
 from undemon.data.snippets import StereoSnippets
 from undemon.errors import BadInputError, DivergenceError, OutputError
-from undemon.losses import LossWeights, UndemonLoss
+from undemon.losses import LossWeights, UndemonLoss, mirror_consistency_loss
+from undemon.losses.mirror_consistency import mirror_about_columns
 from undemon.train.checkpoint import build_networks, load_checkpoint, save_checkpoint
 from undemon.train.config import TrainConfig
 from undemon.train.distributed import DistInfo, init_distributed, shutdown_distributed
@@ -247,13 +250,23 @@ class Trainer:
                             enabled=self.amp_dtype is not None):
             with torch.set_grad_enabled(torch.is_grad_enabled() and not self.cfg.freeze_disp):
                 disps = self.disp_model(left[:, c].contiguous(memory_format=self.memory_format))
-            poses = None
+            poses = poses_of_mirrored = None
             if self.cfg.use_temporal and self.step >= round(self.cfg.stereo_warmup * self.cfg.steps):
                 order = target_first_order(n)
-                poses = self.pose_model(left[:, order].flatten(1, 2))
+                snippet = left[:, order].flatten(1, 2)                      # [B, 3n, H, W], target first
+                if self.cfg.mirror_consistency > 0:  # one pass over the snippets and their mirrors
+                    mirrored = mirror_about_columns(snippet, batch["K"][:, 0, 2])
+                    poses, poses_of_mirrored = self.pose_model(torch.cat([snippet, mirrored])).chunk(2)
+                else:
+                    poses = self.pose_model(snippet)
         disps = [d.float() for d in disps]
         poses = poses.float() if poses is not None else None
-        return self.loss_fn(disps, batch, poses)
+        total, parts = self.loss_fn(disps, batch, poses)
+        if poses_of_mirrored is not None:
+            mirror = mirror_consistency_loss(poses, poses_of_mirrored.float())
+            total = total + self.cfg.mirror_consistency * mirror
+            parts = {**parts, "total": total.detach(), "mirror": mirror.detach()}
+        return total, parts
 
     def train_step(self, batch: dict[str, torch.Tensor]) -> dict[str, float]:
         batch = {k: v.to(self.device, non_blocking=True) for k, v in batch.items()}
