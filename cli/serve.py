@@ -9,7 +9,8 @@ import click
 
 from undemon.backend_names import CHOICES as BACKEND_CHOICES
 from undemon.cli.common import log as _log
-from undemon.cli.common import both_directions_option, centre_option, mirror_option, run_cli, version_option
+from undemon.cli.common import (both_directions_option, centre_option, mirror_option, note_if_not_centred, run_cli,
+                                 version_option)
 from undemon.errors import BadInputError, OutputError
 from undemon.precision import CHOICES as PRECISION_CHOICES
 
@@ -140,6 +141,7 @@ def main(model: Path | None, host: str, port: int, workers: int | None, threads:
     sock = _listen(host, port)
     models = load_models(config)
     _log(models[0].describe())
+    note_if_not_centred(centre_principal_point, models[0].pose_source())
     app = create_app(config, models)
     bound = sock.getsockname()[1]
     shown = f"[{host}]" if ":" in host else host

@@ -6,7 +6,7 @@ column band (8 across the crop), row band (4 down) and true-depth band (a ratio 
 and the median and mean disparity error in pixels (predicted - true, at the image's width) by the
 true disparity.
 
-    python bias_probe.py ROOT SPLIT [--model DIR] [--every N]
+    python bias_probe.py ROOT SPLIT [--model DIR] [--every N] [--precision auto|fp32|int8]
 """
 from __future__ import annotations
 
@@ -27,10 +27,11 @@ def main() -> None:
     ap.add_argument("split", type=Path)
     ap.add_argument("--model", type=Path, default=None)
     ap.add_argument("--every", type=int, default=1, help="every Nth split entry")
+    ap.add_argument("--precision", default="auto", help="the runtime's: auto (int8 where the folder has it), fp32, int8")
     a = ap.parse_args()
     _, entries = read_depth_split(a.split)
     entries = entries[::a.every]
-    est = DepthEstimator(ModelBundle.load(a.model, need=("disp",)))
+    est = DepthEstimator(ModelBundle.load(a.model, need=("disp",), precision=a.precision))
     cols, rows, gts, logr, dpx = [], [], [], [], []
     for s in raw_depth_samples(a.root, entries, "png"):
         disp = est.file_disparity_fraction(s.image)
