@@ -47,8 +47,9 @@ def mirror_poses(poses: Tensor) -> Tensor:
 
 
 def mirror_consistency_loss(poses: Tensor, poses_of_mirrored: Tensor) -> Tensor:
-    """Scalar: mean |poses - mirror(poses_of_mirrored)| over [B, S, 6], translations in metres and
-    rotations in degrees. Zero when the network's motions commute with the mirror."""
+    """Scalar: |poses - mirror(poses_of_mirrored)| for poses [B, S, 6], as the mean of two means: over
+    the translation components (metres) and over the rotation components (degrees), halved so that
+    an equal disagreement in every component scores it. Zero when the motions commute with the mirror."""
     if poses.shape != poses_of_mirrored.shape or poses.shape[-1] != 6:
         raise BadInputError(f"mirror_consistency_loss: two [..., 6] pose tensors of one shape expected, got "
                             f"{tuple(poses.shape)} and {tuple(poses_of_mirrored.shape)}")
