@@ -24,8 +24,8 @@ from undemon.atomic import atomic_path, is_temp_file
 from undemon.data.kitti_layout import find_snippets
 from undemon.data.snippets import StereoSnippets
 from undemon.errors import BadInputError, DivergenceError, OutputError
-from undemon.losses import LossWeights, UndemonLoss, mirror_consistency_loss
-from undemon.losses.mirror_consistency import mirror_about_columns
+from undemon.losses import LossWeights, UndemonLoss
+from undemon.losses.mirror_consistency import mirror_about_columns, mirror_consistency_loss
 from undemon.train.checkpoint import build_networks, load_checkpoint, save_checkpoint
 from undemon.train.config import TrainConfig
 from undemon.train.distributed import DistInfo, init_distributed, shutdown_distributed

@@ -45,9 +45,9 @@ def main() -> None:
                       for p in drive_frames(root, drive)]
             for i in range(len(frames) - source.snippet + 1):
                 window = frames[i:i + source.snippet]
-                own = source._run(window)
+                own = source.relative_poses(window)
                 back = np.stack([mirror_transform(m) for m in
-                                 source._run([mirror_about(f, cx, source.channels_last) for f in window])])
+                                 source.relative_poses([mirror_about(f, cx, source.channels_last) for f in window])])
                 for p, m in zip(own, back):
                     dt.append(float(np.linalg.norm(p[:3, 3] - m[:3, 3])))
                     rel = invert_transform(p) @ m
