@@ -34,7 +34,7 @@ from undemon.errors import BadInputError, ModelError, first_line
 from undemon.precision import ARITHMETIC, CHOICES
 
 __all__ = ["BACKENDS", "PRECISIONS", "Session", "Choice", "cpu_flags", "openvino_available", "choose",
-           "open_backend_session", "OrtSession", "OpenVinoSession", "BF16_FLAGS", "INT8_FLAGS"]
+           "open_backend_session", "OrtSession", "OpenVinoSession", "BF16_FLAGS", "INT8_FLAGS", "native_bf16"]
 
 #: what a session computes in (``undemon.precision``)
 PRECISIONS = ARITHMETIC
@@ -92,6 +92,15 @@ class Choice:
 
 def _has(flags: frozenset[str], wanted: Sequence[str]) -> list[str]:
     return [f for f in wanted if f in flags]
+
+
+def native_bf16() -> bool:
+    """Whether this CPU (under oneDNN's cap, ``undemon.cpu``) computes bf16 natively.
+
+    Where it does not, a bf16 request is compiled with OpenVINO's f32 hint: what OpenVINO does by
+    itself on a CPU without bf16, and the only hint a capped oneDNN compiles on one with it.
+    """
+    return bool(_has(cpu_flags(), BF16_FLAGS))
 
 
 def choose(backend: str = "auto", precision: str = "auto", *, has_int8_file: bool = True,
@@ -187,7 +196,7 @@ class OpenVinoSession:
     """OpenVINO CPU compiled model of an ONNX file (latency hint, one stream, ``threads`` threads).
 
     ``precision`` "fp32" and "int8" set the inference precision hint to f32 (for int8 files: the
-    ops left in float), "bf16" to bf16.
+    ops left in float), "bf16" to bf16 where the CPU has it natively (``native_bf16``), else f32.
 
     ``channels_last``: the input is taken as NHWC ([1, H, W, C]; OpenVINO's preprocessing turns it
     into the graph's NCHW inside the compiled model, folded into the first layer's reorder).
@@ -213,7 +222,7 @@ class OpenVinoSession:
         _check_file(self.path)
         core = _ov_core()
         try:
-            model = core.read_model(str(self.path))
+            model = _ov_onnx_frontend().convert(_ov_onnx_frontend().load(str(self.path)))
         except Exception as exc:  # noqa: BLE001 - OpenVINO raises RuntimeError with long texts
             raise ModelError(f"{self.path}: not a readable ONNX model (truncated or another format): "
                              f"{first_line(exc)}") from None
@@ -232,7 +241,7 @@ class OpenVinoSession:
             model = ppp.build()
         config = {"PERFORMANCE_HINT": "LATENCY", "NUM_STREAMS": "1",
                   "INFERENCE_NUM_THREADS": str(int(threads) if threads else default_threads()),
-                  "INFERENCE_PRECISION_HINT": "bf16" if precision == "bf16" else "f32"}
+                  "INFERENCE_PRECISION_HINT": "bf16" if precision == "bf16" and native_bf16() else "f32"}
         try:
             compiled = core.compile_model(model, "CPU", config)
         except Exception as exc:  # noqa: BLE001
@@ -285,6 +294,15 @@ def _ov_core():  # noqa: ANN202 - openvino.Core, imported lazily
     import openvino as ov
 
     return ov.Core()
+
+
+@lru_cache(maxsize=1)
+def _ov_onnx_frontend():  # noqa: ANN202 - openvino.frontend.FrontEnd, imported lazily
+    """OpenVINO's ONNX reader alone: ``Core.read_model`` tries every frontend on a file that is not
+    ONNX, and the TensorFlow one prints absl log lines on stderr; this one reads the same graph."""
+    from openvino.frontend import FrontEndManager
+
+    return FrontEndManager().load_by_framework("onnx")
 
 
 def _ov_metadata(model) -> dict[str, str]:  # noqa: ANN001

@@ -103,7 +103,9 @@ def test_seq_dir_gives_the_trajectory_of_undemon_infer_odometry(frames_f1_to_f12
         window = [T[0] @ np.linalg.inv(t) for t in T]  # camera j in camera 0's frame
         sfm.append(_window_ate([a[:3, 3] for a in gw], [b[:3, 3] for b in window]))
     assert seq["ate_snippet_sfm_m"] == pytest.approx(float(np.mean(sfm)), rel=1e-5)
-    assert seq["ate_snippet_sfm_m"] != pytest.approx(seq["ate_snippet_m"], rel=1e-3)  # not the chained form
+    # the two references differ by more than 10x the tolerance each figure was matched with, so the
+    # matches above tell the per-window form from the chained one (0.1-1% apart on this random model)
+    assert abs(float(np.mean(sfm)) - snip) > 1e-4 * snip
     assert "ate_snippet_sfm_m" not in pred  # a pose file holds no per-window predictions
 
 

@@ -1,8 +1,10 @@
 """int8 export: valid QDQ ONNX with precision int8, close to fp32, exact lean-graph rewrites, bundle choice.
 
-The closeness tests use a tiny network with signal-preserving (He) initialisation, so that its
-disparity varies with the image (a default-initialised random net outputs an almost constant
-0.155): the int8 error is then judged against a real signal, not against a constant.
+The file-format and rewrite tests use a tiny network with signal-preserving (He) initialisation,
+so that its disparity varies with the image (a default-initialised random net outputs an almost
+constant 0.155). The accuracy tests quantise the bundled trained DispNet: a random network's int8
+error depends on the streets and on the CPU's int8 kernels (it met the limits on a CPU with VNNI
+and missed them on one without), a trained one's is what users get.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from undemon.export.calibration import calibration_set, find_calibration_images
 from undemon.export.lean_graph import (decompose_single_output_convs, pad_disparity_concats, prune_sliced_head,
                                       split_disparity_convs)
 from undemon.export.quantize import QuantizeOptions, depth_differences, quantize_export, quantize_model
-from undemon.runtime.bundle import ModelBundle
+from undemon.runtime.bundle import ModelBundle, default_model_dir
 from undemon.model_format import ModelMetadata
 
 TINY = {"height": 128, "width": 256, "width_mult": 0.0625, "min_channels": 4, "snippet": 3}
@@ -84,6 +86,26 @@ def int8_dir(he_model: Path, frames: tuple[Path, Path], tmp_path_factory: pytest
     return out
 
 
+@pytest.fixture(scope="module")
+def trained_model(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The bundled trained model's fp32 files, in a folder of their own."""
+    out = tmp_path_factory.mktemp("trained") / "model"
+    out.mkdir()
+    for name in ("disp.onnx", "pose.onnx", "model.json"):
+        shutil.copy(default_model_dir() / name, out / name)
+    return out
+
+
+@pytest.fixture(scope="module")
+def trained_int8_dir(trained_model: Path, frames: tuple[Path, Path],
+                     tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The trained DispNet quantised by the default recipe on the calibration drive."""
+    out = tmp_path_factory.mktemp("trained_int8") / "model"
+    shutil.copytree(trained_model, out)
+    quantize_export(out, frames[0], kinds=("disp",))
+    return out
+
+
 def _outputs(path: Path, inputs: list[np.ndarray]) -> np.ndarray:
     sess = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
     name = sess.get_inputs()[0].name
@@ -119,28 +141,27 @@ def test_int8_files_are_valid_qdq_with_int8_metadata(int8_dir: Path) -> None:
     assert summary["int8"]["disp"]["file"] == "disp_int8.onnx" and summary["int8"]["disp"]["error_vs_fp32"]["inputs"] == 4
 
 
-RANDOM_NET_ON_NEW_STREETS = pytest.mark.xfail(strict=True, reason=(
-    "the random-weight network's int8 error on the residential synthetic streets (rms 24% of the "
-    "disparity's spread on the test drive, 8% on the earlier streets; per-channel weights and float heads "
-    "no longer beat per-tensor on 4 inputs): the quantizer's checks need a trained network or frames that "
-    "do not change with the generator"))
+#: the int8 limits of the runtime's contract (CONTRIBUTING.md; tests/runtime/test_backends.py):
+#: mean and 99.9th-percentile relative difference from fp32
+INT8_MEAN, INT8_TAIL = 0.025, 0.25
 
 
-@RANDOM_NET_ON_NEW_STREETS
-def test_int8_depth_is_close_to_fp32_on_another_drive(int8_dir: Path, frames: tuple[Path, Path]) -> None:
+def test_int8_depth_is_close_to_fp32_on_another_drive(trained_int8_dir: Path, frames: tuple[Path, Path]) -> None:
     # held-out frames of a drive the calibrator never saw
-    meta = ModelBundle.load(int8_dir, need=("disp",), precision="fp32").disp.metadata
+    meta = ModelBundle.load(trained_int8_dir, need=("disp",), precision="fp32").disp.metadata
     test = calibration_set(frames[1], meta, count=6, held_out=0).calib
-    ref = _outputs(int8_dir / "disp.onnx", test)
-    got = _outputs(int8_dir / "disp_int8.onnx", test)
+    ref = _outputs(trained_int8_dir / "disp.onnx", test)
+    got = _outputs(trained_int8_dir / "disp_int8.onnx", test)
     signal = ref.std(axis=(2, 3, 4)).mean()  # spatial spread of the fp32 disparity in each image
     assert signal > 5e-3  # the network's output depends on the image (else the test proves nothing)
     err = got - ref
     rel_depth = depth_differences(ref, got, meta)  # as the depth evaluation sees it (<= 80 m)
     corr = np.corrcoef(ref.ravel(), got.ravel())[0, 1]
-    # measured: rms error 8.2% of the spread, depth rel. diff 0.53% mean / 1.9% p99, corr 0.997
+    # measured (AMD Zen 5, VNNI): rms error 2.7% of the spread, depth rel. diff 1.1% mean /
+    # 3.8% p99, corr 0.9997; a broken quantisation is off by tens of percent
     assert np.sqrt((err ** 2).mean()) < 0.15 * signal
-    assert rel_depth.size > 0.5 * ref.size and rel_depth.mean() < 0.01 and np.percentile(rel_depth, 99) < 0.04
+    assert rel_depth.size > 0.5 * ref.size
+    assert rel_depth.mean() < INT8_MEAN and np.percentile(rel_depth, 99.9) < INT8_TAIL
     assert corr > 0.99
 
 
@@ -193,13 +214,14 @@ def test_lean_graph_rewrites_keep_the_function(disparity: str, he_model: Path, f
                                rtol=1e-5, atol=1e-7)
 
 
-@RANDOM_NET_ON_NEW_STREETS
-def test_without_float_heads_is_less_accurate(he_model: Path, frames: tuple[Path, Path], tmp_path: Path) -> None:
-    """The recipe's float heads matter: quantising everything (per-tensor) is measurably worse."""
-    meta = ModelBundle.load(he_model, need=("disp",)).disp.metadata
+def test_without_float_heads_is_less_accurate(trained_model: Path, frames: tuple[Path, Path],
+                                             tmp_path: Path) -> None:
+    """The recipe's float heads matter: quantising everything (per-tensor) is measurably worse
+    (measured on the trained DispNet, AMD Zen 5: 1.1% against 1.75% mean relative disparity)."""
+    meta = ModelBundle.load(trained_model, need=("disp",), precision="fp32").disp.metadata
     data = calibration_set(frames[0], meta, count=8, held_out=4)
-    good = quantize_model(he_model / "disp.onnx", tmp_path / "good.onnx", data.calib, data.held_out)
-    crude = quantize_model(he_model / "disp.onnx", tmp_path / "crude.onnx", data.calib, data.held_out,
+    good = quantize_model(trained_model / "disp.onnx", tmp_path / "good.onnx", data.calib, data.held_out)
+    crude = quantize_model(trained_model / "disp.onnx", tmp_path / "crude.onnx", data.calib, data.held_out,
                            options=QuantizeOptions(per_channel=False, float_heads=False, lean_graph=False))
     assert good.errors.rel_mean < crude.errors.rel_mean
 

@@ -50,7 +50,8 @@ def test_mirror_about_the_centre_is_a_flip_and_about_cx_keeps_cx() -> None:
 
 
 def test_depth_mirror_average_is_the_blend_of_two_runs(tiny_model_dir: Path) -> None:
-    bundle = ModelBundle.load(tiny_model_dir, need=("disp",), threads=1)
+    # compared with onnxruntime fp32 below: pinned, as "auto" runs bf16 on a CPU with bf16
+    bundle = ModelBundle.load(tiny_model_dir, need=("disp",), threads=1, backend="onnxruntime", precision="fp32")
     plain, mirrored = DepthEstimator(bundle), DepthEstimator(bundle, mirror_average=True)
     x = _frames(1)[0][None]
     sess = ort.InferenceSession(str(tiny_model_dir / "disp.onnx"), providers=["CPUExecutionProvider"])
