@@ -100,9 +100,9 @@ far in the .partial files, and says so ("stopped early: ...").
 Bad input stops the run with "error: FILE: problem" and exit code 2, keeping the poses so far:
 an unreadable or truncated frame, a frame whose size differs from the first frame's (mixed
 sizes are refused, not resized: they mean another camera or crop, and the poses would not
-chain), a calibration file that is unparseable or does not fit the frames (checked before any
-output is written), a times.txt with too few or unparseable lines, or a pose model that returns
-non-finite values.
+chain), a times.txt with too few or unparseable lines, or a pose model that returns non-finite
+values. Refused before any output is written: fewer frames than the pose model's window, and a
+calibration file that is unparseable or does not fit the frames (with or without --depth).
 """
 
 

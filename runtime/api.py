@@ -19,7 +19,6 @@ from pathlib import Path
 import numpy as np
 
 from undemon.camera import Camera
-from undemon.errors import BadInputError
 from undemon.eval.pose_metrics import path_length
 from undemon.runtime.bundle import ModelBundle
 from undemon.runtime.depth import DepthEstimator, DepthResult
@@ -27,7 +26,7 @@ from undemon.runtime.image import ChannelOrder, read_image
 from undemon.runtime.inputs import open_sequence
 from undemon.runtime.intrinsics import resolve_camera
 from undemon.runtime.motion import PoseNetSource
-from undemon.runtime.odometry import Odometry
+from undemon.runtime.odometry import Odometry, check_frame_count, check_sequence_length
 
 __all__ = ["Model", "Trajectory", "ImageLike"]
 
@@ -141,24 +140,29 @@ class Model:
         frames in natural order), a video file, or a list of paths / arrays in time order.
 
         The pose network's translations are metric by training (the stereo baseline); it takes no
-        intrinsics, so there is no camera argument here.
+        intrinsics, so there is no camera argument here. Fewer frames than the pose model's window
+        (its snippet length) are refused before any frame is decoded (BadInputError).
         """
         if isinstance(frames, (str, os.PathLike)):
             seq = open_sequence(frames)
+            source = self._pose_source()
+            check_sequence_length(seq, source.snippet)
             names = tuple(p.stem for p in seq.files) if seq.files else None
             images: Iterable[np.ndarray] = seq
             labels = [str(p) for p in seq.files] or None
+            whole = seq.source
         else:
             items = list(frames)
+            source = self._pose_source()
+            check_frame_count(len(items), source.snippet, "the frame list")
             names = tuple(Path(f).stem if not isinstance(f, np.ndarray) else str(i) for i, f in enumerate(items))
             images = (_image(f) for f in items)
             labels = [f"frame {i}" if isinstance(f, np.ndarray) else str(f) for i, f in enumerate(items)]
-        odo = Odometry(self._pose_source(), self.both_directions)
+            whole = "the frame list"
+        odo = Odometry(source, self.both_directions)
         poses = []
         for i, image in enumerate(images):  # mixed sizes are refused, as undemon-infer odometry does
             poses += odo.push(image, name=labels[i] if labels else f"frame {i}")
-        poses += odo.finish()
-        if len(poses) < 2:
-            raise BadInputError(f"odometry needs at least 2 frames, got {len(poses)}")
+        poses += odo.finish(whole)
         poses = np.stack(poses)
         return Trajectory(poses, names if names is not None else tuple(f"{i:06d}" for i in range(len(poses))))

@@ -23,7 +23,7 @@ from pathlib import Path
 from undemon.camera import Camera
 from undemon.errors import BadInputError
 
-__all__ = ["CameraFlags", "resolve_camera", "calibration_camera", "default_camera", "implausible",
+__all__ = ["CameraFlags", "resolve_camera", "calibration_camera", "check_calibration", "default_camera", "implausible",
            "camera_log_lines", "PLAUSIBLE_FOV_DEG", "PLAUSIBLE_PIXEL_ASPECT"]
 
 
@@ -116,6 +116,17 @@ def calibration_camera(calib: Path, width: int, height: int) -> Camera:
         raise BadInputError(f"{calib}: principal point ({camera.cx:.1f}, {camera.cy:.1f}) lies outside the "
                             f"{width}x{height} image: the calibration does not fit these images")
     return Camera(camera.fx, camera.fy, camera.cx, camera.cy, width, height, source=f"calibration file {calib}")
+
+
+def check_calibration(input_path: str | Path, width: int, height: int) -> None:
+    """Parse the calibration file that ``resolve_camera`` would take for ``input_path`` (if any) for
+    a ``width`` x ``height`` image: BadInputError naming it when it is unparseable or does not fit.
+    For runs that take no intrinsics (odometry without depth) but must not ignore a broken file."""
+    from undemon.formats.calib import find_calibration
+
+    calib = find_calibration(input_path)
+    if calib is not None:
+        calibration_camera(Path(calib).resolve(), int(width), int(height))
 
 
 def resolve_camera(input_path: str | Path | None, width: int, height: int, flags: CameraFlags | None,

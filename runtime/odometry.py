@@ -28,15 +28,39 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Iterable, Iterator, Sequence
-from typing import Any, Protocol
+from itertools import islice
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from undemon.errors import BadInputError, ModelError, UndemonError
 from undemon.runtime.transforms import invert_transform, mean_transform
 from undemon.snippet import source_indices
+from undemon.wording import counted
 
-__all__ = ["PoseSource", "Odometry", "chain_trajectory", "check_frame_size"]
+if TYPE_CHECKING:
+    from undemon.runtime.inputs import FrameSequence
+
+__all__ = ["PoseSource", "Odometry", "chain_trajectory", "check_frame_size", "check_frame_count",
+           "check_sequence_length"]
+
+
+def check_frame_count(count: int, snippet: int, name: object) -> None:
+    """The one frame-count rule of odometry: a sequence needs at least ``snippet`` frames (the pose
+    model's window, from its metadata). Raises BadInputError naming ``name`` (the folder, video,
+    upload field or stream) for fewer; the CLI, the API and the server check it before any work."""
+    if count < snippet:
+        raise BadInputError(f"{name}: {counted(count, 'frame')}: the pose model needs at least {snippet}")
+
+
+def check_sequence_length(seq: FrameSequence, snippet: int) -> None:
+    """``check_frame_count`` of a folder or video before any work. A video's frame count is its
+    container's estimate; where that falls short of ``snippet`` the frames are decoded and counted
+    (at most ``snippet`` of them)."""
+    count = seq.length
+    if seq.video is not None and count < snippet:
+        count = sum(1 for _ in islice(seq.video, snippet))
+    check_frame_count(count, snippet, seq.source)
 
 
 def check_frame_size(first: tuple[int, int] | None, frame: Any, name: str) -> tuple[int, int] | None:
@@ -121,15 +145,15 @@ class Odometry:
         self.poses_emitted += len(out)
         return out
 
-    def finish(self) -> list[np.ndarray]:
+    def finish(self, name: object = "the sequence") -> list[np.ndarray]:
         """Poses of the last frames that no window is centred before (n >= 5); ends the stream.
 
         Raises:
-            BadInputError: more than one but fewer than n frames were pushed.
+            BadInputError: fewer than n frames were pushed (``check_frame_count``, naming ``name``):
+                for a stream whose length is known only at its end.
         """
         self._finished = True
-        if 1 < self.frames_pushed < self.n:
-            raise BadInputError(f"only {self.frames_pushed} frames: the pose model needs at least {self.n}")
+        check_frame_count(self.frames_pushed, self.n, name)
         out: list[np.ndarray] = []
         if self.frames_pushed >= self.n:
             assert self._centre_pose is not None

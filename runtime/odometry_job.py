@@ -32,9 +32,9 @@ from undemon.runtime.depth import DepthEstimator
 from undemon.runtime.depth_job import DECODE_WORKERS  # one count for both jobs
 from undemon.runtime.image import read_image, to_rgb8
 from undemon.runtime.inputs import FrameSequence
-from undemon.runtime.intrinsics import CameraFlags, camera_log_lines, resolve_camera
+from undemon.runtime.intrinsics import CameraFlags, camera_log_lines, check_calibration, resolve_camera
 from undemon.runtime.motion import PoseNetSource
-from undemon.runtime.odometry import Odometry, PoseSource, check_frame_size
+from undemon.runtime.odometry import Odometry, PoseSource, check_frame_size, check_sequence_length
 from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefetch, opencv_threads,
                                       sigterm_as_interrupt)
 from undemon.runtime.pointcloud import VoxelMap, depth_to_points, write_ply
@@ -129,6 +129,17 @@ def _note_if_stopped(log_file: PoseLog, log: Callable[[str], None]) -> Iterator[
         raise
 
 
+def _check_camera(where: Path, first: np.ndarray, depth: DepthEstimator | None, flags: CameraFlags | None) -> None:
+    """Refuse the intrinsics of a run whose calibration file (or, with depth, flags) do not fit its
+    first frame ``first``: the camera depth would use, or without depth the calibration file alone
+    (the pose network takes no intrinsics, but a broken file is not ignored)."""
+    h, w = first.shape[:2]
+    if depth is not None:
+        resolve_camera(where, w, h, flags, depth.metadata.camera)
+    else:
+        check_calibration(where, w, h)
+
+
 def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource, *,
                      depth: DepthEstimator | None = None, write_depth: bool = False,
                      map_options: MapOptions | None = None, flags: CameraFlags | None = None,
@@ -147,6 +158,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
     """
     if (write_depth or map_options is not None) and depth is None:
         raise ValueError("write_depth and map_options need a depth estimator")
+    check_sequence_length(seq, int(pose_source.snippet))
     stamp, summary_stamps = sequence_timestamps(seq)
     summary = OdometrySummary(timestamps_from=summary_stamps)
     depth_dir = out_dir / "depth"
@@ -180,9 +192,8 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                 xyz, rgb = pending.pop(index)
                 voxels.add(xyz @ pose[:3, :3].T + pose[:3, 3], rgb)
 
-    if depth is not None and seq.files:  # intrinsics that do not fit fail before any output file exists
-        first = read_image(seq.files[0])
-        resolve_camera(seq.files[0], first.shape[1], first.shape[0], flags, depth.metadata.camera)
+    if seq.files:  # intrinsics that do not fit fail before any output file exists (a video: at its first frame)
+        _check_camera(seq.files[0], read_image(seq.files[0]), depth, flags)
     keys = enumerate(seq.files) if seq.files else enumerate(seq)  # a video decodes in order, on one thread
     workers = DECODE_WORKERS if seq.files else 1
     log_file = PoseLog(out_dir / KITTI_NAME, out_dir / TUM_NAME)
@@ -194,6 +205,8 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
             h, w = frame.shape[:2]
             if size is None:
                 size = (w, h)
+                if depth is None and not seq.files:
+                    _check_camera(seq.source, frame, None, flags)
                 if depth is not None:
                     where = seq.files[0] if seq.files else seq.source
                     summary.camera = resolve_camera(where, w, h, flags, depth.metadata.camera)
@@ -218,7 +231,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
             summary.frames += 1
         if summary.frames == 0:
             raise BadInputError(f"{seq.source}: no frames")
-        emit(odo.finish(), log_file)
+        emit(odo.finish(seq.source), log_file)
     summary.seconds = time.perf_counter() - start
     written = np.stack(trajectory)
     summary.path_length_m = path_length(written)

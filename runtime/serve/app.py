@@ -25,7 +25,7 @@ from starlette.staticfiles import StaticFiles
 
 from undemon.errors import BadInputError, UndemonError
 from undemon.runtime.image import decode_image
-from undemon.runtime.odometry import chain_trajectory
+from undemon.runtime.odometry import chain_trajectory, check_frame_count
 from undemon.runtime.serve.answers import (DEPTH_FORMATS, DEPTH_HEADERS, choose_format, depth_headers, depth_stats,
                                            encode_depth, odometry_answer)
 from undemon.runtime.serve.body import (IMAGE_TYPES, VIDEO_SUFFIX, VIDEO_TYPES, camera_from, check_image,
@@ -148,8 +148,7 @@ class Service:
             return await self._odometry_video(body, VIDEO_SUFFIX[mtype])
         form = await read_form(request, body, max_files=self.config.max_frames)
         frames = await form_files(form, "frames")
-        if len(frames) < 2:
-            raise HttpError(400, f"odometry needs at least 2 frames in the field 'frames', got {len(frames)}")
+        check_frame_count(len(frames), self.snippet, "the field 'frames'")
         first = None
         for name, data in frames:
             size = check_image(data, name, self.config.max_pixels)

@@ -134,4 +134,4 @@ def _push(source: WorkerPoseSource, odo: Odometry, model: Any, data: bytes, name
 
 def _finish(source: WorkerPoseSource, odo: Odometry, model: Any) -> list[np.ndarray]:
     source.current = model.pose_source()
-    return odo.finish()
+    return odo.finish("the stream")

@@ -79,9 +79,10 @@ def test_bad_odometry_calibration(case: str, tiny_model_dir: Path, tmp_path: Pat
     out = tmp_path / "out"
     res = _run(infer_main, "depth", seq / "image_2" / "000000.png", "--out", out, "--model", tiny_model_dir)
     _one_line_error(res, 2, "calib.txt", message)
-    res = _run(infer_main, "odometry", seq, "--out", out, "--model", tiny_model_dir, "--depth")
-    _one_line_error(res, 2, "calib.txt", message)
-    assert _outputs(out) == []  # checked before any output (no poses, no depth files)
+    for depth in ([], ["--depth"]):  # the pose network takes no intrinsics, yet a broken file is refused
+        res = _run(infer_main, "odometry", seq, "--out", out, "--model", tiny_model_dir, *depth)
+        _one_line_error(res, 2, str(calib), message)
+        assert _outputs(out) == []  # checked before any output (no poses, no depth files)
 
 
 def test_good_calibration_is_used(tiny_model_dir: Path, tmp_path: Path) -> None:

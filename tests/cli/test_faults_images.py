@@ -234,7 +234,8 @@ def test_odometry_mixed_sizes_and_too_few_frames(frames: list[bytes], tiny_model
     _one_line_error(res, 2, "000003", "200x100", "256x128", "mixed sizes")
     short = _sequence(tmp_path / "short", frames[:2])
     res = _run(infer_main, "odometry", short, "--out", tmp_path / "o2", "--model", tiny_model_dir)
-    _one_line_error(res, 2, "only 2 frames", "needs at least 3")
+    _one_line_error(res, 2, f"{short}: 2 frames: the pose model needs at least 3")
+    assert not (tmp_path / "o2").exists()  # refused before any output
 
 
 def test_eval_seq_dir_and_export_check_image_name_the_bad_file(frames: list[bytes], bad: dict, tiny_model_dir: Path,

@@ -159,7 +159,7 @@ def test_folder_of_frames_video_and_bad_sequences(sequence: tuple[Path, Path], t
     for f in sorted((seq / "image_2").iterdir())[:2]:
         (short / f.name).write_bytes(f.read_bytes())
     res = _run("odometry", short, "--out", tmp_path / "o3", "--model", tiny_model_dir)
-    assert res.exit_code == 2 and "needs at least 3" in res.output
+    assert res.exit_code == 2 and f"error: {short}: 2 frames: the pose model needs at least 3" in res.output
     mixed = tmp_path / "mixed"
     mixed.mkdir()
     for i, f in enumerate(sorted((seq / "image_2").iterdir())[:3]):
@@ -171,6 +171,26 @@ def test_folder_of_frames_video_and_bad_sequences(sequence: tuple[Path, Path], t
     assert res.exit_code == 2 and "sequence folder not found" in res.output
     res = _run("odometry", frames, "--out", tmp_path / "o6", "--model", tiny_model_dir / "disp.onnx")
     assert res.exit_code == 2 and "is the depth model" in res.output
+
+
+@pytest.mark.parametrize("count", [1, 2])
+@pytest.mark.parametrize("extra", [[], ["--depth"]])
+def test_too_few_frames_are_refused_in_one_line_before_any_output(sequence: tuple[Path, Path], tiny_model_dir: Path,
+                                                                  tmp_path: Path, count: int,
+                                                                  extra: list[str]) -> None:
+    """Fewer frames than the pose model's snippet (3, from its metadata): one line naming the
+    folder, exit 2, and no output folder (no .partial files, no trajectory)."""
+    seq, _ = sequence
+    short = tmp_path / "short"
+    (short / "image_2").mkdir(parents=True)
+    for f in sorted((seq / "image_2").iterdir())[:count]:
+        (short / "image_2" / f.name).write_bytes(f.read_bytes())
+    out = tmp_path / "out"
+    res = CliRunner().invoke(main, ["odometry", str(short), "--out", str(out), "--model", str(tiny_model_dir), *extra])
+    assert res.exit_code == 2, res.output
+    noun = "frame" if count == 1 else "frames"
+    assert res.stderr.splitlines()[1:] == [f"error: {short}: {count} {noun}: the pose model needs at least 3"]
+    assert "stopped early" not in res.output and not out.exists()
 
 
 def test_ground_truth_with_another_frame_count_is_refused_before_any_work(sequence: tuple[Path, Path],

@@ -46,8 +46,17 @@ def test_api_matches_the_runtime_and_refuses_bad_input(tmp_path: Path) -> None:
     assert as_paths.names == tuple(f.stem for f in frames) and as_arrays.names[0] == "0"
     np.testing.assert_array_equal(as_paths.poses[0], np.eye(4))
     assert as_paths.path_length_m > 0
-    with pytest.raises(BadInputError, match="at least 2 frames"):
-        model.odometry(frames[:1])
+    snippet = model.pose_source().snippet
+    assert snippet == 3
+    for count in (1, 2):  # the pose model's snippet length is the rule, before any frame is decoded
+        with pytest.raises(BadInputError, match=f"^the frame list: {count} frames?: the pose model needs at least 3$"):
+            model.odometry(frames[:count])
+    short = tmp_path / "short"
+    short.mkdir()
+    for f in frames[:2]:
+        (short / f.name).write_bytes(f.read_bytes())
+    with pytest.raises(BadInputError, match=f"^{short}: 2 frames: the pose model needs at least 3$"):
+        model.odometry(short)
     with pytest.raises(BadInputError):
         model.depth(tmp_path / "missing.png")
 

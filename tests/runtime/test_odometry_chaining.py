@@ -9,6 +9,7 @@ the tail for n = 5) breaks the 1e-9 agreement.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -136,10 +137,39 @@ def test_too_few_frames() -> None:
     odo = Odometry(KnownPoses(ground_truth(3), 3))
     odo.push(0)
     odo.push(1)
-    with pytest.raises(BadInputError, match="only 2 frames"):
+    with pytest.raises(BadInputError, match="^the sequence: 2 frames: the pose model needs at least 3$"):
         odo.finish()
     single = Odometry(KnownPoses(ground_truth(3), 3))
-    assert len(single.push(0)) == 1 and single.finish() == []  # one frame: just the identity
+    assert len(single.push(0)) == 1  # the identity, as frames come
+    with pytest.raises(BadInputError, match="^stream: 1 frame: the pose model needs at least 3$"):
+        single.finish("stream")  # one frame is no trajectory: refused as well
+
+
+def test_the_frame_count_rule_is_the_pose_models_snippet(tmp_path: Path) -> None:
+    """``check_sequence_length``: a folder's frames, and a video's decoded frames where its
+    container's count is short, against the snippet length; one line naming the input."""
+    import cv2
+
+    from undemon.runtime.inputs import open_sequence
+    from undemon.runtime.odometry import check_frame_count, check_sequence_length
+
+    check_frame_count(2, 2, "x")
+    with pytest.raises(BadInputError, match="^x: 4 frames: the pose model needs at least 5$"):
+        check_frame_count(4, 5, "x")
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for i in range(3):
+        cv2.imwrite(str(folder / f"{i}.png"), np.full((16, 16, 3), 40 * i, np.uint8))
+    check_sequence_length(open_sequence(folder), 3)
+    with pytest.raises(BadInputError, match=f"^{folder}: 3 frames: the pose model needs at least 5$"):
+        check_sequence_length(open_sequence(folder), 5)
+    video = tmp_path / "v.avi"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 5, (16, 16))
+    for i in range(2):
+        writer.write(np.full((16, 16, 3), 60 * i, np.uint8))
+    writer.release()
+    with pytest.raises(BadInputError, match=f"^{video}: 2 frames: the pose model needs at least 3$"):
+        check_sequence_length(open_sequence(video), 3)
 
 
 @pytest.mark.parametrize("snippet", [3, 5])

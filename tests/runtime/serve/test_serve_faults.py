@@ -160,15 +160,35 @@ def test_malformed_multipart(server: ServerProcess) -> None:
     form, ctype = multipart([("image", None, b"a text value")])
     status, body = post_depth(server, form, ctype)
     error_of(400, body)
-    form, ctype = multipart([("frames", "a.png", SMALL)])
-    status, _, body = server.request("POST", "/odometry", form, {"Content-Type": ctype})
-    assert "at least 2 frames" in error_of(400, body)["error"]
     form, ctype = multipart([("image", "a.png", SMALL), ("image", "b.png", SMALL)])
     status, body = post_depth(server, form, ctype)
     assert "more than 1 file in one request" in error_of(413, body)["error"]
-    form, ctype = multipart([("frames", "a.png", SMALL), ("frames", "b.png", SMALL[:50])])
+    form, ctype = multipart([("frames", "a.png", SMALL), ("frames", "b.png", SMALL[:50]), ("frames", "c.png", SMALL)])
     status, _, body = server.request("POST", "/odometry", form, {"Content-Type": ctype})
     assert "b.png: truncated PNG" in error_of(400, body)["error"]
+    still_serving(server)
+
+
+def test_too_few_frames_follow_the_pose_models_snippet(server: ServerProcess) -> None:
+    """The bundled pose model takes 3-frame windows: 1 or 2 uploaded frames, and a stream ended
+    after 2, are refused with the one rule's message; 3 frames give 3 poses."""
+    from websockets.sync.client import connect
+
+    for count in (1, 2):
+        form, ctype = multipart([("frames", f"{i}.png", SMALL) for i in range(count)])
+        status, _, body = server.request("POST", "/odometry", form, {"Content-Type": ctype})
+        noun = "frame" if count == 1 else "frames"
+        assert error_of(400, body)["error"] == f"the field 'frames': {count} {noun}: the pose model needs at least 3"
+    form, ctype = multipart([("frames", f"{i}.png", SMALL) for i in range(3)])
+    status, _, body = server.request("POST", "/odometry", form, {"Content-Type": ctype})
+    assert status == 200 and json.loads(body)["frames"] == 3, body
+    with connect(f"ws://{server.host}:{server.port}/odometry/stream", open_timeout=30) as ws:
+        for _ in range(2):
+            ws.send(SMALL)
+            assert json.loads(ws.recv(30))["poses_known"] <= 2
+        ws.send("end")
+        answer = json.loads(ws.recv(30))
+    assert answer == {"error": "the stream: 2 frames: the pose model needs at least 3", "status": 400}
     still_serving(server)
 
 
