@@ -34,9 +34,12 @@ from undemon.runtime.backends import openvino_available
 from undemon.runtime.bundle import ModelBundle, default_model_dir
 from undemon.runtime.session import default_threads
 
-__all__ = ["BenchConfig", "BenchResult", "run_bench", "REQUIRED_KEYS"]
+__all__ = ["BenchConfig", "BenchResult", "run_bench", "REQUIRED_KEYS", "NOT_JUDGED"]
 
 REQUIRED_KEYS = ("model", "runtime", "height", "width", "threads", "p50_ms", "p90_ms", "min_ms", "runs")
+#: what a run that does not judge the targets (``BenchConfig.judge_targets``) prints instead
+NOT_JUDGED = ("not judged: a smoke test (--quick) has too few runs, images and frames for its figures to "
+              "say anything about them; run without --quick")
 
 
 @dataclass
@@ -65,6 +68,9 @@ class BenchConfig:
     settle_s: float = 0.3
     import_repeat: int = 3
     work: Path | None = None
+    #: compare the figures with the performance targets (off for a smoke test: too few runs,
+    #: images and frames for its figures to say anything about them)
+    judge_targets: bool = True
 
 
 class _Lines(list):
@@ -311,8 +317,11 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
     e2e: dict[str, float] = {}
     if config.end_to_end:
         e2e = _end_to_end(config, folder, work, chosen, result, log)
-    result.targets = evaluate_targets(stats, chosen, e2e, seconds, info.flags, sizes.get("disp"))
     out.append("")
+    if not config.judge_targets:
+        out.append(f"performance targets: {NOT_JUDGED}")
+        return
+    result.targets = evaluate_targets(stats, chosen, e2e, seconds, info.flags, sizes.get("disp"))
     out.append("performance targets:")
     out += [f"  {t_.line()}" for t_ in result.targets]
 

@@ -46,7 +46,7 @@ class Target:
 def evaluate_targets(stats: Mapping[str, LatencyStats], chosen: Mapping[str, str], e2e: Mapping[str, float],
                      import_s: float, flags: Sequence[str] = (), disp_size: tuple[int, int] | None = None
                      ) -> list[Target]:
-    """The issue's targets from the measured figures (missing figures give ``met`` None).
+    """The package's performance targets from the measured figures (missing figures give ``met`` None).
 
     ``chosen``: the runtime ``undemon-infer`` loads per network (``"disp" -> "openvino-int8"``);
     ``flags``: the CPU's; the 25 ms target applies to the paper size (256x512) on AMX only.

@@ -44,7 +44,8 @@ What it measures, in this order:
     PNGs and the rate 2 cores allow from it, beside the rate the depth job reaches on a folder
     (images/s including decoding and writing, start-up excluded), its peak RSS and RSS growth,
     and the odometry job (frames/s);
-  * the targets of the speed issue, met or missed and by how much.
+  * the package's performance targets, met or missed and by how much (not judged by a --quick
+    run: its few runs and images say nothing about them).
 \b
 Models: --model DIR (an undemon-export folder: disp.onnx, pose.onnx, optional disp_int8.onnx),
 --random-init (the paper-size networks with random weights, exported to fp32 and int8
@@ -88,8 +89,8 @@ Benchmark on a quiet machine: other processes inflate every figure (the ratios h
 @click.option("--json", "json_path", type=click.Path(path_type=Path), default=None, help="Write the records to FILE.")
 @click.option("--quick", is_flag=True, default=False,
               help="Smoke test: 3 runs, 1 warm-up, small GEMMs, no profile, 4 images / 5 frames of 256x128 end "
-                   "to end (start-up included); --runs, --warmup, --images, --frames and --profile given "
-                   "explicitly keep their values.")
+                   "to end (start-up included), the performance targets not judged; --runs, --warmup, "
+                   "--images, --frames and --profile given explicitly keep their values.")
 @run_cli
 def main(model: Path | None, random_init: bool, height: int, width: int, runs: int, warmup: int, threads: int | None,
          runtimes: tuple[str, ...], backend: str, precision: str, end_to_end: bool, images: int, frames: int, profile: bool, work: Path | None,
@@ -131,6 +132,7 @@ def main(model: Path | None, random_init: bool, height: int, width: int, runs: i
         config.gemm_probes, config.gemm_repeat, config.block, config.settle_s = ("mm:512", "conv:64:32:64"), 2, 3, 0.05
         config.import_repeat = 1
         config.e2e_size, config.e2e_baseline = (256, 128), False
+        config.judge_targets = False
     result = BenchResult(emit=click.echo)
     try:  # SIGTERM / Ctrl-C arrive as KeyboardInterrupt (run_cli: exit 143 / 130)
         run_bench(config, log=lambda m: click.echo(m, err=True), result=result)

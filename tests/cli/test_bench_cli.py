@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from import_blocker import blocking_env
-from undemon.bench.suite import REQUIRED_KEYS
+from undemon.bench.suite import NOT_JUDGED, REQUIRED_KEYS
 from undemon.cli.bench import main
 from undemon.runtime.backends import openvino_available
 
@@ -71,7 +71,13 @@ def test_quick_json_records(tiny_int8: Path, tmp_path: Path) -> None:
     text = result.output
     assert "p50 ms" in text and "performance targets:" in text and "import undemon.runtime" in text
     assert "method: " in text and "spin-waiting" in text and "undemon-infer loads: backend: " in text
-    assert "what undemon-infer loads / the fastest" in text and ("[met]" in text or "[missed]" in text)
+    _targets_not_judged(text)
+
+
+def _targets_not_judged(text: str) -> None:
+    """A --quick run says that it judges no target, and gives no verdict (met, missed, n/a)."""
+    assert f"performance targets: {NOT_JUDGED}" in text.splitlines()
+    assert not any(v in text for v in ("[met]", "[missed]", "[n/a]")), text
 
 
 def test_only_some_runtimes_and_no_int8(tiny_model_dir: Path, tmp_path: Path) -> None:
@@ -86,7 +92,21 @@ def test_only_some_runtimes_and_no_int8(tiny_model_dir: Path, tmp_path: Path) ->
     assert {r["model"] for r in skipped} == {"disp", "pose"}
     assert all("int8" in r["skipped"] or "bf16" in r["skipped"] for r in skipped)
     assert not any(r["runtime"].startswith("undemon-infer") for r in records)
-    assert "[n/a]" in result.output  # end-to-end targets not measured
+    _targets_not_judged(result.output)
+
+
+def test_a_full_run_judges_the_targets(tiny_model_dir: Path, tmp_path: Path) -> None:
+    """The control: the same small run without --quick (--runs etc. given) gives verdicts; the
+    end-to-end targets are not measured here, so they read n/a."""
+    result = CliRunner().invoke(main, ["--model", str(tiny_model_dir), "--runs", "2", "--warmup", "0",
+                                       "--no-profile", "--no-end-to-end", "--runtime", "onnxruntime-fp32",
+                                       "--threads", "1", "--work", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    at = lines.index("performance targets:")
+    verdicts = [ln.split()[0] for ln in lines[at + 1:] if ln.startswith("  [")]
+    assert verdicts and set(verdicts) <= {"[met]", "[missed]", "[n/a]"} and "[n/a]" in verdicts
+    assert NOT_JUDGED not in result.output
 
 
 @pytest.mark.parametrize("args, message", [
