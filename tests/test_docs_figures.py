@@ -115,9 +115,9 @@ def test_the_check_finds_a_made_up_path(tmp_path: Path) -> None:
                     "`benchmarks/made-up-2026-12-24-0000.txt`, [gone](runs-2026-12-01/c.txt),\n"
                     "`made-up-2026-12-24-0001.txt`, `benchmarks/nothing-*/`\n"
                     "```\nundemon-train --out models/not-there\n```\n`--out models/not-there` as a command\n")
-    assert missing_citations(page, tmp_path) == ["runs-2026-12-01/b-{1,2}.txt", "benchmarks/made-up-2026-12-24-0000.txt",
-                                                 "made-up-2026-12-24-0001.txt", "benchmarks/nothing-*/",
-                                                 "runs-2026-12-01/c.txt"]
+    assert missing_citations(page, tmp_path) == [
+        "runs-2026-12-01/b-{1,2}.txt", "benchmarks/made-up-2026-12-24-0000.txt", "made-up-2026-12-24-0001.txt",
+        "benchmarks/nothing-*/", "runs-2026-12-01/c.txt"]
     (tmp_path / "benchmarks" / "runs-2026-12-01" / "b-2.txt").write_text("raw\n")
     (tmp_path / "benchmarks" / "made-up-2026-12-24-0000.txt").write_text("raw\n")
     (tmp_path / "models" / "made-up-2026-12-24-0001.txt").write_text("raw\n")

@@ -17,7 +17,7 @@ from undemon.data.stereo_checks import MAX_VERTICAL_OFFSET_PX, check_rectified
 from undemon.errors import BadInputError
 from cli_checks import one_line_error, run
 
-W, H = 512, 256  # a 1-degree roll moves features ~1.7 px vertically at this width (~1.0 at 256)
+W, H = 512, 256  # a 1-degree roll moves the image's edges W/2 * tan(1 deg) = 4.5 px vertically
 
 
 @pytest.fixture(scope="module")
@@ -45,8 +45,9 @@ def _roll_right_frames(folder: Path, degrees: float) -> None:
 def test_the_generators_plain_folder_trains_in_snippets_with_its_rig(rig: Path) -> None:
     assert sorted(p.name for p in rig.iterdir()) == ["calib.yaml", "depth", "left", "poses.txt", "right",
                                                      "synth.json", "times.txt"]
-    offset, disparity, matches = check_rectified(plain_drives(rig)[0])
-    assert offset < 0.3 and disparity > 1.0 and matches > 100  # rectified, right camera to the right
+    found = check_rectified(plain_drives(rig)[0])
+    assert abs(found.fit.shift_px) < 0.3 and found.edge_offset_px < 0.3  # rectified
+    assert found.disparity_px > 1.0 and found.matches > 100  # right camera to the right
     snippets = find_snippets(rig, snippet=3)
     assert len(snippets) == 1 and [p.name for p in snippets[0].left] == ["000000.png", "000001.png", "000002.png"]
     assert snippets[0].baseline_m == pytest.approx(0.54) and (snippets[0].camera.width, snippets[0].camera.height) == (W, H)
@@ -61,8 +62,8 @@ def test_a_right_camera_rolled_by_one_degree_is_refused_before_training(rig: Pat
     _roll_right_frames(rolled, 1.0)
     with pytest.raises(BadInputError, match="not rectified") as err:
         plain_snippets(rolled)
-    offset = float(str(err.value).split("features are ")[1].split(" px")[0])
-    assert offset > MAX_VERTICAL_OFFSET_PX
+    edge = float(str(err.value).split("degrees against the left (")[1].split(" px")[0])
+    assert edge > MAX_VERTICAL_OFFSET_PX
     res = run(train_main, "--data", rolled, "--out", tmp_path / "run", "--height", 128, "--width", 256,
               "--width-mult", 0.0625, "--steps", 2)
     one_line_error(res, 2, "rolled: left and right frames are not rectified", "rectify them")
@@ -160,7 +161,7 @@ def test_raw_frames_with_opencvs_calibration_are_rectified_once_before_training(
     snippets = plain_snippets(raw)
     assert snippets[0].left[0] == raw / RECTIFIED / "left" / "000000.png"
     assert snippets[0].baseline_m == pytest.approx(0.54, rel=1e-6)
-    offset, disparity, _ = check_rectified(plain_drives(raw / RECTIFIED)[0])
-    assert offset < 0.5 and disparity > 1.0
+    found = check_rectified(plain_drives(raw / RECTIFIED)[0])
+    assert abs(found.fit.shift_px) < 0.5 and found.edge_offset_px < 0.5 and found.disparity_px > 1.0
     again = plain_snippets(raw)  # rectified once: the files are kept
     assert (raw / RECTIFIED / "source.txt").is_file() and again[0].left == snippets[0].left
