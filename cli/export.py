@@ -17,6 +17,7 @@ Examples:
   undemon-export runs/small/last.pt --out export/ --check-image frame.png
   undemon-export runs/paper/last.pt --out export_hd/ --height 384 --width 1280 --with-right
   undemon-export runs/paper/last.pt --out export/ --int8 --calib kitti/sequences/ --calib-frames 64
+  undemon-export models/default --out default_512/ --height 256 --width 512   # a model folder, resized
   undemon-infer depth frame.png --model export/      # then use it
 \b
 Writes OUT/disp.onnx (input 'image' [1,3,H,W] RGB float32 in [0,1]; output 'disp' [1,1,H,W],
@@ -26,7 +27,9 @@ radians, R = Rz Ry Rx) and OUT/model.json (a summary). The ONNX metadata holds t
 and convention, snippet length, training baseline and focal length, and the checkpoint's
 SHA-256. Each graph passes onnx.checker and must match torch in onnxruntime within rtol 1e-3 /
 atol 1e-5 on random and real inputs, or nothing is written. The checkpoint is loaded with
-torch.load(weights_only=True): it cannot run code.
+torch.load(weights_only=True): it cannot run code. CHECKPOINT may also be an exported model
+folder: its fp32 weights are exported again (at another --height/--width, say); the depth network
+is fully convolutional, so the same weights run at any multiple of 128.
 
 --int8 --calib DIR also writes OUT/disp_int8.onnx (static QDQ int8, calibrated on the images
 under DIR, ~2.5x faster on CPUs with VNNI); undemon-infer uses it when present. The int8 vs
@@ -56,7 +59,7 @@ model 5.5% worse in held-out Abs Rel than frames from all 26 (models/README.md).
 @run_cli
 def main(checkpoint: Path, out: Path, height: int | None, width: int | None, with_right: bool,
          check_images: tuple[Path, ...], opset: int, int8: bool, calib: Path | None, calib_frames: int) -> None:
-    """Export an undemon training checkpoint to ONNX (fp32, optionally int8) for the torch-free runtime."""
+    """Export an undemon training checkpoint (or a model folder) to ONNX (fp32, optionally int8) for the torch-free runtime."""
     from undemon.errors import BadInputError
     from undemon.export.exporter import export_checkpoint
 

@@ -50,6 +50,39 @@ class ExportResult:
     notes: list[str] = field(default_factory=list)
 
 
+def _load_source(source: Path) -> tuple[dict, str, str]:
+    """(state, SHA-256 of the checkpoint behind the weights, its file name) of a checkpoint file
+    or of an exported model folder (its fp32 ONNX weights, summary and metadata)."""
+    if source.is_dir():
+        return _model_folder_state(source)
+    return load_checkpoint(source), file_sha256(source), source.name
+
+
+def _model_folder_state(folder: Path) -> tuple[dict, str, str]:
+    """A checkpoint's fields rebuilt from a model folder: weights from ``disp.onnx`` and
+    ``pose.onnx``, the options, step and baseline from ``model.json``, the camera from the depth
+    network's metadata (pixels at its input size).
+
+    Raises:
+        ModelError: not a model folder, or its summary lacks a field the export needs.
+    """
+    from undemon.train.init_weights import load_init
+
+    weights = load_init(folder)  # one-line ModelError for a folder that cannot give weights
+    summary_path = folder / SUMMARY_FILE
+    try:
+        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+        meta = summary["files"]["disp"]["metadata"]
+        camera = {"fx": float(meta["fx_px"]), "fy": float(meta["fy_px"]), "cx": float(meta["cx_px"]),
+                  "cy": float(meta["cy_px"]), "width": int(meta["input_width"]), "height": int(meta["input_height"])}
+        state = {"step": int(summary.get("step", 0)), "config": dict(summary["config"]),
+                 "disp_net": weights.disp_state, "pose_net": weights.pose_state, "camera": camera,
+                 "baseline_m": float(summary["baseline_m"])}
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ModelError(f"{summary_path}: lacks what an export needs ({type(exc).__name__}: {exc})") from None
+    return state, str(summary.get("checkpoint_sha256", "")), str(summary.get("checkpoint", folder.name))
+
+
 def _camera(state: dict, path: Path) -> Camera:
     cam = state["camera"]
     try:
@@ -91,7 +124,8 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
     """Export a training checkpoint to an ONNX model folder.
 
     Args:
-        checkpoint: an undemon checkpoint (``save_checkpoint``).
+        checkpoint: an undemon checkpoint (``save_checkpoint``), or an exported model folder (its
+            fp32 weights, e.g. to run the bundled model at another input size).
         out_dir: folder for ``disp.onnx``, ``pose.onnx`` and ``model.json`` (created).
         height, width: depth-network input size (multiples of 128; default: the training size).
             The pose network has a fixed size (its FC layer) and keeps the training size.
@@ -107,7 +141,7 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
     """
     ckpt = Path(checkpoint)
     out = Path(out_dir)
-    state = load_checkpoint(ckpt)
+    state, sha, origin = _load_source(ckpt)
     config = state["config"]
     train_h, train_w = int(config["height"]), int(config["width"])
     height = train_h if height is None else int(height)
@@ -119,7 +153,6 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
         read_image(image)
     camera = _camera(state, ckpt)
     disp_net, pose_net = _load_networks(state, ckpt)
-    sha = file_sha256(ckpt)
     snippet = int(config["snippet"])
     result = ExportResult(out, [], {})
     if (height, width) != (train_h, train_w):
@@ -136,7 +169,7 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
         t0 = time.perf_counter()
         model = to_onnx(module, torch.from_numpy(random_input(shape, seed=1)), in_name, out_names, opset)
         meta = _metadata(kind, shape[2], shape[3], camera, state, sha)
-        set_metadata(model, meta.to_props(), doc=f"undemon {kind} network from {ckpt.name} (step {state['step']})")
+        set_metadata(model, meta.to_props(), doc=f"undemon {kind} network from {origin} (step {state['step']})")
         check_onnx(model, MODEL_FILES[kind])
         data = model.SerializeToString()
         inputs = [("random", random_input(shape, seed=2))]
@@ -161,13 +194,13 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
         path = out / MODEL_FILES[kind]
         atomic_write_bytes(path, data)
         result.files.append(path)
-    summary = _summary(ckpt, state, sha, payloads, result, rtol, atol)
+    summary = _summary(origin, state, sha, payloads, result, rtol, atol)
     atomic_write_text(out / MODEL_JSON, json.dumps(summary, indent=2) + "\n")
     result.files.append(out / MODEL_JSON)
     return result
 
 
-def _summary(ckpt: Path, state: dict, sha: str, payloads: dict[str, bytes], result: ExportResult,
+def _summary(origin: str, state: dict, sha: str, payloads: dict[str, bytes], result: ExportResult,
              rtol: float, atol: float) -> dict[str, object]:
     import hashlib
 
@@ -182,7 +215,7 @@ def _summary(ckpt: Path, state: dict, sha: str, payloads: dict[str, bytes], resu
                        "parameters": int(sum(np.prod(t.dims) for t in model.graph.initializer)),
                        "metadata": result.metadata[kind].to_props()}
     return {"format": "undemon-model", "format_version": FORMAT_VERSION, "undemon_version": undemon.__version__,
-            "checkpoint": ckpt.name, "checkpoint_sha256": sha, "step": int(state["step"]),
+            "checkpoint": origin, "checkpoint_sha256": sha, "step": int(state["step"]),
             "config": {k: state["config"][k] for k in sorted(state["config"])
                        if isinstance(state["config"][k], (int, float, str, bool))},
             "baseline_m": float(state["baseline_m"]), "precision": "fp32", "files": files,

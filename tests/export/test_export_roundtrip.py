@@ -165,3 +165,30 @@ def test_metadata_without_flip_about_reads_as_the_centre_flip_and_an_unknown_one
     assert ModelMetadata.from_props(older, "pose.onnx").flip_about == "centre"
     with pytest.raises(ModelError, match="pose.onnx: unknown flip_about 'sideways'"):
         ModelMetadata.from_props({**props, "flip_about": "sideways"}, "pose.onnx")
+
+
+def test_a_model_folder_exports_again_at_another_size(tiny_model_dir: Path, tiny_checkpoint: Path,
+                                                      tmp_path: Path, tiny_spec: dict) -> None:
+    """The weights of an exported folder (the bundled model's kind of source) run at 256x512: the
+    same network as the checkpoint's, the camera scaled, the summary's origin kept."""
+    result = export_checkpoint(tiny_model_dir, tmp_path / "big", height=256, width=512)
+    assert _ort(tmp_path / "big" / "disp.onnx").get_inputs()[0].shape == [1, 3, 256, 512]
+    direct = export_checkpoint(tiny_checkpoint, tmp_path / "direct", height=256, width=512)
+    x = _street_like(256, 512, 5)
+    got = _ort(tmp_path / "big" / "disp.onnx").run(None, {"image": x})[0]
+    want = _ort(tmp_path / "direct" / "disp.onnx").run(None, {"image": x})[0]
+    np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-7)
+    meta, cam = result.metadata["disp"], tiny_spec["camera"]
+    assert meta.fx_px == pytest.approx(cam["fx"] * 2) and meta.cy_px == pytest.approx(direct.metadata["disp"].cy_px)
+    assert meta.checkpoint_sha256 == file_sha256(tiny_checkpoint)
+    summary = json.loads((tmp_path / "big" / "model.json").read_text())
+    assert summary["checkpoint"] == tiny_checkpoint.name and summary["config"] == json.loads(
+        (tiny_model_dir / "model.json").read_text())["config"]
+    assert summary["baseline_m"] == pytest.approx(tiny_spec["baseline_m"])
+
+
+def test_a_folder_that_is_not_a_model_is_refused_in_one_line(tmp_path: Path) -> None:
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ModelError, match="not a model folder"):
+        export_checkpoint(tmp_path / "empty", tmp_path / "out")
+    assert not (tmp_path / "out" / "disp.onnx").exists()
