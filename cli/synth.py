@@ -60,6 +60,19 @@ Example:
 """
 
 
+def _resumed(kept: int, sequences: int, complete: bool) -> str | None:
+    """What ``--resume`` did with the render it found: ``kept`` of ``sequences`` drives kept, from a
+    ``complete`` render (nothing was interrupted) or an interrupted one; None when it found none."""
+    if complete and kept == sequences:
+        return f"the render was already complete with {counted(kept, 'drive')}: nothing to render"
+    if complete:
+        return (f"the render was complete (nothing was interrupted): kept {counted(kept, 'drive')}, rendered "
+                f"{counted(sequences - kept, 'more drive')}")
+    if kept:
+        return f"kept {counted(kept, 'finished drive')} of the interrupted render"
+    return None
+
+
 @click.command(help=_HELP, context_settings={"help_option_names": ["-h", "--help"]})
 @version_option
 @click.argument("out_dir", type=click.Path(path_type=Path, file_okay=True, dir_okay=True))
@@ -79,7 +92,9 @@ Example:
                    "ones (needs scikit-image); procedural: procedural only.")
 @click.option("--resume", is_flag=True,
               help="Finish an interrupted render into OUT_DIR: keep the drives it finished, render the rest "
-                   "(the same options are needed; the result is the bytes of one uninterrupted render).")
+                   "(the same options are needed; the result is the bytes of one uninterrupted render). A "
+                   "complete render is kept, and extended to a larger --sequences; fewer drives than it holds "
+                   "are refused.")
 @run_cli
 def main(out_dir: Path, layout: str, sequences: int, frames: int, height: int, width: int, seed: int,
          workers: int, preset: str, textures: str, resume: bool) -> None:
@@ -90,7 +105,7 @@ def main(out_dir: Path, layout: str, sequences: int, frames: int, height: int, w
     if resume:  # other options than the interrupted render's: one line now, not after the progress label
         from undemon.data.synth.resume import check_resumable
 
-        check_resumable(out_dir, layout, preset, textures == "photo", seed, frames, height, width)
+        check_resumable(out_dir, layout, preset, textures == "photo", seed, frames, height, width, sequences)
     total = sequences * frames
     with click.progressbar(length=total, label="rendering", file=sys.stderr, show_pos=True) as bar:
         try:
@@ -101,8 +116,10 @@ def main(out_dir: Path, layout: str, sequences: int, frames: int, height: int, w
             click.echo(f"\nthe drives finished so far are kept in {out_dir}; the same command with --resume "
                        f"renders the rest", err=True)
             raise
-    if summary.kept:
-        click.echo(f"kept {counted(summary.kept, 'finished drive')} of the interrupted render")
+    if resume:
+        said = _resumed(summary.kept, summary.sequences, summary.resumed_complete)
+        if said:
+            click.echo(said)
     click.echo(f"wrote {counted(summary.sequences, 'sequence')} x {counted(summary.frames, 'frame')} "
                f"({summary.width}x{summary.height}, "
                f"{layout}, preset {preset}) to {summary.out_dir}: {summary.files} files in {summary.seconds:.1f} s "

@@ -123,3 +123,32 @@ def test_synth_cli_resume_with_other_options_is_one_line(tmp_path: Path) -> None
     assert result.output.strip().splitlines() == [
         f"error: {out}: cannot resume: rendered with seed 1 (asked: seed 2); give the same options, "
         f"or render into another folder"]
+
+
+def test_synth_cli_resume_of_a_complete_render_says_so(tmp_path: Path) -> None:
+    """--resume where nothing was interrupted: a larger --sequences extends the complete render
+    (the bytes of a fresh render of that many drives), the same count renders nothing, a smaller
+    one is refused in one line before any rendering (resuming removes no drive)."""
+    from tree_digest import tree_digest
+    from undemon.data.synth import generate
+
+    out = tmp_path / "synth"
+    options = ["--layout", "raw", "--frames", "2", "--height", "32", "--width", "64", "--textures", "procedural"]
+    assert CliRunner().invoke(main, [str(out), *options, "--sequences", "1"]).exit_code == 0
+    result = CliRunner().invoke(main, [str(out), *options, "--sequences", "2", "--resume"])
+    assert result.exit_code == 0, result.output
+    assert result.stdout.splitlines()[0] == ("the render was complete (nothing was interrupted): kept 1 drive, "
+                                             "rendered 1 more drive")
+    assert "interrupted render" not in result.output
+    fresh = tmp_path / "fresh"
+    generate(fresh, layout="raw", sequences=2, frames=2, height=32, width=64, photos=False)
+    assert tree_digest(out) == tree_digest(fresh)
+    result = CliRunner().invoke(main, [str(out), *options, "--sequences", "2", "--resume"])
+    assert result.exit_code == 0, result.output
+    assert result.stdout.splitlines()[0] == "the render was already complete with 2 drives: nothing to render"
+    result = CliRunner().invoke(main, [str(out), *options, "--sequences", "1", "--resume"])
+    assert result.exit_code == 2
+    assert result.output.strip().splitlines() == [
+        f"error: {out}: cannot resume with --sequences 1: the complete render there holds 2 drives, and resuming "
+        "removes none; give --sequences 2 or more, or render into another folder"]
+    assert tree_digest(out) == tree_digest(fresh)

@@ -63,9 +63,36 @@ def test_resume_of_a_finished_render_keeps_every_drive(tmp_path: Path, fresh) ->
     root = tmp_path / "data"
     generate(root, layout="raw", sequences=K, frames=N, height=H, width=W, seed=5)
     summary = generate(root, layout="raw", sequences=K, frames=N, height=H, width=W, seed=5, resume=True)
-    assert summary.kept == K
+    assert summary.kept == K and summary.resumed_complete
     assert tree_digest(root) == fresh["raw"]
     assert json.loads((root / "synth.json").read_text())["sequences"] == K
+
+
+def test_resume_extends_a_complete_render(tmp_path: Path, fresh) -> None:
+    """A complete render of fewer drives, resumed with more: its drives kept, the others rendered,
+    the bytes of one render of them all."""
+    root = tmp_path / "data"
+    generate(root, layout="raw", sequences=K - 1, frames=N, height=H, width=W, seed=5)
+    summary = generate(root, layout="raw", sequences=K, frames=N, height=H, width=W, seed=5, resume=True)
+    assert summary.kept == K - 1 and summary.resumed_complete
+    assert tree_digest(root) == fresh["raw"]
+
+
+def test_resume_with_fewer_drives_is_refused(tmp_path: Path, fresh) -> None:
+    """Fewer drives than a complete render holds, or than an interrupted one was asked for: refused
+    (the extra drives would stay beside a record that does not list them), the folder untouched."""
+    root = tmp_path / "data"
+    generate(root, layout="raw", sequences=K, frames=N, height=H, width=W, seed=5)
+    with pytest.raises(BadInputError, match=f"cannot resume with --sequences {K - 1}: the complete render there "
+                                            f"holds {K} drives"):
+        generate(root, layout="raw", sequences=K - 1, frames=N, height=H, width=W, seed=5, resume=True)
+    assert tree_digest(root) == fresh["raw"]
+    other = tmp_path / "interrupted"
+    _interrupted(other, "raw", stop_after=N + 1)
+    assert not (other / "synth.json").exists()
+    with pytest.raises(BadInputError, match=f"cannot resume with --sequences 1: the interrupted render there was "
+                                            f"of {K} drives"):
+        generate(other, layout="raw", sequences=1, frames=N, height=H, width=W, seed=5, resume=True)
 
 
 def test_a_partial_drive_is_rendered_again(tmp_path: Path, fresh) -> None:

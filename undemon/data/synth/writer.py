@@ -47,7 +47,7 @@ from undemon.formats.depth_png import encode_png16
 from undemon.formats.poses import write_kitti_poses
 from undemon.formats.splits import SplitEntry, write_split
 from undemon.data.synth.presets import DEFAULT_PRESET, get_preset
-from undemon.data.synth.resume import finished_drives, remove_record, render_settings, write_record
+from undemon.data.synth.resume import ResumeState, finished_drives, remove_record, render_settings, write_record
 from undemon.data.synth.rig import cam_to_cam_calib, projection_matrices
 from undemon.data.synth.sequence import SynthSequence, make_sequence
 
@@ -75,7 +75,8 @@ class SynthSummary:
     files: int
     drives: list[str] = field(default_factory=list)
     splits: dict[str, Path] = field(default_factory=dict)
-    kept: int = 0  # drives an interrupted render had finished, kept by ``resume`` (not rendered again)
+    kept: int = 0  # finished drives kept by ``resume`` (not rendered again)
+    resumed_complete: bool = False  # ``resume`` found a complete render (nothing interrupted), not an interrupted one
 
 
 def drive_folder(index: int) -> str:
@@ -255,7 +256,8 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
         raise BadInputError(f"workers must be an integer >= 1, got {workers!r}")
     out = prepare_out_dir(out_dir)
     settings = render_settings(cfg.name, photos, seed, layout, frames, height, width)
-    kept = finished_drives(out, settings, sequences, drive_folder) if resume else set()
+    state = finished_drives(out, settings, sequences, drive_folder) if resume else ResumeState()
+    kept = state.kept
     writer = _Writer(out, layout)
     total = sequences * frames
     start = time.perf_counter()
@@ -267,7 +269,7 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
         ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
         pool = ProcessPoolExecutor(max_workers=int(workers), mp_context=ctx)
     try:
-        write_record(out, settings)
+        write_record(out, settings, sequences)
         for k in range(sequences):
             if k in kept:
                 done += frames
@@ -316,4 +318,4 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
     return SynthSummary(out_dir=out, layout=layout, sequences=sequences, frames=frames, height=height, width=width,
                         seed=seed, seconds=seconds, frames_per_second=rendered / max(seconds, 1e-9),
                         files=writer.files, drives=[drive_folder(k) for k in range(sequences)], splits=splits,
-                        kept=len(kept))
+                        kept=len(kept), resumed_complete=state.complete)
