@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -22,8 +22,8 @@ from undemon.model_format import MODEL_FILES, SUMMARY_FILE
 from undemon.nets.pose_net import OUTPUT_SCALE
 from undemon.train.checkpoint import build_networks, load_checkpoint
 
-__all__ = ["ARCHITECTURE_KEYS", "INIT_WITH_RESUME", "InitWeights", "check_shape", "load_init", "onnx_state_dict",
-           "widened"]
+__all__ = ["ARCHITECTURE_KEYS", "INIT_WITH_RESUME", "InitWeights", "at_training_size", "check_shape", "load_init",
+           "onnx_state_dict", "widened"]
 
 ARCHITECTURE_KEYS = ("height", "width", "snippet", "width_mult", "min_channels", "decoder_norm",
                      "pose_width_mult", "pose_translation_scale")
@@ -34,12 +34,13 @@ INIT_WITH_RESUME = "--init starts a new run from given weights and --resume cont
 
 @dataclass(frozen=True)
 class InitWeights:
-    """Weights to start from: ``net_config`` holds the ``ARCHITECTURE_KEYS`` of the source."""
+    """Weights to start from: ``net_config`` holds the ``ARCHITECTURE_KEYS`` of the source;
+    ``pose_state`` is None where the PoseNet starts from fresh weights (``at_training_size``)."""
 
     source: str
     net_config: dict[str, Any]
     disp_state: dict[str, torch.Tensor]
-    pose_state: dict[str, torch.Tensor]
+    pose_state: dict[str, torch.Tensor] | None
     step: int  # training steps behind these weights, over every run that led to them
 
 
@@ -59,6 +60,31 @@ def check_shape(init: InitWeights, shape: Mapping[str, Any]) -> None:
         give = ", ".join(f"--{name} {theirs}" for name, theirs, _ in wrong)
         raise BadInputError(f"{init.source}: --init weights have {have}: leave "
                             f"{'the option' if len(wrong) == 1 else 'these options'} out or give {give}")
+
+
+def at_training_size(init: InitWeights, height: int, width: int, trains_pose: bool) -> tuple[InitWeights, str | None]:
+    """The ``init`` weights for a run at ``height`` x ``width`` pixels, and a note for the log.
+
+    The DispNet is fully convolutional: its weights run at any size. The PoseNet's fully
+    connected layer fixes its input size, so at another size it starts from fresh weights, which
+    only a run that does not train it (``--stereo-only``) allows.
+
+    Raises:
+        BadInputError: another size for a run that trains the PoseNet.
+    """
+    have = (int(init.net_config["height"]), int(init.net_config["width"]))
+    if have == (height, width):
+        return init, None
+    was = f"{have[0]}x{have[1]}"
+    if trains_pose:
+        raise BadInputError(f"{init.source}: --init weights are {was}, not {height}x{width}: the pose network's "
+                            f"fully connected layer fixes its input size; train at {was}, or train the depth "
+                            f"network alone at {height}x{width} with --stereo-only")
+    config = {**init.net_config, "height": height, "width": width}
+    note = (f"note: the depth network starts from {init.source} at {height}x{width} (it is fully convolutional); "
+            f"the pose network cannot take its {was} weights and is left untrained (--stereo-only): run odometry "
+            f"with a pose network of another export")
+    return replace(init, net_config=config, pose_state=None), note
 
 
 def load_init(path: str | Path) -> InitWeights:

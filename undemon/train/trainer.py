@@ -29,7 +29,8 @@ from undemon.losses.mirror_consistency import mirror_about_columns, mirror_consi
 from undemon.train.checkpoint import build_networks, load_checkpoint, save_checkpoint
 from undemon.train.config import TrainConfig
 from undemon.train.distributed import DistInfo, init_distributed, shutdown_distributed
-from undemon.train.init_weights import ARCHITECTURE_KEYS, INIT_WITH_RESUME, InitWeights, check_shape
+from undemon.train.init_weights import (ARCHITECTURE_KEYS, INIT_WITH_RESUME, InitWeights, at_training_size,
+                                        check_shape)
 from undemon.train.precision import resolve_autocast_dtype
 from undemon.train.run_log import IMAGES_PER_STEP
 from undemon.train.sampler import ResumableDistributedSampler
@@ -125,8 +126,11 @@ class Trainer:
                 saved.precision = "auto" if self.device.type == "cuda" else "fp32"
             cfg = saved.validate()
         if init is not None:
+            init, size_note = at_training_size(init, cfg.height, cfg.width, trains_pose=cfg.use_temporal)
             check_shape(init, {k: getattr(cfg, k) for k in ARCHITECTURE_KEYS})
             cfg.init, cfg.init_steps = init.source, init.step
+            if size_note and self.dist.is_main:
+                self.log(size_note)
         if cfg.freeze_disp and init is None and not resume:
             raise BadInputError("--freeze-disp keeps the DispNet's weights fixed: give them with --init "
                                 "(a checkpoint or an exported model folder)")
@@ -163,7 +167,8 @@ class Trainer:
         self._init_validation = init is not None
         if init is not None:
             self.disp_net.load_state_dict(init.disp_state, strict=True)
-            self.pose_net.load_state_dict(init.pose_state, strict=True)
+            if init.pose_state is not None:
+                self.pose_net.load_state_dict(init.pose_state, strict=True)
         if state is not None:
             self.disp_net.load_state_dict(state["disp_net"])
             self.pose_net.load_state_dict(state["pose_net"])

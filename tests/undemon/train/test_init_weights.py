@@ -88,8 +88,9 @@ def test_init_refuses_another_network(tiny_model_dir: Path, tiny_kitti_raw: Path
     cfg = TrainConfig(**{**init.net_config, "height": 256}, steps=2, device="cpu", threads=1).validate()
     with pytest.raises(BadInputError) as api:
         Trainer(cfg, tiny_kitti_raw, tmp_path / "run", log=lambda _: None, init=init)
-    assert str(api.value) == (f"{tiny_model_dir}: --init weights have height 128, not 256: leave the option out "
-                              f"or give --height 128")
+    assert str(api.value) == (f"{tiny_model_dir}: --init weights are 128x256, not 256x256: the pose network's "
+                              f"fully connected layer fixes its input size; train at 128x256, or train the depth "
+                              f"network alone at 256x256 with --stereo-only")
     result = CliRunner().invoke(train_main, ["--data", str(tiny_kitti_raw), "--out", str(tmp_path / "run"),
                                              "--steps", "2", "--threads", "1", "--device", "cpu",
                                              "--init", str(tiny_model_dir), "--height", "256"])
@@ -102,6 +103,29 @@ def test_init_refuses_another_network(tiny_model_dir: Path, tiny_kitti_raw: Path
                                             r"--pose-width-mult 0.0625$"):
         Trainer(cfg, tiny_kitti_raw, tmp_path / "run", log=lambda _: None, init=init)
     assert not (tmp_path / "run").exists()
+
+
+def test_stereo_only_starts_the_depth_network_at_another_size(tiny_model_dir: Path, tiny_kitti_raw: Path,
+                                                              tmp_path: Path) -> None:
+    """The DispNet's weights run at any size: a --stereo-only run at 256x256 starts from the 128x256
+    folder's depth network (the same weights), and says that the pose network cannot follow."""
+    init = load_init(tiny_model_dir)
+    cfg = TrainConfig(**{**init.net_config, "height": 256}, use_temporal=False, batch_size=2, steps=1,
+                      val_every=1000, checkpoint_every=1, log_every=1, device="cpu", threads=1).validate()
+    notes: list[str] = []
+    trainer = Trainer(cfg, tiny_kitti_raw, tmp_path / "run", log=notes.append, init=init)
+    for name, value in trainer.disp_net.state_dict().items():
+        torch.testing.assert_close(value, init.disp_state[name], rtol=0, atol=0)
+    assert any("pose network cannot take its 128x256 weights" in n for n in notes)
+    image = np.random.default_rng(4).random((1, 3, 256, 256), dtype=np.float32)
+    with torch.no_grad():  # the export of the folder at 256x256 computes the same
+        disp_t = DispExport(trainer.disp_net).eval()(torch.from_numpy(image)).numpy()
+    from undemon.export import export_checkpoint
+
+    export_checkpoint(tiny_model_dir, tmp_path / "big", height=256, width=256)
+    np.testing.assert_allclose(disp_t, _onnx(tmp_path / "big" / "disp.onnx", image), rtol=1e-4, atol=1e-6)
+    trainer.run()
+    assert load_checkpoint(tmp_path / "run" / "last.pt")["config"]["height"] == 256
 
 
 def test_init_cli(tiny_checkpoint: Path, tiny_model_dir: Path, tiny_kitti_raw: Path, tmp_path: Path) -> None:
@@ -119,7 +143,7 @@ def test_init_cli(tiny_checkpoint: Path, tiny_model_dir: Path, tiny_kitti_raw: P
     assert result.exit_code == 2 and "width-mult 0.0625, not 0.03125" in result.output
     result = runner.invoke(train_main, [*base, "--out", str(tmp_path / "b"), "--init", str(tiny_model_dir),
                                         "--height", "256"])
-    assert result.exit_code == 2 and "height 128, not 256" in result.output
+    assert result.exit_code == 2 and "are 128x256, not 256x256" in result.output
     assert not (tmp_path / "b").exists()
     result = runner.invoke(train_main, [*base, "--out", str(tmp_path / "a"), "--init", str(tiny_checkpoint),
                                         "--resume"])
@@ -138,7 +162,7 @@ def test_a_shape_in_the_config_file_counts_as_given(tiny_checkpoint: Path, tiny_
     tall = tmp_path / "tall.toml"
     tall.write_text("height = 256\n")
     result = runner.invoke(train_main, [*base, "--out", str(tmp_path / "a"), "--config", str(tall)])
-    assert result.exit_code == 2 and "height 128, not 256" in result.output
+    assert result.exit_code == 2 and "are 128x256, not 256x256" in result.output
     assert not (tmp_path / "a").exists()
     wide = tmp_path / "wide.toml"
     wide.write_text("[train]\nwidth_mult = 0.125\n")
