@@ -9,7 +9,7 @@ import click
 
 from undemon.backend_names import CHOICES as BACKEND_CHOICES
 from undemon.bench.runners import BACKEND_RUNTIMES, RUNTIMES
-from undemon.cli.common import check_output_files, run_cli, version_option
+from undemon.cli.common import Command, check_output_files, run_cli, version_option
 from undemon.precision import CHOICES as PRECISION_CHOICES
 
 __all__ = ["main"]
@@ -57,7 +57,8 @@ Benchmark on a quiet machine: other processes inflate every figure (the ratios h
 """
 
 
-@click.command(epilog=EXAMPLES, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.command(cls=Command, epilog=EXAMPLES,
+               context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @version_option
 @click.option("--model", type=click.Path(path_type=Path), default=None,
               help="Model folder from undemon-export [the bundled model].")

@@ -11,9 +11,13 @@ blocks and ``undemon.atomic`` remove partial files; odometry keeps the poses so 
 then prints ``interrupted (SIGINT)`` / ``interrupted (SIGTERM)`` and exits 130 / 143 (128 + signal;
 a KeyboardInterrupt without a signal: ``interrupted``, 130).
 
+Every command is a ``Command`` (a ``Group`` with subcommands): click's own usage errors (a missing
+argument, a bad option value, an unknown option or subcommand) are one line too, ``error: MESSAGE
+(see COMMAND --help)``, exit code 2, instead of click's usage block.
+
 Example::
 
-    @click.command()
+    @click.command(cls=Command)
     @click.argument("path")
     @run_cli
     def main(path: str) -> None:
@@ -22,6 +26,7 @@ Example::
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import signal
@@ -36,7 +41,8 @@ from undemon.errors import UndemonError
 from undemon.signals import interrupt_on_signals
 from undemon.wording import install_hint
 
-__all__ = ["run_cli", "version_option", "progress", "progress_wrapper", "log", "fail", "check_output_files"]
+__all__ = ["run_cli", "version_option", "progress", "progress_wrapper", "log", "fail", "check_output_files",
+           "Command", "Group", "OneLineUsageError"]
 
 # Native libraries print their own diagnostics on stderr (FFmpeg: "moov atom not found", OpenCV:
 # "[ WARN:0@...]") for problems that the commands report themselves in one line. Quiet by default
@@ -57,6 +63,60 @@ def version_option(func: F) -> F:
 
     return click.version_option(__version__, "--version", message="%(prog)s %(version)s",
                                 help="Show the undemon version and exit.")(func)
+
+
+class OneLineUsageError(click.UsageError):
+    """A usage error (missing argument, bad option value, unknown option or command) shown as one
+    line, ``error: MESSAGE (see COMMAND --help)``, exit code 2, instead of click's usage block."""
+
+    def __init__(self, message: str, ctx: click.Context | None, command_path: str) -> None:
+        super().__init__(message, ctx)
+        self.command_path = ctx.command_path if ctx is not None else command_path
+
+    def show(self, file: Any = None) -> None:
+        text = " ".join(self.format_message().split()).rstrip(".")
+        text = text[:1].lower() + text[1:] if text[1:2].islower() else text
+        click.echo(f"error: {text} (see {self.command_path} --help)", err=True)
+
+
+@contextlib.contextmanager
+def _one_line_usage(command_path: str) -> Iterator[None]:
+    """Re-raise click's usage errors as ``OneLineUsageError`` (a request for help is left alone)."""
+    try:
+        yield
+    except (OneLineUsageError, click.exceptions.NoArgsIsHelpError):
+        raise
+    except click.UsageError as exc:
+        raise OneLineUsageError(exc.format_message(), exc.ctx, command_path) from exc
+
+
+def _path(info_name: str | None, parent: click.Context | None) -> str:
+    """The command path of a context about to be made (``undemon-infer odometry``)."""
+    return " ".join(n for n in (parent.command_path if parent is not None else "", info_name or "") if n)
+
+
+class Command(click.Command):
+    """The click command class of every undemon command: usage errors in one line (``OneLineUsageError``)."""
+
+    def make_context(self, info_name: str | None, args: list[str], parent: click.Context | None = None,
+                     **extra: Any) -> click.Context:
+        with _one_line_usage(_path(info_name, parent)):
+            return super().make_context(info_name, args, parent, **extra)
+
+
+class Group(click.Group):
+    """The click group class of the undemon commands with subcommands (``Command`` for each)."""
+
+    command_class = Command
+
+    def make_context(self, info_name: str | None, args: list[str], parent: click.Context | None = None,
+                     **extra: Any) -> click.Context:
+        with _one_line_usage(_path(info_name, parent)):
+            return super().make_context(info_name, args, parent, **extra)
+
+    def invoke(self, ctx: click.Context) -> Any:
+        with _one_line_usage(ctx.command_path):  # an unknown subcommand
+            return super().invoke(ctx)
 
 
 def fail(message: str, exit_code: int) -> None:

@@ -8,8 +8,8 @@ from typing import Any
 import click
 import numpy as np
 
-from undemon.cli.common import (both_directions_option, centre_option, check_output_files, mirror_option, run_cli,
-                                 version_option)
+from undemon.cli.common import (Group, both_directions_option, centre_option, check_output_files, mirror_option,
+                                 run_cli, version_option)
 from undemon.errors import BadInputError
 from undemon.wording import counted
 
@@ -83,7 +83,7 @@ num_images, per_image.
 """
 
 
-@click.group(epilog=GROUP_EXAMPLES, context_settings=CONTEXT)
+@click.group(cls=Group, epilog=GROUP_EXAMPLES, context_settings=CONTEXT)
 @version_option
 def main() -> None:
     """Evaluate depth and ego-motion with the protocols of the UnDEMoN paper.

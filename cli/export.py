@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from undemon.cli.common import run_cli, version_option
+from undemon.cli.common import Command, run_cli, version_option
 
 __all__ = ["main"]
 
@@ -39,7 +39,8 @@ model 5.5% worse in held-out Abs Rel than frames from all 26 (models/README.md).
 """
 
 
-@click.command(epilog=EXAMPLES, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.command(cls=Command, epilog=EXAMPLES,
+               context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @version_option
 @click.argument("checkpoint", type=click.Path(path_type=Path))
 @click.option("--out", "out", type=click.Path(path_type=Path), default=Path("export"), show_default=True,

@@ -8,6 +8,7 @@ import click
 import numpy as np
 
 from undemon.backend_names import CHOICES as BACKEND_CHOICES
+from undemon.cli.common import Group
 from undemon.cli.common import log as _log
 from undemon.cli.common import (both_directions_option, centre_option, mirror_option, note_if_not_centred,
                                  progress_wrapper, run_cli, version_option)
@@ -143,7 +144,7 @@ def save_option(default: str = "npy,color"):  # noqa: ANN201
                              "color (JPEG view of the disparity), ply (point cloud).")
 
 
-@click.group(epilog=GROUP_EXAMPLES, context_settings=CONTEXT)
+@click.group(cls=Group, epilog=GROUP_EXAMPLES, context_settings=CONTEXT)
 @version_option
 def main() -> None:
     """Metric depth and ego-motion from monocular images (UnDEMoN, ONNX runtime, no torch)."""

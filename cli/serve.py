@@ -8,6 +8,7 @@ from pathlib import Path
 import click
 
 from undemon.backend_names import CHOICES as BACKEND_CHOICES
+from undemon.cli.common import Command
 from undemon.cli.common import log as _log
 from undemon.cli.common import (both_directions_option, centre_option, mirror_option, note_if_not_centred, run_cli,
                                  version_option)
@@ -77,7 +78,7 @@ def _listen(host: str, port: int) -> socket.socket:
     return sock
 
 
-@click.command(epilog=EXAMPLES, context_settings=CONTEXT)
+@click.command(cls=Command, epilog=EXAMPLES, context_settings=CONTEXT)
 @click.option("--model", type=click.Path(path_type=Path), default=None,
               help="Model folder from undemon-export [the bundled model].")
 @click.option("--host", default="127.0.0.1", show_default=True,

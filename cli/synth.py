@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from undemon.cli.common import run_cli, version_option
+from undemon.cli.common import Command, run_cli, version_option
 from undemon.wording import counted
 
 __all__ = ["main", "PRESET_NAMES"]
@@ -73,7 +73,7 @@ def _resumed(kept: int, sequences: int, complete: bool) -> str | None:
     return None
 
 
-@click.command(help=_HELP, context_settings={"help_option_names": ["-h", "--help"]})
+@click.command(cls=Command, help=_HELP, context_settings={"help_option_names": ["-h", "--help"]})
 @version_option
 @click.argument("out_dir", type=click.Path(path_type=Path, file_okay=True, dir_okay=True))
 @click.option("--layout", type=click.Choice(["raw", "odometry", "both", "plain"]), default="both", show_default=True,

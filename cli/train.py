@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from undemon.cli.common import run_cli, version_option
+from undemon.cli.common import Command, run_cli, version_option
 from undemon.errors import BadInputError
 from undemon.precision import TRAINING as TRAINING_PRECISIONS
 
@@ -21,7 +21,8 @@ Examples:
 """
 
 
-@click.command(epilog=EXAMPLES, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.command(cls=Command, epilog=EXAMPLES,
+               context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @version_option
 @click.option("--data", "data", type=click.Path(path_type=Path), required=True,
               help="KITTI raw root (DATE/..._sync), KITTI odometry root (sequences/NN), or a plain stereo folder "
