@@ -13,7 +13,8 @@ from undemon.wording import counted
 __all__ = ["main", "PRESET_NAMES"]
 
 # The presets of undemon.data.synth.presets.PRESETS, named here so that --help needs no numpy.
-PRESET_NAMES = ["train", "heldout", "heldout-wide", "train-close", "heldout-close"]
+PRESET_NAMES = ["train", "heldout", "heldout-wide", "train-close", "heldout-close", "city", "heldout-city", "road",
+                "heldout-road", "traffic", "heldout-traffic", "kitti-mix", "heldout-kitti-mix"]
 
 _HELP = """Render synthetic rectified stereo drives with exact ground truth into OUT_DIR.
 
@@ -42,8 +43,23 @@ Presets (--preset):
                 them; drive i is train's drive i (same street, cars, light) with only a close
                 street's frontage changed.
   heldout-close heldout, built as train-close.
-Held-out drives: render them with --preset heldout / heldout-wide / heldout-close (their random
-streams are disjoint from train's for every --seed); keep those folders out of training.
+  city          2-3 lanes a direction, shop fronts 0-0.6 m behind the sidewalk (10-30 m high,
+                windows, awnings), traffic lights at the crossings, street lights, pedestrians
+                and cyclists, moving traffic, parked vans, box trucks, buses and trailers;
+                bridges and underpasses over some drives (their shadows, the exposure opening).
+  road          a country road through open fields (far horizon), woods and tree lines, with
+                guard rails, fences, utility poles, traffic (oncoming and ahead, trucks) and
+                some bridges and underpasses; 8-22 m/s.
+  traffic       train's streets with moving cars: one 5-40 m ahead in the camera's lane in most
+                drives, others oncoming and in the other lanes (passing right beside it), and
+                parked and moving vans, box trucks, buses and trailers.
+  kitti-mix     each drive one type, drawn as KITTI's raw drives are (approximately: city 30%,
+                residential 40%, road 20%, campus and other 10%), with some traffic in each.
+  heldout-city, heldout-road, heldout-traffic, heldout-kitti-mix: the same settings from random
+                streams that no training preset uses (any seed).
+Moving objects break a static scene (as KITTI's traffic does); they cover a moderate share of the
+pixels. Held-out drives: render them with a heldout-* preset (their random streams are disjoint
+from every training preset's for every --seed); keep those folders out of training.
 
 \b
 Layouts:
@@ -57,6 +73,7 @@ Example:
   undemon-synth data/synth --sequences 30 --frames 200 --height 128 --width 256 --seed 0
   undemon-synth data/heldout --preset heldout --sequences 4 --frames 200 --height 128 --width 256
   undemon-synth data/heldout-wide --preset heldout-wide --sequences 2 --frames 200 --height 128 --width 256
+  undemon-synth data/mix --preset kitti-mix --sequences 30 --frames 200 --height 128 --width 256
 """
 
 

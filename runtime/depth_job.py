@@ -189,7 +189,7 @@ def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEst
             try:
                 camera = resolve_camera(path, w, h, flags, fallback)
             except BadInputError as exc:
-                if not skip_bad or (flags is not None and flags.given):  # the flags' fault, not the file's
+                if not skip_bad:
                     raise
                 skip(path, exc)
                 continue

@@ -55,9 +55,8 @@ class CameraFlags:
             if name in ("fx", "fy") and not float(value) > 0:
                 raise BadInputError(f"--{name} must be > 0 pixels (got {value})")
 
-    def camera(self, width: int, height: int, where: object = None) -> Camera:
-        """The camera these flags describe for a ``width`` x ``height`` image (``where``: the image,
-        named in the message when given).
+    def camera(self, width: int, height: int) -> Camera:
+        """The camera these flags describe for a ``width`` x ``height`` image.
 
         Raises BadInputError for the flags :meth:`check` refuses, or a principal point outside
         the image.
@@ -70,9 +69,7 @@ class CameraFlags:
         cx = float(self.cx) if self.cx is not None else (width - 1) / 2.0  # the image centre (undemon.camera)
         cy = float(self.cy) if self.cy is not None else (height - 1) / 2.0
         if not (0 <= cx <= width and 0 <= cy <= height):
-            prefix = f"{where}: " if where is not None else ""
-            raise BadInputError(f"{prefix}principal point ({cx}, {cy}) lies outside the {width}x{height} image "
-                                "(--cx/--cy: pixels of the input image)")
+            raise BadInputError(f"principal point ({cx}, {cy}) lies outside the {width}x{height} image")
         return Camera(fx, fy, cx, cy, int(width), int(height), source="flags --fx/--fy/--cx/--cy")
 
 
@@ -146,7 +143,7 @@ def resolve_camera(input_path: str | Path | None, width: int, height: int, flags
 
     calib = find_calibration(input_path) if input_path is not None else None
     if flags is not None and flags.given:
-        cam = flags.camera(width, height, input_path)
+        cam = flags.camera(width, height)
         if calib is None:
             return cam
         return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height,

@@ -26,13 +26,32 @@ KITTI's residential streets. They draw on the same random streams as ``train`` a
 drive i of ``train-close`` is drive i of ``train`` (the same street, drive, cars and light), with
 only the frontage of a close street changed; a drive whose street is not close is the same drive,
 pixel for pixel.
+
+``city``, ``road`` and ``traffic`` add the street types of KITTI's raw drives that the presets
+above do not draw (``undemon.data.synth.city``, ``undemon.data.synth.rural``,
+``undemon.data.synth.traffic``): ``city`` has 2-3 lanes a direction, shop fronts 0-0.6 m behind
+the sidewalk (10-30 m high, with windows and awnings), traffic lights at the crossings, street
+lights, pedestrians and cyclists, moving traffic and parked vans, trucks and buses; ``road``
+runs through open fields (a far horizon), woods and tree lines, with guard rails, fences,
+utility poles and traffic; ``traffic`` is ``train``'s streets with moving cars (one 5-40 m ahead
+in the camera's lane in most drives, others oncoming and in the other lanes) and parked vans,
+box trucks, buses and trailers. City and road drives pass under bridges and underpasses (their
+shadows, and the auto exposure opening under them). ``kitti-mix`` draws each drive as one type,
+as KITTI's raw drives are distributed (approximately: city 30%, residential 40%, road 20%,
+campus and other 10%). Each has a held-out twin (``heldout-city``, ``heldout-road``,
+``heldout-traffic``, ``heldout-kitti-mix``) with its own random streams, disjoint from every
+training preset's for every seed. Their new random numbers come from streams of their own, so
+the presets above draw exactly what they drew before.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["SynthSettings", "PRESETS", "DEFAULT_PRESET", "get_preset"]
+__all__ = ["SynthSettings", "PRESETS", "DEFAULT_PRESET", "get_preset", "DRIVE_TYPES", "MIX_SHARES", "drive_type",
+           "drive_settings", "STREET_TYPES"]
+
+STREET_TYPES = ("street", "city", "road")  # what make_scene builds (street: the residential / town street)
 
 
 @dataclass(frozen=True)
@@ -69,6 +88,13 @@ class SynthSettings:
     residential_probability: float = 0.75        # narrow streets of houses, parking both sides, trees, hedges
     residential_lane_width: tuple[float, float] = (2.7, 3.3)
     close_frontage_probability: float = 0.0      # residential streets whose houses stand close (see scene)
+    street_type: str = "street"                  # one of STREET_TYPES
+    traffic: float = 0.0                         # moving vehicles per 100 m of lane (0: a static street)
+    lead_probability: float = 0.0                # drives with a car 5-40 m ahead in the camera's lane
+    large_share: float = 0.0                     # parked vehicles that are vans, box trucks, buses, trailers
+    bridge_probability: float = 0.0              # drives that pass under bridges and underpasses
+    people: float = 0.0                          # pedestrians per 10 m of sidewalk (cyclists: a fifth of that)
+    mix: tuple[tuple[str, float], ...] = ()      # (DRIVE_TYPES name, share): each drive is one type
 
 
 PRESETS: dict[str, SynthSettings] = {
@@ -85,6 +111,38 @@ PRESETS: dict[str, SynthSettings] = {
     "train-close": SynthSettings(name="train-close", stream=0, close_frontage_probability=0.5),
     "heldout-close": SynthSettings(name="heldout-close", stream=1, close_frontage_probability=0.5),
 }
+_TRAFFIC = dict(traffic=1.0, lead_probability=0.7, large_share=0.3, lane_change_probability=0.15)
+_CITY = dict(street_type="city", lanes_per_side=(2, 3), lane_width=(3.0, 3.5), sidewalk=(2.5, 5.0),
+             setback_extra=(0.0, 0.6), gap_probability=0.08, gap_length=(3.0, 9.0), obstacle_spacing=(60.0, 160.0),
+             max_speed=16.0, cruise_speed=(0.5, 14.0), stop_probability=0.25, residential_probability=0.0,
+             traffic=1.2, lead_probability=0.6, large_share=0.25, bridge_probability=0.3, people=1.0)
+_ROAD = dict(street_type="road", lanes_per_side=(1, 1), lane_width=(3.0, 3.6), sidewalk=(0.6, 1.2),
+             max_speed=22.0, cruise_speed=(8.0, 22.0), stop_probability=0.05, max_curvature=1.0 / 30.0,
+             lane_change_probability=0.15, obstacle_spacing=(150.0, 400.0), residential_probability=0.0,
+             traffic=0.5, lead_probability=0.4, large_share=0.4, bridge_probability=0.35)
+PRESETS.update({
+    "city": SynthSettings(name="city", stream=3, **_CITY),
+    "heldout-city": SynthSettings(name="heldout-city", stream=4, **_CITY),
+    "road": SynthSettings(name="road", stream=5, **_ROAD),
+    "heldout-road": SynthSettings(name="heldout-road", stream=6, **_ROAD),
+    "traffic": SynthSettings(name="traffic", stream=7, **_TRAFFIC),
+    "heldout-traffic": SynthSettings(name="heldout-traffic", stream=8, **_TRAFFIC),
+})
+# The drive types of the mix: KITTI's raw categories (residential: train's residential streets with
+# some traffic; campus and other: train's town streets, with traffic and a few big vehicles).
+DRIVE_TYPES: dict[str, SynthSettings] = {
+    "city": PRESETS["city"],
+    "residential": SynthSettings(name="residential", stream=0, residential_probability=1.0, traffic=0.4,
+                                 lead_probability=0.35, large_share=0.08, lane_change_probability=0.25),
+    "road": PRESETS["road"],
+    "campus": SynthSettings(name="campus", stream=0, residential_probability=0.0, traffic=0.5, lead_probability=0.4,
+                            large_share=0.15, people=0.4),
+}
+MIX_SHARES = (("city", 0.3), ("residential", 0.4), ("road", 0.2), ("campus", 0.1))  # approximate, as KITTI raw
+PRESETS.update({
+    "kitti-mix": SynthSettings(name="kitti-mix", stream=9, mix=MIX_SHARES),
+    "heldout-kitti-mix": SynthSettings(name="heldout-kitti-mix", stream=10, mix=MIX_SHARES),
+})
 DEFAULT_PRESET = "train"
 
 
@@ -96,3 +154,28 @@ def get_preset(name: str | SynthSettings) -> SynthSettings:
         from undemon.errors import BadInputError
         raise BadInputError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}")
     return PRESETS[name]
+
+
+def drive_type(seed: int, index: int, preset: str | SynthSettings) -> str:
+    """The type (a DRIVE_TYPES name) of drive ``index`` of a mix preset, drawn from a stream of its
+    own (no other draw of the drive moves); a preset without a mix: its name."""
+    import numpy as np
+
+    cfg = get_preset(preset)
+    if not cfg.mix:
+        return cfg.name
+    names, shares = zip(*cfg.mix)
+    r = np.random.default_rng([int(seed), int(index), 7919 * cfg.stream + 1, 29]).random()
+    return names[int(np.searchsorted(np.cumsum(shares) / sum(shares), r, side="right"))]
+
+
+def drive_settings(seed: int, index: int, preset: str | SynthSettings) -> SynthSettings:
+    """The settings that drive ``index`` is drawn with: a mix preset's drive type under the mix's
+    name and random streams; any other preset as it is."""
+    import dataclasses
+
+    cfg = get_preset(preset)
+    if not cfg.mix:
+        return cfg
+    base = DRIVE_TYPES[drive_type(seed, index, cfg)]
+    return dataclasses.replace(base, name=cfg.name, stream=cfg.stream, mix=())

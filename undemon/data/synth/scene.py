@@ -31,13 +31,14 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from undemon.data.synth import props
-from undemon.data.synth.kinds import (BOX, BUILDING, CABIN, CAR, CROWN, GROUND, HEDGE, N_PARAMS, PHOTO, PHOTO_MODE,
+from undemon.data.synth import bridges, props, traffic
+from undemon.data.synth.kinds import (BOX, BRIDGE, BUILDING, CABIN, CAR, CROWN, GROUND, HEDGE, N_PARAMS, PHOTO, PHOTO_MODE,
                                       PHOTO_SIZE, PHOTO_V, POLE, ROOF, SIGN, SKY, TRUNK, WALL, WHEEL)
 from undemon.data.synth.path import StreetPath, Trajectory
 from undemon.data.synth.presets import SynthSettings, get_preset
 from undemon.data.synth.rig import CAMERA_HEIGHT_M
 from undemon.data.synth.shadow import ShadowMap, make_shadow_map
+from undemon.data.synth.traffic import Movers
 
 __all__ = ["Scene", "RoadLayout", "Lighting", "StreetUV", "make_scene", "road_layout", "footprint_distance",
            "CLEARANCE_M", "BUILDING", "CAR", "CABIN", "POLE", "TRUNK", "CROWN", "BOX", "WALL", "WHEEL", "HEDGE",
@@ -67,6 +68,7 @@ class RoadLayout:
     residential: bool = False          # a narrow street of houses, front gardens, hedges and trees
     close_frontage: bool = False       # residential, with the houses and garden trees close to the sidewalk
     asphalt: tuple[float, float, float] = (0.30, 0.30, 0.31)  # mean albedo of the road surface
+    rural: bool = False                # a country road: grass verge and fields beyond the shoulders
 
 
 @dataclass(frozen=True)
@@ -145,6 +147,15 @@ class Scene:
     ground_y: float = CAMERA_HEIGHT_M
     photos: tuple[str, ...] = ()  # names of the photographic textures (skimage.data) the params index
     shadow: ShadowMap | None = None  # sun shadows and contact darkening on the road (undemon.data.synth.shadow)
+    movers: Movers | None = None  # the last rows move from frame to frame (undemon.data.synth.traffic)
+    covers: tuple[tuple[float, float, float], ...] = ()  # bridges over the road: (u0, u1 metres, exposure gain)
+
+    def at_frame(self, i: int) -> Scene:
+        """The scene as frame ``i`` sees it: the movers placed for that frame (itself if none move)."""
+        if self.movers is None or not len(self.movers.owner):
+            return self
+        corners = self.movers.corners_at(self.corners, i)
+        return dataclasses.replace(self, corners=corners, normals=_normals(corners))
 
     @functools.cached_property
     def edge_table(self) -> np.ndarray:
@@ -215,7 +226,8 @@ class _Builder:
         if not self.rows or len(path_xz) < 2:
             return
         near = footprint_distance(np.stack([r[0] for r in self.rows]), path_xz, reach=clearance) < clearance
-        self._drop_groups(near)
+        overhead = np.array([r[3] == BRIDGE and r[2] < CAMERA_HEIGHT_M - bridges.OVERHEAD_M for r in self.rows])
+        self._drop_groups(near & ~overhead)  # a bridge's deck passes over the camera
 
     def drop_degenerate(self, min_width_m: float = 0.01) -> None:
         """Drop every object (all rows of its group) with a footprint that is not strictly convex
@@ -537,6 +549,8 @@ def road_layout(rng: np.random.Generator, cfg: SynthSettings, u_hi: float) -> tu
     parking on both sides (mostly), like KITTI's residential drives; a share of them
     (``cfg.close_frontage_probability``) has its houses and garden trees close to the sidewalk.
     """
+    if cfg.street_type != "street":
+        return _other_layout(rng, cfg, u_hi)
     residential = bool(rng.random() < cfg.residential_probability)
     lane_w = float(rng.uniform(*cfg.lane_width))
     lanes = int(rng.integers(cfg.lanes_per_side[0], cfg.lanes_per_side[1] + 1))
@@ -566,6 +580,44 @@ def road_layout(rng: np.random.Generator, cfg: SynthSettings, u_hi: float) -> tu
                       edge_lines=tuple(edges), crossings=tuple(crossings), lane_width=lane_w, lanes=lanes,
                       lane_lines=lane_lines, residential=residential, close_frontage=close)
     return road, park_right, park_left, sidewalks[0], sidewalks[1]
+
+
+def _other_layout(rng: np.random.Generator, cfg: SynthSettings, u_hi: float) -> tuple[RoadLayout, bool, bool, float,
+                                                                                      float]:
+    """``road_layout`` of a city street or a country road (``cfg.street_type``)."""
+    if cfg.street_type == "city":
+        from undemon.data.synth.city import city_layout
+        return city_layout(rng, cfg, u_hi)
+    from undemon.data.synth.rural import rural_layout
+    return rural_layout(rng, cfg, u_hi)
+
+
+def _other_objects(b: _Builder, streams: list[np.random.Generator], road: RoadLayout, parking: tuple[bool, bool],
+                   walks: tuple[float, float], cfg: SynthSettings, names: tuple[str, ...], u_lo: float, u_hi: float,
+                   y_ground: float, leaf: int) -> None:
+    """The static objects of a city street or a country road (streams 2-12 of ``make_scene``)."""
+    if cfg.street_type == "city":
+        from undemon.data.synth.city import build_city
+        build_city(b, streams[2:13], road, parking, walks, cfg, names, u_lo, u_hi, y_ground, leaf)
+    else:
+        from undemon.data.synth.rural import build_road
+        build_road(b, streams[2:13], road, u_lo, u_hi, y_ground, leaf)
+
+
+def _movers(street: StreetPath, streams: list[np.random.Generator], road: RoadLayout, trajectory: Trajectory,
+            cfg: SynthSettings, static: dict[str, np.ndarray], walks: tuple[float, float],
+            y_ground: float) -> tuple[dict[str, np.ndarray] | None, Movers | None]:
+    """The moving objects of a drive (``undemon.data.synth.traffic``): their arrays and motion, or (None, None)."""
+    mb = _Builder(street)
+    track = traffic.plan_traffic(mb, streams, street, road, trajectory, cfg,
+                                 traffic.statics_on_road(static["corners"], static["kind"]), y_ground, walks)
+    if not mb.rows:
+        return None, None
+    arrays = mb.arrays()
+    owner = np.unique(np.asarray(mb.groups), return_inverse=True)[1].astype(np.int64)
+    if owner.max() + 1 != len(track):
+        raise ValueError("a mover lost its rows")
+    return arrays, Movers(start=len(static["kind"]), owner=owner, base=track[:, 0].copy(), track=track[:, ::2].copy())
 
 
 def _street_uv(street: StreetPath, margin: float = 60.0, res: float = 0.5) -> StreetUV:
@@ -621,11 +673,20 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
     u_lo = max(float(street.u[0]) + 5.0, -40.0)
     u_hi = min(u_hi, float(street.u[-1]) - 5.0)
     b = _Builder(street)
+    extra = [np.random.default_rng(int(x)) for x in rng.integers(0, 2 ** 63 - 1, size=8)]  # new elements only
+    if cfg.street_type != "street":
+        _other_objects(b, streams, road, (park_right, park_left), (walk_right, walk_left), cfg, names, u_lo, u_hi,
+                       y_ground, leaf)
     for j, (side, curb, parking, walk) in enumerate(((1.0, road.curb_right, park_right, walk_right),
                                                     (-1.0, road.curb_left, park_left, walk_left))):
+        if cfg.street_type != "street":
+            break
         _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, names, walk, res,
                    road.close_frontage)
-        if parking:
+        if parking and cfg.large_share > 0:
+            from undemon.data.synth.city import parked_vehicles
+            parked_vehicles(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg.large_share)
+        elif parking:
             _parked_cars(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res)
         _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)
         _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res, leaf=leaf)
@@ -635,6 +696,9 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
             _boxes(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground)
             _walls(b, streams[14 + j], side, curb, u_lo, u_hi, y_ground, n_photo, walk)
     _obstacles(b, streams[12], road, trajectory, u_lo, u_hi, y_ground, n_photo, cfg)
+    covers = ()
+    if cfg.bridge_probability > 0 and extra[0].random() < cfg.bridge_probability:
+        covers = bridges.add_bridges(b, extra[1], road, u_lo, u_hi, y_ground)
     if trajectory is not None:  # last, so that no random number moves: see the module docstring
         b.drop_near(street.to_world(trajectory.lane_u, trajectory.lane_v), CLEARANCE_M)
     light = _exposure_jumps(_lighting(streams[1]), pick, cfg)
@@ -642,5 +706,10 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
     uv = _street_uv(street)
     shadow = make_shadow_map(street, uv, arrays["corners"], arrays["y_top"], arrays["y_bottom"], arrays["kind"],
                              light.sun_dir, y_ground)
+    movers = None
+    if trajectory is not None and (cfg.traffic > 0 or cfg.lead_probability > 0 or cfg.people > 0):
+        moving, movers = _movers(street, extra[2:7], road, trajectory, cfg, arrays, (walk_right, walk_left), y_ground)
+        if moving is not None:
+            arrays = {k: np.concatenate([arrays[k], moving[k]]) for k in arrays}
     return Scene(street=street, road=road, lighting=light, uv=uv, texture_seed=texture_seed, ground_y=y_ground,
-                 photos=tuple(names), shadow=shadow, **arrays)
+                 photos=tuple(names), shadow=shadow, movers=movers, covers=covers, **arrays)

@@ -18,7 +18,8 @@ from undemon.camera import Camera
 from undemon.data.synth.lens import PLAIN, Lens, apply_lens, draw_lens
 from undemon.data.synth.lidar import velodyne_points
 from undemon.data.synth.path import Trajectory, make_street, make_trajectory
-from undemon.data.synth.presets import DEFAULT_PRESET, SynthSettings, get_preset
+from undemon.data.synth.bridges import cover_gain
+from undemon.data.synth.presets import DEFAULT_PRESET, SynthSettings, drive_settings
 from undemon.data.synth.render import render_view, right_pose
 from undemon.data.synth.rig import BASELINE_M, synth_camera, velo_to_cam
 from undemon.data.synth.scene import RoadLayout, Scene, make_scene, road_layout
@@ -65,8 +66,9 @@ class SynthSequence:
     def render(self, i: int) -> SynthFrame:
         """Render frame ``i`` (left, right, left depth, velodyne scan)."""
         pose = self.trajectory.poses[i]
-        rgb_l, hits, grey = render_view(self.scene, pose, self.camera, self.supersample)
-        rgb_r, _, _ = render_view(self.scene, right_pose(pose, self.baseline_m), self.camera, self.supersample)
+        scene = self.scene.at_frame(i)  # the movers where they are in frame i
+        rgb_l, hits, grey = render_view(scene, pose, self.camera, self.supersample)
+        rgb_r, _, _ = render_view(scene, right_pose(pose, self.baseline_m), self.camera, self.supersample)
         rng = np.random.default_rng([self.seed, self.index, i, 1, 7919 * self.stream + 1])
         exposure = float(self.exposures[i])
         left = apply_lens(rgb_l, self.lens, exposure, rng)
@@ -94,7 +96,7 @@ def _auto_exposure_track(scene: Scene, poses: np.ndarray, target: float) -> np.n
     The gain of frame i depends on frames <= i only, so a shorter drive is a prefix of a longer one.
     """
     n = len(poses)
-    metered = np.array([_auto_exposure(scene, poses[k], target) for k in range(0, n, _AE_EVERY)])
+    metered = np.array([_auto_exposure(scene.at_frame(k), poses[k], target) for k in range(0, n, _AE_EVERY)])
     i = np.arange(n)
     k = i // _AE_EVERY
     prev = metered[np.maximum(k - 1, 0)]
@@ -117,7 +119,7 @@ def _street_length(cfg: SynthSettings, frames: int) -> float:
 def drive_layout(seed: int, index: int, frames: int, preset: str | SynthSettings = DEFAULT_PRESET) -> RoadLayout:
     """The road layout of ``make_sequence(seed, index, frames, ...)`` (residential, close frontage,
     lanes, curbs), without building its scene: milliseconds instead of seconds."""
-    cfg = get_preset(preset)
+    cfg = drive_settings(seed, index, preset)
     _, streams = _drive_streams(seed, index, cfg)
     return road_layout(streams[3], cfg, _street_length(cfg, frames))[0]
 
@@ -131,7 +133,7 @@ def make_sequence(seed: int, index: int, frames: int, height: int, width: int, s
     the procedural textures only (no scikit-image needed); ``lens=False``: no vignetting, blur or
     JPEG (light sensor noise only), the same scene and depth.
     """
-    cfg = get_preset(preset)
+    cfg = drive_settings(seed, index, preset)  # a mix preset: this drive's type
     root, (street_rng, path_rng, scene_rng, layout_rng) = _drive_streams(seed, index, cfg)
     texture_seed = int(root.integers(1 << 30))
     drive_lens = draw_lens(np.random.default_rng(int(root.integers(0, 2 ** 63 - 1))))
@@ -145,9 +147,12 @@ def make_sequence(seed: int, index: int, frames: int, height: int, width: int, s
                        trajectory=trajectory, photos=photos, layout=layout)
     camera = synth_camera(width, height)
     gain = _auto_exposure_track(scene, trajectory.poses, target_level)
+    exposures = gain * np.asarray(scene.lighting.exposure(trajectory.times))
+    if scene.covers:  # the auto exposure opens under bridges
+        exposures = exposures * cover_gain(trajectory.times, trajectory.u, scene.covers)
     return SynthSequence(seed=int(seed), index=int(index), scene=scene, trajectory=trajectory, camera=camera,
                          baseline_m=BASELINE_M, velo_to_cam=velo_to_cam(),
-                         exposures=gain * np.asarray(scene.lighting.exposure(trajectory.times)),
+                         exposures=exposures,
                          supersample=supersample,
                          stream=cfg.stream, lens=drive_lens if lens else PLAIN)
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from undemon.data.synth import materials
 from undemon.data.synth import photo as photo_tex
+from undemon.data.synth import street_kit
 from undemon.data.synth.kinds import (BOX, BUILDING, CABIN, CAR, CROWN, GROUND, HEDGE, PHOTO, PHOTO_MODE, PHOTO_SIZE,
                                       PHOTO_V, POLE, ROOF, SIGN, SKY, TRUNK, WALL, WHEEL)
 from undemon.data.synth.noise import fbm, hash2, pulse_coverage, value_noise
@@ -164,6 +165,8 @@ def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray
     k_left = _box_coverage(v, road.curb_left - 0.22, road.curb_left, fp_v)
     side = np.clip(w_right + w_left, 0, 1)
     kerbs = np.clip(k_right + k_left, 0, 1)
+    if road.rural:  # no kerbs: the shoulder, the verge and the fields
+        pavement = kerb = street_kit.verge(u, v, x, z, fp_n, road, seed)
     out = _mix(albedo, pavement, side)
     return _mix(out, kerb, kerbs)
 
@@ -258,6 +261,9 @@ def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
         elif cls == TRUNK:
             g = fbm((local[sl] + q[:, 3]) * 3, b * 0.5, seed + 311, 1.0, 6, f)
             albedo[sl] = q[:, 0:3] * (0.5 + 1.0 * g)[:, None]
+        elif cls in street_kit.KIT_KINDS:
+            top_h = (scene.ground_y - scene.y_top[obj[sl]]).astype(_F32)
+            albedo[sl] = street_kit.kit_albedo(int(cls), local[sl], a, b, f, q, alen[sl], sd, top_h, seed)
         elif cls in (BOX, WALL):
             g = fbm(local[sl] + q[:, 3], b, seed + 331, 1.0, 6, f)
             if cls == BOX:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from undemon.data.synth.kinds import BUILDING, CAR, WHEEL
+from undemon.data.synth.kinds import BRIDGE, BUILDING, CAR, WHEEL
 
 __all__ = ["ShadowMap", "make_shadow_map", "RES_M", "V_RANGE_M"]
 
@@ -99,6 +99,9 @@ def make_shadow_map(street, uv, corners: np.ndarray, y_top: np.ndarray, y_bottom
         elif h_bottom[n] < 0.05:  # a facade: a lighter darkening at its foot
             feet.append(_densify(foot, 1.0))
             tones.append(160)
+        elif kind[n] == BRIDGE:  # a deck over the road hides most of the sky from the road under it
+            feet.append(_densify(foot, 1.0))
+            tones.append(210)
     # One street-coordinate look-up for all polygon points, then one fill per polygon.
     polys = shadows + feet
     if polys:
