@@ -24,7 +24,7 @@ from undemon.camera import Camera
 from undemon.errors import BadInputError
 
 __all__ = ["CameraFlags", "resolve_camera", "calibration_camera", "check_calibration", "default_camera", "implausible",
-           "camera_log_lines", "PLAUSIBLE_FOV_DEG", "PLAUSIBLE_PIXEL_ASPECT"]
+           "camera_warning", "camera_log_lines", "PLAUSIBLE_FOV_DEG", "PLAUSIBLE_PIXEL_ASPECT"]
 
 
 @dataclass(frozen=True)
@@ -55,8 +55,9 @@ class CameraFlags:
             if name in ("fx", "fy") and not float(value) > 0:
                 raise BadInputError(f"--{name} must be > 0 pixels (got {value})")
 
-    def camera(self, width: int, height: int) -> Camera:
-        """The camera these flags describe for a ``width`` x ``height`` image.
+    def camera(self, width: int, height: int, where: object = None) -> Camera:
+        """The camera these flags describe for a ``width`` x ``height`` image (``where``: the image,
+        named in the message when given).
 
         Raises BadInputError for the flags :meth:`check` refuses, or a principal point outside
         the image.
@@ -69,7 +70,9 @@ class CameraFlags:
         cx = float(self.cx) if self.cx is not None else (width - 1) / 2.0  # the image centre (undemon.camera)
         cy = float(self.cy) if self.cy is not None else (height - 1) / 2.0
         if not (0 <= cx <= width and 0 <= cy <= height):
-            raise BadInputError(f"principal point ({cx}, {cy}) lies outside the {width}x{height} image")
+            prefix = f"{where}: " if where is not None else ""
+            raise BadInputError(f"{prefix}principal point ({cx}, {cy}) lies outside the {width}x{height} image "
+                                "(--cx/--cy: pixels of the input image)")
         return Camera(fx, fy, cx, cy, int(width), int(height), source="flags --fx/--fy/--cx/--cy")
 
 
@@ -95,14 +98,21 @@ def implausible(camera: Camera) -> str | None:
     return "; ".join(problems) + "; depth scales with fx: check the intrinsics"
 
 
+def camera_warning(camera: Camera) -> str | None:
+    """``implausible camera: WHY`` for an implausible ``camera`` (``implausible``), else None: what
+    ``undemon-infer`` prints after ``warning:`` and ``undemon-serve`` answers and logs."""
+    why = implausible(camera)
+    return None if why is None else f"implausible camera: {why}"
+
+
 def camera_log_lines(camera: Camera) -> list[str]:
     """The lines a run prints for the camera it uses: ``camera: SOURCE (fx=...)`` and, for an
-    implausible one, a ``warning:`` line (``implausible``)."""
+    implausible one, a ``warning:`` line (``camera_warning``)."""
     lines = [f"camera: {camera.source} (fx={camera.fx:.2f} fy={camera.fy:.2f} cx={camera.cx:.2f} "
              f"cy={camera.cy:.2f} px at {camera.width}x{camera.height})"]
-    why = implausible(camera)
-    if why is not None:
-        lines.append(f"warning: implausible camera: {why}")
+    warning = camera_warning(camera)
+    if warning is not None:
+        lines.append(f"warning: {warning}")
     return lines
 
 
@@ -143,7 +153,7 @@ def resolve_camera(input_path: str | Path | None, width: int, height: int, flags
 
     calib = find_calibration(input_path) if input_path is not None else None
     if flags is not None and flags.given:
-        cam = flags.camera(width, height)
+        cam = flags.camera(width, height, input_path)
         if calib is None:
             return cam
         return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height,

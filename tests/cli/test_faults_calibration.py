@@ -123,6 +123,23 @@ def test_bad_intrinsics_flags(flags: list[str], message: str, tiny_model_dir: Pa
     assert not out.exists()  # no empty output folder
 
 
+def test_a_principal_point_outside_is_one_line_naming_the_image_even_with_skip_bad(tiny_model_dir: Path,
+                                                                                  tmp_path: Path) -> None:
+    """--cx outside the images is the flags' fault, not a file's: --skip-bad does not skip every
+    image with a line each; one error line names the first image, and nothing is written."""
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for i in range(3):
+        cv2.imwrite(str(folder / f"{i:06d}.png"), np.full((H, W, 3), 90 + i, np.uint8))
+    out = tmp_path / "out"
+    res = _run(infer_main, "depth", folder, "--out", out, "--model", tiny_model_dir, "--fx", "300", "--cx", "1000",
+               "--skip-bad")
+    line = _one_line_error(res, 2, f"{folder / '000000.png'}: principal point (1000.0, 31.5) lies outside the "
+                                   "128x64 image")
+    assert not [ln for ln in res.output.splitlines() if "principal point" in ln and ln != line], res.output
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("flags", [["--fx", "-1"], ["--fx", "700", "--cy", "nan"], ["--cx", "10"]])
 def test_odometry_refuses_bad_intrinsics_flags_even_without_depth(flags: list[str], tiny_model_dir: Path,
                                                                    tmp_path: Path) -> None:
