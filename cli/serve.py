@@ -38,7 +38,9 @@ and trajectories.
 Load: --workers inference workers (one per core by default, each with its own copy of the
 model) behind a queue of --queue-size requests; when it is full the answer is 503 with
 Retry-After. Limits: --max-upload-mb (413 before reading), --max-megapixels (413 from the image
-header), --read-timeout (408). Errors are one-line JSON: {"error": "...", "status": 400}.
+header), --read-timeout (408). Errors are one-line JSON: {"error": "...", "status": 400}, a
+malformed request line or header too; the 503 of --max-connections and a refused WebSocket
+handshake are the HTTP layer's plain text. --access-log: one line per request on stderr.
 \b
 Security: binds to 127.0.0.1 unless --host says otherwise; --token (or UNDEMON_SERVE_TOKEN)
 requires 'Authorization: Bearer TOKEN' on every endpoint but /healthz, /readyz and the static
@@ -62,6 +64,35 @@ def _check_extra() -> None:
     if missing:
         raise BadInputError(f"undemon-serve needs {', '.join(missing)}, which the runtime install leaves out: "
                             f"install the serve extra with: pip install \"undemon[serve]\"")
+
+
+def _check_megapixels(max_megapixels: float) -> None:
+    """BadInputError for a --max-megapixels over the runtime's own limit (images larger than that
+    are refused when decoded, citing that limit instead of the server's)."""
+    from undemon.formats.image_check import MAX_IMAGE_PIXELS
+
+    if max_megapixels * 1e6 > MAX_IMAGE_PIXELS:
+        raise BadInputError(f"--max-megapixels {max_megapixels:g}: more than the runtime's "
+                            f"{MAX_IMAGE_PIXELS / 1e6:g}-megapixel image limit")
+
+
+def log_config(access_log: bool) -> dict:
+    """uvicorn's logging (``logging.config.dictConfig``): its own messages from warning up, the
+    access log (``--access-log``: one line per request at info level) and the service's warnings
+    (logger ``undemon.serve``, lines as ``undemon-infer`` prints them), all on stderr."""
+    from uvicorn.config import LOGGING_CONFIG
+
+    config = {**LOGGING_CONFIG, "formatters": {**LOGGING_CONFIG["formatters"], "plain": {"format": "%(message)s"}}}
+    config["handlers"] = {name: {**handler, "stream": "ext://sys.stderr"}
+                          for name, handler in LOGGING_CONFIG["handlers"].items()}
+    config["handlers"]["plain"] = {"formatter": "plain", "class": "logging.StreamHandler", "stream": "ext://sys.stderr"}
+    config["loggers"] = {
+        "uvicorn": {"handlers": ["default"], "level": "WARNING", "propagate": False},
+        "uvicorn.error": {"level": "WARNING"},
+        "uvicorn.access": {"handlers": ["access"], "level": "INFO" if access_log else "WARNING", "propagate": False},
+        "undemon.serve": {"handlers": ["plain"], "level": "WARNING", "propagate": False},
+    }
+    return config
 
 
 def _listen(host: str, port: int) -> socket.socket:
@@ -94,7 +125,8 @@ def _listen(host: str, port: int) -> socket.socket:
 @click.option("--max-upload-mb", type=click.FloatRange(min=0, min_open=True), default=32.0, show_default=True,
               help="Largest request body (MB); larger ones get 413 before they are read.")
 @click.option("--max-megapixels", type=click.FloatRange(min=0, min_open=True), default=16.0, show_default=True,
-              help="Largest image (from its header, before decoding): 413 above it.")
+              help="Largest image (from its header, before decoding): 413 above it; at most the runtime's "
+                   "image limit (undemon-infer's).")
 @click.option("--max-frames", type=click.IntRange(min=2), default=2000, show_default=True,
               help="Most frames in one /odometry request.")
 @click.option("--read-timeout", type=click.FloatRange(min=0, min_open=True), default=30.0, show_default=True,
@@ -112,7 +144,8 @@ def _listen(host: str, port: int) -> socket.socket:
               show_default=True, help="Inference backend (as undemon-infer).")
 @click.option("--precision", type=click.Choice(PRECISION_CHOICES), default="auto",
               show_default=True, help="Arithmetic (as undemon-infer).")
-@click.option("--access-log", is_flag=True, default=False, help="Log every request on stderr.")
+@click.option("--access-log", is_flag=True, default=False,
+              help="Log every request on stderr (client, request line, status).")
 @mirror_option("serve")
 @both_directions_option
 @centre_option
@@ -133,6 +166,7 @@ def main(model: Path | None, host: str, port: int, workers: int | None, threads:
 
     if token is not None and not token.strip():
         raise BadInputError("--token / UNDEMON_SERVE_TOKEN is empty")
+    _check_megapixels(max_megapixels)
     config = ServeConfig(model=model, backend=backend, precision=precision,
                          workers=workers or default_workers(), threads=threads, queue_size=queue_size,
                          max_upload_bytes=int(max_upload_mb * 1024 * 1024), max_pixels=int(max_megapixels * 1e6),
@@ -150,7 +184,8 @@ def main(model: Path | None, host: str, port: int, workers: int | None, threads:
          f"{config.queue_size}{', token required' if config.token else ''}"
          f"{', CORS ' + ' '.join(cors_origins) if cors_origins else ''}); page at /, API at /docs")
     server = uvicorn.Server(uvicorn.Config(
-        app, log_level="warning", access_log=access_log, lifespan="off", limit_concurrency=max_connections,
+        app, log_config=log_config(access_log), log_level=None, access_log=access_log, lifespan="off",
+        limit_concurrency=max_connections,
         timeout_graceful_shutdown=drain_timeout, ws_max_size=config.max_upload_bytes, timeout_keep_alive=5,
         proxy_headers=False, server_header=False, http=header_timeout_protocol(read_timeout)))
     try:

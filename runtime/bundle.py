@@ -1,18 +1,25 @@
 """Model bundles: a folder with ``disp.onnx`` (depth) and ``pose.onnx`` (ego-motion).
 
 A bundle is what ``undemon-export`` writes (file names: ``undemon.model_format``). ``ModelBundle.load``
-opens the ONNX files a task needs on the chosen backend and precision (``undemon.runtime.backends``),
-checks their metadata (kind, format version, input size) and the folder's ``model.json``
-(``check_summary``), and keeps one session per file. With no
-path it loads the bundled default model from the package ``undemon.models`` (folder ``models/default/``).
+reads the folder's ``model.json`` first (``read_summary``: its values are validated), checks each
+model file of the kinds a task needs (the fp32 and the int8 one) against the size and SHA-256 hash
+recorded there (``verify_file``: a damaged file is refused before any backend reads it; ~1-2 ms per
+MB, once per file and process), then opens the files the task runs on the chosen backend and
+precision (``undemon.runtime.backends``), checks their metadata (kind, format version, input size,
+the baseline ``model.json`` records) and keeps one session per file. A file ``model.json`` records
+no hash for (older or hand-made models) still loads; ``describe()`` says it was not verified. With
+no path it loads the bundled default model from the package ``undemon.models`` (folder
+``models/default/``).
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -20,11 +27,13 @@ import numpy as np
 
 from undemon.camera import Camera
 from undemon.errors import ModelError, first_line
-from undemon.model_format import FORMAT_VERSION, INT8_FILES, IO_NAMES, KINDS, MODEL_FILES, SUMMARY_FILE, ModelMetadata
+from undemon.model_format import (INT8_FILES, IO_NAMES, KINDS, MODEL_FILES, SUMMARY_FILE, ModelMetadata, ModelSummary,
+                                   file_sha256)
 from undemon.precision import CHOICES
 from undemon.runtime.backends import Choice, Session, choose, open_backend_session
 
-__all__ = ["OnnxModel", "ModelBundle", "default_model_dir", "check_summary", "wrong_kind", "MODEL_FILES", "INT8_FILES", "PRECISIONS"]
+__all__ = ["OnnxModel", "ModelBundle", "default_model_dir", "read_summary", "verify_file", "wrong_kind", "MODEL_FILES",
+           "INT8_FILES", "PRECISIONS"]
 
 #: "auto" = the fastest this CPU and installation allow (``undemon.runtime.backends.choose``)
 PRECISIONS = CHOICES
@@ -107,11 +116,13 @@ class ModelBundle:
     """The depth and/or pose model of one export; either may be absent."""
 
     def __init__(self, location: Path, disp: OnnxModel | None = None, pose: OnnxModel | None = None,
-                 choices: dict[str, Choice] | None = None) -> None:
+                 choices: dict[str, Choice] | None = None, unverified: Iterable[str] = ()) -> None:
         self.location = location
         self._models = {"disp": disp, "pose": pose}
         #: the backend / precision chosen per loaded kind, and why
         self.choices: dict[str, Choice] = dict(choices or {})
+        #: names of the checked files ``model.json`` records no SHA-256 for (not verified)
+        self.unverified: tuple[str, ...] = tuple(unverified)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str] | None = None, *, need: Iterable[str] = ("disp", "pose"),
@@ -148,8 +159,12 @@ class ModelBundle:
             return cls._load_file(location, need, threads, precision, backend)
         if not location.exists():
             raise ModelError(f"{location}: model folder not found")
+        # read first, so that a damaged file is refused before a backend reads it; a folder without
+        # one is refused after its files opened (a file of the wrong kind says more)
+        summary = read_summary(location) if (location / SUMMARY_FILE).is_file() else None
         models: dict[str, OnnxModel] = {}
         choices: dict[str, Choice] = {}
+        unverified: list[str] = []
         for kind in need:
             fp32 = location / MODEL_FILES[kind]
             has_int8 = (location / INT8_FILES[kind]).is_file()
@@ -159,14 +174,20 @@ class ModelBundle:
             if precision == "int8" and not has_int8:
                 raise ModelError(f"{location}: no {INT8_FILES[kind]} in this model folder (--precision int8 needs "
                                  f"it: undemon-export --int8); use --precision auto or fp32")
+            for present in (f for f in (fp32, location / INT8_FILES[kind]) if summary is not None and f.is_file()):
+                if not verify_file(summary, present):
+                    unverified.append(present.name)
             choice = choose(backend, precision, has_int8_file=has_int8)
             file = location / (INT8_FILES[kind] if choice.precision == "int8" else MODEL_FILES[kind])
             model = OnnxModel.open(file, threads, backend=choice.backend, precision=choice.precision)
             if model.metadata.kind != kind:
                 raise ModelError(wrong_kind(file, model.metadata.kind, kind))
             models[kind], choices[kind] = model, choice
-        check_summary(location, [m.path for m in models.values()])
-        return cls(location, models.get("disp"), models.get("pose"), choices)
+        if summary is None:
+            summary = read_summary(location)  # ModelError: no model.json
+        for model in models.values():
+            _check_baseline(summary, model)
+        return cls(location, models.get("disp"), models.get("pose"), choices, unverified)
 
     @classmethod
     def _load_file(cls, file: Path, need: tuple[str, ...], threads: int | None, precision: str,
@@ -193,6 +214,9 @@ class ModelBundle:
             for r in (choice.reason.split("; ") if choice else []):
                 if r not in reasons:
                     reasons.append(r)
+        if self.unverified:
+            reasons.append(f"{', '.join(self.unverified)} not verified: {SUMMARY_FILE} records no sha256 for "
+                           f"{'it' if len(self.unverified) == 1 else 'them'}")
         why = f" [{'; '.join(reasons)}]" if reasons else ""
         backends = sorted({m.backend for _, m in loaded})
         if len({m.precision for _, m in loaded}) == 1 and len(backends) == 1:
@@ -241,36 +265,55 @@ def wrong_kind(file: Path, actual: str, wanted: str) -> str:
             f"model; use {MODEL_FILES[wanted]} from the export folder")
 
 
-def check_summary(folder: Path, opened: Iterable[Path]) -> None:
-    """Refuse a model folder whose ``model.json`` (``SUMMARY_FILE``, written by ``undemon-export``)
-    is missing, unreadable, of another format or a newer version, or lists another size for a
-    file that was ``opened`` (a folder that mixes files of two exports). ModelError naming the file."""
+def read_summary(folder: Path) -> ModelSummary:
+    """The folder's ``model.json`` (``SUMMARY_FILE``, written by ``undemon-export``), validated
+    (``ModelSummary.from_json``). ModelError naming the file when it is missing, unreadable, of
+    another format or a newer version, or holds a value the runtime cannot use."""
     path = folder / SUMMARY_FILE
     if not path.is_file():
         raise ModelError(f"{folder}: no {SUMMARY_FILE} in this model folder (undemon-export writes it beside the "
                          f".onnx files); export the model again, or pass one .onnx file as --model")
     try:
-        summary = json.loads(path.read_text(encoding="utf-8"))
+        data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ModelError(f"{path}: not a readable model summary ({first_line(exc)})") from None
-    if not isinstance(summary, dict) or summary.get("format") != "undemon-model":
-        raise ModelError(f"{path}: not an undemon model summary (\"format\": \"undemon-model\" expected)")
-    version = summary.get("format_version")
-    if not isinstance(version, int) or isinstance(version, bool):
-        raise ModelError(f"{path}: format_version must be an integer, got {version!r}")
-    if version > FORMAT_VERSION:
-        raise ModelError(f"{path}: model format version {version} is newer than this undemon reads "
-                         f"({FORMAT_VERSION}); upgrade undemon")
-    listed: dict[str, object] = {}
-    for section in ("files", "int8"):
-        entries = summary.get(section) or {}
-        if not isinstance(entries, dict):
-            raise ModelError(f"{path}: \"{section}\" must be an object")
-        for entry in entries.values():
-            if isinstance(entry, dict) and isinstance(entry.get("file"), str):
-                listed[entry["file"]] = entry.get("bytes")
-    for file in opened:
-        size = listed.get(file.name)
-        if isinstance(size, int) and size != file.stat().st_size:
-            raise ModelError(f"{path}: lists {file.name} with {size} bytes, but the file has {file.stat().st_size}: "
-                             "the folder mixes files of different exports")
+    return ModelSummary.from_json(data, path)
+
+
+def verify_file(summary: ModelSummary, file: Path) -> bool:
+    """Check ``file`` against the size and SHA-256 ``summary`` records for it; False when it records
+    no hash (an older or hand-made model: not verified).
+
+    Raises:
+        ModelError: the size differs (the folder mixes files of different exports) or the hash
+            differs (the file is damaged or was replaced), naming the file.
+    """
+    entry = summary.entries.get(file.name)
+    if entry is None:
+        return False
+    stat = file.stat()
+    if entry.bytes is not None and entry.bytes != stat.st_size:
+        raise ModelError(f"{summary.path}: lists {file.name} with {entry.bytes} bytes, but the file has "
+                         f"{stat.st_size}: the folder mixes files of different exports")
+    if entry.sha256 is None:
+        return False
+    actual = _sha256(str(file.resolve()), stat.st_size, stat.st_mtime_ns, stat.st_ino)
+    if actual != entry.sha256:
+        raise ModelError(f"{file}: damaged or replaced: its SHA-256 is {actual[:16]}..., {summary.path.name} "
+                         f"records {entry.sha256[:16]}...; copy or export the model again")
+    return True
+
+
+@lru_cache(maxsize=64)
+def _sha256(path: str, size: int, mtime_ns: int, inode: int) -> str:
+    """``file_sha256`` once per file version and process (the server loads one model per worker)."""
+    return file_sha256(path)
+
+
+def _check_baseline(summary: ModelSummary, model: OnnxModel) -> None:
+    """ModelError when ``model.json``'s baseline differs from the one in the file's metadata (the
+    one depth is computed with)."""
+    recorded = summary.baseline_m
+    if recorded is not None and not math.isclose(recorded, model.metadata.baseline_m, rel_tol=1e-9):
+        raise ModelError(f"{summary.path}: baseline_m is {recorded:g} m, but {model.path.name}'s metadata says "
+                         f"{model.metadata.baseline_m:g} m: the folder mixes files of different exports")

@@ -94,10 +94,12 @@ class DepthEstimator:
         self.metadata = self.model.metadata
         self.mirror_average = mirror_average
 
-    def network_input(self, image: np.ndarray, order: ChannelOrder = "rgb") -> np.ndarray:
-        """The network input [1, 3, H_net, W_net] float32 of ``image`` (no model call; thread-safe)."""
+    def network_input(self, image: np.ndarray, order: ChannelOrder = "rgb",
+                      name: str | os.PathLike[str] = "image") -> np.ndarray:
+        """The network input [1, 3, H_net, W_net] float32 of ``image`` (no model call; thread-safe);
+        BadInputError naming ``name`` for an image too small (``undemon.runtime.image.to_network_input``)."""
         meta = self.metadata
-        return to_network_input(image, meta.input_height, meta.input_width, order)
+        return to_network_input(image, meta.input_height, meta.input_width, order, name=name)
 
     def run_network(self, x: np.ndarray) -> np.ndarray:
         """Left disparity (fraction of width), (H_net, W_net) float32, of a ``network_input``
@@ -114,7 +116,7 @@ class DepthEstimator:
 
     def file_disparity_fraction(self, path: str | os.PathLike[str]) -> np.ndarray:
         """``disparity_fraction`` of an image file (BadInputError naming a file it cannot read)."""
-        return self.disparity_fraction(read_image(path))
+        return self.run_network(self.network_input(read_image(path), name=path))
 
     def result(self, disp_net: np.ndarray, width: int, height: int, camera: Camera | None = None) -> DepthResult:
         """DepthResult at ``width`` x ``height`` (the input image's size) from ``run_network``'s output."""

@@ -15,7 +15,7 @@ import numpy as np
 from undemon.errors import BadInputError, ModelError
 from undemon.runtime.bundle import ModelBundle, OnnxModel, wrong_kind
 from undemon.runtime.centring import centring_shift, shift_columns
-from undemon.runtime.image import ChannelOrder, resize, to_network_input, to_rgb, to_unit_float
+from undemon.runtime.image import ChannelOrder, to_network_input
 from undemon.runtime.mirror import mirror_about
 from undemon.runtime.transforms import mean_transform, mirror_transform, pose_vec_to_mat
 from undemon.snippet import target_first_order
@@ -64,9 +64,8 @@ class PoseNetSource:
     def prepare(self, frame: np.ndarray) -> np.ndarray:
         """Network input of one frame, float32 [3, H_net, W_net] (or [H_net, W_net, 3], ``channels_last``)."""
         meta = self.model.metadata
-        if self.channels_last:
-            return to_unit_float(resize(to_rgb(frame, self.order), meta.input_width, meta.input_height))
-        return to_network_input(frame, meta.input_height, meta.input_width, self.order)[0]
+        return to_network_input(frame, meta.input_height, meta.input_width, self.order,
+                                channels_last=self.channels_last)[0]
 
     def prepared_from(self, network_input: np.ndarray) -> np.ndarray:
         """``prepare``'s result from a ``to_network_input`` array [1, 3, H_net, W_net] of the same size

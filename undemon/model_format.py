@@ -11,18 +11,27 @@ Every undemon ONNX file carries string key/value pairs describing its input conv
 training camera and rig, and its provenance. ``ModelMetadata.from_props`` validates them
 (missing keys, unparseable numbers, a newer format version) and raises ``ModelError`` naming
 the file.
+
+The summary (``model.json``): ``ModelSummary.from_json`` validates what the runtime relies on (format,
+version, baseline, the ``files`` / ``int8`` entries with their names, sizes and SHA-256 hashes).
 """
 
 from __future__ import annotations
 
+import hashlib
+import math
+import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 from undemon.camera import Camera
 from undemon.errors import ModelError
+from undemon.precision import ARITHMETIC
 
-__all__ = ["MODEL_FILES", "INT8_FILES", "SUMMARY_FILE", "FORMAT_VERSION", "INPUT_CONVENTION", "ROTATION_CONVENTION", "KINDS", "IO_NAMES", "ModelMetadata"]
+__all__ = ["MODEL_FILES", "INT8_FILES", "SUMMARY_FILE", "FORMAT_VERSION", "INPUT_CONVENTION", "ROTATION_CONVENTION",
+           "KINDS", "IO_NAMES", "NETWORK_STRIDE", "ModelMetadata", "ModelSummary", "SummaryEntry", "file_sha256"]
 
 #: file name of each kind of model inside a model folder
 MODEL_FILES = {"disp": "disp.onnx", "pose": "pose.onnx"}
@@ -38,6 +47,9 @@ KINDS = ("disp", "pose")
 FLIP_ABOUT = ("centre", "principal-point")  # the training flip's axis (undemon.data.augment.FLIP_CENTRES)
 #: graph input name and required output name per kind
 IO_NAMES = {"disp": ("image", "disp"), "pose": ("snippet", "poses")}
+#: the networks' total downsampling (7 stride-2 stages): input H and W are multiples of it, and
+#: the coarsest feature map is H / NETWORK_STRIDE x W / NETWORK_STRIDE cells
+NETWORK_STRIDE = 128
 
 _REQUIRED = ("undemon_format_version", "kind", "input_height", "input_width", "input_convention", "snippet",
              "target_index", "rotation_convention", "baseline_m", "fx_px", "fy_px", "cx_px", "cy_px",
@@ -126,8 +138,8 @@ class ModelMetadata:
                              f"(expected one of {', '.join(FLIP_ABOUT)})")
         if meta.input_height <= 0 or meta.input_width <= 0:
             raise ModelError(f"{source}: invalid input size {meta.input_height}x{meta.input_width} in metadata")
-        if not (meta.baseline_m > 0 and meta.fx_px > 0 and meta.fy_px > 0):
-            raise ModelError(f"{source}: metadata baseline_m and fx_px/fy_px must be positive")
+        if not all(math.isfinite(v) and v > 0 for v in (meta.baseline_m, meta.fx_px, meta.fy_px)):
+            raise ModelError(f"{source}: metadata baseline_m and fx_px/fy_px must be positive finite numbers")
         if meta.snippet < 2 or not 0 <= meta.target_index < meta.snippet:
             raise ModelError(f"{source}: invalid snippet {meta.snippet} / target_index {meta.target_index}")
         return meta
@@ -142,3 +154,104 @@ def _number(props: Mapping[str, str], key: str, kind: type, source: str | Path):
     if kind is float and value != value:  # NaN
         raise ModelError(f"{source}: metadata {key} is NaN")
     return value
+
+
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    """Hex SHA-256 of a file (read in 1 MiB blocks; ~1-2 ms per MB)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+_SHA256 = re.compile(r"[0-9a-f]{64}")
+
+
+@dataclass(frozen=True)
+class SummaryEntry:
+    """One model file as ``model.json`` lists it: its name, size (bytes) and SHA-256 (None: not recorded)."""
+
+    file: str
+    bytes: int | None = None
+    sha256: str | None = None
+
+
+@dataclass(frozen=True)
+class ModelSummary:
+    """The parts of ``model.json`` the runtime relies on, validated.
+
+    Attributes:
+        path: the ``model.json`` file (for messages).
+        baseline_m: the training rig's baseline (metres; None: not recorded).
+        entries: file name -> ``SummaryEntry``, from the ``files`` (fp32) and ``int8`` sections.
+    """
+
+    path: Path
+    baseline_m: float | None
+    entries: Mapping[str, SummaryEntry]
+
+    @classmethod
+    def from_json(cls, data: object, path: str | os.PathLike[str]) -> "ModelSummary":
+        """Validate the parsed JSON of ``model.json`` at ``path``.
+
+        Raises:
+            ModelError: ``"<path>: <problem>"`` for another format, a newer or non-integer version, a
+                baseline that is not a positive finite number, a step or a size that is not a whole
+                number >= 0, an unknown precision, a malformed ``files`` / ``int8`` entry (another
+                file name than the kind's, a hash that is not 64 hex digits).
+        """
+        p = Path(path)
+        if not isinstance(data, dict) or data.get("format") != "undemon-model":
+            raise ModelError(f"{p}: not an undemon model summary (\"format\": \"undemon-model\" expected)")
+        version = data.get("format_version")
+        if not _is_int(version):
+            raise ModelError(f"{p}: format_version must be an integer, got {version!r}")
+        if version > FORMAT_VERSION:
+            raise ModelError(f"{p}: model format version {version} is newer than this undemon reads "
+                             f"({FORMAT_VERSION}); upgrade undemon")
+        baseline = data.get("baseline_m")
+        if baseline is not None and not (_is_number(baseline) and math.isfinite(baseline) and baseline > 0):
+            raise ModelError(f"{p}: baseline_m must be a positive finite number of metres, got {baseline!r}")
+        step = data.get("step")
+        if step is not None and not (_is_int(step) and step >= 0):
+            raise ModelError(f"{p}: step must be a whole number >= 0, got {step!r}")
+        precision = data.get("precision")
+        if precision is not None and precision not in ARITHMETIC:
+            raise ModelError(f"{p}: precision must be one of {', '.join(ARITHMETIC)}, got {precision!r}")
+        entries: dict[str, SummaryEntry] = {}
+        for section, names in (("files", MODEL_FILES), ("int8", INT8_FILES)):
+            for entry in _section(data, section, names, p):
+                entries[entry.file] = entry
+        return cls(p, None if baseline is None else float(baseline), entries)
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _section(data: dict, section: str, names: Mapping[str, str], path: Path) -> list[SummaryEntry]:
+    """The entries of ``data[section]`` (kind -> {"file", "bytes", "sha256", ...}); ModelError naming ``path``."""
+    entries = data.get(section) or {}
+    if not isinstance(entries, dict):
+        raise ModelError(f"{path}: \"{section}\" must be an object")
+    out = []
+    for kind, entry in entries.items():
+        where = f"{path}: {section}.{kind}"
+        if kind not in names:
+            raise ModelError(f"{where}: unknown model kind (expected one of {', '.join(names)})")
+        if not isinstance(entry, dict):
+            raise ModelError(f"{where} must be an object")
+        file, size, sha = entry.get("file", names[kind]), entry.get("bytes"), entry.get("sha256")
+        if file != names[kind]:
+            raise ModelError(f"{where}.file must be {names[kind]!r}, got {file!r}")
+        if size is not None and not (_is_int(size) and size >= 0):
+            raise ModelError(f"{where}.bytes must be a whole number >= 0, got {size!r}")
+        if sha is not None and not (isinstance(sha, str) and _SHA256.fullmatch(sha)):
+            raise ModelError(f"{where}.sha256 must be 64 lower-case hex digits, got {str(sha)[:80]!r}")
+        out.append(SummaryEntry(file, size, sha))
+    return out

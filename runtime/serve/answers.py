@@ -13,16 +13,18 @@ from undemon.eval.pose_metrics import path_length
 from undemon.formats.depth_png import encode_png16
 from undemon.formats.poses import format_kitti_pose_line, format_tum_line
 from undemon.runtime.depth import DepthResult
+from undemon.runtime.intrinsics import camera_warning
 from undemon.runtime.serve.errors import HttpError
 from undemon.runtime.writers import JPEG_QUALITY, colorize_disparity
 
 __all__ = ["DEPTH_FORMATS", "DEPTH_HEADERS", "choose_format", "encode_depth", "depth_headers", "depth_stats",
-           "odometry_answer", "pose_row"]
+           "depth_warnings", "odometry_answer", "pose_row"]
 
 #: format name -> media type of the answer
 DEPTH_FORMATS = {"npy": "application/x-npy", "png16": "image/png", "jpeg": "image/jpeg", "json": "application/json"}
-#: the headers ``depth_headers`` sets (exposed to scripts of other origins when CORS is on)
-DEPTH_HEADERS = ("X-Undemon-Camera", "X-Undemon-Size", "X-Undemon-Invalid-Pixels")
+#: the headers ``depth_headers`` sets (exposed to scripts of other origins when CORS is on);
+#: X-Undemon-Warning only when there is one (``undemon-infer``'s ``warning:`` line, without the prefix)
+DEPTH_HEADERS = ("X-Undemon-Camera", "X-Undemon-Size", "X-Undemon-Invalid-Pixels", "X-Undemon-Warning")
 _BY_TYPE = {v: k for k, v in DEPTH_FORMATS.items()} | {"application/octet-stream": "npy", "image/jpg": "jpeg"}
 
 
@@ -78,16 +80,28 @@ def encode_depth(result: DepthResult, fmt: str) -> bytes:
     raise ValueError(fmt)
 
 
+def depth_warnings(result: DepthResult) -> list[str]:
+    """What ``undemon-infer`` warns about for this depth (an implausible camera: ``camera_warning``)."""
+    warning = camera_warning(result.camera)
+    return [] if warning is None else [warning]
+
+
 def depth_headers(result: DepthResult) -> dict[str, str]:
-    """Headers with the camera used and the size, so that a client can turn depth into points."""
+    """Headers with the camera used and the size, so that a client can turn depth into points, and
+    ``X-Undemon-Warning`` when ``depth_warnings`` has one."""
     cam = result.camera
-    return {"X-Undemon-Camera": f"fx={cam.fx:.6g} fy={cam.fy:.6g} cx={cam.cx:.6g} cy={cam.cy:.6g}",
-            "X-Undemon-Size": f"{cam.width}x{cam.height}",
-            "X-Undemon-Invalid-Pixels": str(result.n_invalid)}
+    headers = {"X-Undemon-Camera": f"fx={cam.fx:.6g} fy={cam.fy:.6g} cx={cam.cx:.6g} cy={cam.cy:.6g}",
+               "X-Undemon-Size": f"{cam.width}x{cam.height}",
+               "X-Undemon-Invalid-Pixels": str(result.n_invalid)}
+    warnings = depth_warnings(result)
+    if warnings:
+        headers["X-Undemon-Warning"] = "; ".join(warnings)
+    return headers
 
 
 def depth_stats(result: DepthResult, describe: str) -> dict:
-    """JSON statistics of a depth map (metres) with the camera and the backend line."""
+    """JSON statistics of a depth map (metres) with the camera, the backend line and the warnings
+    (``depth_warnings``; empty when none)."""
     depth = result.depth_m
     valid = depth[np.isfinite(depth)]
     cam = result.camera
@@ -99,7 +113,7 @@ def depth_stats(result: DepthResult, describe: str) -> dict:
     return {"width": int(cam.width), "height": int(cam.height),
             "camera": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "source": cam.source},
             "baseline_m": result.baseline_m, "depth_m": stats, "valid_pixels": int(valid.size),
-            "invalid_pixels": int(result.n_invalid), "backend": describe}
+            "invalid_pixels": int(result.n_invalid), "backend": describe, "warnings": depth_warnings(result)}
 
 
 def pose_row(pose: np.ndarray) -> list[float]:

@@ -27,7 +27,7 @@ from undemon.errors import BadInputError, UndemonError
 from undemon.runtime.image import decode_image
 from undemon.runtime.odometry import chain_trajectory, check_frame_count
 from undemon.runtime.serve.answers import (DEPTH_FORMATS, DEPTH_HEADERS, choose_format, depth_headers, depth_stats,
-                                           encode_depth, odometry_answer)
+                                           depth_warnings, encode_depth, odometry_answer)
 from undemon.runtime.serve.body import (IMAGE_TYPES, VIDEO_SUFFIX, VIDEO_TYPES, camera_from, check_image,
                                         form_files, media_type, read_body, read_form)
 from undemon.runtime.serve.config import ServeConfig
@@ -43,6 +43,8 @@ SAMPLES = {"street.jpg": STATIC_DIR / "samples" / "street.jpg", "sequence.mp4": 
 _SAMPLE_TYPES = {".jpg": "image/jpeg", ".mp4": "video/mp4"}
 #: the frame rate assumed without times or a video's rate (as ``undemon-infer odometry``)
 DEFAULT_RATE_HZ = 10.0
+#: the service's own log lines (warnings about a request, as undemon-infer prints them): stderr
+LOG = logging.getLogger("undemon.serve")
 
 
 def load_models(config: ServeConfig) -> list:
@@ -129,14 +131,18 @@ class Service:
         width, height = check_image(data, name, self.config.max_pixels)
         camera = camera_from(params, width, height)
 
-        def job(model) -> tuple[bytes, dict[str, str]]:  # noqa: ANN001 - undemon.runtime.api.Model
+        def job(model) -> tuple[bytes, dict[str, str], list[str]]:  # noqa: ANN001 - undemon.runtime.api.Model
             result = model.depth(decode_image(data, name), camera)
             if fmt == "json":
                 stats = depth_stats(result, model.describe())
-                return json.dumps(stats, separators=(",", ":")).encode(), depth_headers(result)
-            return encode_depth(result, fmt), depth_headers(result)
+                content = json.dumps(stats, separators=(",", ":")).encode()
+            else:
+                content = encode_depth(result, fmt)
+            return content, depth_headers(result), depth_warnings(result)
 
-        content, headers = await self.pool.run(job)
+        content, headers, warnings = await self.pool.run(job)
+        for warning in warnings:  # the line undemon-infer prints
+            LOG.warning("warning: %s", warning)
         return Response(content, media_type=DEPTH_FORMATS[fmt], headers=headers)
 
     async def odometry(self, request: Request) -> Response:

@@ -109,16 +109,12 @@ def check_image(data: bytes, name: str, max_pixels: int) -> tuple[int, int]:
     if not data:
         raise HttpError(400, f"{name}: empty body (0 bytes): send a PNG or JPEG image")
     try:
-        size = image_size_from_header(data, name)
+        size = image_size_from_header(data, name, max_pixels, owner="server")
     except BadInputError as exc:
         status = 413 if "megapixel" in str(exc) else 400
         raise HttpError(status, str(exc)) from None
     if size is None:
         raise HttpError(415, f"{name}: not a PNG or JPEG image (first bytes {data[:8]!r})")
-    width, height = size
-    if width * height > max_pixels:
-        raise HttpError(413, f"{name}: image is {width}x{height} ({width * height / 1e6:.1f} megapixels), more "
-                             f"than the server's {max_pixels / 1e6:g}-megapixel limit")
     return size
 
 

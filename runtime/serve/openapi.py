@@ -41,7 +41,8 @@ def schema() -> dict:
                                "npy (application/x-npy, float32 metres, NaN invalid; the default), png16 "
                                "(image/png, KITTI uint16 metres x 256, 0 invalid), jpeg (image/jpeg, colour "
                                "disparity), json (statistics). Headers X-Undemon-Camera (fx fy cx cy used) and "
-                               "X-Undemon-Size.",
+                               "X-Undemon-Size; X-Undemon-Warning (and 'warnings' in JSON) for an implausible "
+                               "camera, as undemon-infer warns.",
                 "parameters": [{"name": "format", "in": "query", "required": False,
                                 "schema": {"type": "string", "enum": ["npy", "png16", "jpeg", "json"]}},
                                *_INTRINSICS],

@@ -1,20 +1,30 @@
-"""uvicorn's h11 protocol with a time limit on the request line and headers.
+"""uvicorn's h11 protocol with a time limit on the request line and headers, and JSON for
+malformed requests.
 
 uvicorn times out idle keep-alive connections but not a client that connects and sends nothing,
 or sends its headers a byte at a time: each such connection would be held for ever (up to
 ``--max-connections``, then every new client is refused). Here a connection that has not
 delivered a complete request head within ``header_timeout_s`` of connecting (or of its last
 answer) is closed. Bodies have their own limit (``undemon.runtime.serve.body.read_body``: 408).
+
+A request h11 cannot parse (a garbage request line, a malformed header, a head over h11's 16 kB)
+is answered as every other error, one line of JSON ``{"error": "malformed HTTP request: ...",
+"status": 400}`` naming h11's reason, instead of uvicorn's plain text; the connection is closed.
 """
 
 from __future__ import annotations
 
 import asyncio
+import json
+import sys
 from typing import Any
 
+import h11
 from uvicorn.protocols.http.h11_impl import H11Protocol
 
-__all__ = ["header_timeout_protocol"]
+from undemon.runtime.serve.errors import error_body
+
+__all__ = ["header_timeout_protocol", "malformed_request_answer"]
 
 
 def header_timeout_protocol(header_timeout_s: float) -> type[asyncio.Protocol]:
@@ -61,4 +71,21 @@ def header_timeout_protocol(header_timeout_s: float) -> type[asyncio.Protocol]:
             self._disarm()
             super().connection_lost(exc)
 
+        def send_400_response(self, msg: str) -> None:
+            """uvicorn calls this inside its ``except h11.RemoteProtocolError``: the reason is there."""
+            self._disarm()
+            self.transport.write(malformed_request_answer(self.conn, sys.exception(), msg))
+            self.transport.close()
+
     return HeaderTimeoutH11Protocol
+
+
+def malformed_request_answer(conn: h11.Connection, exc: BaseException | None, fallback: str) -> bytes:
+    """The bytes of a 400 answer on ``conn`` for h11's parse error ``exc``: one line of JSON
+    (``error_body``), ``Connection: close``."""
+    reason = str(exc).strip() if isinstance(exc, h11.RemoteProtocolError) and str(exc).strip() else fallback
+    body = json.dumps(error_body(400, f"malformed HTTP request: {reason}"), separators=(",", ":")).encode()
+    headers = [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode()),
+               (b"connection", b"close")]
+    out = conn.send(h11.Response(status_code=400, headers=headers, reason=b"Bad Request"))
+    return (out or b"") + (conn.send(h11.Data(data=body)) or b"") + (conn.send(h11.EndOfMessage()) or b"")

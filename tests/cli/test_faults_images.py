@@ -1,5 +1,5 @@
 """Bad and odd image inputs for every command that reads images: a one-line error naming the file,
-exit code 2 and no partial output; odd but valid images (1x1, gray, RGBA, 16-bit, EXIF-rotated,
+exit code 2 and no partial output; odd but valid images (2x1, gray, RGBA, 16-bit, EXIF-rotated,
 mixed sizes) give outputs of the right shape; ``--skip-bad`` skips and reports.
 
 Infer depth / odometry / export --check-image / eval pose --seq-dir run in-process through click's
@@ -137,7 +137,7 @@ def test_odd_but_valid_images_give_outputs_at_their_size(tiny_model_dir: Path, t
     src = tmp_path / "in"
     src.mkdir()
     tex = _texture(90, 150, 3)
-    cv2.imwrite(str(src / "one.png"), tex[:1, :1])
+    cv2.imwrite(str(src / "one.png"), tex[:1, :2])  # the smallest the 128x256 network takes (runtime.image)
     cv2.imwrite(str(src / "gray.png"), tex[:, :, 0])
     cv2.imwrite(str(src / "rgba.png"), np.dstack([tex, np.full(tex.shape[:2], 7, np.uint8)]))
     cv2.imwrite(str(src / "deep.png"), tex.astype(np.uint16) * 257)
@@ -149,7 +149,7 @@ def test_odd_but_valid_images_give_outputs_at_their_size(tiny_model_dir: Path, t
     res = _run(infer_main, "depth", src, "--out", out, "--model", tiny_model_dir, "--save", "npy,depth16,color")
     assert res.exit_code == 0, res.output
     assert "depth: 6 images" in res.output
-    shapes = {"one": (1, 1), "gray": (90, 150), "rgba": (90, 150), "deep": (90, 150), "strip": (3, 700),
+    shapes = {"one": (1, 2), "gray": (90, 150), "rgba": (90, 150), "deep": (90, 150), "strip": (3, 700),
               "rotated": (80, 40)}
     for stem, shape in shapes.items():
         depth = np.load(out / f"{stem}_depth.npy")

@@ -52,7 +52,7 @@ def test_resize_area_down_linear_up() -> None:
     assert resize(img, 2, 2).tolist() == [[0.25, 0.25], [0.25, 0.25]]  # area average
     up = resize(np.array([[0.0, 1.0]], np.float32), 4, 1)
     assert up[0, 0] == 0.0 and up[0, -1] == 1.0 and 0 < up[0, 1] < up[0, 2] < 1  # bilinear ramp
-    tiny = to_network_input(np.full((1, 1, 3), 128, np.uint8), 128, 256)  # 1x1 image
+    tiny = to_network_input(np.full((1, 2, 3), 128, np.uint8), 128, 256)  # the smallest image it takes
     assert tiny.shape == (1, 3, 128, 256) and np.allclose(tiny, 128 / 255)
 
 

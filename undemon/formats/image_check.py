@@ -35,12 +35,13 @@ _SOF = {0xC0, 0xC1, 0xC2, 0xC3, 0xC5, 0xC6, 0xC7, 0xC9, 0xCA, 0xCB, 0xCD, 0xCE, 
 _STANDALONE = {0x01, *range(0xD0, 0xD8)}  # TEM, RST0..7: no length field
 
 
-def image_size_from_header(data: bytes, path: str | os.PathLike[str]) -> tuple[int, int] | None:
+def image_size_from_header(data: bytes, path: str | os.PathLike[str], max_pixels: int = MAX_IMAGE_PIXELS,
+                           owner: str = "") -> tuple[int, int] | None:
     """(width, height) of PNG or JPEG ``data`` after checking its structure; None for other formats.
 
     Raises:
         BadInputError: naming ``path``, for a truncated or corrupt PNG / JPEG, or one larger
-            than ``MAX_IMAGE_PIXELS``.
+            than ``max_pixels`` (``check_pixel_count``; ``owner`` names whose limit it is).
     """
     if data.startswith(PNG_MAGIC):
         size = _png_size(memoryview(data), path)
@@ -48,7 +49,7 @@ def image_size_from_header(data: bytes, path: str | os.PathLike[str]) -> tuple[i
         size = _jpeg_size(data, path)
     else:
         return None
-    check_pixel_count(size[0], size[1], path)
+    check_pixel_count(size[0], size[1], path, max_pixels, owner)
     return size
 
 
@@ -74,11 +75,14 @@ def png_layout(data: bytes) -> PngLayout | None:
     return PngLayout(bit_depth=data[24], colour_type=data[25], interlaced=data[28] != 0, has_exif=has_exif)
 
 
-def check_pixel_count(width: int, height: int, path: str | os.PathLike[str]) -> None:
-    """BadInputError naming ``path`` when ``width`` x ``height`` exceeds ``MAX_IMAGE_PIXELS``."""
-    if width * height > MAX_IMAGE_PIXELS:
-        raise BadInputError(f"{path}: image is {width}x{height} ({width * height / 1e6:.0f} megapixels), more than "
-                            f"the {MAX_IMAGE_PIXELS / 1e6:.0f}-megapixel limit; downscale it first")
+def check_pixel_count(width: int, height: int, path: str | os.PathLike[str], max_pixels: int = MAX_IMAGE_PIXELS,
+                      owner: str = "") -> None:
+    """BadInputError naming ``path`` when ``width`` x ``height`` exceeds ``max_pixels``; the message
+    cites that limit, as ``owner``'s when given (e.g. "the server's 16-megapixel limit")."""
+    if width * height > max_pixels:
+        whose = f"{owner}'s " if owner else ""
+        raise BadInputError(f"{path}: image is {width}x{height} ({width * height / 1e6:.1f} megapixels), more than "
+                            f"the {whose}{max_pixels / 1e6:g}-megapixel limit; downscale it first")
 
 
 def _png_size(data: memoryview, path: str | os.PathLike[str]) -> tuple[int, int]:

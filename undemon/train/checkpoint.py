@@ -7,7 +7,6 @@ atomically (temp file + rename), so an interrupted save never replaces a good ch
 
 from __future__ import annotations
 
-import hashlib
 import os
 import pickle
 import warnings
@@ -18,6 +17,7 @@ import torch
 
 from undemon.atomic import atomic_path
 from undemon.errors import ModelError, first_line
+from undemon.model_format import file_sha256  # the export records the source checkpoint's hash
 from undemon.nets.pose_net import OUTPUT_SCALE
 from undemon.nets import DispNet, PoseNet
 
@@ -101,10 +101,3 @@ def build_networks(config: dict[str, Any]) -> tuple[DispNet, PoseNet]:
     return disp, pose
 
 
-def file_sha256(path: str | os.PathLike[str]) -> str:
-    """Hex SHA-256 of a file (the export records the source checkpoint's hash)."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
