@@ -156,7 +156,7 @@ def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEst
             return path, stem, frame, None
         try:
             image = read_image(path) if frame is None else frame
-            return path, stem, image, estimator.network_input(image)
+            return path, stem, image, estimator.network_input(image, name=path if frame is None else stem)
         except BadInputError as exc:
             if not skip_bad:
                 raise

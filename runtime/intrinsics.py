@@ -24,7 +24,7 @@ from undemon.camera import Camera
 from undemon.errors import BadInputError
 
 __all__ = ["CameraFlags", "resolve_camera", "calibration_camera", "check_calibration", "default_camera", "implausible",
-           "camera_log_lines", "PLAUSIBLE_FOV_DEG", "PLAUSIBLE_PIXEL_ASPECT"]
+           "camera_warning", "camera_log_lines", "PLAUSIBLE_FOV_DEG", "PLAUSIBLE_PIXEL_ASPECT"]
 
 
 @dataclass(frozen=True)
@@ -98,14 +98,21 @@ def implausible(camera: Camera) -> str | None:
     return "; ".join(problems) + "; depth scales with fx: check the intrinsics"
 
 
+def camera_warning(camera: Camera) -> str | None:
+    """``implausible camera: WHY`` for an implausible ``camera`` (``implausible``), else None: what
+    ``undemon-infer`` prints after ``warning:`` and ``undemon-serve`` answers and logs."""
+    why = implausible(camera)
+    return None if why is None else f"implausible camera: {why}"
+
+
 def camera_log_lines(camera: Camera) -> list[str]:
     """The lines a run prints for the camera it uses: ``camera: SOURCE (fx=...)`` and, for an
-    implausible one, a ``warning:`` line (``implausible``)."""
+    implausible one, a ``warning:`` line (``camera_warning``)."""
     lines = [f"camera: {camera.source} (fx={camera.fx:.2f} fy={camera.fy:.2f} cx={camera.cx:.2f} "
              f"cy={camera.cy:.2f} px at {camera.width}x{camera.height})"]
-    why = implausible(camera)
-    if why is not None:
-        lines.append(f"warning: implausible camera: {why}")
+    warning = camera_warning(camera)
+    if warning is not None:
+        lines.append(f"warning: {warning}")
     return lines
 
 
