@@ -62,7 +62,10 @@ Examples:
 \b
 Predictions (--pred), one map per split line in split order:
   DIR           the --out folder of undemon-infer depth run on the split's images:
-                DIR/STEM_depth.npy per image (metres, NaN = invalid; STEM = image name)
+                DIR/STEM_depth.npy per image (metres, NaN = invalid; STEM = image name);
+                a prediction of another image than the split's (KITTI names every drive's
+                frames alike) is refused, from the record undemon-infer depth keeps of each
+                input (DIR/.undemon-sources/; older outputs without it: a note, matched by name)
   FILE.npy      [N, H, W] disparities as a fraction of image width (network output), or
                 depths in metres if the name ends in _depth.npy or with --pred-kind depth
   FILE.npz      "disp" (fraction of width) or "depth" ([N, H, W] metres)
@@ -266,7 +269,7 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
           max_depth: float, crop: str, median_scaling: bool, baseline: float | None,
           json_path: Path | None, mirror_average: bool) -> None:
     """Depth metrics (Abs Rel, Sq Rel, RMSE, RMSE log, delta < 1.25^k; D1-all on the KITTI split)."""
-    from undemon.cli.common import progress
+    from undemon.cli.common import log, progress
     from undemon.eval.depth_data import (object_samples, object_split, plain_samples, plain_split, raw_depth_samples,
                                          read_depth_split, split_image_stems, stereo2015_samples)
     from undemon.eval.depth_metrics import d1_all, evaluate_depth_map, mean_depth_metrics
@@ -291,7 +294,7 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
     if pred_path is not None:
         back = baseline if baseline is not None or not stereo else _model_disparity_baseline(model)
         predict = predictor_for(pred_path, split_image_stems(kind_split, entries), pred_kind,
-                                disparity_baseline_m=back)
+                                disparity_baseline_m=back, log=log)
     else:
         from undemon.runtime.bundle import ModelBundle
         from undemon.runtime.depth import DepthEstimator

@@ -55,6 +55,8 @@ with --save (comma-separated) [npy,color]:
   depth16  STEM_depth.png   uint16 depth in metres x 256 (KITTI), 0 where invalid
   color    STEM_disp.jpg    colour (magma) disparity for viewing (JPEG)
   ply      STEM.ply         coloured point cloud in camera coordinates (also --ply)
+and a record of the input behind them, .undemon-sources/STEM.json (its path and SHA-256), with
+which undemon-eval depth --pred refuses predictions of another image of the same name.
 \b
 Camera intrinsics, in order of preference: --fx/--fy/--cx/--cy (pixels of the input image;
 fy defaults to fx, cx/cy to the image centre), then a KITTI calibration file where the KITTI

@@ -17,6 +17,7 @@ import numpy as np
 
 from undemon.camera import Camera
 from undemon.errors import BadInputError
+from undemon.eval.prediction_source import forget_source, write_source
 from undemon.runtime.depth import DepthEstimator
 from undemon.runtime.image import read_image, to_rgb8
 from undemon.runtime.inputs import InputItem, VideoReader
@@ -148,6 +149,7 @@ def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEst
     start = time.perf_counter()
     fallback = estimator.metadata.camera
     total = count_frames(items, skip_bad) if wrap is not None else 0
+    videos = {item.path for item in items if item.is_video}
 
     def load(key: tuple[Path, str, np.ndarray | BadInputError | None]
              ) -> tuple[Path, str, np.ndarray | BadInputError, np.ndarray | None]:
@@ -167,10 +169,13 @@ def run_depth_job(items: Sequence[InputItem], out_dir: Path, estimator: DepthEst
         log(f"skipped: {exc}")
 
     def finish(path: Path, stem: str, disp_net: np.ndarray, image: np.ndarray, camera: Camera) -> None:
-        """On the writer thread: depth at the image's size, its outputs, the invalid-pixel count."""
+        """On the writer thread: depth at the image's size, its outputs and the record of their input
+        (``undemon.eval.prediction_source``), the invalid-pixel count."""
         h, w = image.shape[:2]
         result = estimator.result(disp_net, w, h, camera)
+        forget_source(out_dir, stem)
         write_depth_outputs(out_dir, stem, result, to_rgb8(image) if ply else None, save, ply_stride)
+        write_source(out_dir, stem, path, video_frame=path in videos)
         if result.n_invalid:
             summary.invalid_pixels += result.n_invalid
             summary.images_with_invalid += 1

@@ -151,6 +151,38 @@ def test_eval_depth_reads_the_folder_undemon_infer_depth_writes(raw_drive: Path,
                    "1 of 4")
 
 
+def test_eval_depth_refuses_the_predictions_of_another_drive(tmp_path: Path, tiny_model_dir: Path) -> None:
+    """KITTI names every drive's frames alike: undemon-infer depth's folder of drive 0 holds the very
+    file names that the split of drive 1 asks for. The record of each prediction's image makes
+    undemon-eval depth refuse it in one line naming the file; drive 1's own folder is scored, and a
+    folder without records (an older undemon-infer) is scored by name, with a note."""
+    from undemon.data.synth import generate
+    from undemon.eval.prediction_source import SOURCES_DIR
+
+    root = tmp_path / "raw"
+    generate(root, layout="raw", sequences=2, frames=2, height=128, width=256, seed=2, photos=False)
+    split = root / "splits" / "test_files.txt"
+    drive = root / "2000_01_01" / "2000_01_01_drive_{}_sync" / "image_02" / "data"
+    assert {line.split()[0] for line in split.read_text().splitlines()} == {"2000_01_01/2000_01_01_drive_0001_sync"}
+    common = ["--data", root, "--split", split, "--gt-source", "png", "--velodyne-offset", "0"]
+    for k in ("0000", "0001"):
+        res = run(infer_main, "depth", str(drive).format(k), "--out", tmp_path / k, "--model", tiny_model_dir)
+        assert res.exit_code == 0, res.output
+    res = run(eval_main, "depth", *common, "--pred", tmp_path / "0000", "--json", tmp_path / "wrong.json")
+    one_line_error(res, 2, f"{tmp_path / '0000' / '0000000000_depth.npy'}: predicted from "
+                           f"{Path(str(drive).format('0000')).resolve() / '0000000000.png'}, not from the split's image "
+                           f"{Path(str(drive).format('0001')) / '0000000000.png'}")
+    assert not (tmp_path / "wrong.json").exists()
+    res = run(eval_main, "depth", *common, "--pred", tmp_path / "0001", "--json", tmp_path / "right.json")
+    assert res.exit_code == 0 and "note:" not in res.output, res.output
+    shutil.rmtree(tmp_path / "0000" / SOURCES_DIR)  # as an older undemon-infer depth wrote it
+    res = run(eval_main, "depth", *common, "--pred", tmp_path / "0000")
+    assert res.exit_code == 0, res.output
+    assert [ln for ln in res.stderr.splitlines() if ln.startswith("note:")] == [
+        f"note: {tmp_path / '0000'}: 2 of 2 predictions carry no record of the image they were predicted from "
+        "(written by an older undemon-infer depth): matched by file name only"]
+
+
 def test_a_folder_cannot_serve_a_split_with_repeated_image_names(tmp_path: Path) -> None:
     with pytest.raises(BadInputError, match="0000000005 in two folders"):
         folder_predictor(tmp_path, ["0000000005", "0000000006", "0000000005"])

@@ -11,6 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from undemon.cli.infer import main
+from undemon.eval.prediction_source import SOURCES_DIR, file_sha256, read_source
 from undemon.formats import read_depth_png, write_odometry_calib
 
 FX = 300.0
@@ -85,7 +86,9 @@ def test_formats_outputs_and_depth_formula(images: dict, tiny_model_dir: Path, t
         np.testing.assert_allclose(depth, FX * b / (d * w), rtol=tol, err_msg=name)
         assert np.isfinite(depth).all()
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        f"{n}{s}" for n in images for s in ("_depth.npy", "_depth.png", "_disp.jpg"))
+        [SOURCES_DIR] + [f"{n}{s}" for n in images for s in ("_depth.npy", "_depth.png", "_disp.jpg")])
+    for name, (path, _) in images.items():  # the record of each input, for undemon-eval depth --pred
+        assert read_source(out, name) == {"image": str(path.resolve()), "sha256": file_sha256(path)}
 
 
 def test_flags_beat_calibration_beats_training_camera(tiny_model_dir: Path, tmp_path: Path) -> None:
@@ -178,11 +181,11 @@ def test_save_chooses_the_outputs(tiny_model_dir: Path, tmp_path: Path) -> None:
     cv2.imwrite(str(tmp_path / "a.png"), _texture(64, 96, 1))
     res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "o", "--model", tiny_model_dir, "--save", "depth16")
     assert res.exit_code == 0, res.output
-    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["a_depth.png"]
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == [SOURCES_DIR, "a_depth.png"]
     res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "d", "--model", tiny_model_dir)
-    assert sorted(p.name for p in (tmp_path / "d").iterdir()) == ["a_depth.npy", "a_disp.jpg"]  # the default
+    assert sorted(p.name for p in (tmp_path / "d").iterdir()) == [SOURCES_DIR, "a_depth.npy", "a_disp.jpg"]  # the default
     res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "p", "--model", tiny_model_dir, "--save", "npy", "--ply")
-    assert sorted(p.name for p in (tmp_path / "p").iterdir()) == ["a.ply", "a_depth.npy"]
+    assert sorted(p.name for p in (tmp_path / "p").iterdir()) == [SOURCES_DIR, "a.ply", "a_depth.npy"]
     res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "x", "--model", tiny_model_dir, "--save", "npy,tiff")
     assert res.exit_code == 2 and "error: --save: unknown output tiff" in res.output
 

@@ -5,7 +5,8 @@ ground truth's size, for split line ``i``; pixels without a prediction are NaN i
 (``undemon.disparity``). Sources:
 
 * a folder written by ``undemon-infer depth --out DIR``: ``DIR/STEM_depth.npy`` per split image
-  (STEM = the image's file name without extension; depth in metres, NaN invalid);
+  (STEM = the image's file name without extension; depth in metres, NaN invalid), each checked
+  against the record of the image it was predicted from (``undemon.eval.prediction_source``);
 * one ``.npy`` [N, H, W] (or [H, W] for one image): disparity as a fraction of width, or depth in
   metres when the file name ends in ``_depth.npy`` (as ``undemon-infer`` names them) or
   ``kind="depth"``;
@@ -31,6 +32,7 @@ import numpy as np
 from undemon.disparity import disparity_px_from_depth
 from undemon.errors import BadInputError
 from undemon.eval.depth_data import DepthSample, disparity_to_depth, load_predictions
+from undemon.eval.prediction_source import check_source, missing_records_note, read_source
 
 __all__ = ["Predictor", "INFER_DEPTH_SUFFIX", "file_predictor", "folder_predictor", "model_predictor",
            "predictor_for"]
@@ -70,11 +72,13 @@ def file_predictor(pred_path: Path, count: int, kind: str = "auto", *,
     return predict
 
 
-def folder_predictor(folder: Path, stems: Sequence[str], *, disparity_baseline_m: float | None = None) -> Predictor:
+def folder_predictor(folder: Path, stems: Sequence[str], *, disparity_baseline_m: float | None = None,
+                     log: Callable[[str], None] = lambda _m: None) -> Predictor:
     """Predictor from ``undemon-infer depth``'s output folder: ``folder/STEM_depth.npy`` per split image.
 
     Raises BadInputError before any work when two split images share a STEM (one folder cannot
-    hold both) or a file is missing.
+    hold both) or a file is missing, and for a prediction whose record names another image than
+    the split's (``check_source``); ``log`` gets one note when some have no record (older outputs).
     """
     folder = Path(folder)
     twice = [s for s, n in Counter(stems).items() if n > 1]
@@ -88,8 +92,14 @@ def folder_predictor(folder: Path, stems: Sequence[str], *, disparity_baseline_m
         raise BadInputError(f"{missing[0]}: prediction not found ({len(missing)} of {len(files)} split images "
                             f"have no {INFER_DEPTH_SUFFIX} file in {folder}; run undemon-infer depth on the "
                             "split's images with --out there)")
+    note = missing_records_note(folder, stems)
+    if note is not None:
+        log(note)
 
     def predict(i: int, s: DepthSample) -> tuple[np.ndarray, np.ndarray]:
+        record = read_source(folder, stems[i])
+        if record is not None:
+            check_source(files[i], record, s.image)
         maps, _ = load_predictions(files[i])
         if maps.shape[0] != 1:
             raise BadInputError(f"{files[i]}: expected one [H, W] depth map, got shape {maps.shape}")
@@ -112,12 +122,14 @@ def model_predictor(disparity_of: Callable[[Path], np.ndarray], baseline_m: floa
 
 
 def predictor_for(pred_path: Path, stems: Sequence[str], kind: str = "auto", *,
-                  disparity_baseline_m: float | None = None) -> Predictor:
+                  disparity_baseline_m: float | None = None, log: Callable[[str], None] = lambda _m: None
+                  ) -> Predictor:
     """``folder_predictor`` for a folder, else ``file_predictor`` (``stems``: the split's image names,
-    ``undemon.eval.depth_data.split_image_stems``; ``disparity_baseline_m``: depths -> disparities)."""
+    ``undemon.eval.depth_data.split_image_stems``; ``disparity_baseline_m``: depths -> disparities;
+    ``log``: the folder's note)."""
     if Path(pred_path).is_dir():
         if kind == "disp":
             raise BadInputError(f"{pred_path}: a folder of predictions holds depths ({INFER_DEPTH_SUFFIX}), "
                                 "not disparities")
-        return folder_predictor(pred_path, stems, disparity_baseline_m=disparity_baseline_m)
+        return folder_predictor(pred_path, stems, disparity_baseline_m=disparity_baseline_m, log=log)
     return file_predictor(pred_path, len(stems), kind, disparity_baseline_m=disparity_baseline_m)
