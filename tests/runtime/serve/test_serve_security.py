@@ -66,8 +66,9 @@ def test_token_on_the_websocket(env_token: ServerProcess) -> None:
         with connect(url, open_timeout=10):
             pass
     with connect(url, open_timeout=10, additional_headers={"Authorization": "Bearer from-the-environment"}) as ws:
-        ws.send("end")
-        assert json.loads(ws.recv(10))["done"] is True
+        ws.send("end")  # past the token, the service answers: no frames are refused by the frame-count rule
+        assert json.loads(ws.recv(10)) == {"error": "the stream: 0 frames: the pose model needs at least 3",
+                                           "status": 400}
 
 
 def test_token_flag_wins_over_the_environment() -> None:
