@@ -46,6 +46,10 @@ Examples:
 @click.option("--sharpness-augment/--no-sharpness-augment", default=None,
               help="Also blur or sharpen half the training snippets (Gaussian sigma 0.5-1.5 px, or an unsharp "
                    "mask), so that depth is not read from how fine the texture is [off].")
+@click.option("--grey-augment", type=float, default=None, metavar="SHARE",
+              help="Share of training snippets turned grey (each image's grey level in all three channels, "
+                   "as a grey camera's frames are run), so that one model serves colour and grey cameras "
+                   "[0].")
 @click.option("--flip-about", type=click.Choice(["centre", "principal-point"]), default=None,
               help="The flip augmentation mirrors about the image centre (the paper; a camera whose principal "
                    "point is off centre then looks like two cameras) or about the principal point, to the "
@@ -98,8 +102,8 @@ Examples:
 @run_cli
 def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_size: int | None,
          height: int | None, width: int | None, width_mult: float | None, decoder_norm: str | None,
-         colour_augment: str | None, sharpness_augment: bool | None, flip_about: str | None,
-         pose_width_mult: float | None,
+         colour_augment: str | None, sharpness_augment: bool | None, grey_augment: float | None,
+         flip_about: str | None, pose_width_mult: float | None,
          pose_translation_scale: float | None, snippet: str | None, frame_step: int | None, lr: float | None, device: str | None, precision: str | None,
          compile_loss: bool | None, threads: int | None,
          log_every: int | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
@@ -116,7 +120,7 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
 
     overrides = {"steps": steps, "batch_size": batch_size, "height": height, "width": width,
                  "width_mult": width_mult, "decoder_norm": decoder_norm, "colour_augment": colour_augment,
-                 "sharpness_augment": sharpness_augment, "flip_about": flip_about, "snippet": int(snippet) if snippet else None, "lr": lr,
+                 "sharpness_augment": sharpness_augment, "grey_augment": grey_augment, "flip_about": flip_about, "snippet": int(snippet) if snippet else None, "lr": lr,
                  "frame_step": frame_step,
                  "pose_width_mult": pose_width_mult, "pose_translation_scale": pose_translation_scale, "precision": precision, "compile_loss": compile_loss, "threads": threads,
                  "log_every": log_every, "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,

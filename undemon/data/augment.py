@@ -10,7 +10,9 @@ deeper shadows and brighter skies than the synthetic drives; the model should no
 from the contrast. ``sharpness`` adds, with p = 0.5 and drawn after all of those, a change of the
 images' sharpness: half the time a Gaussian blur of sigma in [0.5, 1.5] px, half the time an unsharp
 mask (x + a (x - blur_1px(x)), a in [0.3, 1.5]). A real camera's optics, focus and motion blur set
-how fine the texture is, so the model should not read depth from it.
+how fine the texture is, so the model should not read depth from it. ``grey`` (a probability, drawn
+after all of those) turns the whole snippet grey: each image's grey level in all three channels,
+as the runtime feeds a grey camera's frames, so that one network serves colour and grey cameras.
 
 The flip mirrors about the image centre by default (the paper, monodepth2), which moves the
 principal point from cx to W - 1 - cx: a camera whose cx is off centre (KITTI's is 2.3 px left of
@@ -38,8 +40,8 @@ _GREY = np.array([0.299, 0.587, 0.114], np.float32)  # RGB weights of the grey l
 
 
 def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.random.Generator,
-                    wide: bool = False, sharpness: bool = False,
-                    flip_about: str = "centre") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    wide: bool = False, sharpness: bool = False, flip_about: str = "centre",
+                    grey: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Augment a stereo snippet.
 
     Args:
@@ -49,6 +51,7 @@ def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.
         wide: add contrast and saturation changes to the paper's.
         sharpness: add a blur or sharpening, the same for every image.
         flip_about: "centre" (cx -> W - 1 - cx) or "principal-point" (cx kept within half a pixel).
+        grey: probability in [0, 1] of turning the snippet grey (0: no draw, the other draws unchanged).
     Returns:
         (left, right, K) augmented; inputs are not modified.
     """
@@ -66,6 +69,7 @@ def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.
         sharpness_change, blur = rng.random(2) < 0.5
         blur_sigma = float(rng.uniform(*BLUR_SIGMA_RANGE))
         sharpen_amount = np.float32(rng.uniform(*SHARPEN_RANGE))
+    to_grey = grey > 0 and rng.random() < grey  # drawn last, for the same reason
     K = K.copy()
     if flip:
         width = left.shape[-1]
@@ -90,6 +94,8 @@ def augment_snippet(left: np.ndarray, right: np.ndarray, K: np.ndarray, rng: np.
         out = [_saturate(x, saturation_value) for x in out]
     if sharpness_change:
         out = [_gaussian(x, blur_sigma) if blur else _unsharp(x, sharpen_amount) for x in out]
+    if to_grey:
+        out = [np.repeat(_grey(x), 3, axis=1).astype(np.float32) for x in out]
     return out[0], out[1], K
 
 

@@ -51,10 +51,11 @@ class StereoSnippets(Dataset):
 
     def __init__(self, sources: list[SnippetSource], height: int, width: int, augment: bool = False,
                  seed: int = 0, with_depth: bool = False, cache_bytes: int = 0, wide_colours: bool = False,
-                 sharpness: bool = False, flip_about: str = "centre") -> None:
+                 sharpness: bool = False, flip_about: str = "centre", grey: float = 0.0) -> None:
         """``wide_colours``: the augmentation adds contrast and saturation to the paper's changes;
         ``sharpness``: it also blurs or sharpens; ``flip_about``: its flip mirrors about the image
-        centre or the principal point (``undemon.data.augment``).
+        centre or the principal point; ``grey``: the share of snippets it turns grey
+        (``undemon.data.augment``).
         ``cache_bytes``: keep decoded, resized frames (uint8) in memory when all of them fit in
         this many bytes (0: never). A snippet's frames recur in its neighbours' snippets and in
         every epoch; the cache decodes each file once, with the same values as decoding anew."""
@@ -69,6 +70,7 @@ class StereoSnippets(Dataset):
         self.wide_colours = wide_colours
         self.sharpness = sharpness
         self.flip_about = flip_about
+        self.grey = float(grey)
         self.seed = int(seed)
         self.with_depth = with_depth
         self.epoch = 0
@@ -113,7 +115,8 @@ class StereoSnippets(Dataset):
         if self.augment:
             rng = np.random.default_rng([self.seed, self.epoch, index])
             left, right, K = augment_snippet(left, right, K, rng, wide=self.wide_colours,
-                                             sharpness=self.sharpness, flip_about=self.flip_about)
+                                             sharpness=self.sharpness, flip_about=self.flip_about,
+                                             grey=self.grey)
         sample = {"left": torch.from_numpy(left), "right": torch.from_numpy(right), "K": torch.from_numpy(K),
                   "baseline": torch.tensor(src.baseline_m, dtype=torch.float32), "index": torch.tensor(index)}
         if self.with_depth:

@@ -40,6 +40,7 @@ class TrainConfig:
     augment: bool = True
     colour_augment: str = "paper"  # paper: its brightness, gamma, colour; wide: plus contrast and saturation (data.augment)
     sharpness_augment: bool = False  # also blur or sharpen the images, p = 0.5 (data.augment)
+    grey_augment: float = 0.0  # share of snippets turned grey, in [0, 1] (data.augment)
     flip_about: str = "centre"  # the flip mirrors about the image centre (the paper) or the principal point (data.augment)
     use_temporal: bool = True
     freeze_disp: bool = False  # keep the DispNet's weights (from --init) and train the PoseNet alone
@@ -87,6 +88,8 @@ class TrainConfig:
             raise BadInputError(f"--precision must be one of {', '.join(TRAINING)}, got {self.precision!r}")
         if self.decoder_norm not in DECODER_NORMS:
             raise BadInputError(f"--decoder-norm must be one of {', '.join(DECODER_NORMS)}, got {self.decoder_norm!r}")
+        if not 0.0 <= self.grey_augment <= 1.0:
+            raise BadInputError(f"--grey-augment must be a share in [0, 1], got {self.grey_augment}")
         if self.colour_augment not in COLOUR_AUGMENTS:
             raise BadInputError(f"--colour-augment must be one of {', '.join(COLOUR_AUGMENTS)}, "
                                 f"got {self.colour_augment!r}")

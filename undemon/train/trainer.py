@@ -145,7 +145,8 @@ class Trainer:
                                         cfg.height, cfg.width,
                                         augment=cfg.augment, seed=cfg.seed, cache_bytes=cfg.cache_mb << 20,
                                         wide_colours=cfg.colour_augment == "wide",
-                                        sharpness=cfg.sharpness_augment, flip_about=cfg.flip_about)
+                                        sharpness=cfg.sharpness_augment, flip_about=cfg.flip_about,
+                                        grey=cfg.grey_augment)
         val_sources = find_snippets(self.data_root, cfg.snippet, "val", cfg.frame_step)
         self.val_set = (StereoSnippets(val_sources, cfg.height, cfg.width, with_depth=True)
                         if val_sources and self.dist.is_main else None)

@@ -174,3 +174,36 @@ def test_sharpness_blurs_or_sharpens_every_image_alike_and_keeps_the_other_draws
             assert after > 1.2 * before, (seed, before, after)
             seen["sharpen"] += 1
     assert all(count >= 8 for count in seen.values()), seen  # p = 0.5, then blur or sharpen half each
+
+
+def test_grey_turns_a_share_of_snippets_grey_and_keeps_the_other_draws() -> None:
+    """Grey snippets are each image's grey level in all three channels, as the runtime runs a grey
+    camera's frames (undemon.preprocess.to_rgb repeats a grey image's one channel); the rest are
+    untouched."""
+    from undemon.preprocess import to_rgb
+
+    grey_frame = np.random.default_rng(1).random((4, 5), dtype=np.float32)
+    assert np.array_equal(to_rgb(grey_frame), np.repeat(grey_frame[:, :, None], 3, axis=2))
+    rng = np.random.default_rng(8)
+    left = rng.random((3, 3, 12, 20), dtype=np.float32)
+    K = np.eye(3, dtype=np.float32)
+    greys = 0
+    for seed in range(200):
+        plain = augment_snippet(left, left[::-1].copy(), K, np.random.default_rng(seed), wide=True, sharpness=True)
+        out = augment_snippet(left, left[::-1].copy(), K, np.random.default_rng(seed), wide=True, sharpness=True,
+                              grey=0.3)
+        np.testing.assert_array_equal(out[2], plain[2])
+        if np.array_equal(out[0], plain[0]):
+            np.testing.assert_array_equal(out[1], plain[1])
+            continue
+        greys += 1
+        for got, colour in zip(out[:2], plain[:2]):
+            want = np.einsum("c,nchw->nhw", np.array([0.299, 0.587, 0.114], np.float32), colour)
+            for c in range(3):
+                np.testing.assert_allclose(got[:, c], want, rtol=1e-6, atol=1e-6)
+    assert 40 <= greys <= 80  # 30% of 200, within sampling noise
+    # a share of 0 draws nothing: the same snippets as before the option existed
+    a = augment_snippet(left, left.copy(), K, np.random.default_rng(3), wide=True)
+    b = augment_snippet(left, left.copy(), K, np.random.default_rng(3), wide=True, grey=0.0)
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)

@@ -190,3 +190,15 @@ def test_sharpness_augmentation_trains_and_is_kept_on_resume(tiny_kitti_raw: Pat
     assert load_checkpoint(tmp_path / "run" / "last.pt")["config"]["sharpness_augment"] is True
     resumed = Trainer(tiny_config(steps=3), tiny_kitti_raw, tmp_path / "run", resume=True, log=lambda _: None)
     assert resumed.cfg.sharpness_augment and resumed.train_set.sharpness
+
+
+def test_grey_augmentation_trains_and_is_kept_on_resume(tiny_kitti_raw: Path, tmp_path: Path) -> None:
+    trainer = Trainer(tiny_config(steps=2, grey_augment=1.0), tiny_kitti_raw, tmp_path / "run", log=lambda _: None)
+    sample = trainer.train_set[0]["left"]  # [n, 3, H, W]: every snippet grey at a share of 1
+    assert torch.equal(sample[:, 0], sample[:, 1]) and torch.equal(sample[:, 1], sample[:, 2])
+    trainer.run()
+    assert load_checkpoint(tmp_path / "run" / "last.pt")["config"]["grey_augment"] == 1.0
+    resumed = Trainer(tiny_config(steps=3), tiny_kitti_raw, tmp_path / "run", resume=True, log=lambda _: None)
+    assert resumed.cfg.grey_augment == 1.0 and resumed.train_set.grey == 1.0
+    with pytest.raises(BadInputError, match=r"--grey-augment must be a share in \[0, 1\], got 1.5"):
+        tiny_config(steps=2, grey_augment=1.5)
