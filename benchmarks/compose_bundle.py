@@ -7,7 +7,9 @@ exactly DEPTH_BUNDLE's depth and POSE_BUNDLE's poses. disp.onnx (and disp_int8.o
 from DEPTH_BUNDLE byte for byte, pose.onnx from POSE_BUNDLE; model.json is DEPTH_BUNDLE's with the
 pose file's entry and equivalence checks taken from POSE_BUNDLE's, and ``pose_source`` naming the
 checkpoint, step and configuration the pose net was exported from. Both exports must share the
-network size, snippet, camera and baseline (their ONNX metadata is compared).
+snippet, camera and baseline (their ONNX metadata is compared); the two networks may run at
+different input sizes (a depth network exported at 256x512 beside a 128x256 pose network), and
+then the cameras are compared at the depth network's size.
 """
 from __future__ import annotations
 
@@ -19,13 +21,19 @@ from pathlib import Path
 import onnx
 
 from undemon.atomic import atomic_write_text
+from undemon.camera import Camera
 
-_SHARED = ("input_height", "input_width", "snippet", "target_index", "baseline_m", "fx_px", "fy_px", "cx_px", "cy_px",
-           "rotation_convention", "input_convention")
+_SHARED = ("snippet", "target_index", "baseline_m", "rotation_convention", "input_convention")
+_CAMERA = ("fx_px", "fy_px", "cx_px", "cy_px")
 
 
 def _meta(path: Path) -> dict[str, str]:
     return {p.key: p.value for p in onnx.load(str(path), load_external_data=False).metadata_props}
+
+
+def _camera(meta: dict[str, str]) -> Camera:
+    """The camera an ONNX file's metadata records, at its input size (pixels)."""
+    return Camera(*(float(meta[k]) for k in _CAMERA), int(meta["input_width"]), int(meta["input_height"]))
 
 
 def main(depth_dir: Path, pose_dir: Path, out: Path) -> None:
@@ -33,6 +41,9 @@ def main(depth_dir: Path, pose_dir: Path, out: Path) -> None:
     p_sum = json.loads((pose_dir / "model.json").read_text())
     d_meta, p_meta = _meta(depth_dir / "disp.onnx"), _meta(pose_dir / "pose.onnx")
     differ = [k for k in _SHARED if d_meta.get(k) != p_meta.get(k)]
+    d_cam, p_cam = _camera(d_meta), _camera(p_meta).scaled(_camera(d_meta).width, _camera(d_meta).height)
+    differ += [k for k, a, b in zip(_CAMERA, (d_cam.fx, d_cam.fy, d_cam.cx, d_cam.cy),
+                                    (p_cam.fx, p_cam.fy, p_cam.cx, p_cam.cy)) if abs(a - b) > 1e-6 * max(1.0, abs(a))]
     if differ:
         sys.exit(f"error: the exports differ in {', '.join(differ)}")
     out.mkdir(parents=True, exist_ok=False)
