@@ -25,7 +25,6 @@ from pathlib import Path
 
 import numpy as np
 
-from undemon.camera import Camera
 from undemon.errors import ModelError, first_line
 from undemon.model_format import (INT8_FILES, IO_NAMES, KINDS, MODEL_FILES, SUMMARY_FILE, ModelMetadata, ModelSummary,
                                    file_sha256)
@@ -245,13 +244,6 @@ class ModelBundle:
     def pose(self) -> OnnxModel:
         """The pose (ego-motion) model."""
         return self.get("pose")
-
-    def training_camera(self) -> Camera:
-        """The training camera at the depth (else pose) network's input size."""
-        model = self._models["disp"] or self._models["pose"]
-        if model is None:
-            raise ModelError(f"{self.location}: no model loaded")
-        return model.metadata.camera
 
 
 def _file_precision(path: Path) -> str:

@@ -66,7 +66,3 @@ class Camera:
         """The 3x3 intrinsic matrix K (float64)."""
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
-    @property
-    def fx_over_width(self) -> float:
-        """f_x / W: resolution independent; metric depth Z = (f_x / W) * b / d for d in fraction of width."""
-        return self.fx / self.width

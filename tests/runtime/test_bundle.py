@@ -38,7 +38,7 @@ def test_load_folder_and_session_settings(tiny_model_dir: Path) -> None:
     assert not default.has("pose")
     with pytest.raises(ModelError, match="no pose model loaded"):
         default.pose
-    cam = b.training_camera()
+    cam = b.disp.metadata.camera
     assert (cam.width, cam.height) == (256, 128)
 
 

@@ -96,7 +96,6 @@ def build_networks(config: dict[str, Any]) -> tuple[DispNet, PoseNet]:
     pose_width_mult = config.get("pose_width_mult")  # None (a TrainConfig default): same as width_mult
     pose = PoseNet(snippet=int(config["snippet"]), height=int(config["height"]), width=int(config["width"]),
                    width_mult=float(pose_width_mult if pose_width_mult is not None else config["width_mult"]),
-                   min_channels=int(config.get("pose_min_channels", 8)),
                    translation_scale=float(config.get("pose_translation_scale", OUTPUT_SCALE)))
     return disp, pose
 
