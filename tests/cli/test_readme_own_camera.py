@@ -20,10 +20,17 @@ SMALL = {"--frames 200": "--frames 4", "--frames 40": "--frames 4", "--height 25
          "--steps 2000": "--steps 2 --batch-size 2", "000020.png": "000002.png"}
 
 
+#: the walk-through's first line: it remembers the checkout and works in a folder of its own
+SETUP = "checkout=$PWD && mkdir -p ~/undemon-rig && cd ~/undemon-rig"
+
+
 def _walkthrough() -> list[str]:
+    """The walk-through's commands after its set-up line (checked to be ``SETUP``)."""
     section = (ROOT / "README.md").read_text(encoding="utf-8").split("## Your own stereo camera", 1)[1]
     block = re.search(r"```bash\n(.*?)```", section.split("\n## ", 1)[0], re.S).group(1)
-    return [ln.strip() for ln in block.splitlines() if ln.strip() and not ln.strip().startswith("#")]
+    lines = [ln.strip() for ln in block.splitlines() if ln.strip() and not ln.strip().startswith("#")]
+    assert lines[0] == SETUP
+    return lines[1:]
 
 
 def _small(command: str) -> str:
@@ -36,19 +43,19 @@ def test_the_readme_walkthrough_runs_as_written(tmp_path: Path) -> None:
     commands = _walkthrough()
     assert [c.split()[0] for c in commands] == ["undemon-synth", "undemon-synth", "undemon-train", "undemon-export",
                                                 "undemon-infer", "undemon-infer", "undemon-eval", "undemon-eval"]
-    assert "--init models/default" in commands[2]
-    (tmp_path / "models").mkdir()
-    (tmp_path / "models" / "default").symlink_to(ROOT / "models" / "default")  # "run from a checkout"
+    assert '--init "$checkout/models/default"' in commands[2]
+    # "run from a checkout", in the folder the set-up line makes (here a temporary one)
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
     outputs = []
     for command in commands:
         small = _small(command)
-        proc = subprocess.run(shlex.split(small), cwd=tmp_path, env=env, capture_output=True, text=True,
+        argv = [arg.replace("$checkout", str(ROOT)) for arg in shlex.split(small)]  # as the shell expands it
+        proc = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True,
                               timeout=1200)  # ~10 s each on 2 idle cores; generous for a loaded machine
         assert proc.returncode == 0, f"{small}\n{proc.stdout}\n{proc.stderr}"
         outputs.append(proc.stdout + proc.stderr)
     # fine-tuned from the bundled weights, on both drives, then exported and run
-    assert "weights from models/default" in outputs[2] and "snippets" in outputs[2]
+    assert f"weights from {ROOT / 'models' / 'default'}" in outputs[2] and "snippets" in outputs[2]
     meta = json.loads((tmp_path / "models" / "my_rig" / "model.json").read_text())
     assert meta["step"] == 2 and meta["config"]["init_steps"] > 0
     assert "calibration file" in outputs[4] and "my_rig_test/calib.yaml" in outputs[4]  # the rig's camera
