@@ -3,7 +3,7 @@
 Disparity d is a fraction of image width, so the network's d (at its own size) resized to the
 input image is still valid there: disparity_px = d * W_in and, with f_x in pixels of the input
 image and b the training rig's baseline (metres, from the model metadata),
-depth_m = f_x * b / disparity_px (DESIGN.md section 6).
+depth_m = f_x * b / disparity_px (docs/DESIGN.md section 8).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Disparity <-> metric depth, the one numpy implementation (torch-free; DESIGN.md section 6).
+"""Disparity <-> metric depth, the one numpy implementation (torch-free; docs/DESIGN.md section 8).
 
 Z = f_x * b / d_px: f_x in pixels and d_px in pixels of the same image, baseline b in metres.
 A disparity given as a fraction of the image width d (the networks' output) is d_px = d * W.

@@ -1,4 +1,4 @@
-"""Training augmentation (DESIGN.md section 5), numpy, applied identically to every image of a snippet.
+"""Training augmentation (docs/DESIGN.md section 7), numpy, applied identically to every image of a snippet.
 
 Each with p = 0.5: horizontal flip (flip all images and swap left and right; cx -> W - 1 - cx, the
 mirror of the principal point with pixel centres at integer coordinates, ``undemon.geometry.warp``),

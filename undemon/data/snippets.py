@@ -2,8 +2,8 @@
 
 A sample is one snippet of n consecutive frames in time order, target index c = (n - 1) // 2:
 ``left``, ``right``: [n, 3, H, W] float32 RGB in [0, 1] at the training size; ``K``: [3, 3] at the
-training size; ``baseline``: [] metres; ``index``: the sample's index. Augmentation (DESIGN.md
-section 5) is seeded per (epoch seed, sample), so data order and augmentation replay exactly on
+training size; ``baseline``: [] metres; ``index``: the sample's index. Augmentation (docs/DESIGN.md
+section 7) is seeded per (epoch seed, sample), so data order and augmentation replay exactly on
 resume.
 """
 

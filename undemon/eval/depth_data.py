@@ -26,7 +26,7 @@ disparities as a fraction of the image width (the network's output) unless the r
 they are depths (``undemon.eval.predictions``); ``.npz`` holds either ``disp`` (the same)
 or ``depth`` ([N, H, W] metres, NaN = no prediction), or a single array taken as ``disp``. A disparity map d is
 resized (bilinear) to the ground truth's size W x H and converted with that frame's camera:
-depth = f_x b / (d W), f_x in pixels at width W (DESIGN.md section 6).
+depth = f_x b / (d W), f_x in pixels at width W (docs/DESIGN.md section 8).
 """
 
 from __future__ import annotations

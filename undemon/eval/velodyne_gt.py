@@ -1,4 +1,4 @@
-"""Sparse ground-truth depth from velodyne scans (the Eigen-split protocol, DESIGN.md section 6).
+"""Sparse ground-truth depth from velodyne scans (the Eigen-split protocol, docs/DESIGN.md section 9).
 
 Convention (the one of monodepth's ``generate_depth_map``, which reproduces the KITTI MATLAB
 devkit, and so of the published Eigen-split numbers):

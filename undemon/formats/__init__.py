@@ -1,7 +1,7 @@
 """KITTI file formats (numpy + OpenCV, torch-free): calibration, poses, velodyne, 16-bit PNG, splits.
 
 Every reader raises ``undemon.errors.BadInputError`` naming the file and the problem; every
-writer writes atomically (``undemon.atomic``). Conventions: DESIGN.md section 6.
+writer writes atomically (``undemon.atomic``). Conventions: docs/DESIGN.md section 8.
 """
 
 from undemon.formats.calib import (camera_from_calibration, camera_from_cam_to_cam, camera_from_odometry_calib,

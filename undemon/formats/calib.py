@@ -2,7 +2,7 @@
 and the per-frame files of stereo 2015 (``calib_cam_to_cam/NNNNNN.txt``, raw's format) and of the 3D
 object benchmark (``calib/NNNNNN.txt``: P0..P3, R0_rect, Tr_velo_to_cam, Tr_imu_to_velo).
 
-Conventions (DESIGN.md section 6): P2 is the left colour camera, P3 the right one, both
+Conventions (docs/DESIGN.md section 8): P2 is the left colour camera, P3 the right one, both
 rectified 3x4 projections in pixels; baseline_m = P3[0,3]/-P3[0,0] - P2[0,3]/-P2[0,0] (metres,
 positive when camera 3 is to the right of camera 2). ``Tr`` / velo_to_cam maps velodyne points
 (x forward, y left, z up) into camera 0 coordinates (x right, y down, z forward).

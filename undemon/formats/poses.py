@@ -1,7 +1,7 @@
 """Trajectory files: KITTI odometry poses (12 numbers a line) and TUM (``t tx ty tz qx qy qz qw``).
 
 A KITTI line is the row-major 3x4 [R|t] of camera i in the coordinates of camera 0 (x right,
-y down, z forward, metres): the camera-to-world pose C_i with C_0 = I (DESIGN.md section 6).
+y down, z forward, metres): the camera-to-world pose C_i with C_0 = I (docs/DESIGN.md section 8).
 Quaternions are (qx, qy, qz, qw), Hamilton, unit norm, qw >= 0 on output.
 """
 

@@ -1,4 +1,4 @@
-"""Training losses (PyTorch, paper section 3.5; DESIGN.md section 4).
+"""Training losses (PyTorch, paper section 3.5; docs/DESIGN.md section 6).
 
 Charbonnier penalty, 3x3 SSIM, appearance (SSIM + L1-Charbonnier), stereo spatial and
 left-right consistency losses, temporal (depth + pose) loss, edge-aware Sobel smoothness, and

@@ -1,4 +1,4 @@
-"""The UnDEMoN training objective over the disparity pyramid (paper eq. 4, DESIGN.md section 4).
+"""The UnDEMoN training objective over the disparity pyramid (paper eq. 4, docs/DESIGN.md section 6).
 
 Per scale s (disparity [B, 2, H_s, W_s]; channel 0 left, 1 right):
     spatial_w * (L_ap(left) + L_ap(right))                               stereo reconstruction

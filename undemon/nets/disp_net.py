@@ -1,4 +1,4 @@
-"""The UnDEMoN disparity network (paper section 3.4; DESIGN.md section 3).
+"""The UnDEMoN disparity network (paper section 3.4; docs/DESIGN.md section 5).
 
 DispNet-style encoder-decoder, ReLU, no normalisation (optionally GroupNorm in the decoder).
 Encoder: 7 conv pairs (first conv stride 2) with 32..512 channels; decoder: 7 upsampling stages

@@ -1,4 +1,4 @@
-"""The UnDEMoN pose network (paper section 3.4; DESIGN.md section 3).
+"""The UnDEMoN pose network (paper section 3.4; docs/DESIGN.md section 5).
 
 Input: the snippet's n frames stacked on channels, target first ([B, 3n, H, W], RGB in [0, 1]).
 Seven stride-2 convs (16, 32, 64, 128, 256, 256, 512 channels), flatten, FC 512 + ReLU, then

@@ -1,4 +1,4 @@
-"""Training configuration: the paper's recipe as defaults (DESIGN.md section 5), TOML file + overrides."""
+"""Training configuration: the paper's recipe as defaults (docs/DESIGN.md section 7), TOML file + overrides."""
 
 from __future__ import annotations
 

@@ -13,7 +13,7 @@ def n_params(module: torch.nn.Module) -> int:
 
 
 def test_paper_size_parameter_counts() -> None:
-    # Paper / DESIGN.md: DispNet 31.6M, PoseNet about 4.3M at 256x512, n = 3 (within 2%).
+    # Paper / docs/DESIGN.md section 5: DispNet 31.6M, PoseNet about 4.3M at 256x512, n = 3 (within 2%).
     assert n_params(DispNet()) == pytest.approx(31.6e6, rel=0.02)
     assert n_params(PoseNet(snippet=3, height=256, width=512)) == pytest.approx(4.3e6, rel=0.02)
 
