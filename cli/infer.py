@@ -112,9 +112,7 @@ calibration file that is unparseable or does not fit the frames (with or without
 def _camera_flags(fx: float | None, fy: float | None, cx: float | None, cy: float | None):  # noqa: ANN202
     from undemon.runtime.intrinsics import CameraFlags
 
-    flags = CameraFlags(fx, fy, cx, cy)
-    flags.check()
-    return flags
+    return CameraFlags(fx, fy, cx, cy)  # checked here, where the values enter
 
 
 def camera_options(func):  # noqa: ANN001, ANN201

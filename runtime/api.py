@@ -24,9 +24,9 @@ from undemon.runtime.bundle import ModelBundle
 from undemon.runtime.depth import DepthEstimator, DepthResult
 from undemon.runtime.image import ChannelOrder, read_image
 from undemon.runtime.inputs import open_sequence
-from undemon.runtime.intrinsics import resolve_camera
 from undemon.runtime.motion import PoseNetSource
 from undemon.runtime.odometry import Odometry, check_frame_count, check_sequence_length
+from undemon.runtime.sources import CameraRule, ImageFile
 
 __all__ = ["Model", "Trajectory", "ImageLike"]
 
@@ -125,14 +125,17 @@ class Model:
             image: a file path or an array (``order`` "bgr" for arrays from ``cv2.imread``).
             camera: its intrinsics (at its size, or another size of the same aspect ratio); None:
                 for a file path, the KITTI calibration file where the KITTI layouts put it (as
-                ``undemon-infer depth`` finds it, ``undemon.runtime.intrinsics.resolve_camera``),
+                ``undemon-infer depth`` finds it, ``undemon.runtime.sources.ImageFile``),
                 else the model's training camera scaled to the image.
         """
         estimator = self._depth_estimator()
-        array = _image(image)
-        if camera is None and not isinstance(image, np.ndarray):
+        if isinstance(image, np.ndarray):
+            return estimator(image, camera, order)
+        frame = next(ImageFile(image).frames(CameraRule(None, estimator.metadata.camera)))
+        array = frame.read()
+        if camera is None:  # the file's camera, as undemon-infer depth resolves it
             h, w = array.shape[:2]
-            camera = resolve_camera(Path(image), w, h, None, estimator.metadata.camera)
+            camera = frame.camera.at(w, h)
         return estimator(array, camera, order)
 
     def odometry(self, frames: str | os.PathLike[str] | Sequence[ImageLike]) -> Trajectory:

@@ -17,54 +17,64 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from undemon.camera import Camera
 from undemon.errors import BadInputError
 
-__all__ = ["CameraFlags", "resolve_camera", "calibration_camera", "check_calibration", "default_camera", "implausible",
-           "camera_warning", "camera_log_lines", "PLAUSIBLE_FOV_DEG", "PLAUSIBLE_PIXEL_ASPECT"]
+__all__ = ["CameraFlags", "InputCamera", "flag_name", "resolve_camera", "calibration_camera", "check_calibration",
+           "default_camera", "implausible", "camera_warning", "camera_log_lines", "PLAUSIBLE_FOV_DEG",
+           "PLAUSIBLE_PIXEL_ASPECT"]
+
+
+def flag_name(key: str) -> str:
+    """How the command line names an intrinsic in its messages: ``fx`` -> ``--fx``."""
+    return f"--{key}"
 
 
 @dataclass(frozen=True)
 class CameraFlags:
-    """Intrinsics given on the command line (pixels at the input resolution); None = not given."""
+    """Intrinsics given on the command line (pixels at the input resolution); None = not given.
+
+    Checked where they enter, once (BadInputError): fy/cx/cy without fx, a value that is not a
+    finite number, a focal length that is not positive. ``name`` says how messages name each
+    field (``flag_name``: ``--fx``; a request's fields: ``fx``).
+    """
 
     fx: float | None = None
     fy: float | None = None
     cx: float | None = None
     cy: float | None = None
+    name: Callable[[str], str] = field(default=flag_name, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        name = self.name
+        if self.given and self.fx is None:
+            raise BadInputError(f"{name('fy')}/{name('cx')}/{name('cy')} need {name('fx')}")
+        for key in ("fx", "fy", "cx", "cy"):
+            value = getattr(self, key)
+            if value is None:
+                continue
+            if not math.isfinite(float(value)):
+                raise BadInputError(f"{name(key)} must be a finite number of pixels (got {value})")
+            if key in ("fx", "fy") and not float(value) > 0:
+                raise BadInputError(f"{name(key)} must be > 0 pixels (got {value})")
 
     @property
     def given(self) -> bool:
         """Whether any flag was given."""
         return any(v is not None for v in (self.fx, self.fy, self.cx, self.cy))
 
-    def check(self) -> None:
-        """Refuse, before any image is read, flags that describe no camera: fy/cx/cy without fx, a
-        value that is not a finite number, a focal length that is not positive (BadInputError)."""
-        if self.given and self.fx is None:
-            raise BadInputError("--fy/--cx/--cy need --fx")
-        for name in ("fx", "fy", "cx", "cy"):
-            value = getattr(self, name)
-            if value is None:
-                continue
-            if not math.isfinite(float(value)):
-                raise BadInputError(f"--{name} must be a finite number of pixels (got {value})")
-            if name in ("fx", "fy") and not float(value) > 0:
-                raise BadInputError(f"--{name} must be > 0 pixels (got {value})")
-
     def camera(self, width: int, height: int, where: object = None) -> Camera:
         """The camera these flags describe for a ``width`` x ``height`` image (``where``: the image,
-        named in the message when given).
+        named in the message when given); fy defaults to fx, cx / cy to the image centre.
 
-        Raises BadInputError for the flags :meth:`check` refuses, or a principal point outside
-        the image.
+        Raises BadInputError when no fx was given, or for a principal point outside the image.
         """
-        self.check()
         if self.fx is None:
-            raise BadInputError("no --fx given")
+            raise BadInputError(f"no {self.name('fx')} given")
         fx = float(self.fx)
         fy = float(self.fy) if self.fy is not None else fx
         cx = float(self.cx) if self.cx is not None else (width - 1) / 2.0  # the image centre (undemon.camera)
@@ -72,8 +82,52 @@ class CameraFlags:
         if not (0 <= cx <= width and 0 <= cy <= height):
             prefix = f"{where}: " if where is not None else ""
             raise BadInputError(f"{prefix}principal point ({cx}, {cy}) lies outside the {width}x{height} image "
-                                "(--cx/--cy: pixels of the input image)")
+                                f"({self.name('cx')}/{self.name('cy')}: pixels of the input image)")
         return Camera(fx, fy, cx, cy, int(width), int(height), source="flags --fx/--fy/--cx/--cy")
+
+
+@dataclass(frozen=True)
+class InputCamera:
+    """The camera of one input (an image, a video, a sequence), decided once per input in the
+    order above: the flags, else ``calibration``, else the ``training`` camera fitted to the image.
+
+    ``calibration`` is searched even when the flags win: the camera line names the file they win
+    over. ``at(width, height)`` gives the camera at an image's size (pixels).
+    """
+
+    where: Path | None
+    flags: CameraFlags | None
+    calibration: Path | None
+    training: Camera
+
+    @classmethod
+    def find(cls, input_path: str | Path | None, flags: CameraFlags | None, training: Camera) -> InputCamera:
+        """The rule for ``input_path`` (its calibration file looked for where the KITTI layouts or a
+        plain stereo folder put it, ``undemon.formats.find_calibration``; None: no search)."""
+        from undemon.formats.calib import find_calibration
+
+        where = None if input_path is None else Path(input_path)
+        calib = find_calibration(where) if where is not None else None
+        return cls(where, flags, None if calib is None else Path(calib), training)
+
+    @property
+    def flags_given(self) -> bool:
+        """Whether the flags decide (a camera error is then the flags' fault, not the input's)."""
+        return self.flags is not None and self.flags.given
+
+    def at(self, width: int, height: int) -> Camera:
+        """The camera for a ``width`` x ``height`` image of this input (BadInputError naming the
+        input or the calibration file when it does not fit)."""
+        calib = self.calibration
+        if self.flags is not None and self.flags.given:
+            cam = self.flags.camera(width, height, self.where)
+            if calib is None:
+                return cam
+            return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height,
+                          source=f"{cam.source} (they win over the calibration file {calib})")
+        if calib is not None:
+            return calibration_camera(calib.resolve(), int(width), int(height))
+        return default_camera(self.training, int(width), int(height))
 
 
 #: horizontal fields of view (degrees) outside which a camera is reported as implausible
@@ -141,7 +195,7 @@ def check_calibration(input_path: str | Path, width: int, height: int) -> None:
 
 def resolve_camera(input_path: str | Path | None, width: int, height: int, flags: CameraFlags | None,
                    fallback: Camera) -> Camera:
-    """The camera for an image of ``width`` x ``height`` read from ``input_path``.
+    """The camera for an image of ``width`` x ``height`` read from ``input_path`` (``InputCamera``).
 
     Args:
         input_path: the image, video or sequence folder (calibration files are searched where the
@@ -149,18 +203,7 @@ def resolve_camera(input_path: str | Path | None, width: int, height: int, flags
         flags: command-line intrinsics, or None.
         fallback: the model's training camera (any resolution; scaled to the image).
     """
-    from undemon.formats.calib import find_calibration
-
-    calib = find_calibration(input_path) if input_path is not None else None
-    if flags is not None and flags.given:
-        cam = flags.camera(width, height, input_path)
-        if calib is None:
-            return cam
-        return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height,
-                      source=f"{cam.source} (they win over the calibration file {calib})")
-    if calib is not None:
-        return calibration_camera(Path(calib).resolve(), int(width), int(height))
-    return default_camera(fallback, int(width), int(height))
+    return InputCamera.find(input_path, flags, fallback).at(width, height)
 
 
 def default_camera(training: Camera, width: int, height: int) -> Camera:

@@ -134,13 +134,16 @@ def camera_from(values: dict[str, str], width: int, height: int) -> Camera | Non
     """The camera of ``fx``/``fy``/``cx``/``cy`` (pixels of this image; None: not given, the model's
     training camera scaled to the image, as ``undemon-infer``). 422 for impossible intrinsics."""
     fx, fy, cx, cy = (_number(values.get(k), k) for k in ("fx", "fy", "cx", "cy"))
-    flags = CameraFlags(fx, fy, cx, cy)
-    if not flags.given:
-        return None
-    if fx is None:
-        raise HttpError(422, "intrinsics: fy/cx/cy need fx")
     try:
+        flags = CameraFlags(fx, fy, cx, cy, name=_field_name)  # the command line's checks, the request's names
+        if not flags.given:
+            return None
         cam = flags.camera(width, height)
     except BadInputError as exc:
-        raise HttpError(422, f"intrinsics: {str(exc).replace('--', '')}") from None
+        raise HttpError(422, f"intrinsics: {exc}") from None
     return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height, source="request fx/fy/cx/cy")
+
+
+def _field_name(key: str) -> str:
+    """How a request names an intrinsic: its query or form field, ``fx``."""
+    return key

@@ -250,6 +250,8 @@ def test_path_length_depth_name_workers_and_fx_check_are_written_once() -> None:
                 found.add("np.diff")  # a step length computed again
             elif isinstance(node, ast.Constant) and isinstance(node.value, str):
                 found |= {k for k in ("_depth.npy", "need --fx") if node.value == k or node.value.endswith(k)}
+            elif isinstance(node, ast.JoinedStr) and ast.unparse(node).endswith(" need {name('fx')}\""):
+                found.add("need --fx")  # the check itself, its fields named by the caller (--fx, a request's fx)
             elif isinstance(node, ast.Assign) and any(ast.unparse(t) == "DECODE_WORKERS" for t in node.targets):
                 found.add("DECODE_WORKERS")
             elif isinstance(node, ast.FunctionDef) and node.name.lstrip("_") in ("path_length", "first_line"):
