@@ -26,8 +26,9 @@ from undemon.formats.depth_png import write_depth_png
 from undemon.runtime.depth import DepthResult
 from undemon.runtime.pointcloud import depth_to_points, write_ply
 
-__all__ = ["check_output_dir", "output_names", "colorize_disparity", "write_png", "write_jpeg", "write_depth_outputs",
-           "SAVE_KINDS", "DEFAULT_SAVE", "parse_save", "SUFFIXES"]
+__all__ = ["check_output_dir", "output_names", "colorize_disparity", "write_png", "write_jpeg", "write_depth_npy",
+           "write_depth16", "write_color", "write_point_cloud", "write_depth_outputs", "SAVE_KINDS", "DEFAULT_SAVE",
+           "parse_save", "SUFFIXES"]
 
 #: output kinds, in the order they are written
 SAVE_KINDS = ("npy", "depth16", "color", "ply")
@@ -129,6 +130,28 @@ def write_jpeg(path: Path, image: np.ndarray, quality: int = JPEG_QUALITY) -> No
     atomic_write_bytes(path, buf.tobytes())
 
 
+def write_depth_npy(path: Path, result: DepthResult) -> None:
+    """``npy``: the depth map, float32 (H, W) metres, NaN where invalid, written atomically."""
+    atomic_save_npy(path, np.asarray(result.depth_m, dtype=np.float32))
+
+
+def write_depth16(path: Path, result: DepthResult) -> None:
+    """``depth16``: the depth map as a KITTI 16-bit PNG (metres x 256, 0 where invalid), atomically."""
+    write_depth_png(path, result.depth_m)
+
+
+def write_color(path: Path, result: DepthResult) -> None:
+    """``color``: the disparity in colour (``colorize_disparity``) as JPEG, atomically."""
+    write_jpeg(path, colorize_disparity(result.disparity_px))
+
+
+def write_point_cloud(path: Path, result: DepthResult, rgb: np.ndarray | None = None, stride: int = 1) -> None:
+    """``ply``: coloured point cloud (camera coordinates, metres) of every ``stride``-th row and
+    column; colours from ``rgb`` (RGB uint8 (H, W, 3)) when given. Written atomically."""
+    xyz, colours = depth_to_points(result.depth_m, result.camera, rgb, stride=stride)
+    write_ply(path, xyz, colours)
+
+
 def write_depth_outputs(out_dir: Path, stem: str, result: DepthResult, rgb: np.ndarray | None = None,
                         save: Sequence[str] = DEFAULT_SAVE, ply_stride: int = 1) -> list[Path]:
     """Write the ``save`` outputs of one image (kinds of ``SAVE_KINDS``); returns their paths.
@@ -142,14 +165,9 @@ def write_depth_outputs(out_dir: Path, stem: str, result: DepthResult, rgb: np.n
         if kind not in save:
             continue
         path = out_dir / f"{stem}{SUFFIXES[kind]}"
-        if kind == "npy":
-            atomic_save_npy(path, np.asarray(result.depth_m, dtype=np.float32))
-        elif kind == "depth16":
-            write_depth_png(path, result.depth_m)
-        elif kind == "color":
-            write_jpeg(path, colorize_disparity(result.disparity_px))
+        if kind == "ply":
+            write_point_cloud(path, result, rgb, ply_stride)
         else:
-            xyz, colours = depth_to_points(result.depth_m, result.camera, rgb, stride=ply_stride)
-            write_ply(path, xyz, colours)
+            {"npy": write_depth_npy, "depth16": write_depth16, "color": write_color}[kind](path, result)
         paths.append(path)
     return paths
