@@ -175,18 +175,18 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.depth import DepthEstimator
     from undemon.runtime.depth_job import plan_outputs, run_depth_job
-    from undemon.runtime.inputs import expand_inputs
+    from undemon.runtime.sources import Inputs
     from undemon.runtime.writers import check_output_dir, parse_save
 
     kinds = parse_save(save, ply)
-    items = expand_inputs(paths)
+    inputs = Inputs(paths)
     flags = _camera_flags(fx, fy, cx, cy)
-    plan_outputs(items, out, kinds)
+    plan_outputs(inputs.items(), out, kinds)
     check_output_dir(out)
     bundle = ModelBundle.load(model, need=("disp",), threads=threads, backend=backend, precision=precision)
     _log(bundle.describe())
     estimator = DepthEstimator(bundle, mirror_average=mirror_average)
-    summary = run_depth_job(items, out, estimator, flags=flags, save=kinds, skip_bad=skip_bad, log=_log,
+    summary = run_depth_job(inputs, out, estimator, flags=flags, save=kinds, skip_bad=skip_bad, log=_log,
                             wrap=progress_wrapper("depth"))
     invalid = (f"; {counted(summary.invalid_pixels, 'invalid pixel')} in "
                f"{counted(summary.images_with_invalid, 'image')}" if summary.invalid_pixels else "; no invalid pixels")
