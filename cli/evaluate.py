@@ -11,6 +11,8 @@ import numpy as np
 from undemon.cli.common import (Group, both_directions_option, centre_option, check_output_files, mirror_option,
                                  run_cli, version_option)
 from undemon.errors import BadInputError
+from undemon.odometry_methods import CHOICES as METHOD_CHOICES
+from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD
 from undemon.wording import counted
 
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
@@ -110,21 +112,27 @@ def _read_poses(path: Path) -> np.ndarray:
 
 
 def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int, mirror_average: bool = False,
-                  both_directions: bool = False, centre_principal_point: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                  both_directions: bool = False, centre_principal_point: bool = False,
+                  method: str = "network") -> tuple[np.ndarray, np.ndarray | None]:
     """(poses, per-window predictions) of ``undemon-infer odometry``'s job over ``seq_dir``; a frame
-    folder that does not hold the ``frames`` poses of ``gt_path`` is refused before the run."""
-    from undemon.cli.common import note_if_not_centred, progress_wrapper
+    folder that does not hold the ``frames`` poses of ``gt_path`` is refused before the run. The
+    windows are None for the geometric methods (their steps are not the pose network's)."""
+    from undemon.cli.common import log, note_if_not_centred, progress_wrapper
     from undemon.runtime.bundle import ModelBundle
+    from undemon.runtime.depth import DepthEstimator
     from undemon.runtime.inputs import open_sequence
     from undemon.runtime.motion import PoseNetSource
     from undemon.runtime.odometry_job import trajectory_and_windows
 
     seq = open_sequence(seq_dir)
     seq.check_frame_count(frames, gt_path)
-    source = PoseNetSource(ModelBundle.load(model, need=("pose",)), mirror_average=mirror_average,
-                           centre_principal_point=centre_principal_point)
+    geometric = method != "network"
+    bundle = ModelBundle.load(model, need=("pose", "disp") if geometric else ("pose",))
+    source = PoseNetSource(bundle, mirror_average=mirror_average, centre_principal_point=centre_principal_point)
     note_if_not_centred(centre_principal_point, source)
-    return trajectory_and_windows(seq, source, wrap=progress_wrapper("odometry"), both_directions=both_directions)
+    depth = DepthEstimator(bundle, mirror_average=mirror_average) if geometric else None
+    return trajectory_and_windows(seq, source, wrap=progress_wrapper("odometry"), both_directions=both_directions,
+                                  method=method, depth=depth, log=log if geometric else lambda _m: None)
 
 
 @main.command(epilog=POSE_EXAMPLES, context_settings=CONTEXT)
@@ -149,10 +157,13 @@ def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int,
 @mirror_option("pose")
 @both_directions_option
 @centre_option
+@click.option("--method", type=click.Choice(METHOD_CHOICES), default=None,
+              help=f"How --seq-dir's steps are measured, as undemon-infer odometry --method [{DEFAULT_METHOD}].")
 @run_cli
 def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...], seq_dir: Path | None,
          model: Path | None, snippet: int, scale_align: bool, json_path: Path | None,
-         plot_path: Path | None, mirror_average: bool, both_directions: bool, centre_principal_point: bool) -> None:
+         plot_path: Path | None, mirror_average: bool, both_directions: bool, centre_principal_point: bool,
+         method: str | None) -> None:
     """Pose metrics of predicted trajectories against KITTI ground truth, per sequence and mean."""
     from undemon.eval.plots import check_plot_name, save_trajectory_panels
     from undemon.eval.pose_metrics import MOTION_KEYS, POSE_METRIC_KEYS, SFM_SNIPPET_KEYS, evaluate_trajectory
@@ -164,8 +175,8 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
             raise BadInputError("--seq-dir takes exactly one --gt and no --pred")
     elif len(preds) != len(gts):
         raise BadInputError(f"{len(gts)} --gt file(s) but {len(preds)} --pred file(s): give one --pred per --gt")
-    elif mirror_average or both_directions or centre_principal_point:
-        raise BadInputError("--mirror-average, --both-directions and --centre-principal-point change how "
+    elif mirror_average or both_directions or centre_principal_point or method is not None:
+        raise BadInputError("--mirror-average, --both-directions, --centre-principal-point and --method change how "
                             "--seq-dir is run; they do not apply to --pred files")
     if names and len(names) != len(gts):
         raise BadInputError(f"{len(names)} --seq name(s) for {len(gts)} --gt file(s)")
@@ -183,9 +194,9 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
         windows = None
         if seq_dir is not None:
             P, windows = _run_odometry(seq_dir, model, gt_path, G.shape[0], mirror_average, both_directions,
-                                        centre_principal_point)
+                                        centre_principal_point, method or DEFAULT_METHOD)
             pred_src = str(seq_dir)
-            if windows.shape[1] != snippet:
+            if windows is not None and windows.shape[1] != snippet:
                 click.echo(f"note: {name}: the pose model sees {windows.shape[1]}-frame windows, --snippet is "
                            f"{snippet}: no SfMLearner-form snippet ATE", err=True)
                 windows = None

@@ -13,6 +13,8 @@ from undemon.cli.common import log as _log
 from undemon.cli.common import (both_directions_option, centre_option, mirror_option, note_if_not_centred,
                                  progress_wrapper, run_cli, version_option)
 from undemon.errors import BadInputError
+from undemon.odometry_methods import CHOICES as METHOD_CHOICES
+from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD
 from undemon.wording import counted
 from undemon.precision import CHOICES as PRECISION_CHOICES
 
@@ -86,6 +88,14 @@ Examples:
   undemon-infer odometry frames/ --depth --out run/    # any folder of frames, natural order
   undemon-infer odometry drive.mp4 --out run/
   undemon-infer odometry kitti/sequences/09 --mirror-average --both-directions   # averaged
+  undemon-infer odometry kitti/sequences/09 --method network     # the pose network's steps only
+\b
+Methods (--method): geometric measures each step from corners tracked between the frames, the
+depth network's metric depth of the first frame and PnP (the depth network runs on every
+frame); where a step cannot be measured (too few corners or inliers: textureless or blurred
+frames) it repeats the previous step. auto does the same with the pose network's step there
+instead. network chains the pose network's steps. The log's "steps:" line says how many steps
+each method gave.
 \b
 Outputs in --out [undemon_out/]:
   poses_kitti.txt  12 numbers a line (row-major 3x4 camera-to-world [R|t], metres), one line per
@@ -222,12 +232,15 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
 @mirror_option("odometry")
 @both_directions_option
 @centre_option
+@click.option("--method", type=click.Choice(METHOD_CHOICES), default=DEFAULT_METHOD, show_default=True,
+              help="How each step is measured: geometric (tracked corners, the depth network's depth, PnP), "
+                   "auto (geometric, the pose network where geometry fails) or network (the pose network).")
 @backend_options
 @run_cli
 def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, write_depth: bool,
              map_path: Path | None, voxel: float, max_voxels: int, map_max_depth: float, save: str,
              fx: float | None, fy: float | None, cx: float | None, cy: float | None, threads: int | None,
-             mirror_average: bool, both_directions: bool, centre_principal_point: bool, backend: str,
+             mirror_average: bool, both_directions: bool, centre_principal_point: bool, method: str, backend: str,
              precision: str) -> None:
     """6-DoF metric trajectory of an image sequence (KITTI sequence folder, frame folder or video)."""
     from undemon.formats.poses import read_kitti_poses
@@ -253,12 +266,16 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     check_output_dir(out)
     if map_path is not None:
         check_output_dir(map_path.parent)  # Path("map.ply").parent is Path(".")
-    need_depth = write_depth or map_path is not None
+    geometric = method != "network"
+    need_depth = write_depth or map_path is not None or geometric
+    if both_directions and geometric:
+        _log(f"note: --both-directions averages the pose network's steps: it has no effect with --method {method} "
+             "(use --method network)")
     if flags.given and not need_depth:
         _log("note: --fx/--fy/--cx/--cy are used for depth only (--depth, --map); the pose network takes "
              "no intrinsics")
-    if threads is None and not need_depth and seq.files:
-        threads = pose_only_threads()
+    if threads is None and not (write_depth or map_path is not None) and seq.files:
+        threads = pose_only_threads()  # also for the geometric methods' depth network: faster on 2 cores
     bundle = ModelBundle.load(model, need=("pose", "disp") if need_depth else ("pose",), threads=threads,
                               backend=backend, precision=precision)
     _log(bundle.describe())
@@ -268,10 +285,11 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     note_if_not_centred(centre_principal_point, source)
     summary = run_odometry_job(seq, out, source, depth=estimator, write_depth=write_depth,
                                map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
-                               wrap=progress_wrapper("odometry"), save=kinds, both_directions=both_directions)
+                               wrap=progress_wrapper("odometry"), save=kinds, both_directions=both_directions,
+                               method=method)
     _log(f"timestamps: {summary.timestamps_from}")
     extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
-    if need_depth:
+    if write_depth or map_path is not None:
         extra += (f"; {counted(summary.invalid_pixels, 'invalid depth pixel')} (non-finite disparity)"
                   if summary.invalid_pixels
                   else "; no invalid depth pixels")

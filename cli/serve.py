@@ -13,6 +13,8 @@ from undemon.cli.common import log as _log
 from undemon.cli.common import (both_directions_option, centre_option, mirror_option, note_if_not_centred, run_cli,
                                  version_option)
 from undemon.errors import BadInputError, OutputError
+from undemon.odometry_methods import CHOICES as METHOD_CHOICES
+from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD
 from undemon.precision import CHOICES as PRECISION_CHOICES
 
 __all__ = ["main"]
@@ -149,12 +151,15 @@ def _listen(host: str, port: int) -> socket.socket:
 @mirror_option("serve")
 @both_directions_option
 @centre_option
+@click.option("--odometry-method", type=click.Choice(METHOD_CHOICES), default=DEFAULT_METHOD, show_default=True,
+              help="How odometry steps are measured (as undemon-infer odometry --method).")
 @version_option
 @run_cli
 def main(model: Path | None, host: str, port: int, workers: int | None, threads: int | None, queue_size: int,
          max_upload_mb: float, max_megapixels: float, max_frames: int, read_timeout: float, max_connections: int,
          drain_timeout: float, token: str | None, cors_origins: tuple[str, ...], backend: str, precision: str,
-         access_log: bool, mirror_average: bool, both_directions: bool, centre_principal_point: bool) -> None:
+         access_log: bool, mirror_average: bool, both_directions: bool, centre_principal_point: bool,
+         odometry_method: str) -> None:
     """Serve metric depth and odometry over HTTP, with a page to look at them."""
     _check_extra()
     import uvicorn
@@ -172,7 +177,8 @@ def main(model: Path | None, host: str, port: int, workers: int | None, threads:
                          max_upload_bytes=int(max_upload_mb * 1024 * 1024), max_pixels=int(max_megapixels * 1e6),
                          max_frames=max_frames, read_timeout_s=read_timeout, token=token.strip() if token else None,
                          cors_origins=tuple(cors_origins), mirror_average=mirror_average,
-                         both_directions=both_directions, centre_principal_point=centre_principal_point)
+                         both_directions=both_directions, centre_principal_point=centre_principal_point,
+                         odometry_method=odometry_method)
     sock = _listen(host, port)
     models = load_models(config)
     _log(models[0].describe())

@@ -20,11 +20,14 @@ import numpy as np
 
 from undemon.camera import Camera
 from undemon.eval.pose_metrics import path_length
+from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD
 from undemon.runtime.bundle import ModelBundle
 from undemon.runtime.depth import DepthEstimator, DepthResult
 from undemon.runtime.image import ChannelOrder, read_image
 from undemon.runtime.inputs import open_sequence
+from undemon.runtime.intrinsics import resolve_camera
 from undemon.runtime.motion import PoseNetSource
+from undemon.runtime.odometer import DepthOdometer, check_method, make_odometer, needs_depth
 from undemon.runtime.odometry import Odometry, check_frame_count, check_sequence_length
 from undemon.runtime.sources import CameraRule, ImageFile
 
@@ -109,6 +112,10 @@ class Model:
                                        centre_principal_point=self.centre_principal_point)
         return self._pose
 
+    def depth_estimator(self) -> DepthEstimator:
+        """The depth network (opened at ``load``) as a ``DepthEstimator``."""
+        return self._depth_estimator()
+
     def pose_source(self) -> PoseNetSource:
         """The pose network (opened on first use) as a ``PoseSource``, for streaming odometry:
         ``undemon.runtime.odometry.Odometry(model.pose_source())`` takes frames one at a time."""
@@ -138,14 +145,27 @@ class Model:
             camera = frame.camera.at(w, h)
         return estimator(array, camera, order)
 
-    def odometry(self, frames: str | os.PathLike[str] | Sequence[ImageLike]) -> Trajectory:
+    def odometer(self, method: str = DEFAULT_METHOD, camera: Camera | None = None) -> Odometry | DepthOdometer:
+        """A streaming odometry of ``method`` ("auto", "geometric", "network"; ``undemon.odometry_methods``):
+        ``push(frame, name=...)`` -> the poses that became known, ``finish()`` the rest. ``camera``: the
+        frames' intrinsics for the geometric methods (None: the training camera fitted to the frames)."""
+        depth = self._depth_estimator() if needs_depth(method) else None
+        return make_odometer(method, self._pose_source(), depth, camera, self.both_directions)
+
+    def odometry(self, frames: str | os.PathLike[str] | Sequence[ImageLike], method: str = DEFAULT_METHOD) -> Trajectory:
         """Camera-to-world trajectory of a sequence: a folder (KITTI sequence, KITTI raw drive, or
         frames in natural order), a video file, or a list of paths / arrays in time order.
 
         The pose network's translations are metric by training (the stereo baseline); it takes no
         intrinsics, so there is no camera argument here. Fewer frames than the pose model's window
         (its snippet length) are refused before any frame is decoded (BadInputError).
+        ``method``: "auto" (the default: each step measured from tracked corners and the depth
+        network's depth, the pose network's step where that fails), "geometric" (the previous
+        step there) or "network" (the pose network's steps); the geometric methods take a folder's
+        KITTI calibration file where there is one, else the training camera fitted to the frames.
         """
+        check_method(method)
+        camera = None
         if isinstance(frames, (str, os.PathLike)):
             seq = open_sequence(frames)
             source = self._pose_source()
@@ -154,6 +174,10 @@ class Model:
             images: Iterable[np.ndarray] = seq
             labels = [str(p) for p in seq.files] or None
             whole = seq.source
+            if seq.files and needs_depth(method):
+                first = read_image(seq.files[0])
+                camera = resolve_camera(seq.files[0], first.shape[1], first.shape[0], None,
+                                        self._depth_estimator().metadata.camera)
         else:
             items = list(frames)
             source = self._pose_source()
@@ -162,7 +186,7 @@ class Model:
             images = (_image(f) for f in items)
             labels = [f"frame {i}" if isinstance(f, np.ndarray) else str(f) for i, f in enumerate(items)]
             whole = "the frame list"
-        odo = Odometry(source, self.both_directions)
+        odo = self.odometer(method, camera)
         poses = []
         for i, image in enumerate(images):  # mixed sizes are refused, as undemon-infer odometry does
             poses += odo.push(image, name=labels[i] if labels else f"frame {i}")

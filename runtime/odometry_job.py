@@ -4,6 +4,9 @@ Outputs in ``out_dir``: ``poses_kitti.txt`` (one line per frame, frame 0 = ident
 ``poses_tum.txt`` (timestamps from ``times.txt`` when present, else the video's frame rate, else
 frame index / 10 Hz), ``trajectory.png``; with ``write_depth`` the depth files of every frame in
 ``out_dir/depth/``; with ``map_path`` one voxel-downsampled coloured point cloud of the drive.
+``method`` (``undemon.odometry_methods``): "network" chains the pose network's steps, "geometric"
+and "auto" run the depth network on every frame and measure each step with geometry
+(``undemon.runtime.geometric``); the log's "steps:" line says how many steps each gave.
 The pose files are written incrementally (``undemon.runtime.pose_log``). Frames are decoded and
 preprocessed ahead on background threads and depth files written on a writer thread
 (``undemon.runtime.pipeline``); the networks run on the main thread.
@@ -28,8 +31,10 @@ from undemon.eval.pose_metrics import path_length
 from undemon.eval.pose_windows import WindowRecorder
 from undemon.formats.poses import read_kitti_poses
 from undemon.formats.sequence import read_times
+from undemon.odometry_methods import FALLBACK
 from undemon.runtime.depth import DepthEstimator
 from undemon.runtime.depth_job import DECODE_WORKERS  # one count for both jobs
+from undemon.runtime.geometric import GeometricOdometry
 from undemon.runtime.image import read_image, to_rgb8
 from undemon.runtime.inputs import FrameSequence
 from undemon.runtime.intrinsics import CameraFlags, camera_log_lines, check_calibration, resolve_camera
@@ -145,7 +150,8 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                      map_options: MapOptions | None = None, flags: CameraFlags | None = None,
                      gt_positions: np.ndarray | None = None, log: Callable[[str], None] = lambda _m: None,
                      wrap: Callable[[Iterable, int], Iterable] | None = None,
-                     save: Sequence[str] = DEFAULT_SAVE, both_directions: bool = False) -> OdometrySummary:
+                     save: Sequence[str] = DEFAULT_SAVE, both_directions: bool = False,
+                     method: str = "network") -> OdometrySummary:
     """Run the odometry over ``seq`` and write the outputs (see the module docstring).
 
     Args:
@@ -154,10 +160,12 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
         flags: camera intrinsics from the command line (see ``undemon.runtime.intrinsics``).
         gt_positions: [M, 3] ground-truth camera centres overlaid on the plot.
         wrap: ``wrap(iterable, total)`` may wrap the frame iterator (a progress bar).
-        both_directions: average each step's two estimates (``Odometry``).
+        both_directions: average each step's two estimates (``Odometry``; the network's steps only).
+        method: "network", "geometric" or "auto" (the last two need ``depth``).
     """
-    if (write_depth or map_options is not None) and depth is None:
-        raise ValueError("write_depth and map_options need a depth estimator")
+    geometric = method != "network"
+    if (write_depth or map_options is not None or geometric) and depth is None:
+        raise ValueError("write_depth, map_options and geometric odometry need a depth estimator")
     check_sequence_length(seq, int(pose_source.snippet))
     stamp, summary_stamps = sequence_timestamps(seq)
     summary = OdometrySummary(timestamps_from=summary_stamps)
@@ -165,8 +173,11 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
     voxels = VoxelMap(map_options.voxel_m, map_options.max_voxels) if map_options else None
     pending: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # frame -> camera-frame points awaiting a pose
     trajectory: list[np.ndarray] = []  # camera-to-world poses as written
-    odo = Odometry(pose_source, both_directions)
-    prepare_here = isinstance(pose_source, PoseNetSource)
+    # geometric: each step measured on a worker thread beside the next frame's depth network
+    odo = (GeometricOdometry(pose_source, fallback=FALLBACK[method], pipelined=True) if geometric
+           else Odometry(pose_source, both_directions))
+    # the pose network's inputs, unless it never runs (geometric: the previous step where geometry fails)
+    prepare_here = isinstance(pose_source, PoseNetSource) and FALLBACK.get(method) != "previous"
     shares_input = depth is not None and prepare_here and _same_network_input(depth, pose_source)
     size: tuple[int, int] | None = None
     start = time.perf_counter()
@@ -214,8 +225,9 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                         log(line)
             else:
                 check_frame_size(size, frame, seq.frame_name(index))  # before its depth outputs
-            if depth is not None:
-                result = depth.result(depth.run_network(x_depth), w, h, summary.camera)
+            disparity = depth.run_network(x_depth) if depth is not None else None
+            if disparity is not None and (write_depth or map_options is not None):
+                result = depth.result(disparity, w, h, summary.camera)
                 summary.invalid_pixels += result.n_invalid
                 if write_depth:
                     name = seq.frame_name(index)
@@ -225,13 +237,18 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                     pending[index] = depth_to_points(result.depth_m, result.camera, to_rgb8(frame),
                                                      stride=map_options.stride, max_depth_m=map_options.max_depth_m)
             t0 = time.perf_counter()
-            poses = odo.push(frame, x_pose, seq.frame_name(index))
+            if geometric:
+                poses = odo.push(frame, disparity, summary.camera, depth.metadata.baseline_m, x_pose,
+                                 seq.frame_name(index))
+            else:
+                poses = odo.push(frame, x_pose, seq.frame_name(index))
             summary.pose_seconds += time.perf_counter() - t0
             emit(poses, log_file)
             summary.frames += 1
         if summary.frames == 0:
             raise BadInputError(f"{seq.source}: no frames")
         emit(odo.finish(seq.source), log_file)
+    log(odo.summary() if geometric else f"steps: pose network {summary.frames - 1}")
     summary.seconds = time.perf_counter() - start
     written = np.stack(trajectory)
     summary.path_length_m = path_length(written)
@@ -246,11 +263,16 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
 
 def trajectory_and_windows(seq: FrameSequence, pose_source: PoseSource,
                            wrap: Callable[[Iterable, int], Iterable] | None = None,
-                           both_directions: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                           both_directions: bool = False, method: str = "network",
+                           depth: DepthEstimator | None = None, flags: CameraFlags | None = None,
+                           log: Callable[[str], None] = lambda _m: None) -> tuple[np.ndarray, np.ndarray | None]:
     """(camera-to-world poses [N, 4, 4] as ``run_odometry_job`` writes them, the pose network's own
     prediction per window [N-n+1, n, 4, 4] relative to each window's first frame) of ``seq``; the
-    job's files go to a temporary folder (``undemon-eval pose --seq-dir``)."""
-    recorder = WindowRecorder(pose_source)
+    job's files go to a temporary folder (``undemon-eval pose --seq-dir``). The windows are None for
+    a geometric ``method`` (the pose network runs only where the geometry fails)."""
+    recorder = WindowRecorder(pose_source) if method == "network" else pose_source
     with tempfile.TemporaryDirectory(prefix="undemon-odometry-") as tmp:
-        run_odometry_job(seq, Path(tmp), recorder, wrap=wrap, both_directions=both_directions)
-        return np.asarray(read_kitti_poses(Path(tmp) / KITTI_NAME), dtype=np.float64), recorder.windows()
+        run_odometry_job(seq, Path(tmp), recorder, wrap=wrap, both_directions=both_directions, method=method,
+                         depth=depth, flags=flags, log=log)
+        poses = np.asarray(read_kitti_poses(Path(tmp) / KITTI_NAME), dtype=np.float64)
+        return poses, recorder.windows() if isinstance(recorder, WindowRecorder) else None

@@ -25,7 +25,7 @@ from starlette.staticfiles import StaticFiles
 
 from undemon.errors import BadInputError, UndemonError
 from undemon.runtime.image import decode_image
-from undemon.runtime.odometry import chain_trajectory, check_frame_count
+from undemon.runtime.odometry import check_frame_count
 from undemon.runtime.serve.answers import (DEPTH_FORMATS, DEPTH_HEADERS, choose_format, depth_headers, depth_stats,
                                            depth_warnings, encode_depth, odometry_answer)
 from undemon.runtime.serve.body import (IMAGE_TYPES, VIDEO_SUFFIX, VIDEO_TYPES, camera_from, check_image,
@@ -173,12 +173,14 @@ class Service:
             source = "request times"
         else:
             times, source = [i / DEFAULT_RATE_HZ for i in range(len(frames))], "frame index / 10 Hz"
+        camera = camera_from({k: str(form[k]) for k in ("fx", "fy", "cx", "cy") if k in form}, *first)
 
         def job(model) -> dict:  # noqa: ANN001
             import numpy as np
 
-            images = (decode_image(data, name) for name, data in frames)
-            poses = np.stack(list(chain_trajectory(model.pose_source(), images, model.both_directions)))
+            odo = model.odometer(self.config.odometry_method, camera)
+            poses = [p for name, data in frames for p in odo.push(decode_image(data, name), name=name)]
+            poses = np.stack(poses + odo.finish("the field 'frames'"))
             return odometry_answer(poses, [Path(n).stem for n, _ in frames], times[:len(poses)], source,
                                    model.describe())
 
@@ -200,7 +202,7 @@ class Service:
                 if reader.frame_count > self.config.max_frames:
                     raise HttpError(413, f"video has {reader.frame_count} frames, more than the "
                                          f"{self.config.max_frames}-frame limit")
-                traj = model.odometry(tmp)
+                traj = model.odometry(tmp, method=self.config.odometry_method)
             except BadInputError as exc:
                 raise HttpError(400, str(exc).replace(tmp, "video")) from None
             finally:

@@ -7,7 +7,8 @@
 ``UNDEMON_PRECISION``, ``UNDEMON_SERVE_WORKERS``, ``UNDEMON_SERVE_THREADS``,
 ``UNDEMON_SERVE_QUEUE``, ``UNDEMON_SERVE_TOKEN``, ``UNDEMON_SERVE_CORS`` (origins, comma-separated),
 ``UNDEMON_SERVE_MIRROR_AVERAGE``, ``UNDEMON_SERVE_BOTH_DIRECTIONS`` and
-``UNDEMON_SERVE_CENTRE_PRINCIPAL_POINT`` (1 / 0).
+``UNDEMON_SERVE_CENTRE_PRINCIPAL_POINT`` (1 / 0), ``UNDEMON_SERVE_ODOMETRY_METHOD`` (auto, network,
+geometric).
 ``undemon-serve`` is the same app under uvicorn with these as options.
 """
 
@@ -17,6 +18,8 @@ import os
 from pathlib import Path
 
 from undemon.errors import BadInputError
+from undemon.odometry_methods import CHOICES as METHOD_CHOICES
+from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD
 from undemon.runtime.serve.config import TOKEN_ENV, ServeConfig, default_workers
 
 __all__ = ["app", "config_from_env"]
@@ -33,6 +36,13 @@ def _int(name: str, default: int | None) -> int | None:
     if number < 0:
         raise BadInputError(f"{name}={value!r} must be >= 0")
     return number
+
+
+def _method(name: str) -> str:
+    value = os.environ.get(name, "").strip() or DEFAULT_METHOD
+    if value not in METHOD_CHOICES:
+        raise BadInputError(f"{name}={value!r} must be one of {', '.join(METHOD_CHOICES)}")
+    return value
 
 
 def _flag(name: str) -> bool:
@@ -53,7 +63,8 @@ def config_from_env() -> ServeConfig:
                        token=os.environ.get(TOKEN_ENV, "").strip() or None, cors_origins=cors,
                        mirror_average=_flag("UNDEMON_SERVE_MIRROR_AVERAGE"),
                        both_directions=_flag("UNDEMON_SERVE_BOTH_DIRECTIONS"),
-                       centre_principal_point=_flag("UNDEMON_SERVE_CENTRE_PRINCIPAL_POINT"))
+                       centre_principal_point=_flag("UNDEMON_SERVE_CENTRE_PRINCIPAL_POINT"),
+                       odometry_method=_method("UNDEMON_SERVE_ODOMETRY_METHOD"))
 
 
 def app():  # noqa: ANN201 - starlette.Starlette

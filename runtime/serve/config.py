@@ -6,6 +6,8 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD
+
 __all__ = ["ServeConfig", "TOKEN_ENV", "default_workers"]
 
 #: environment variable holding the bearer token (``--token`` wins)
@@ -37,6 +39,8 @@ class ServeConfig:
             --both-directions`` (``undemon.runtime.api.Model.load``).
         centre_principal_point: the pose network's frames centred, as ``undemon-infer odometry
             --centre-principal-point``.
+        odometry_method: how odometry steps are measured, as ``undemon-infer odometry --method``
+            (``undemon.odometry_methods``).
     """
 
     model: Path | None = None
@@ -54,6 +58,7 @@ class ServeConfig:
     mirror_average: bool = False
     both_directions: bool = False
     centre_principal_point: bool = False
+    odometry_method: str = DEFAULT_METHOD
 
     @property
     def worker_threads(self) -> int:

@@ -19,7 +19,10 @@ from starlette.websockets import WebSocket, WebSocketDisconnect
 
 from undemon.errors import UndemonError
 from undemon.eval.pose_metrics import path_length
+from undemon.odometry_methods import FALLBACK
+from undemon.runtime.geometric import GeometricOdometry
 from undemon.runtime.image import decode_image
+from undemon.runtime.odometer import push_with_depth
 from undemon.runtime.odometry import Odometry
 from undemon.runtime.serve.answers import pose_row
 from undemon.runtime.serve.errors import HttpError, error_body, status_of
@@ -52,7 +55,9 @@ def stream_endpoint(service: Any) -> Callable[[WebSocket], Any]:
     async def odometry_stream(ws: WebSocket) -> None:
         await ws.accept()
         source = WorkerPoseSource(service.snippet, service.target_index)
-        odo = Odometry(source, service.config.both_directions)
+        method = service.config.odometry_method
+        odo = (Odometry(source, service.config.both_directions) if method == "network"
+               else GeometricOdometry(source, fallback=FALLBACK[method]))
         poses: list[np.ndarray] = []
         size: tuple[int, int] | None = None
         frames = 0
@@ -127,11 +132,15 @@ def _check(data: bytes, name: str, max_pixels: int) -> tuple[int, int]:
     return check_image(data, name, max_pixels)
 
 
-def _push(source: WorkerPoseSource, odo: Odometry, model: Any, data: bytes, name: str) -> list[np.ndarray]:
+def _push(source: WorkerPoseSource, odo: Odometry | GeometricOdometry, model: Any, data: bytes,
+          name: str) -> list[np.ndarray]:
+    """The frame's poses on this worker: the geometric methods run its depth network here too."""
     source.current = model.pose_source()
+    if isinstance(odo, GeometricOdometry):
+        return push_with_depth(odo, model.depth_estimator(), decode_image(data, name), None, name)
     return odo.push(decode_image(data, name))
 
 
-def _finish(source: WorkerPoseSource, odo: Odometry, model: Any) -> list[np.ndarray]:
+def _finish(source: WorkerPoseSource, odo: Odometry | GeometricOdometry, model: Any) -> list[np.ndarray]:
     source.current = model.pose_source()
     return odo.finish("the stream")

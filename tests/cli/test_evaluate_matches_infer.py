@@ -67,12 +67,13 @@ def test_seq_dir_gives_the_trajectory_of_undemon_infer_odometry(frames_f1_to_f12
     gt = frames_f1_to_f12.parent / "poses" / "00.txt"
     G = read_kitti_poses(gt)
     assert G.shape == (FRAMES, 4, 4) and np.linalg.norm(G[-1, :3, 3]) > 1.0  # the car moves
-    res = run(infer_main, "odometry", frames_f1_to_f12, "--out", tmp_path / "odo", "--model", tiny_model_dir)
+    res = run(infer_main, "odometry", frames_f1_to_f12, "--out", tmp_path / "odo", "--model", tiny_model_dir,
+              "--method", "network")  # the pose network's windows: SfMLearner's form below
     assert res.exit_code == 0, res.output
     P = read_kitti_poses(tmp_path / "odo" / "poses_kitti.txt")
     assert P.shape == (FRAMES, 4, 4)  # the hidden file is not a frame
     figures, outputs = {}, {}
-    for name, source in (("seq", ["--seq-dir", frames_f1_to_f12, "--model", tiny_model_dir]),
+    for name, source in (("seq", ["--seq-dir", frames_f1_to_f12, "--model", tiny_model_dir, "--method", "network"]),
                          ("pred", ["--pred", tmp_path / "odo" / "poses_kitti.txt"])):
         res = run(eval_main, "pose", "--gt", gt, "--seq", "d", *source, "--json", tmp_path / f"{name}.json")
         assert res.exit_code == 0, res.output

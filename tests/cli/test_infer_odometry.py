@@ -104,7 +104,8 @@ def test_depth_beside_the_poses_does_not_change_them(sequence: tuple[Path, Path]
         (bundle.pose.metadata.input_height, bundle.pose.metadata.input_width)  # the shared path is taken
     seq, _ = sequence
     for name, extra in (("alone", ()), ("with_depth", ("--depth",))):
-        res = _run("odometry", seq, "--out", tmp_path / name, "--model", tiny_model_dir, "--threads", 1, *extra)
+        res = _run("odometry", seq, "--out", tmp_path / name, "--model", tiny_model_dir, "--threads", 1,
+                   "--method", "network", *extra)
         assert res.exit_code == 0, res.output
     assert (tmp_path / "alone" / "poses_kitti.txt").read_text() == \
         (tmp_path / "with_depth" / "poses_kitti.txt").read_text()
@@ -255,7 +256,7 @@ def test_mirror_average_and_both_directions(sequence: tuple[Path, Path], tiny_mo
 
     seq, _ = sequence
     res = _run("odometry", seq, "--out", tmp_path / "both", "--model", tiny_model_dir, "--mirror-average",
-               "--both-directions", "--backend", "onnxruntime")
+               "--both-directions", "--backend", "onnxruntime", "--method", "network")
     assert res.exit_code == 0, res.output
     written = read_kitti_poses(tmp_path / "both" / "poses_kitti.txt")
     source = PoseNetSource(ModelBundle.load(tiny_model_dir, need=("pose",), backend="onnxruntime"),
@@ -263,6 +264,38 @@ def test_mirror_average_and_both_directions(sequence: tuple[Path, Path], tiny_mo
     frames = [read_image(p) for p in sorted((seq / "image_2").glob("*.png"))]
     expected = np.array(list(chain_trajectory(source, frames, both_directions=True)))
     np.testing.assert_allclose(written, expected, atol=1e-6)
-    plain = _run("odometry", seq, "--out", tmp_path / "plain", "--model", tiny_model_dir, "--backend", "onnxruntime")
+    plain = _run("odometry", seq, "--out", tmp_path / "plain", "--model", tiny_model_dir, "--backend", "onnxruntime",
+                 "--method", "network")
     assert plain.exit_code == 0
     assert not np.allclose(read_kitti_poses(tmp_path / "plain" / "poses_kitti.txt"), written, atol=1e-5)
+
+
+@pytest.mark.parametrize("method", ["network", "geometric", "auto"])
+def test_each_method_runs_and_says_which_gave_the_steps(method: str, sequence: tuple[Path, Path], tmp_path: Path) -> None:
+    """The bundled model on the synthetic drive: every method writes one pose per frame, logs a
+    "steps:" line naming what gave them, and the geometric methods follow the drive's length."""
+    seq, gt_file = sequence
+    res = _run("odometry", seq, "--out", tmp_path / method, "--gt", gt_file, "--method", method)
+    assert res.exit_code == 0, res.output
+    poses = read_kitti_poses(tmp_path / method / "poses_kitti.txt")
+    assert poses.shape == (FRAMES, 4, 4) and np.isfinite(poses).all()
+    steps = [line for line in res.output.splitlines() if line.startswith("steps: ")]
+    wanted = {"network": f"steps: pose network {FRAMES - 1}",
+              "geometric": "steps: geometric ", "auto": "steps: geometric "}[method]
+    assert len(steps) == 1 and steps[0].startswith(wanted), res.output
+    if method != "network":
+        fallback = "pose network" if method == "auto" else "previous step repeated"
+        assert fallback in steps[0], steps[0]
+        gt_len = float(trajectory_distances(read_kitti_poses(gt_file)[:FRAMES])[-1])
+        assert abs(float(trajectory_distances(poses)[-1]) / gt_len - 1) < 0.1
+
+
+def test_a_bad_method_is_one_line(sequence: tuple[Path, Path], tmp_path: Path) -> None:
+    seq, _ = sequence
+    res = _run("odometry", seq, "--out", tmp_path / "bad", "--method", "optical")
+    assert res.exit_code == 2
+    assert res.output.strip().count("\n") == 0 and res.output.startswith("error: invalid value for '--method'")
+    assert "'auto', 'network', 'geometric'" in res.output and "Traceback" not in res.output
+    assert not (tmp_path / "bad").exists()
+    help_text = _run("odometry", "--help").output
+    assert "--method [auto|network|geometric]" in help_text and "[default: auto]" in help_text

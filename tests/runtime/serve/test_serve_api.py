@@ -105,9 +105,19 @@ def _frames() -> list[Path]:
     return sorted((SEQUENCE / "image_2").glob("*.png"))
 
 
+def _calibration_fields() -> list[tuple[str, None, bytes]]:
+    """fx, fy, cx, cy of the sequence's calib.txt (P2) as form fields: the camera the CLI reads there."""
+    from undemon.formats.calib import camera_from_odometry_calib
+
+    camera, _ = camera_from_odometry_calib(SEQUENCE / "calib.txt", 621, 188)
+    return [(k, None, repr(getattr(camera, k)).encode()) for k in ("fx", "fy", "cx", "cy")]
+
+
 def test_odometry_of_frames_equals_undemon_infer(server: ServerProcess, cli_odometry: Path) -> None:
+    """The same frames, times and intrinsics (the geometric method uses them) give the CLI's files."""
     times = (SEQUENCE / "times.txt").read_bytes()
-    body, ctype = multipart([("frames", f.name, f.read_bytes()) for f in _frames()] + [("times", None, times)])
+    body, ctype = multipart([("frames", f.name, f.read_bytes()) for f in _frames()] + [("times", None, times)]
+                            + _calibration_fields())
     status, answer = server.json("POST", "/odometry", body, {"Content-Type": ctype})
     assert status == 200, answer
     assert answer["frames"] == 20 and answer["names"][:2] == ["000000", "000001"]
@@ -125,10 +135,14 @@ def test_odometry_of_a_video(server: ServerProcess) -> None:
     assert answer["timestamps"][1] == pytest.approx(0.1) and answer["path_length_m"] > 1.0
 
 
-def test_streaming_session_gives_the_batch_poses(server: ServerProcess, cli_odometry: Path) -> None:
+def test_streaming_session_gives_the_batch_poses(server: ServerProcess) -> None:
+    """A stream takes no intrinsics: its poses are those of an upload without them (the training camera)."""
     from websockets.sync.client import connect
 
-    expected = np.loadtxt(cli_odometry / "poses_kitti.txt")
+    body, ctype = multipart([("frames", f.name, f.read_bytes()) for f in _frames()])
+    status, batch = server.json("POST", "/odometry", body, {"Content-Type": ctype})
+    assert status == 200, batch
+    expected = np.array(batch["poses"])
     known = []
     with connect(f"ws://{server.host}:{server.port}/odometry/stream", open_timeout=30) as ws:
         ws.send("hello")

@@ -1,0 +1,291 @@
+"""Geometric odometry: each step from tracked corners, the depth network's metric depth and PnP.
+
+For each pair of consecutive frames (t, t+1): Shi-Tomasi corners of frame t tracked into frame
+t+1 by pyramidal Lucas-Kanade, kept where the backward track returns within ``fb_max_px``;
+each corner lifted to 3D with frame t's metric depth (the depth network's disparity, converted
+by ``undemon.disparity``; points beyond ``max_depth_m`` are left out, since the far field's
+depth is the least sure); the step T_{t->t+1} from ``cv2.solvePnPRansac`` refined on its inliers
+(``cv2.solvePnPRefineLM``), then its translation solved again with that rotation, each inlier
+weighted by its disparity squared (near points trusted more). The scale is the depth's alone
+(metres), nothing is fitted. Frames wider than 1.5 x ``track_width_px`` are tracked shrunk.
+
+Where the geometry cannot measure a step (too few tracked corners with a depth, or too few
+inliers: textureless or blurred frames) the pose network's step is used instead (``fallback``
+"network"; the pose network runs only for those steps, on the latest window of frames that holds
+both frames of the step), or the previous step repeated ("previous": constant motion; identity
+before the first). Each is counted in ``GeometricOdometry.counts``. Conventions as
+``undemon.runtime.odometry``: T_{t->s} maps camera-t points into camera s; C_{t+1} = C_t @ inv(T_{t->t+1}), C_0 = I.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import cv2
+import numpy as np
+
+from undemon.camera import Camera
+from undemon.disparity import depth_from_disparity_fraction
+from undemon.errors import BadInputError, ModelError
+from undemon.preprocess import to_rgb8
+from undemon.runtime.odometry import PoseSource, check_frame_count, check_frame_size
+from undemon.runtime.transforms import invert_transform
+from undemon.snippet import source_indices
+
+__all__ = ["GeometricSettings", "GeometricOdometry", "StepResult", "grey8", "track_corners", "solve_step",
+           "sample_depth", "FALLBACK_REASONS"]
+
+FALLBACK_REASONS = {"corners": "too few tracked corners with a depth", "inliers": "too few PnP inliers"}
+FALLBACK_NAMES = {"network": "pose network", "previous": "previous step repeated"}
+
+
+@dataclass(frozen=True)
+class GeometricSettings:
+    """The geometry's settings (pixels are those of the tracking image, see ``track_width_px``)."""
+
+    max_corners: int = 300
+    corner_quality: float = 0.005
+    min_distance_px: float = 4.0
+    lk_window_px: int = 11
+    lk_levels: int = 2
+    fb_max_px: float = 0.5
+    lk_iterations: int = 20
+    track_width_px: int = 414      # wider frames are tracked shrunk by a whole factor to about this
+    min_depth_m: float = 0.5
+    max_depth_m: float = 60.0
+    min_disparity_px: float = 1.33  # and points of a smaller disparity (px of the frame: 60 m at 256 px wide)
+    ransac_px: float = 1.0
+    ransac_iterations: int = 50
+    min_inliers: int = 30
+    disparity_weight: float = 2.0  # the translation again (R kept), each inlier weighted by its disparity ** this
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """One step: T [4, 4] T_{t->t+1} (None: not measured), inliers, and the reason when None."""
+
+    T: np.ndarray | None
+    inliers: int
+    reason: str = ""
+
+
+def grey8(frame: np.ndarray) -> np.ndarray:
+    """(H, W) uint8 grey of any supported frame (grey kept as it is; colour by ``cv2.COLOR_RGB2GRAY``)."""
+    a = np.asarray(frame)
+    if a.dtype == np.uint8 and (a.ndim == 2 or (a.ndim == 3 and a.shape[2] == 1)):
+        return np.ascontiguousarray(a.reshape(a.shape[:2]))
+    return cv2.cvtColor(to_rgb8(a), cv2.COLOR_RGB2GRAY)
+
+
+def tracking_factor(width: int, settings: GeometricSettings) -> int:
+    """The whole factor (>= 1) by which a frame ``width`` pixels wide is shrunk for tracking."""
+    return max(1, int(round(width / settings.track_width_px)))
+
+
+def _shrunk(grey: np.ndarray, factor: int) -> np.ndarray:
+    if factor == 1:
+        return grey
+    h, w = grey.shape
+    return cv2.resize(grey, (w // factor, h // factor), interpolation=cv2.INTER_AREA)
+
+
+def track_corners(a: np.ndarray, b: np.ndarray, settings: GeometricSettings) -> tuple[np.ndarray, np.ndarray]:
+    """Corners of grey image ``a`` [H, W] uint8 and where they are in ``b``: two [N, 2] float32 arrays
+    (pixels of these images), kept where both tracks succeed and the backward one returns within
+    ``fb_max_px``."""
+    empty = np.zeros((0, 2), np.float32)
+    pts = cv2.goodFeaturesToTrack(a, maxCorners=settings.max_corners, qualityLevel=settings.corner_quality,
+                                  minDistance=settings.min_distance_px, blockSize=5)
+    if pts is None:
+        return empty, empty
+    lk = {"winSize": (settings.lk_window_px, settings.lk_window_px), "maxLevel": settings.lk_levels,
+          "criteria": (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, settings.lk_iterations, 0.01)}
+    fwd, st1, _ = cv2.calcOpticalFlowPyrLK(a, b, pts, None, **lk)
+    back, st2, _ = cv2.calcOpticalFlowPyrLK(b, a, fwd, None, **lk)
+    good = (st1[:, 0] == 1) & (st2[:, 0] == 1) & (np.linalg.norm((back - pts)[:, 0], axis=1) < settings.fb_max_px)
+    return pts[good, 0], fwd[good, 0]
+
+
+def sample_depth(disparity: np.ndarray, points: np.ndarray, camera: Camera, baseline_m: float) -> np.ndarray:
+    """Metric depth (m, [N] float32, NaN invalid) at ``points`` [N, 2] (pixels of the camera's image)
+    from a disparity map [h, w] in fractions of the image width at any size (bilinear)."""
+    h, w = disparity.shape
+    x = ((points[:, 0] + 0.5) * (w / camera.width) - 0.5).astype(np.float32)[None]
+    y = ((points[:, 1] + 0.5) * (h / camera.height) - 0.5).astype(np.float32)[None]
+    disparity = np.ascontiguousarray(disparity, np.float32)
+    d = cv2.remap(disparity, x, y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[0]
+    return depth_from_disparity_fraction(d, camera.fx, baseline_m, camera.width)
+
+
+def solve_step(p0: np.ndarray, p1: np.ndarray, z: np.ndarray, K: np.ndarray, settings: GeometricSettings,
+               ransac_px: float, baseline_m: float) -> StepResult:
+    """T_{t->t+1} from corners ``p0`` [N, 2] of frame t with depths ``z`` [N] (m) seen at ``p1`` [N, 2]
+    in frame t+1 (pixels of the camera ``K`` [3, 3]); ``ransac_px``: the inlier threshold in those pixels."""
+    far = settings.max_depth_m
+    if settings.min_disparity_px > 0:  # the far field: a depth whose disparity is a pixel or two is the least sure
+        far = min(far, K[0, 0] * baseline_m / settings.min_disparity_px)
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(z) & (z > settings.min_depth_m) & (z < far)
+    if ok.sum() < settings.min_inliers:
+        return StepResult(None, int(ok.sum()), "corners")
+    zs = z[ok].astype(np.float64)
+    obj = np.stack([(p0[ok, 0] - K[0, 2]) / K[0, 0] * zs, (p0[ok, 1] - K[1, 2]) / K[1, 1] * zs, zs], axis=1)
+    img = p1[ok].astype(np.float64)
+    found, rvec, tvec, inl = cv2.solvePnPRansac(obj, img, K, None, iterationsCount=settings.ransac_iterations, reprojectionError=ransac_px,
+                                                confidence=0.999, flags=cv2.SOLVEPNP_EPNP)
+    if not found or inl is None or len(inl) < settings.min_inliers:
+        return StepResult(None, 0 if inl is None else len(inl), "inliers")
+    idx = inl[:, 0]
+    rvec, tvec = cv2.solvePnPRefineLM(obj[idx], img[idx], K, None, rvec, tvec)
+    T = np.eye(4)
+    T[:3, :3] = cv2.Rodrigues(rvec)[0]
+    T[:3, 3] = tvec[:, 0]
+    if settings.disparity_weight > 0:  # near points trusted more: the far field's depth is the least sure
+        T[:3, 3] = translation_given_rotation(obj[idx], img[idx], K, T[:3, :3], settings.disparity_weight)
+    if not np.isfinite(T).all():
+        return StepResult(None, len(idx), "inliers")
+    return StepResult(T, len(idx))
+
+
+def translation_given_rotation(obj: np.ndarray, img: np.ndarray, K: np.ndarray, R: np.ndarray,
+                               power: float = 0.0) -> np.ndarray:
+    """t [3] (m) that best reprojects points ``obj`` [N, 3] (camera t, m) to ``img`` [N, 2] (px) with rotation
+    R [3, 3]: linear least squares, each row divided by the point's depth (a reprojection error in normalised
+    units) and weighted by its disparity (1 / depth) ** ``power``."""
+    u = (img[:, 0] - K[0, 2]) / K[0, 0]
+    v = (img[:, 1] - K[1, 2]) / K[1, 1]
+    X = obj @ R.T
+    w = 1.0 / np.maximum(X[:, 2], 1e-3) / np.maximum(obj[:, 2], 1e-3) ** power
+    ones, zeros = np.ones_like(u), np.zeros_like(u)
+    A = np.concatenate([np.stack([ones, zeros, -u], 1), np.stack([zeros, ones, -v], 1)]) * np.tile(w, 2)[:, None]
+    b = np.concatenate([u * X[:, 2] - X[:, 0], v * X[:, 2] - X[:, 1]]) * np.tile(w, 2)
+    return np.linalg.lstsq(A, b, rcond=None)[0]
+
+
+class GeometricOdometry:
+    """Feed frames with their disparity one by one; get camera-to-world poses [4, 4] (float64).
+
+    The same contract as ``Odometry``: ``push`` returns the poses that became known (none until
+    the pose network's first window of ``snippet`` frames is complete, since a step the geometry
+    cannot measure needs it), ``finish`` the rest; one pose per frame, frame 0 = identity.
+    ``pipelined``: each step is measured on a worker thread while the caller runs the next frame's
+    depth network, so each pose is returned one push later (``finish`` returns the last).
+    """
+
+    def __init__(self, source: PoseSource, settings: GeometricSettings | None = None,
+                 fallback: str = "network", pipelined: bool = False) -> None:
+        if fallback not in FALLBACK_NAMES:
+            raise BadInputError(f"geometric odometry fallback must be one of {', '.join(FALLBACK_NAMES)}, "
+                                f"got {fallback!r}")
+        self.source = source
+        self.settings = settings or GeometricSettings()
+        self.fallback = fallback
+        self.n = int(source.snippet)
+        self.c = int(source.target_index)
+        self.counts: Counter[str] = Counter()  # "geometric", and each fallback reason of FALLBACK_REASONS
+        self.frames_pushed = 0
+        self._previous = np.eye(4)  # the last step emitted (the "previous" fallback)
+        self._prepared: dict[int, Any] = {}  # frame index -> the pose network's input (fallback "network")
+        self._last: tuple[np.ndarray, np.ndarray, Camera, float] | None = None  # tracking image, disparity, ...
+        self._steps: list[tuple[int, Future]] = []  # (frame k, T_{k-1->k} or None) not yet emitted
+        self._worker = ThreadPoolExecutor(1, thread_name_prefix="undemon-geometric") if pipelined else None
+        self._pose = np.eye(4)
+        self._size: tuple[int, int] | None = None
+        self._finished = False
+
+    def push(self, frame: np.ndarray, disparity: np.ndarray, camera: Camera, baseline_m: float,
+             prepared: Any = None, name: str | None = None) -> list[np.ndarray]:
+        """Add the next frame and its left disparity [h, w] (fraction of width, any size, as
+        ``DepthEstimator.run_network`` gives it); ``camera``: its intrinsics at the frame's size;
+        ``baseline_m``: the depth's stereo baseline. Returns the poses that became known."""
+        if self._finished:
+            raise RuntimeError("GeometricOdometry.push after finish")
+        self._size = check_frame_size(self._size, frame, name or f"frame {self.frames_pushed}")
+        factor = tracking_factor(self._size[0], self.settings)
+        tracking = _shrunk(grey8(frame), factor)
+        k = self.frames_pushed
+        if self.fallback == "network":
+            self._prepared[k] = self.source.prepare(frame) if prepared is None else prepared
+        self.frames_pushed += 1
+        out: list[np.ndarray] = [np.eye(4)] if k == 0 else []
+        if self._last is not None:
+            args = (self._last, tracking, factor)
+            future = self._worker.submit(self._measure, *args) if self._worker else _done(self._measure(*args))
+            self._steps.append((k, future))
+        self._last = (tracking, disparity, camera, float(baseline_m))
+        if self.frames_pushed >= self.n:
+            out += self._emit(keep=1 if self._worker else 0)
+        return out
+
+    def finish(self, name: object = "the sequence") -> list[np.ndarray]:
+        """Ends the stream: the poses not returned yet (``pipelined``: the last). BadInputError (naming
+        ``name``) when fewer than the pose network's ``snippet`` frames were pushed."""
+        self._finished = True
+        try:
+            check_frame_count(self.frames_pushed, self.n, name)
+            return self._emit(keep=0)
+        finally:
+            if self._worker is not None:
+                self._worker.shutdown(wait=True)
+
+    def summary(self) -> str:
+        """One line: how many steps each method gave, e.g. 'steps: geometric 148, pose network 1 (...)'."""
+        fallback = sum(v for key, v in self.counts.items() if key != "geometric")
+        why = ", ".join(f"{FALLBACK_REASONS[key]}: {v}" for key, v in sorted(self.counts.items())
+                        if key != "geometric")
+        line = f"steps: geometric {self.counts['geometric']}, {FALLBACK_NAMES[self.fallback]} {fallback}"
+        return line + (f" ({why})" if why else "")
+
+    def _measure(self, last: tuple[np.ndarray, np.ndarray, Camera, float], tracking: np.ndarray,
+                 factor: int) -> np.ndarray | None:
+        """T_{k-1->k} of the geometry, or None (the reason counted)."""
+        a, disparity, camera, baseline = last
+        p0, p1 = track_corners(a, tracking, self.settings)
+        if factor > 1:  # back to the frame's pixels (pixel centres)
+            p0, p1 = (p0 + 0.5) * factor - 0.5, (p1 + 0.5) * factor - 0.5
+        if len(p0) < self.settings.min_inliers:
+            self.counts["corners"] += 1
+            return None
+        z = sample_depth(disparity, p0, camera, baseline)
+        step = solve_step(p0, p1, z, camera.matrix, self.settings, self.settings.ransac_px * factor, baseline)
+        self.counts[step.reason or "geometric"] += 1
+        return step.T
+
+    def _emit(self, keep: int) -> list[np.ndarray]:
+        """The poses of the pending steps but the last ``keep`` (still measured on the worker)."""
+        out = []
+        ready, self._steps = self._steps[:len(self._steps) - keep], self._steps[len(self._steps) - keep:]
+        for k, future in ready:
+            T = future.result()
+            if T is None:
+                T = self._network_step(k) if self.fallback == "network" else self._previous
+            self._previous = T
+            self._pose = self._pose @ invert_transform(T)
+            out.append(self._pose.copy())
+        first_needed = min([k for k, _ in self._steps], default=self.frames_pushed) - self.n
+        for index in [i for i in self._prepared if i < first_needed]:
+            del self._prepared[index]
+        return out
+
+    def _network_step(self, k: int) -> np.ndarray:
+        """The pose network's T_{k-1->k} from the window of n frames that ends at k (or the first)."""
+        first = max(0, k - self.n + 1)  # the window covers frames first..first+n-1
+        rel = np.asarray(self.source.relative_poses([self._prepared[first + i] for i in range(self.n)]),
+                         dtype=np.float64)
+        if rel.shape != (self.n - 1, 4, 4) or not np.isfinite(rel).all():
+            raise ModelError(f"non-finite or misshapen relative poses for the window of frames "
+                             f"{first}..{first + self.n - 1}")
+        to = {j: rel[s] for s, j in enumerate(source_indices(self.n, self.c))}
+        to[self.c] = np.eye(4)  # T_{c->j} for each window index j
+        i, j = k - 1 - first, k - first
+        return to[j] @ invert_transform(to[i])  # T_{i->j} = T_{c->j} @ T_{i->c}
+
+
+def _done(value: Any) -> Future:
+    """A finished future holding ``value`` (the steps measured on the caller's thread)."""
+    future: Future = Future()
+    future.set_result(value)
+    return future
