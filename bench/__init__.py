@@ -11,4 +11,5 @@ from undemon.bench.stats import BlockTiming, LatencyStats, summarize, time_block
 from undemon.bench.suite import REQUIRED_KEYS, BenchConfig, BenchResult, run_bench
 from undemon.bench.targets import Target, evaluate_targets
 
-__all__ = ["BenchConfig", "BenchResult", "run_bench", "REQUIRED_KEYS", "LayerFlops", "count_flops_file", "LatencyStats", "summarize", "time_blocks", "BlockTiming", "Target", "evaluate_targets"]
+__all__ = ["BenchConfig", "BenchResult", "run_bench", "REQUIRED_KEYS", "LayerFlops", "count_flops_file", "LatencyStats",
+           "summarize", "time_blocks", "BlockTiming", "Target", "evaluate_targets"]

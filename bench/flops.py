@@ -80,10 +80,12 @@ def count_flops_file(path: str | os.PathLike[str]) -> list[LayerFlops]:
     layers = []
     for e in events:
         args = e.get("args", {})
-        if e.get("cat") != "Node" or not e.get("name", "").endswith("_kernel_time") or args.get("op_name") not in _COUNTED:
+        if (e.get("cat") != "Node" or not e.get("name", "").endswith("_kernel_time")
+                or args.get("op_name") not in _COUNTED):
             continue
         inputs = [_shape(x) for x in args["input_type_shape"]]
         output = _shape(args["output_type_shape"][0])
-        layers.append(LayerFlops(e["name"][:-len("_kernel_time")], args["op_name"], _macs(args["op_name"], inputs, output),
+        layers.append(LayerFlops(e["name"][:-len("_kernel_time")], args["op_name"],
+                                 _macs(args["op_name"], inputs, output),
                                  output))
     return layers

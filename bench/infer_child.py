@@ -31,9 +31,7 @@ def main(argv: list[str]) -> int:
     elif task == "odometry":
         from undemon.runtime.inputs import open_sequence
         from undemon.runtime.motion import PoseNetSource
-        from undemon.runtime.odometry_job import run_odometry_job
-
-        from undemon.runtime.odometry_job import pose_only_threads
+        from undemon.runtime.odometry_job import pose_only_threads, run_odometry_job
 
         # as undemon-infer odometry picks on a machine of `threads` cores
         bundle = ModelBundle.load(model, need=("pose",), threads=pose_only_threads(threads))

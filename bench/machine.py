@@ -30,7 +30,8 @@ class MachineInfo:
     def describe(self) -> str:
         """One line."""
         libs = ", ".join(f"{k} {v}" for k, v in self.versions.items())
-        return f"{self.cpu}, {self.cores} logical cores ({' '.join(self.flags) or 'no AVX-512/VNNI'}); Python {self.python}; {libs}"
+        flags = " ".join(self.flags) or "no AVX-512/VNNI"
+        return f"{self.cpu}, {self.cores} logical cores ({flags}); Python {self.python}; {libs}"
 
 
 def _cpu_model() -> tuple[str, tuple[str, ...]]:
@@ -62,7 +63,8 @@ def import_time(module: str = "undemon.runtime", repeat: int = 3, timeout: float
     code = f"import time; t = time.perf_counter(); import {module}; print(time.perf_counter() - t)"
     best = float("inf")
     for _ in range(repeat):
-        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout, check=False)
+        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout,
+                              check=False)
         if proc.returncode != 0:
             raise RuntimeError(f"import {module} failed: {proc.stderr.strip().splitlines()[-1:]}")
         best = min(best, float(proc.stdout.strip().splitlines()[-1]))
@@ -85,7 +87,7 @@ class LoadMeter:
     """How many cores *other* processes kept busy between ``start()`` and ``cores()``: all busy
     CPU time (``/proc/stat``) minus this process's and its children's (``os.times``), per second."""
 
-    def start(self) -> "LoadMeter":
+    def start(self) -> LoadMeter:
         self._busy, self._own, self._t = _busy_seconds(), self._own_seconds(), time.perf_counter()
         return self
 

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from undemon.errors import first_line
-from undemon.wording import install_hint
 from undemon.runtime.backends import BACKENDS, PRECISIONS
+from undemon.wording import install_hint
 
 __all__ = ["Runner", "Skipped", "backend_runner", "opencv_runner", "torch_runner", "RUNTIMES", "BACKEND_RUNTIMES",
            "runtime_name", "floor_key"]
@@ -64,7 +64,8 @@ class Skipped:
     reason: str
 
 
-def backend_runner(kind: str, path: Path, x: np.ndarray, threads: int, backend: str, precision: str) -> Runner | Skipped:
+def backend_runner(kind: str, path: Path, x: np.ndarray, threads: int, backend: str,
+                   precision: str) -> Runner | Skipped:
     """The runtime's session (``OnnxModel.open``) on ``path`` with ``backend`` at ``precision``."""
     from undemon.errors import UndemonError
     from undemon.runtime.bundle import OnnxModel

@@ -80,7 +80,7 @@ def stage_costs(estimator: DepthEstimator, frames: Sequence[Path], cores: int, r
         for path in frames:
             ms, image = _thread_ms(lambda p=path: read_image(p), repeat)
             add("decode", ms)
-            ms, x = _thread_ms(lambda: estimator.network_input(image), repeat)
+            ms, x = _thread_ms(lambda im=image: estimator.network_input(im), repeat)
             add("resize", ms)
             disp = estimator.run_network(x)
             cpu0 = time.process_time()
@@ -88,10 +88,10 @@ def stage_costs(estimator: DepthEstimator, frames: Sequence[Path], cores: int, r
                 disp = estimator.run_network(x)
             add("network", 1000.0 * (time.process_time() - cpu0) / repeat)
             h, w = image.shape[:2]
-            ms, result = _thread_ms(lambda: estimator.result(disp, w, h), repeat)
+            ms, result = _thread_ms(lambda d=disp, w=w, h=h: estimator.result(d, w, h), repeat)
             add("depth", ms)
             for kind in save:
-                ms, _ = _thread_ms(lambda k=kind: write_depth_outputs(out, "x", result, None, (k,)), repeat)
+                ms, _ = _thread_ms(lambda k=kind, r=result: write_depth_outputs(out, "x", r, None, (k,)), repeat)
                 add(f"write {kind}", ms)
     return StageCosts({k: float(np.mean(v)) for k, v in costs.items()}, cores)
 

@@ -3,7 +3,8 @@
 ``time_blocks``: in each round every runner runs one block of ``block`` consecutive timed calls
 (after untimed calls for at least ``warm_ms`` of wall time, at least one), runner after runner,
 the order rotating from round to round, so that load changes on a shared machine hit all
-runners alike (compare them as ratios). Before each block the loop sleeps ``settle`` seconds, longer than any thread pool here spin-waits after its
+runners alike (compare them as ratios). Before each block the loop sleeps ``settle`` seconds, longer than any thread
+pool here spin-waits after its
 last call (onnxruntime's intra-op pool, OpenMP's 200 ms block time): every runner starts its
 block from idle threads and none spins into another's block. The CPU time this process burns
 during the second half of each pause is recorded per runner (``spin_ms``): about 0 when the
@@ -68,7 +69,8 @@ def time_blocks(runners: Mapping[str, Callable[[], object]], runs: int, block: i
     docstring; each block after untimed calls for ``warm_ms``, at least one) until each has
     ``runs`` timed calls; returns stats and the spin check."""
     if runs < 1 or block < 1 or warmup < 0 or settle < 0:
-        raise ValueError(f"runs and block must be >= 1, warmup and settle >= 0; got {runs}, {block}, {warmup}, {settle}")
+        raise ValueError(f"runs and block must be >= 1, warmup and settle >= 0; got {runs}, {block}, {warmup}, "
+                         f"{settle}")
     names = list(runners)
     for name in names:
         for _ in range(warmup):

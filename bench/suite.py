@@ -24,8 +24,16 @@ from undemon.bench.gemm import gemm_rate
 from undemon.bench.machine import LoadMeter, import_time, machine_info
 from undemon.bench.processes import depth_throughput, odometry_throughput
 from undemon.bench.profiling import profile_model
-from undemon.bench.runners import (BACKEND_RUNTIMES, RUNTIMES, Runner, Skipped, backend_runner, floor_key,
-                                   opencv_runner, torch_runner)
+from undemon.bench.runners import (
+    BACKEND_RUNTIMES,
+    RUNTIMES,
+    Runner,
+    Skipped,
+    backend_runner,
+    floor_key,
+    opencv_runner,
+    torch_runner,
+)
 from undemon.bench.stats import LatencyStats, time_blocks
 from undemon.bench.targets import Target, evaluate_targets
 from undemon.errors import BadInputError, ModelError
@@ -256,7 +264,7 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
     result.records.append(_record("runtime", "auto-choice", None, None, t, choice=chosen, line=loaded.describe()))
     del loaded
 
-    flops = {k: sum(l.flops for l in count_flops_file(folder / MODEL_FILES[k])) for k in kinds}
+    flops = {k: sum(layer.flops for layer in count_flops_file(folder / MODEL_FILES[k])) for k in kinds}
     sizes = {k: (_metadata(folder / MODEL_FILES[k]).input_height, _metadata(folder / MODEL_FILES[k]).input_width)
              for k in kinds}
     for kind, f in flops.items():
@@ -291,7 +299,8 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
         beaten = s.min_ms < floor
         mark = ("  <- undemon-infer" if chosen.get(r.model) == r.runtime else "") + ("  FLOOR BEATEN" if beaten else "")
         out.append(f"{r.model:6s} {r.runtime:18s} {s.p50_ms:8.2f} {s.p90_ms:8.2f} {s.min_ms:8.2f} {s.runs:5d} "
-                   f"{floor:9.2f} {timing.spin_ms[f'{r.model}/{r.runtime}']:8.1f}  {s.p50_ms / best[r.model]:5.2f}x{mark}")
+                   f"{floor:9.2f} {timing.spin_ms[f'{r.model}/{r.runtime}']:8.1f}  "
+                   f"{s.p50_ms / best[r.model]:5.2f}x{mark}")
         result.records.append(_record(r.model, r.runtime, h, w, t, s, file=r.file, precision=r.precision,
                                       gflop=flops.get(r.model, 0) / 1e9, note=r.note, floor_ms=floor,
                                       floor_beaten=bool(beaten), spin_ms=timing.spin_ms[f"{r.model}/{r.runtime}"],
@@ -358,13 +367,15 @@ def _end_to_end(config: BenchConfig, folder: Path, work: Path, chosen: dict[str,
     free_bound = costs.bound_per_s * max(t - others, 0.05) / t  # the cores other processes left free
     e2e["bound_free_ips"] = free_bound
     result.lines.append(f"{depth.command}: {depth.per_second:.1f} images/s on {depth.items} {w}x{h} PNGs "
-                        f"(decode + network + depth + writing .npy/.jpg), {100 * depth.per_second / costs.bound_per_s:.0f}% "
+                        f"(decode + network + depth + writing .npy/.jpg), "
+                        f"{100 * depth.per_second / costs.bound_per_s:.0f}% "
                         f"of the {costs.bound_per_s:.1f}/s that the stage costs allow on {t} cores; other processes "
                         f"kept {others:.2f} cores busy meanwhile: on the {max(t - others, 0.05):.2f} cores left the "
                         f"bound is {free_bound:.1f}/s, reached {100 * depth.per_second / free_bound:.0f}%; "
                         f"{depth.big_run.stderr_first}")
-    result.lines.append(f"peak RSS of undemon-infer depth over {depth.items} images: {depth.big_run.peak_rss_mb:.0f} MB "
-                        f"(growth from 25-45% to 75-95% of the run: {'n/a' if growth is None else f'{growth:+.1f} MB'})")
+    growth_text = "n/a" if growth is None else f"{growth:+.1f} MB"
+    result.lines.append(f"peak RSS of undemon-infer depth over {depth.items} images: "
+                        f"{depth.big_run.peak_rss_mb:.0f} MB (growth from 25-45% to 75-95% of the run: {growth_text})")
     result.records.append(_record("disp", "undemon-infer depth", h, w, t, runs=depth.items, kind="end-to-end",
                                   images_per_s=depth.per_second, bound_images_per_s=costs.bound_per_s,
                                   bound_free_cores_images_per_s=free_bound,

@@ -29,13 +29,13 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from undemon.data.snippets import read_rgb  # noqa: E402
-from undemon.formats.depth_png import read_depth_png  # noqa: E402
-from undemon.geometry.disparity import depth_to_disparity, disparity_to_depth  # noqa: E402
-from undemon.geometry.warp import reconstruct_left  # noqa: E402
-from undemon.losses.appearance import appearance_map  # noqa: E402
-from undemon.preprocess import to_chw_unit  # noqa: E402
-from undemon.train.checkpoint import build_networks, load_checkpoint  # noqa: E402
+from undemon.data.snippets import read_rgb
+from undemon.formats.depth_png import read_depth_png
+from undemon.geometry.disparity import depth_to_disparity, disparity_to_depth
+from undemon.geometry.warp import reconstruct_left
+from undemon.losses.appearance import appearance_map
+from undemon.preprocess import to_chw_unit
+from undemon.train.checkpoint import build_networks, load_checkpoint
 
 
 def _image(path: Path, height: int, width: int) -> torch.Tensor:

@@ -366,7 +366,7 @@ def score_stereo(frames: Sequence[Frame], methods: dict[str, list[np.ndarray]]) 
     return out
 
 
-def run_drive(model, folder: Path) -> dict:  # noqa: ANN001 - undemon.runtime.api.Model
+def run_drive(model, folder: Path) -> dict:  # undemon.runtime.api.Model
     """Model.odometry on the grey drive against poses.txt, beside standing still and driving straight
     ahead at the true mean speed (metres a frame): evaluate_trajectory's metrics of each."""
     gt = read_kitti_poses(folder / "poses.txt")
@@ -614,7 +614,7 @@ def check_inputs(args: argparse.Namespace, out: Path) -> None:
         raise OutputError(f"{out}: exists; a run never writes into an earlier run's folder")
 
 
-def predict_all(model, frames: Sequence[Frame]) -> tuple[list[np.ndarray], float]:  # noqa: ANN001 - Model
+def predict_all(model, frames: Sequence[Frame]) -> tuple[list[np.ndarray], float]:  # Model
     """The model's depth maps (metres, NaN = none) of the frames at each frame's camera, and the seconds."""
     t0 = time.perf_counter()
     preds = [model.depth(str(f.image_path), f.camera).depth_m for f in frames]

@@ -48,7 +48,7 @@ def pose_rows(out: Path) -> list[str]:
             name = re.compile(rf"pose_{re.escape(s)}_\d+_{variant}\.json")
             seqs = sorted(p for p in out.glob(f"pose_{s}_*.json") if name.fullmatch(p.name))
             per = [next(iter(_load(p)["sequences"].values())) for p in seqs]
-            mean = lambda k: sum(m[k] for m in per) / len(per)  # noqa: E731
+            mean = lambda k, per=per: sum(m[k] for m in per) / len(per)  # noqa: E731
             drives = ", ".join(f"{m['t_err_pct']:.1f}" for m in per)
             rows.append(f"| {s} ({len(per)}) | {label} | {mean('t_err_pct'):.2f} ({drives}) | {mean('ate_snippet_m'):.4f} | "
                         f"{mean('rpe_trans_rmse_m'):.4f} | {mean('rpe_rot_rmse_deg'):.4f} | {mean('step_corr'):.3f} | "

@@ -94,7 +94,8 @@ Benchmark on a quiet machine: other processes inflate every figure (the ratios h
                    "--images, --frames and --profile given explicitly keep their values.")
 @run_cli
 def main(model: Path | None, random_init: bool, height: int, width: int, runs: int, warmup: int, threads: int | None,
-         runtimes: tuple[str, ...], backend: str, precision: str, end_to_end: bool, images: int, frames: int, profile: bool, work: Path | None,
+         runtimes: tuple[str, ...], backend: str, precision: str, end_to_end: bool, images: int, frames: int,
+         profile: bool, work: Path | None,
          json_path: Path | None, quick: bool) -> None:
     """Benchmark the undemon networks: every backend x precision, PyTorch eager and OpenCV dnn side by side."""
     from undemon.atomic import atomic_write_text

@@ -261,12 +261,12 @@ _MIRROR_HELP = {
 }
 
 
-def mirror_option(kind: str):  # noqa: ANN201
+def mirror_option(kind: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """--mirror-average for a depth, odometry or pose command."""
     return click.option("--mirror-average", "mirror_average", is_flag=True, default=False, help=_MIRROR_HELP[kind])
 
 
-def centre_option(func):  # noqa: ANN001, ANN201
+def centre_option(func: Callable[..., Any]) -> Callable[..., Any]:
     """--centre-principal-point."""
     return click.option("--centre-principal-point", "centre_principal_point", is_flag=True, default=False,
                         help="Shift the pose network's frames so that the training camera's principal point "
@@ -284,7 +284,7 @@ def note_if_not_centred(asked: bool, source: Any) -> None:  # source: undemon.ru
             "--centre-principal-point leaves its frames as they are")
 
 
-def both_directions_option(func):  # noqa: ANN001, ANN201
+def both_directions_option(func: Callable[..., Any]) -> Callable[..., Any]:
     """--both-directions."""
     return click.option("--both-directions", "both_directions", is_flag=True, default=False,
                         help="Take each step as the mean of its two estimates: forward from the window centred "

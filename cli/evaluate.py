@@ -8,8 +8,15 @@ from typing import Any
 import click
 import numpy as np
 
-from undemon.cli.common import (Group, both_directions_option, centre_option, check_output_files, mirror_option,
-                                 run_cli, version_option)
+from undemon.cli.common import (
+    Group,
+    both_directions_option,
+    centre_option,
+    check_output_files,
+    mirror_option,
+    run_cli,
+    version_option,
+)
 from undemon.errors import BadInputError
 from undemon.odometry_methods import CHOICES as METHOD_CHOICES
 from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD
@@ -281,8 +288,16 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
           json_path: Path | None, mirror_average: bool) -> None:
     """Depth metrics (Abs Rel, Sq Rel, RMSE, RMSE log, delta < 1.25^k; D1-all on the KITTI split)."""
     from undemon.cli.common import log, progress
-    from undemon.eval.depth_data import (object_samples, object_split, plain_samples, plain_split, raw_depth_samples,
-                                         read_depth_split, split_image_stems, stereo2015_samples)
+    from undemon.eval.depth_data import (
+        object_samples,
+        object_split,
+        plain_samples,
+        plain_split,
+        raw_depth_samples,
+        read_depth_split,
+        split_image_stems,
+        stereo2015_samples,
+    )
     from undemon.eval.depth_metrics import d1_all, evaluate_depth_map, mean_depth_metrics
     from undemon.eval.predictions import model_predictor, predictor_for
     from undemon.eval.report import write_json

@@ -60,7 +60,8 @@ model 5.5% worse in held-out Abs Rel than frames from all 26 (models/README.md).
 @run_cli
 def main(checkpoint: Path, out: Path, height: int | None, width: int | None, with_right: bool,
          check_images: tuple[Path, ...], opset: int, int8: bool, calib: Path | None, calib_frames: int) -> None:
-    """Export an undemon training checkpoint (or a model folder) to ONNX (fp32, optionally int8) for the torch-free runtime."""
+    """Export an undemon training checkpoint (or a model folder) to ONNX (fp32, optionally int8) for the torch-free
+    runtime."""
     from undemon.errors import BadInputError
     from undemon.export.exporter import export_checkpoint
 

@@ -2,21 +2,30 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import click
 import numpy as np
 
 from undemon.backend_names import CHOICES as BACKEND_CHOICES
-from undemon.cli.common import Group
+from undemon.cli.common import (
+    Group,
+    both_directions_option,
+    centre_option,
+    mirror_option,
+    note_if_not_centred,
+    progress_wrapper,
+    run_cli,
+    version_option,
+)
 from undemon.cli.common import log as _log
-from undemon.cli.common import (both_directions_option, centre_option, mirror_option, note_if_not_centred,
-                                 progress_wrapper, run_cli, version_option)
 from undemon.errors import BadInputError
 from undemon.odometry_methods import CHOICES as METHOD_CHOICES
 from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD
-from undemon.wording import counted
 from undemon.precision import CHOICES as PRECISION_CHOICES
+from undemon.wording import counted
 
 __all__ = ["main", "DEFAULT_OUT"]
 
@@ -125,7 +134,7 @@ def _camera_flags(fx: float | None, fy: float | None, cx: float | None, cy: floa
     return CameraFlags(fx, fy, cx, cy)  # checked here, where the values enter
 
 
-def camera_options(func):  # noqa: ANN001, ANN201
+def camera_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """--fx/--fy/--cx/--cy."""
     for name, text in (("cy", "Principal point y in pixels [image centre]."),
                        ("cx", "Principal point x in pixels [image centre]."),
@@ -136,7 +145,7 @@ def camera_options(func):  # noqa: ANN001, ANN201
     return func
 
 
-def backend_options(func):  # noqa: ANN001, ANN201
+def backend_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """--backend/--precision."""
     func = click.option("--precision", type=click.Choice(PRECISION_CHOICES), default="auto",
                         show_default=True,
@@ -147,7 +156,7 @@ def backend_options(func):  # noqa: ANN001, ANN201
                                                 "onnxruntime.")(func)
 
 
-def save_option(default: str = "npy,color"):  # noqa: ANN201
+def save_option(default: str = "npy,color") -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """--save KINDS."""
     return click.option("--save", "save", default=default, show_default=True, metavar="KINDS",
                         help="Outputs per image, comma-separated: npy (float32 metres), depth16 (KITTI 16-bit PNG), "

@@ -8,10 +8,16 @@ from pathlib import Path
 import click
 
 from undemon.backend_names import CHOICES as BACKEND_CHOICES
-from undemon.cli.common import Command
+from undemon.cli.common import (
+    Command,
+    both_directions_option,
+    centre_option,
+    mirror_option,
+    note_if_not_centred,
+    run_cli,
+    version_option,
+)
 from undemon.cli.common import log as _log
-from undemon.cli.common import (both_directions_option, centre_option, mirror_option, note_if_not_centred, run_cli,
-                                 version_option)
 from undemon.errors import BadInputError, OutputError
 from undemon.odometry_methods import CHOICES as METHOD_CHOICES
 from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD

@@ -71,7 +71,8 @@ Examples:
               help="torch.compile the loss (SSIM, Charbonnier, warps and their backward): ~1.8x faster training "
                    "steps on a CPU after 2-3 minutes of compilation per start; needs a C++ compiler [off].")
 @click.option("--threads", type=int, default=None, help="CPU threads per process; 0 = all cores [0].")
-@click.option("--log-every", type=int, default=None, help="Steps between progress lines (and one after the first step) [20].")
+@click.option("--log-every", type=int, default=None,
+              help="Steps between progress lines (and one after the first step) [20].")
 @click.option("--checkpoint-every", type=int, default=None, help="Steps between checkpoints [1000].")
 @click.option("--val-every", type=int, default=None, help="Steps between validations [1000].")
 @click.option("--stereo-only", is_flag=True, default=False, help="Drop the temporal (pose) loss.")
@@ -104,11 +105,13 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
          height: int | None, width: int | None, width_mult: float | None, decoder_norm: str | None,
          colour_augment: str | None, sharpness_augment: bool | None, grey_augment: float | None,
          flip_about: str | None, pose_width_mult: float | None,
-         pose_translation_scale: float | None, snippet: str | None, frame_step: int | None, lr: float | None, device: str | None, precision: str | None,
+         pose_translation_scale: float | None, snippet: str | None, frame_step: int | None, lr: float | None,
+         device: str | None, precision: str | None,
          compile_loss: bool | None, threads: int | None,
          log_every: int | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
          freeze_disp: bool | None, mirror_consistency: float | None, stereo_warmup: float | None,
-         full_res_loss: bool | None, time_budget: float | None, stop_at: int | None, init: Path | None, resume: bool) -> None:
+         full_res_loss: bool | None, time_budget: float | None, stop_at: int | None, init: Path | None,
+         resume: bool) -> None:
     """Train DispNet + PoseNet without labels from stereo video (UnDEMoN).
 
     Spatial (left-right) and temporal (snippet) SSIM + L1 reconstruction under a generalised
@@ -120,9 +123,11 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
 
     overrides = {"steps": steps, "batch_size": batch_size, "height": height, "width": width,
                  "width_mult": width_mult, "decoder_norm": decoder_norm, "colour_augment": colour_augment,
-                 "sharpness_augment": sharpness_augment, "grey_augment": grey_augment, "flip_about": flip_about, "snippet": int(snippet) if snippet else None, "lr": lr,
+                 "sharpness_augment": sharpness_augment, "grey_augment": grey_augment, "flip_about": flip_about,
+                 "snippet": int(snippet) if snippet else None, "lr": lr,
                  "frame_step": frame_step,
-                 "pose_width_mult": pose_width_mult, "pose_translation_scale": pose_translation_scale, "precision": precision, "compile_loss": compile_loss, "threads": threads,
+                 "pose_width_mult": pose_width_mult, "pose_translation_scale": pose_translation_scale,
+                 "precision": precision, "compile_loss": compile_loss, "threads": threads,
                  "log_every": log_every, "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,
                  "use_temporal": False if stereo_only else None, "freeze_disp": freeze_disp,
                  "mirror_consistency": mirror_consistency, "stereo_warmup": stereo_warmup,

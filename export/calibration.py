@@ -20,8 +20,8 @@ import numpy as np
 
 from undemon.errors import BadInputError
 from undemon.formats.sequence import IMAGE_SUFFIXES, is_image_file, natural_key
-from undemon.runtime.image import read_image, to_network_input
 from undemon.model_format import ModelMetadata
+from undemon.runtime.image import read_image, to_network_input
 from undemon.runtime.motion import stack_pose_input
 
 __all__ = ["CalibrationSet", "find_calibration_images", "calibration_set"]

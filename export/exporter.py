@@ -27,8 +27,8 @@ from undemon.export.check_inputs import random_input, real_frames
 from undemon.export.equivalence import ATOL, RTOL, CheckRecord, compare_with_onnxruntime
 from undemon.export.onnx_io import DEFAULT_OPSET, check_onnx, set_metadata, to_onnx
 from undemon.export.wrappers import DispExport, PoseExport
-from undemon.runtime.image import read_image
 from undemon.model_format import FORMAT_VERSION, MODEL_FILES, SUMMARY_FILE, ModelMetadata
+from undemon.runtime.image import read_image
 from undemon.runtime.motion import stack_pose_input
 from undemon.runtime.writers import check_output_dir
 from undemon.snippet import target_index

@@ -195,7 +195,8 @@ _CHANNELWISE_OPS = ("Sigmoid", "Mul", "Add", "Sub", "Div", "Clip", "Max", "Min")
 
 def prune_sliced_head(model: onnx.ModelProto) -> list[str]:
     """A graph output that is a channel slice of ``f(Conv(x))``, with ``f`` a chain of Sigmoid and
-    elementwise ops with scalar operands (scale, offset, clamp) used nowhere else, gets a Conv that computes only those channels (in
+    elementwise ops with scalar operands (scale, offset, clamp) used nowhere else, gets a Conv that computes only
+    those channels (in
     place; the Slice is removed). Returns the names of the pruned convs."""
     producers, consumers = _producers(model), _consumers(model)
     outputs = {o.name for o in model.graph.output}
@@ -265,9 +266,11 @@ def decompose_single_output_convs(model: onnx.ModelProto) -> list[str]:
             helper.make_node("Conv", [f"{base}/taps", _add_initializer(model, f"{base}/W_shift", one_hot)],
                              [f"{base}/shifted"], name=names[1], pads=[k // 2] * 4, group=taps),
             helper.make_node("Reshape", [f"{base}/shifted",
-                                         _add_initializer(model, f"{base}/tap_shape", np.array([1, taps, h * w], np.int64))],
+                                         _add_initializer(model, f"{base}/tap_shape",
+                                                          np.array([1, taps, h * w], np.int64))],
                              [f"{base}/flat"], name=names[2]),
-            helper.make_node("ReduceSum", [f"{base}/flat", _add_initializer(model, f"{base}/tap_axis", np.array([1], np.int64))],
+            helper.make_node("ReduceSum", [f"{base}/flat",
+                                           _add_initializer(model, f"{base}/tap_axis", np.array([1], np.int64))],
                              [f"{base}/summed"], name=names[3], keepdims=1),
         ]
         bias = _initializer(model, conv.input[2]) if len(conv.input) > 2 and conv.input[2] else None
@@ -275,7 +278,8 @@ def decompose_single_output_convs(model: onnx.ModelProto) -> list[str]:
         if bias is not None:
             nodes.append(helper.make_node("Reshape", [f"{base}/summed", shape_out], [f"{base}/summed4"],
                                           name=f"{base}/TapUnflatten"))
-            nodes.append(helper.make_node("Add", [f"{base}/summed4", _add_initializer(model, f"{base}/B_taps", bias.reshape(1, 1, 1, 1))],
+            nodes.append(helper.make_node("Add", [f"{base}/summed4",
+                                                  _add_initializer(model, f"{base}/B_taps", bias.reshape(1, 1, 1, 1))],
                                           [conv.output[0]], name=f"{base}/TapBias"))
             names += [f"{base}/TapUnflatten", f"{base}/TapBias"]
         else:

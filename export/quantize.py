@@ -37,11 +37,14 @@ from undemon.atomic import atomic_write_bytes, atomic_write_text
 from undemon.disparity import depth_from_disparity_fraction
 from undemon.errors import ModelError, first_line
 from undemon.export.calibration import calibration_set
-from undemon.export.lean_graph import (decompose_single_output_convs, pad_disparity_concats, prune_sliced_head,
-                                      split_disparity_convs)
+from undemon.export.lean_graph import (
+    decompose_single_output_convs,
+    pad_disparity_concats,
+    prune_sliced_head,
+    split_disparity_convs,
+)
 from undemon.export.onnx_io import check_onnx, set_metadata
-from undemon.model_format import INT8_FILES, MODEL_FILES, SUMMARY_FILE
-from undemon.model_format import ModelMetadata
+from undemon.model_format import INT8_FILES, MODEL_FILES, SUMMARY_FILE, ModelMetadata
 from undemon.runtime.session import session_options
 
 __all__ = ["QuantizeOptions", "ErrorStats", "QuantizeResult", "float_head_nodes", "quantize_model",
@@ -259,7 +262,7 @@ def _prepare(model: onnx.ModelProto, path: Path, options: QuantizeOptions) -> tu
         disp_convs = split_disparity_convs(prepared) if options.disparity == "split" else []
         if options.disparity == "pad":
             float_nodes += pad_disparity_concats(prepared)  # padding the float disparity: no uint8 Pad
-        pruned = prune_sliced_head(prepared)
+        prune_sliced_head(prepared)
         taps = decompose_single_output_convs(prepared)
         float_nodes += disp_convs + taps
         changed = True

@@ -80,7 +80,7 @@ class Model:
     @classmethod
     def load(cls, path: str | os.PathLike[str] | None = None, *, backend: str = "auto", precision: str = "auto",
              threads: int | None = None, mirror_average: bool = False, both_directions: bool = False,
-             centre_principal_point: bool = False) -> "Model":
+             centre_principal_point: bool = False) -> Model:
         """The model in ``path`` (an ``undemon-export`` folder; None: the bundled model).
 
         ``backend`` "auto" / "onnxruntime" / "openvino", ``precision`` "auto" / "fp32" / "bf16" /
@@ -152,7 +152,8 @@ class Model:
         depth = self._depth_estimator() if needs_depth(method) else None
         return make_odometer(method, self._pose_source(), depth, camera, self.both_directions)
 
-    def odometry(self, frames: str | os.PathLike[str] | Sequence[ImageLike], method: str = DEFAULT_METHOD) -> Trajectory:
+    def odometry(self, frames: str | os.PathLike[str] | Sequence[ImageLike],
+                 method: str = DEFAULT_METHOD) -> Trajectory:
         """Camera-to-world trajectory of a sequence: a folder (KITTI sequence, KITTI raw drive, or
         frames in natural order), a video file, or a list of paths / arrays in time order.
 

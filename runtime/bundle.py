@@ -26,8 +26,16 @@ from pathlib import Path
 import numpy as np
 
 from undemon.errors import ModelError, first_line
-from undemon.model_format import (INT8_FILES, IO_NAMES, KINDS, MODEL_FILES, SUMMARY_FILE, ModelMetadata, ModelSummary,
-                                   file_sha256)
+from undemon.model_format import (
+    INT8_FILES,
+    IO_NAMES,
+    KINDS,
+    MODEL_FILES,
+    SUMMARY_FILE,
+    ModelMetadata,
+    ModelSummary,
+    file_sha256,
+)
 from undemon.precision import CHOICES
 from undemon.runtime.backends import Choice, Session, choose, open_backend_session
 
@@ -66,7 +74,7 @@ class OnnxModel:
 
     @classmethod
     def open(cls, path: str | os.PathLike[str], threads: int | None = None, *, backend: str = "onnxruntime",
-             precision: str | None = None) -> "OnnxModel":
+             precision: str | None = None) -> OnnxModel:
         """Open ``path`` on ``backend`` and validate its metadata against its graph.
 
         Args:
@@ -125,7 +133,7 @@ class ModelBundle:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str] | None = None, *, need: Iterable[str] = ("disp", "pose"),
-             threads: int | None = None, precision: str = "auto", backend: str = "auto") -> "ModelBundle":
+             threads: int | None = None, precision: str = "auto", backend: str = "auto") -> ModelBundle:
         """Open the models a task needs.
 
         Args:
@@ -190,7 +198,7 @@ class ModelBundle:
 
     @classmethod
     def _load_file(cls, file: Path, need: tuple[str, ...], threads: int | None, precision: str,
-                   backend: str) -> "ModelBundle":
+                   backend: str) -> ModelBundle:
         own = _file_precision(file)
         if own == "int8" and precision in ("fp32", "bf16"):
             raise ModelError(f"{file}: is an int8 file; --precision {precision} needs the fp32 file")

@@ -22,8 +22,8 @@ from undemon.formats.sequence import IMAGE_SUFFIXES
 from undemon.model_format import NETWORK_STRIDE
 from undemon.preprocess import ChannelOrder, resize, to_chw_unit, to_rgb, to_rgb8, to_unit_float
 
-__all__ = ["IMAGE_SUFFIXES", "MAX_IMAGE_PIXELS", "read_image", "decode_image", "fast_png_decoder", "NO_FAST_PNG_ENV", "to_rgb",
-           "to_rgb8", "resize", "to_unit_float", "to_network_input", "smallest_image", "ChannelOrder"]
+__all__ = ["IMAGE_SUFFIXES", "MAX_IMAGE_PIXELS", "read_image", "decode_image", "fast_png_decoder", "NO_FAST_PNG_ENV",
+           "to_rgb", "to_rgb8", "resize", "to_unit_float", "to_network_input", "smallest_image", "ChannelOrder"]
 
 
 def smallest_image(height: int, width: int) -> tuple[int, int]:

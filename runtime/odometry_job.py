@@ -40,8 +40,7 @@ from undemon.runtime.inputs import FrameSequence
 from undemon.runtime.intrinsics import CameraFlags, camera_log_lines, check_calibration, resolve_camera
 from undemon.runtime.motion import PoseNetSource
 from undemon.runtime.odometry import Odometry, PoseSource, check_frame_size, check_sequence_length
-from undemon.runtime.pipeline import (IO_OPENCV_THREADS, BackgroundWriter, Prefetch, opencv_threads,
-                                      sigterm_as_interrupt)
+from undemon.runtime.pipeline import IO_OPENCV_THREADS, BackgroundWriter, Prefetch, opencv_threads, sigterm_as_interrupt
 from undemon.runtime.pointcloud import VoxelMap, depth_to_points, write_ply
 from undemon.runtime.pose_log import PoseLog
 from undemon.runtime.writers import DEFAULT_SAVE, write_depth_outputs, write_png

@@ -147,7 +147,7 @@ class Prefetch(Iterator[T], Generic[T]):
                 with contextlib.suppress(Exception):
                     close()
 
-    def __iter__(self) -> "Prefetch[T]":
+    def __iter__(self) -> Prefetch[T]:
         return self
 
     def __next__(self) -> T:
@@ -192,7 +192,7 @@ class Prefetch(Iterator[T], Generic[T]):
                 if kind == "future":
                     value[1].cancel()
 
-    def __enter__(self) -> "Prefetch[T]":
+    def __enter__(self) -> Prefetch[T]:
         return self
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
@@ -292,7 +292,7 @@ class BackgroundWriter:
         self._finish()
         self._error = None
 
-    def __enter__(self) -> "BackgroundWriter":
+    def __enter__(self) -> BackgroundWriter:
         return self
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,

@@ -53,7 +53,8 @@ class PoseLog:
                 self._handles.append(open(p, "w", encoding="utf-8"))
         except OSError as exc:
             self._release(strict=False)
-            raise write_failure(exc.filename or self.partials[0], exc) or OutputError(f"{exc.filename}: cannot write the trajectory: {exc.strerror}") from None
+            raise write_failure(exc.filename or self.partials[0], exc) or OutputError(
+                f"{exc.filename}: cannot write the trajectory: {exc.strerror}") from None
 
     def append(self, pose: np.ndarray, timestamp: float) -> None:
         """Write one camera-to-world pose [4, 4] with its timestamp (seconds)."""
@@ -108,7 +109,7 @@ class PoseLog:
         self._closed = True
         self._release(strict=False)
 
-    def __enter__(self) -> "PoseLog":
+    def __enter__(self) -> PoseLog:
         return self
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,

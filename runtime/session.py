@@ -49,5 +49,5 @@ def open_session(path: str | os.PathLike[str], threads: int | None = None,
     try:
         return ort.InferenceSession(str(p), sess_options=session_options(threads, spinning),
                                     providers=["CPUExecutionProvider"])
-    except Exception as exc:  # onnxruntime raises its own pybind exception types
+    except Exception as exc:  # noqa: BLE001 - onnxruntime raises its own pybind exception types
         raise ModelError(f"{p}: not a readable ONNX model (truncated or another format): {first_line(exc)}") from None

@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 H, W, F, CX, CY = 120, 400, 230.0, 200.0, 55.0  # image size and intrinsics (pixels)
 
 
-def _script():  # noqa: ANN202 - the module
+def _script():  # the module
     spec = importlib.util.spec_from_file_location("real_streets", ROOT / "benchmarks" / "real_streets.py")
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # its dataclasses look their module up
@@ -93,11 +93,11 @@ def _drive_folder(folder: Path, n: int = 6) -> None:
 
 
 @pytest.fixture(scope="module")
-def rs():  # noqa: ANN201 - the script module
+def rs():  # the script module
     return _script()
 
 
-def test_breakdowns_partition_the_scored_pixels(rs, tmp_path: Path) -> None:  # noqa: ANN001
+def test_breakdowns_partition_the_scored_pixels(rs, tmp_path: Path) -> None:
     _object_folder(tmp_path)
     frames = rs.load_object_frames(tmp_path)
     assert [f.name for f in frames] == ["000000", "000001"] and frames[1].labels is None
@@ -115,7 +115,7 @@ def test_breakdowns_partition_the_scored_pixels(rs, tmp_path: Path) -> None:  # 
     assert np.all(np.abs(frames[0].gt[thin_rows, thin_cols] - 6.0) < 0.5)  # the pole, nothing else
 
 
-def test_figures_are_undemon_evals(rs, tmp_path: Path) -> None:  # noqa: ANN001
+def test_figures_are_undemon_evals(rs, tmp_path: Path) -> None:
     _object_folder(tmp_path)
     frames = rs.load_object_frames(tmp_path)
     rng = np.random.default_rng(3)
@@ -138,7 +138,7 @@ def test_figures_are_undemon_evals(rs, tmp_path: Path) -> None:  # noqa: ANN001
         assert sum(r["pixels"] for r in regions.values()) == out["pooled"]["pixels"]
 
 
-def test_one_run_writes_a_new_folder_and_never_into_an_old_one(rs, tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_one_run_writes_a_new_folder_and_never_into_an_old_one(rs, tmp_path: Path, capsys) -> None:
     data = tmp_path / "real"
     _object_folder(data / "object_training")
     _stereo_folder(data / "stereo2012")

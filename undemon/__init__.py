@@ -20,5 +20,5 @@ __all__ = ["__version__"]
 _root = _os.path.dirname(_os.path.dirname(_os.path.abspath(__file__)))
 if _os.path.isfile(_os.path.join(_root, "pyproject.toml")) and \
         _os.path.isfile(_os.path.join(_root, "runtime", "__init__.py")):
-    __path__.append(_root)  # noqa: F821 (a package's __path__)
+    __path__.append(_root)  # a package's __path__
 del _root

@@ -35,14 +35,14 @@ class Camera:
     height: int
     source: str = "unspecified"
 
-    def scaled(self, width: int, height: int) -> "Camera":
+    def scaled(self, width: int, height: int) -> Camera:
         """The same camera for the image resized to ``width`` x ``height``."""
         sx = width / self.width
         sy = height / self.height
         return Camera(self.fx * sx, self.fy * sy, resized_coordinate(self.cx, sx), resized_coordinate(self.cy, sy),
                       int(width), int(height), self.source)
 
-    def fitted(self, width: int, height: int) -> "Camera":
+    def fitted(self, width: int, height: int) -> Camera:
         """This camera's lens on an image of ``width`` x ``height``: fx scaled by the width, fy = fx.
 
         The horizontal field of view is kept and the pixels are square, as a camera's own images

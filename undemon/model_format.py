@@ -100,7 +100,7 @@ class ModelMetadata:
         }
 
     @classmethod
-    def from_props(cls, props: Mapping[str, str], source: str | Path) -> "ModelMetadata":
+    def from_props(cls, props: Mapping[str, str], source: str | Path) -> ModelMetadata:
         """Parse and validate ``metadata_props`` read from the file ``source``.
 
         Raises:
@@ -192,7 +192,7 @@ class ModelSummary:
     entries: Mapping[str, SummaryEntry]
 
     @classmethod
-    def from_json(cls, data: object, path: str | os.PathLike[str]) -> "ModelSummary":
+    def from_json(cls, data: object, path: str | os.PathLike[str]) -> ModelSummary:
         """Validate the parsed JSON of ``model.json`` at ``path``.
 
         Raises:

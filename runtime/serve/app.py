@@ -26,10 +26,27 @@ from starlette.staticfiles import StaticFiles
 from undemon.errors import BadInputError, UndemonError
 from undemon.runtime.image import decode_image
 from undemon.runtime.odometry import check_frame_count
-from undemon.runtime.serve.answers import (DEPTH_FORMATS, DEPTH_HEADERS, choose_format, depth_headers, depth_stats,
-                                           depth_warnings, encode_depth, odometry_answer)
-from undemon.runtime.serve.body import (IMAGE_TYPES, VIDEO_SUFFIX, VIDEO_TYPES, camera_from, check_image,
-                                        form_files, media_type, read_body, read_form)
+from undemon.runtime.serve.answers import (
+    DEPTH_FORMATS,
+    DEPTH_HEADERS,
+    choose_format,
+    depth_headers,
+    depth_stats,
+    depth_warnings,
+    encode_depth,
+    odometry_answer,
+)
+from undemon.runtime.serve.body import (
+    IMAGE_TYPES,
+    VIDEO_SUFFIX,
+    VIDEO_TYPES,
+    camera_from,
+    check_image,
+    form_files,
+    media_type,
+    read_body,
+    read_form,
+)
 from undemon.runtime.serve.config import ServeConfig
 from undemon.runtime.serve.errors import ClientGone, HttpError, error_body, status_of
 from undemon.runtime.serve.metrics import CLIENT_GONE, Metrics, MetricsMiddleware
@@ -83,7 +100,7 @@ def _api(handler: Callable[[Request], Awaitable[Response]]) -> Callable[[Request
         except MemoryError:
             return _error(503, "out of memory for this request; retry later or send a smaller one",
                           {"Retry-After": "5"})
-        except Exception as exc:  # noqa: BLE001 - a bug: one line, and the server goes on
+        except Exception as exc:  # a bug: one line, and the server goes on
             if os.environ.get("UNDEMON_TRACEBACK"):
                 raise
             return _error(500, f"internal error ({type(exc).__name__}: {exc})")

@@ -52,7 +52,7 @@ def header_timeout_protocol(header_timeout_s: float) -> type[asyncio.Protocol]:
             if self._waiting_for_head():
                 self.transport.close()
 
-        def connection_made(self, transport: Any) -> None:  # noqa: ANN401
+        def connection_made(self, transport: Any) -> None:
             super().connection_made(transport)
             self._arm()
 

@@ -106,7 +106,7 @@ def stream_endpoint(service: Any) -> Callable[[WebSocket], Any]:
                 if size is not None and frame_size != size:
                     raise HttpError(400, f"{name}: frame is {frame_size[0]}x{frame_size[1]} but the first frame is "
                                          f"{size[0]}x{size[1]} (one camera per session)")
-                new = await service.pool.run(lambda model: _push(source, odo, model, data, name))
+                new = await service.pool.run(lambda model, data=data, name=name: _push(source, odo, model, data, name))
             except HttpError as exc:
                 await send_error(exc.status, exc.message)
                 continue

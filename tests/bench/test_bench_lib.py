@@ -9,21 +9,21 @@ import numpy as np
 import pytest
 
 from undemon.bench.flops import count_flops_file
-from undemon.bench.processes import run_measured
 from undemon.bench.gemm import gemm_rate
 from undemon.bench.onnx_bytes import conv_model, gemm_model
+from undemon.bench.processes import run_measured
 from undemon.bench.runners import Skipped, backend_runner, opencv_runner
 from undemon.bench.stats import summarize, time_blocks
 from undemon.bench.targets import Target
 
 
-def _torch_macs(module, x) -> int:  # noqa: ANN001
+def _torch_macs(module, x) -> int:
     """MACs of every Conv2d / Linear in a forward pass, from torch's own shapes."""
     import torch
 
     total = 0
 
-    def hook(m, _inp, out) -> None:  # noqa: ANN001
+    def hook(m, _inp, out) -> None:
         nonlocal total
         if isinstance(m, torch.nn.Conv2d):
             total += out.numel() * (m.in_channels // m.groups) * m.kernel_size[0] * m.kernel_size[1]
@@ -136,7 +136,8 @@ def test_handwritten_onnx_probes_are_valid_and_compute_the_product(tmp_path: Pat
     model = onnx.load_from_string(gemm_model("fp32", 16, seed=3))
     w = onnx.numpy_helper.to_array(model.graph.initializer[0])
     x = np.random.default_rng(0).random((16, 16), dtype=np.float32)
-    got = ort.InferenceSession(gemm_model("fp32", 16, seed=3), providers=["CPUExecutionProvider"]).run(None, {"x": x})[0]
+    session = ort.InferenceSession(gemm_model("fp32", 16, seed=3), providers=["CPUExecutionProvider"])
+    got = session.run(None, {"x": x})[0]
     np.testing.assert_allclose(got, x @ w, rtol=1e-5, atol=1e-5)
     rate, probe, rates = gemm_rate("onnxruntime", "int8", 1, ["mm:128", "conv:16:8:8"], repeat=2)
     assert rate == max(rates.values()) > 0 and probe in rates and set(rates) == {"mm:128", "conv:16:8:8"}

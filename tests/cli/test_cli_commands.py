@@ -14,9 +14,9 @@ import cv2
 import numpy as np
 import pytest
 
-from undemon import __version__
 from cli_checks import run
 from torch_blocker import BLOCK_TORCH
+from undemon import __version__
 
 COMMANDS = {"undemon-infer": "infer", "undemon-export": "export", "undemon-train": "train",
             "undemon-eval": "evaluate", "undemon-bench": "bench", "undemon-synth": "synth"}
@@ -111,7 +111,8 @@ def test_explicit_runs_win_over_quick(tiny_model_dir: Path, tmp_path: Path) -> N
     from undemon.cli.bench import main
 
     out = tmp_path / "b.json"
-    res = run(main, "--model", tiny_model_dir, "--quick", "--runs", 5, "--no-end-to-end", "--runtime", "onnxruntime-fp32",
+    res = run(main, "--model", tiny_model_dir, "--quick", "--runs", 5, "--no-end-to-end", "--runtime",
+              "onnxruntime-fp32",
               "--threads", 1, "--json", out)
     assert res.exit_code == 0, res.output
     timed = [r for r in json.loads(out.read_text()) if r["runtime"] == "onnxruntime-fp32" and r["p50_ms"] is not None]

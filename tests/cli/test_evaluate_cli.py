@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from cli_checks import one_line_error
 from undemon.cli.evaluate import main
 from undemon.formats import write_cam_to_cam, write_velo_to_cam
-from cli_checks import one_line_error
 
 POSE_KEYS = ("ate_snippet_m", "ate_se3_rmse_m", "ate_sim3_rmse_m", "rpe_trans_rmse_m", "t_err_pct",
              "r_err_deg_per_100m")

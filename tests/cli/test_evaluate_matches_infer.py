@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cli_checks import one_line_error, run
 from undemon.cli.evaluate import main as eval_main
 from undemon.cli.infer import main as infer_main
 from undemon.errors import BadInputError
 from undemon.eval.predictions import folder_predictor
 from undemon.formats import read_kitti_poses
-from cli_checks import one_line_error, run
 
 FRAMES = 12
 
@@ -171,7 +171,8 @@ def test_eval_depth_refuses_the_predictions_of_another_drive(tmp_path: Path, tin
         assert res.exit_code == 0, res.output
     res = run(eval_main, "depth", *common, "--pred", tmp_path / "0000", "--json", tmp_path / "wrong.json")
     one_line_error(res, 2, f"{tmp_path / '0000' / '0000000000_depth.npy'}: predicted from "
-                           f"{Path(str(drive).format('0000')).resolve() / '0000000000.png'}, not from the split's image "
+                           f"{Path(str(drive).format('0000')).resolve() / '0000000000.png'}, not from the split's "
+                           "image "
                            f"{Path(str(drive).format('0001')) / '0000000000.png'}")
     assert not (tmp_path / "wrong.json").exists()
     res = run(eval_main, "depth", *common, "--pred", tmp_path / "0001", "--json", tmp_path / "right.json")

@@ -14,11 +14,12 @@ import cv2
 import numpy as np
 import pytest
 
+from cli_checks import one_line_error as _one_line_error
+from cli_checks import run as _run
 from undemon.cli.evaluate import main as eval_main
 from undemon.cli.infer import main as infer_main
 from undemon.cli.train import main as train_main
-from undemon.formats import write_kitti_poses, write_odometry_calib
-from cli_checks import run as _run, one_line_error as _one_line_error
+from undemon.formats import write_kitti_poses
 
 H, W = 64, 128
 FX = 100.0
@@ -229,7 +230,7 @@ class Payload:
     def __init__(self, marker: Path) -> None:
         self.marker = marker
 
-    def __reduce__(self):  # noqa: ANN204
+    def __reduce__(self):
         return (os.system, (f"touch '{self.marker}'",))
 
 

@@ -19,6 +19,8 @@ import cv2
 import numpy as np
 import pytest
 
+from cli_checks import one_line_error as _one_line_error
+from cli_checks import run as _run
 from undemon.atomic import is_temp_file
 from undemon.cli.export import main as export_main
 from undemon.cli.infer import main as infer_main
@@ -26,7 +28,6 @@ from undemon.errors import BadInputError
 from undemon.formats import read_kitti_poses
 from undemon.formats.image_check import MAX_IMAGE_PIXELS
 from undemon.runtime.image import read_image
-from cli_checks import run as _run, one_line_error as _one_line_error
 
 OUTPUTS = ("_depth.npy", "_disp.jpg")  # the default --save
 

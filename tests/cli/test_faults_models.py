@@ -7,7 +7,6 @@ is checked not to have happened). Each: a one-line error naming the file, exit c
 from __future__ import annotations
 
 import json
-
 import os
 import pickle
 import shutil
@@ -17,12 +16,13 @@ import onnx
 import pytest
 import torch
 
+from cli_checks import one_line_error as _one_line_error
+from cli_checks import run as _run
 from undemon.cli.bench import main as bench_main
 from undemon.cli.evaluate import main as eval_main
 from undemon.cli.export import main as export_main
 from undemon.cli.infer import main as infer_main
 from undemon.cli.train import main as train_main
-from cli_checks import run as _run, one_line_error as _one_line_error
 
 
 def _with_props(src: Path, dst: Path, **changes: str | None) -> Path:
@@ -177,7 +177,7 @@ class Payload:
     def __init__(self, marker: Path) -> None:
         self.marker = marker
 
-    def __reduce__(self):  # noqa: ANN204
+    def __reduce__(self):
         return (os.system, (f"touch '{self.marker}'",))
 
 

@@ -24,8 +24,8 @@ from onnx import TensorProto, helper
 import undemon
 from undemon.cli.infer import main as infer_main
 from undemon.formats import read_depth_png, read_kitti_poses
-from undemon.runtime.writers import colorize_disparity
 from undemon.model_format import FORMAT_VERSION, ModelMetadata
+from undemon.runtime.writers import colorize_disparity
 
 H, W = 128, 256
 STEP_M = 0.5  # the stand-in pose model's camera drives STEP_M forward (+z) per frame

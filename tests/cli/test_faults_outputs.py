@@ -18,6 +18,8 @@ import cv2
 import numpy as np
 import pytest
 
+from cli_checks import one_line_error
+from cli_checks import run as _run
 from undemon.atomic import is_temp_file
 from undemon.cli.bench import main as bench_main
 from undemon.cli.evaluate import main as eval_main
@@ -26,10 +28,9 @@ from undemon.cli.infer import main as infer_main
 from undemon.cli.synth import main as synth_main
 from undemon.cli.train import main as train_main
 from undemon.formats import write_kitti_poses
-from cli_checks import one_line_error, run as _run
 
 
-def _output_error(res, *needles: str) -> None:  # noqa: ANN001
+def _output_error(res, *needles: str) -> None:
     one_line_error(res, 3, *needles)
 
 
@@ -97,7 +98,7 @@ def test_eval_and_bench_output_files(place: dict[str, Path]) -> None:
 
 
 @pytest.fixture()
-def small_device(tmp_path: Path):  # noqa: ANN201
+def small_device(tmp_path: Path):
     """A 64 KiB tmpfs (a real full device: ENOSPC, and numpy's errno-less short write). Mounting
     needs root, which the suite has (see above); elsewhere the test is skipped."""
     import subprocess
@@ -116,13 +117,14 @@ def small_device(tmp_path: Path):  # noqa: ANN201
 def test_a_full_device_is_named_with_the_file(place: dict[str, Path], small_device: Path,
                                               tiny_model_dir: Path) -> None:
     out = small_device / "out"
-    res = _run(infer_main, "depth", _large_image(place["folder"]), "--out", out, "--model", tiny_model_dir, "--save", "npy")
+    res = _run(infer_main, "depth", _large_image(place["folder"]), "--out", out, "--model", tiny_model_dir, "--save",
+               "npy")
     line = _output_error_line(res)
     assert f"{out / '000000_depth.npy'}: cannot write: no space left on device" in line, line
     assert "requested and" not in line and not [f for f in small_device.rglob("*") if is_temp_file(f)]
 
 
-def _output_error_line(res) -> str:  # noqa: ANN001
+def _output_error_line(res) -> str:
     return one_line_error(res, 3)
 
 
@@ -145,7 +147,8 @@ def test_the_file_size_limit_is_named_with_the_file(place: dict[str, Path], tiny
         resource.setrlimit(resource.RLIMIT_FSIZE, (64 * 1024, 64 * 1024))
 
     out = place["root"] / "out"
-    proc = subprocess.run([sys.executable, "-m", "undemon.cli.infer", "depth", str(_large_image(place["folder"])), "--out",
+    proc = subprocess.run([sys.executable, "-m", "undemon.cli.infer", "depth", str(_large_image(place["folder"])),
+                           "--out",
                            str(out), "--model", str(tiny_model_dir), "--save", "npy"],
                           capture_output=True, text=True, timeout=120, preexec_fn=limit)
     assert proc.returncode == 3, proc.stderr

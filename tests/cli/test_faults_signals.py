@@ -22,7 +22,6 @@ from child_signals import default_sigint
 from undemon.atomic import is_temp_file
 from undemon.formats import read_kitti_poses, read_tum
 
-
 H, W = 128, 256
 N = 400  # far more frames than a run gets through before the signal
 SUFFIXES = ("_depth.npy", "_disp.jpg")  # the default --save
@@ -41,7 +40,7 @@ def frames(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
-def _interrupt(args: list[str], ready, signum: int) -> tuple[int, str]:  # noqa: ANN001
+def _interrupt(args: list[str], ready, signum: int) -> tuple[int, str]:
     """Start ``undemon-infer ARGS``, wait until ``ready()``, send ``signum``; (exit code, stderr)."""
     proc = subprocess.Popen([sys.executable, "-m", "undemon.cli.infer", *args, "--threads", "1"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -143,7 +142,7 @@ def test_run_cli_reports_a_bug_in_one_line(monkeypatch: pytest.MonkeyPatch) -> N
     @click.command()
     @run_cli
     def cmd() -> None:
-        {}["missing"]  # noqa: B018 - a bug
+        {}["missing"]  # a bug
 
     res = CliRunner().invoke(cmd, [])
     assert res.exit_code == 1 and len(res.output.strip().splitlines()) == 1

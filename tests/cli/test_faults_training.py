@@ -81,7 +81,7 @@ def test_nan_loss_keeps_the_last_checkpoint_byte_for_byte(data: Path, tmp_path: 
     real = Trainer._forward_loss
     calls = {"n": 0}
 
-    def forward_loss(self, batch):  # noqa: ANN001, ANN202 - the 2nd step's loss is NaN
+    def forward_loss(self, batch):  # the 2nd step's loss is NaN
         calls["n"] += 1
         total, parts = real(self, batch)
         return (total * float("nan"), parts) if calls["n"] == 2 else (total, parts)

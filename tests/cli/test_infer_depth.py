@@ -71,7 +71,7 @@ def test_formats_outputs_and_depth_formula(images: dict, tiny_model_dir: Path, t
     assert "depth: 5 images, mean" in res.output and "ms per image" in res.output
     assert "camera: flags --fx/--fy/--cx/--cy" in res.output
     b = tiny_spec["baseline_m"]
-    for name, (path, rgb_float) in images.items():
+    for name, (_path, rgb_float) in images.items():
         h, w = rgb_float.shape[:2]
         depth = np.load(out / f"{name}_depth.npy")
         assert depth.dtype == np.float32 and depth.shape == (h, w), name
@@ -183,8 +183,10 @@ def test_save_chooses_the_outputs(tiny_model_dir: Path, tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     assert sorted(p.name for p in (tmp_path / "o").iterdir()) == [SOURCES_DIR, "a_depth.png"]
     res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "d", "--model", tiny_model_dir)
-    assert sorted(p.name for p in (tmp_path / "d").iterdir()) == [SOURCES_DIR, "a_depth.npy", "a_disp.jpg"]  # the default
-    res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "p", "--model", tiny_model_dir, "--save", "npy", "--ply")
+    # the default
+    assert sorted(p.name for p in (tmp_path / "d").iterdir()) == [SOURCES_DIR, "a_depth.npy", "a_disp.jpg"]
+    res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "p", "--model", tiny_model_dir, "--save", "npy",
+               "--ply")
     assert sorted(p.name for p in (tmp_path / "p").iterdir()) == [SOURCES_DIR, "a.ply", "a_depth.npy"]
     res = _run("depth", tmp_path / "a.png", "--out", tmp_path / "x", "--model", tiny_model_dir, "--save", "npy,tiff")
     assert res.exit_code == 2 and "error: --save: unknown output tiff" in res.output

@@ -11,9 +11,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from undemon.eval.kitti_devkit import trajectory_distances
-
 from undemon.cli.infer import main
+from undemon.eval.kitti_devkit import trajectory_distances
 from undemon.formats import read_kitti_poses, read_tum
 from undemon.runtime.inputs import open_sequence
 from undemon.runtime.odometry import chain_trajectory
@@ -163,7 +162,7 @@ def test_folder_of_frames_video_and_bad_sequences(sequence: tuple[Path, Path], t
     assert res.exit_code == 2 and f"error: {short}: 2 frames: the pose model needs at least 3" in res.output
     mixed = tmp_path / "mixed"
     mixed.mkdir()
-    for i, f in enumerate(sorted((seq / "image_2").iterdir())[:3]):
+    for f in sorted((seq / "image_2").iterdir())[:3]:
         (mixed / f.name).write_bytes(f.read_bytes())
     cv2.imwrite(str(mixed / "000003.png"), np.zeros((64, 64, 3), np.uint8))
     res = _run("odometry", mixed, "--out", tmp_path / "o4", "--model", tiny_model_dir)
@@ -271,7 +270,8 @@ def test_mirror_average_and_both_directions(sequence: tuple[Path, Path], tiny_mo
 
 
 @pytest.mark.parametrize("method", ["network", "geometric", "auto"])
-def test_each_method_runs_and_says_which_gave_the_steps(method: str, sequence: tuple[Path, Path], tmp_path: Path) -> None:
+def test_each_method_runs_and_says_which_gave_the_steps(method: str, sequence: tuple[Path, Path],
+                                                          tmp_path: Path) -> None:
     """The bundled model on the synthetic drive: every method writes one pose per frame, logs a
     "steps:" line naming what gave them, and the geometric methods follow the drive's length."""
     seq, gt_file = sequence

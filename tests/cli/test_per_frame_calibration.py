@@ -16,10 +16,10 @@ import cv2
 import numpy as np
 import pytest
 
+from cli_checks import run
 from undemon.cli.evaluate import main as eval_main
 from undemon.cli.infer import main as infer_main
 from undemon.formats import write_cam_to_cam, write_velodyne
-from cli_checks import run
 
 W, H = 1242, 375
 #: the focal lengths of stereo 2015's recording days (pixels); the tiny model's camera is another

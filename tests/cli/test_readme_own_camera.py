@@ -16,7 +16,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 #: the only changes to the README's commands: sizes (frames, pixels, steps)
-SMALL = {"--frames 200": "--frames 4", "--frames 40": "--frames 4", "--height 256 --width 512": "--height 128 --width 256",
+SMALL = {"--frames 200": "--frames 4", "--frames 40": "--frames 4",
+         "--height 256 --width 512": "--height 128 --width 256",
          "--steps 2000": "--steps 2 --batch-size 2", "000020.png": "000002.png"}
 
 

@@ -10,7 +10,6 @@ from pathlib import Path
 
 from import_blocker import block_source
 from serve_process import SERVE_WITHOUT_TORCH
-
 from undemon.cli.serve import main
 
 

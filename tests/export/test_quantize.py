@@ -20,11 +20,15 @@ import pytest
 
 from undemon.errors import BadInputError, ModelError
 from undemon.export.calibration import calibration_set, find_calibration_images
-from undemon.export.lean_graph import (decompose_single_output_convs, pad_disparity_concats, prune_sliced_head,
-                                      split_disparity_convs)
+from undemon.export.lean_graph import (
+    decompose_single_output_convs,
+    pad_disparity_concats,
+    prune_sliced_head,
+    split_disparity_convs,
+)
 from undemon.export.quantize import QuantizeOptions, depth_differences, quantize_export, quantize_model
-from undemon.runtime.bundle import ModelBundle, default_model_dir
 from undemon.model_format import ModelMetadata
+from undemon.runtime.bundle import ModelBundle, default_model_dir
 
 TINY = {"height": 128, "width": 256, "width_mult": 0.0625, "min_channels": 4, "snippet": 3}
 CAMERA = {"fx": 180.0, "fy": 175.0, "cx": 127.0, "cy": 63.0, "width": 256, "height": 128}
@@ -138,7 +142,8 @@ def test_int8_files_are_valid_qdq_with_int8_metadata(int8_dir: Path) -> None:
         assert [(o.name, o.shape) for o in sess.get_outputs()] == [(o.name, o.shape) for o in ref.get_outputs()]
     summary = json.loads((int8_dir / "model.json").read_text())
     assert summary["precision"] == "fp32" and set(summary["int8"]) == {"disp", "pose"}
-    assert summary["int8"]["disp"]["file"] == "disp_int8.onnx" and summary["int8"]["disp"]["error_vs_fp32"]["inputs"] == 4
+    assert summary["int8"]["disp"]["file"] == "disp_int8.onnx"
+    assert summary["int8"]["disp"]["error_vs_fp32"]["inputs"] == 4
 
 
 #: the int8 limits of the runtime's contract (CONTRIBUTING.md; tests/runtime/test_backends.py):

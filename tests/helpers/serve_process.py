@@ -108,7 +108,7 @@ def start_server(*args: str, env: dict[str, str] | None = None, timeout: float =
     raise AssertionError(f"undemon-serve did not start within {timeout} s: {''.join(lines)}")
 
 
-def server_fixture(*args: str, env: dict[str, str] | None = None):  # noqa: ANN201 - a pytest fixture
+def server_fixture(*args: str, env: dict[str, str] | None = None):  # a pytest fixture
     """A module-scoped fixture: ``start_server(*args, env=env)``, stopped after the module's tests
     (``server = server_fixture("--workers", "2")`` in a test module)."""
     import pytest

@@ -64,9 +64,9 @@ def test_api_matches_the_runtime_and_refuses_bad_input(tmp_path: Path) -> None:
 def test_api_depth_takes_the_calibration_file_that_undemon_infer_depth_takes(tmp_path: Path) -> None:
     """A frame of a KITTI sequence folder: Model.depth(path) finds SEQ/calib.txt as the command
     does (fx 700 px, not the fitted training camera) and gives the depth map the command writes."""
+    from cli_checks import run
     from undemon.cli.infer import main as infer_main
     from undemon.formats import write_odometry_calib
-    from cli_checks import run
 
     image = tmp_path / "seq" / "image_2" / "000000.png"
     image.parent.mkdir(parents=True)
@@ -93,5 +93,6 @@ def test_api_odometry_refuses_mixed_sizes_as_the_command_does() -> None:
     h, w = frames[0].shape[:2]
     frames[2] = cv2.resize(frames[2], (w // 2, h // 2))
     model = ud.Model.load(backend="onnxruntime", precision="fp32", threads=1)
-    with pytest.raises(BadInputError, match=rf"frame 2: frame is {w // 2}x{h // 2} but the sequence started at {w}x{h}"):
+    with pytest.raises(BadInputError,
+                       match=rf"frame 2: frame is {w // 2}x{h // 2} but the sequence started at {w}x{h}"):
         model.odometry(frames)

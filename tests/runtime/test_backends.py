@@ -111,7 +111,7 @@ COMBOS = [("onnxruntime", "int8"),
 
 
 @pytest.mark.parametrize(("backend", "precision"), COMBOS)
-def test_depth_agrees_with_onnxruntime_fp32(backend: str, precision: str, reference) -> None:  # noqa: ANN001
+def test_depth_agrees_with_onnxruntime_fp32(backend: str, precision: str, reference) -> None:
     images, d_ref, _ = reference
     bundle = ModelBundle.load(None, need=("disp",), backend=backend, precision=precision, threads=2)
     assert (bundle.disp.backend, bundle.disp.precision) == (backend, precision)
@@ -126,7 +126,7 @@ def test_depth_agrees_with_onnxruntime_fp32(backend: str, precision: str, refere
 
 @pytest.mark.parametrize(("backend", "precision"), [pytest.param("openvino", "fp32", marks=needs_openvino),
                                                     pytest.param("openvino", "bf16", marks=needs_openvino)])
-def test_poses_agree_with_onnxruntime_fp32(backend: str, precision: str, reference) -> None:  # noqa: ANN001
+def test_poses_agree_with_onnxruntime_fp32(backend: str, precision: str, reference) -> None:
     images, _, p_ref = reference
     bundle = ModelBundle.load(None, need=("pose",), backend=backend, precision=precision, threads=2)
     diff = np.abs(_poses(bundle, images) - p_ref)

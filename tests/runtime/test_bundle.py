@@ -37,7 +37,7 @@ def test_load_folder_and_session_settings(tiny_model_dir: Path) -> None:
     assert default.disp.session.session.get_session_options().intra_op_num_threads == default_threads()
     assert not default.has("pose")
     with pytest.raises(ModelError, match="no pose model loaded"):
-        default.pose
+        _ = default.pose
     cam = b.disp.metadata.camera
     assert (cam.width, cam.height) == (256, 128)
 

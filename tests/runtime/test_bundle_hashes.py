@@ -35,7 +35,7 @@ def _garble(path: Path) -> None:
     path.write_bytes(np.random.default_rng(7).integers(0, 256, path.stat().st_size, np.uint8).tobytes())
 
 
-def _edit_summary(folder: Path, change) -> None:  # noqa: ANN001 - a function of the parsed JSON
+def _edit_summary(folder: Path, change) -> None:  # a function of the parsed JSON
     path = folder / "model.json"
     data = json.loads(path.read_text())
     change(data)
@@ -82,11 +82,11 @@ def test_a_garbage_file_without_a_recorded_hash_gives_no_backend_noise(tiny_mode
         assert proc.stderr.startswith(f"error: {folder / 'disp.onnx'}: not a readable ONNX model"), proc.stderr
 
 
-def _set(key: str, value: object):  # noqa: ANN202
+def _set(key: str, value: object):
     return lambda d: d.__setitem__(key, value)
 
 
-def _set_entry(section: str, key: str, value: object):  # noqa: ANN202
+def _set_entry(section: str, key: str, value: object):
     return lambda d: d[section]["disp"].__setitem__(key, value)
 
 
@@ -104,7 +104,7 @@ def _set_entry(section: str, key: str, value: object):  # noqa: ANN202
     (_set_entry("files", "file", "other.onnx"), "files.disp.file must be 'disp.onnx', got 'other.onnx'"),
     (lambda d: d["files"].__setitem__("depth", {}), "files.depth: unknown model kind"),
 ])
-def test_bad_values_in_model_json_are_refused(change, words: str, tiny_model_dir: Path,  # noqa: ANN001
+def test_bad_values_in_model_json_are_refused(change, words: str, tiny_model_dir: Path,
                                               tmp_path: Path) -> None:
     folder = _copy(tiny_model_dir, tmp_path / "model")
     _edit_summary(folder, change)

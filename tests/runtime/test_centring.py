@@ -6,12 +6,11 @@ from pathlib import Path
 
 import numpy as np
 
+from panning_frames import panning_frames as _frames
 from undemon.camera import Camera
 from undemon.runtime import ModelBundle
 from undemon.runtime.centring import centring_shift, shift_columns
 from undemon.runtime.motion import PoseNetSource
-
-from panning_frames import panning_frames as _frames
 
 
 def test_shift_moves_columns_and_repeats_the_edge() -> None:

@@ -9,13 +9,12 @@ import numpy as np
 import onnxruntime as ort
 import pytest
 
+from panning_frames import panning_frames as _frames
 from undemon.errors import BadInputError
 from undemon.runtime import DepthEstimator, ModelBundle
 from undemon.runtime.mirror import mirror_about, mirror_blend
 from undemon.runtime.motion import PoseNetSource
 from undemon.runtime.transforms import mean_transform, mirror_transform
-
-from panning_frames import panning_frames as _frames
 
 
 def test_blend_takes_each_edge_from_one_map_and_the_mean_between() -> None:
@@ -41,7 +40,8 @@ def test_mirror_about_the_centre_is_a_flip_and_about_cx_keeps_cx() -> None:
     frame = _frames(1, 8, 32)[0]
     np.testing.assert_allclose(mirror_about(frame, (32 - 1) / 2), frame[:, :, ::-1], atol=1e-6)
     hwc = np.ascontiguousarray(frame.transpose(1, 2, 0))
-    np.testing.assert_allclose(mirror_about(hwc, 12.0, channels_last=True), mirror_about(frame, 12.0).transpose(1, 2, 0))
+    np.testing.assert_allclose(mirror_about(hwc, 12.0, channels_last=True),
+                               mirror_about(frame, 12.0).transpose(1, 2, 0))
     out = mirror_about(frame, 12.0)
     np.testing.assert_allclose(out[:, :, 12], frame[:, :, 12], atol=1e-6)  # the axis column stays
     np.testing.assert_allclose(out[:, :, 10], frame[:, :, 14], atol=1e-6)  # x -> 2 cx - x

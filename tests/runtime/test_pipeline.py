@@ -62,7 +62,7 @@ def test_writer_runs_tasks_in_submission_order() -> None:
 def test_prefetch_is_bounded_the_producer_blocks(workers: int) -> None:
     produced: list[int] = []
 
-    def keys():  # noqa: ANN202 - endless source
+    def keys():  # endless source
         i = 0
         while True:
             produced.append(i)

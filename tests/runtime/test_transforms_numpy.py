@@ -3,14 +3,18 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
-from undemon.geometry.pose import pose_vec_to_mat as torch_pose_vec_to_mat
-import pytest
-
 from undemon.errors import BadInputError
-from undemon.runtime.transforms import (euler_to_matrix, invert_transform, mean_transform, mirror_transform,
-                                       pose_vec_to_mat)
+from undemon.geometry.pose import pose_vec_to_mat as torch_pose_vec_to_mat
+from undemon.runtime.transforms import (
+    euler_to_matrix,
+    invert_transform,
+    mean_transform,
+    mirror_transform,
+    pose_vec_to_mat,
+)
 
 
 def test_matches_torch_and_convention() -> None:

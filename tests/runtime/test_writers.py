@@ -11,8 +11,7 @@ import pytest
 from undemon.camera import Camera
 from undemon.errors import BadInputError
 from undemon.runtime.depth import depth_from_disparity
-from undemon.runtime.writers import (DEFAULT_SAVE, colorize_disparity, output_names, parse_save,
-                                     write_depth_outputs)
+from undemon.runtime.writers import DEFAULT_SAVE, colorize_disparity, output_names, parse_save, write_depth_outputs
 
 
 def _ramp(h: int, w: int) -> np.ndarray:

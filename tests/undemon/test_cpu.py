@@ -15,7 +15,7 @@ SAPPHIRE_RAPIDS = ZEN5 + " avx512_fp16 amx_bf16 amx_int8 amx_tile"
 
 
 @pytest.fixture
-def cpuinfo(monkeypatch: pytest.MonkeyPatch):  # noqa: ANN201
+def cpuinfo(monkeypatch: pytest.MonkeyPatch):
     """Set the flags /proc/cpuinfo would give; clear any cap the environment has."""
     for name in cpu.ISA_CAP_ENV:
         monkeypatch.delenv(name, raising=False)
@@ -25,7 +25,7 @@ def cpuinfo(monkeypatch: pytest.MonkeyPatch):  # noqa: ANN201
     return use
 
 
-def test_no_cap_keeps_every_flag(cpuinfo, monkeypatch: pytest.MonkeyPatch) -> None:  # noqa: ANN001
+def test_no_cap_keeps_every_flag(cpuinfo, monkeypatch: pytest.MonkeyPatch) -> None:
     cpuinfo(SAPPHIRE_RAPIDS)
     assert cpu.cpu_flags() == frozenset(SAPPHIRE_RAPIDS.split())
     for value in ("ALL", "default"):
@@ -41,7 +41,7 @@ def test_no_cap_keeps_every_flag(cpuinfo, monkeypatch: pytest.MonkeyPatch) -> No
     ("AVX512_CORE_BF16", {"avx512_bf16"}, {"avx512_fp16", "amx_bf16"}),
     ("AVX512_CORE_AMX", {"amx_bf16", "amx_int8", "avx512_fp16"}, set()),
 ])
-def test_cap_drops_the_flags_above_it(cpuinfo, monkeypatch: pytest.MonkeyPatch, cap: str, kept: set[str],  # noqa: ANN001
+def test_cap_drops_the_flags_above_it(cpuinfo, monkeypatch: pytest.MonkeyPatch, cap: str, kept: set[str],
                                       dropped: set[str]) -> None:
     cpuinfo(SAPPHIRE_RAPIDS)
     monkeypatch.setenv("ONEDNN_MAX_CPU_ISA", cap)
@@ -49,7 +49,7 @@ def test_cap_drops_the_flags_above_it(cpuinfo, monkeypatch: pytest.MonkeyPatch, 
     assert kept <= flags and not dropped & flags
 
 
-def test_the_older_variable_name_is_read_too(cpuinfo, monkeypatch: pytest.MonkeyPatch) -> None:  # noqa: ANN001
+def test_the_older_variable_name_is_read_too(cpuinfo, monkeypatch: pytest.MonkeyPatch) -> None:
     cpuinfo(ZEN5)
     monkeypatch.setenv("DNNL_MAX_CPU_ISA", "AVX2")
     assert "avx512_bf16" not in cpu.cpu_flags() and "avx2" in cpu.cpu_flags()

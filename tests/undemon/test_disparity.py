@@ -7,8 +7,12 @@ import numpy as np
 import pytest
 
 from undemon.camera import Camera
-from undemon.disparity import (depth_from_disparity_fraction, depth_from_disparity_px, disparity_px_from_depth,
-                               invalid_mask)
+from undemon.disparity import (
+    depth_from_disparity_fraction,
+    depth_from_disparity_px,
+    disparity_px_from_depth,
+    invalid_mask,
+)
 
 
 def test_depth_is_fx_times_baseline_over_disparity_and_nan_where_invalid() -> None:

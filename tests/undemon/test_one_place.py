@@ -111,7 +111,7 @@ def test_every_session_quotes_library_errors_through_first_line() -> None:
                 assert not names & {"first_line", "_first_line"}, path
 
 
-def test_model_and_checkpoint_errors_quote_one_truncated_line(tmp_path) -> None:  # noqa: ANN001
+def test_model_and_checkpoint_errors_quote_one_truncated_line(tmp_path) -> None:
     """The onnxruntime session quotes its loader's message through first_line (limit 200)."""
     from undemon.errors import ModelError
     from undemon.runtime.session import open_session
@@ -149,13 +149,13 @@ def test_one_step_length_correlation() -> None:
     assert np.isnan(step_correlation(drive(steps), drive(constant)))
 
 
-def test_one_image_reader(tmp_path) -> None:  # noqa: ANN001
+def test_one_image_reader(tmp_path) -> None:
     """The training data, the runtime and the data checks read images through formats.image: the
     same pixels (a gray 16-bit PNG too) and the same one-line errors."""
     import ast
+    from pathlib import Path
 
     import cv2
-    from pathlib import Path
 
     pytest.importorskip("torch")
     from undemon.data.snippets import read_rgb
@@ -216,7 +216,7 @@ def test_one_set_of_precisions() -> None:
                     assert len(names & set(CHOICES)) < 3, f"{path}:{node.lineno} spells the precisions again"
 
 
-def _py_files(*folders: str):  # noqa: ANN202
+def _py_files(*folders: str):
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[2]

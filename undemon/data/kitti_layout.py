@@ -13,6 +13,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import numpy as np
+
 from undemon.camera import Camera
 from undemon.data.snippets import SnippetSource
 from undemon.errors import BadInputError
@@ -48,7 +50,8 @@ def _image(folder: Path, stem: str) -> Path | None:
     return None
 
 
-def _camera_from_projections(P2, P3, width: int, height: int, source: str) -> tuple[Camera, float]:
+def _camera_from_projections(P2: np.ndarray, P3: np.ndarray, width: int, height: int,
+                             source: str) -> tuple[Camera, float]:
     from undemon.formats import stereo_from_projections
 
     fx, fy, cx, cy, baseline = stereo_from_projections(P2, P3)

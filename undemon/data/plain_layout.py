@@ -9,7 +9,8 @@ One drive::
 or several, ``DIR/<drive>/left|right/`` with ``DIR/<drive>/calib.yaml`` or one shared
 ``DIR/calib.yaml``; or one side-by-side video per drive folder (``side_by_side: 1`` in its
 ``calib.yaml``), split once into ``DIR/.undemon-frames/`` before training. Frames whose
-calibration is OpenCV's ``K1, D1, K2, D2, R, T`` alone are rectified once first (``undemon.data.rectify``). Drives with different rigs train together: each snippet carries its own
+calibration is OpenCV's ``K1, D1, K2, D2, R, T`` alone are rectified once first (``undemon.data.rectify``). Drives
+with different rigs train together: each snippet carries its own
 camera and baseline. Snippet frames are ``frame_step`` frames apart (a 30 fps rig with step 3
 sees KITTI's 10 Hz). Before any training the pairs are checked (``undemon.data.stereo_checks``).
 The folder listing is ``undemon.formats.plain``; this module turns it into snippets.

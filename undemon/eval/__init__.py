@@ -10,11 +10,23 @@ Output: :mod:`~undemon.eval.tables`, :mod:`~undemon.eval.report` (JSON), :mod:`~
 """
 
 from undemon.eval.alignment import umeyama
-from undemon.eval.depth_metrics import (DEPTH_METRIC_KEYS, compute_depth_metrics, d1_all, eigen_crop_mask,
-                                        evaluate_depth_maps, garg_crop_mask)
+from undemon.eval.depth_metrics import (
+                                        DEPTH_METRIC_KEYS,
+                                        compute_depth_metrics,
+                                        d1_all,
+                                        eigen_crop_mask,
+                                        evaluate_depth_maps,
+                                        garg_crop_mask,
+)
 from undemon.eval.kitti_devkit import kitti_devkit_errors
-from undemon.eval.pose_metrics import (POSE_METRIC_KEYS, ate_rmse, evaluate_trajectory, rpe, snippet_ate,
-                                       snippet_rotation_error)
+from undemon.eval.pose_metrics import (
+                                        POSE_METRIC_KEYS,
+                                        ate_rmse,
+                                        evaluate_trajectory,
+                                        rpe,
+                                        snippet_ate,
+                                        snippet_rotation_error,
+)
 from undemon.eval.velodyne_gt import velodyne_to_depth_map
 
 __all__ = ["DEPTH_METRIC_KEYS", "POSE_METRIC_KEYS", "compute_depth_metrics", "garg_crop_mask", "eigen_crop_mask",

@@ -149,8 +149,13 @@ def raw_depth_samples(root: Path, entries: Sequence, gt_source: str = "velodyne"
     pixel_offset: of the velodyne projection, 1 = KITTI devkit / monodepth (published numbers),
     0 = plain 0-based pixels (see :mod:`undemon.eval.velodyne_gt`).
     """
-    from undemon.formats import read_cam_to_cam, read_depth_png, read_velo_to_cam, read_velodyne, \
-        stereo_from_projections
+    from undemon.formats import (
+        read_cam_to_cam,
+        read_depth_png,
+        read_velo_to_cam,
+        read_velodyne,
+        stereo_from_projections,
+    )
 
     if gt_source not in ("velodyne", "png"):
         raise BadInputError(f"unknown ground-truth source {gt_source!r}: use velodyne or png")

@@ -156,7 +156,8 @@ def evaluate_depth_maps(gt_list: Sequence[np.ndarray], pred_list: Sequence[np.nd
     split passes ``gt_disp > 0`` here with ``crop=None``). With ``median_scaling`` pred is
     multiplied by median(gt) / median(pred) over the valid pixels; then pred is clipped to
     [min_depth, max_depth] (monodepth's order; a pixel without predicted depth, NaN, inf or
-    <= 0, counts as max_depth, see :func:`evaluate_depth_map`). Per-image dicts also hold ``scale`` (1.0 without median scaling) and ``valid_px``;
+    <= 0, counts as max_depth, see :func:`evaluate_depth_map`). Per-image dicts also hold ``scale`` (1.0 without
+    median scaling) and ``valid_px``;
     an image without a valid pixel gets NaN metrics and is left out of the mean. The mean dict
     holds the means of the metrics and of ``scale`` and ``num_images`` (the images that had
     valid pixels).

@@ -23,9 +23,9 @@ from undemon.eval.alignment import as_poses, rotation_angle, umeyama
 from undemon.eval.kitti_devkit import DEVKIT_LENGTHS, kitti_devkit_errors, step_lengths, trajectory_distances
 from undemon.wording import counted
 
-__all__ = ["POSE_METRIC_KEYS", "MOTION_KEYS", "SFM_SNIPPET_KEYS", "snippet_ate", "snippet_rotation_error", "snippet_ate_windows",
-           "snippet_rotation_error_windows", "windows_from_relative", "umeyama", "ate_rmse", "rpe",
-           "kitti_devkit_errors", "step_correlation", "length_correlation", "evaluate_trajectory", "path_length",
+__all__ = ["POSE_METRIC_KEYS", "MOTION_KEYS", "SFM_SNIPPET_KEYS", "snippet_ate", "snippet_rotation_error",
+           "snippet_ate_windows", "snippet_rotation_error_windows", "windows_from_relative", "umeyama", "ate_rmse",
+           "rpe", "kitti_devkit_errors", "step_correlation", "length_correlation", "evaluate_trajectory", "path_length",
            "ground_truth_comparison", "speed_variation", "NEARLY_CONSTANT_SPEED"]
 
 #: The keys of :func:`evaluate_trajectory` that hold numbers, in table order.

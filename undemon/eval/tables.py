@@ -6,8 +6,8 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["DEPTH_COLUMNS", "POSE_COLUMNS", "SFM_POSE_COLUMNS", "mean_over_sequences", "format_table", "format_depth_table",
-           "format_pose_table"]
+__all__ = ["DEPTH_COLUMNS", "POSE_COLUMNS", "SFM_POSE_COLUMNS", "mean_over_sequences", "format_table",
+           "format_depth_table", "format_pose_table"]
 
 #: (key, header) of the depth table: errors (lower is better) | accuracies (higher is better).
 DEPTH_COLUMNS: tuple[tuple[str, str], ...] = (
@@ -22,7 +22,8 @@ POSE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("length_ratio", "length x"))
 
 #: (key, header) of the optional SfMLearner-form snippet columns (per-window predictions).
-SFM_POSE_COLUMNS: tuple[tuple[str, str], ...] = (("ate_snippet_sfm_m", "ATE win m"), ("re_snippet_sfm_rad", "RE win rad"))
+SFM_POSE_COLUMNS: tuple[tuple[str, str], ...] = (("ate_snippet_sfm_m", "ATE win m"), ("re_snippet_sfm_rad",
+                                                                                      "RE win rad"))
 
 
 def _fmt(value: Any) -> str:

@@ -6,7 +6,8 @@
 
 or several drives, ``DIR/<drive>/left|right/`` with ``DIR/<drive>/calib.yaml`` or one shared
 ``DIR/calib.yaml``; or, in place of ``left/`` and ``right/``, one side-by-side stereo video with
-``side_by_side: 1`` in its ``calib.yaml`` (left image in the left half). Training reads it through ``undemon.data.plain_layout``; ``undemon-infer
+``side_by_side: 1`` in its ``calib.yaml`` (left image in the left half). Training reads it through
+``undemon.data.plain_layout``; ``undemon-infer
 odometry DIR`` reads ``DIR/left`` (``undemon.formats.sequence.frame_folder``) with the camera of
 ``DIR/calib.yaml`` (``undemon.formats.find_calibration``).
 """
@@ -18,8 +19,12 @@ from pathlib import Path
 
 from undemon.errors import BadInputError
 from undemon.formats.sequence import is_image_file, is_video_file, list_folder_images, natural_key
-from undemon.formats.stereo_calib import CALIB_NAMES, StereoCalibration, find_stereo_calibration, \
-    read_stereo_calibration
+from undemon.formats.stereo_calib import (
+    CALIB_NAMES,
+    StereoCalibration,
+    find_stereo_calibration,
+    read_stereo_calibration,
+)
 
 __all__ = ["PlainDrive", "is_plain_layout", "plain_drives", "side_by_side_video"]
 

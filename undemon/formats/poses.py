@@ -15,8 +15,8 @@ from undemon.atomic import atomic_write_text
 from undemon.errors import BadInputError
 from undemon.formats._text import floats, read_text
 
-__all__ = ["read_kitti_poses", "write_kitti_poses", "format_kitti_pose_line", "format_tum_line", "read_tum", "write_tum",
-           "rotation_to_quaternion", "quaternion_to_rotation"]
+__all__ = ["read_kitti_poses", "write_kitti_poses", "format_kitti_pose_line", "format_tum_line", "read_tum",
+           "write_tum", "rotation_to_quaternion", "quaternion_to_rotation"]
 
 PathLike = str | os.PathLike[str]
 _SPEC = "%.9e"

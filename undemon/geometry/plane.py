@@ -6,7 +6,7 @@ a test comparing the two checks the warp's conventions rather than repeating the
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import torch
 from torch import Tensor

@@ -10,7 +10,7 @@ SSIM term only. The floor (identical images) is rho(0) = eps^(2 charb_alpha), no
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import torch
 from torch import Tensor

@@ -14,8 +14,9 @@ same orientation and K: a rectified rig).
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Literal, Mapping, Sequence
+from typing import Literal
 
 import torch
 import torch.nn.functional as F
@@ -25,8 +26,8 @@ from undemon.errors import BadInputError
 from undemon.geometry.disparity import disparity_to_depth
 from undemon.geometry.intrinsics import scale_intrinsics
 from undemon.geometry.pose import pose_vec_to_mat
-from undemon.losses.smoothness import smoothness_loss
 from undemon.losses.appearance import appearance_losses
+from undemon.losses.smoothness import smoothness_loss
 from undemon.losses.spatial import lr_consistency_loss, stereo_pairs
 from undemon.losses.temporal import reduce_sources, temporal_pairs
 from undemon.snippet import target_first_order, target_index

@@ -18,8 +18,8 @@ import torch
 from undemon.atomic import atomic_path
 from undemon.errors import ModelError, first_line
 from undemon.model_format import file_sha256  # the export records the source checkpoint's hash
-from undemon.nets.pose_net import OUTPUT_SCALE
 from undemon.nets import DispNet, PoseNet
+from undemon.nets.pose_net import OUTPUT_SCALE
 
 __all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "save_checkpoint", "load_checkpoint", "build_networks",
            "file_sha256"]

@@ -32,19 +32,23 @@ class TrainConfig:
     pose_translation_scale: float = TRANSLATION_SCALE  # factor on the translation head (paper 0.1; nets.pose_net)
     batch_size: int = 4
     steps: int = 200_000
-    lr: float = 1e-4  # the authors' code; the paper's 1e-3 sat at near-zero disparity for 150 steps (benchmarks/training.md section 6)
+    # the authors' code; the paper's 1e-3 sat at near-zero disparity for 150 steps (benchmarks/training.md section 6)
+    lr: float = 1e-4
     beta1: float = 0.9
     beta2: float = 0.99
     lr_milestones: tuple[float, ...] = (0.6, 0.8)  # halve at 3/5 and 4/5 of the steps
     lr_gamma: float = 0.5
     augment: bool = True
-    colour_augment: str = "paper"  # paper: its brightness, gamma, colour; wide: plus contrast and saturation (data.augment)
+    # paper: its brightness, gamma, colour; wide: plus contrast and saturation (data.augment)
+    colour_augment: str = "paper"
     sharpness_augment: bool = False  # also blur or sharpen the images, p = 0.5 (data.augment)
     grey_augment: float = 0.0  # share of snippets turned grey, in [0, 1] (data.augment)
-    flip_about: str = "centre"  # the flip mirrors about the image centre (the paper) or the principal point (data.augment)
+    # the flip mirrors about the image centre (the paper) or the principal point (data.augment)
+    flip_about: str = "centre"
     use_temporal: bool = True
     freeze_disp: bool = False  # keep the DispNet's weights (from --init) and train the PoseNet alone
-    mirror_consistency: float = 0.0  # weight of the pose network's mirror consistency (losses.mirror_consistency); 0 = off
+    # weight of the pose network's mirror consistency (losses.mirror_consistency); 0 = off
+    mirror_consistency: float = 0.0
     stereo_warmup: float = 0.0  # fraction of the steps trained on the stereo loss alone before the temporal one joins
     full_res_loss: bool = False  # every scale's reconstruction at the input size (monodepth2), not per-scale images
     use_lr_consistency: bool = True
@@ -73,7 +77,7 @@ class TrainConfig:
     init_steps: int = 0  # training steps behind those weights (theirs and their own init's): steps add up
     extra: dict[str, Any] = field(default_factory=dict)
 
-    def validate(self) -> "TrainConfig":
+    def validate(self) -> TrainConfig:
         """Raise BadInputError on values that cannot train."""
         if self.height % 128 or self.width % 128 or self.height <= 0 or self.width <= 0:
             raise BadInputError(f"--height/--width must be positive multiples of 128, got {self.height}x{self.width}")
@@ -116,7 +120,7 @@ class TrainConfig:
         return out
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any], source: str = "config") -> "TrainConfig":
+    def from_dict(cls, data: dict[str, Any], source: str = "config") -> TrainConfig:
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:

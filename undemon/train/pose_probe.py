@@ -11,6 +11,7 @@ Drives are KITTI odometry folders with exact ground truth (``undemon-synth``): `
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,9 +20,9 @@ import torch
 import torch.nn.functional as F
 
 from undemon.data.kitti_layout import odometry_snippets
-from undemon.formats import read_depth_png, read_kitti_poses
 from undemon.data.snippets import read_rgb
 from undemon.eval.pose_metrics import length_correlation
+from undemon.formats import read_depth_png, read_kitti_poses
 from undemon.geometry.intrinsics import scale_intrinsics
 from undemon.geometry.pose import pose_vec_to_mat
 from undemon.losses.temporal import temporal_loss
@@ -92,7 +93,7 @@ def _cat(drives: list[ProbeDrive]) -> ProbeDrive:
                       torch.cat([d.T for d in drives]), drives[0].K)
 
 
-def train_pose_probe(drives: list[ProbeDrive], cfg: ProbeConfig, log=print) -> PoseNet:
+def train_pose_probe(drives: list[ProbeDrive], cfg: ProbeConfig, log: Callable[[str], None] = print) -> PoseNet:
     """A fresh PoseNet trained ``cfg.steps`` steps on ``drives`` by the temporal loss alone.
 
     Depth is the drives' exact depth; the loss is ``temporal_loss`` (SSIM + L1 under the

@@ -13,7 +13,8 @@ from collections.abc import Collection
 
 import torch
 
-from undemon.cpu import BF16_FLAGS, cpu_flags as read_cpu_flags
+from undemon.cpu import BF16_FLAGS
+from undemon.cpu import cpu_flags as read_cpu_flags
 from undemon.errors import BadInputError
 from undemon.precision import TRAINING
 

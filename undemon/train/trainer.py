@@ -12,7 +12,7 @@ import json
 import signal
 import sys
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -26,16 +26,15 @@ from undemon.data.snippets import StereoSnippets
 from undemon.errors import BadInputError, DivergenceError, OutputError
 from undemon.losses import LossWeights, UndemonLoss
 from undemon.losses.mirror_consistency import mirror_about_columns, mirror_consistency_loss
+from undemon.snippet import target_first_order, target_index
 from undemon.train.checkpoint import build_networks, load_checkpoint, save_checkpoint
 from undemon.train.config import TrainConfig
 from undemon.train.distributed import DistInfo, init_distributed, shutdown_distributed
-from undemon.train.init_weights import (ARCHITECTURE_KEYS, INIT_WITH_RESUME, InitWeights, at_training_size,
-                                        check_shape)
+from undemon.train.init_weights import ARCHITECTURE_KEYS, INIT_WITH_RESUME, InitWeights, at_training_size, check_shape
 from undemon.train.precision import resolve_autocast_dtype
 from undemon.train.run_log import IMAGES_PER_STEP
 from undemon.train.sampler import ResumableDistributedSampler
 from undemon.train.validate import validate_depth
-from undemon.snippet import target_first_order, target_index
 
 __all__ = ["Trainer", "pick_device", "loss_weights", "format_step_line"]
 
@@ -234,7 +233,7 @@ class Trainer:
             self.log(f"removed {len(stale)} unfinished checkpoint file(s) of an earlier run that was killed")
 
     # ------------------------------------------------------------------ steps
-    def _batches(self):
+    def _batches(self) -> Iterator[dict[str, Any]]:
         """Batches from the current step on, epoch after epoch, in a replayable order."""
         bpe = self.sampler.batches_per_epoch
         epoch, start = divmod(self.step, bpe)

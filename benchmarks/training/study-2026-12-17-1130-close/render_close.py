@@ -18,7 +18,6 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import numpy as np
 
 from undemon.data.synth.presets import get_preset
 from undemon.data.synth.sequence import make_sequence

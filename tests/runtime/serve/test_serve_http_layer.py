@@ -6,7 +6,6 @@ server's plain text, as the README says), an implausible camera warned about as
 from __future__ import annotations
 
 import json
-import socket
 import struct
 import time
 import zlib

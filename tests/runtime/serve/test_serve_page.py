@@ -38,7 +38,7 @@ server = server_fixture("--workers", "2")
 
 
 @pytest.fixture(scope="module")
-def browser():  # noqa: ANN201 - selenium.webdriver.Chrome
+def browser():  # selenium.webdriver.Chrome
     _need_browser()
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
@@ -54,13 +54,13 @@ def browser():  # noqa: ANN201 - selenium.webdriver.Chrome
     driver.quit()
 
 
-def _wait(driver, script: str, timeout: float = 60):  # noqa: ANN001, ANN202
+def _wait(driver, script: str, timeout: float = 60):
     from selenium.webdriver.support.ui import WebDriverWait
 
     return WebDriverWait(driver, timeout, poll_frequency=0.1).until(lambda d: d.execute_script(script))
 
 
-def test_page_shows_depth_point_cloud_and_trajectory(server: ServerProcess, browser) -> None:  # noqa: ANN001
+def test_page_shows_depth_point_cloud_and_trajectory(server: ServerProcess, browser) -> None:
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.by import By
 
@@ -92,7 +92,7 @@ def test_page_shows_depth_point_cloud_and_trajectory(server: ServerProcess, brow
         browser.save_screenshot(shot)
 
 
-def test_page_reports_an_error_in_one_line(server: ServerProcess, browser, tmp_path: Path) -> None:  # noqa: ANN001
+def test_page_reports_an_error_in_one_line(server: ServerProcess, browser, tmp_path: Path) -> None:
     from selenium.webdriver.common.by import By
 
     bad = tmp_path / "broken.png"

@@ -10,12 +10,12 @@ import cv2
 import numpy as np
 import pytest
 
+from cli_checks import one_line_error, run
 from undemon.cli.train import main as train_main
 from undemon.data.kitti_layout import find_snippets
 from undemon.data.plain_layout import plain_drives, plain_snippets, training_notes
 from undemon.data.stereo_checks import MAX_VERTICAL_OFFSET_PX, check_rectified
 from undemon.errors import BadInputError
-from cli_checks import one_line_error, run
 
 W, H = 512, 256  # a 1-degree roll moves the image's edges W/2 * tan(1 deg) = 4.5 px vertically
 
@@ -50,7 +50,8 @@ def test_the_generators_plain_folder_trains_in_snippets_with_its_rig(rig: Path) 
     assert found.disparity_px > 1.0 and found.matches > 100  # right camera to the right
     snippets = find_snippets(rig, snippet=3)
     assert len(snippets) == 1 and [p.name for p in snippets[0].left] == ["000000.png", "000001.png", "000002.png"]
-    assert snippets[0].baseline_m == pytest.approx(0.54) and (snippets[0].camera.width, snippets[0].camera.height) == (W, H)
+    assert snippets[0].baseline_m == pytest.approx(0.54)
+    assert (snippets[0].camera.width, snippets[0].camera.height) == (W, H)
     assert find_snippets(rig, snippet=3, which="val") == []
     pairs = find_snippets(rig, snippet=2, frame_step=2)  # frames 0 and 2
     assert [[p.name for p in s.left] for s in pairs] == [["000000.png", "000002.png"]]

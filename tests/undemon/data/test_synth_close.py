@@ -10,9 +10,9 @@ import pytest
 
 from undemon.cli.synth import PRESET_NAMES
 from undemon.data.synth import make_sequence
-from undemon.data.synth.sequence import drive_layout
 from undemon.data.synth.presets import PRESETS
 from undemon.data.synth.scene import BUILDING, CROWN, TRUNK
+from undemon.data.synth.sequence import drive_layout
 
 FRAMES = 30
 

@@ -11,10 +11,19 @@ import pytest
 
 from tree_digest import tree_digest
 from undemon.atomic import is_temp_file
-from undemon.errors import BadInputError, OutputError
-from undemon.formats import (camera_from_cam_to_cam, camera_from_odometry_calib, read_cam_to_cam, read_depth_png,
-                             read_kitti_poses, read_odometry_calib, read_split, read_velo_to_cam, read_velodyne)
 from undemon.data.synth import generate, split_sequences
+from undemon.errors import BadInputError, OutputError
+from undemon.formats import (
+    camera_from_cam_to_cam,
+    camera_from_odometry_calib,
+    read_cam_to_cam,
+    read_depth_png,
+    read_kitti_poses,
+    read_odometry_calib,
+    read_split,
+    read_velo_to_cam,
+    read_velodyne,
+)
 
 K, N, H, W = 3, 4, 64, 128
 DRIVE = "2000_01_01/2000_01_01_drive_{:04d}_sync"
@@ -50,7 +59,8 @@ def test_odometry_layout_paths(out: Path) -> None:
     for k in range(K):
         seq = out / "sequences" / f"{k:02d}"
         for i in range(N):
-            for rel in (f"image_2/{i:06d}.png", f"image_3/{i:06d}.png", f"depth_2/{i:06d}.png", f"velodyne/{i:06d}.bin"):
+            for rel in (f"image_2/{i:06d}.png", f"image_3/{i:06d}.png", f"depth_2/{i:06d}.png",
+                        f"velodyne/{i:06d}.bin"):
                 assert (seq / rel).is_file(), rel
         times = np.loadtxt(seq / "times.txt")
         np.testing.assert_allclose(times, np.arange(N) * 0.1, atol=1e-9)

@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 
-from undemon.data.synth import generate, make_sequence
+from undemon.data.synth import generate, make_sequence, people, vehicles
 from undemon.data.synth.bridges import cover_gain
 from undemon.data.synth.kinds import AWNING, BRIDGE, PERSON, POLE, RAIL, SIGNAL
 from undemon.data.synth.presets import MIX_SHARES, PRESETS, drive_settings, drive_type, get_preset
@@ -18,7 +18,6 @@ from undemon.data.synth.render import render_view
 from undemon.data.synth.scene import _Builder, footprint_distance
 from undemon.data.synth.sequence import drive_layout
 from undemon.data.synth.traffic import lead_track
-from undemon.data.synth import people, vehicles
 from undemon.errors import BadInputError
 from undemon.formats.depth_png import encode_png16
 

@@ -162,7 +162,8 @@ def test_render_frame_deterministic_and_any_rotation(seq) -> None:
     tilted[:3, :3] = tilted[:3, :3] @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]]) @ np.array(
         [[c, -s, 0], [s, c, 0], [0, 0, 1]])
     cam = seq.camera
-    hits = trace(seq.scene, tilted, cam.fx, cam.fy, cam.cx, cam.cy, np.arange(W, dtype=float), np.arange(H, dtype=float))
+    hits = trace(seq.scene, tilted, cam.fx, cam.fy, cam.cx, cam.cy, np.arange(W, dtype=float), np.arange(H,
+                                                                                                         dtype=float))
     ground = np.flatnonzero(hits.kind.ravel() == GROUND)
     assert ground.size > 0.05 * H * W
     np.testing.assert_allclose(hits.point(ground)[:, 1], CAMERA_HEIGHT_M, atol=1e-9)

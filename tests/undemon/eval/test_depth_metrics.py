@@ -4,8 +4,13 @@ import numpy as np
 import pytest
 
 from undemon.errors import BadInputError
-from undemon.eval.depth_metrics import (compute_depth_metrics, d1_all, eigen_crop_mask, evaluate_depth_maps,
-                                        garg_crop_mask)
+from undemon.eval.depth_metrics import (
+    compute_depth_metrics,
+    d1_all,
+    eigen_crop_mask,
+    evaluate_depth_maps,
+    garg_crop_mask,
+)
 
 
 def _gt(h=40, w=64, seed=0):

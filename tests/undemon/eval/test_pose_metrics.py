@@ -7,8 +7,15 @@ import pytest
 
 from undemon.errors import BadInputError
 from undemon.eval.kitti_devkit import kitti_devkit_errors, kitti_devkit_segments, trajectory_distances
-from undemon.eval.pose_metrics import (POSE_METRIC_KEYS, ate_rmse, evaluate_trajectory, rpe, snippet_ate,
-                                       snippet_rotation_error, umeyama)
+from undemon.eval.pose_metrics import (
+    POSE_METRIC_KEYS,
+    ate_rmse,
+    evaluate_trajectory,
+    rpe,
+    snippet_ate,
+    snippet_rotation_error,
+    umeyama,
+)
 
 
 def rot_y(a: float) -> np.ndarray:

@@ -10,8 +10,13 @@ import numpy as np
 import pytest
 
 from undemon.errors import BadInputError
-from undemon.eval.pose_metrics import (evaluate_trajectory, snippet_ate, snippet_ate_windows,
-                                       snippet_rotation_error_windows, windows_from_relative)
+from undemon.eval.pose_metrics import (
+    evaluate_trajectory,
+    snippet_ate,
+    snippet_ate_windows,
+    snippet_rotation_error_windows,
+    windows_from_relative,
+)
 from undemon.eval.pose_windows import WindowRecorder
 from undemon.runtime.odometry import chain_trajectory
 from undemon.runtime.transforms import invert_transform, pose_vec_to_mat

@@ -10,8 +10,15 @@ from pathlib import Path
 import pytest
 
 from undemon.errors import BadInputError
-from undemon.eval.prediction_source import (SOURCES_DIR, check_source, forget_source, missing_records_note,
-                                            read_source, record_path, write_source)
+from undemon.eval.prediction_source import (
+    SOURCES_DIR,
+    check_source,
+    forget_source,
+    missing_records_note,
+    read_source,
+    record_path,
+    write_source,
+)
 
 
 def _image(path: Path, data: bytes) -> Path:

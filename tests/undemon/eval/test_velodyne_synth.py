@@ -8,8 +8,8 @@ from click.testing import CliRunner
 
 from undemon.cli.evaluate import main
 from undemon.data.synth import generate
-from undemon.formats import read_cam_to_cam, read_depth_png, read_split, read_velo_to_cam, read_velodyne
 from undemon.eval.velodyne_gt import velodyne_to_depth_map
+from undemon.formats import read_cam_to_cam, read_depth_png, read_split, read_velo_to_cam, read_velodyne
 
 H, W = 64, 128
 

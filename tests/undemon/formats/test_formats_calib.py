@@ -8,10 +8,20 @@ import numpy as np
 import pytest
 
 from undemon.errors import BadInputError
-from undemon.formats import (camera_from_calibration, camera_from_cam_to_cam, camera_from_odometry_calib,
-                             find_calibration, read_cam_to_cam, read_object_calib, read_odometry_calib,
-                             read_velo_to_cam, stereo_from_projections, write_cam_to_cam, write_odometry_calib,
-                             write_velo_to_cam)
+from undemon.formats import (
+    camera_from_calibration,
+    camera_from_cam_to_cam,
+    camera_from_odometry_calib,
+    find_calibration,
+    read_cam_to_cam,
+    read_object_calib,
+    read_odometry_calib,
+    read_velo_to_cam,
+    stereo_from_projections,
+    write_cam_to_cam,
+    write_odometry_calib,
+    write_velo_to_cam,
+)
 
 # A calib_cam_to_cam.txt in KITTI raw's format (numbers of the 2011_09_26 recording day).
 CAM_TO_CAM = """calib_time: 09-Jan-2012 13:57:47

@@ -10,9 +10,19 @@ import pytest
 
 from undemon.atomic import is_temp_file
 from undemon.errors import BadInputError
-from undemon.formats import (PACKAGED_SPLITS, SplitEntry, packaged_split, read_depth_png, read_disparity_png,
-                             read_split, read_velodyne, write_depth_png, write_disparity_png, write_split,
-                             write_velodyne)
+from undemon.formats import (
+    PACKAGED_SPLITS,
+    SplitEntry,
+    packaged_split,
+    read_depth_png,
+    read_disparity_png,
+    read_split,
+    read_velodyne,
+    write_depth_png,
+    write_disparity_png,
+    write_split,
+    write_velodyne,
+)
 
 
 def test_velodyne_round_trip_exact(tmp_path: Path) -> None:

@@ -8,8 +8,15 @@ import numpy as np
 import pytest
 
 from undemon.errors import BadInputError
-from undemon.formats import (format_kitti_pose_line, quaternion_to_rotation, read_kitti_poses, read_tum,
-                             rotation_to_quaternion, write_kitti_poses, write_tum)
+from undemon.formats import (
+    format_kitti_pose_line,
+    quaternion_to_rotation,
+    read_kitti_poses,
+    read_tum,
+    rotation_to_quaternion,
+    write_kitti_poses,
+    write_tum,
+)
 
 
 def _random_rotations(n: int, rng: np.random.Generator) -> np.ndarray:

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from undemon.errors import BadInputError
-from undemon.formats.image_check import png_layout
 from undemon.formats import image as image_module
 from undemon.formats.image import NO_FAST_PNG_ENV, fast_png_decoder, read_image
+from undemon.formats.image_check import png_layout
 
 
 def _textured(h: int = 45, w: int = 70, channels: int = 3, seed: int = 0) -> np.ndarray:

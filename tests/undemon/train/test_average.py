@@ -19,7 +19,8 @@ from undemon.train.trainer import Trainer
 
 def tiny_config(**kw) -> TrainConfig:
     return TrainConfig(**{**dict(height=128, width=256, width_mult=1 / 16, min_channels=4, batch_size=2, lr=1e-3,
-                                 val_every=1000, checkpoint_every=2, log_every=1, device="cpu", threads=1), **kw}).validate()
+                                 val_every=1000, checkpoint_every=2, log_every=1, device="cpu", threads=1),
+                                 **kw}).validate()
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +80,8 @@ def test_bad_inputs_get_one_line_errors(two_checkpoints: list[Path], tmp_path: P
     other["config"]["width_mult"] = other["config"]["width_mult"] * 2
     from undemon.train.checkpoint import save_checkpoint
 
-    odd = save_checkpoint(tmp_path / "odd.pt", {k: v for k, v in other.items() if k not in ("format", "format_version")})
+    odd = save_checkpoint(tmp_path / "odd.pt", {k: v for k, v in other.items() if k not in ("format",
+                                                                                            "format_version")})
     with pytest.raises(BadInputError, match="differ .* in width_mult"):
         average_checkpoints([two_checkpoints[0], odd], tmp_path / "y.pt")
     (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")

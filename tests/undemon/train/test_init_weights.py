@@ -214,8 +214,8 @@ def test_the_commands_decoder_norm_choices_are_the_networks() -> None:
 
 
 def test_the_commands_colour_augment_choices_are_the_augmentations() -> None:
-    from undemon.data.augment import COLOUR_AUGMENTS
     from undemon.cli.train import main as train_main
+    from undemon.data.augment import COLOUR_AUGMENTS
     option = next(p for p in train_main.params if p.name == "colour_augment")
     assert tuple(option.type.choices) == COLOUR_AUGMENTS
     with pytest.raises(BadInputError, match="--colour-augment must be one of paper, wide"):

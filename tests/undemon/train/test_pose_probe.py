@@ -10,8 +10,6 @@ with training's own default factor and fails when that default goes back to 0.1.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 

@@ -55,7 +55,8 @@ def test_the_wider_network_computes_the_same_disparities(narrow: float, wide: fl
 
 def test_narrowing_is_refused() -> None:
     with pytest.raises(BadInputError, match="narrower"):
-        widen_disp_state(DispNet(width_mult=0.125, min_channels=4).state_dict(), DispNet(width_mult=0.125, min_channels=4),
+        widen_disp_state(DispNet(width_mult=0.125, min_channels=4).state_dict(), DispNet(width_mult=0.125,
+                                                                                         min_channels=4),
                          DispNet(width_mult=0.0625, min_channels=4))
     with pytest.raises(BadInputError, match="without a decoder normalisation"):
         widen_disp_state({}, DispNet(width_mult=0.0625, min_channels=4, decoder_norm="group"),

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 __all__ = ["SKY", "GROUND", "BUILDING", "CAR", "CABIN", "POLE", "TRUNK", "CROWN", "BOX", "WALL", "WHEEL", "HEDGE",
-           "SIGN", "ROOF", "AWNING", "SIGNAL", "PERSON", "BRIDGE", "RAIL", "N_PARAMS", "PHOTO", "PHOTO_SIZE", "PHOTO_V", "PHOTO_MODE", "SOLID_KINDS"]
+           "SIGN", "ROOF", "AWNING", "SIGNAL", "PERSON", "BRIDGE", "RAIL", "N_PARAMS", "PHOTO", "PHOTO_SIZE", "PHOTO_V",
+           "PHOTO_MODE", "SOLID_KINDS"]
 
 SKY, GROUND, BUILDING, CAR, CABIN, POLE, TRUNK, CROWN, BOX, WALL = -1, 0, 1, 2, 3, 4, 5, 6, 7, 8
 WHEEL, HEDGE, SIGN, ROOF = 9, 10, 11, 12
-AWNING, SIGNAL, PERSON, BRIDGE, RAIL = 13, 14, 15, 16, 17  # shop awnings, traffic-light heads, people, bridges, guard rails
+# shop awnings, traffic-light heads, people, bridges, guard rails
+AWNING, SIGNAL, PERSON, BRIDGE, RAIL = 13, 14, 15, 16, 17
 SOLID_KINDS = (BUILDING, CAR, CABIN, POLE, TRUNK, CROWN, BOX, WALL, WHEEL, HEDGE, SIGN, ROOF, AWNING, SIGNAL, PERSON,
                BRIDGE, RAIL)
 

@@ -40,7 +40,7 @@ class Photo:
         self.mean = img.reshape(-1, 3).mean(axis=0)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def load(name: str) -> Photo:
     """The scikit-image sample image ``name`` as a Photo; BadInputError if scikit-image is missing."""
     try:

@@ -19,13 +19,16 @@ from __future__ import annotations
 import json
 import os
 import shutil
-from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from undemon.atomic import atomic_write_text
+from undemon.data.synth.resume import PLAIN_STAGING
 from undemon.formats.calib import camera_from_odometry_calib
 from undemon.formats.image import image_size
 from undemon.formats.stereo_calib import calib_yaml_text
-from undemon.data.synth.resume import PLAIN_STAGING
+
+if TYPE_CHECKING:
+    from undemon.data.synth.writer import SynthSummary
 
 __all__ = ["generate_plain"]
 
@@ -33,7 +36,7 @@ _MOVED = {"image_2": "left", "image_3": "right", "depth_2": "depth"}
 
 
 def generate_plain(out_dir: str | os.PathLike[str], sequences: int = 1, resume: bool = False,
-                   **kwargs):  # noqa: ANN003, ANN201
+                   **kwargs: Any) -> SynthSummary:
     """``undemon.data.synth.generate`` in the plain layout (see the module docstring); the other
     arguments are ``generate``'s. ``resume``: keep the drives an interrupted render finished.
     Returns its ``SynthSummary`` with ``layout="plain"``."""

@@ -1,7 +1,8 @@
 """Named distributions of synthetic drives (``undemon-synth --preset``) and their random streams.
 
 ``train`` (the default) is the training distribution: speeds 0-20 m/s (0-2 m a frame at 10 Hz)
-with stops and starts (about 10% of the frames stand still) and a new target speed every 1-4 s, curves down to a 15 m radius (both
+with stops and starts (about 10% of the frames stand still) and a new target speed every 1-4 s, curves down to a 15 m
+radius (both
 signs), lane changes, bumps that pitch and roll the camera (up to ~1.5 and ~1 degrees), exposure
 jumps, streets of 1-2 lanes a direction with varied sidewalks and setbacks, gaps between
 buildings, obstacles (cars, boxes, walls) on the road 2-40 m ahead, and photographic textures

@@ -32,8 +32,28 @@ import cv2
 import numpy as np
 
 from undemon.data.synth import bridges, props, traffic
-from undemon.data.synth.kinds import (BOX, BRIDGE, BUILDING, CABIN, CAR, CROWN, GROUND, HEDGE, N_PARAMS, PHOTO, PHOTO_MODE,
-                                      PHOTO_SIZE, PHOTO_V, POLE, ROOF, SIGN, SKY, TRUNK, WALL, WHEEL)
+from undemon.data.synth.kinds import (
+    BOX,
+    BRIDGE,
+    BUILDING,
+    CABIN,
+    CAR,
+    CROWN,
+    GROUND,
+    HEDGE,
+    N_PARAMS,
+    PHOTO,
+    PHOTO_MODE,
+    PHOTO_SIZE,
+    PHOTO_V,
+    POLE,
+    ROOF,
+    SIGN,
+    SKY,
+    TRUNK,
+    WALL,
+    WHEEL,
+)
 from undemon.data.synth.path import StreetPath, Trajectory
 from undemon.data.synth.presets import SynthSettings, get_preset
 from undemon.data.synth.rig import CAMERA_HEIGHT_M
@@ -319,7 +339,7 @@ def footprint_distance(corners: np.ndarray, path_xz: np.ndarray, reach: float = 
 
 def _crosses(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> bool:
     """Whether any segment a -> b [K, 2] properly crosses any edge c -> d [E, 2]."""
-    def orient(p, q, r):
+    def orient(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
         return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
     a, b, c, d = a[:, None], b[:, None], c[None], d[None]
     return bool(np.any((orient(a, b, c) * orient(a, b, d) < 0) & (orient(c, d, a) * orient(c, d, b) < 0)))
@@ -542,7 +562,8 @@ def _exposure_jumps(light: Lighting, rng: np.random.Generator, cfg: SynthSetting
                                jump_seconds=float(rng.uniform(0.1, 0.4)))
 
 
-def road_layout(rng: np.random.Generator, cfg: SynthSettings, u_hi: float) -> tuple[RoadLayout, bool, bool, float, float]:
+def road_layout(rng: np.random.Generator, cfg: SynthSettings,
+                u_hi: float) -> tuple[RoadLayout, bool, bool, float, float]:
     """(layout, parking right, parking left, sidewalk right, sidewalk left) of a random street.
 
     A residential street (``cfg.residential_probability``) has one narrow lane a direction and

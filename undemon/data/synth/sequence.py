@@ -2,7 +2,8 @@
 
 Everything is a deterministic function of (preset, seed, sequence index): the same arguments give
 the same scene, poses and pixels on any run; each preset salts its random streams, so drives of
-the ``heldout`` presets never share random numbers with ``train`` drives of any seed. The image size only changes the camera. A longer drive
+the ``heldout`` presets never share random numbers with ``train`` drives of any seed. The image size only changes the
+camera. A longer drive
 starts with the same poses as a shorter one, and with the same pixels while both fit the same
 street (its length grows in steps of 200 m; otherwise only the street's far end, 250 m or more
 ahead, can differ).
@@ -15,10 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from undemon.camera import Camera
+from undemon.data.synth.bridges import cover_gain
 from undemon.data.synth.lens import PLAIN, Lens, apply_lens, draw_lens
 from undemon.data.synth.lidar import velodyne_points
 from undemon.data.synth.path import Trajectory, make_street, make_trajectory
-from undemon.data.synth.bridges import cover_gain
 from undemon.data.synth.presets import DEFAULT_PRESET, SynthSettings, drive_settings
 from undemon.data.synth.render import render_view, right_pose
 from undemon.data.synth.rig import BASELINE_M, synth_camera, velo_to_cam

@@ -13,11 +13,28 @@ from __future__ import annotations
 
 import numpy as np
 
-from undemon.data.synth import materials
+from undemon.data.synth import materials, street_kit
 from undemon.data.synth import photo as photo_tex
-from undemon.data.synth import street_kit
-from undemon.data.synth.kinds import (BOX, BUILDING, CABIN, CAR, CROWN, GROUND, HEDGE, PHOTO, PHOTO_MODE, PHOTO_SIZE,
-                                      PHOTO_V, POLE, ROOF, SIGN, SKY, TRUNK, WALL, WHEEL)
+from undemon.data.synth.kinds import (
+    BOX,
+    BUILDING,
+    CABIN,
+    CAR,
+    CROWN,
+    GROUND,
+    HEDGE,
+    PHOTO,
+    PHOTO_MODE,
+    PHOTO_SIZE,
+    PHOTO_V,
+    POLE,
+    ROOF,
+    SIGN,
+    SKY,
+    TRUNK,
+    WALL,
+    WHEEL,
+)
 from undemon.data.synth.noise import fbm, hash2, pulse_coverage, value_noise
 from undemon.data.synth.scene import Scene
 from undemon.data.synth.trace import Hits

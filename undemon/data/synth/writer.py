@@ -41,15 +41,15 @@ import cv2
 import numpy as np
 
 from undemon.atomic import atomic_write_bytes, atomic_write_text
+from undemon.data.synth.presets import DEFAULT_PRESET, get_preset
+from undemon.data.synth.resume import ResumeState, finished_drives, remove_record, render_settings, write_record
+from undemon.data.synth.rig import cam_to_cam_calib, projection_matrices
+from undemon.data.synth.sequence import SynthSequence, make_sequence
 from undemon.errors import BadInputError, OutputError
 from undemon.formats.calib import write_cam_to_cam, write_odometry_calib, write_velo_to_cam
 from undemon.formats.depth_png import encode_png16
 from undemon.formats.poses import write_kitti_poses
 from undemon.formats.splits import SplitEntry, write_split
-from undemon.data.synth.presets import DEFAULT_PRESET, get_preset
-from undemon.data.synth.resume import ResumeState, finished_drives, remove_record, render_settings, write_record
-from undemon.data.synth.rig import cam_to_cam_calib, projection_matrices
-from undemon.data.synth.sequence import SynthSequence, make_sequence
 
 __all__ = ["generate", "SynthSummary", "DATE", "drive_folder", "split_sequences", "LAYOUTS"]
 

@@ -16,7 +16,7 @@ from undemon.eval.depth_metrics import garg_crop_mask
 from undemon.runtime.api import Model
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[3]))  # benchmarks/, for real_frame.load_frame
-from real_frame import load_frame  # noqa: E402
+from real_frame import load_frame
 
 root = Path(os.environ["REAL_ROOT"])
 img, bgr, gt, cam = load_frame(root, "000008")
