@@ -275,11 +275,7 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     check_output_dir(out)
     if map_path is not None:
         check_output_dir(map_path.parent)  # Path("map.ply").parent is Path(".")
-    geometric = method != "network"
-    need_depth = write_depth or map_path is not None or geometric
-    if both_directions and geometric:
-        _log(f"note: --both-directions averages the pose network's steps: it has no effect with --method {method} "
-             "(use --method network)")
+    need_depth = write_depth or map_path is not None or _method_note(method, both_directions)
     if flags.given and not need_depth:
         _log("note: --fx/--fy/--cx/--cy are used for depth only (--depth, --map); the pose network takes "
              "no intrinsics")
@@ -308,6 +304,14 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
         extra += "; " + _against_ground_truth(read_kitti_poses(out / KITTI_NAME), gt_poses, out / KITTI_NAME, gt)
     click.echo(f"odometry: {counted(summary.frames, 'frame')}, {summary.fps:.1f} frames/s, path length "
                f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
+
+
+def _method_note(method: str, both_directions: bool) -> bool:
+    """Whether ``method`` is a geometric one (it needs the depth network); notes a flag it ignores."""
+    if both_directions and method != "network":
+        _log(f"note: --both-directions averages the pose network's steps: it has no effect with --method {method} "
+             "(use --method network)")
+    return method != "network"
 
 
 def _against_ground_truth(pred: np.ndarray, gt: np.ndarray, pred_path: Path, gt_path: Path) -> str:

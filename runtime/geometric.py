@@ -135,8 +135,7 @@ def solve_step(p0: np.ndarray, p1: np.ndarray, z: np.ndarray, K: np.ndarray, set
     obj = np.stack([(p0[ok, 0] - K[0, 2]) / K[0, 0] * zs, (p0[ok, 1] - K[1, 2]) / K[1, 1] * zs, zs], axis=1)
     img = p1[ok].astype(np.float64)
     found, rvec, tvec, inl = cv2.solvePnPRansac(obj, img, K, None, iterationsCount=settings.ransac_iterations,
-                                                reprojectionError=ransac_px,
-                                                confidence=0.999, flags=cv2.SOLVEPNP_EPNP)
+                                                reprojectionError=ransac_px, confidence=0.999, flags=cv2.SOLVEPNP_EPNP)
     if not found or inl is None or len(inl) < settings.min_inliers:
         return StepResult(None, 0 if inl is None else len(inl), "inliers")
     idx = inl[:, 0]

@@ -144,6 +144,14 @@ def _check_camera(where: Path, first: np.ndarray, depth: DepthEstimator | None, 
         check_calibration(where, w, h)
 
 
+def _odometer(pose_source: PoseSource, method: str, both_directions: bool) -> Odometry | GeometricOdometry:
+    """The job's odometry of ``method``; geometric: each step measured on a worker thread beside the
+    next frame's depth network (each pose one frame later)."""
+    if method == "network":
+        return Odometry(pose_source, both_directions)
+    return GeometricOdometry(pose_source, fallback=FALLBACK[method], pipelined=True)
+
+
 def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource, *,
                      depth: DepthEstimator | None = None, write_depth: bool = False,
                      map_options: MapOptions | None = None, flags: CameraFlags | None = None,
@@ -172,9 +180,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
     voxels = VoxelMap(map_options.voxel_m, map_options.max_voxels) if map_options else None
     pending: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # frame -> camera-frame points awaiting a pose
     trajectory: list[np.ndarray] = []  # camera-to-world poses as written
-    # geometric: each step measured on a worker thread beside the next frame's depth network
-    odo = (GeometricOdometry(pose_source, fallback=FALLBACK[method], pipelined=True) if geometric
-           else Odometry(pose_source, both_directions))
+    odo = _odometer(pose_source, method, both_directions)
     # the pose network's inputs, unless it never runs (geometric: the previous step where geometry fails)
     prepare_here = isinstance(pose_source, PoseNetSource) and FALLBACK.get(method) != "previous"
     shares_input = depth is not None and prepare_here and _same_network_input(depth, pose_source)
@@ -236,11 +242,9 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                     pending[index] = depth_to_points(result.depth_m, result.camera, to_rgb8(frame),
                                                      stride=map_options.stride, max_depth_m=map_options.max_depth_m)
             t0 = time.perf_counter()
-            if geometric:
-                poses = odo.push(frame, disparity, summary.camera, depth.metadata.baseline_m, x_pose,
-                                 seq.frame_name(index))
-            else:
-                poses = odo.push(frame, x_pose, seq.frame_name(index))
+            name = seq.frame_name(index)
+            poses = (odo.push(frame, disparity, summary.camera, depth.metadata.baseline_m, x_pose, name)
+                     if geometric else odo.push(frame, x_pose, name))
             summary.pose_seconds += time.perf_counter() - t0
             emit(poses, log_file)
             summary.frames += 1

@@ -29,3 +29,14 @@ def test_depth_in_a_process_without_torch(tiny_model_dir: Path, tmp_path: Path) 
     bad = subprocess.run([sys.executable, "-c", INFER_WITHOUT_TORCH, "depth", str(tmp_path / "nope.png")],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and bad.stderr.strip() == f"error: {tmp_path / 'nope.png'}: input not found"
+
+
+def test_odometry_of_every_method_in_a_process_without_torch(tmp_path: Path) -> None:
+    """The geometric methods (cv2, the depth network) and the pose network run where torch cannot be imported."""
+    sequence = Path(__file__).resolve().parents[2] / "samples" / "sequence"
+    for method in ("auto", "geometric", "network"):
+        proc = subprocess.run([sys.executable, "-c", INFER_WITHOUT_TORCH, "odometry", str(sequence), "--out",
+                               str(tmp_path / method), "--method", method, "--threads", "1"],
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        assert "odometry: 20 frames" in proc.stdout and "steps: " in proc.stderr

@@ -271,7 +271,7 @@ def test_mirror_average_and_both_directions(sequence: tuple[Path, Path], tiny_mo
 
 @pytest.mark.parametrize("method", ["network", "geometric", "auto"])
 def test_each_method_runs_and_says_which_gave_the_steps(method: str, sequence: tuple[Path, Path],
-                                                          tmp_path: Path) -> None:
+                                                       tmp_path: Path) -> None:
     """The bundled model on the synthetic drive: every method writes one pose per frame, logs a
     "steps:" line naming what gave them, and the geometric methods follow the drive's length."""
     seq, gt_file = sequence

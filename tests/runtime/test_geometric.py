@@ -29,8 +29,11 @@ def bundle() -> ModelBundle:
     return ModelBundle.load(None, backend="onnxruntime", precision="fp32")
 
 
+Drive = tuple[list, Camera, np.ndarray]
+
+
 @pytest.fixture(scope="module")
-def drive() -> tuple[list, Camera, np.ndarray]:
+def drive() -> Drive:
     """(rendered frames with exact depth, camera, ground-truth camera-to-world poses [N, 4, 4])."""
     seq = make_sequence(seed=0, index=0, frames=FRAMES, height=96, width=192, preset="heldout")
     return [seq.render(i) for i in range(FRAMES)], seq.camera, seq.trajectory.poses
@@ -46,7 +49,7 @@ def _run(odo: GeometricOdometry, frames: list[np.ndarray], disparities: list[np.
     return np.stack(poses + odo.finish())
 
 
-def test_exact_depth_gives_the_drive_within_1_5_percent(drive, bundle: ModelBundle) -> None:
+def test_exact_depth_gives_the_drive_within_1_5_percent(drive: Drive, bundle: ModelBundle) -> None:
     frames, camera, gt = drive
     odo = GeometricOdometry(PoseNetSource(bundle))
     P = _run(odo, [f.left for f in frames], [_exact_disparity(f.depth, camera) for f in frames], camera)
@@ -56,7 +59,7 @@ def test_exact_depth_gives_the_drive_within_1_5_percent(drive, bundle: ModelBund
     assert odo.counts["geometric"] >= FRAMES - 3, odo.counts
 
 
-def test_a_pure_rotation_gives_that_rotation_and_no_translation(drive, bundle: ModelBundle) -> None:
+def test_a_pure_rotation_gives_that_rotation_and_no_translation(drive: Drive, bundle: ModelBundle) -> None:
     frames, camera, _ = drive
     first, K = frames[0], camera.matrix
     R = euler_to_matrix(np.radians([0.3, 1.5, 0.2]))  # T_{t->t+1} of each step: rotation only
@@ -76,7 +79,7 @@ def test_a_pure_rotation_gives_that_rotation_and_no_translation(drive, bundle: M
     assert odo.counts["geometric"] >= 2, odo.counts
 
 
-def test_a_standstill_gives_no_motion(drive, bundle: ModelBundle) -> None:
+def test_a_standstill_gives_no_motion(drive: Drive, bundle: ModelBundle) -> None:
     frames, camera, _ = drive
     f = frames[10]
     odo = GeometricOdometry(PoseNetSource(bundle))
@@ -99,7 +102,7 @@ def test_textureless_frames_fall_back_and_say_so(fallback: str, bundle: ModelBun
         np.testing.assert_allclose(P, np.broadcast_to(np.eye(4), P.shape))
 
 
-def test_grey_frames_give_the_answer_of_colour_frames(drive, bundle: ModelBundle) -> None:
+def test_grey_frames_give_the_answer_of_colour_frames(drive: Drive, bundle: ModelBundle) -> None:
     """The depth network runs on both (grey replicated to RGB): the tracks are the same, the depth
     differs a little, so the trajectories agree within 5% of the path (stated tolerance)."""
     frames, camera, _ = drive
@@ -115,7 +118,7 @@ def test_grey_frames_give_the_answer_of_colour_frames(drive, bundle: ModelBundle
     assert np.abs(a - b).max() < 0.05 * length, (np.abs(a - b).max(), length)
 
 
-def test_pipelined_gives_the_same_poses_one_push_later(drive, bundle: ModelBundle) -> None:
+def test_pipelined_gives_the_same_poses_one_push_later(drive: Drive, bundle: ModelBundle) -> None:
     frames, camera, _ = drive
     images = [f.left for f in frames[:12]]
     disparities = [_exact_disparity(f.depth, camera) for f in frames[:12]]
@@ -130,4 +133,4 @@ def test_pipelined_gives_the_same_poses_one_push_later(drive, bundle: ModelBundl
         got[False] += a
         got[True] += b
     assert plain.finish() == [] and len(pipelined.finish()) == 1
-    np.testing.assert_allclose(np.stack(got[True] + []), np.stack(got[False])[:len(got[True])], atol=1e-12)
+    np.testing.assert_allclose(np.stack(got[True]), np.stack(got[False])[:len(got[True])], atol=1e-12)
