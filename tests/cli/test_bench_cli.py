@@ -29,6 +29,7 @@ def tiny_int8(tiny_model_dir: Path, tmp_path_factory: pytest.TempPathFactory) ->
     return model
 
 
+@pytest.mark.slow
 def test_quick_json_records(tiny_int8: Path, tmp_path: Path) -> None:
     out = tmp_path / "bench.json"
     result = CliRunner().invoke(main, ["--model", str(tiny_int8), "--quick", "--threads", "1", "--json", str(out),
@@ -128,6 +129,7 @@ def test_help_explains_the_figures() -> None:
         assert word in result.output
 
 
+@pytest.mark.slow
 def test_runs_without_torch_and_onnx(tiny_int8: Path, tmp_path: Path) -> None:
     """A real process, and every process it starts (GEMM probes, the end-to-end jobs), where the
     train extra (torch, onnx, onnxscript, scikit-image) cannot be imported, as after a plain

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 #: the only changes to the README's commands: sizes (frames, pixels, steps)
@@ -40,6 +41,7 @@ def _small(command: str) -> str:
     return command
 
 
+@pytest.mark.slow
 def test_the_readme_walkthrough_runs_as_written(tmp_path: Path) -> None:
     commands = _walkthrough()
     assert [c.split()[0] for c in commands] == ["undemon-synth", "undemon-synth", "undemon-train", "undemon-export",

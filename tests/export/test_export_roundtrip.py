@@ -167,6 +167,7 @@ def test_metadata_without_flip_about_reads_as_the_centre_flip_and_an_unknown_one
         ModelMetadata.from_props({**props, "flip_about": "sideways"}, "pose.onnx")
 
 
+@pytest.mark.slow
 def test_a_model_folder_exports_again_at_another_size(tiny_model_dir: Path, tiny_checkpoint: Path,
                                                       tmp_path: Path, tiny_spec: dict) -> None:
     """The weights of an exported folder (the bundled model's kind of source) run at 256x512: the

@@ -116,6 +116,7 @@ def _outputs(path: Path, inputs: list[np.ndarray]) -> np.ndarray:
     return np.stack([sess.run(None, {name: x})[0] for x in inputs])
 
 
+@pytest.mark.slow  # with the others on int8_dir: its quantisation takes over 10 s
 def test_int8_files_are_valid_qdq_with_int8_metadata(int8_dir: Path) -> None:
     assert sorted(p.name for p in int8_dir.iterdir()) == ["disp.onnx", "disp_int8.onnx", "model.json", "pose.onnx",
                                                           "pose_int8.onnx"]
@@ -170,6 +171,7 @@ def test_int8_depth_is_close_to_fp32_on_another_drive(trained_int8_dir: Path, fr
     assert corr > 0.99
 
 
+@pytest.mark.slow  # with the others on int8_dir: its quantisation takes over 10 s
 def test_int8_pose_is_close_to_fp32(int8_dir: Path, frames: tuple[Path, Path]) -> None:
     meta = ModelBundle.load(int8_dir, need=("pose",), precision="fp32").pose.metadata
     test = calibration_set(frames[1], meta, count=4, held_out=0).calib
@@ -182,6 +184,7 @@ def test_int8_pose_is_close_to_fp32(int8_dir: Path, frames: tuple[Path, Path]) -
     assert np.abs(got[..., 3:] - ref[..., 3:]).max() < 0.1 * np.abs(ref[..., 3:]).max() + 1e-4
 
 
+@pytest.mark.slow  # with the others on int8_dir: its quantisation takes over 10 s
 def test_bundle_prefers_int8_and_can_be_told(int8_dir: Path, tiny_model_dir: Path) -> None:
     auto = ModelBundle.load(int8_dir, need=("disp", "pose"))
     assert auto.disp.path.name == "disp_int8.onnx" and auto.disp.metadata.precision == "int8"
@@ -254,6 +257,7 @@ def test_bad_calibration_input(he_model: Path, tmp_path: Path, frames: tuple[Pat
         calibration_set(broken, disp_meta)
 
 
+@pytest.mark.slow  # with the others on int8_dir: its quantisation takes over 10 s
 def test_refuses_to_requantise(int8_dir: Path, tmp_path: Path) -> None:
     x = [np.zeros((1, 3, 128, 256), np.float32)]
     with pytest.raises(ModelError, match="already int8"):

@@ -35,6 +35,7 @@ def _clearance(corners: np.ndarray, y_top: np.ndarray, y_bottom: np.ndarray, cam
     return np.hypot(horizontal, vertical)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("preset", ["train", "heldout-wide"])
 def test_camera_centres_keep_clear_of_every_object(preset: str) -> None:
     worst = []

@@ -132,6 +132,7 @@ def test_sensor_noise_is_salted_by_the_preset() -> None:
     np.testing.assert_array_equal(held.render(0).left, a.left)  # and each preset's draw is reproducible
 
 
+@pytest.mark.slow
 def test_obstacles_on_the_road_come_close_but_clear_the_path() -> None:
     near, count = 0, 0
     for seed in range(4):

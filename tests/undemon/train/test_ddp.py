@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import torch
 
 WORKER = """
@@ -33,6 +34,7 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_two_process_gloo_training_keeps_ranks_identical(tiny_kitti_raw: Path, tmp_path: Path) -> None:
     port = str(free_port())
     procs = []

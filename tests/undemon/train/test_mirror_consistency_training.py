@@ -20,6 +20,7 @@ def _log(run: Path) -> list[dict]:
     return [json.loads(line) for line in (run / "log.jsonl").read_text().splitlines() if '"mirror"' in line]
 
 
+@pytest.mark.slow
 def test_the_term_alone_teaches_the_pose_net_to_commute_with_the_mirror(tiny_checkpoint: Path,
                                                                           tiny_kitti_raw: Path,
                                                                           tmp_path: Path) -> None:
