@@ -56,6 +56,9 @@ def test_models_ship_only_the_bundled_model(wheel_names: list[str]) -> None:
 def test_no_evaluation_output_in_the_wheel(wheel_names: list[str]) -> None:
     outputs = [name for name in wheel_names if "eval_" in name or name.endswith("_eval") or "_eval/" in name]
     assert outputs == []
-    # what else ships beside the code: the split lists and the server's page
+    # what else ships beside the code: the split lists and the server's page, which the code reads
     data = {name.split("/")[1] for name in wheel_names if name.startswith("undemon/") and not name.endswith(".py")}
-    assert data <= {"models", "splits", "runtime"}
+    assert data == {"models", "splits", "runtime"}
+    for needed in ("undemon/splits/test_files_eigen.txt", "undemon/splits/eigen_zhou/train_files.txt",
+                   "undemon/runtime/serve/static/index.html", "undemon/runtime/serve/static/viewer.js"):
+        assert needed in wheel_names
