@@ -73,3 +73,20 @@ def test_test_time_averaging_from_the_environment_reaches_every_worker(monkeypat
     monkeypatch.setenv("UNDEMON_SERVE_MIRROR_AVERAGE", "maybe")
     with pytest.raises(BadInputError, match="UNDEMON_SERVE_MIRROR_AVERAGE"):
         config_from_env()
+
+
+def test_the_odometry_method_from_the_environment(monkeypatch) -> None:
+    import pytest
+
+    from undemon.errors import BadInputError
+    from undemon.odometry_methods import DEFAULT
+    from undemon.runtime.serve.asgi import config_from_env
+
+    assert config_from_env().odometry_method == DEFAULT
+    for method in ("network", "geometric", "auto"):
+        monkeypatch.setenv("UNDEMON_SERVE_ODOMETRY_METHOD", method)
+        assert config_from_env().odometry_method == method
+    monkeypatch.setenv("UNDEMON_SERVE_ODOMETRY_METHOD", "pnp")
+    with pytest.raises(BadInputError, match=r"^UNDEMON_SERVE_ODOMETRY_METHOD='pnp' must be one of auto, network, "
+                                            r"geometric$"):
+        config_from_env()
