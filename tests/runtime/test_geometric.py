@@ -32,11 +32,22 @@ def bundle() -> ModelBundle:
 Drive = tuple[list, Camera, np.ndarray]
 
 
+def _render(frames: int) -> Drive:
+    """(rendered frames with exact depth, camera, ground-truth camera-to-world poses [N, 4, 4])."""
+    seq = make_sequence(seed=0, index=0, frames=frames, height=96, width=192, preset="heldout")
+    return [seq.render(i) for i in range(frames)], seq.camera, seq.trajectory.poses
+
+
 @pytest.fixture(scope="module")
 def drive() -> Drive:
-    """(rendered frames with exact depth, camera, ground-truth camera-to-world poses [N, 4, 4])."""
-    seq = make_sequence(seed=0, index=0, frames=FRAMES, height=96, width=192, preset="heldout")
-    return [seq.render(i) for i in range(FRAMES)], seq.camera, seq.trajectory.poses
+    """The whole drive (about 11 s to render on 2 shared cores)."""
+    return _render(FRAMES)
+
+
+@pytest.fixture(scope="module")
+def short_drive() -> Drive:
+    """A 30-frame drive of the same generator seed (2-3 s to render)."""
+    return _render(30)
 
 
 def _exact_disparity(depth: np.ndarray, camera: Camera) -> np.ndarray:
@@ -49,6 +60,7 @@ def _run(odo: GeometricOdometry, frames: list[np.ndarray], disparities: list[np.
     return np.stack(poses + odo.finish())
 
 
+@pytest.mark.slow  # the drive's rendering
 def test_exact_depth_gives_the_drive_within_1_5_percent(drive: Drive, bundle: ModelBundle) -> None:
     frames, camera, gt = drive
     odo = GeometricOdometry(PoseNetSource(bundle))
@@ -59,8 +71,8 @@ def test_exact_depth_gives_the_drive_within_1_5_percent(drive: Drive, bundle: Mo
     assert odo.counts["geometric"] >= FRAMES - 3, odo.counts
 
 
-def test_a_pure_rotation_gives_that_rotation_and_no_translation(drive: Drive, bundle: ModelBundle) -> None:
-    frames, camera, _ = drive
+def test_a_pure_rotation_gives_that_rotation_and_no_translation(short_drive: Drive, bundle: ModelBundle) -> None:
+    frames, camera, _ = short_drive
     first, K = frames[0], camera.matrix
     R = euler_to_matrix(np.radians([0.3, 1.5, 0.2]))  # T_{t->t+1} of each step: rotation only
     images, rot = [first.left], np.eye(3)
@@ -79,8 +91,8 @@ def test_a_pure_rotation_gives_that_rotation_and_no_translation(drive: Drive, bu
     assert odo.counts["geometric"] >= 2, odo.counts
 
 
-def test_a_standstill_gives_no_motion(drive: Drive, bundle: ModelBundle) -> None:
-    frames, camera, _ = drive
+def test_a_standstill_gives_no_motion(short_drive: Drive, bundle: ModelBundle) -> None:
+    frames, camera, _ = short_drive
     f = frames[10]
     odo = GeometricOdometry(PoseNetSource(bundle))
     P = _run(odo, [f.left] * 5, [_exact_disparity(f.depth, camera)] * 5, camera)
@@ -102,10 +114,10 @@ def test_textureless_frames_fall_back_and_say_so(fallback: str, bundle: ModelBun
         np.testing.assert_allclose(P, np.broadcast_to(np.eye(4), P.shape))
 
 
-def test_grey_frames_give_the_answer_of_colour_frames(drive: Drive, bundle: ModelBundle) -> None:
+def test_grey_frames_give_the_answer_of_colour_frames(short_drive: Drive, bundle: ModelBundle) -> None:
     """The depth network runs on both (grey replicated to RGB): the tracks are the same, the depth
     differs a little, so the trajectories agree within 5% of the path (stated tolerance)."""
-    frames, camera, _ = drive
+    frames, camera, _ = short_drive
     colour = [f.left for f in frames[:30]]
     grey = [cv2.cvtColor(f, cv2.COLOR_RGB2GRAY) for f in colour]
     answers = []
@@ -118,8 +130,8 @@ def test_grey_frames_give_the_answer_of_colour_frames(drive: Drive, bundle: Mode
     assert np.abs(a - b).max() < 0.05 * length, (np.abs(a - b).max(), length)
 
 
-def test_pipelined_gives_the_same_poses_one_push_later(drive: Drive, bundle: ModelBundle) -> None:
-    frames, camera, _ = drive
+def test_pipelined_gives_the_same_poses_one_push_later(short_drive: Drive, bundle: ModelBundle) -> None:
+    frames, camera, _ = short_drive
     images = [f.left for f in frames[:12]]
     disparities = [_exact_disparity(f.depth, camera) for f in frames[:12]]
     plain = GeometricOdometry(PoseNetSource(bundle))
