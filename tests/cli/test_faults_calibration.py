@@ -153,11 +153,16 @@ def test_odometry_refuses_bad_intrinsics_flags_even_without_depth(flags: list[st
 def test_odometry_says_that_intrinsics_flags_without_depth_are_not_used(tiny_model_dir: Path,
                                                                          tmp_path: Path) -> None:
     seq = _sequence(tmp_path / "seq", None)
-    res = _run(infer_main, "odometry", seq, "--out", tmp_path / "out", "--model", tiny_model_dir, "--fx", "100")
+    # the pose network alone reads no camera
+    res = _run(infer_main, "odometry", seq, "--out", tmp_path / "out", "--model", tiny_model_dir, "--fx", "100",
+               "--method", "network")
     assert res.exit_code == 0, res.output
     assert "note: --fx/--fy/--cx/--cy are used for depth only" in res.output
     res = _run(infer_main, "odometry", seq, "--out", tmp_path / "o2", "--model", tiny_model_dir, "--fx", "100",
-               "--depth")
+               "--method", "network", "--depth")
+    assert res.exit_code == 0 and "used for depth only" not in res.output and "fx=100.00" in res.output
+    # the geometric motion (the default, auto) lifts the corners with the camera: the flags are used
+    res = _run(infer_main, "odometry", seq, "--out", tmp_path / "o3", "--model", tiny_model_dir, "--fx", "100")
     assert res.exit_code == 0 and "used for depth only" not in res.output and "fx=100.00" in res.output
 
 

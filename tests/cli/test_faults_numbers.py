@@ -151,7 +151,8 @@ def test_non_finite_poses_stop_the_run_and_keep_the_finite_poses(models: Path, t
         value = 0 if i == 5 else 200  # frame 5 is dark: the window centred on it gives NaN
         cv2.imwrite(str(seq / f"{i:06d}.png"), np.full((H, W, 3), value, np.uint8))
     out = tmp_path / "out"
-    res = CliRunner().invoke(infer_main, ["odometry", str(seq), "--out", str(out), "--model", str(models)])
+    res = CliRunner().invoke(infer_main, ["odometry", str(seq), "--out", str(out), "--model", str(models),
+                                          "--method", "network"])  # every step from the pose network
     assert res.exit_code == 2, res.output
     errors = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
     assert len(errors) == 1 and "non-finite" in errors[0] and "frames 4..6" in errors[0], res.output

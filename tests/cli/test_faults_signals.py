@@ -93,8 +93,8 @@ def test_odometry_keeps_the_poses_so_far(frames: Path, tiny_model_dir: Path, tmp
     def ready() -> bool:
         return partial.is_file() and partial.read_text().count("\n") >= 3
 
-    code, stderr = _interrupt(["odometry", str(frames), "--out", str(out), "--model", str(tiny_model_dir), "--depth"],
-                              ready, signum)
+    code, stderr = _interrupt(["odometry", str(frames), "--out", str(out), "--model", str(tiny_model_dir), "--depth",
+                               "--method", "network"], ready, signum)  # a pose per frame, in step with the depth
     _clean_stop(code, stderr, signum)
     # the poses so far keep the .partial names: nothing under the final names looks complete
     assert not (out / "poses_kitti.txt").exists() and not (out / "poses_tum.txt").exists()

@@ -60,14 +60,15 @@ def test_the_python_api_and_the_cli_pass_the_option_on(tiny_model_dir: Path, tmp
     assert model.pose_source().centre_principal_point
     frames = [(255 * f.transpose(1, 2, 0)).astype(np.uint8) for f in _frames(5, seed=3)]
     expected = np.array(list(chain_trajectory(model.pose_source(), frames)))
-    np.testing.assert_allclose(model.odometry(frames).poses, expected, atol=1e-12)
+    np.testing.assert_allclose(model.odometry(frames, method="network").poses, expected, atol=1e-12)
     folder = tmp_path / "frames"
     folder.mkdir()
     import cv2
     for i, frame in enumerate(frames):
         cv2.imwrite(str(folder / f"{i:06d}.png"), frame[..., ::-1])
     res = CliRunner().invoke(main, ["odometry", str(folder), "--out", str(tmp_path / "out"), "--model",
-                                    str(tiny_model_dir), "--backend", "onnxruntime", "--centre-principal-point"])
+                                    str(tiny_model_dir), "--backend", "onnxruntime", "--centre-principal-point",
+                                    "--method", "network"])
     assert res.exit_code == 0, res.output
     np.testing.assert_allclose(read_kitti_poses(tmp_path / "out" / "poses_kitti.txt"), expected, atol=1e-5)
 

@@ -92,4 +92,4 @@ def test_the_python_api_passes_both_options_on(tiny_model_dir: Path) -> None:
     from undemon.runtime.odometry import chain_trajectory
 
     expected = np.array(list(chain_trajectory(model.pose_source(), frames, both_directions=True)))
-    np.testing.assert_allclose(model.odometry(frames).poses, expected, atol=1e-12)
+    np.testing.assert_allclose(model.odometry(frames, method="network").poses, expected, atol=1e-12)
