@@ -3,11 +3,13 @@ calls (where curl is installed) and the WebSocket snippet, whose path length is 
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -26,10 +28,23 @@ def _section() -> str:
 server = server_fixture("--workers", "1")
 
 
+@functools.lru_cache(maxsize=1)
 def _cli_path_length() -> str:
-    """The path length (m, as printed) of the README's verbatim ``undemon-infer odometry`` output."""
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    return re.search(r"^odometry: \d+ frames, .*?path length ([0-9.]+) m;", text, re.M).group(1)
+    """The path length (m, as printed) of ``undemon-infer odometry`` on the sample's frames, run here.
+
+    The frames alone, as the server receives them: without the sequence's calib.txt both take the
+    model's training camera fitted to the frames (the geometric steps use the camera). Run on this
+    machine, because the depth network's int8 kernels, and so the geometric steps, differ a little
+    between CPUs (11.40 m with VNNI, 11.29 m as an AVX2-only CPU, with calib.txt)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        frames = Path(tmp) / "frames"
+        shutil.copytree(ROOT / "samples" / "sequence" / "image_2", frames)
+        shutil.copy(ROOT / "samples" / "sequence" / "times.txt", frames / "times.txt")
+        proc = subprocess.run([str(Path(sys.executable).parent / "undemon-infer"), "odometry", str(frames),
+                               "--out", str(Path(tmp) / "out")], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "training camera" in proc.stderr + proc.stdout  # the server's camera for frames without intrinsics
+    return re.search(r"^odometry: \d+ frames, .*?path length ([0-9.]+) m;", proc.stderr + proc.stdout, re.M).group(1)
 
 
 def _here(text: str, server: ServerProcess) -> str:
