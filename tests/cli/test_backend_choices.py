@@ -3,7 +3,6 @@ accepts each of them (the bundled model, on each backend that is installed)."""
 
 from __future__ import annotations
 
-import importlib.util
 import subprocess
 import sys
 
@@ -16,6 +15,7 @@ from undemon.cli.bench import main as bench_main
 from undemon.cli.infer import main as infer_main
 from undemon.cli.serve import main as serve_main
 from undemon.runtime.backends import BACKENDS as RUNTIME_BACKENDS
+from undemon.runtime.backends import openvino_available
 
 
 def _backend_choices(command: click.Command) -> tuple[str, ...]:
@@ -34,7 +34,7 @@ def test_every_backend_option_takes_the_runtime_backends(name: str, command: cli
 
 @pytest.mark.parametrize("backend", CHOICES)
 def test_the_model_loader_accepts_every_backend_choice(backend: str) -> None:
-    if backend == "openvino" and importlib.util.find_spec("openvino") is None:
+    if backend == "openvino" and not openvino_available():
         pytest.skip("openvino is not installed")
     model = ud.Model.load(backend=backend, threads=1)
     ran_on = model.describe().split(",", 1)[0]

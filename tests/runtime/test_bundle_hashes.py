@@ -20,6 +20,7 @@ from cli_checks import one_line_error, run
 from undemon.cli.infer import main as infer_main
 from undemon.errors import ModelError
 from undemon.runtime import bundle
+from undemon.runtime.backends import openvino_available
 from undemon.runtime.bundle import ModelBundle, default_model_dir
 
 INFER = "from undemon.cli.infer import main; import sys; sys.argv[0] = 'undemon-infer'; main()"
@@ -74,8 +75,8 @@ def test_a_garbage_file_without_a_recorded_hash_gives_no_backend_noise(tiny_mode
     _edit_summary(folder, lambda d: d.pop("files"))
     _garble(folder / "disp.onnx")
     for backend in ("onnxruntime", "openvino"):
-        if backend == "openvino":
-            pytest.importorskip("openvino")
+        if backend == "openvino" and not openvino_available():
+            continue  # a plain onnxruntime install: its own check is the one above
         proc = _infer_process(folder, _image(tmp_path), tmp_path / "out", "--precision", "fp32", "--backend", backend)
         assert proc.returncode == 2, proc.stderr
         assert proc.stderr.splitlines() == [proc.stderr.strip()], proc.stderr
