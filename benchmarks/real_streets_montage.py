@@ -1,6 +1,6 @@
 """The nine real frames' figures of one ``benchmarks/real_streets.py`` run in one picture, 3 x 3.
 
-    python benchmarks/real_streets_montage.py RUN_FOLDER OUT.png [--scale 0.5]
+    python benchmarks/real_streets_montage.py RUN_FOLDER OUT.png|OUT.jpg [--scale 0.5]
 
 Each tile is the run's ``frame_NNNNNN.png`` (image | LiDAR | prediction | error, top to bottom),
 resized by ``--scale`` under a label with the frame's id and its Abs Rel from the run's figures.json.
