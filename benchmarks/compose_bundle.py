@@ -7,7 +7,7 @@ exactly DEPTH_BUNDLE's depth and POSE_BUNDLE's poses. disp.onnx (and disp_int8.o
 from DEPTH_BUNDLE byte for byte, pose.onnx from POSE_BUNDLE; model.json is DEPTH_BUNDLE's with the
 pose file's entry and equivalence checks taken from POSE_BUNDLE's, and ``pose_source`` naming the
 checkpoint, step and configuration the pose net was exported from. Both exports must share the
-snippet, camera and baseline (their ONNX metadata is compared); the two networks may run at
+snippet, camera and baseline (their ONNX metadata is compared, the baseline as a number); the two networks may run at
 different input sizes (a depth network exported at 256x512 beside a 128x256 pose network), and
 then the cameras are compared at the depth network's size.
 """
@@ -23,7 +23,7 @@ import onnx
 from undemon.atomic import atomic_write_text
 from undemon.camera import Camera
 
-_SHARED = ("snippet", "target_index", "baseline_m", "rotation_convention", "input_convention")
+_SHARED = ("snippet", "target_index", "rotation_convention", "input_convention")
 _CAMERA = ("fx_px", "fy_px", "cx_px", "cy_px")
 
 
@@ -41,6 +41,8 @@ def main(depth_dir: Path, pose_dir: Path, out: Path) -> None:
     p_sum = json.loads((pose_dir / "model.json").read_text())
     d_meta, p_meta = _meta(depth_dir / "disp.onnx"), _meta(pose_dir / "pose.onnx")
     differ = [k for k in _SHARED if d_meta.get(k) != p_meta.get(k)]
+    if abs(float(d_meta["baseline_m"]) - float(p_meta["baseline_m"])) > 1e-9 * float(d_meta["baseline_m"]):
+        differ.append("baseline_m")  # as numbers: 0.54 and 0.540000000000121 are one rig
     d_cam, p_cam = _camera(d_meta), _camera(p_meta).scaled(_camera(d_meta).width, _camera(d_meta).height)
     differ += [k for k, a, b in zip(_CAMERA, (d_cam.fx, d_cam.fy, d_cam.cx, d_cam.cy),
                                     (p_cam.fx, p_cam.fy, p_cam.cx, p_cam.cy)) if abs(a - b) > 1e-6 * max(1.0, abs(a))]
