@@ -7,7 +7,7 @@ Each file is written atomically (``undemon.atomic``, through the leaf writers of
 
 Depth (``undemon-infer depth --save``): ``NpySink``, ``Depth16Sink``, ``ColorSink``, ``PlySink``
 (``depth_sinks`` builds them from the ``--save`` kinds), wrapped in ``RecordedSinks`` (the record
-of the input behind the outputs, ``undemon.eval.prediction_source``); ``InvalidPixels`` counts and
+of the input behind the outputs, ``undemon.formats.prediction_source``); ``InvalidPixels`` counts and
 reports the pixels without a depth.
 
 A new output (a bag writer, a queue to another process) is one more class with ``write`` and
@@ -20,7 +20,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Protocol
 
-from undemon.eval.prediction_source import forget_source, write_source
+from undemon.formats.prediction_source import forget_source, write_source
 from undemon.runtime.depth import DepthResult
 from undemon.runtime.image import to_rgb8
 from undemon.runtime.sources import Frame

@@ -158,7 +158,7 @@ def test_eval_depth_refuses_the_predictions_of_another_drive(tmp_path: Path, tin
     undemon-eval depth refuse it in one line naming the file; drive 1's own folder is scored, and a
     folder without records (an older undemon-infer) is scored by name, with a note."""
     from undemon.data.synth import generate
-    from undemon.eval.prediction_source import SOURCES_DIR
+    from undemon.formats.prediction_source import SOURCES_DIR
 
     root = tmp_path / "raw"
     generate(root, layout="raw", sequences=2, frames=2, height=128, width=256, seed=2, photos=False)

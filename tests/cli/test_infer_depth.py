@@ -11,8 +11,9 @@ import pytest
 from click.testing import CliRunner
 
 from undemon.cli.infer import main
-from undemon.eval.prediction_source import SOURCES_DIR, file_sha256, read_source
 from undemon.formats import read_depth_png, write_odometry_calib
+from undemon.formats.prediction_source import SOURCES_DIR, read_source
+from undemon.model_format import file_sha256
 
 FX = 300.0
 

@@ -6,7 +6,7 @@ ground truth's size, for split line ``i``; pixels without a prediction are NaN i
 
 * a folder written by ``undemon-infer depth --out DIR``: ``DIR/STEM_depth.npy`` per split image
   (STEM = the image's file name without extension; depth in metres, NaN invalid), each checked
-  against the record of the image it was predicted from (``undemon.eval.prediction_source``);
+  against the record of the image it was predicted from (``undemon.formats.prediction_source``);
 * one ``.npy`` [N, H, W] (or [H, W] for one image): disparity as a fraction of width, or depth in
   metres when the file name ends in ``_depth.npy`` (as ``undemon-infer`` names them) or
   ``kind="depth"``;
@@ -32,7 +32,7 @@ import numpy as np
 from undemon.disparity import disparity_px_from_depth
 from undemon.errors import BadInputError
 from undemon.eval.depth_data import DepthSample, disparity_to_depth, load_predictions
-from undemon.eval.prediction_source import check_source, missing_records_note, read_source
+from undemon.formats.prediction_source import check_source, missing_records_note, read_source
 
 __all__ = ["Predictor", "INFER_DEPTH_SUFFIX", "file_predictor", "folder_predictor", "model_predictor",
            "predictor_for"]

@@ -1,4 +1,4 @@
-"""The record of each prediction's image (``undemon.eval.prediction_source``): the same bytes match
+"""The record of each prediction's image (``undemon.formats.prediction_source``): the same bytes match
 wherever the data set lies; other bytes, a changed file or a video's frame are refused naming the
 prediction; a broken record is refused naming itself."""
 
@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from undemon.errors import BadInputError
-from undemon.eval.prediction_source import (
+from undemon.formats.prediction_source import (
     SOURCES_DIR,
     check_source,
     forget_source,

@@ -12,35 +12,25 @@ image; outputs written before the record existed have none and are matched by na
 
 from __future__ import annotations
 
-import hashlib
 import json
 from collections.abc import Sequence
 from pathlib import Path
 
 from undemon.atomic import atomic_write_text
 from undemon.errors import BadInputError
+from undemon.model_format import file_sha256  # the one file hash of the package
 from undemon.wording import counted
 
-__all__ = ["SOURCES_DIR", "record_path", "file_sha256", "forget_source", "write_source", "read_source",
+__all__ = ["SOURCES_DIR", "record_path", "forget_source", "write_source", "read_source",
            "check_source", "missing_records_note"]
 
 #: the folder of the records, inside the output folder (hidden: it is no output of its own)
 SOURCES_DIR = ".undemon-sources"
-_CHUNK = 1 << 20
 
 
 def record_path(folder: Path, stem: str) -> Path:
     """The record of the outputs ``STEM_*`` in ``folder``."""
     return Path(folder) / SOURCES_DIR / f"{stem}.json"
-
-
-def file_sha256(path: Path) -> str:
-    """SHA-256 (hex) of a file's bytes, read in 1 MiB chunks."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(_CHUNK), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
 
 
 def forget_source(folder: Path, stem: str) -> None:
