@@ -29,6 +29,8 @@ def main() -> None:
     ap.add_argument("--label", default="model")
     args = ap.parse_args()
     d = args.eval_dir
+    print(f"A summary, not a raw output: built by benchmarks/eval_tables.py from the JSON files of {args.eval_dir}.")
+    print()
     print("| set | predictor | Abs Rel | Sq Rel | RMSE m | RMSE log | d<1.25 | d<1.25^2 | d<1.25^3 |")
     print("|---|---|---|---|---|---|---|---|---|")
     for s in ("heldout", "heldout-wide"):
