@@ -55,7 +55,7 @@ from undemon.disparity import depth_from_disparity_px, invalid_mask
 from undemon.errors import BadInputError, OutputError, UndemonError, first_line
 from undemon.eval.depth_data import object_samples, object_split
 from undemon.eval.depth_metrics import crop_mask, evaluate_depth_map, evaluate_depth_maps
-from undemon.eval.plots import draw_trajectory
+from undemon.plots import draw_trajectory
 from undemon.eval.pose_metrics import evaluate_trajectory, path_length
 from undemon.eval.report import jsonable
 from undemon.formats import read_depth_png, read_disparity_png, read_kitti_poses, read_object_calib, read_split

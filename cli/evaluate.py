@@ -125,11 +125,15 @@ def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int,
     folder that does not hold the ``frames`` poses of ``gt_path`` is refused before the run. The
     windows are None for the geometric methods (their steps are not the pose network's)."""
     from undemon.cli.common import log, note_if_not_centred, progress_wrapper
+    from undemon.eval.pose_windows import WindowRecorder
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.depth import DepthEstimator
+    from undemon.runtime.estimators import MotionFrames
     from undemon.runtime.inputs import open_sequence
     from undemon.runtime.motion import PoseNetSource
-    from undemon.runtime.odometry_job import trajectory_and_windows
+    from undemon.runtime.odometry import check_sequence_length
+    from undemon.runtime.odometry_job import run_odometry
+    from undemon.runtime.pose_sinks import Trajectory
 
     seq = open_sequence(seq_dir)
     seq.check_frame_count(frames, gt_path)
@@ -138,8 +142,13 @@ def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int,
     source = PoseNetSource(bundle, mirror_average=mirror_average, centre_principal_point=centre_principal_point)
     note_if_not_centred(centre_principal_point, source)
     depth = DepthEstimator(bundle, mirror_average=mirror_average) if geometric else None
-    return trajectory_and_windows(seq, source, wrap=progress_wrapper("odometry"), both_directions=both_directions,
-                                  method=method, depth=depth, log=log if geometric else lambda _m: None)
+    recorder = WindowRecorder(source) if not geometric else None
+    motion = MotionFrames(recorder or source, method, depth, both_directions=both_directions, sequence_name=seq.source)
+    trajectory = Trajectory()
+    check_sequence_length(seq, int(source.snippet))
+    run_odometry(seq.frame_source, motion, [trajectory], wrap=progress_wrapper("odometry"),
+                 log=log if geometric else lambda _m: None)
+    return trajectory.poses, recorder.windows() if recorder is not None else None
 
 
 @main.command(epilog=POSE_EXAMPLES, context_settings=CONTEXT)
@@ -172,10 +181,11 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
          plot_path: Path | None, mirror_average: bool, both_directions: bool, centre_principal_point: bool,
          method: str | None) -> None:
     """Pose metrics of predicted trajectories against KITTI ground truth, per sequence and mean."""
-    from undemon.eval.plots import check_plot_name, save_trajectory_panels
+    from undemon.eval.plots import save_trajectory_panels
     from undemon.eval.pose_metrics import MOTION_KEYS, POSE_METRIC_KEYS, SFM_SNIPPET_KEYS, evaluate_trajectory
     from undemon.eval.report import write_json
     from undemon.eval.tables import format_pose_table, mean_over_sequences
+    from undemon.plots import check_plot_name
 
     if seq_dir is not None:
         if preds or len(gts) != 1:

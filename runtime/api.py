@@ -12,24 +12,27 @@ The depth and pose networks are opened on first use and kept.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from undemon.camera import Camera
-from undemon.eval.pose_metrics import path_length
 from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD
 from undemon.runtime.bundle import ModelBundle
 from undemon.runtime.depth import DepthEstimator, DepthResult
+from undemon.runtime.estimators import MotionFrames
 from undemon.runtime.image import ChannelOrder, read_image
 from undemon.runtime.inputs import open_sequence
-from undemon.runtime.intrinsics import resolve_camera
 from undemon.runtime.motion import PoseNetSource
 from undemon.runtime.odometer import DepthOdometer, check_method, make_odometer, needs_depth
 from undemon.runtime.odometry import Odometry, check_frame_count, check_sequence_length
-from undemon.runtime.sources import CameraRule, ImageFile
+from undemon.runtime.odometry_job import run_odometry
+from undemon.runtime.pose_sinks import FrameNames
+from undemon.runtime.pose_sinks import Trajectory as TrajectorySink
+from undemon.runtime.sources import CameraRule, FrameList, FrameSource, ImageFile
+from undemon.trajectory import path_length
 
 __all__ = ["Model", "Trajectory", "ImageLike"]
 
@@ -166,31 +169,19 @@ class Model:
         KITTI calibration file where there is one, else the training camera fitted to the frames.
         """
         check_method(method)
-        camera = None
+        pose_source = self._pose_source()
         if isinstance(frames, (str, os.PathLike)):
             seq = open_sequence(frames)
-            source = self._pose_source()
-            check_sequence_length(seq, source.snippet)
-            names = tuple(p.stem for p in seq.files) if seq.files else None
-            images: Iterable[np.ndarray] = seq
-            labels = [str(p) for p in seq.files] or None
-            whole = seq.source
-            if seq.files and needs_depth(method):
-                first = read_image(seq.files[0])
-                camera = resolve_camera(seq.files[0], first.shape[1], first.shape[0], None,
-                                        self._depth_estimator().metadata.camera)
+            check_sequence_length(seq, pose_source.snippet)
+            source: FrameSource = seq.frame_source
+            name: object = seq.source
         else:
-            items = list(frames)
-            source = self._pose_source()
-            check_frame_count(len(items), source.snippet, "the frame list")
-            names = tuple(Path(f).stem if not isinstance(f, np.ndarray) else str(i) for i, f in enumerate(items))
-            images = (_image(f) for f in items)
-            labels = [f"frame {i}" if isinstance(f, np.ndarray) else str(f) for i, f in enumerate(items)]
-            whole = "the frame list"
-        odo = self.odometer(method, camera)
-        poses = []
-        for i, image in enumerate(images):  # mixed sizes are refused, as undemon-infer odometry does
-            poses += odo.push(image, name=labels[i] if labels else f"frame {i}")
-        poses += odo.finish(whole)
-        poses = np.stack(poses)
-        return Trajectory(poses, names if names is not None else tuple(f"{i:06d}" for i in range(len(poses))))
+            items = [f if isinstance(f, (str, os.PathLike)) else _image(f) for f in frames]
+            check_frame_count(len(items), pose_source.snippet, "the frame list")
+            source = FrameList(items)
+            name = "the frame list"
+        depth = self._depth_estimator() if needs_depth(method) else None
+        motion = MotionFrames(pose_source, method, depth, both_directions=self.both_directions, sequence_name=name)
+        trajectory, names = TrajectorySink(), FrameNames()
+        run_odometry(source, motion, [trajectory, names])
+        return Trajectory(trajectory.poses, tuple(names.names))

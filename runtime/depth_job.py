@@ -1,8 +1,8 @@
 """``undemon-infer depth`` as a library call: many images / videos -> depth files in one folder.
 
 The run is the job runner's (``undemon.runtime.job.run_job``): frames from the inputs
-(``undemon.runtime.sources.Inputs``), the depth network (``DepthEstimator``), the ``--save`` kinds'
-sinks with the record of each output's input (``undemon.runtime.sinks``). Decoding and
+(``undemon.runtime.sources.Inputs``), the depth network (``undemon.runtime.estimators.DepthFrames``),
+the ``--save`` kinds' sinks with the record of each output's input (``undemon.runtime.sinks``). Decoding and
 preprocessing run on ``decode_workers()`` prefetch threads, depth (resized to the image, metres)
 is written on a writer thread: the main thread only runs the network, which is rarely kept waiting.
 """
@@ -13,9 +13,11 @@ import re
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from undemon.errors import BadInputError
-from undemon.runtime.depth import DepthEstimator
+from undemon.runtime.depth import DepthEstimator, DepthResult
+from undemon.runtime.estimators import DepthFrames
 from undemon.runtime.intrinsics import CameraFlags
 from undemon.runtime.job import JobSummary, run_job
 from undemon.runtime.sinks import InvalidPixels, RecordedSinks, depth_sinks, first_output_name
@@ -46,12 +48,24 @@ class DepthJobSummary(JobSummary):
     images_with_invalid: int = 0
 
 
-def plan_outputs(items: Sequence[InputItem], out_dir: Path, save: Sequence[str] = DEFAULT_SAVE) -> None:
+def plan_outputs(items: Sequence[InputItem], out_dir: Path, save: Sequence[str] = DEFAULT_SAVE,
+                 mcap: Path | None = None) -> None:
     """Refuse runs that would overwrite an input or write two inputs to the same names.
 
+    ``save``: the kinds written per frame (none: only ``mcap``, the run's MCAP file, if any).
+
     Raises:
-        BadInputError: two inputs share a stem, or an output would replace an input file.
+        BadInputError: two inputs share a stem, or an output would replace an input file (or,
+            for ``mcap``, lie inside an input folder).
     """
+    if mcap is not None:
+        target = mcap.resolve()
+        for item in items:
+            source = item.path.resolve()
+            if target == source or source in target.parents:
+                raise BadInputError(f"{mcap}: is (or lies inside) the input {item.path}; choose another --mcap")
+    if not save:
+        return
     stems: dict[str, Path] = {}
     for item in items:
         stem = item.path.stem
@@ -76,11 +90,14 @@ def plan_outputs(items: Sequence[InputItem], out_dir: Path, save: Sequence[str] 
 def run_depth_job(inputs: FrameSource | Sequence[InputItem], out_dir: Path, estimator: DepthEstimator, *,
                   flags: CameraFlags | None = None, save: Sequence[str] = DEFAULT_SAVE, ply_stride: int = 1,
                   skip_bad: bool = False, log: Callable[[str], None] = lambda _m: None,
-                  wrap: Callable[[Iterable, int], Iterable] | None = None) -> DepthJobSummary:
+                  wrap: Callable[[Iterable, int], Iterable] | None = None, mcap: Path | None = None) -> DepthJobSummary:
     """Estimate and write depth for every image and video frame of ``inputs`` into ``out_dir``.
 
-    ``inputs``: a frame source (``undemon.runtime.sources``: ``Inputs``, ...) or input items;
-    ``save``: the outputs per image (``undemon.runtime.writers.SAVE_KINDS``).
+    ``inputs``: a frame source (``undemon.runtime.sources``: ``Inputs``, ...; a bag,
+    ``undemon.runtime.bag``) or input items; ``save``: the outputs per image
+    (``undemon.runtime.writers.SAVE_KINDS``; empty: none); ``mcap``: also every frame's depth and
+    camera into this one ROS 2 MCAP file (``undemon.runtime.mcap_sink``), which appears only when
+    the run completes.
 
     ``log`` gets a line the first time each camera source is used (and for images with invalid
     pixels); ``wrap(iterable, total)`` may wrap the frame iterator (a progress bar).
@@ -91,13 +108,43 @@ def run_depth_job(inputs: FrameSource | Sequence[InputItem], out_dir: Path, esti
     listed in ``summary.skipped``; BadInputError only when every input was skipped.
     """
     source = Inputs.of_items(inputs) if isinstance(inputs, Sequence) else inputs
-    plan_outputs(source.items(), out_dir, save)
-    invalid = InvalidPixels(log, first_output_name(save))
-    sinks = [RecordedSinks(out_dir, depth_sinks(out_dir, save, ply_stride)), invalid]
+    plan_outputs(source.items(), out_dir, save, mcap)
+    run_file = None
+    if mcap is not None:
+        from undemon.runtime.mcap_sink import McapDepthSink
+
+        run_file = McapDepthSink(mcap)
+    invalid = InvalidPixels(log, first_output_name(save) if save else lambda frame: f"{mcap} ({frame.name})")
+    sinks: list[Any] = [RecordedSinks(out_dir, depth_sinks(out_dir, save, ply_stride))] if save else []
+    sinks += [invalid] + ([_EndedByTheJob(run_file)] if run_file is not None else [])
     summary = DepthJobSummary()
     try:
-        run_job(source, estimator, sinks, CameraRule(flags, estimator.metadata.camera), skip_bad=skip_bad,
+        run_job(source, DepthFrames(estimator), sinks, CameraRule(flags, estimator.metadata.camera), skip_bad=skip_bad,
                 workers=decode_workers(), log=log, wrap=wrap, summary=summary)
+        if run_file is not None:
+            run_file.end()
     finally:
         summary.invalid_pixels, summary.images_with_invalid = invalid.pixels, invalid.frames
+        if run_file is not None:
+            run_file.close()
     return summary
+
+
+class _EndedByTheJob:
+    """A sink of the whole run (one file) as the runner sees it: each frame's ``write``, and ``end``
+    when the runner calls it; ``run_depth_job`` ends it after a complete run and closes it in any
+    case (without ``end``, removing its unfinished file)."""
+
+    def __init__(self, sink: Any) -> None:
+        self.sink = sink
+
+    def write(self, frame: Any, result: DepthResult) -> None:
+        """The sink's write."""
+        self.sink.write(frame, result)
+
+    def end(self, tail: Any = None) -> None:
+        """The sink's end (once: a second call does nothing)."""
+        self.sink.end(tail)
+
+    def close(self) -> None:
+        """Left to ``run_depth_job``, after its ``end``."""

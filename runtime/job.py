@@ -7,7 +7,8 @@ that decodes in order, a video), runs the network on the calling thread, and tur
 output into a result and hands it to every sink on one background writer thread
 (``undemon.runtime.pipeline``). It resolves each frame's camera from its input's rule, prints the
 camera line the first time each camera is used, skips bad input with ``skip_bad``, stops cleanly on
-Ctrl-C / SIGTERM (every file written is complete) and closes every sink once, however the run ends.
+Ctrl-C / SIGTERM (the results computed before it are handed to the sinks, every file written is
+complete) and closes every sink once, however the run ends.
 
 Any source and any sinks fit: a new input or output is a class in ``sources`` or ``sinks``, not a
 new job. The frames come in the source's order with their timestamps, as a sequence job needs.
@@ -34,19 +35,25 @@ __all__ = ["Estimator", "JobSummary", "run_job"]
 
 
 class Estimator(Protocol):
-    """What the runner runs per frame, in three steps (``undemon.runtime.depth.DepthEstimator``)."""
+    """What the runner runs per frame, in three steps, and once after the last frame
+    (``undemon.runtime.estimators``: ``DepthFrames``, ``MotionFrames``)."""
 
-    def network_input(self, image: np.ndarray, *, name: str) -> np.ndarray:
+    def network_input(self, image: np.ndarray, *, name: str) -> Any:
         """The network's input of a decoded frame (thread-safe: on the decoding threads);
         BadInputError naming ``name`` for a frame it cannot take."""
         ...
 
-    def run_network(self, x: np.ndarray) -> np.ndarray:
-        """The network's output (on the calling thread, frame after frame)."""
+    def run(self, frame: Frame, x: Any, camera: Camera) -> Any:
+        """The network's output for ``frame`` (on the calling thread, frame after frame, in order)."""
         ...
 
-    def result(self, raw: np.ndarray, width: int, height: int, camera: Camera) -> Any:
+    def result(self, raw: Any, width: int, height: int, camera: Camera) -> Any:
         """The result at the frame's ``width`` x ``height`` (on the writer thread): what the sinks take."""
+        ...
+
+    def finish(self) -> Any:
+        """The results that only the end of the source gives (the last poses of a sequence), or None;
+        on the calling thread after the last frame, handed to every sink's ``end``."""
         ...
 
 
@@ -101,6 +108,12 @@ def _finish(estimator: Estimator, sinks: Sequence[Sink], frame: Frame, raw: np.n
         sink.write(frame, result)
 
 
+def _end(sinks: Sequence[Sink], tail: Any) -> None:
+    """On the writer thread, after every frame's results: the run is complete."""
+    for sink in sinks:
+        sink.end(tail)
+
+
 def _close(sinks: Sequence[Sink]) -> None:
     """Close every sink once; the first error is raised after all were closed."""
     error: BaseException | None = None
@@ -116,8 +129,8 @@ def _close(sinks: Sequence[Sink]) -> None:
 class _Run:
     """One run's state on the calling thread: the summary, the log, the skip rule."""
 
-    def __init__(self, summary: JobSummary, skip_bad: bool, log: Callable[[str], None]) -> None:
-        self.summary, self.skip_bad, self.log = summary, skip_bad, log
+    def __init__(self, summary: JobSummary, skip_bad: bool, log: Callable[[str], None], camera_lines: bool) -> None:
+        self.summary, self.skip_bad, self.log, self.camera_lines = summary, skip_bad, log, camera_lines
 
     def skip(self, frame: Frame, exc: BadInputError) -> None:
         """Record and report a skipped input."""
@@ -136,7 +149,7 @@ class _Run:
             self.skip(frame, exc)
             return None
         cameras = self.summary.cameras
-        if camera.source not in cameras:
+        if camera.source not in cameras and self.camera_lines:
             for line in camera_log_lines(camera):
                 self.log(line)
         cameras[camera.source] = cameras.get(camera.source, 0) + 1
@@ -145,7 +158,8 @@ class _Run:
 
 def run_job(source: FrameSource, estimator: Estimator, sinks: Sequence[Sink], rule: CameraRule, *,
             skip_bad: bool = False, workers: int = 1, log: Callable[[str], None] = lambda _m: None,
-            wrap: Callable[[Iterable, int], Iterable] | None = None, summary: JobSummary | None = None) -> JobSummary:
+            wrap: Callable[[Iterable, int], Iterable] | None = None, summary: JobSummary | None = None,
+            camera_lines: bool = True) -> JobSummary:
     """Run ``estimator`` on every frame of ``source`` and hand each result to ``sinks`` in order.
 
     Args:
@@ -157,18 +171,21 @@ def run_job(source: FrameSource, estimator: Estimator, sinks: Sequence[Sink], ru
         log: gets the camera lines and the skipped inputs; ``wrap(frames, total)`` may wrap the
             frames (a progress bar).
         summary: filled and returned (a ``JobSummary`` subclass with the sinks' own totals, say).
+        camera_lines: log each camera the first time it is used (off for a run that takes no
+            intrinsics: its calibration files are still checked).
 
-    Raises BadInputError when every input was skipped. Every sink is closed once, also after an
-    error or an interrupt (``KeyboardInterrupt``, SIGTERM).
+    After the last frame the estimator's ``finish`` result goes to every sink's ``end`` (only when
+    the run completes). Raises BadInputError when every input was skipped. Every sink is closed
+    once, also after an error or an interrupt (``KeyboardInterrupt``, SIGTERM).
     """
-    run = _Run(summary if summary is not None else JobSummary(), skip_bad, log)
+    run = _Run(summary if summary is not None else JobSummary(), skip_bad, log, camera_lines)
     start = time.perf_counter()
     total = source.count(skip_bad) if wrap is not None else 0
     workers = 1 if source.decodes_in_order else workers
     try:
         with sigterm_as_interrupt(), opencv_threads(IO_OPENCV_THREADS), \
                 Prefetch(source.frames(rule, skip_bad), _loader(estimator, skip_bad), label=lambda f: str(f.path),
-                         workers=workers) as prefetch, BackgroundWriter() as writer:
+                         workers=workers) as prefetch, BackgroundWriter(finish_on_interrupt=True) as writer:
             for frame, x in (prefetch if wrap is None else wrap(prefetch, total)):
                 if frame.error is not None:
                     run.skip(frame, frame.error)
@@ -177,14 +194,15 @@ def run_job(source: FrameSource, estimator: Estimator, sinks: Sequence[Sink], ru
                 if camera is None:
                     continue
                 t0 = time.perf_counter()
-                raw = estimator.run_network(x)
+                raw = estimator.run(frame, x, camera)
                 run.summary.model_seconds += time.perf_counter() - t0
                 writer.submit(_finish, estimator, sinks, frame, raw, camera, label=f"outputs of {frame.path}")
                 run.summary.images += 1
+            skipped = run.summary.skipped
+            if run.summary.images == 0 and skipped:
+                raise BadInputError(f"no readable input: all {len(skipped)} skipped (first: {skipped[0][1]})")
+            writer.submit(_end, sinks, estimator.finish(), label="the end of the run")
     finally:
         _close(sinks)
     run.summary.seconds = time.perf_counter() - start
-    skipped = run.summary.skipped
-    if run.summary.images == 0 and skipped:
-        raise BadInputError(f"no readable input: all {len(skipped)} skipped (first: {skipped[0][1]})")
     return run.summary

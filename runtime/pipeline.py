@@ -208,7 +208,9 @@ class BackgroundWriter:
     As a context manager: a normal exit waits for every task (``close``), and so does an exit by
     an error (the outputs of the items before it are written; the error in flight wins over the
     writer's); an exit by ``KeyboardInterrupt`` (or another non-``Exception``) drops the waiting
-    tasks and waits only for the running one (``abort``).
+    tasks and waits only for the running one (``abort``), or with ``finish_on_interrupt`` runs the
+    few waiting ones too (at most ``depth``: what was computed is written; a second interrupt
+    while they run aborts).
 
     Args:
         depth: tasks waiting at most (>= 1).
@@ -216,9 +218,10 @@ class BackgroundWriter:
     """
 
     def __init__(self, depth: int = DEFAULT_DEPTH, *, error_class: type[UndemonError] = OutputError,
-                 name: str = "undemon-writer") -> None:
+                 name: str = "undemon-writer", finish_on_interrupt: bool = False) -> None:
         if depth < 1:
             raise ValueError(f"depth must be >= 1, got {depth}")
+        self._finish_on_interrupt = finish_on_interrupt
         self._error_class = error_class
         self._queue: queue.Queue[tuple[Callable[..., Any], tuple[Any, ...], str] | None] = queue.Queue(maxsize=depth)
         self._error: BaseException | None = None
@@ -299,7 +302,7 @@ class BackgroundWriter:
                  tb: TracebackType | None) -> None:
         if exc_type is None:
             self.close()
-        elif issubclass(exc_type, Exception):
+        elif issubclass(exc_type, Exception) or self._finish_on_interrupt:
             with contextlib.suppress(Exception):
                 self.close()
         else:

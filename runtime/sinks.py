@@ -1,14 +1,17 @@
-"""Sinks: where a run's results go, one ``write(frame, result)`` per frame in order, then ``close()``.
+"""Sinks: where a run's results go, one ``write(frame, result)`` per frame in order, ``end(tail)``
+when the run completed, then ``close()``.
 
 The job runner (``undemon.runtime.job``) calls every sink of a run on its writer thread, in the
-order given, frame after frame; ``close`` once at the end (also after an error or an interrupt).
+order given, frame after frame, then ``end`` once with what only the end of the source gives (None
+for depth; a sequence's last poses); ``close`` once at the end (also after an error or an
+interrupt, when ``end`` was not called).
 Each file is written atomically (``undemon.atomic``, through the leaf writers of
 ``undemon.runtime.writers``): a failing or interrupted write leaves no partial file.
 
 Depth (``undemon-infer depth --save``): ``NpySink``, ``Depth16Sink``, ``ColorSink``, ``PlySink``
 (``depth_sinks`` builds them from the ``--save`` kinds), wrapped in ``RecordedSinks`` (the record
 of the input behind the outputs, ``undemon.formats.prediction_source``); ``InvalidPixels`` counts and
-reports the pixels without a depth.
+reports the pixels without a depth. The sinks of a sequence's motion: ``undemon.runtime.pose_sinks``.
 
 A new output (a bag writer, a queue to another process) is one more class with ``write`` and
 ``close`` and its test in ``tests/runtime/test_sinks.py``; the runner does not change.
@@ -18,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 from undemon.formats.prediction_source import forget_source, write_source
 from undemon.runtime.depth import DepthResult
@@ -40,10 +43,14 @@ __all__ = ["Sink", "FileSink", "NpySink", "Depth16Sink", "ColorSink", "PlySink",
 
 
 class Sink(Protocol):
-    """Takes each frame's result in order; ``close`` once when the run ends."""
+    """Takes each frame's result in order; ``end`` when the run completed; ``close`` once when it ends."""
 
-    def write(self, frame: Frame, result: DepthResult) -> None:
+    def write(self, frame: Frame, result: Any) -> None:
         """Write (or send) the result of ``frame``."""
+        ...
+
+    def end(self, tail: Any) -> None:
+        """The run completed: ``tail`` is the estimator's result after the last frame (or None)."""
         ...
 
     def close(self) -> None:
@@ -70,6 +77,9 @@ class FileSink:
     def save(self, path: Path, frame: Frame, result: DepthResult) -> None:
         """Write ``path`` atomically."""
         raise NotImplementedError
+
+    def end(self, tail: Any) -> None:
+        """Nothing more: each file is complete when ``write`` returns."""
 
     def close(self) -> None:
         """Nothing to release: each file is complete when ``write`` returns."""
@@ -140,6 +150,11 @@ class RecordedSinks:
             sink.write(frame, result)
         write_source(self.out_dir, frame.name, frame.path, video_frame=frame.video_frame)
 
+    def end(self, tail: Any) -> None:
+        """The sinks' end."""
+        for sink in self.sinks:
+            sink.end(tail)
+
     def close(self) -> None:
         """Close the sinks."""
         for sink in self.sinks:
@@ -162,6 +177,9 @@ class InvalidPixels:
             self.frames += 1
             self.log(f"{frame.path}: {result.n_invalid} invalid pixels (non-finite disparity) in "
                      f"{self.first_output(frame)}")
+
+    def end(self, tail: Any) -> None:
+        """Nothing more."""
 
     def close(self) -> None:
         """Nothing to release."""

@@ -10,7 +10,8 @@ Single inputs: ``ImageFile``, ``VideoFile``. Many inputs (``undemon-infer depth 
 ``Folder``, ``Glob`` and ``Inputs`` (files, folders and patterns, in order, without duplicates).
 Sequences (odometry, ``Model.odometry``): ``FrameFolder`` (any folder of frames, natural order),
 ``KittiSequence`` (KITTI odometry ``SEQ/image_2`` or raw ``DRIVE/image_02/data``), ``PlainRig``
-(a plain stereo folder's ``left/``); ``open_source`` picks one for a path.
+(a plain stereo folder's ``left/``); ``open_source`` picks one for a path. ``FrameList``: frames a
+program holds (arrays or paths, ``Model.odometry``).
 
 A new input (a ROS 2 bag, say) is one more class here with ``frames``, ``count``, ``items`` and
 ``decodes_in_order`` (a bag decodes its messages in order, as a video does) and its test in
@@ -48,7 +49,8 @@ from undemon.runtime.intrinsics import CameraFlags, InputCamera
 from undemon.wording import counted
 
 __all__ = ["Frame", "CameraRule", "FrameSource", "InputItem", "ImageFile", "VideoFile", "VideoReader", "Folder",
-           "Glob", "Inputs", "FrameFolder", "KittiSequence", "PlainRig", "FrameSequence", "open_source"]
+           "Glob", "Inputs", "FrameFolder", "KittiSequence", "PlainRig", "FrameList", "FrameSequence",
+           "open_source"]
 
 
 @dataclass(frozen=True)
@@ -378,6 +380,43 @@ class KittiSequence(FrameFolder):
 class PlainRig(FrameFolder):
     """A plain stereo folder ``DIR``: its ``left/`` frames, ``DIR/calib.yaml`` (or the one a folder up,
     shared by drives) and ``DIR/times.txt``."""
+
+
+class FrameList:
+    """Frames in time order that a program holds: arrays (RGB (H, W, 3), grey, RGBA) or image paths
+    (decoded on the decoding threads); one camera for all: the rule's flags or training camera (no
+    calibration file is searched). Frames are named by a path's stem or the array's index."""
+
+    decodes_in_order = False
+
+    def __init__(self, frames: Sequence[np.ndarray | str | os.PathLike[str]], source: str = "the frame list") -> None:
+        self.items_, self.source = list(frames), source
+
+    @property
+    def length(self) -> int:
+        """Number of frames."""
+        return len(self.items_)
+
+    def frames(self, rule: CameraRule, skip_bad: bool = False) -> Iterator[Frame]:
+        """The frames in order (no timestamps)."""
+        camera = rule.for_input(None)
+        for i, f in enumerate(self.items_):
+            if isinstance(f, np.ndarray):
+                yield Frame(str(i), Path(f"frame {i}"), i, camera, image=f)
+            else:
+                yield Frame(Path(f).stem, Path(f), i, camera)
+
+    def count(self, skip_bad: bool = False) -> int:
+        """Number of frames."""
+        return self.length
+
+    def items(self) -> list[InputItem]:
+        """The frame files (arrays have none)."""
+        return [InputItem(Path(f)) for f in self.items_ if not isinstance(f, np.ndarray)]
+
+    def timestamps(self) -> None:
+        """No timestamps."""
+        return None
 
 
 @dataclass

@@ -21,8 +21,8 @@ import numpy as np
 
 from undemon.atomic import atomic_save_npy, atomic_write_bytes
 from undemon.errors import BadInputError, OutputError
-from undemon.eval.predictions import INFER_DEPTH_SUFFIX  # the name undemon-eval depth --pred reads
 from undemon.formats.depth_png import write_depth_png
+from undemon.formats.prediction_source import INFER_DEPTH_SUFFIX  # the name undemon-eval depth --pred reads
 from undemon.runtime.depth import DepthResult
 from undemon.runtime.pointcloud import depth_to_points, write_ply
 

@@ -9,13 +9,13 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
-from undemon.eval.pose_metrics import path_length
 from undemon.formats.depth_png import encode_png16
 from undemon.formats.poses import format_kitti_pose_line, format_tum_line
 from undemon.runtime.depth import DepthResult
 from undemon.runtime.intrinsics import camera_warning
 from undemon.runtime.serve.errors import HttpError
 from undemon.runtime.writers import JPEG_QUALITY, colorize_disparity
+from undemon.trajectory import path_length
 
 __all__ = ["DEPTH_FORMATS", "DEPTH_HEADERS", "choose_format", "encode_depth", "depth_headers", "depth_stats",
            "depth_warnings", "odometry_answer", "pose_row"]

@@ -18,7 +18,6 @@ import numpy as np
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
 from undemon.errors import UndemonError
-from undemon.eval.pose_metrics import path_length
 from undemon.odometry_methods import FALLBACK
 from undemon.runtime.geometric import GeometricOdometry
 from undemon.runtime.image import decode_image
@@ -27,6 +26,7 @@ from undemon.runtime.odometry import Odometry
 from undemon.runtime.serve.answers import pose_row
 from undemon.runtime.serve.errors import HttpError, error_body, status_of
 from undemon.runtime.serve.pool import QueueFull
+from undemon.trajectory import path_length
 
 __all__ = ["stream_endpoint", "WorkerPoseSource", "IDLE_TIMEOUT_S"]
 

@@ -166,7 +166,7 @@ def test_folder_of_frames_video_and_bad_sequences(sequence: tuple[Path, Path], t
         (mixed / f.name).write_bytes(f.read_bytes())
     cv2.imwrite(str(mixed / "000003.png"), np.zeros((64, 64, 3), np.uint8))
     res = _run("odometry", mixed, "--out", tmp_path / "o4", "--model", tiny_model_dir)
-    assert res.exit_code == 2 and "000003: frame is 64x64" in res.output
+    assert res.exit_code == 2 and f"{mixed / '000003.png'}: frame is 64x64" in res.output
     res = _run("odometry", tmp_path / "nothing", "--out", tmp_path / "o5", "--model", tiny_model_dir)
     assert res.exit_code == 2 and "sequence folder not found" in res.output
     res = _run("odometry", frames, "--out", tmp_path / "o6", "--model", tiny_model_dir / "disp.onnx")

@@ -1,4 +1,5 @@
-"""runtime/job.py: source -> estimator -> sinks; one write per frame in order, close() once."""
+"""runtime/job.py: source -> estimator -> sinks; one write per frame in order, end() once when the
+run completed (with the estimator's finish()), close() once."""
 
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ class FakeEstimator:
     def network_input(self, image: np.ndarray, *, name: str) -> np.ndarray:
         return np.asarray(image, np.float32).mean(keepdims=True)
 
-    def run_network(self, x: np.ndarray) -> np.ndarray:
+    def run(self, frame: Frame, x: np.ndarray, camera: Camera) -> np.ndarray:
         if self.runs == self.stop_at:
             raise KeyboardInterrupt  # Ctrl-C while the network runs
         self.runs += 1
@@ -37,6 +38,9 @@ class FakeEstimator:
     def result(self, raw: np.ndarray, width: int, height: int, camera: Camera) -> tuple:
         self.threads.add(threading.current_thread().name)
         return float(raw.ravel()[0]), width, height, camera.fx
+
+    def finish(self) -> str:
+        return f"after {self.runs} frames"
 
 
 class Recorder:
@@ -47,6 +51,9 @@ class Recorder:
 
     def write(self, frame: Frame, result: object) -> None:
         self.calls.append(("write", frame.name))
+
+    def end(self, tail: object) -> None:
+        self.calls.append(("end", tail))
 
     def close(self) -> None:
         self.calls.append(("close", None))
@@ -63,7 +70,7 @@ def _folder(tmp_path: Path, n: int = 5) -> Path:
 def test_one_write_per_frame_in_order_and_close_once(tmp_path: Path) -> None:
     sink, lines = Recorder(), []
     summary = run_job(Inputs([str(_folder(tmp_path, 5))]), FakeEstimator(), [sink], RULE, workers=2, log=lines.append)
-    assert sink.calls == [("write", str(i)) for i in range(5)] + [("close", None)]
+    assert sink.calls == [("write", str(i)) for i in range(5)] + [("end", "after 5 frames"), ("close", None)]
     assert summary.images == 5 and summary.cameras == {lines[0].split(" (fx=")[0][len("camera: "):]: 5}
     assert lines[0].startswith("camera: model training camera scaled to 128x64")
 
@@ -76,6 +83,7 @@ def test_an_interrupt_closes_every_sink_once_after_the_frames_before_it(tmp_path
         writes = [name for kind, name in sink.calls if kind == "write"]
         assert writes == [str(i) for i in range(len(writes))] and len(writes) <= 3  # in order, none after it
         assert sink.calls[-1] == ("close", None) and sink.calls.count(("close", None)) == 1
+        assert not [c for c in sink.calls if c[0] == "end"]  # no end: the run did not complete
 
 
 def test_a_sink_that_fails_stops_the_run_and_still_every_sink_is_closed(tmp_path: Path) -> None:
@@ -90,6 +98,7 @@ def test_a_sink_that_fails_stops_the_run_and_still_every_sink_is_closed(tmp_path
         run_job(Inputs([str(_folder(tmp_path, 4))]), FakeEstimator(), [full, after], RULE)
     assert after.calls[:1] == [("write", "0")] and ("write", "1") not in after.calls
     assert full.calls[-1] == after.calls[-1] == ("close", None)
+    assert not [c for c in full.calls + after.calls if c[0] == "end"]
 
 
 def test_a_new_sink_is_one_class_the_runner_takes_as_it_is(tmp_path: Path) -> None:
@@ -103,12 +112,15 @@ def test_a_new_sink_is_one_class_the_runner_takes_as_it_is(tmp_path: Path) -> No
         def write(self, frame: Frame, result: tuple) -> None:
             self.means[frame.name] = result[0]
 
+        def end(self, tail: object) -> None:
+            self.tail = tail
+
         def close(self) -> None:
             self.closed += 1
 
     sink, estimator = MeanGrey(), FakeEstimator()
     run_job(Inputs([str(_folder(tmp_path, 3))]), estimator, [sink], RULE)
-    assert sink.means == {"0": 0.0, "1": 10.0, "2": 20.0} and sink.closed == 1
+    assert sink.means == {"0": 0.0, "1": 10.0, "2": 20.0} and sink.closed == 1 and sink.tail == "after 3 frames"
     assert estimator.threads == {"undemon-writer"}  # results are made on the writer thread
 
 

@@ -178,6 +178,22 @@ def test_interrupt_drops_waiting_writes_and_leaves_no_partial_file(tmp_path: Pat
     assert not [p for p in tmp_path.iterdir() if is_temp_file(p)]
 
 
+def test_finish_on_interrupt_writes_what_was_computed_before_it(tmp_path: Path) -> None:
+    gate = threading.Event()
+
+    def write(name: str) -> None:
+        gate.wait(5)
+        atomic_write_bytes(tmp_path / name, name.encode())
+
+    with pytest.raises(KeyboardInterrupt):
+        with BackgroundWriter(depth=3, finish_on_interrupt=True) as writer:
+            for name in ("a.bin", "b.bin", "c.bin", "d.bin"):
+                writer.submit(write, name)
+            threading.Timer(0.2, gate.set).start()
+            raise KeyboardInterrupt
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.bin", "b.bin", "c.bin", "d.bin"]  # in order, all
+
+
 def test_sigterm_becomes_keyboard_interrupt_and_handlers_are_restored() -> None:
     before = signal.getsignal(signal.SIGTERM)
     if before != signal.SIG_DFL:

@@ -86,6 +86,9 @@ def test_recorded_sinks_write_the_record_after_the_files(tmp_path: Path) -> None
         def write(self, frame: Frame, result: object) -> None:
             order.append("record there" if (out / ".undemon-sources" / f"{frame.name}.json").exists() else "no record")
 
+        def end(self, tail: object) -> None:
+            order.append("ended")
+
         def close(self) -> None:
             order.append("closed")
 
@@ -95,8 +98,9 @@ def test_recorded_sinks_write_the_record_after_the_files(tmp_path: Path) -> None
     record = json.loads((out / ".undemon-sources" / "f.json").read_text())
     assert str(frame.path) in json.dumps(record)
     recorded.write(frame, _result())  # the old record is gone while the files are rewritten
+    recorded.end(None)
     recorded.close()
-    assert order == ["no record", "no record", "closed"]
+    assert order == ["no record", "no record", "ended", "closed"]
 
 
 def test_invalid_pixels_are_counted_and_named_by_the_first_output(tmp_path: Path) -> None:

@@ -16,22 +16,13 @@ import numpy as np
 
 from undemon.errors import BadInputError
 from undemon.eval.alignment import as_poses, rotation_angle
+from undemon.trajectory import step_lengths, trajectory_distances
 
 __all__ = ["DEVKIT_LENGTHS", "step_lengths", "trajectory_distances", "last_frame_from_segment_length",
            "kitti_devkit_segments", "kitti_devkit_errors"]
 
 #: Segment lengths of the devkit in metres.
 DEVKIT_LENGTHS: tuple[float, ...] = (100, 200, 300, 400, 500, 600, 700, 800)
-
-
-def step_lengths(poses: np.ndarray) -> np.ndarray:
-    """[N-1] metres the camera moves from frame i to i+1 of [N, 4, 4] poses."""
-    return np.linalg.norm(np.diff(as_poses(poses)[:, :3, 3], axis=0), axis=1)
-
-
-def trajectory_distances(poses: np.ndarray) -> np.ndarray:
-    """[N] cumulative path length in metres along the camera positions of [N, 4, 4] poses."""
-    return np.concatenate([[0.0], np.cumsum(step_lengths(poses))])
 
 
 def last_frame_from_segment_length(dist: np.ndarray, first_frame: int, length: float) -> int:

@@ -20,7 +20,8 @@ import numpy as np
 
 from undemon.errors import BadInputError
 from undemon.eval.alignment import as_poses, rotation_angle, umeyama
-from undemon.eval.kitti_devkit import DEVKIT_LENGTHS, kitti_devkit_errors, step_lengths, trajectory_distances
+from undemon.eval.kitti_devkit import DEVKIT_LENGTHS, kitti_devkit_errors, step_lengths
+from undemon.trajectory import path_length
 from undemon.wording import counted
 
 __all__ = ["POSE_METRIC_KEYS", "MOTION_KEYS", "SFM_SNIPPET_KEYS", "snippet_ate", "snippet_rotation_error",
@@ -208,11 +209,6 @@ def length_correlation(a: np.ndarray, b: np.ndarray) -> float:
     if len(a) < 2 or a.std() <= 1e-6 * (1 + abs(a.mean())) or b.std() <= 1e-6 * (1 + abs(b.mean())):
         return float("nan")
     return float(np.corrcoef(a, b)[0, 1])
-
-
-def path_length(poses: np.ndarray) -> float:
-    """Length in metres of the camera path of [N, 4, 4] poses (0 for one frame)."""
-    return float(trajectory_distances(poses)[-1])
 
 
 def ground_truth_comparison(gt: np.ndarray, pred: np.ndarray, gt_name: str = "ground truth",

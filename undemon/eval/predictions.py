@@ -32,7 +32,7 @@ import numpy as np
 from undemon.disparity import disparity_px_from_depth
 from undemon.errors import BadInputError
 from undemon.eval.depth_data import DepthSample, disparity_to_depth, load_predictions
-from undemon.formats.prediction_source import check_source, missing_records_note, read_source
+from undemon.formats.prediction_source import INFER_DEPTH_SUFFIX, check_source, missing_records_note, read_source
 
 __all__ = ["Predictor", "INFER_DEPTH_SUFFIX", "file_predictor", "folder_predictor", "model_predictor",
            "predictor_for"]
@@ -40,7 +40,6 @@ __all__ = ["Predictor", "INFER_DEPTH_SUFFIX", "file_predictor", "folder_predicto
 Predictor = Callable[[int, DepthSample], tuple[np.ndarray, np.ndarray]]
 
 #: the per-image depth file ``undemon-infer depth`` writes: STEM + this suffix
-INFER_DEPTH_SUFFIX = "_depth.npy"
 
 
 def _depth_at(depth: np.ndarray, s: DepthSample, baseline_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -21,8 +21,12 @@ from undemon.errors import BadInputError
 from undemon.model_format import file_sha256  # the one file hash of the package
 from undemon.wording import counted
 
-__all__ = ["SOURCES_DIR", "record_path", "forget_source", "write_source", "read_source",
+__all__ = ["INFER_DEPTH_SUFFIX", "SOURCES_DIR", "record_path", "forget_source", "write_source", "read_source",
            "check_source", "missing_records_note"]
+
+#: the name ``undemon-infer depth`` gives an image's depth (``STEM_depth.npy``, metres), which
+#: ``undemon-eval depth --pred`` reads
+INFER_DEPTH_SUFFIX = "_depth.npy"
 
 #: the folder of the records, inside the output folder (hidden: it is no output of its own)
 SOURCES_DIR = ".undemon-sources"
