@@ -10,6 +10,10 @@
 3. the model's training camera fitted to the image (``Camera.fitted``: fx scaled by the width,
    square pixels, fy = fx, at every aspect ratio).
 
+An input that records its own camera (a ROS 2 bag's ``CameraInfo``, ``undemon.runtime.bag``) puts
+it between the flags and the calibration file: flags > recorded camera > calibration file >
+training camera.
+
 ``Camera.source`` records the choice so that the run can print it.
 """
 
@@ -26,7 +30,7 @@ from undemon.errors import BadInputError
 
 __all__ = ["CameraFlags", "InputCamera", "flag_name", "resolve_camera", "calibration_camera", "check_calibration",
            "default_camera", "implausible", "camera_warning", "camera_log_lines", "PLAUSIBLE_FOV_DEG",
-           "PLAUSIBLE_PIXEL_ASPECT"]
+           "PLAUSIBLE_PIXEL_ASPECT", "recorded_camera"]
 
 
 def flag_name(key: str) -> str:
@@ -89,16 +93,20 @@ class CameraFlags:
 @dataclass(frozen=True)
 class InputCamera:
     """The camera of one input (an image, a video, a sequence), decided once per input in the
-    order above: the flags, else ``calibration``, else the ``training`` camera fitted to the image.
+    order above: the flags, else ``recorded``, else ``calibration``, else the ``training`` camera
+    fitted to the image.
 
-    ``calibration`` is searched even when the flags win: the camera line names the file they win
-    over. ``at(width, height)`` gives the camera at an image's size (pixels).
+    ``calibration`` is searched even when the flags win: the camera line names the file (or the
+    ``recorded`` camera) they win over. ``recorded``: the camera the input carries (a bag's
+    ``CameraInfo``; its ``source`` names the bag and the topic), None for files without one.
+    ``at(width, height)`` gives the camera at an image's size (pixels).
     """
 
     where: Path | None
     flags: CameraFlags | None
     calibration: Path | None
     training: Camera
+    recorded: Camera | None = None
 
     @classmethod
     def find(cls, input_path: str | Path | None, flags: CameraFlags | None, training: Camera) -> InputCamera:
@@ -118,13 +126,16 @@ class InputCamera:
     def at(self, width: int, height: int) -> Camera:
         """The camera for a ``width`` x ``height`` image of this input (BadInputError naming the
         input or the calibration file when it does not fit)."""
-        calib = self.calibration
+        calib, recorded = self.calibration, self.recorded
         if self.flags is not None and self.flags.given:
             cam = self.flags.camera(width, height, self.where)
-            if calib is None:
+            if calib is None and recorded is None:
                 return cam
+            over = recorded.source if recorded is not None else f"the calibration file {calib}"
             return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height,
-                          source=f"{cam.source} (they win over the calibration file {calib})")
+                          source=f"{cam.source} (they win over {over})")
+        if recorded is not None:
+            return recorded_camera(recorded, int(width), int(height))
         if calib is not None:
             return calibration_camera(calib.resolve(), int(width), int(height))
         return default_camera(self.training, int(width), int(height))
@@ -180,6 +191,25 @@ def calibration_camera(calib: Path, width: int, height: int) -> Camera:
         raise BadInputError(f"{calib}: principal point ({camera.cx:.1f}, {camera.cy:.1f}) lies outside the "
                             f"{width}x{height} image: the calibration does not fit these images")
     return Camera(camera.fx, camera.fy, camera.cx, camera.cy, width, height, source=f"calibration file {calib}")
+
+
+def recorded_camera(camera: Camera, width: int, height: int) -> Camera:
+    """An input's recorded ``camera`` for a ``width`` x ``height`` image of it: as recorded, or
+    scaled when it was recorded for another size of the same aspect ratio (within 1%).
+
+    Raises BadInputError naming ``camera.source`` for another aspect ratio or a principal point
+    outside the image.
+    """
+    cam = camera
+    if (cam.width, cam.height) != (width, height):
+        if not cam.same_aspect(width, height):
+            raise BadInputError(f"{cam.source}: is for {cam.width}x{cam.height} images but the image is "
+                                f"{width}x{height} (another aspect ratio)")
+        cam = cam.scaled(width, height)
+    if not (0 <= cam.cx <= width and 0 <= cam.cy <= height):
+        raise BadInputError(f"{cam.source}: principal point ({cam.cx:.1f}, {cam.cy:.1f}) lies outside the "
+                            f"{width}x{height} image")
+    return cam
 
 
 def check_calibration(input_path: str | Path, width: int, height: int) -> None:
