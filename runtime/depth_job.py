@@ -13,14 +13,13 @@ import re
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from undemon.errors import BadInputError
-from undemon.runtime.depth import DepthEstimator, DepthResult
+from undemon.runtime.depth import DepthEstimator
 from undemon.runtime.estimators import DepthFrames
 from undemon.runtime.intrinsics import CameraFlags
 from undemon.runtime.job import JobSummary, run_job
-from undemon.runtime.sinks import InvalidPixels, RecordedSinks, depth_sinks, first_output_name
+from undemon.runtime.sinks import InvalidPixels, RecordedSinks, Sink, depth_sinks, first_output_name
 from undemon.runtime.sources import CameraRule, FrameSource, InputItem, Inputs
 from undemon.runtime.writers import DEFAULT_SAVE, output_names
 
@@ -109,42 +108,17 @@ def run_depth_job(inputs: FrameSource | Sequence[InputItem], out_dir: Path, esti
     """
     source = Inputs.of_items(inputs) if isinstance(inputs, Sequence) else inputs
     plan_outputs(source.items(), out_dir, save, mcap)
-    run_file = None
-    if mcap is not None:
+    invalid = InvalidPixels(log, first_output_name(save) if save else lambda frame: f"{mcap} ({frame.name})")
+    sinks: list[Sink] = [RecordedSinks(out_dir, depth_sinks(out_dir, save, ply_stride))] if save else []
+    sinks.append(invalid)
+    if mcap is not None:  # renamed into place by its end, when the run completed
         from undemon.runtime.mcap_sink import McapDepthSink
 
-        run_file = McapDepthSink(mcap)
-    invalid = InvalidPixels(log, first_output_name(save) if save else lambda frame: f"{mcap} ({frame.name})")
-    sinks: list[Any] = [RecordedSinks(out_dir, depth_sinks(out_dir, save, ply_stride))] if save else []
-    sinks += [invalid] + ([_EndedByTheJob(run_file)] if run_file is not None else [])
+        sinks.append(McapDepthSink(mcap))
     summary = DepthJobSummary()
     try:
         run_job(source, DepthFrames(estimator), sinks, CameraRule(flags, estimator.metadata.camera), skip_bad=skip_bad,
                 workers=decode_workers(), log=log, wrap=wrap, summary=summary)
-        if run_file is not None:
-            run_file.end()
     finally:
         summary.invalid_pixels, summary.images_with_invalid = invalid.pixels, invalid.frames
-        if run_file is not None:
-            run_file.close()
     return summary
-
-
-class _EndedByTheJob:
-    """A sink of the whole run (one file) as the runner sees it: each frame's ``write``, and ``end``
-    when the runner calls it; ``run_depth_job`` ends it after a complete run and closes it in any
-    case (without ``end``, removing its unfinished file)."""
-
-    def __init__(self, sink: Any) -> None:
-        self.sink = sink
-
-    def write(self, frame: Any, result: DepthResult) -> None:
-        """The sink's write."""
-        self.sink.write(frame, result)
-
-    def end(self, tail: Any = None) -> None:
-        """The sink's end (once: a second call does nothing)."""
-        self.sink.end(tail)
-
-    def close(self) -> None:
-        """Left to ``run_depth_job``, after its ``end``."""

@@ -20,7 +20,7 @@ from typing import IO, Any
 from undemon.errors import OutputError
 
 __all__ = ["atomic_path", "atomic_open", "atomic_write_bytes", "atomic_write_text", "atomic_save_npy",
-           "is_temp_file", "write_failure"]
+           "is_temp_file", "write_failure", "temp_folder"]
 
 _TMP_PREFIX = ".undemon-tmp-"
 # mkstemp creates files 0600; outputs get the usual 0666 & ~umask. Read once, before any thread
@@ -58,6 +58,21 @@ def write_failure(path: str | os.PathLike[str], exc: OSError) -> OutputError | N
     else:
         return None
     return OutputError(f"{where}: cannot write: {reason}")
+
+
+def temp_folder(path: str | os.PathLike[str]) -> Path:
+    """A new empty folder beside ``path``, named as the temporary files are (``is_temp_file``), for a
+    writer that builds its file inside a folder of its own before it is renamed onto ``path``. The
+    caller removes it. OutputError when the disk is full (``write_failure``)."""
+    target = Path(path)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        return Path(tempfile.mkdtemp(prefix=_TMP_PREFIX, dir=target.parent))
+    except OSError as exc:
+        full = write_failure(target, exc)
+        if full is not None:
+            raise full from None
+        raise
 
 
 @contextlib.contextmanager
