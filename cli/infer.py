@@ -59,6 +59,7 @@ Examples:
   undemon-infer depth frames/ --save depth16          # only the KITTI 16-bit PNGs
   undemon-infer depth img.png --backend onnxruntime --precision fp32
   undemon-infer depth img.png --mirror-average        # also the mirrored image: twice the time
+  undemon-infer depth rec/ --topic /cam/image_raw --mcap out/depth.mcap --save none
 \b
 Outputs per image (STEM = the file name without extension), in --out [undemon_out/], chosen
 with --save (comma-separated) [npy,color]:
@@ -68,6 +69,21 @@ with --save (comma-separated) [npy,color]:
   ply      STEM.ply         coloured point cloud in camera coordinates (also --ply)
 and a record of the input behind them, .undemon-sources/STEM.json (its path and SHA-256), with
 which undemon-eval depth --pred refuses predictions of another image of the same name.
+--save none writes none of them (with --mcap).
+\b
+ROS 2 bags (pip install ".[ros]"): an input that is a rosbag2 folder (with metadata.yaml) or a
+.db3 / .mcap file is read as a bag: the images of --topic (sensor_msgs/msg/Image in rgb8, bgr8,
+mono8 or mono16 - the full 16-bit range mapped to 8 bits - or CompressedImage in jpeg or png),
+frames named BAGSTEM_000000, ..., stamped with their header stamps, and the camera of the first
+sensor_msgs/msg/CameraInfo beside them (/cam/image_raw -> /cam/camera_info, or
+--camera-info-topic; P for an image_rect topic, else K; flags --fx/... win over it).
+--mcap PATH writes one ROS 2 MCAP file for the run (any input): per frame a
+sensor_msgs/msg/Image on /undemon/depth/image (32FC1, metres, NaN where invalid) and its
+sensor_msgs/msg/CameraInfo on /undemon/depth/camera_info, with the frame's stamp and frame_id
+(a bag's; "camera" and the frame's position at 10 Hz for images). Foxglove and RViz open it; it
+appears only when the run completes. A bag is checked before any work (readable, --topic one of
+its image topics); a message that cannot be decoded or whose stamp goes back stops the run as a
+bad image does.
 \b
 Camera intrinsics, in order of preference: --fx/--fy/--cx/--cy (pixels of the input image;
 fy defaults to fx, cx/cy to the image centre), then a KITTI calibration file where the KITTI
@@ -186,32 +202,50 @@ def main() -> None:
               help="Inference threads [all cores].")
 @mirror_option("depth")
 @backend_options
+@click.option("--topic", default=None, metavar="TOPIC",
+              help="The image topic of the ROS 2 bags among PATHS (sensor_msgs/msg/Image or CompressedImage).")
+@click.option("--camera-info-topic", default=None, metavar="TOPIC",
+              help="The bags' sensor_msgs/msg/CameraInfo topic [the one beside --topic, when there is one].")
+@click.option("--mcap", "mcap", type=click.Path(path_type=Path), default=None, metavar="PATH",
+              help="Also write the run's depth and cameras into one ROS 2 MCAP file PATH (.mcap).")
 @run_cli
 def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | None, fy: float | None,
           cx: float | None, cy: float | None, save: str, ply: bool, skip_bad: bool, threads: int | None,
-          mirror_average: bool, backend: str, precision: str) -> None:
-    """Metric depth maps for images, folders of images, glob patterns or videos (PATHS...)."""
+          mirror_average: bool, backend: str, precision: str, topic: str | None, camera_info_topic: str | None,
+          mcap: Path | None) -> None:
+    """Metric depth maps for images, folders of images, glob patterns, videos or ROS 2 bags (PATHS...)."""
+    from undemon.runtime.bag import is_bag, with_bags
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.depth import DepthEstimator
     from undemon.runtime.depth_job import plan_outputs, run_depth_job
-    from undemon.runtime.sources import Inputs
     from undemon.runtime.writers import check_output_dir, parse_save
 
-    kinds = parse_save(save, ply)
-    inputs = Inputs(paths)
+    kinds = ("ply",) * ply if save.strip().lower() == "none" else parse_save(save, ply)
+    if not kinds and mcap is None:
+        raise BadInputError("--save none writes nothing: give --mcap PATH too")
+    if mcap is not None and mcap.suffix.lower() != ".mcap":
+        raise BadInputError(f"--mcap {mcap}: the file name must end in .mcap")
+    if (topic is not None or camera_info_topic is not None) and not any(is_bag(p) for p in paths):
+        raise BadInputError("--topic / --camera-info-topic: no input is a ROS 2 bag (a folder with metadata.yaml, "
+                            "a .db3 or .mcap file)")
+    inputs = with_bags(paths, topic, camera_info_topic)
     flags = _camera_flags(fx, fy, cx, cy)
-    plan_outputs(inputs.items(), out, kinds)
-    check_output_dir(out)
+    plan_outputs(inputs.items(), out, kinds, mcap)
+    if kinds:
+        check_output_dir(out)
+    if mcap is not None:
+        check_output_dir(mcap.parent)
     bundle = ModelBundle.load(model, need=("disp",), threads=threads, backend=backend, precision=precision)
     _log(bundle.describe())
     estimator = DepthEstimator(bundle, mirror_average=mirror_average)
     summary = run_depth_job(inputs, out, estimator, flags=flags, save=kinds, skip_bad=skip_bad, log=_log,
-                            wrap=progress_wrapper("depth"))
+                            wrap=progress_wrapper("depth"), mcap=mcap)
     invalid = (f"; {counted(summary.invalid_pixels, 'invalid pixel')} in "
                f"{counted(summary.images_with_invalid, 'image')}" if summary.invalid_pixels else "; no invalid pixels")
     skipped = f"; {len(summary.skipped)} skipped (bad input)" if summary.skipped else ""
+    where = ", ".join(([f"outputs in {out}"] if kinds else []) + ([f"MCAP {mcap}"] if mcap is not None else []))
     click.echo(f"depth: {counted(summary.images, 'image')}, mean {summary.mean_ms:.1f} ms per image (network "
-               f"{summary.mean_model_ms:.1f} ms){invalid}{skipped}; outputs in {out}")
+               f"{summary.mean_model_ms:.1f} ms){invalid}{skipped}; {where}")
 
 
 @main.command(epilog=ODOMETRY_EXAMPLES, context_settings=CONTEXT)
