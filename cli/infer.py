@@ -80,10 +80,10 @@ sensor_msgs/msg/CameraInfo beside them (/cam/image_raw -> /cam/camera_info, or
 --mcap PATH writes one ROS 2 MCAP file for the run (any input): per frame a
 sensor_msgs/msg/Image on /undemon/depth/image (32FC1, metres, NaN where invalid) and its
 sensor_msgs/msg/CameraInfo on /undemon/depth/camera_info, with the frame's stamp and frame_id
-(a bag's; "camera" and the frame's position at 10 Hz for images). Foxglove and RViz open it; it
-appears only when the run completes. A bag is checked before any work (readable, --topic one of
-its image topics); a message that cannot be decoded or whose stamp goes back stops the run as a
-bad image does.
+(a bag's; "camera" and the frame's position at 10 Hz for images), in rosbag2's MCAP layout
+(Foxglove, ros2 bag play); it appears only when the run completes. A bag is checked before any
+work (readable, --topic one of its image topics); a message that cannot be decoded or whose
+stamp goes back stops the run as a bad image does.
 \b
 Camera intrinsics, in order of preference: --fx/--fy/--cx/--cy (pixels of the input image;
 fy defaults to fx, cx/cy to the image centre), then a KITTI calibration file where the KITTI

@@ -11,8 +11,8 @@
 Both carry the frame's stamp (a bag's header stamp; a video's frame time; else the frame's
 position in the run at 10 Hz, as odometry's TUM poses) and frame_id (a bag's image header's; else
 ``DEFAULT_FRAME_ID``), and the MCAP's log time is that stamp. The file is a rosbag2 MCAP
-(profile ros2, CDR messages, ros2msg schemas) written with rosbags (the ``ros`` extra), which
-Foxglove, RViz and ``ros2 bag`` open.
+(profile ros2, CDR messages, ros2msg schemas) written with rosbags (the ``ros`` extra), the
+layout that ``ros2 bag`` records and Foxglove reads.
 
 Atomic: the file is built in a temporary folder beside ``path`` and renamed onto it by ``end``
 (the run completed); ``close`` without ``end`` (an error, Ctrl-C) removes it, and the folders made
