@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 import numpy as np
@@ -21,6 +22,9 @@ from undemon.errors import BadInputError
 from undemon.odometry_methods import CHOICES as METHOD_CHOICES
 from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD
 from undemon.wording import counted
+
+if TYPE_CHECKING:
+    from undemon.eval.pose_eval import PoseSequence
 
 CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
 
@@ -182,9 +186,9 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
          method: str | None) -> None:
     """Pose metrics of predicted trajectories against KITTI ground truth, per sequence and mean."""
     from undemon.eval.plots import save_trajectory_panels
-    from undemon.eval.pose_metrics import MOTION_KEYS, POSE_METRIC_KEYS, SFM_SNIPPET_KEYS, evaluate_trajectory
+    from undemon.eval.pose_eval import evaluate_poses
     from undemon.eval.report import write_json
-    from undemon.eval.tables import format_pose_table, mean_over_sequences
+    from undemon.eval.tables import format_pose_table
     from undemon.plots import check_plot_name
 
     if seq_dir is not None:
@@ -203,49 +207,55 @@ def pose(gts: tuple[Path, ...], preds: tuple[Path, ...], names: tuple[str, ...],
     seq_names = list(names) if names else [Path(g).stem for g in gts]
     if len(set(seq_names)) != len(seq_names):
         seq_names = [f"{i}:{n}" for i, n in enumerate(seq_names)]
-
-    per_seq: dict[str, dict[str, Any]] = {}
-    panels = []
-    for i, (name, gt_path) in enumerate(zip(seq_names, gts)):
-        G = _read_poses(gt_path)
-        windows = None
-        if seq_dir is not None:
-            P, windows = _run_odometry(seq_dir, model, gt_path, G.shape[0], mirror_average, both_directions,
-                                        centre_principal_point, method or DEFAULT_METHOD)
-            pred_src = str(seq_dir)
-            if windows is not None and windows.shape[1] != snippet:
-                click.echo(f"note: {name}: the pose model sees {windows.shape[1]}-frame windows, --snippet is "
-                           f"{snippet}: no SfMLearner-form snippet ATE", err=True)
-                windows = None
-        else:
-            P = _read_poses(preds[i])
-            pred_src = str(preds[i])
-        if P.shape[0] != G.shape[0]:
-            raise BadInputError(f"{pred_src}: {P.shape[0]} poses, but {gt_path} has {G.shape[0]}")
-        if G.shape[0] < snippet:
-            raise BadInputError(f"{gt_path}: {G.shape[0]} poses, fewer than --snippet {snippet}")
-        m = evaluate_trajectory(G, P, snippet=snippet, scale_align=scale_align, windows=windows)
-        m["gt"], m["pred"] = str(gt_path), pred_src
-        per_seq[name] = m
-        panels.append((f"{name}", G, P))
+    run = _OdometryRun(seq_dir, model, mirror_average, both_directions, centre_principal_point,
+                       method or DEFAULT_METHOD) if seq_dir is not None else None
+    sequences = [_pose_sequence(name, gt, preds[i] if run is None else None, run, snippet)
+                 for i, (name, gt) in enumerate(zip(seq_names, gts))]
+    result = evaluate_poses(sequences, snippet, scale_align)
+    for name, m in result.per_sequence.items():
         for note in m["notes"]:
             click.echo(f"note: {name}: {note}", err=True)
-
-    sfm = any(SFM_SNIPPET_KEYS[0] in m for m in per_seq.values())
-    click.echo(f"pose: {counted(len(per_seq), 'sequence')}, {snippet}-frame snippets (ATE snip: windows of the "
-               f"chained "
-               f"trajectory{'; ATE win: the network per window (SfMLearner)' if sfm else ''})"
+    sfm = result.has_sfm_windows
+    click.echo(f"pose: {counted(len(sequences), 'sequence')}, {snippet}-frame snippets (ATE snip: windows of the "
+               f"chained trajectory{'; ATE win: the network per window (SfMLearner)' if sfm else ''})"
                f"{', scale-aligned' if scale_align else ', no scale fit (metric)'}")
-    click.echo(format_pose_table(per_seq))
+    click.echo(format_pose_table(result.per_sequence))
     if json_path is not None:
-        keys = POSE_METRIC_KEYS + MOTION_KEYS + (SFM_SNIPPET_KEYS if sfm else ())
-        payload: dict[str, Any] = dict(mean_over_sequences(per_seq, keys))
-        payload.update({"snippet": snippet, "scale_align": scale_align, "sequences": per_seq})
-        write_json(json_path, payload)
+        write_json(json_path, result.report())
         click.echo(f"wrote {json_path}", err=True)
     if plot_path is not None:
-        save_trajectory_panels(plot_path, panels)
+        save_trajectory_panels(plot_path, [(s.name, s.gt, s.pred) for s in sequences])
         click.echo(f"wrote {plot_path}", err=True)
+
+
+@dataclass(frozen=True)
+class _OdometryRun:
+    """How ``--seq-dir`` is run (``undemon-infer odometry``'s job)."""
+
+    seq_dir: Path
+    model: Path | None
+    mirror_average: bool
+    both_directions: bool
+    centre_principal_point: bool
+    method: str
+
+
+def _pose_sequence(name: str, gt_path: Path, pred_path: Path | None, run: _OdometryRun | None,
+                   snippet: int) -> PoseSequence:
+    """The ground truth of ``gt_path`` and the prediction of ``pred_path`` or of the odometry ``run``."""
+    from undemon.eval.pose_eval import PoseSequence
+
+    G = _read_poses(gt_path)
+    if run is None:
+        assert pred_path is not None
+        return PoseSequence(name, G, _read_poses(pred_path), str(gt_path), str(pred_path))
+    P, windows = _run_odometry(run.seq_dir, run.model, gt_path, G.shape[0], run.mirror_average,
+                               run.both_directions, run.centre_principal_point, run.method)
+    if windows is not None and windows.shape[1] != snippet:
+        click.echo(f"note: {name}: the pose model sees {windows.shape[1]}-frame windows, --snippet is "
+                   f"{snippet}: no SfMLearner-form snippet ATE", err=True)
+        windows = None
+    return PoseSequence(name, G, P, str(gt_path), str(run.seq_dir), windows)
 
 
 # ---------------------------------------------------------------------------------------- depth
@@ -298,23 +308,11 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
           json_path: Path | None, mirror_average: bool) -> None:
     """Depth metrics (Abs Rel, Sq Rel, RMSE, RMSE log, delta < 1.25^k; D1-all on the KITTI split)."""
     from undemon.cli.common import log, progress
-    from undemon.eval.depth_data import (
-        object_samples,
-        object_split,
-        plain_samples,
-        plain_split,
-        raw_depth_samples,
-        read_depth_split,
-        split_image_stems,
-        stereo2015_samples,
-    )
-    from undemon.eval.depth_metrics import d1_all, evaluate_depth_map, mean_depth_metrics
+    from undemon.eval.depth_eval import DepthProtocol, evaluate_depth, open_depth_split
     from undemon.eval.predictions import model_predictor, predictor_for
     from undemon.eval.report import write_json
     from undemon.eval.tables import format_depth_table
 
-    if not Path(data).is_dir():
-        raise BadInputError(f"{data}: data folder not found")
     if not 0 < min_depth < max_depth:
         raise BadInputError(f"--min-depth {min_depth} and --max-depth {max_depth}: need 0 < min < max")
     if baseline is not None and not baseline > 0:
@@ -322,15 +320,11 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
     if mirror_average and pred_path is not None:
         raise BadInputError("--mirror-average runs the model; it does not apply to --pred predictions")
     check_output_files(json_path)
-    if split in ("object", "plain"):
-        kind_split, entries = split, object_split(data) if split == "object" else plain_split(data)
-    else:
-        kind_split, entries = read_depth_split(split)
-    stereo = kind_split == "stereo2015"
+    split_data = open_depth_split(data, split)
+    protocol = DepthProtocol(min_depth, max_depth, crop, median_scaling, gt_source, int(velodyne_offset), baseline)
     if pred_path is not None:
-        back = baseline if baseline is not None or not stereo else _model_disparity_baseline(model)
-        predict = predictor_for(pred_path, split_image_stems(kind_split, entries), pred_kind,
-                                disparity_baseline_m=back, log=log)
+        back = baseline if baseline is not None or not split_data.stereo else _model_disparity_baseline(model)
+        predict = predictor_for(pred_path, split_data.image_stems(), pred_kind, disparity_baseline_m=back, log=log)
     else:
         from undemon.runtime.bundle import ModelBundle
         from undemon.runtime.depth import DepthEstimator
@@ -338,48 +332,23 @@ def depth(data: Path, split: str, pred_path: Path | None, pred_kind: str, model:
         estimator = DepthEstimator(ModelBundle.load(model, need=("disp",)), mirror_average=mirror_average)
         predict = model_predictor(estimator.file_disparity_fraction,
                                   baseline if baseline is not None else float(estimator.metadata.baseline_m))
-    if kind_split == "object":
-        samples = object_samples(data, entries, int(velodyne_offset))
-    elif kind_split == "plain":
-        samples = plain_samples(data, entries)
-    else:
-        samples = stereo2015_samples(data, entries) if stereo else \
-            raw_depth_samples(data, entries, gt_source, int(velodyne_offset))
-
-    # one image at a time: ground truth and prediction maps are not kept (697 x 375 x 1242 on KITTI)
-    per: list[dict[str, Any]] = []
-    for i, s in enumerate(progress(samples, total=len(entries), label="depth")):
-        if baseline is not None:
-            s.baseline = baseline
-        pred_depth, pred_disp_px = predict(i, s)
-        m: dict[str, Any] = {"name": s.name}
-        if stereo:
-            # monodepth's KITTI split: every pixel with a disparity, ground truth not capped
-            m.update(evaluate_depth_map(s.gt_depth, pred_depth, min_depth, max_depth, None, median_scaling,
-                                        mask=s.gt_disp_px > 0, name=s.name, cap_gt=False))
-            m["d1_all"] = d1_all(s.gt_disp_px, pred_disp_px)
-        else:
-            m.update(evaluate_depth_map(s.gt_depth, pred_depth, min_depth, max_depth, crop, median_scaling,
-                                        name=s.name))
-        per.append(m)
-    mean = mean_depth_metrics(per, max_depth)
-    if stereo:
-        mean["d1_all"] = float(np.mean([m["d1_all"] for m in per]))
+    result = evaluate_depth(split_data, predict, protocol,
+                            wrap=lambda samples, total: progress(samples, total=total, label="depth"))
+    stereo = split_data.stereo
     row = f"kitti {max_depth:g} m" if stereo else f"{crop} {max_depth:g} m"
     if median_scaling:
         row += " (median)"
-    truth = {"stereo2015": "stereo 2015 disparity", "object": "velodyne, each frame's calib/",
-             "plain": "depth/ PNGs"}.get(kind_split, gt_source)
-    click.echo(f"depth: {counted(len(per), 'image')}, split {split}, ground truth {truth}")
-    click.echo(format_depth_table({row: mean}))
+    click.echo(f"depth: {counted(len(result.per_image), 'image')}, split {split}, ground truth "
+               f"{split_data.truth(protocol)}")
+    click.echo(format_depth_table({row: result.mean}))
     if median_scaling:
-        scales = [m["scale"] for m in per if m["valid_px"] > 0]
+        scales = result.median_scales()
         click.echo(f"median scale: mean {np.mean(scales):.4f}, std {np.std(scales):.4f}")
     if json_path is not None:
-        payload: dict[str, Any] = dict(mean)
+        payload: dict[str, Any] = dict(result.mean)
         payload.update({"split": split, "crop": "none" if stereo else crop, "min_depth": min_depth,
                         "max_depth": max_depth, "median_scaling": median_scaling,
-                        "gt_source": "disparity" if stereo else gt_source, "per_image": per})
+                        "gt_source": "disparity" if stereo else gt_source, "per_image": result.per_image})
         payload["num_images"] = int(payload["num_images"])
         write_json(json_path, payload)
         click.echo(f"wrote {json_path}", err=True)
