@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from undemon.camera import Camera
+from undemon.errors import BadInputError
 from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD
 from undemon.runtime.bundle import ModelBundle
 from undemon.runtime.depth import DepthEstimator, DepthResult
@@ -156,21 +157,26 @@ class Model:
         return make_odometer(method, self._pose_source(), depth, camera, self.both_directions)
 
     def odometry(self, frames: str | os.PathLike[str] | Sequence[ImageLike],
-                 method: str = DEFAULT_METHOD) -> Trajectory:
+                 method: str = DEFAULT_METHOD, camera: Camera | None = None) -> Trajectory:
         """Camera-to-world trajectory of a sequence: a folder (KITTI sequence, KITTI raw drive, or
         frames in natural order), a video file, or a list of paths / arrays in time order.
 
         The pose network's translations are metric by training (the stereo baseline); it takes no
-        intrinsics, so there is no camera argument here. Fewer frames than the pose model's window
+        intrinsics (the geometric methods do, through the depth network). Fewer frames than the pose model's window
         (its snippet length) are refused before any frame is decoded (BadInputError).
         ``method``: "auto" (the default: each step measured from tracked corners and the depth
         network's depth, the pose network's step where that fails), "geometric" (the previous
         step there) or "network" (the pose network's steps); the geometric methods take a folder's
-        KITTI calibration file where there is one, else the training camera fitted to the frames.
+        KITTI calibration file where there is one, else the training camera fitted to the frames;
+        ``camera`` (a list of frames only): the frames' intrinsics instead (any size of their aspect
+        ratio).
         """
         check_method(method)
         pose_source = self._pose_source()
         if isinstance(frames, (str, os.PathLike)):
+            if camera is not None:
+                raise BadInputError("a sequence folder or video takes its camera from its calibration file; "
+                                    "give a camera with a list of frames")
             seq = open_sequence(frames)
             check_sequence_length(seq, pose_source.snippet)
             source: FrameSource = seq.frame_source
@@ -178,7 +184,7 @@ class Model:
         else:
             items = [f if isinstance(f, (str, os.PathLike)) else _image(f) for f in frames]
             check_frame_count(len(items), pose_source.snippet, "the frame list")
-            source = FrameList(items)
+            source = FrameList(items, camera)
             name = "the frame list"
         depth = self._depth_estimator() if needs_depth(method) else None
         motion = MotionFrames(pose_source, method, depth, both_directions=self.both_directions, sequence_name=name)

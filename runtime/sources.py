@@ -384,13 +384,14 @@ class PlainRig(FrameFolder):
 
 class FrameList:
     """Frames in time order that a program holds: arrays (RGB (H, W, 3), grey, RGBA) or image paths
-    (decoded on the decoding threads); one camera for all: the rule's flags or training camera (no
-    calibration file is searched). Frames are named by a path's stem or the array's index."""
+    (decoded on the decoding threads); one camera for all: the rule's flags, else ``camera`` (the
+    program's, any size of the frames' aspect ratio), else the training camera (no calibration file
+    is searched). Frames are named by a path's stem or the array's index."""
 
     decodes_in_order = False
 
-    def __init__(self, frames: Sequence[np.ndarray | str | os.PathLike[str]], source: str = "the frame list") -> None:
-        self.items_, self.source = list(frames), source
+    def __init__(self, frames: Sequence[np.ndarray | str | os.PathLike[str]], camera: Camera | None = None) -> None:
+        self.items_, self.camera = list(frames), camera
 
     @property
     def length(self) -> int:
@@ -399,7 +400,7 @@ class FrameList:
 
     def frames(self, rule: CameraRule, skip_bad: bool = False) -> Iterator[Frame]:
         """The frames in order (no timestamps)."""
-        camera = rule.for_input(None)
+        camera = InputCamera(None, rule.flags, None, rule.training, self.camera)
         for i, f in enumerate(self.items_):
             if isinstance(f, np.ndarray):
                 yield Frame(str(i), Path(f"frame {i}"), i, camera, image=f)

@@ -193,11 +193,8 @@ class Service:
         camera = camera_from({k: str(form[k]) for k in ("fx", "fy", "cx", "cy") if k in form}, *first)
 
         def job(model) -> dict:  # noqa: ANN001
-            import numpy as np
-
-            odo = model.odometer(self.config.odometry_method, camera)
-            poses = [p for name, data in frames for p in odo.push(decode_image(data, name), name=name)]
-            poses = np.stack(poses + odo.finish("the field 'frames'"))
+            images = [decode_image(data, name) for name, data in frames]
+            poses = model.odometry(images, method=self.config.odometry_method, camera=camera).poses
             return odometry_answer(poses, [Path(n).stem for n, _ in frames], times[:len(poses)], source,
                                    model.describe())
 

@@ -224,21 +224,22 @@ def _py_files(*folders: str):
 
 
 def test_path_length_depth_name_workers_and_fx_check_are_written_once() -> None:
-    """Path length (kitti_devkit.step_lengths), the per-image depth file's suffix, DECODE_WORKERS
+    """Path length (undemon.trajectory.step_lengths), the per-image depth file's suffix, DECODE_WORKERS
     and the missing---fx check each stand in one module; the others use it."""
     import ast
 
+    from undemon import trajectory
     from undemon.eval import pose_metrics
-    from undemon.eval.predictions import INFER_DEPTH_SUFFIX
-    from undemon.runtime import api, depth_job, odometry_job, writers
+    from undemon.formats.prediction_source import INFER_DEPTH_SUFFIX
+    from undemon.runtime import api, depth_job, odometry_job, pose_sinks, writers
     from undemon.runtime.serve import answers
 
-    for user in (api, odometry_job, answers):
-        assert user.path_length is pose_metrics.path_length, user.__name__
+    for user in (api, pose_sinks, answers, pose_metrics):
+        assert user.path_length is trajectory.path_length, user.__name__
     assert odometry_job.DECODE_WORKERS is depth_job.DECODE_WORKERS
     assert writers.output_names("x", ("npy",)) == ["x" + INFER_DEPTH_SUFFIX]
     root, files = _py_files("undemon", "runtime", "export", "cli")
-    homes = {"np.diff": "kitti_devkit.py", "_depth.npy": "predictions.py", "DECODE_WORKERS": "depth_job.py",
+    homes = {"np.diff": "trajectory.py", "_depth.npy": "prediction_source.py", "DECODE_WORKERS": "depth_job.py",
              "need --fx": "intrinsics.py"}
     seen: set[str] = set()
     for path in files:
@@ -255,7 +256,7 @@ def test_path_length_depth_name_workers_and_fx_check_are_written_once() -> None:
             elif isinstance(node, ast.Assign) and any(ast.unparse(t) == "DECODE_WORKERS" for t in node.targets):
                 found.add("DECODE_WORKERS")
             elif isinstance(node, ast.FunctionDef) and node.name.lstrip("_") in ("path_length", "first_line"):
-                assert path.name in ("pose_metrics.py", "errors.py"), f"{path}: {node.name} again"
+                assert path.name in ("trajectory.py", "errors.py"), f"{path}: {node.name} again"
         for what in found:
             assert path.name == homes[what], f"{path} has its own {what}"
         seen |= found
