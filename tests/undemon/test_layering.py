@@ -1,12 +1,20 @@
-"""Imports point one way: every module imports only from lower floors (``FLOORS``: the core, the
-method's parts and metrics, the losses, training and the runtime, export and the service, the
-benchmark, the CLI); the benchmark spawns no CLI command; the model-format contract lives in the
-torch-free core that export and runtime both import."""
+"""Imports point one way: the import contracts of pyproject.toml ([tool.importlinter]: the layers,
+lowest first the core, the method's parts and the metrics, the losses, training and the runtime
+apart, the export, the benchmark, the CLI; the server above the rest of the runtime; the runtime
+without metric code or torch) hold, checked by import-linter over the package as installed; the
+benchmark spawns no CLI command; the model-format contract lives in the torch-free core that
+export and runtime both import."""
 
 from __future__ import annotations
 
 import ast
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -27,99 +35,60 @@ def _strings(path: Path) -> list[str]:
             if isinstance(n, ast.Constant) and isinstance(n.value, str)]
 
 
-#: The floors, lowest first: a module imports only from lower floors (and from its own package);
-#: the torch-free core (floor 0) is one package for this rule. The benchmark sits above what it
-#: measures, the CLI above everything.
-FLOORS: tuple[tuple[str, ...], ...] = (
-    ("undemon", "undemon.formats", "undemon.splits", "undemon.models"),  # the core: contracts, formats
-    ("undemon.geometry", "undemon.nets", "undemon.data", "undemon.eval"),  # the method's parts, the metrics
-    ("undemon.losses",),
-    ("undemon.train", "undemon.runtime"),  # training (torch) and the runtime (no torch), apart
-    ("undemon.export", "undemon.runtime.serve"),  # checkpoint -> ONNX; the HTTP service over the runtime
-    ("undemon.bench",),  # measures the runtime and the export
-    ("undemon.cli",),
-)
 #: source folder -> the package it holds (pyproject.toml's package-dir)
 FOLDERS = {"undemon": "undemon", "export": "undemon.export", "runtime": "undemon.runtime", "cli": "undemon.cli",
            "models": "undemon.models", "bench": "undemon.bench"}
 
 
-def _unit(module: str) -> str | None:
-    """The layering unit of a module name: its most specific entry in FLOORS (a core module is
-    "undemon"); None for other libraries."""
-    if module != "undemon" and not module.startswith("undemon."):
-        return None
-    units = [u for floor in FLOORS for u in floor if module == u or module.startswith(u + ".")]
-    return max(units, key=len)
+def _installed_layout(dest: Path) -> Path:
+    """The package's Python files laid out as installed (``runtime/`` as ``undemon/runtime/``, ...)
+    under ``dest``, with pyproject.toml beside them: what import-linter reads."""
+    for folder, package in FOLDERS.items():
+        target = dest.joinpath(*package.split("."))
+        for path in (ROOT / folder).rglob("*.py"):
+            if "__pycache__" in path.parts:
+                continue
+            out = target / path.relative_to(ROOT / folder)
+            out.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(path, out)
+    shutil.copyfile(ROOT / "pyproject.toml", dest / "pyproject.toml")
+    return dest
 
 
-def _floor(unit: str) -> int:
-    return next(i for i, floor in enumerate(FLOORS) if unit in floor)
+def _lint_imports(tree: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", "import sys; from importlinter.cli import lint_imports_command; "
+                           "sys.exit(lint_imports_command())"], cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)},
+                          capture_output=True, text=True, timeout=120)
 
 
-def _module_name(path: Path) -> str:
-    rel = path.relative_to(ROOT)
-    parts = [FOLDERS[rel.parts[0]], *rel.parts[1:-1]] + ([] if rel.stem == "__init__" else [rel.stem])
-    return ".".join(parts)
+@pytest.fixture(scope="module")
+def tree(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    pytest.importorskip("importlinter")
+    return _installed_layout(tmp_path_factory.mktemp("installed"))
 
 
-def _imported_modules(tree: ast.AST) -> set[str]:
-    """Every module an AST imports, at any depth (lazy imports in functions too); ``from undemon
-    import x`` counts as ``undemon.x``."""
-    names = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names |= {a.name for a in node.names}
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names.add(node.module)
-            if node.module == "undemon":
-                names |= {f"undemon.{a.name}" for a in node.names}
-    return names
+def test_the_import_contracts_hold(tree: Path) -> None:
+    """pyproject.toml's [tool.importlinter] contracts: the layers, the server above the runtime, a
+    runtime without metric code or torch, a torch-free core."""
+    res = _lint_imports(tree)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "Contracts: 4 kept, 0 broken." in res.stdout, res.stdout
 
 
-def upward_imports(module: str, tree: ast.AST) -> list[str]:
-    """The imports of ``module`` that reach its own floor (another package there) or a higher one."""
-    own = _unit(module)
-    assert own is not None, module
-    bad = []
-    for name in sorted(_imported_modules(tree)):
-        unit = _unit(name)
-        if unit is None or unit == own:
-            continue  # another library, or the same package (a parent package obeys the floors too)
-        if _floor(unit) > _floor(own) or (_floor(unit) == _floor(own) and _floor(own) > 0):
-            bad.append(f"{name} (floor {_floor(unit)})")
-    return bad
-
-
-def _sources() -> list[Path]:
-    files = [p for folder in FOLDERS for p in sorted((ROOT / folder).rglob("*.py"))]
-    assert len(files) > 100
-    return files
-
-
-def test_every_import_points_to_a_lower_floor() -> None:
-    wrong = {}
-    for path in _sources():
-        module = _module_name(path)
-        bad = upward_imports(module, ast.parse(path.read_text(encoding="utf-8")))
-        if bad:
-            wrong[f"{module} (floor {_floor(_unit(module))})"] = bad
-    assert not wrong, wrong
-
-
-def test_the_floor_check_catches_an_upward_import() -> None:
-    """The control: imports that point up or across a floor are found, lazy ones too."""
-    lazy = ast.parse("def f():\n    from undemon.cli.infer import main\n")
-    assert upward_imports("undemon.runtime.depth", lazy) == ["undemon.cli.infer (floor 6)"]
-    assert upward_imports("undemon.runtime.depth", ast.parse("import undemon.train.trainer")) == \
-        ["undemon.train.trainer (floor 3)"]  # across: training and runtime stay apart
-    assert upward_imports("undemon.eval.plots", ast.parse("from undemon import bench")) == ["undemon.bench (floor 5)"]
-    assert upward_imports("undemon.runtime.serve.app", ast.parse("from undemon.runtime.bundle import X")) == []
-    assert upward_imports("undemon.bench.stages", ast.parse("from undemon.runtime.image import read_image")) == []
-    assert upward_imports("undemon.bench.stages", ast.parse("import undemon.cli.common")) == \
-        ["undemon.cli.common (floor 6)"]
-    assert _module_name(ROOT / "bench" / "stages.py") == "undemon.bench.stages"  # bench/ is undemon.bench
-    assert upward_imports("undemon.errors", ast.parse("import undemon.atomic, numpy")) == []
+def test_the_contracts_catch_an_upward_and_a_sideways_import(tree: Path, tmp_path: Path) -> None:
+    """The control: a lazy import of the CLI in the runtime, of the metrics in the runtime and of a
+    new runtime module no layer names each break a contract."""
+    cases = {"runtime/depth.py": "\ndef _up():\n    from undemon.cli.infer import main\n",
+             "runtime/sinks.py": "\ndef _sideways():\n    from undemon.eval.depth_metrics import d1_all\n",
+             "runtime/unlisted.py": "X = 1\n"}
+    for rel, code in cases.items():
+        copy = shutil.copytree(tree, tmp_path / rel.replace("/", "_"))
+        target = copy / "undemon" / rel
+        target.write_text((target.read_text() if target.exists() else "") + code)
+        res = _lint_imports(copy)
+        out = res.stdout + res.stderr
+        assert res.returncode != 0, (rel, out[-2000:])
+        assert "BROKEN" in out or "undemon.runtime.unlisted" in out, (rel, out[-2000:])
 
 
 def test_bench_imports_point_down_and_spawn_no_cli() -> None:

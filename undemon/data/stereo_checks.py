@@ -35,7 +35,7 @@ from undemon.formats.image import image_size, read_image
 from undemon.preprocess import to_rgb8
 
 if TYPE_CHECKING:
-    from undemon.data.plain_layout import PlainDrive
+    from undemon.formats.plain import PlainDrive
 
 __all__ = ["MAX_VERTICAL_OFFSET_PX", "MAX_SNIPPET_HZ", "PairOffsets", "pair_offsets", "VerticalFit",
            "fit_vertical_offsets", "Rectification", "check_counts_and_sizes", "check_rectified", "check_drive",
