@@ -11,6 +11,9 @@ procedural patterns: facades, boxes, walls, the asphalt and the sidewalks.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+
 import numpy as np
 
 from undemon.data.synth import materials, street_kit
@@ -36,7 +39,7 @@ from undemon.data.synth.kinds import (
     WHEEL,
 )
 from undemon.data.synth.noise import fbm, hash2, pulse_coverage, value_noise
-from undemon.data.synth.scene import Scene
+from undemon.data.synth.scene import RoadLayout, Scene
 from undemon.data.synth.trace import Hits
 
 __all__ = ["shade"]
@@ -124,22 +127,21 @@ def _facade(a, b, fa, fb, p, front, height, seed, scene: Scene | None = None) ->
     return albedo
 
 
-def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray:
-    """Road / sidewalk albedo at world (x, z).
-
-    ``fp_long``, ``fp_lat``: pixel footprint along and across the view direction (metres);
-    ``view_heading``: heading of the view ray (rad). Patterns in street coordinates (u, v) are
-    filtered with the footprint projected on the u and v axes.
-    """
-    u, v = scene.uv.lookup(x, z)
+def _street_footprints(u: np.ndarray, fp_long: np.ndarray, fp_lat: np.ndarray, view_heading: np.ndarray,
+                       scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """(fp_u, fp_v) float32 [n]: the pixel footprint (metres) projected on the street's u and v axes."""
     street_heading = scene.street.at(u)[1]
     phi = view_heading - street_heading
     c, s = np.abs(np.cos(phi)), np.abs(np.sin(phi))
     fp_u = np.sqrt((fp_long * c) ** 2 + (fp_lat * s) ** 2).astype(_F32)
     fp_v = np.sqrt((fp_long * s) ** 2 + (fp_lat * c) ** 2).astype(_F32)
+    return fp_u, fp_v
+
+
+def _asphalt(x: np.ndarray, z: np.ndarray, u: np.ndarray, v: np.ndarray, fp_u: np.ndarray, fp_v: np.ndarray,
+             fp_n: np.ndarray, grain: np.ndarray, scene: Scene, seed: int) -> np.ndarray:
+    """[n, 3] asphalt albedo before paint: grain, streaks along u, aggregate, patches, tyre tracks, photo."""
     road = scene.road
-    fp_n = np.maximum(fp_long, fp_lat)
-    grain = fbm(x, z, seed + 41, 0.3, 7, fp_n, gain=0.72)
     # Longitudinal streaks (tyre polish, rolled aggregate): long along u, fine across v.
     streaks = fbm(u * 0.05, v, seed + 45, 1.0, 5, np.maximum(fp_u * 0.05, fp_v), gain=0.75)
     speckle = fbm(x, z, seed + 44, 6.0, 3, fp_n, gain=0.8)  # aggregate, visible close to the camera
@@ -154,6 +156,12 @@ def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray
         tex, _ = _photo(scene, np.full(u.shape, road.photo_road), x, z, fp_n, 2.5)
         lum = tex.mean(axis=1)
         asphalt = asphalt * (0.75 + 0.5 * lum / max(float(np.mean(lum)), 1e-3) * 0.5)[:, None]
+    return asphalt
+
+
+def _paint_coverage(u: np.ndarray, v: np.ndarray, fp_u: np.ndarray, fp_v: np.ndarray,
+                    road: RoadLayout) -> np.ndarray:
+    """[n] coverage in [0, 1] of the road markings: centre, edge and lane lines, zebra crossings."""
     paint = _box_coverage(v, road.centre_line - 0.06, road.centre_line + 0.06, fp_v) * pulse_coverage(
         u, 9.0, 0.0, 3.0, fp_u)
     for line in road.edge_lines:
@@ -164,9 +172,15 @@ def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray
     for u0 in road.crossings:
         zebra = _box_coverage(u, u0, u0 + 4.0, fp_u) * pulse_coverage(v, 1.0, 0.0, 0.5, fp_v)
         paint = np.maximum(paint, zebra * _box_coverage(v, road.curb_left + 0.5, road.curb_right - 0.3, fp_v))
-    wear = 0.6 + 0.5 * grain
-    albedo = _mix(asphalt, np.array([0.85, 0.85, 0.82], _F32) * wear[:, None], paint)
-    # Curbs and sidewalks (paving tiles with dark joints), outside [curb_left, curb_right].
+    return paint
+
+
+def _with_sidewalks(albedo: np.ndarray, x: np.ndarray, z: np.ndarray, u: np.ndarray, v: np.ndarray,
+                    fp_u: np.ndarray, fp_v: np.ndarray, fp_n: np.ndarray, grain: np.ndarray, scene: Scene,
+                    seed: int) -> np.ndarray:
+    """[n, 3] the road ``albedo`` with curbs and sidewalks (or a rural verge) outside [curb_left, curb_right]."""
+    road = scene.road
+    # Paving tiles with dark joints.
     tile = 0.6
     joints = 1 - (1 - pulse_coverage(u, tile, 0.0, 0.02, fp_u)) * (1 - pulse_coverage(v, tile, 0.0, 0.02, fp_v))
     tone = 0.85 + 0.3 * hash2(np.floor(u / tile), np.floor(v / tile), seed + 49) * _fade(fp_n, tile)
@@ -188,6 +202,24 @@ def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray
     return _mix(out, kerb, kerbs)
 
 
+def _road(x, z, fp_long, fp_lat, view_heading, scene: Scene, seed) -> np.ndarray:
+    """Road / sidewalk albedo at world (x, z).
+
+    ``fp_long``, ``fp_lat``: pixel footprint along and across the view direction (metres);
+    ``view_heading``: heading of the view ray (rad). Patterns in street coordinates (u, v) are
+    filtered with the footprint projected on the u and v axes.
+    """
+    u, v = scene.uv.lookup(x, z)
+    fp_u, fp_v = _street_footprints(u, fp_long, fp_lat, view_heading, scene)
+    fp_n = np.maximum(fp_long, fp_lat)
+    grain = fbm(x, z, seed + 41, 0.3, 7, fp_n, gain=0.72)
+    asphalt = _asphalt(x, z, u, v, fp_u, fp_v, fp_n, grain, scene, seed)
+    paint = _paint_coverage(u, v, fp_u, fp_v, scene.road)
+    wear = 0.6 + 0.5 * grain
+    albedo = _mix(asphalt, np.array([0.85, 0.85, 0.82], _F32) * wear[:, None], paint)
+    return _with_sidewalks(albedo, x, z, u, v, fp_u, fp_v, fp_n, grain, scene, seed)
+
+
 def _sky(ray: np.ndarray, pix: float, scene: Scene, seed: int) -> np.ndarray:
     d = ray / np.linalg.norm(ray, axis=-1, keepdims=True)
     up = np.clip(-d[:, 1], 0.0, 1.0)
@@ -204,15 +236,44 @@ def _sky(ray: np.ndarray, pix: float, scene: Scene, seed: int) -> np.ndarray:
     return rgb + (light.sun_rgb.astype(_F32) * 0.35)[None, :] * glow[:, None].astype(_F32)
 
 
-def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
-            fy_: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(pixel indices, albedo [n, 3], lighting [n, 3]) of the prism hits at flat pixel indices ``idx``.
+@dataclass(frozen=True)
+class _SolidHits:
+    """Prism hits in surface coordinates, one entry a pixel (arrays [n], ``params`` [n, N_PARAMS]).
 
-    The indices come back sorted by object class so that each class is one contiguous slice.
+    ``along``, ``height``: texture coordinates in metres (along the edge and above the road on
+    side faces, world x and z on top and bottom faces); ``local``: distance along the edge from
+    its first corner (world x on tops); ``edge_len``: the edge's length; ``fp``, ``fp_a``,
+    ``fp_b``: pixel footprint (isotropic, along ``along``, along ``height``), metres;
+    ``nx``, ``ny``, ``nz``: the face normal.
     """
-    kind_all = scene.kind[hits.obj.ravel()[idx]]
-    order = np.argsort(kind_all, kind="stable")
-    idx, k = idx[order], kind_all[order]
+
+    kind: np.ndarray
+    obj: np.ndarray
+    face: np.ndarray
+    side: np.ndarray
+    params: np.ndarray
+    along: np.ndarray
+    local: np.ndarray
+    height: np.ndarray
+    edge_len: np.ndarray
+    fp: np.ndarray
+    fp_a: np.ndarray
+    fp_b: np.ndarray
+    nx: np.ndarray
+    ny: np.ndarray
+    nz: np.ndarray
+
+    def part(self, sl: slice) -> _SolidHits:
+        """The hits of the slice ``sl`` (views)."""
+        return _SolidHits(**{f.name: getattr(self, f.name)[sl] for f in fields(self)})
+
+    def top_height(self, scene: Scene) -> np.ndarray:
+        """[n] float32 height of each hit prism's top above the road, metres."""
+        return (scene.ground_y - scene.y_top[self.obj]).astype(_F32)
+
+
+def _solid_hits(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float, fy_: float) -> _SolidHits:
+    """The prism hits at flat pixel indices ``idx`` in surface coordinates, with their footprints."""
     pix = max(1.0 / fx_, 1.0 / fy_)
     obj = hits.obj.ravel()[idx]
     face = hits.face.ravel()[idx]
@@ -220,7 +281,6 @@ def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
     depth = hits.depth.ravel()[idx]
     px = hits.origin[0] + depth * ray[:, 0]
     pz = hits.origin[2] + depth * ray[:, 2]
-    p = scene.params[obj]
     side = face < 4
     row = scene.edge_table[obj * 4 + np.where(side, face, 0)]
     frac = ((px - row[:, 0]) * row[:, 2] + (pz - row[:, 1]) * row[:, 3]) / (row[:, 2] ** 2 + row[:, 3] ** 2)
@@ -242,67 +302,131 @@ def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
     # Pixel footprint on vertical faces: along the edge (foreshortened) and vertically.
     fp_a = np.where(side, depth32 * ray_h / (_F32(fx_) * np.maximum(dot_h / ray_h, _F32(0.05))), fp)
     fp_b = np.where(side, depth32 / _F32(fy_), fp)
+    return _SolidHits(kind=scene.kind[obj], obj=obj, face=face, side=side, params=scene.params[obj], along=along,
+                      local=local, height=height, edge_len=alen, fp=fp, fp_a=fp_a, fp_b=fp_b, nx=nx, ny=ny, nz=nz)
+
+
+def _building_albedo(scene: Scene, h: _SolidHits, seed: int) -> np.ndarray:
+    """[n, 3] facade (front faces) and wall albedo of building hits."""
+    return _facade(h.along, h.height, h.fp_a, h.fp_b, h.params, (h.face == 0).astype(_F32), h.top_height(scene),
+                   seed + 100, scene)
+
+
+def _car_albedo(scene: Scene, h: _SolidHits, seed: int) -> np.ndarray:
+    """[n, 3] painted car body albedo."""
+    return materials.car_body(h.local, h.height, h.fp, h.params, h.edge_len, h.side, h.face, h.top_height(scene),
+                              seed + 200)
+
+
+def _cabin_albedo(scene: Scene, h: _SolidHits, seed: int) -> np.ndarray:
+    """[n, 3] car glass house albedo."""
+    return materials.car_glass(h.local, h.height, h.fp, h.params, h.edge_len, h.side, seed + 200)
+
+
+def _wheel_albedo(scene: Scene, h: _SolidHits, seed: int) -> np.ndarray:
+    """[n, 3] axle block (tyre and rim) albedo."""
+    return materials.wheel(h.local, h.height, h.fp, h.params, h.edge_len, h.side, seed + 200)
+
+
+def _foliage_albedo(scene: Scene, h: _SolidHits, seed: int) -> np.ndarray:
+    """[n, 3] leaves of a tree crown or a hedge, with a leafy photo's detail where the material names one."""
+    a, b, f, q = h.along, h.height, h.fp, h.params
+    tex = None
+    if scene.photos and np.any(q[:, PHOTO] >= 0):
+        lum, used = _photo(scene, q[:, PHOTO], a + q[:, 3], b + q[:, PHOTO_V], f, q[:, PHOTO_SIZE], True)
+        tex = np.where(used, lum[:, 0], 1.0)
+    return materials.foliage(a, b, f, q, seed + (321 if h.kind[0] == CROWN else 331), tex)
+
+
+def _sign_albedo(scene: Scene, h: _SolidHits, seed: int) -> np.ndarray:
+    """[n, 3] sign plate albedo."""
+    return materials.sign(h.local, h.height, h.fp, h.params, h.edge_len, h.side, h.top_height(scene), seed)
+
+
+def _roof_albedo(scene: Scene, h: _SolidHits, seed: int) -> np.ndarray:
+    """[n, 3] roof tile albedo."""
+    return materials.roof(h.along, h.height, h.fp, h.params, seed)
+
+
+def _pole_albedo(scene: Scene, h: _SolidHits, seed: int) -> np.ndarray:
+    """[n, 3] pole albedo: painted metal, darker at its foot."""
+    b, f, q = h.height, h.fp, h.params
+    g = fbm((h.local + q[:, 3]) * 4, b, seed + 301, 0.5, 5, f)
+    alb = q[:, 0:3] * (0.75 + 0.5 * g)[:, None]
+    return _mix(alb, alb * 0.5, _box_coverage(b, -1, 0.35, f) * h.side)
+
+
+def _trunk_albedo(scene: Scene, h: _SolidHits, seed: int) -> np.ndarray:
+    """[n, 3] tree bark albedo."""
+    q = h.params
+    g = fbm((h.local + q[:, 3]) * 3, h.height * 0.5, seed + 311, 1.0, 6, h.fp)
+    return q[:, 0:3] * (0.5 + 1.0 * g)[:, None]
+
+
+def _kit_albedo(scene: Scene, h: _SolidHits, seed: int) -> np.ndarray:
+    """[n, 3] albedo of street furniture of ``street_kit.KIT_KINDS`` (one class)."""
+    return street_kit.kit_albedo(int(h.kind[0]), h.local, h.along, h.height, h.fp, h.params, h.edge_len, h.side,
+                                 h.top_height(scene), seed)
+
+
+def _box_or_wall_albedo(scene: Scene, h: _SolidHits, seed: int) -> np.ndarray:
+    """[n, 3] planked box or jointed wall albedo (one class), under a photo where the material names one."""
+    a, b, f, q, sd = h.along, h.height, h.fp, h.params, h.side
+    g = fbm(h.local + q[:, 3], b, seed + 331, 1.0, 6, f)
+    if h.kind[0] == BOX:
+        planks = pulse_coverage(b, 0.15, 0.0, 0.015, f) * sd
+        alb = _mix(q[:, 0:3] * (0.7 + 0.6 * g)[:, None], q[:, 0:3] * 0.4, planks)
+    else:  # concrete / plaster wall with joints every 2 m
+        joints = pulse_coverage(h.local, 2.0, 0.0, 0.02, f) * sd
+        alb = _mix(q[:, 0:3] * (0.45 + 1.1 * g)[:, None], q[:, 0:3] * 0.5, joints)
+    if scene.photos:
+        mode = q[:, PHOTO_MODE] > 0.5
+        tex, used = _photo(scene, q[:, PHOTO], a + q[:, 3], b + q[:, PHOTO_V], f, q[:, PHOTO_SIZE], mode)
+        tex = np.where(mode[:, None], tex * q[:, 0:3], tex)
+        alb = np.where(used[:, None], tex * (0.85 + 0.3 * g)[:, None], alb)
+    return alb
+
+
+#: the albedo of each object class: (scene, the hits of that one class, texture seed) -> [n, 3] float32
+_ALBEDO_OF_KIND: dict[int, Callable[[Scene, _SolidHits, int], np.ndarray]] = {
+    BUILDING: _building_albedo, CAR: _car_albedo, CABIN: _cabin_albedo, WHEEL: _wheel_albedo,
+    CROWN: _foliage_albedo, HEDGE: _foliage_albedo, SIGN: _sign_albedo, ROOF: _roof_albedo, POLE: _pole_albedo,
+    TRUNK: _trunk_albedo, **{kind: _kit_albedo for kind in street_kit.KIT_KINDS},
+    BOX: _box_or_wall_albedo, WALL: _box_or_wall_albedo,
+}
+
+
+def _solid_light(scene: Scene, h: _SolidHits) -> np.ndarray:
+    """[n, 3] float32 light on the hits: ambient (darker at the foot of side faces) + Lambertian sun."""
+    light = scene.lighting
+    sun = light.sun_dir.astype(_F32)
+    lambert = np.clip(h.nx * sun[0] + h.ny * sun[1] + h.nz * sun[2], 0.0, 1.0)
+    leafy = np.isin(h.kind, (CROWN, HEDGE))  # foliage scatters: softer than a flat face's Lambertian light
+    lambert = np.where(leafy, 0.3 + 0.55 * lambert, lambert).astype(_F32)
+    ao = np.where(h.side, 1.0 - 0.35 * np.exp(-np.maximum(h.height, 0.0) / _F32(0.6)), _F32(1.0))
+    return (light.ambient_rgb.astype(_F32)[None, :] * ao[:, None]
+            + light.sun_rgb.astype(_F32)[None, :] * lambert[:, None])
+
+
+def _solids(scene: Scene, hits: Hits, idx: np.ndarray, fx_: float,
+            fy_: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(pixel indices, albedo [n, 3], lighting [n, 3]) of the prism hits at flat pixel indices ``idx``.
+
+    The indices come back sorted by object class so that each class is one contiguous slice.
+    """
+    kind_all = scene.kind[hits.obj.ravel()[idx]]
+    order = np.argsort(kind_all, kind="stable")
+    idx, k = idx[order], kind_all[order]
+    solid = _solid_hits(scene, hits, idx, fx_, fy_)
     albedo = np.zeros((len(idx), 3), _F32)
-    seed = scene.texture_seed
     classes = np.unique(k)
     starts = np.searchsorted(k, classes, side="left")
     ends = np.searchsorted(k, classes, side="right")
     for cls, i0, i1 in zip(classes, starts, ends):
-        sl = slice(i0, i1)
-        a, b, f, q, sd = along[sl], height[sl], fp[sl], p[sl], side[sl]
-        if cls == BUILDING:
-            top_h = (scene.ground_y - scene.y_top[obj[sl]]).astype(_F32)
-            albedo[sl] = _facade(a, b, fp_a[sl], fp_b[sl], q, (face[sl] == 0).astype(_F32), top_h, seed + 100, scene)
-        elif cls == CAR:
-            top_h = (scene.ground_y - scene.y_top[obj[sl]]).astype(_F32)
-            albedo[sl] = materials.car_body(local[sl], b, f, q, alen[sl], sd, face[sl], top_h, seed + 200)
-        elif cls == CABIN:
-            albedo[sl] = materials.car_glass(local[sl], b, f, q, alen[sl], sd, seed + 200)
-        elif cls == WHEEL:
-            albedo[sl] = materials.wheel(local[sl], b, f, q, alen[sl], sd, seed + 200)
-        elif cls in (CROWN, HEDGE):
-            tex = None
-            if scene.photos and np.any(q[:, PHOTO] >= 0):
-                lum, used = _photo(scene, q[:, PHOTO], a + q[:, 3], b + q[:, PHOTO_V], f, q[:, PHOTO_SIZE], True)
-                tex = np.where(used, lum[:, 0], 1.0)
-            albedo[sl] = materials.foliage(a, b, f, q, seed + (321 if cls == CROWN else 331), tex)
-        elif cls == SIGN:
-            top_h = (scene.ground_y - scene.y_top[obj[sl]]).astype(_F32)
-            albedo[sl] = materials.sign(local[sl], b, f, q, alen[sl], sd, top_h, seed)
-        elif cls == ROOF:
-            albedo[sl] = materials.roof(a, b, f, q, seed)
-        elif cls == POLE:
-            g = fbm((local[sl] + q[:, 3]) * 4, b, seed + 301, 0.5, 5, f)
-            alb = q[:, 0:3] * (0.75 + 0.5 * g)[:, None]
-            albedo[sl] = _mix(alb, alb * 0.5, _box_coverage(b, -1, 0.35, f) * sd)
-        elif cls == TRUNK:
-            g = fbm((local[sl] + q[:, 3]) * 3, b * 0.5, seed + 311, 1.0, 6, f)
-            albedo[sl] = q[:, 0:3] * (0.5 + 1.0 * g)[:, None]
-        elif cls in street_kit.KIT_KINDS:
-            top_h = (scene.ground_y - scene.y_top[obj[sl]]).astype(_F32)
-            albedo[sl] = street_kit.kit_albedo(int(cls), local[sl], a, b, f, q, alen[sl], sd, top_h, seed)
-        elif cls in (BOX, WALL):
-            g = fbm(local[sl] + q[:, 3], b, seed + 331, 1.0, 6, f)
-            if cls == BOX:
-                planks = pulse_coverage(b, 0.15, 0.0, 0.015, f) * sd
-                alb = _mix(q[:, 0:3] * (0.7 + 0.6 * g)[:, None], q[:, 0:3] * 0.4, planks)
-            else:  # concrete / plaster wall with joints every 2 m
-                joints = pulse_coverage(local[sl], 2.0, 0.0, 0.02, f) * sd
-                alb = _mix(q[:, 0:3] * (0.45 + 1.1 * g)[:, None], q[:, 0:3] * 0.5, joints)
-            if scene.photos:
-                mode = q[:, PHOTO_MODE] > 0.5
-                tex, used = _photo(scene, q[:, PHOTO], a + q[:, 3], b + q[:, PHOTO_V], f, q[:, PHOTO_SIZE], mode)
-                tex = np.where(mode[:, None], tex * q[:, 0:3], tex)
-                alb = np.where(used[:, None], tex * (0.85 + 0.3 * g)[:, None], alb)
-            albedo[sl] = alb
-    light = scene.lighting
-    sun = light.sun_dir.astype(_F32)
-    lambert = np.clip(nx * sun[0] + ny * sun[1] + nz * sun[2], 0.0, 1.0)
-    leafy = np.isin(k, (CROWN, HEDGE))  # foliage scatters: softer than a flat face's Lambertian light
-    lambert = np.where(leafy, 0.3 + 0.55 * lambert, lambert).astype(_F32)
-    ao = np.where(side, 1.0 - 0.35 * np.exp(-np.maximum(height, 0.0) / _F32(0.6)), _F32(1.0))
-    lit = light.ambient_rgb.astype(_F32)[None, :] * ao[:, None] + light.sun_rgb.astype(_F32)[None, :] * lambert[:, None]
-    return idx, albedo, lit
+        albedo_of = _ALBEDO_OF_KIND.get(int(cls))
+        if albedo_of is not None:
+            albedo[i0:i1] = albedo_of(scene, solid.part(slice(i0, i1)), scene.texture_seed)
+    return idx, albedo, _solid_light(scene, solid)
 
 
 def shade(scene: Scene, hits: Hits, fx: float, fy: float) -> tuple[np.ndarray, np.ndarray]:
