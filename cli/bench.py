@@ -9,7 +9,7 @@ import click
 
 from undemon.backend_names import CHOICES as BACKEND_CHOICES
 from undemon.bench.runners import BACKEND_RUNTIMES, RUNTIMES
-from undemon.cli.common import Command, check_output_files, run_cli, version_option
+from undemon.cli.common import Command, check_output_files, model_option, run_cli, threads_option, version_option
 from undemon.precision import CHOICES as PRECISION_CHOICES
 
 __all__ = ["main"]
@@ -60,8 +60,7 @@ Benchmark on a quiet machine: other processes inflate every figure (the ratios h
 @click.command(cls=Command, epilog=EXAMPLES,
                context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @version_option
-@click.option("--model", type=click.Path(path_type=Path), default=None,
-              help="Model folder from undemon-export [the bundled model].")
+@model_option()
 @click.option("--random-init", is_flag=True, default=False,
               help="Benchmark the paper-size networks with random weights (needs torch).")
 @click.option("--height", type=click.IntRange(min=128), default=256, show_default=True,
@@ -70,7 +69,7 @@ Benchmark on a quiet machine: other processes inflate every figure (the ratios h
               help="Input width of the --random-init networks (multiple of 128).")
 @click.option("--runs", type=click.IntRange(min=1), default=20, show_default=True, help="Timed runs per runtime.")
 @click.option("--warmup", type=click.IntRange(min=0), default=3, show_default=True, help="Untimed runs first.")
-@click.option("--threads", type=click.IntRange(min=1), default=None, help="Threads for every runtime [all cores].")
+@threads_option(what="Threads for every runtime")
 @click.option("--runtime", "runtimes", multiple=True, type=click.Choice(list(RUNTIMES)),
               help="Only these runtimes (repeatable) [all].")
 @click.option("--backend", type=click.Choice(BACKEND_CHOICES), default="auto", show_default=True,

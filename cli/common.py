@@ -261,6 +261,19 @@ _MIRROR_HELP = {
 }
 
 
+def model_option(use: str = "") -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """``--model``: a model folder from undemon-export (None: the bundled model); ``use`` says what
+    the command runs it for ("to run when --pred is not given", ...)."""
+    return click.option("--model", type=click.Path(path_type=Path), default=None,
+                        help=f"Model folder from undemon-export{' ' + use if use else ''} [the bundled model].")
+
+
+def threads_option(default: str = "all cores", what: str = "Inference threads") -> Callable[[Callable[..., Any]],
+                                                                                          Callable[..., Any]]:
+    """``--threads``: the runtime's inference threads (at least 1; None: ``default``)."""
+    return click.option("--threads", type=click.IntRange(min=1), default=None, help=f"{what} [{default}].")
+
+
 def mirror_option(kind: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """--mirror-average for a depth, odometry or pose command."""
     return click.option("--mirror-average", "mirror_average", is_flag=True, default=False, help=_MIRROR_HELP[kind])

@@ -15,6 +15,7 @@ from undemon.cli.common import (
     centre_option,
     check_output_files,
     mirror_option,
+    model_option,
     run_cli,
     version_option,
 )
@@ -164,8 +165,7 @@ def _run_odometry(seq_dir: Path, model: Path | None, gt_path: Path, frames: int,
 @click.option("--seq-dir", "seq_dir", type=click.Path(path_type=Path), default=None,
               help="Instead of --pred: run undemon-infer odometry's job over this sequence folder or video "
                    "(one --gt); adds the SfMLearner-form snippet ATE.")
-@click.option("--model", type=click.Path(path_type=Path), default=None,
-              help="Model bundle folder for --seq-dir [the bundled model].")
+@model_option("to run over --seq-dir")
 @click.option("--snippet", type=click.IntRange(2, 20), default=3, show_default=True,
               help="Frames per window of the snippet ATE, cut from the chained trajectory (the paper: 3; "
                    "ablation 2 and 5).")
@@ -281,8 +281,7 @@ def _model_disparity_baseline(model: Path | None) -> float:
 @click.option("--pred-kind", type=click.Choice(["auto", "disp", "depth"]), default="auto", show_default=True,
               help="What a --pred .npy holds: auto = depth (metres) for *_depth.npy and folders, disparity "
                    "(fraction of width) otherwise.")
-@click.option("--model", type=click.Path(path_type=Path), default=None,
-              help="Model bundle to run when --pred is not given [the bundled model].")
+@model_option("to run when --pred is not given")
 @click.option("--gt-source", type=click.Choice(["velodyne", "png"]), default="velodyne", show_default=True,
               help="Raw split ground truth: projected velodyne scans or proj_depth/groundtruth PNGs.")
 @click.option("--velodyne-offset", type=click.Choice(["1", "0"]), default="1", show_default=True,

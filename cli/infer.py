@@ -279,17 +279,22 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
               help="How each step is measured: geometric (tracked corners, the depth network's depth, PnP), "
                    "auto (geometric, the pose network where geometry fails) or network (the pose network).")
 @backend_options
+@click.option("--topic", default=None, metavar="TOPIC",
+              help="The image topic of a ROS 2 bag SEQ_DIR (sensor_msgs/msg/Image or CompressedImage).")
+@click.option("--camera-info-topic", default=None, metavar="TOPIC",
+              help="The bag's sensor_msgs/msg/CameraInfo topic [the one beside --topic, when there is one].")
+@click.option("--frame-step", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Keep every N-th frame (a high frame rate: a 30 Hz bag with 3 moves as KITTI's 10 Hz).")
 @run_cli
 def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, write_depth: bool,
              map_path: Path | None, voxel: float, max_voxels: int, map_max_depth: float, save: str,
              fx: float | None, fy: float | None, cx: float | None, cy: float | None, threads: int | None,
              mirror_average: bool, both_directions: bool, centre_principal_point: bool, method: str, backend: str,
-             precision: str) -> None:
-    """6-DoF metric trajectory of an image sequence (KITTI sequence folder, frame folder or video)."""
+             precision: str, topic: str | None, camera_info_topic: str | None, frame_step: int) -> None:
+    """6-DoF metric trajectory of an image sequence (KITTI sequence folder, frame folder, video or ROS 2 bag)."""
     from undemon.formats.poses import read_kitti_poses
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.depth import DepthEstimator
-    from undemon.runtime.inputs import open_sequence
     from undemon.runtime.motion import PoseNetSource
     from undemon.runtime.odometry_job import KITTI_NAME, TUM_NAME, MapOptions, pose_only_threads, run_odometry_job
     from undemon.runtime.writers import check_output_dir, parse_save
@@ -297,7 +302,7 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     kinds = parse_save(save)
     if "ply" in kinds:
         raise BadInputError("--save ply is for undemon-infer depth; odometry fuses point clouds with --map")
-    seq = open_sequence(seq_dir)
+    seq = _open_sequence(seq_dir, topic, camera_info_topic, frame_step)
     flags = _camera_flags(fx, fy, cx, cy)
     gt_poses = read_kitti_poses(gt) if gt is not None else None
     if gt_poses is not None:
@@ -338,6 +343,17 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
         extra += "; " + _against_ground_truth(read_kitti_poses(out / KITTI_NAME), gt_poses, out / KITTI_NAME, gt)
     click.echo(f"odometry: {counted(summary.frames, 'frame')}, {summary.fps:.1f} frames/s, path length "
                f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
+
+
+def _open_sequence(path: Path, topic: str | None, camera_info_topic: str | None, frame_step: int) -> Any:
+    """The sequence at ``path`` (a ROS 2 bag read as its ``topic``), every ``frame_step``-th frame."""
+    from undemon.runtime.bag import is_bag
+    from undemon.runtime.inputs import open_sequence
+
+    if (topic is not None or camera_info_topic is not None) and not is_bag(path):
+        raise BadInputError(f"--topic / --camera-info-topic: {path} is not a ROS 2 bag (a folder with "
+                            "metadata.yaml, a .db3 or .mcap file)")
+    return open_sequence(path, topic, camera_info_topic).every(frame_step)
 
 
 def _method_note(method: str, both_directions: bool) -> bool:

@@ -13,8 +13,10 @@ from undemon.cli.common import (
     both_directions_option,
     centre_option,
     mirror_option,
+    model_option,
     note_if_not_centred,
     run_cli,
+    threads_option,
     version_option,
 )
 from undemon.cli.common import log as _log
@@ -118,16 +120,14 @@ def _listen(host: str, port: int) -> socket.socket:
 
 
 @click.command(cls=Command, epilog=EXAMPLES, context_settings=CONTEXT)
-@click.option("--model", type=click.Path(path_type=Path), default=None,
-              help="Model folder from undemon-export [the bundled model].")
+@model_option()
 @click.option("--host", default="127.0.0.1", show_default=True,
               help="Address to listen on (0.0.0.0: every interface; put a token or a proxy in front).")
 @click.option("--port", type=click.IntRange(0, 65535), default=8000, show_default=True,
               help="TCP port (0: a free one, printed at start).")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Inference workers [one per core].")
-@click.option("--threads", type=click.IntRange(min=1), default=None,
-              help="Inference threads per worker [cores / workers].")
+@threads_option("cores / workers", "Inference threads per worker")
 @click.option("--queue-size", type=click.IntRange(min=0), default=16, show_default=True,
               help="Requests that may wait for a worker; more are answered 503 with Retry-After.")
 @click.option("--max-upload-mb", type=click.FloatRange(min=0, min_open=True), default=32.0, show_default=True,

@@ -18,6 +18,8 @@ def expand_inputs(paths: Sequence[str | os.PathLike[str]]) -> list[InputItem]:
     return Inputs(paths).items()
 
 
-def open_sequence(path: str | os.PathLike[str]) -> FrameSequence:
-    """The sequence at ``path`` as frame arrays (``FrameSequence.open``; ``sources.open_source``)."""
-    return FrameSequence.open(path)
+def open_sequence(path: str | os.PathLike[str], topic: str | None = None,
+                  camera_info_topic: str | None = None) -> FrameSequence:
+    """The sequence at ``path`` as frame arrays (``FrameSequence.open``; ``sources.open_source``; a
+    ROS 2 bag's ``topic``)."""
+    return FrameSequence.open(path, topic, camera_info_topic)

@@ -59,7 +59,7 @@ def check_sequence_length(seq: FrameSequence, snippet: int) -> None:
     (at most ``snippet`` of them)."""
     count = seq.length
     if seq.video is not None and count < snippet:
-        count = sum(1 for _ in islice(seq.video, snippet))
+        count = sum(1 for _ in islice(seq, snippet))
     check_frame_count(count, snippet, seq.source)
 
 

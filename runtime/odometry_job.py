@@ -1,11 +1,13 @@
 """``undemon-infer odometry`` as a library call: a sequence -> trajectory files, plot, depth, map.
 
 The run is the job runner's (``undemon.runtime.job.run_job``): the sequence's frames (a frame
-folder, a KITTI layout, a plain rig's ``left/``, a video: ``undemon.runtime.sources``), its motion
+folder, a KITTI layout, a plain rig's ``left/``, a video: ``undemon.runtime.sources``; a ROS 2 bag:
+``undemon.runtime.bag``), its motion
 (``undemon.runtime.estimators.MotionFrames``: the pose network's steps, or geometry on the depth
 network's depth), and the sinks of ``undemon.runtime.pose_sinks``. Outputs in ``out_dir``:
-``poses_kitti.txt`` (one line per frame, frame 0 = identity), ``poses_tum.txt`` (timestamps from
-``times.txt`` when present, else the video's frame rate, else frame index / 10 Hz),
+``poses_kitti.txt`` (one line per frame, frame 0 = identity), ``poses_tum.txt`` (timestamps: a
+bag's header stamps, ``times.txt`` when present, else the video's frame rate, else frame index /
+10 Hz),
 ``trajectory.png``; with ``write_depth`` the depth files of every frame in ``out_dir/depth/``; with
 ``map_path`` one voxel-downsampled coloured point cloud of the drive. The log's "steps:" line says
 how many steps each method gave. The pose files are written incrementally
@@ -70,9 +72,15 @@ class OdometrySummary:
 
 
 def timestamps_from(seq: FrameSequence) -> str:
-    """Where the TUM timestamps of ``seq`` come from: ``times.txt`` beside the frames (checked: one
-    per frame), the video's frame rate, or the frame index at ``DEFAULT_RATE_HZ``."""
-    if seq.video is None and seq.frame_source.timestamps() is not None:
+    """Where the TUM timestamps of ``seq`` come from: a bag's header stamps, ``times.txt`` beside
+    the frames (checked: one per frame), the video's frame rate, or the frame index at
+    ``DEFAULT_RATE_HZ``."""
+    from undemon.runtime.bag import RosBag
+
+    base = seq.base
+    if isinstance(base, RosBag):
+        return f"the bag's header stamps ({base.topic})"
+    if seq.video is None and getattr(base, "timestamps", lambda: None)() is not None:
         return str(seq.root / "times.txt")
     if seq.video is not None and seq.video.fps > 0:
         return f"the video's frame rate ({seq.video.fps:g} Hz)"

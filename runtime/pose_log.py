@@ -56,8 +56,9 @@ class PoseLog:
             raise write_failure(exc.filename or self.partials[0], exc) or OutputError(
                 f"{exc.filename}: cannot write the trajectory: {exc.strerror}") from None
 
-    def append(self, pose: np.ndarray, timestamp: float) -> None:
-        """Write one camera-to-world pose [4, 4] with its timestamp (seconds)."""
+    def append(self, pose: np.ndarray, timestamp: float | str) -> None:
+        """Write one camera-to-world pose [4, 4] with its timestamp (seconds, or an exact stamp's
+        text: ``undemon.formats.poses.stamp_text``)."""
         if not self._handles:
             self._open()
         kitti, tum = self._handles

@@ -20,7 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
+from undemon.formats.poses import stamp_text
 from undemon.plots import draw_trajectory
+from undemon.runtime.bag import BagFrame
 from undemon.runtime.estimators import IndexedPose, MotionResult
 from undemon.runtime.image import to_rgb8
 from undemon.runtime.pointcloud import VoxelMap, depth_to_points, write_ply
@@ -42,19 +44,21 @@ def _poses(result: MotionResult | None) -> list[IndexedPose]:
 
 
 class PoseFiles:
-    """The KITTI and TUM pose files; a frame's TUM timestamp is its own (``Frame.timestamp``) or
-    its index / ``DEFAULT_RATE_HZ``. A run that stops early keeps its poses as ``.partial`` files
-    and ``log`` says where they are."""
+    """The KITTI and TUM pose files; a frame's TUM timestamp is a bag's exact header stamp, its own
+    (``Frame.timestamp``) or its index / ``DEFAULT_RATE_HZ``. A run that stops early keeps its poses
+    as ``.partial`` files and ``log`` says where they are."""
 
     def __init__(self, kitti_path: Path, tum_path: Path, log: Callable[[str], None] = lambda _m: None) -> None:
         self.pose_log = PoseLog(kitti_path, tum_path)
         self.log = log
-        self._stamps: dict[int, float] = {}
+        self._stamps: dict[int, float | str] = {}
         self._ended = False
 
     def write(self, frame: Frame, result: MotionResult) -> None:
         """Keep the frame's timestamp; append the poses that became known."""
-        self._stamps[frame.index] = frame.timestamp if frame.timestamp is not None else frame.index / DEFAULT_RATE_HZ
+        self._stamps[frame.index] = (stamp_text(frame.stamp_ns) if isinstance(frame, BagFrame)
+                                     else frame.timestamp if frame.timestamp is not None
+                                     else frame.index / DEFAULT_RATE_HZ)
         self._append(result.poses)
 
     def end(self, tail: MotionResult | None) -> None:

@@ -10,12 +10,13 @@ Single inputs: ``ImageFile``, ``VideoFile``. Many inputs (``undemon-infer depth 
 ``Folder``, ``Glob`` and ``Inputs`` (files, folders and patterns, in order, without duplicates).
 Sequences (odometry, ``Model.odometry``): ``FrameFolder`` (any folder of frames, natural order),
 ``KittiSequence`` (KITTI odometry ``SEQ/image_2`` or raw ``DRIVE/image_02/data``), ``PlainRig``
-(a plain stereo folder's ``left/``); ``open_source`` picks one for a path. ``FrameList``: frames a
-program holds (arrays or paths, ``Model.odometry``).
+(a plain stereo folder's ``left/``); ``open_source`` picks one for a path, and
+``FrameSequence.open`` also takes a ROS 2 bag (``undemon.runtime.bag.RosBag``). ``EveryNth``:
+every n-th frame of a source (``--frame-step``). ``FrameList``: frames a program holds (arrays or
+paths, ``Model.odometry``).
 
-A new input (a ROS 2 bag, say) is one more class here with ``frames``, ``count``, ``items`` and
-``decodes_in_order`` (a bag decodes its messages in order, as a video does) and its test in
-``tests/runtime/test_sources.py``; no job changes.
+A new input is one more class with ``frames``, ``count``, ``items`` and ``decodes_in_order`` (a
+bag decodes its messages in order, as a video does) and its test; no job changes.
 
 Which files are frames and their (natural) order: ``undemon.formats.sequence``.
 """
@@ -25,7 +26,8 @@ from __future__ import annotations
 import glob
 import os
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from itertools import islice
 from pathlib import Path
 from typing import Protocol
 
@@ -49,8 +51,8 @@ from undemon.runtime.intrinsics import CameraFlags, InputCamera
 from undemon.wording import counted
 
 __all__ = ["Frame", "CameraRule", "FrameSource", "InputItem", "ImageFile", "VideoFile", "VideoReader", "Folder",
-           "Glob", "Inputs", "FrameFolder", "KittiSequence", "PlainRig", "FrameList", "FrameSequence",
-           "open_source"]
+           "Glob", "Inputs", "FrameFolder", "KittiSequence", "PlainRig", "FrameList", "EveryNth",
+           "FrameSequence", "open_source"]
 
 
 @dataclass(frozen=True)
@@ -420,18 +422,60 @@ class FrameList:
         return None
 
 
+class EveryNth:
+    """Every ``step``-th frame of ``source`` (its frames 0, step, 2 step, ...), renumbered 0, 1, ...
+    in order and keeping their names and timestamps: a high frame rate thinned out
+    (``--frame-step``). A frame left out is not decoded where the source defers decoding (files);
+    a video or a bag still decodes it."""
+
+    def __init__(self, source: FrameSource, step: int) -> None:
+        if int(step) < 1:
+            raise BadInputError(f"--frame-step must be >= 1, got {step}")
+        self.source, self.step = source, int(step)
+
+    @property
+    def decodes_in_order(self) -> bool:
+        """The source's."""
+        return self.source.decodes_in_order
+
+    def frames(self, rule: CameraRule, skip_bad: bool = False) -> Iterator[Frame]:
+        """The kept frames (an error frame of the source is passed on as it is)."""
+        kept = 0
+        for position, frame in enumerate(self.source.frames(rule, skip_bad)):
+            if frame.error is not None:
+                yield frame
+            elif position % self.step == 0:
+                yield replace(frame, index=kept)
+                kept += 1
+
+    def count(self, skip_bad: bool = False) -> int:
+        """The source's count divided by the step, rounded up."""
+        return -(-self.source.count(skip_bad) // self.step)
+
+    def items(self) -> list[InputItem]:
+        """The source's input files."""
+        return self.source.items()
+
+    def timestamps(self) -> np.ndarray | None:
+        """The kept frames' timestamps from the source's ``times.txt`` (None without one)."""
+        stamps = getattr(self.source, "timestamps", lambda: None)()
+        return None if stamps is None else stamps[:: self.step]
+
+
 @dataclass
 class FrameSequence:
     """A sequence source seen as frame arrays in order (what the odometry job and
     ``Model.odometry`` iterate).
 
     Attributes:
-        source: the folder or video file.
-        files: frame files (empty for a video).
+        source: the folder, video file or bag.
+        files: frame files (empty for a video or a bag).
         video: the reader for a video, else None.
-        length: number of frames (a video's count is the container's estimate).
+        length: number of frames (a video's count is the container's estimate; a bag's, its index's).
         root: the folder where ``times.txt`` and ``calib.txt`` are looked for.
-        frame_source: the ``FrameSource`` behind it (``open_source``).
+        frame_source: the ``FrameSource`` behind it (``open_source``, a ``RosBag``; ``EveryNth`` of
+            one after ``every``).
+        step: every ``step``-th frame of the source is kept (``every``).
     """
 
     source: Path
@@ -439,14 +483,32 @@ class FrameSequence:
     video: VideoReader | None
     length: int
     root: Path
-    frame_source: FrameFolder | VideoFile
+    frame_source: FrameSource
+    step: int = 1
+
+    @property
+    def base(self) -> FrameSource:
+        """The source of every frame (``frame_source`` without ``every``'s thinning)."""
+        return self.frame_source.source if isinstance(self.frame_source, EveryNth) else self.frame_source
 
     def __iter__(self) -> Iterator[np.ndarray]:
         if self.video is not None:
-            yield from self.video
-        else:
+            yield from islice(self.video, 0, None, self.step)
+        elif self.files:
             for f in self.files:
                 yield read_image(f)
+        else:  # a bag: its decoded frames (the camera is not needed here)
+            rule = CameraRule(None, Camera(1.0, 1.0, 0.5, 0.5, 1, 1, source="none"))
+            for frame in self.frame_source.frames(rule):
+                yield frame.read()
+
+    def every(self, step: int) -> FrameSequence:
+        """Every ``step``-th frame (``EveryNth``; 1: this sequence)."""
+        if int(step) == 1:
+            return self
+        thinned = EveryNth(self.frame_source, step)
+        return replace(self, files=self.files[:: thinned.step], length=-(-self.length // thinned.step),
+                       frame_source=thinned, step=self.step * thinned.step)
 
     def check_frame_count(self, count: int, what: str | os.PathLike[str]) -> None:
         """Raise BadInputError when ``what`` (ground-truth poses, say) lists ``count`` frames and this
@@ -457,12 +519,21 @@ class FrameSequence:
                                 "(the ground truth must list the same frames)")
 
     def frame_name(self, index: int) -> str:
-        """File stem of frame ``index`` (``%06d`` for videos)."""
+        """File stem of frame ``index`` (``%06d`` for videos and bags)."""
         return self.files[index].stem if self.files else f"{index:06d}"
 
     @classmethod
-    def open(cls, path: str | os.PathLike[str]) -> FrameSequence:
-        """The sequence at ``path`` (``open_source``; a video's reader opened at once)."""
+    def open(cls, path: str | os.PathLike[str], topic: str | None = None,
+             camera_info_topic: str | None = None) -> FrameSequence:
+        """The sequence at ``path`` (``open_source``; a video's reader opened at once); a ROS 2 bag
+        (``undemon.runtime.bag.is_bag``) is read as the ``RosBag`` of ``topic``, checked here
+        (BadInputError: no such topic, listing the image topics; an unreadable bag)."""
+        from undemon.runtime.bag import RosBag, is_bag
+
+        if is_bag(path):
+            bag = RosBag(path, topic, camera_info_topic)
+            plan = bag.open()
+            return cls(bag.path, [], None, plan.count, bag.path.parent, bag)
         src = open_source(path)
         if isinstance(src, VideoFile):
             video = src.open()

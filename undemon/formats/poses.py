@@ -15,8 +15,8 @@ from undemon.atomic import atomic_write_text
 from undemon.errors import BadInputError
 from undemon.formats._text import floats, read_text
 
-__all__ = ["read_kitti_poses", "write_kitti_poses", "format_kitti_pose_line", "format_tum_line", "read_tum",
-           "write_tum", "rotation_to_quaternion", "quaternion_to_rotation"]
+__all__ = ["read_kitti_poses", "write_kitti_poses", "format_kitti_pose_line", "format_tum_line", "stamp_text",
+           "read_tum", "write_tum", "rotation_to_quaternion", "quaternion_to_rotation"]
 
 PathLike = str | os.PathLike[str]
 _SPEC = "%.9e"
@@ -137,12 +137,20 @@ def read_tum(path: PathLike) -> tuple[np.ndarray, np.ndarray]:
     return data[:, 0].copy(), poses
 
 
-def format_tum_line(timestamp: float, pose: np.ndarray) -> str:
-    """``timestamp tx ty tz qx qy qz qw`` of one camera-to-world pose [4, 4] or [3, 4] (no newline)."""
+def format_tum_line(timestamp: float | str, pose: np.ndarray) -> str:
+    """``timestamp tx ty tz qx qy qz qw`` of one camera-to-world pose [4, 4] or [3, 4] (no newline);
+    ``timestamp`` in seconds (9 decimals), or a text written as it is (``stamp_text``)."""
     arr = np.asarray(pose, dtype=np.float64)
     q = rotation_to_quaternion(arr[:3, :3])
     nums = " ".join(_SPEC % v for v in (*arr[:3, 3], *q))
-    return f"{float(timestamp):.9f} {nums}"
+    return f"{timestamp if isinstance(timestamp, str) else f'{float(timestamp):.9f}'} {nums}"
+
+
+def stamp_text(stamp_ns: int) -> str:
+    """An exact stamp in nanoseconds as seconds with 9 decimals (``1767225600.123456789``): a float
+    of seconds since 1970 holds only about 7 of them."""
+    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+    return f"{sec}.{nsec:09d}"
 
 
 def write_tum(path: PathLike, timestamps: np.ndarray, poses: np.ndarray) -> None:
