@@ -225,6 +225,66 @@ def _frame_job(out: Path, layout: str, seed: int, index: int, frames: int, heigh
     return writer.files
 
 
+def _frame_pool(workers: int) -> ProcessPoolExecutor | None:
+    """The worker processes for ``workers`` > 1 (fork where the platform has it), else None."""
+    if workers <= 1:
+        return None
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+    return ProcessPoolExecutor(max_workers=int(workers), mp_context=ctx)
+
+
+def _render_drives(writer: _Writer, pool: ProcessPoolExecutor | None, sequences: int, frames: int, height: int,
+                   width: int, seed: int, preset: str, photos: bool, kept: frozenset[int],
+                   progress: Callable[[int, int], None] | None) -> SynthSequence | None:
+    """Render and write every drive not in ``kept`` (frames in ``pool`` when there is one); the last
+    drive rendered (None when every drive was kept)."""
+    total = sequences * frames
+    done = 0
+    seq = None
+    for k in range(sequences):
+        if k in kept:
+            done += frames
+            if progress is not None:
+                progress(done, total)
+            continue
+        seq = make_sequence(seed, k, frames, height, width, preset=preset, photos=photos)
+        writer.calibration(seq)
+        if pool is None:
+            for i in range(frames):
+                writer.frame(seq, i)
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+        else:
+            jobs = [pool.submit(_frame_job, writer.out, writer.layout, seed, k, frames, height, width, i, preset,
+                                photos)
+                    for i in range(frames)]
+            for job in as_completed(jobs):
+                writer.files += job.result()
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+        writer.trajectory(seq)
+    return seq
+
+
+def _synth_info(settings: dict[str, object], photo_textures: tuple[str, ...], seed: int, layout: str, sequences: int,
+                frames: int, height: int, width: int, seq: SynthSequence) -> dict[str, object]:
+    """The parameters that ``synth.json`` records (``photo_textures``: those used, empty for procedural only)."""
+    cam = seq.camera
+    info = {key: settings[key] for key in ("generator", "format_version", "preset", "textures")}
+    info["photo_textures"] = list(photo_textures)
+    info.update({"seed": seed, "layout": layout, "sequences": sequences, "frames": frames, "height": height,
+                 "width": width})
+    info.update({"frame_rate_hz": 10.0, "date": DATE, "baseline_m": seq.baseline_m,
+                 "camera": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "width": width,
+                            "height": height},
+                 "splits": {name: [drive_folder(k) for k in ks]
+                            for name, ks in split_sequences(sequences).items()}})
+    return info
+
+
 def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: int = 4, frames: int = 100,
              height: int = 256, width: int = 512, seed: int = 0,
              progress: Callable[[int, int], None] | None = None, workers: int = 1,
@@ -259,53 +319,16 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
     state = finished_drives(out, settings, sequences, drive_folder) if resume else ResumeState()
     kept = state.kept
     writer = _Writer(out, layout)
-    total = sequences * frames
     start = time.perf_counter()
-    done = 0
-    pool = None
-    seq = None
-    if workers > 1:
-        methods = multiprocessing.get_all_start_methods()
-        ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        pool = ProcessPoolExecutor(max_workers=int(workers), mp_context=ctx)
+    pool = _frame_pool(workers)
     try:
         write_record(out, settings, sequences)
-        for k in range(sequences):
-            if k in kept:
-                done += frames
-                if progress is not None:
-                    progress(done, total)
-                continue
-            seq = make_sequence(seed, k, frames, height, width, preset=cfg.name, photos=photos)
-            writer.calibration(seq)
-            if pool is None:
-                for i in range(frames):
-                    writer.frame(seq, i)
-                    done += 1
-                    if progress is not None:
-                        progress(done, total)
-            else:
-                jobs = [pool.submit(_frame_job, out, layout, seed, k, frames, height, width, i, cfg.name, photos)
-                        for i in range(frames)]
-                for job in as_completed(jobs):
-                    writer.files += job.result()
-                    done += 1
-                    if progress is not None:
-                        progress(done, total)
-            writer.trajectory(seq)
+        seq = _render_drives(writer, pool, sequences, frames, height, width, seed, cfg.name, photos, kept, progress)
         splits = writer.splits(sequences, frames)
         if seq is None:  # every drive was kept: the rig is the same for all of them
             seq = make_sequence(seed, sequences - 1, frames, height, width, preset=cfg.name, photos=photos)
-        cam = seq.camera
-        info = {key: settings[key] for key in ("generator", "format_version", "preset", "textures")}
-        info["photo_textures"] = list(cfg.photo_textures) if photos else []
-        info.update({"seed": seed, "layout": layout, "sequences": sequences, "frames": frames, "height": height,
-                     "width": width})
-        info.update({"frame_rate_hz": 10.0, "date": DATE, "baseline_m": seq.baseline_m,
-                     "camera": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "width": width,
-                                "height": height},
-                     "splits": {name: [drive_folder(k) for k in ks]
-                                for name, ks in split_sequences(sequences).items()}})
+        info = _synth_info(settings, cfg.photo_textures if photos else (), seed, layout, sequences, frames, height,
+                           width, seq)
         writer.text("synth.json", json.dumps(info, indent=2) + "\n")
         remove_record(out)
     except OSError as exc:
