@@ -1,4 +1,5 @@
-"""The pose-collapse guard: with exact depth, the PoseNet's steps follow the true steps.
+"""benchmarks/pose_probe.py, the pose-collapse guard: with exact depth, the PoseNet's steps follow
+the true steps.
 
 The bundled model of 2026-12-13 predicted ~1 m a frame whatever the car did. With the rendered
 depth in place of the DispNet's, the temporal loss alone must teach a small PoseNet, in a few
@@ -12,11 +13,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from benchmark_scripts import load_benchmark
 
 from undemon.data.synth import generate
 from undemon.nets import PoseNet
 from undemon.train.config import TrainConfig
-from undemon.train.pose_probe import ProbeConfig, load_probe_drive, pearson, step_lengths, train_pose_probe
+
+_probe = load_benchmark("pose_probe")
+ProbeConfig, load_probe_drive, pearson = _probe.ProbeConfig, _probe.load_probe_drive, _probe.pearson
+step_lengths, train_pose_probe = _probe.step_lengths, _probe.train_pose_probe
 
 
 @pytest.fixture(scope="module")

@@ -129,8 +129,11 @@ def test_one_step_length_correlation() -> None:
     """The pose probe's correlation is the evaluation's: NaN for constant steps (the probe said 0),
     and the same r as Pearson's formula otherwise."""
     pytest.importorskip("torch")
+    from benchmark_scripts import load_benchmark
+
     from undemon.eval.pose_metrics import length_correlation, step_correlation
-    from undemon.train.pose_probe import pearson
+
+    pearson = load_benchmark("pose_probe").pearson
 
     steps = np.array([1.0, 1.2, 0.9, 1.5, 1.1])
     other = np.array([0.5, 0.7, 0.3, 0.9, 0.6])
@@ -268,9 +271,12 @@ def test_one_translation_scale_default() -> None:
     pytest.importorskip("torch")
     import inspect
 
+    from benchmark_scripts import load_benchmark
+
     from undemon.nets.pose_net import TRANSLATION_SCALE, PoseNet
     from undemon.train.config import TrainConfig
-    from undemon.train.pose_probe import ProbeConfig
+
+    ProbeConfig = load_benchmark("pose_probe").ProbeConfig
 
     assert inspect.signature(PoseNet).parameters["translation_scale"].default == TRANSLATION_SCALE
     assert TrainConfig().pose_translation_scale == ProbeConfig().translation_scale == TRANSLATION_SCALE
