@@ -119,6 +119,39 @@ class OnnxModel:
         return dict(zip(names, self.session.run_channels_last(x, names)))
 
 
+def _bundle_location(path: str | os.PathLike[str] | None) -> Path:
+    """The folder or file ``path`` names; None: the bundled default (ModelError when none is installed)."""
+    if path is not None:
+        return Path(path)
+    folder = default_model_dir()
+    if not (folder / MODEL_FILES["disp"]).is_file():
+        raise ModelError(f"{folder}: no bundled default model is installed; export one with "
+                         f"'undemon-export CHECKPOINT --out DIR' and pass --model DIR")
+    return folder
+
+
+def _open_kind(location: Path, kind: str, summary: ModelSummary | None, threads: int | None, precision: str,
+               backend: str) -> tuple[OnnxModel, Choice, list[str]]:
+    """(the ``kind`` network of the folder ``location`` at the chosen backend and precision, the
+    choice, the names of its files ``model.json`` (``summary``, None: not read yet) records no hash for)."""
+    fp32 = location / MODEL_FILES[kind]
+    int8 = location / INT8_FILES[kind]
+    has_int8 = int8.is_file()
+    if not fp32.is_file() and not (has_int8 and precision in ("auto", "int8")):
+        raise ModelError(f"{location}: no {fp32.name} in this model folder "
+                         f"(the {_PURPOSE[kind]} model is needed here)")
+    if precision == "int8" and not has_int8:
+        raise ModelError(f"{location}: no {INT8_FILES[kind]} in this model folder (--precision int8 needs "
+                         f"it: undemon-export --int8); use --precision auto or fp32")
+    unverified = [f.name for f in (fp32, int8) if summary is not None and f.is_file() and not verify_file(summary, f)]
+    choice = choose(backend, precision, has_int8_file=has_int8)
+    file = int8 if choice.precision == "int8" else fp32
+    model = OnnxModel.open(file, threads, backend=choice.backend, precision=choice.precision)
+    if model.metadata.kind != kind:
+        raise ModelError(wrong_kind(file, model.metadata.kind, kind))
+    return model, choice, unverified
+
+
 class ModelBundle:
     """The depth and/or pose model of one export; either may be absent."""
 
@@ -154,14 +187,7 @@ class ModelBundle:
         for kind in need:
             if kind not in KINDS:
                 raise ValueError(f"unknown model kind {kind!r}")
-        if path is None:
-            folder = default_model_dir()
-            if not (folder / MODEL_FILES["disp"]).is_file():
-                raise ModelError(f"{folder}: no bundled default model is installed; export one with "
-                                 f"'undemon-export CHECKPOINT --out DIR' and pass --model DIR")
-            location = folder
-        else:
-            location = Path(path)
+        location = _bundle_location(path)
         if location.is_file():
             return cls._load_file(location, need, threads, precision, backend)
         if not location.exists():
@@ -173,23 +199,8 @@ class ModelBundle:
         choices: dict[str, Choice] = {}
         unverified: list[str] = []
         for kind in need:
-            fp32 = location / MODEL_FILES[kind]
-            has_int8 = (location / INT8_FILES[kind]).is_file()
-            if not fp32.is_file() and not (has_int8 and precision in ("auto", "int8")):
-                raise ModelError(f"{location}: no {fp32.name} in this model folder "
-                                 f"(the {_PURPOSE[kind]} model is needed here)")
-            if precision == "int8" and not has_int8:
-                raise ModelError(f"{location}: no {INT8_FILES[kind]} in this model folder (--precision int8 needs "
-                                 f"it: undemon-export --int8); use --precision auto or fp32")
-            for present in (f for f in (fp32, location / INT8_FILES[kind]) if summary is not None and f.is_file()):
-                if not verify_file(summary, present):
-                    unverified.append(present.name)
-            choice = choose(backend, precision, has_int8_file=has_int8)
-            file = location / (INT8_FILES[kind] if choice.precision == "int8" else MODEL_FILES[kind])
-            model = OnnxModel.open(file, threads, backend=choice.backend, precision=choice.precision)
-            if model.metadata.kind != kind:
-                raise ModelError(wrong_kind(file, model.metadata.kind, kind))
-            models[kind], choices[kind] = model, choice
+            models[kind], choices[kind], bad = _open_kind(location, kind, summary, threads, precision, backend)
+            unverified += bad
         if summary is None:
             summary = read_summary(location)  # ModelError: no model.json
         for model in models.values():
