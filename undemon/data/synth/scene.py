@@ -667,6 +667,42 @@ def _street_uv(street: StreetPath, margin: float = 60.0, res: float = 0.5) -> St
     return StreetUV(x0=float(x0), z0=float(z0), res=res, u=u.astype(np.float32), v=v.astype(np.float32))
 
 
+def _dressed_road(pick: np.random.Generator, road: RoadLayout, names: tuple[str, ...],
+                  cfg: SynthSettings) -> tuple[RoadLayout, int]:
+    """(``road`` with its asphalt and sidewalk photos and its asphalt colour, the leaf photo index),
+    drawn from the ``pick`` stream (-1: no photo)."""
+    road = dataclasses.replace(road, photo_road=_pick_named(pick, names, cfg.road_photos, 0.8),
+                               photo_side=_pick_photo(pick, len(names), 0.6))
+    leaf = _pick_named(pick, names, cfg.leaf_photos, 0.7)
+    grey = pick.uniform(0.27, 0.48)
+    road = dataclasses.replace(road, asphalt=tuple(float(c) for c in grey * pick.uniform(0.95, 1.05, 3)))
+    return road, leaf
+
+
+def _street_sides(b: _Builder, streams: list[np.random.Generator], road: RoadLayout, parking: tuple[bool, bool],
+                  walks: tuple[float, float], cfg: SynthSettings, names: tuple[str, ...], u_lo: float, u_hi: float,
+                  y_ground: float, leaf: int) -> None:
+    """The static objects along both sides of a town or residential street (streams 2-11, 14 and 15
+    of ``make_scene``): buildings, parked cars or vehicles, poles, trees, then gardens or boxes and walls."""
+    res = road.residential
+    for j, (side, curb, parked, walk) in enumerate(((1.0, road.curb_right, parking[0], walks[0]),
+                                                   (-1.0, road.curb_left, parking[1], walks[1]))):
+        _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, names, walk, res,
+                   road.close_frontage)
+        if parked and cfg.large_share > 0:
+            from undemon.data.synth.city import parked_vehicles
+            parked_vehicles(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg.large_share)
+        elif parked:
+            _parked_cars(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res)
+        _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)
+        _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res, leaf=leaf)
+        if res:
+            _gardens(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground, walk, leaf, road.close_frontage)
+        else:
+            _boxes(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground)
+            _walls(b, streams[14 + j], side, curb, u_lo, u_hi, y_ground, len(names), walk)
+
+
 def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, texture_seed: int,
                settings: SynthSettings | str = "train", trajectory: Trajectory | None = None,
                photos: bool = True, layout: tuple | None = None) -> Scene:
@@ -683,40 +719,18 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
     y_ground = CAMERA_HEIGHT_M
     road, park_right, park_left, walk_right, walk_left = layout or road_layout(streams[0], cfg, u_hi)
     names = cfg.photo_textures if photos else ()
-    n_photo = len(names)
     pick = streams[13]
-    road = dataclasses.replace(road, photo_road=_pick_named(pick, names, cfg.road_photos, 0.8),
-                               photo_side=_pick_photo(pick, n_photo, 0.6))
-    leaf = _pick_named(pick, names, cfg.leaf_photos, 0.7)
-    grey = pick.uniform(0.27, 0.48)
-    road = dataclasses.replace(road, asphalt=tuple(float(c) for c in grey * pick.uniform(0.95, 1.05, 3)))
-    res = road.residential
+    road, leaf = _dressed_road(pick, road, names, cfg)
     u_lo = max(float(street.u[0]) + 5.0, -40.0)
     u_hi = min(u_hi, float(street.u[-1]) - 5.0)
     b = _Builder(street)
     extra = [np.random.default_rng(int(x)) for x in rng.integers(0, 2 ** 63 - 1, size=8)]  # new elements only
+    parking, walks = (park_right, park_left), (walk_right, walk_left)
     if cfg.street_type != "street":
-        _other_objects(b, streams, road, (park_right, park_left), (walk_right, walk_left), cfg, names, u_lo, u_hi,
-                       y_ground, leaf)
-    for j, (side, curb, parking, walk) in enumerate(((1.0, road.curb_right, park_right, walk_right),
-                                                    (-1.0, road.curb_left, park_left, walk_left))):
-        if cfg.street_type != "street":
-            break
-        _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, names, walk, res,
-                   road.close_frontage)
-        if parking and cfg.large_share > 0:
-            from undemon.data.synth.city import parked_vehicles
-            parked_vehicles(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg.large_share)
-        elif parking:
-            _parked_cars(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res)
-        _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)
-        _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res, leaf=leaf)
-        if res:
-            _gardens(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground, walk, leaf, road.close_frontage)
-        else:
-            _boxes(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground)
-            _walls(b, streams[14 + j], side, curb, u_lo, u_hi, y_ground, n_photo, walk)
-    _obstacles(b, streams[12], road, trajectory, u_lo, u_hi, y_ground, n_photo, cfg)
+        _other_objects(b, streams, road, parking, walks, cfg, names, u_lo, u_hi, y_ground, leaf)
+    else:
+        _street_sides(b, streams, road, parking, walks, cfg, names, u_lo, u_hi, y_ground, leaf)
+    _obstacles(b, streams[12], road, trajectory, u_lo, u_hi, y_ground, len(names), cfg)
     covers = ()
     if cfg.bridge_probability > 0 and extra[0].random() < cfg.bridge_probability:
         covers = bridges.add_bridges(b, extra[1], road, u_lo, u_hi, y_ground)
@@ -729,7 +743,7 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
                              light.sun_dir, y_ground)
     movers = None
     if trajectory is not None and (cfg.traffic > 0 or cfg.lead_probability > 0 or cfg.people > 0):
-        moving, movers = _movers(street, extra[2:7], road, trajectory, cfg, arrays, (walk_right, walk_left), y_ground)
+        moving, movers = _movers(street, extra[2:7], road, trajectory, cfg, arrays, walks, y_ground)
         if moving is not None:
             arrays = {k: np.concatenate([arrays[k], moving[k]]) for k in arrays}
     return Scene(street=street, road=road, lighting=light, uv=uv, texture_seed=texture_seed, ground_y=y_ground,
