@@ -117,7 +117,7 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
                      gt_positions: np.ndarray | None = None, log: Callable[[str], None] = lambda _m: None,
                      wrap: Callable[[Iterable, int], Iterable] | None = None,
                      save: Sequence[str] = DEFAULT_SAVE, both_directions: bool = False,
-                     method: str = "network") -> OdometrySummary:
+                     method: str = "network", sinks: Sequence[Sink] = ()) -> OdometrySummary:
     """Run the odometry over ``seq`` and write the outputs (see the module docstring).
 
     Args:
@@ -128,21 +128,23 @@ def run_odometry_job(seq: FrameSequence, out_dir: Path, pose_source: PoseSource,
         wrap: ``wrap(iterable, total)`` may wrap the frame iterator (a progress bar).
         both_directions: average each step's two estimates (``Odometry``; the network's steps only).
         method: "network", "geometric" or "auto" (the last two need ``depth``).
+        sinks: more sinks of the motion (an MCAP file, a live view), after the files'; one whose
+            ``needs_depth`` is true gets each frame's depth.
     """
-    with_depth = write_depth or map_options is not None
+    with_depth = write_depth or map_options is not None or any(getattr(s, "needs_depth", False) for s in sinks)
     motion = MotionFrames(pose_source, method, depth, depth_results=with_depth, both_directions=both_directions,
                           sequence_name=seq.source)
     invalid = InvalidPixels(lambda _m: None, lambda _f: "")
     trajectory = Trajectory(out_dir / PLOT_NAME, gt_positions, title=seq.source.name)
-    sinks: list[Sink] = [PoseFiles(out_dir / KITTI_NAME, out_dir / TUM_NAME, log), trajectory]
+    every: list[Sink] = [PoseFiles(out_dir / KITTI_NAME, out_dir / TUM_NAME, log), trajectory]
     if with_depth:
-        sinks.append(DepthOf([*(depth_sinks(out_dir / "depth", save) if write_depth else []), invalid]))
+        every.append(DepthOf([*(depth_sinks(out_dir / "depth", save) if write_depth else []), invalid]))
     map_sink = MapSink(map_options) if map_options is not None else None
     if map_sink is not None:
-        sinks.append(map_sink)
+        every.append(map_sink)
     check_sequence_length(seq, int(pose_source.snippet))
     summary = OdometrySummary(timestamps_from=timestamps_from(seq))
-    job = run_odometry(seq.frame_source, motion, sinks, flags=flags, log=log, wrap=wrap)
+    job = run_odometry(seq.frame_source, motion, [*every, *sinks], flags=flags, log=log, wrap=wrap)
     summary.frames, summary.seconds, summary.camera = job.images, job.seconds, motion.camera
     summary.path_length_m, summary.invalid_pixels = trajectory.path_length_m, invalid.pixels
     if map_sink is not None:

@@ -5,7 +5,8 @@
 ``write_bag(path, frames, encoding, storage)``: a rosbag2 folder with the frames on ``TOPIC`` in
 one of ``ENCODINGS`` (Image rgb8, bgr8, mono8, mono16; CompressedImage jpeg, png) and a CameraInfo
 on ``INFO_TOPIC``; ``reference_image(frame, encoding)``: the pixels the bag's frame must decode to
-(as an image file of those pixels reads).
+(as an image file of those pixels reads). ``read_by_topic`` and ``pose_matrix`` read back the
+MCAP files the project writes with mcap + mcap-ros2-support, readers other than the writer.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ import cv2
 import numpy as np
 
 __all__ = ["ROOT", "TOPIC", "INFO_TOPIC", "ENCODINGS", "LOSSLESS", "STORAGES", "CAMERA", "sample_frames", "encoded",
-           "reference_image", "reference_file", "write_bag", "mono16_of", "bag_file"]
+           "reference_image", "reference_file", "write_bag", "mono16_of", "bag_file",
+           "read_by_topic", "pose_matrix"]
 
 ROOT = Path(__file__).resolve().parents[2]
 TOPIC = "/cam/left/image_raw"
@@ -163,3 +165,27 @@ def bag_file(folder: Path) -> Path:
     """The one storage file (.db3 or .mcap) of a bag folder."""
     (file,) = [p for p in folder.iterdir() if p.suffix in (".db3", ".mcap")]
     return file
+
+
+def read_by_topic(path: Path, log_time_order: bool = False) -> dict[str, list[tuple[str, int, object]]]:
+    """topic -> [(schema name, log time, decoded message)], in file order (or log-time order)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out: dict[str, list[tuple[str, int, object]]] = {}
+    with open(path, "rb") as handle:
+        reader = make_reader(handle, decoder_factories=[DecoderFactory()])
+        for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=log_time_order):
+            out.setdefault(channel.topic, []).append((schema.name, message.log_time, decoded))
+    return out
+
+
+def pose_matrix(pose: object) -> np.ndarray:
+    """[4, 4] of a decoded geometry_msgs/msg/Pose."""
+    from undemon.formats.poses import quaternion_to_rotation
+
+    q, p = pose.orientation, pose.position
+    m = np.eye(4)
+    m[:3, :3] = quaternion_to_rotation(np.array([q.x, q.y, q.z, q.w]))
+    m[:3, 3] = [p.x, p.y, p.z]
+    return m
