@@ -21,6 +21,13 @@ from undemon.cli.common import (
     version_option,
 )
 from undemon.cli.common import log as _log
+from undemon.cli.infer_cluster import (
+    check_local_flags,
+    depth_cluster_options,
+    depth_on_cluster,
+    odometry_on_cluster,
+    ray_option,
+)
 from undemon.errors import BadInputError
 from undemon.odometry_methods import CHOICES as METHOD_CHOICES
 from undemon.odometry_methods import DEFAULT as DEFAULT_METHOD
@@ -57,6 +64,7 @@ Examples:
   undemon-infer depth drive.mp4 --out frames/          # frames as drive_000000_depth.npy, ...
   undemon-infer depth img.png --fx 721.5 --cy 172.8 --ply
   undemon-infer depth frames/ --save depth16          # only the KITTI 16-bit PNGs
+  undemon-infer depth frames/ --out depth/ --ray      # on a Ray cluster (or a local one)
   undemon-infer depth img.png --backend onnxruntime --precision fp32
   undemon-infer depth img.png --mirror-average        # also the mirrored image: twice the time
   undemon-infer depth rec/ --topic /cam/image_raw --mcap out/depth.mcap --save none
@@ -96,6 +104,15 @@ prints which one it used ("camera: ..."). Depth = fx * baseline / disparity_px, 
 the training rig's.
 Inputs are never overwritten: a run whose outputs would replace an input is refused.
 \b
+On a Ray cluster (pip install ".[cluster]"): --ray ADDRESS (ray start's HOST:PORT) or
+--ray alone (RAY_ADDRESS, the cluster ray start left here, else a local one). A pool of
+actors (--ray-actors N [CPUs // --threads], --threads [1] each, the model loaded once per
+actor) writes the same files as a local run; inputs, --out and --model must be at the same
+path on every node. OUT/manifest.parquet lists every input: its outputs, status
+(done, failed, skipped), error, milliseconds, backend, precision. A bad input is a failed
+row (exit code 2 at the end, 0 with --skip-bad), a dead worker's inputs are redone, and
+--resume skips the inputs whose outputs an earlier run completed.
+\b
 Bad input: a missing, empty, truncated or corrupt image (or one over 50 megapixels) stops the run
 with "error: FILE: problem" and exit code 2; the outputs of the images before it are complete.
 With --skip-bad it is skipped, reported ("skipped: FILE: problem") and counted in the summary;
@@ -112,6 +129,7 @@ Examples:
   undemon-infer odometry kitti/sequences/09 --gt kitti/poses/09.txt --map run09/map.ply --voxel 0.2
   undemon-infer odometry frames/ --depth --out run/    # any folder of frames, natural order
   undemon-infer odometry drive.mp4 --out run/
+  undemon-infer odometry kitti/sequences/0* --out runs/ --ray   # runs/00/, runs/01/, ...
   undemon-infer odometry kitti/sequences/09 --mirror-average --both-directions   # averaged
   undemon-infer odometry kitti/sequences/09 --method network     # the pose network's steps only
 \b
@@ -208,12 +226,17 @@ def main() -> None:
               help="The bags' sensor_msgs/msg/CameraInfo topic [the one beside --topic, when there is one].")
 @click.option("--mcap", "mcap", type=click.Path(path_type=Path), default=None, metavar="PATH",
               help="Also write the run's depth and cameras into one ROS 2 MCAP file PATH (.mcap).")
+@depth_cluster_options
 @run_cli
 def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | None, fy: float | None,
           cx: float | None, cy: float | None, save: str, ply: bool, skip_bad: bool, threads: int | None,
           mirror_average: bool, backend: str, precision: str, topic: str | None, camera_info_topic: str | None,
-          mcap: Path | None) -> None:
+          mcap: Path | None, ray: str | None, ray_actors: int | None, resume: bool) -> None:
     """Metric depth maps for images, folders of images, glob patterns, videos or ROS 2 bags (PATHS...)."""
+    if ray is not None:
+        depth_on_cluster(paths, out, ray, click.get_current_context().params)
+        return
+    check_local_flags(ray_actors=ray_actors, resume=resume)
     from undemon.runtime.bag import is_bag, with_bags
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.depth import DepthEstimator
@@ -249,7 +272,7 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
 
 
 @main.command(epilog=ODOMETRY_EXAMPLES, context_settings=CONTEXT)
-@click.argument("seq_dir", type=click.Path(path_type=Path))
+@click.argument("seq_dirs", nargs=-1, required=True, type=click.Path(path_type=Path), metavar="SEQ_DIR...")
 @click.option("--out", "out", type=click.Path(path_type=Path), default=DEFAULT_OUT, show_default=True,
               help="Output folder (created).")
 @click.option("--model", type=click.Path(path_type=Path), default=None,
@@ -279,26 +302,24 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
               help="How each step is measured: geometric (tracked corners, the depth network's depth, PnP), "
                    "auto (geometric, the pose network where geometry fails) or network (the pose network).")
 @backend_options
-@click.option("--mcap", "mcap", type=click.Path(path_type=Path), default=None, metavar="PATH",
-              help="Also write the poses, the path so far and the transforms (with --depth the depth and its "
-                   "camera; with --points a point cloud) of every frame into one ROS 2 MCAP file PATH (.mcap).")
-@click.option("--points", "points", type=click.IntRange(min=1), default=None, metavar="STRIDE",
-              help="Also a sensor_msgs/msg/PointCloud2 per frame in the --mcap: the depth of every STRIDE-th row "
-                   "and column, in the camera frame, coloured.")
 @click.option("--topic", default=None, metavar="TOPIC",
               help="The image topic of a ROS 2 bag SEQ_DIR (sensor_msgs/msg/Image or CompressedImage).")
 @click.option("--camera-info-topic", default=None, metavar="TOPIC",
               help="The bag's sensor_msgs/msg/CameraInfo topic [the one beside --topic, when there is one].")
 @click.option("--frame-step", type=click.IntRange(min=1), default=1, show_default=True,
               help="Keep every N-th frame (a high frame rate: a 30 Hz bag with 3 moves as KITTI's 10 Hz).")
+@ray_option
 @run_cli
-def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, write_depth: bool,
-             map_path: Path | None, voxel: float, max_voxels: int, map_max_depth: float, save: str,
+def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path | None, gt: Path | None,
+             write_depth: bool, map_path: Path | None, voxel: float, max_voxels: int, map_max_depth: float, save: str,
              fx: float | None, fy: float | None, cx: float | None, cy: float | None, threads: int | None,
              mirror_average: bool, both_directions: bool, centre_principal_point: bool, method: str, backend: str,
-             precision: str, topic: str | None, camera_info_topic: str | None, frame_step: int,
-             mcap: Path | None, points: int | None) -> None:
+             precision: str, topic: str | None, camera_info_topic: str | None, frame_step: int) -> None:
     """6-DoF metric trajectory of an image sequence (KITTI sequence folder, frame folder, video or ROS 2 bag)."""
+    if ray is not None or len(seq_dirs) > 1:  # each into OUT/<its name>, one task each
+        odometry_on_cluster(seq_dirs, out, ray, click.get_current_context().params)
+        return
+    seq_dir = seq_dirs[0]
     from undemon.formats.poses import read_kitti_poses
     from undemon.runtime.bundle import ModelBundle
     from undemon.runtime.depth import DepthEstimator
@@ -306,13 +327,10 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     from undemon.runtime.odometry_job import KITTI_NAME, TUM_NAME, MapOptions, pose_only_threads, run_odometry_job
     from undemon.runtime.writers import check_output_dir, parse_save
 
-    kinds = () if save.strip().lower() == "none" else parse_save(save)
+    kinds = parse_save(save)
     if "ply" in kinds:
         raise BadInputError("--save ply is for undemon-infer depth; odometry fuses point clouds with --map")
-    if not kinds and mcap is None:
-        raise BadInputError("--save none writes no depth files: give --mcap PATH for the depth (with --depth)")
     seq = _open_sequence(seq_dir, topic, camera_info_topic, frame_step)
-    sinks = _motion_sinks(seq, mcap, write_depth, points)
     flags = _camera_flags(fx, fy, cx, cy)
     gt_poses = read_kitti_poses(gt) if gt is not None else None
     if gt_poses is not None:
@@ -324,11 +342,11 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     check_output_dir(out)
     if map_path is not None:
         check_output_dir(map_path.parent)  # Path("map.ply").parent is Path(".")
-    need_depth = write_depth or map_path is not None or bool(points) or _method_note(method, both_directions)
+    need_depth = write_depth or map_path is not None or _method_note(method, both_directions)
     if flags.given and not need_depth:
         _log("note: --fx/--fy/--cx/--cy are used for depth only (--depth, --map); the pose network takes "
              "no intrinsics")
-    if threads is None and not (write_depth or map_path is not None or points) and seq.files:
+    if threads is None and not (write_depth or map_path is not None) and seq.files:
         threads = pose_only_threads()  # also for the geometric methods' depth network: faster on 2 cores
     bundle = ModelBundle.load(model, need=("pose", "disp") if need_depth else ("pose",), threads=threads,
                               backend=backend, precision=precision)
@@ -340,7 +358,7 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
     summary = run_odometry_job(seq, out, source, depth=estimator, write_depth=write_depth,
                                map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
                                wrap=progress_wrapper("odometry"), save=kinds, both_directions=both_directions,
-                               method=method, sinks=sinks)
+                               method=method)
     _log(f"timestamps: {summary.timestamps_from}")
     extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
     if write_depth or map_path is not None:
@@ -351,8 +369,6 @@ def odometry(seq_dir: Path, out: Path, model: Path | None, gt: Path | None, writ
         extra += f" ({summary.map_dropped} points dropped: outside the grid or over --max-voxels)"
     if gt_poses is not None:
         extra += "; " + _against_ground_truth(read_kitti_poses(out / KITTI_NAME), gt_poses, out / KITTI_NAME, gt)
-    if mcap is not None:
-        extra += f"; MCAP {mcap}"
     click.echo(f"odometry: {counted(summary.frames, 'frame')}, {summary.fps:.1f} frames/s, path length "
                f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
 
@@ -366,25 +382,6 @@ def _open_sequence(path: Path, topic: str | None, camera_info_topic: str | None,
         raise BadInputError(f"--topic / --camera-info-topic: {path} is not a ROS 2 bag (a folder with "
                             "metadata.yaml, a .db3 or .mcap file)")
     return open_sequence(path, topic, camera_info_topic).every(frame_step)
-
-
-def _motion_sinks(seq: Any, mcap: Path | None, write_depth: bool, points: int | None) -> list[Any]:
-    """The sinks of --mcap (checked before any work: its name, not in the input, writable)."""
-    from undemon.runtime.writers import check_output_dir
-
-    if points is not None and mcap is None:
-        raise BadInputError("--points: give --mcap PATH for the point clouds")
-    if mcap is None:
-        return []
-    from undemon.runtime.mcap_motion_sink import McapMotionSink
-
-    if mcap.suffix.lower() != ".mcap":
-        raise BadInputError(f"--mcap {mcap}: the file name must end in .mcap")
-    source = seq.source.resolve()
-    if mcap.resolve() == source or source in mcap.resolve().parents:
-        raise BadInputError(f"{mcap}: is (or lies inside) the input {seq.source}; choose another --mcap")
-    check_output_dir(mcap.parent)
-    return [McapMotionSink(mcap, depth=write_depth, points_stride=points or 0)]
 
 
 def _method_note(method: str, both_directions: bool) -> bool:

@@ -1,0 +1,102 @@
+"""The manifest of a cluster run, ``OUT/manifest.parquet``, and which inputs an earlier run completed.
+
+One row per input of ``undemon-infer depth --ray``, in input order (Parquet, through pyarrow,
+which the ``cluster`` extra installs with Ray Data), written atomically when the run ends:
+
+    input         the input file as given (str)
+    outputs       the names of its files in OUT (list of str; a video: every frame's)
+    status        "done", "failed" (a bad input: ``error`` says why) or "skipped" (``--resume``:
+                  complete from an earlier run)
+    error         the one-line problem of a failed input, else null
+    milliseconds  its wall time in its worker's pipeline (float64; 0 when skipped or failed)
+    frames        frames written (int64)
+    backend       the depth network's backend ("onnxruntime", "openvino"; null when skipped)
+    precision     its arithmetic ("fp32", "bf16", "int8"; null when skipped)
+
+``completed_outputs`` is ``--resume``'s test: an input is complete when every ``--save`` file of
+it is in OUT and its record (``OUT/.undemon-sources/STEM.json``, written after its files:
+``undemon.formats.prediction_source``) names that input.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from undemon.atomic import atomic_path
+from undemon.errors import BadInputError
+from undemon.formats.prediction_source import read_source
+from undemon.runtime.sources import InputItem, VideoReader
+from undemon.runtime.writers import output_names
+
+__all__ = ["MANIFEST_NAME", "COLUMNS", "write_manifest", "read_manifest", "completed_outputs"]
+
+#: the manifest's file name in the output folder
+MANIFEST_NAME = "manifest.parquet"
+#: its columns, in order
+COLUMNS = ("input", "outputs", "status", "error", "milliseconds", "frames", "backend", "precision")
+
+
+def _schema() -> Any:
+    import pyarrow as pa
+
+    return pa.schema([("input", pa.string()), ("outputs", pa.list_(pa.string())), ("status", pa.string()),
+                      ("error", pa.string()), ("milliseconds", pa.float64()), ("frames", pa.int64()),
+                      ("backend", pa.string()), ("precision", pa.string())])
+
+
+def write_manifest(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    """Write ``rows`` (dicts with at least ``COLUMNS``) to ``path`` as Parquet, atomically."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pylist([{c: row.get(c) for c in COLUMNS} for row in rows], schema=_schema())
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+
+
+def read_manifest(path: Path) -> list[dict[str, Any]]:
+    """The rows of a manifest (BadInputError naming it when it is not one)."""
+    import pyarrow.parquet as pq
+
+    try:
+        table = pq.read_table(path)
+    except (OSError, ValueError) as exc:
+        raise BadInputError(f"{path}: not a readable manifest ({type(exc).__name__})") from None
+    return table.to_pylist()
+
+
+def _frame_stems(item: InputItem) -> list[str] | None:
+    """The output stems of ``item``: its stem, or a video's frames by its container's count (None:
+    an unreadable video, never complete)."""
+    if not item.is_video:
+        return [item.path.stem]
+    try:
+        count = VideoReader(item.path).frame_count
+    except BadInputError:
+        return None
+    return [f"{item.path.stem}_{i:06d}" for i in range(count)] if count > 0 else None
+
+
+def completed_outputs(item: InputItem, out_dir: Path, save: Sequence[str]) -> list[str] | None:
+    """The names of ``item``'s files in ``out_dir`` when an earlier run wrote all of them (every
+    ``save`` kind of every frame, and a record naming ``item`` for each), else None. A video
+    counts as complete when every frame its container lists has them."""
+    stems = _frame_stems(item)
+    if stems is None:
+        return None
+    image = str(item.path.resolve())
+    names: list[str] = []
+    for stem in stems:
+        files = output_names(stem, save)
+        if not all((out_dir / f).is_file() for f in files):
+            return None
+        try:
+            record = read_source(out_dir, stem)
+        except BadInputError:
+            return None
+        if record is None or record.get("image") != image:
+            return None
+        names += files
+    return names
