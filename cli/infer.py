@@ -302,6 +302,12 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
               help="How each step is measured: geometric (tracked corners, the depth network's depth, PnP), "
                    "auto (geometric, the pose network where geometry fails) or network (the pose network).")
 @backend_options
+@click.option("--mcap", "mcap", type=click.Path(path_type=Path), default=None, metavar="PATH",
+              help="Also write the poses, the path so far and the transforms (with --depth the depth and its "
+                   "camera; with --points a point cloud) of every frame into one ROS 2 MCAP file PATH (.mcap).")
+@click.option("--points", "points", type=click.IntRange(min=1), default=None, metavar="STRIDE",
+              help="Also a sensor_msgs/msg/PointCloud2 per frame in the --mcap: the depth of every STRIDE-th row "
+                   "and column, in the camera frame, coloured.")
 @click.option("--topic", default=None, metavar="TOPIC",
               help="The image topic of a ROS 2 bag SEQ_DIR (sensor_msgs/msg/Image or CompressedImage).")
 @click.option("--camera-info-topic", default=None, metavar="TOPIC",
@@ -314,7 +320,8 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
              write_depth: bool, map_path: Path | None, voxel: float, max_voxels: int, map_max_depth: float, save: str,
              fx: float | None, fy: float | None, cx: float | None, cy: float | None, threads: int | None,
              mirror_average: bool, both_directions: bool, centre_principal_point: bool, method: str, backend: str,
-             precision: str, topic: str | None, camera_info_topic: str | None, frame_step: int) -> None:
+             precision: str, topic: str | None, camera_info_topic: str | None, frame_step: int,
+             mcap: Path | None, points: int | None) -> None:
     """6-DoF metric trajectory of an image sequence (KITTI sequence folder, frame folder, video or ROS 2 bag)."""
     if ray is not None or len(seq_dirs) > 1:  # each into OUT/<its name>, one task each
         odometry_on_cluster(seq_dirs, out, ray, click.get_current_context().params)
@@ -327,10 +334,13 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
     from undemon.runtime.odometry_job import KITTI_NAME, TUM_NAME, MapOptions, pose_only_threads, run_odometry_job
     from undemon.runtime.writers import check_output_dir, parse_save
 
-    kinds = parse_save(save)
+    kinds = () if save.strip().lower() == "none" else parse_save(save)
     if "ply" in kinds:
         raise BadInputError("--save ply is for undemon-infer depth; odometry fuses point clouds with --map")
+    if not kinds and mcap is None:
+        raise BadInputError("--save none writes no depth files: give --mcap PATH for the depth (with --depth)")
     seq = _open_sequence(seq_dir, topic, camera_info_topic, frame_step)
+    sinks = _motion_sinks(seq, mcap, write_depth, points)
     flags = _camera_flags(fx, fy, cx, cy)
     gt_poses = read_kitti_poses(gt) if gt is not None else None
     if gt_poses is not None:
@@ -342,11 +352,11 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
     check_output_dir(out)
     if map_path is not None:
         check_output_dir(map_path.parent)  # Path("map.ply").parent is Path(".")
-    need_depth = write_depth or map_path is not None or _method_note(method, both_directions)
+    need_depth = write_depth or map_path is not None or bool(points) or _method_note(method, both_directions)
     if flags.given and not need_depth:
         _log("note: --fx/--fy/--cx/--cy are used for depth only (--depth, --map); the pose network takes "
              "no intrinsics")
-    if threads is None and not (write_depth or map_path is not None) and seq.files:
+    if threads is None and not (write_depth or map_path is not None or points) and seq.files:
         threads = pose_only_threads()  # also for the geometric methods' depth network: faster on 2 cores
     bundle = ModelBundle.load(model, need=("pose", "disp") if need_depth else ("pose",), threads=threads,
                               backend=backend, precision=precision)
@@ -358,7 +368,7 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
     summary = run_odometry_job(seq, out, source, depth=estimator, write_depth=write_depth,
                                map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
                                wrap=progress_wrapper("odometry"), save=kinds, both_directions=both_directions,
-                               method=method)
+                               method=method, sinks=sinks)
     _log(f"timestamps: {summary.timestamps_from}")
     extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
     if write_depth or map_path is not None:
@@ -369,6 +379,8 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
         extra += f" ({summary.map_dropped} points dropped: outside the grid or over --max-voxels)"
     if gt_poses is not None:
         extra += "; " + _against_ground_truth(read_kitti_poses(out / KITTI_NAME), gt_poses, out / KITTI_NAME, gt)
+    if mcap is not None:
+        extra += f"; MCAP {mcap}"
     click.echo(f"odometry: {counted(summary.frames, 'frame')}, {summary.fps:.1f} frames/s, path length "
                f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
 
@@ -382,6 +394,25 @@ def _open_sequence(path: Path, topic: str | None, camera_info_topic: str | None,
         raise BadInputError(f"--topic / --camera-info-topic: {path} is not a ROS 2 bag (a folder with "
                             "metadata.yaml, a .db3 or .mcap file)")
     return open_sequence(path, topic, camera_info_topic).every(frame_step)
+
+
+def _motion_sinks(seq: Any, mcap: Path | None, write_depth: bool, points: int | None) -> list[Any]:
+    """The sinks of --mcap (checked before any work: its name, not in the input, writable)."""
+    from undemon.runtime.writers import check_output_dir
+
+    if points is not None and mcap is None:
+        raise BadInputError("--points: give --mcap PATH for the point clouds")
+    if mcap is None:
+        return []
+    from undemon.runtime.mcap_motion_sink import McapMotionSink
+
+    if mcap.suffix.lower() != ".mcap":
+        raise BadInputError(f"--mcap {mcap}: the file name must end in .mcap")
+    source = seq.source.resolve()
+    if mcap.resolve() == source or source in mcap.resolve().parents:
+        raise BadInputError(f"{mcap}: is (or lies inside) the input {seq.source}; choose another --mcap")
+    check_output_dir(mcap.parent)
+    return [McapMotionSink(mcap, depth=write_depth, points_stride=points or 0)]
 
 
 def _method_note(method: str, both_directions: bool) -> bool:
