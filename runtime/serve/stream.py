@@ -49,79 +49,98 @@ class WorkerPoseSource:
         return self.current.relative_poses(window)
 
 
+class _Session:
+    """One connection's odometry: its pose source, its odometry of the server's method, the poses so
+    far, the first frame's size and the frame count."""
+
+    def __init__(self, service: Any, ws: WebSocket) -> None:
+        self.service, self.ws = service, ws
+        self.source = WorkerPoseSource(service.snippet, service.target_index)
+        method = service.config.odometry_method
+        self.odo = (Odometry(self.source, service.config.both_directions) if method == "network"
+                    else GeometricOdometry(self.source, fallback=FALLBACK[method]))
+        self.poses: list[np.ndarray] = []
+        self.size: tuple[int, int] | None = None
+        self.frames = 0
+
+    def path_length_m(self) -> float:
+        """Length of the path so far (metres)."""
+        return path_length(np.stack(self.poses)) if self.poses else 0.0
+
+    async def send_error(self, status: int, message: str, **extra: Any) -> None:
+        """An error answer; the session goes on (or the caller closes it)."""
+        await self.ws.send_json(error_body(status, message) | extra)
+
+    async def receive(self) -> dict | None:
+        """The next message; None when the client left or was idle for ``IDLE_TIMEOUT_S`` (closed)."""
+        try:
+            message = await asyncio.wait_for(self.ws.receive(), IDLE_TIMEOUT_S)
+        except TimeoutError:
+            await self.ws.close(1001, f"no message for {IDLE_TIMEOUT_S:g} s")
+            return None
+        except WebSocketDisconnect:
+            return None
+        return None if message["type"] == "websocket.disconnect" else message
+
+    async def end(self, text: str) -> bool:
+        """The text message: ``end`` finishes the session (the last poses, then closed; True);
+        anything else is an error answer (False: the session goes on)."""
+        if text.strip() != "end":
+            await self.send_error(400, "send frames as binary messages (PNG or JPEG), and the text 'end' to finish")
+            return False
+        try:
+            new = await self.service.pool.run(lambda model: _finish(self.source, self.odo, model))
+        except UndemonError as exc:
+            await self.send_error(status_of(exc), str(exc))
+            await self.ws.close(1000)
+            return True
+        except QueueFull as exc:
+            await self.send_error(503, str(exc), retry_after=exc.retry_after)
+            return False
+        self.poses += new
+        await self.ws.send_json({"done": True, "frames": self.frames, "poses": [pose_row(p) for p in self.poses],
+                                 "path_length_m": self.path_length_m()})
+        await self.ws.close(1000)
+        return True
+
+    async def frame(self, data: bytes | None) -> None:
+        """A binary message: the next frame, checked, run on a free worker; its answer."""
+        name, config = f"frame {self.frames}", self.service.config
+        try:
+            if data is None or len(data) > config.max_upload_bytes:
+                raise HttpError(413, f"{name}: frame larger than the {config.max_upload_bytes}-byte limit")
+            frame_size = _check(data, name, config.max_pixels)
+            if self.size is not None and frame_size != self.size:
+                raise HttpError(400, f"{name}: frame is {frame_size[0]}x{frame_size[1]} but the first frame is "
+                                     f"{self.size[0]}x{self.size[1]} (one camera per session)")
+            new = await self.service.pool.run(lambda model: _push(self.source, self.odo, model, data, name))
+        except HttpError as exc:
+            return await self.send_error(exc.status, exc.message)
+        except QueueFull as exc:
+            return await self.send_error(503, str(exc), retry_after=exc.retry_after)
+        except UndemonError as exc:
+            return await self.send_error(status_of(exc), str(exc))
+        self.size = frame_size
+        self.frames += 1
+        self.poses += new
+        await self.ws.send_json({"frame": self.frames - 1, "new_poses": [pose_row(p) for p in new],
+                                 "pose": pose_row(self.poses[-1]) if self.poses else None,
+                                 "poses_known": len(self.poses), "path_length_m": self.path_length_m()})
+
+
 def stream_endpoint(service: Any) -> Callable[[WebSocket], Any]:
     """The WebSocket endpoint over ``service`` (``undemon.runtime.serve.app.Service``)."""
 
     async def odometry_stream(ws: WebSocket) -> None:
         await ws.accept()
-        source = WorkerPoseSource(service.snippet, service.target_index)
-        method = service.config.odometry_method
-        odo = (Odometry(source, service.config.both_directions) if method == "network"
-               else GeometricOdometry(source, fallback=FALLBACK[method]))
-        poses: list[np.ndarray] = []
-        size: tuple[int, int] | None = None
-        frames = 0
-
-        def path_length_m() -> float:
-            return path_length(np.stack(poses)) if poses else 0.0
-
-        async def send_error(status: int, message: str, **extra: Any) -> None:
-            await ws.send_json(error_body(status, message) | extra)
-
-        while True:
-            try:
-                message = await asyncio.wait_for(ws.receive(), IDLE_TIMEOUT_S)
-            except TimeoutError:
-                await ws.close(1001, f"no message for {IDLE_TIMEOUT_S:g} s")
-                return
-            except WebSocketDisconnect:
-                return
-            if message["type"] == "websocket.disconnect":
-                return
-            text, data = message.get("text"), message.get("bytes")
+        session = _Session(service, ws)
+        while (message := await session.receive()) is not None:
+            text = message.get("text")
             if text is not None:
-                if text.strip() != "end":
-                    await send_error(400, "send frames as binary messages (PNG or JPEG), and the text 'end' to finish")
-                    continue
-                try:
-                    new = await service.pool.run(lambda model: _finish(source, odo, model))
-                except UndemonError as exc:
-                    await send_error(status_of(exc), str(exc))
-                    await ws.close(1000)
+                if await session.end(text):
                     return
-                except QueueFull as exc:
-                    await send_error(503, str(exc), retry_after=exc.retry_after)
-                    continue
-                poses += new
-                await ws.send_json({"done": True, "frames": frames, "poses": [pose_row(p) for p in poses],
-                                    "path_length_m": path_length_m()})
-                await ws.close(1000)
-                return
-            name = f"frame {frames}"
-            try:
-                if data is None or len(data) > service.config.max_upload_bytes:
-                    raise HttpError(413, f"{name}: frame larger than the {service.config.max_upload_bytes}-byte "
-                                         "limit")
-                frame_size = _check(data, name, service.config.max_pixels)
-                if size is not None and frame_size != size:
-                    raise HttpError(400, f"{name}: frame is {frame_size[0]}x{frame_size[1]} but the first frame is "
-                                         f"{size[0]}x{size[1]} (one camera per session)")
-                new = await service.pool.run(lambda model, data=data, name=name: _push(source, odo, model, data, name))
-            except HttpError as exc:
-                await send_error(exc.status, exc.message)
-                continue
-            except QueueFull as exc:
-                await send_error(503, str(exc), retry_after=exc.retry_after)
-                continue
-            except UndemonError as exc:
-                await send_error(status_of(exc), str(exc))
-                continue
-            size = frame_size
-            frames += 1
-            poses += new
-            await ws.send_json({"frame": frames - 1, "new_poses": [pose_row(p) for p in new],
-                                "pose": pose_row(poses[-1]) if poses else None, "poses_known": len(poses),
-                                "path_length_m": path_length_m()})
+            else:
+                await session.frame(message.get("bytes"))
 
     return odometry_stream
 
