@@ -185,6 +185,52 @@ def _candidates(scene: Scene, origin: np.ndarray, rays: np.ndarray, cam_y: float
     return out
 
 
+def _hit_band(scene: Scene, origin_y: float, rays: np.ndarray, inv_y: np.ndarray, num_all: np.ndarray, rows: slice,
+              obj: np.ndarray, best: np.ndarray, best_obj: np.ndarray, best_face: np.ndarray) -> None:
+    """Clip the rays [H, W, 3] of the row band ``rows`` against its candidates ``obj`` [W, K].
+
+    ``inv_y`` [H, W]: 1 / the rays' y component; ``num_all`` [N, 4]: each prism's edge normals
+    dotted with the corners relative to the camera. The nearest hit so far, its prism and face
+    are kept in ``best`` (camera depth, metres), ``best_obj`` and ``best_face`` [H, W], in place.
+    """
+    hx, hy, hz = rays[..., 0], rays[..., 1], rays[..., 2]
+    for k in range(obj.shape[1]):
+        cols = np.nonzero(obj[:, k] >= 0)[0]
+        if cols.size == 0:
+            continue
+        sl = slice(int(cols[0]), int(cols[-1]) + 1)   # contiguous range; columns without a candidate are masked
+        present = obj[sl, k] >= 0
+        o = np.maximum(obj[sl, k], 0)
+        n = scene.normals[o]                            # [w, 4, 2]
+        num = num_all[o]                                # [w, 4]
+        ax, az, ay = hx[rows, sl], hz[rows, sl], hy[rows, sl]
+        t_in = np.full(ax.shape, -np.inf)
+        t_out = np.full(ax.shape, np.inf)
+        edge = np.zeros(ax.shape, np.int8)
+        ok = np.broadcast_to(present[None, :], ax.shape).copy()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for e in range(4):
+                den = ax * n[None, :, e, 0] + az * n[None, :, e, 1]
+                t = num[None, :, e] / den
+                enter = (den < 0) & (t > t_in)
+                np.copyto(t_in, t, where=enter)
+                np.copyto(edge, np.int8(e), where=enter)
+                np.minimum(t_out, np.where(den > 0, t, np.inf), out=t_out)
+                ok &= ~((den == 0) & (num[None, :, e] < 0))
+        iy = inv_y[rows, sl]
+        t1 = (scene.y_top[o] - origin_y)[None, :] * iy
+        t2 = (scene.y_bottom[o] - origin_y)[None, :] * iy
+        lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
+        z_in = np.maximum(t_in, _NEAR)
+        zs = np.maximum(z_in, lo)
+        view = best[rows, sl]
+        hit = ok & (t_in > -np.inf) & (zs <= np.minimum(t_out, hi)) & (zs < view) & (t_out > z_in)
+        np.copyto(view, zs, where=hit)
+        np.copyto(best_obj[rows, sl], np.broadcast_to(o[None, :], hit.shape), where=hit)
+        face = np.where(lo > z_in, np.where(ay > 0, 4, 5), edge).astype(np.int8)
+        np.copyto(best_face[rows, sl], face, where=hit)
+
+
 def trace(scene: Scene, pose: np.ndarray, fx: float, fy: float, cx: float, cy: float,
           xs: np.ndarray, ys: np.ndarray) -> Hits:
     """Cast the rays through pixel coordinates ``xs`` [W] (columns) x ``ys`` [H] (rows).
@@ -198,7 +244,7 @@ def trace(scene: Scene, pose: np.ndarray, fx: float, fy: float, cx: float, cy: f
     band = max(_MIN_BAND_ROWS, -(-H // _MAX_BANDS))
     bands = [(r0, min(r0 + band, H)) for r0 in range(0, H, band)]
     candidates = _candidates(scene, origin, rays, C[1], bands)
-    hx, hy, hz = rays[..., 0], rays[..., 1], rays[..., 2]
+    hy = rays[..., 1]
     with np.errstate(divide="ignore"):
         inv_y = 1.0 / np.where(np.abs(hy) < 1e-12, 1e-12, hy)                    # [H, W]
     best = np.full((H, W), np.inf)
@@ -206,42 +252,7 @@ def trace(scene: Scene, pose: np.ndarray, fx: float, fy: float, cx: float, cy: f
     best_face = np.full((H, W), -1, np.int8)
     num_all = np.einsum("nec,nec->ne", scene.normals, scene.corners - origin[None, None, :])  # [N, 4]
     for (r0, r1), obj in zip(bands, candidates):
-        rows = slice(r0, r1)
-        for k in range(obj.shape[1]):
-            cols = np.nonzero(obj[:, k] >= 0)[0]
-            if cols.size == 0:
-                continue
-            sl = slice(int(cols[0]), int(cols[-1]) + 1)   # contiguous range; columns without a candidate are masked
-            present = obj[sl, k] >= 0
-            o = np.maximum(obj[sl, k], 0)
-            n = scene.normals[o]                            # [w, 4, 2]
-            num = num_all[o]                                # [w, 4]
-            ax, az, ay = hx[rows, sl], hz[rows, sl], hy[rows, sl]
-            t_in = np.full(ax.shape, -np.inf)
-            t_out = np.full(ax.shape, np.inf)
-            edge = np.zeros(ax.shape, np.int8)
-            ok = np.broadcast_to(present[None, :], ax.shape).copy()
-            with np.errstate(divide="ignore", invalid="ignore"):
-                for e in range(4):
-                    den = ax * n[None, :, e, 0] + az * n[None, :, e, 1]
-                    t = num[None, :, e] / den
-                    enter = (den < 0) & (t > t_in)
-                    np.copyto(t_in, t, where=enter)
-                    np.copyto(edge, np.int8(e), where=enter)
-                    np.minimum(t_out, np.where(den > 0, t, np.inf), out=t_out)
-                    ok &= ~((den == 0) & (num[None, :, e] < 0))
-            iy = inv_y[rows, sl]
-            t1 = (scene.y_top[o] - C[1])[None, :] * iy
-            t2 = (scene.y_bottom[o] - C[1])[None, :] * iy
-            lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
-            z_in = np.maximum(t_in, _NEAR)
-            zs = np.maximum(z_in, lo)
-            view = best[rows, sl]
-            hit = ok & (t_in > -np.inf) & (zs <= np.minimum(t_out, hi)) & (zs < view) & (t_out > z_in)
-            np.copyto(view, zs, where=hit)
-            np.copyto(best_obj[rows, sl], np.broadcast_to(o[None, :], hit.shape), where=hit)
-            face = np.where(lo > z_in, np.where(ay > 0, 4, 5), edge).astype(np.int8)
-            np.copyto(best_face[rows, sl], face, where=hit)
+        _hit_band(scene, C[1], rays, inv_y, num_all, slice(r0, r1), obj, best, best_obj, best_face)
     has = best_obj >= 0
     kind = np.where(has, scene.kind[np.maximum(best_obj, 0)], SKY).astype(np.int16)
     down = hy > 0
