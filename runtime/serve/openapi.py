@@ -23,6 +23,54 @@ def _errors(*codes: int) -> dict:
     return {str(c): _ERROR for c in codes}
 
 
+#: POST /depth
+_DEPTH = {"post": {
+    "summary": "Metric depth of one image",
+    "description": "The body is a PNG or JPEG (or multipart/form-data with a file field 'image' and "
+                   "optional fields fx, fy, cx, cy). The answer format comes from 'format' or Accept: "
+                   "npy (application/x-npy, float32 metres, NaN invalid; the default), png16 "
+                   "(image/png, KITTI uint16 metres x 256, 0 invalid), jpeg (image/jpeg, colour "
+                   "disparity), json (statistics). Headers X-Undemon-Camera (fx fy cx cy used) and "
+                   "X-Undemon-Size; X-Undemon-Warning (and 'warnings' in JSON) for an implausible "
+                   "camera, as undemon-infer warns.",
+    "parameters": [{"name": "format", "in": "query", "required": False,
+                    "schema": {"type": "string", "enum": ["npy", "png16", "jpeg", "json"]}},
+                   *_INTRINSICS],
+    "requestBody": {"required": True, "content": {
+        "image/png": _BINARY, "image/jpeg": _BINARY, "application/octet-stream": _BINARY,
+        "multipart/form-data": {"schema": {"type": "object", "required": ["image"], "properties": {
+            "image": {"type": "string", "format": "binary"}, "fx": {"type": "number"},
+            "fy": {"type": "number"}, "cx": {"type": "number"}, "cy": {"type": "number"}}}}}},
+    "responses": {"200": {"description": "the depth", "content": {
+        "application/x-npy": _BINARY, "image/png": _BINARY, "image/jpeg": _BINARY,
+        "application/json": {"schema": {"type": "object"}}}},
+        **_errors(400, 401, 406, 408, 413, 415, 422, 503)}}}
+
+#: POST /odometry
+_ODOMETRY = {"post": {
+    "summary": "Camera trajectory of a video or of frames",
+    "description": "A video body (video/mp4, ...) or multipart/form-data with the frames as files in "
+                   "fields 'frames' (time order) and an optional field 'times' (seconds, one per "
+                   "frame). The answer holds the camera-to-world poses (12 numbers each, KITTI), "
+                   "the poses_kitti.txt and poses_tum.txt texts, the path length (m) and the "
+                   "timestamps.",
+    "requestBody": {"required": True, "content": {
+        "video/mp4": _BINARY, "multipart/form-data": {"schema": {"type": "object", "properties": {
+            "frames": {"type": "array", "items": {"type": "string", "format": "binary"}},
+            "times": {"type": "string"}}}}}},
+    "responses": {"200": {"description": "the trajectory",
+                          "content": {"application/json": {"schema": {"type": "object"}}}},
+                  **_errors(400, 401, 408, 413, 415, 503)}}}
+
+#: GET /odometry/stream (a WebSocket)
+_STREAM = {"get": {
+    "summary": "Streaming odometry (WebSocket)",
+    "description": "Upgrade to a WebSocket; send each frame as a binary message (PNG or JPEG); each "
+                   "answer is JSON with new_poses, pose (the latest, 12 numbers) and path_length_m. "
+                   "Send the text 'end' to get every pose and close.",
+    "responses": {"101": {"description": "switching protocols"}}}}
+
+
 def schema() -> dict:
     """The OpenAPI document."""
     return {
@@ -34,47 +82,9 @@ def schema() -> dict:
         "components": {"securitySchemes": {"bearer": {"type": "http", "scheme": "bearer"}}},
         "security": [{"bearer": []}],
         "paths": {
-            "/depth": {"post": {
-                "summary": "Metric depth of one image",
-                "description": "The body is a PNG or JPEG (or multipart/form-data with a file field 'image' and "
-                               "optional fields fx, fy, cx, cy). The answer format comes from 'format' or Accept: "
-                               "npy (application/x-npy, float32 metres, NaN invalid; the default), png16 "
-                               "(image/png, KITTI uint16 metres x 256, 0 invalid), jpeg (image/jpeg, colour "
-                               "disparity), json (statistics). Headers X-Undemon-Camera (fx fy cx cy used) and "
-                               "X-Undemon-Size; X-Undemon-Warning (and 'warnings' in JSON) for an implausible "
-                               "camera, as undemon-infer warns.",
-                "parameters": [{"name": "format", "in": "query", "required": False,
-                                "schema": {"type": "string", "enum": ["npy", "png16", "jpeg", "json"]}},
-                               *_INTRINSICS],
-                "requestBody": {"required": True, "content": {
-                    "image/png": _BINARY, "image/jpeg": _BINARY, "application/octet-stream": _BINARY,
-                    "multipart/form-data": {"schema": {"type": "object", "required": ["image"], "properties": {
-                        "image": {"type": "string", "format": "binary"}, "fx": {"type": "number"},
-                        "fy": {"type": "number"}, "cx": {"type": "number"}, "cy": {"type": "number"}}}}}},
-                "responses": {"200": {"description": "the depth", "content": {
-                    "application/x-npy": _BINARY, "image/png": _BINARY, "image/jpeg": _BINARY,
-                    "application/json": {"schema": {"type": "object"}}}},
-                    **_errors(400, 401, 406, 408, 413, 415, 422, 503)}}},
-            "/odometry": {"post": {
-                "summary": "Camera trajectory of a video or of frames",
-                "description": "A video body (video/mp4, ...) or multipart/form-data with the frames as files in "
-                               "fields 'frames' (time order) and an optional field 'times' (seconds, one per "
-                               "frame). The answer holds the camera-to-world poses (12 numbers each, KITTI), "
-                               "the poses_kitti.txt and poses_tum.txt texts, the path length (m) and the "
-                               "timestamps.",
-                "requestBody": {"required": True, "content": {
-                    "video/mp4": _BINARY, "multipart/form-data": {"schema": {"type": "object", "properties": {
-                        "frames": {"type": "array", "items": {"type": "string", "format": "binary"}},
-                        "times": {"type": "string"}}}}}},
-                "responses": {"200": {"description": "the trajectory",
-                                      "content": {"application/json": {"schema": {"type": "object"}}}},
-                              **_errors(400, 401, 408, 413, 415, 503)}}},
-            "/odometry/stream": {"get": {
-                "summary": "Streaming odometry (WebSocket)",
-                "description": "Upgrade to a WebSocket; send each frame as a binary message (PNG or JPEG); each "
-                               "answer is JSON with new_poses, pose (the latest, 12 numbers) and path_length_m. "
-                               "Send the text 'end' to get every pose and close.",
-                "responses": {"101": {"description": "switching protocols"}}}},
+            "/depth": _DEPTH,
+            "/odometry": _ODOMETRY,
+            "/odometry/stream": _STREAM,
             "/healthz": {"get": {"summary": "Liveness", "security": [],
                                  "responses": {"200": {"description": "ok"}}}},
             "/readyz": {"get": {"summary": "Readiness (503 while the queue is full)", "security": [],
