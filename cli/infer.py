@@ -306,8 +306,15 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
               help="Also write the poses, the path so far and the transforms (with --depth the depth and its "
                    "camera; with --points a point cloud) of every frame into one ROS 2 MCAP file PATH (.mcap).")
 @click.option("--points", "points", type=click.IntRange(min=1), default=None, metavar="STRIDE",
-              help="Also a sensor_msgs/msg/PointCloud2 per frame in the --mcap: the depth of every STRIDE-th row "
-                   "and column, in the camera frame, coloured.")
+              help="Also a point cloud per frame in the --mcap (sensor_msgs/msg/PointCloud2) and the live view: "
+                   "the depth of every STRIDE-th row and column, in the camera frame, coloured.")
+@click.option("--foxglove", "foxglove", default=None, metavar="HOST:PORT",
+              help="Stream each frame's image, depth, pose and the path so far to Foxglove over its WebSocket "
+                   "protocol on HOST:PORT (or a port: 127.0.0.1) while the run goes.")
+@click.option("--foxglove-public", is_flag=True, default=False,
+              help="Let --foxglove listen on an address other than loopback (the stream has no authentication).")
+@click.option("--foxglove-wait", type=click.FloatRange(min=0), default=0.0, show_default=True, metavar="SECONDS",
+              help="Before the first frame, wait up to SECONDS for a viewer to connect to --foxglove.")
 @click.option("--topic", default=None, metavar="TOPIC",
               help="The image topic of a ROS 2 bag SEQ_DIR (sensor_msgs/msg/Image or CompressedImage).")
 @click.option("--camera-info-topic", default=None, metavar="TOPIC",
@@ -321,7 +328,8 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
              fx: float | None, fy: float | None, cx: float | None, cy: float | None, threads: int | None,
              mirror_average: bool, both_directions: bool, centre_principal_point: bool, method: str, backend: str,
              precision: str, topic: str | None, camera_info_topic: str | None, frame_step: int,
-             mcap: Path | None, points: int | None) -> None:
+             mcap: Path | None, points: int | None, foxglove: str | None, foxglove_public: bool,
+             foxglove_wait: float) -> None:
     """6-DoF metric trajectory of an image sequence (KITTI sequence folder, frame folder, video or ROS 2 bag)."""
     if ray is not None or len(seq_dirs) > 1:  # each into OUT/<its name>, one task each
         odometry_on_cluster(seq_dirs, out, ray, click.get_current_context().params)
@@ -339,8 +347,9 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
         raise BadInputError("--save ply is for undemon-infer depth; odometry fuses point clouds with --map")
     if not kinds and mcap is None:
         raise BadInputError("--save none writes no depth files: give --mcap PATH for the depth (with --depth)")
+    live = _live_address(foxglove, foxglove_public)
     seq = _open_sequence(seq_dir, topic, camera_info_topic, frame_step)
-    sinks = _motion_sinks(seq, mcap, write_depth, points)
+    sinks = _motion_sinks(seq, mcap, write_depth, points, live is not None)
     flags = _camera_flags(fx, fy, cx, cy)
     gt_poses = read_kitti_poses(gt) if gt is not None else None
     if gt_poses is not None:
@@ -352,11 +361,12 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
     check_output_dir(out)
     if map_path is not None:
         check_output_dir(map_path.parent)  # Path("map.ply").parent is Path(".")
-    need_depth = write_depth or map_path is not None or bool(points) or _method_note(method, both_directions)
+    depth_outputs = write_depth or map_path is not None or bool(points) or live is not None
+    need_depth = depth_outputs or _method_note(method, both_directions)
     if flags.given and not need_depth:
         _log("note: --fx/--fy/--cx/--cy are used for depth only (--depth, --map); the pose network takes "
              "no intrinsics")
-    if threads is None and not (write_depth or map_path is not None or points) and seq.files:
+    if threads is None and not depth_outputs and seq.files:
         threads = pose_only_threads()  # also for the geometric methods' depth network: faster on 2 cores
     bundle = ModelBundle.load(model, need=("pose", "disp") if need_depth else ("pose",), threads=threads,
                               backend=backend, precision=precision)
@@ -365,10 +375,15 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
     map_options = MapOptions(map_path, voxel, max_voxels, max_depth_m=map_max_depth) if map_path else None
     source = PoseNetSource(bundle, mirror_average=mirror_average, centre_principal_point=centre_principal_point)
     note_if_not_centred(centre_principal_point, source)
-    summary = run_odometry_job(seq, out, source, depth=estimator, write_depth=write_depth,
-                               map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
-                               wrap=progress_wrapper("odometry"), save=kinds, both_directions=both_directions,
-                               method=method, sinks=sinks)
+    view = _live_view(live, points, foxglove_wait)
+    try:
+        summary = run_odometry_job(seq, out, source, depth=estimator, write_depth=write_depth,
+                                   map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
+                                   wrap=progress_wrapper("odometry"), save=kinds, both_directions=both_directions,
+                                   method=method, sinks=[*sinks, *([view] if view is not None else [])])
+    finally:
+        if view is not None:
+            view.close()
     _log(f"timestamps: {summary.timestamps_from}")
     extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
     if write_depth or map_path is not None:
@@ -396,12 +411,12 @@ def _open_sequence(path: Path, topic: str | None, camera_info_topic: str | None,
     return open_sequence(path, topic, camera_info_topic).every(frame_step)
 
 
-def _motion_sinks(seq: Any, mcap: Path | None, write_depth: bool, points: int | None) -> list[Any]:
+def _motion_sinks(seq: Any, mcap: Path | None, write_depth: bool, points: int | None, live: bool) -> list[Any]:
     """The sinks of --mcap (checked before any work: its name, not in the input, writable)."""
     from undemon.runtime.writers import check_output_dir
 
-    if points is not None and mcap is None:
-        raise BadInputError("--points: give --mcap PATH for the point clouds")
+    if points is not None and mcap is None and not live:
+        raise BadInputError("--points: give --mcap PATH or --foxglove HOST:PORT for the point clouds")
     if mcap is None:
         return []
     from undemon.runtime.mcap_motion_sink import McapMotionSink
@@ -413,6 +428,37 @@ def _motion_sinks(seq: Any, mcap: Path | None, write_depth: bool, points: int | 
         raise BadInputError(f"{mcap}: is (or lies inside) the input {seq.source}; choose another --mcap")
     check_output_dir(mcap.parent)
     return [McapMotionSink(mcap, depth=write_depth, points_stride=points or 0)]
+
+
+def _live_address(foxglove: str | None, public: bool) -> tuple[str, int] | None:
+    """(host, port) of --foxglove (loopback unless --foxglove-public), checked before any work; the
+    SDK's install line when it is missing."""
+    if foxglove is None:
+        if public:
+            raise BadInputError("--foxglove-public: give --foxglove HOST:PORT too")
+        return None
+    from undemon.runtime.live_view import listen_address, require_sdk
+
+    address = listen_address(foxglove, public)
+    require_sdk()
+    return address
+
+
+def _live_view(address: tuple[str, int] | None, points: int | None, wait_s: float) -> Any:
+    """The live view on ``address`` (None: none), waiting up to ``wait_s`` for a viewer."""
+    if address is None:
+        return None
+    from undemon.runtime.live_view import LiveView
+
+    view = LiveView(*address, points_stride=points or 0)
+    _log(f"live view: {view.url} (Foxglove: Open connection, Foxglove WebSocket)")
+    try:
+        if wait_s > 0 and not view.wait_for_viewer(wait_s):
+            _log(f"live view: no viewer after {wait_s:g} s; running without one")
+    except BaseException:  # Ctrl-C while waiting: the server goes
+        view.close()
+        raise
+    return view
 
 
 def _method_note(method: str, both_directions: bool) -> bool:
