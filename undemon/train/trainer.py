@@ -102,34 +102,9 @@ class Trainer:
         self.log = log if log is not None else (lambda msg: print(msg, file=sys.stderr, flush=True))
         state = None
         if resume:
-            last = self.run_dir / LAST
-            if not last.is_file():
-                raise BadInputError(f"{last}: nothing to resume (no checkpoint in {self.run_dir})")
-            state = load_checkpoint(last)
-            if "optimizer" not in state:
-                raise BadInputError(f"{last}: averaged weights, with no optimiser state to resume: "
-                                    f"start a new run from them with --init")
-            saved = TrainConfig.from_dict(state["config"], str(last))
-            if resume_steps is not None:
-                saved.steps = int(resume_steps)
-            saved.device = cfg.device
-            named = set(RESUME_OPTIONS) if given is None else set(given)
-            for key in RESUME_OPTIONS & named:  # numerics-neutral (within float rounding): may change on resume
-                setattr(saved, key, getattr(cfg, key))
-            ignored = sorted(k for k in named - RESUME_OPTIONS - {"steps", "device"}
-                             if hasattr(saved, k) and getattr(saved, k) != getattr(cfg, k))
-            if ignored:
-                self.log("note: --resume keeps the run's saved options: " + ", ".join(
-                    f"--{k.replace('_', '-')} {getattr(cfg, k)} ignored (saved: {getattr(saved, k)})" for k in ignored))
-            if "precision" not in state["config"]:  # written before --precision: fp32 on CPUs
-                saved.precision = "auto" if self.device.type == "cuda" else "fp32"
-            cfg = saved.validate()
+            state, cfg = self._resumed_state_and_config(cfg, resume_steps, given)
         if init is not None:
-            init, size_note = at_training_size(init, cfg.height, cfg.width, trains_pose=cfg.use_temporal)
-            check_shape(init, {k: getattr(cfg, k) for k in ARCHITECTURE_KEYS})
-            cfg.init, cfg.init_steps = init.source, init.step
-            if size_note and self.dist.is_main:
-                self.log(size_note)
+            init = self._init_at_training_size(cfg, init)
         if cfg.freeze_disp and init is None and not resume:
             raise BadInputError("--freeze-disp keeps the DispNet's weights fixed: give them with --init "
                                 "(a checkpoint or an exported model folder)")
@@ -139,7 +114,55 @@ class Trainer:
         if self.device.type == "cpu":  # cfg.threads per process, else the cores shared among the processes
             torch.set_num_threads(cfg.threads or max(1, torch.get_num_threads() // self.dist.world_size))
         torch.manual_seed(cfg.seed)
+        self._open_datasets(cfg)
+        milestones = self._build_optimisation(cfg)
+        self._load_start_weights(init, state, resume_steps, milestones)
+        self._set_up_precision_and_processes(cfg)
+        self.sampler = ResumableDistributedSampler(len(self.train_set), cfg.batch_size, cfg.seed,
+                                                   self.dist.rank, self.dist.world_size)
+        self._stop_signal: int | None = None
 
+    def _resumed_state_and_config(self, cfg: TrainConfig, resume_steps: int | None,
+                                  given: Iterable[str] | None) -> tuple[dict[str, Any], TrainConfig]:
+        """(the state of ``run_dir/last.pt``, its saved config with what a resumed run may change from ``cfg``).
+
+        Logs the given options that the saved config keeps. Raises BadInputError when there is no
+        checkpoint to resume or it holds averaged weights (no optimiser state).
+        """
+        last = self.run_dir / LAST
+        if not last.is_file():
+            raise BadInputError(f"{last}: nothing to resume (no checkpoint in {self.run_dir})")
+        state = load_checkpoint(last)
+        if "optimizer" not in state:
+            raise BadInputError(f"{last}: averaged weights, with no optimiser state to resume: "
+                                f"start a new run from them with --init")
+        saved = TrainConfig.from_dict(state["config"], str(last))
+        if resume_steps is not None:
+            saved.steps = int(resume_steps)
+        saved.device = cfg.device
+        named = set(RESUME_OPTIONS) if given is None else set(given)
+        for key in RESUME_OPTIONS & named:  # numerics-neutral (within float rounding): may change on resume
+            setattr(saved, key, getattr(cfg, key))
+        ignored = sorted(k for k in named - RESUME_OPTIONS - {"steps", "device"}
+                         if hasattr(saved, k) and getattr(saved, k) != getattr(cfg, k))
+        if ignored:
+            self.log("note: --resume keeps the run's saved options: " + ", ".join(
+                f"--{k.replace('_', '-')} {getattr(cfg, k)} ignored (saved: {getattr(saved, k)})" for k in ignored))
+        if "precision" not in state["config"]:  # written before --precision: fp32 on CPUs
+            saved.precision = "auto" if self.device.type == "cuda" else "fp32"
+        return state, saved.validate()
+
+    def _init_at_training_size(self, cfg: TrainConfig, init: InitWeights) -> InitWeights:
+        """The ``init`` weights for ``cfg``'s size and network shape (BadInputError otherwise), recorded in ``cfg``."""
+        init, size_note = at_training_size(init, cfg.height, cfg.width, trains_pose=cfg.use_temporal)
+        check_shape(init, {k: getattr(cfg, k) for k in ARCHITECTURE_KEYS})
+        cfg.init, cfg.init_steps = init.source, init.step
+        if size_note and self.dist.is_main:
+            self.log(size_note)
+        return init
+
+    def _open_datasets(self, cfg: TrainConfig) -> None:
+        """The training snippets, the validation drives (main process only; None without any), the rig."""
         self.train_set = StereoSnippets(find_snippets(self.data_root, cfg.snippet, "train", cfg.frame_step),
                                         cfg.height, cfg.width,
                                         augment=cfg.augment, seed=cfg.seed, cache_bytes=cfg.cache_mb << 20,
@@ -155,6 +178,9 @@ class Trainer:
                      f"its own; the checkpoint records the median (fx {self.camera.fx:.1f} px at "
                      f"{self.camera.width} wide, baseline {self.baseline:.4f} m)")
 
+    def _build_optimisation(self, cfg: TrainConfig) -> list[int]:
+        """The networks on the device, the Adam optimiser of those trained and the step schedule;
+        returns the schedule's milestones (steps)."""
         disp, pose = build_networks(self._net_config())
         self.disp_net, self.pose_net = disp.to(self.device), pose.to(self.device)
         self.disp_net.requires_grad_(not cfg.freeze_disp)
@@ -163,6 +189,12 @@ class Trainer:
         self.optimizer = torch.optim.Adam(params, lr=cfg.lr, betas=(cfg.beta1, cfg.beta2))
         milestones = sorted({max(1, int(round(m * cfg.steps))) for m in cfg.lr_milestones})
         self.scheduler = torch.optim.lr_scheduler.MultiStepLR(self.optimizer, milestones, gamma=cfg.lr_gamma)
+        return milestones
+
+    def _load_start_weights(self, init: InitWeights | None, state: dict[str, Any] | None,
+                            resume_steps: int | None, milestones: list[int]) -> None:
+        """Weights to start from: ``init``'s, or the resumed ``state``'s with its optimiser, schedule,
+        random state and step (the halvings moved for a new total of ``resume_steps``)."""
         self.step = 0
         self._init_validation = init is not None
         if init is not None:
@@ -179,6 +211,10 @@ class Trainer:
             if resume_steps is not None:  # a new total: the halvings move to 3/5 and 4/5 of it
                 self._reschedule(milestones)
         self._saved_step: int | None = self.step if state is not None else None  # step of run_dir/last.pt
+
+    def _set_up_precision_and_processes(self, cfg: TrainConfig) -> None:
+        """The loss, the autocast type, gradient scaler and memory format, and the DDP wrappers of the
+        trained networks when several processes train."""
         self.loss_fn = UndemonLoss(loss_weights(cfg), compile=cfg.compile_loss)
         self.amp_dtype = resolve_autocast_dtype(cfg.precision, self.device, cuda_amp=cfg.amp)
         self.scaler = torch.amp.GradScaler("cuda", enabled=self.amp_dtype == torch.float16)
@@ -193,9 +229,6 @@ class Trainer:
                 self.disp_model = DistributedDataParallel(self.disp_net, device_ids=ids)
             if cfg.use_temporal:
                 self.pose_model = DistributedDataParallel(self.pose_net, device_ids=ids)
-        self.sampler = ResumableDistributedSampler(len(self.train_set), cfg.batch_size, cfg.seed,
-                                                   self.dist.rank, self.dist.world_size)
-        self._stop_signal: int | None = None
 
     def _reschedule(self, milestones: list[int]) -> None:
         """Milestones of the scheduler set anew, and the learning rate the new schedule has now."""
