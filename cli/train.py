@@ -17,6 +17,8 @@ Examples:
   undemon-train --data data/synth --out runs/small --width-mult 0.25 --height 128 --width 256 --steps 5000
   undemon-train --data data/synth --out runs/small --resume          # continue after a stop
   undemon-train --data my_rig/ --out runs/tuned --init models/default --steps 2000   # fine-tune
+  undemon-train --data stereo.mcap --left-topic /stereo/left/image_rect --right-topic /stereo/right/image_rect \
+      --out runs/bag --init models/default --steps 2000           # a stereo ROS 2 bag
   torchrun --nproc_per_node 2 -m undemon.cli.train --data /kitti/raw --out runs/paper   # DDP
 """
 
@@ -25,8 +27,16 @@ Examples:
                context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @version_option
 @click.option("--data", "data", type=click.Path(path_type=Path), required=True,
-              help="KITTI raw root (DATE/..._sync), KITTI odometry root (sequences/NN), or a plain stereo folder "
-                   "(left/, right/, calib.yaml; or <drive>/left ...); the generator writes all of them.")
+              help="KITTI raw root (DATE/..._sync), KITTI odometry root (sequences/NN), a plain stereo folder "
+                   "(left/, right/, calib.yaml; or <drive>/left ...; the generator writes all of them), or a stereo "
+                   "ROS 2 bag (with --left-topic and --right-topic).")
+@click.option("--left-topic", default=None, metavar="TOPIC",
+              help="The left camera's rectified image topic of a bag --data; its CameraInfo beside it.")
+@click.option("--right-topic", default=None, metavar="TOPIC",
+              help="The right camera's: its CameraInfo's P gives the baseline (P[0,3] = -fx * baseline).")
+@click.option("--pair-tolerance", type=click.FloatRange(min=0), default=None, metavar="MS",
+              help="Largest stamp difference of a left and right frame paired (milliseconds) [a quarter of the "
+                   "left frame interval].")
 @click.option("--out", "out", type=click.Path(path_type=Path), required=True,
               help="Run folder: checkpoints step_*.pt and last.pt, log.jsonl.")
 @click.option("--config", "config", type=click.Path(path_type=Path), default=None,
@@ -111,13 +121,17 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
          log_every: int | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
          freeze_disp: bool | None, mirror_consistency: float | None, stereo_warmup: float | None,
          full_res_loss: bool | None, time_budget: float | None, stop_at: int | None, init: Path | None,
-         resume: bool) -> None:
+         resume: bool, left_topic: str | None, right_topic: str | None, pair_tolerance: float | None) -> None:
     """Train DispNet + PoseNet without labels from stereo video (UnDEMoN).
 
     Spatial (left-right) and temporal (snippet) SSIM + L1 reconstruction under a generalised
     Charbonnier penalty, edge-aware smoothness, left-right consistency. Depth and poses are metric:
     the scale comes from the stereo baseline in the calibration files.
+
+    A stereo ROS 2 bag is converted once into a plain rig folder OUT/bag_rig/ (the pairs as PNG
+    files, calib.yaml from the two CameraInfos), which is then trained on as any plain folder.
     """
+    data = _bag_data(data, out, left_topic, right_topic, pair_tolerance)
     from undemon.train.config import load_config
     from undemon.train.trainer import Trainer
 
@@ -162,6 +176,26 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
     last = Trainer(cfg, data, out, resume=resume, resume_steps=steps, init=weights, given=given).run(
         stop_at=stop_at, time_budget_s=time_budget * 60 if time_budget else None)
     click.echo(f"done: {last}", err=True)
+
+
+def _bag_data(data: Path, out: Path, left: str | None, right: str | None, tolerance_ms: float | None) -> Path:
+    """``data``, or for a stereo ROS 2 bag its plain rig folder in ``out`` (converted once)."""
+    from undemon.runtime.bag import image_topics, is_bag, listed
+
+    if not is_bag(data):
+        if left is not None or right is not None or tolerance_ms is not None:
+            raise BadInputError(f"--left-topic / --right-topic / --pair-tolerance: {data} is not a ROS 2 bag (a "
+                                "folder with metadata.yaml, a .db3 or .mcap file)")
+        return data
+    if left is None or right is None:
+        topics = image_topics(data)
+        raise BadInputError(f"{data}: a ROS 2 bag: give --left-topic and --right-topic (its image topics: "
+                            f"{listed(topics) if topics else 'none'})")
+    from undemon.runtime.stereo_bag import RIG_FOLDER, bag_rig
+
+    tolerance_ns = None if tolerance_ms is None else round(tolerance_ms * 1e6)
+    return bag_rig(data, left, right, out / RIG_FOLDER, tolerance_ns=tolerance_ns,
+                   log=lambda line: click.echo(line, err=True))
 
 
 if __name__ == "__main__":  # torchrun -m undemon.cli.train

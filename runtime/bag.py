@@ -52,7 +52,8 @@ from undemon.runtime.sources import CameraRule, Frame, FrameSource, InputItem, I
 from undemon.wording import install_hint
 
 __all__ = ["BAG_SUFFIXES", "IMAGE_TYPE", "COMPRESSED_TYPE", "CAMERA_INFO_TYPE", "ENCODINGS", "COMPRESSED_FORMATS",
-           "BagFrame", "RosBag", "InputChain", "is_bag", "with_bags", "camera_info_beside", "ros_typestore"]
+           "BagFrame", "RosBag", "InputChain", "is_bag", "with_bags", "camera_info_beside", "ros_typestore",
+           "first_message", "image_topics", "listed"]
 
 #: single-file bags: the two rosbag2 storage formats
 BAG_SUFFIXES = (".db3", ".mcap")
@@ -338,12 +339,7 @@ class RosBag:
                 where = f"{path}: {name}"
                 try:
                     msg = _deserialize(typestore, item[2], plan.msgtype, where)
-                    stamp = msg.header.stamp
-                    stamp_ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec) or int(item[1])
-                    if previous is not None and stamp_ns < previous[0]:
-                        raise BadInputError(f"{where}: stamp {stamp_ns / 1e9:.9f} s is before the previous frame "
-                                            f"{previous[1]}'s {previous[0] / 1e9:.9f} s (the stamps of {plan.topic} "
-                                            "go backwards)")
+                    stamp_ns = _checked_stamp(msg, item[1], previous, where, plan.topic)
                     image = (_compressed_image if plan.msgtype == COMPRESSED_TYPE else _raw_image)(msg, where)
                 except BadInputError as exc:
                     if not skip_bad:
@@ -374,6 +370,65 @@ class RosBag:
     def items(self) -> list[InputItem]:
         """The bag (its frames are named as a video's)."""
         return [InputItem(self.path, True)]
+
+    def stamps(self) -> list[int]:
+        """The header stamps (ns) of the topic's messages in order, without decoding the images;
+        BadInputError for a damaged bag, a message that cannot be decoded or stamps that go back."""
+        plan = self.open()
+        typestore, stem, path = ros_typestore(), self.path.stem, self.path
+        stamps: list[int] = []
+        previous: tuple[int, str] | None = None
+        with _reader(path) as reader:
+            try:
+                for _conn, log_ns, raw in reader.messages(reader.topics[plan.topic].connections):
+                    name = f"{stem}_{len(stamps):06d}"
+                    msg = _deserialize(typestore, raw, plan.msgtype, f"{path}: {name}")
+                    stamps.append(_checked_stamp(msg, log_ns, previous, f"{path}: {name}", plan.topic))
+                    previous = (stamps[-1], name)
+            except BadInputError:
+                raise
+            except Exception as exc:  # noqa: BLE001 - rosbags' and sqlite3's errors of a damaged bag: one line
+                raise BadInputError(f"{path}: bag is truncated or corrupt after {len(stamps)} messages of "
+                                    f"{plan.topic}: {first_line(exc)}") from None
+        return stamps
+
+
+def _checked_stamp(msg: Any, log_ns: int, previous: tuple[int, str] | None, where: str, topic: str) -> int:
+    """A message's header stamp in ns (its record time ``log_ns`` where the stamp is zero);
+    BadInputError when it is before the ``previous`` (stamp, frame name)."""
+    stamp = msg.header.stamp
+    stamp_ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec) or int(log_ns)
+    if previous is not None and stamp_ns < previous[0]:
+        raise BadInputError(f"{where}: stamp {stamp_ns / 1e9:.9f} s is before the previous frame {previous[1]}'s "
+                            f"{previous[0] / 1e9:.9f} s (the stamps of {topic} go backwards)")
+    return stamp_ns
+
+
+def image_topics(path: str | os.PathLike[str]) -> list[str]:
+    """The image topics (Image or CompressedImage) of the bag ``path``, sorted; BadInputError for an
+    unreadable bag."""
+    with _reader(Path(path)) as reader:
+        return sorted(t for t, info in reader.topics.items() if info.msgtype in (IMAGE_TYPE, COMPRESSED_TYPE))
+
+
+def listed(topics: Sequence[str]) -> str:
+    """Topics for a message: the first few, and how many in all."""
+    return _listed(topics)
+
+
+def first_message(path: str | os.PathLike[str], topic: str, msgtype: str) -> Any | None:
+    """The first message of ``topic`` (of ``msgtype``) of the bag ``path``, decoded; None when the bag
+    has no such topic or it holds no messages. BadInputError for an unreadable bag."""
+    bag = Path(path)
+    with _reader(bag) as reader:
+        info = reader.topics.get(topic)
+        if info is None or info.msgtype != msgtype:
+            return None
+        try:
+            first = next(iter(reader.messages(info.connections)), None)
+        except Exception as exc:  # noqa: BLE001 - rosbags' and sqlite3's errors of a corrupt bag: one line
+            raise BadInputError(f"{bag}: {topic}: cannot read its first message: {first_line(exc)}") from None
+        return None if first is None else _deserialize(ros_typestore(), first[2], msgtype, f"{bag}: {topic}")
 
 
 def _deserialize(typestore: Any, raw: bytes, msgtype: str, where: str) -> Any:

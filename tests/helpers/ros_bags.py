@@ -6,7 +6,8 @@
 one of ``ENCODINGS`` (Image rgb8, bgr8, mono8, mono16; CompressedImage jpeg, png) and a CameraInfo
 on ``INFO_TOPIC``; ``reference_image(frame, encoding)``: the pixels the bag's frame must decode to
 (as an image file of those pixels reads). ``read_by_topic`` and ``pose_matrix`` read back the
-MCAP files the project writes with mcap + mcap-ros2-support, readers other than the writer.
+MCAP files the project writes with mcap + mcap-ros2-support, readers other than the writer;
+``write_stereo_bag`` a rectified stereo pair's two image topics with their CameraInfos.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 
 __all__ = ["ROOT", "TOPIC", "INFO_TOPIC", "ENCODINGS", "LOSSLESS", "STORAGES", "CAMERA", "sample_frames", "encoded",
            "reference_image", "reference_file", "write_bag", "mono16_of", "bag_file",
-           "read_by_topic", "pose_matrix"]
+           "read_by_topic", "pose_matrix", "LEFT_TOPIC", "RIGHT_TOPIC", "write_stereo_bag"]
 
 ROOT = Path(__file__).resolve().parents[2]
 TOPIC = "/cam/left/image_raw"
@@ -189,3 +190,54 @@ def pose_matrix(pose: object) -> np.ndarray:
     m[:3, :3] = quaternion_to_rotation(np.array([q.x, q.y, q.z, q.w]))
     m[:3, 3] = [p.x, p.y, p.z]
     return m
+
+
+LEFT_TOPIC = "/stereo/left/image_rect"
+RIGHT_TOPIC = "/stereo/right/image_rect"
+
+
+def stereo_info(ts, stamp_ns: int, camera: Sequence[float], width: int, height: int, tx: float):
+    """A rectified camera's CameraInfo: K of ``camera`` (fx, fy, cx, cy), P = [K | (tx, 0, 0)]."""
+    t = ts.types
+    fx, fy, cx, cy = camera
+    k = np.array([fx, 0, cx, 0, fy, cy, 0, 0, 1], np.float64)
+    p = np.array([fx, 0, cx, tx, 0, fy, cy, 0, 0, 0, 1, 0], np.float64)
+    roi = t["sensor_msgs/msg/RegionOfInterest"](x_offset=0, y_offset=0, height=0, width=0, do_rectify=False)
+    return t["sensor_msgs/msg/CameraInfo"](header=_header(ts, stamp_ns, "stereo"), height=height, width=width,
+                                           distortion_model="plumb_bob", d=np.zeros(5), k=k, r=np.eye(3).reshape(-1),
+                                           p=p, binning_x=0, binning_y=0, roi=roi)
+
+
+def write_stereo_bag(path: Path, lefts: Sequence[np.ndarray], rights: Sequence[np.ndarray],
+                     camera: Sequence[float], baseline_m: float, storage: str = "sqlite3", *,
+                     left_stamps: Sequence[int] | None = None, right_stamps: Sequence[int] | None = None,
+                     right_tx: float | None = None, right_info: bool = True, raw_encoding: str | None = None) -> Path:
+    """A rosbag2 folder of a rectified stereo pair: ``lefts`` on ``LEFT_TOPIC`` and ``rights`` on
+    ``RIGHT_TOPIC`` (RGB uint8), each with its CameraInfo beside it (the right one's P[0,3] =
+    -fx * ``baseline_m``, or ``right_tx``; ``right_info`` False: none; ``raw_encoding``: another
+    encoding named in the messages); returns ``path``."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    ts = _typestore()
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    h, w = lefts[0].shape[:2]
+    stamps_l = list(left_stamps) if left_stamps is not None else [STAMP0_NS + i * STEP_NS for i in range(len(lefts))]
+    stamps_r = list(right_stamps) if right_stamps is not None else stamps_l[: len(rights)]
+    tx = -camera[0] * baseline_m if right_tx is None else right_tx
+    image = "sensor_msgs/msg/Image"
+    info = "sensor_msgs/msg/CameraInfo"
+    with Writer(path, version=9, storage_plugin=plugin) as writer:
+        topics = {"l": writer.add_connection(LEFT_TOPIC, image, typestore=ts),
+                  "li": writer.add_connection("/stereo/left/camera_info", info, typestore=ts),
+                  "r": writer.add_connection(RIGHT_TOPIC, image, typestore=ts)}
+        if right_info:
+            topics["ri"] = writer.add_connection("/stereo/right/camera_info", info, typestore=ts)
+        for side, frames, stamps, shift in (("l", lefts, stamps_l, 0.0), ("r", rights, stamps_r, tx)):
+            for i, (rgb, stamp) in enumerate(zip(frames, stamps)):
+                log_ns = STAMP0_NS + i * STEP_NS + (1 if side == "r" else 0)
+                if side + "i" in topics:
+                    writer.write(topics[side + "i"], log_ns, ts.serialize_cdr(
+                        stereo_info(ts, stamp, camera, w, h, shift), info))
+                msg = image_message(ts, rgb, "rgb8", stamp, frame_id=f"stereo_{side}", raw_encoding=raw_encoding)
+                writer.write(topics[side], log_ns, ts.serialize_cdr(msg, image))
+    return path
