@@ -59,7 +59,7 @@ def check_local_flags(**given: Any) -> None:
     """BadInputError for a cluster-only flag given without --ray."""
     names = [f"--{k.replace('_', '-')}" for k, v in given.items() if v not in (None, False)]
     if names:
-        raise BadInputError(f"{' and '.join(names)} go with --ray")
+        raise BadInputError(f"{' and '.join(names)} {'go' if len(names) > 1 else 'goes'} with --ray")
 
 
 def lost_cluster(message: str) -> None:

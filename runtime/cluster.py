@@ -22,7 +22,9 @@ from __future__ import annotations
 
 import logging
 import math
+import signal
 import socket
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -85,6 +87,7 @@ def connect(address: str = "auto") -> Cluster:
     ray = import_ray()
     options: dict[str, Any] = {"log_to_driver": False, "logging_level": logging.WARNING}
     started = False
+    handlers = _signal_handlers()
     try:
         try:
             ray.init(address=address, **options)
@@ -95,17 +98,27 @@ def connect(address: str = "auto") -> Cluster:
             started = True
     except (ConnectionError, RuntimeError, ValueError, TimeoutError) as exc:
         raise ClusterError(f"cannot reach the Ray cluster at {address}: {first_line(exc)}") from None
+    finally:
+        for signum, handler in handlers.items():  # Ray's SIGTERM handler exits at once: the caller's stop cleanly
+            if handler is not None:
+                signal.signal(signum, handler)
     _quiet_ray_data()
     nodes = [n for n in ray.nodes() if n.get("Alive")]
     gcs = ray.get_runtime_context().gcs_address
     return Cluster(gcs, int(ray.cluster_resources().get("CPU", 0)), len(nodes), started)
 
 
-def disconnect() -> None:
-    """Leave the cluster (a local one started by ``connect`` stops)."""
-    import ray
+def _signal_handlers() -> dict[int, Any]:
+    """The SIGINT and SIGTERM handlers now (none off the main thread, where they cannot be set)."""
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
-    if ray.is_initialized():
+
+def disconnect() -> None:
+    """Leave the cluster (a local one started by ``connect`` stops); nothing when not connected."""
+    ray = sys.modules.get("ray")
+    if ray is not None and ray.is_initialized():
         ray.shutdown()
 
 
