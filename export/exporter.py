@@ -116,6 +116,45 @@ def _metadata(kind: str, height: int, width: int, camera: Camera, state: dict, s
                          flip_about=str(state["config"].get("flip_about", "centre")))
 
 
+def _input_size(config: dict, height: int | None, width: int | None) -> tuple[int, int]:
+    """The depth network's input (height, width): the training size where not given; BadInputError
+    unless both are positive multiples of 128."""
+    height = int(config["height"]) if height is None else int(height)
+    width = int(config["width"]) if width is None else int(width)
+    if height <= 0 or width <= 0 or height % 128 or width % 128:
+        raise BadInputError(f"--height/--width must be positive multiples of 128, got {height}x{width}")
+    return height, width
+
+
+def _onnx_model(kind: str, module: torch.nn.Module, in_name: str, out_names: Sequence[str],
+                shape: tuple[int, int, int, int], camera: Camera, state: dict, sha: str, origin: str,
+                opset: int) -> tuple[onnx.ModelProto, ModelMetadata, bytes]:
+    """(graph, metadata, serialised file) of one network traced at input ``shape`` [1, C, H, W],
+    with its metadata set and past the checker (ModelError otherwise)."""
+    model = to_onnx(module, torch.from_numpy(random_input(shape, seed=1)), in_name, out_names, opset)
+    meta = _metadata(kind, shape[2], shape[3], camera, state, sha)
+    set_metadata(model, meta.to_props(), doc=f"undemon {kind} network from {origin} (step {state['step']})")
+    check_onnx(model, MODEL_FILES[kind])
+    return model, meta, model.SerializeToString()
+
+
+def _check_inputs(kind: str, shape: tuple[int, int, int, int], check_images: Sequence[str | os.PathLike[str]],
+                  snippet: int, notes: list[str]) -> list[tuple[str, np.ndarray]]:
+    """(label, input [1, C, H, W]) pairs for one network's equivalence check: a random input, then
+    real frames (2 images for the depth network, a snippet for the pose network) where there are any."""
+    inputs = [("random", random_input(shape, seed=2))]
+    real = real_frames(check_images, snippet if kind == "pose" else 1, shape[2], shape[3])
+    if real is not None:
+        label, frames = real
+        if kind == "disp":
+            inputs += [(f"{label} {i}", f[None]) for i, f in enumerate(frames[:2])]
+        else:
+            inputs.append((label, stack_pose_input(frames[:snippet], target_index(snippet))))
+    elif kind == "disp":
+        notes.append("no real check input (no --check-image and no synthetic generator): random only")
+    return inputs
+
+
 def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
                       height: int | None = None, width: int | None = None, with_right: bool = False,
                       check_images: Sequence[str | os.PathLike[str]] = (), opset: int = DEFAULT_OPSET,
@@ -144,10 +183,7 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
     state, sha, origin = _load_source(ckpt)
     config = state["config"]
     train_h, train_w = int(config["height"]), int(config["width"])
-    height = train_h if height is None else int(height)
-    width = train_w if width is None else int(width)
-    if height <= 0 or width <= 0 or height % 128 or width % 128:
-        raise BadInputError(f"--height/--width must be positive multiples of 128, got {height}x{width}")
+    height, width = _input_size(config, height, width)
     check_output_dir(out)
     for image in check_images:  # a bad --check-image fails before the conversions
         read_image(image)
@@ -157,31 +193,15 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
     result = ExportResult(out, [], {})
     if (height, width) != (train_h, train_w):
         result.notes.append(f"pose.onnx keeps the training size {train_h}x{train_w} (its FC layer fixes it)")
-
     disp_module = DispExport(disp_net, with_right)
     pose_module = PoseExport(pose_net)
-    specs = [
-        ("disp", disp_module, "image", disp_module.output_names, (1, 3, height, width)),
-        ("pose", pose_module, "snippet", pose_module.output_names, (1, 3 * snippet, train_h, train_w)),
-    ]
+    specs = [("disp", disp_module, "image", disp_module.output_names, (1, 3, height, width)),
+             ("pose", pose_module, "snippet", pose_module.output_names, (1, 3 * snippet, train_h, train_w))]
     payloads: dict[str, bytes] = {}
     for kind, module, in_name, out_names, shape in specs:
         t0 = time.perf_counter()
-        model = to_onnx(module, torch.from_numpy(random_input(shape, seed=1)), in_name, out_names, opset)
-        meta = _metadata(kind, shape[2], shape[3], camera, state, sha)
-        set_metadata(model, meta.to_props(), doc=f"undemon {kind} network from {origin} (step {state['step']})")
-        check_onnx(model, MODEL_FILES[kind])
-        data = model.SerializeToString()
-        inputs = [("random", random_input(shape, seed=2))]
-        real = real_frames(check_images, snippet if kind == "pose" else 1, shape[2], shape[3])
-        if real is not None:
-            label, frames = real
-            if kind == "disp":
-                inputs += [(f"{label} {i}", f[None]) for i, f in enumerate(frames[:2])]
-            else:
-                inputs.append((label, stack_pose_input(frames[:snippet], target_index(snippet))))
-        elif kind == "disp":
-            result.notes.append("no real check input (no --check-image and no synthetic generator): random only")
+        model, meta, data = _onnx_model(kind, module, in_name, out_names, shape, camera, state, sha, origin, opset)
+        inputs = _check_inputs(kind, shape, check_images, snippet, result.notes)
         records = compare_with_onnxruntime(MODEL_FILES[kind], module, data, inputs, rtol, atol)
         result.checks += records
         result.metadata[kind] = meta
@@ -189,15 +209,19 @@ def export_checkpoint(checkpoint: str | os.PathLike[str], out_dir: str | os.Path
         worst = max(r.max_abs_diff for r in records)
         log(f"{MODEL_FILES[kind]}: {shape[2]}x{shape[3]}, {len(model.graph.node)} nodes, onnxruntime == torch on "
             f"{len(records)} inputs (max |diff| {worst:.2e}) [{time.perf_counter() - t0:.1f} s]")
-
-    for kind, data in payloads.items():
-        path = out / MODEL_FILES[kind]
-        atomic_write_bytes(path, data)
-        result.files.append(path)
+    _write_onnx_files(out, payloads, result)
     summary = _summary(origin, state, sha, payloads, result, rtol, atol)
     atomic_write_text(out / MODEL_JSON, json.dumps(summary, indent=2) + "\n")
     result.files.append(out / MODEL_JSON)
     return result
+
+
+def _write_onnx_files(out: Path, payloads: dict[str, bytes], result: ExportResult) -> None:
+    """Write each network's ONNX file (``payloads``: kind -> bytes) atomically, added to ``result.files``."""
+    for kind, data in payloads.items():
+        path = out / MODEL_FILES[kind]
+        atomic_write_bytes(path, data)
+        result.files.append(path)
 
 
 def _summary(origin: str, state: dict, sha: str, payloads: dict[str, bytes], result: ExportResult,
