@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import secrets
 import signal
 import subprocess
 import sys
@@ -296,6 +297,32 @@ def test_the_head_gone_mid_run_is_one_line_and_a_non_zero_exit(many: Path, tmp_p
     line = _one_error_line(stderr, "lost the Ray cluster at ", f":{head.port}", "rerun with --resume to finish")
     assert [ln for ln in stderr.splitlines() if ln.strip()][-1] == line
     assert waited < 30
+
+
+@needs_ray
+@pytest.mark.slow
+def test_ray_alone_starts_a_local_cluster_for_the_run_and_stops_it(tmp_path: Path) -> None:
+    import tempfile
+
+    folder = tmp_path / "in"
+    _street_crops(folder, 4, 0.5)
+    ray_tmp = Path(tempfile.mkdtemp(prefix="ura", dir="/tmp"))  # no cluster there: Ray's own /tmp/ray is not looked at
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    env.update(RAY_TMPDIR=str(ray_tmp), RAY_AUTH_TOKEN_PATH=str(ray_tmp / "token"), RAY_USAGE_STATS_ENABLED="0")
+    (ray_tmp / "token").write_text(secrets.token_hex(32) + "\n")  # else Ray makes ~/.ray/auth_token
+    leftover = RayCluster(ray_tmp, 0, env)
+    try:
+        res = _infer(None, "depth", folder, "--out", tmp_path / "out", "--ray", env=env)
+        left = leftover.pids()
+    finally:
+        leftover.stop()
+    assert res.returncode == 0, res.stderr
+    assert "ray: a local Ray cluster started here (" in res.stderr and "4 done, 0 failed" in res.stdout, res.stderr
+    local = tmp_path / "local"
+    assert _infer(None, "depth", folder, "--out", local, "--threads", "1").returncode == 0
+    got = tree_digest(tmp_path / "out")
+    assert got.pop("manifest.parquet") and got == tree_digest(local)
+    assert left == [], "the local cluster outlived the run"
 
 
 def test_ray_missing_is_one_line_naming_the_extra(tmp_path: Path) -> None:
