@@ -132,6 +132,8 @@ Examples:
   undemon-infer odometry kitti/sequences/0* --out runs/ --ray   # runs/00/, runs/01/, ...
   undemon-infer odometry kitti/sequences/09 --mirror-average --both-directions   # averaged
   undemon-infer odometry kitti/sequences/09 --method network     # the pose network's steps only
+  undemon-infer odometry drive.mcap --topic /cam/image_rect --mcap run/run.mcap --depth
+  undemon-infer odometry frames/ --foxglove 127.0.0.1:8765 --foxglove-wait 60   # live in Foxglove
 \b
 Methods (--method): geometric measures each step from corners tracked between the frames, the
 depth network's metric depth of the first frame and PnP (the depth network runs on every
@@ -143,10 +145,29 @@ each method gave.
 Outputs in --out [undemon_out/]:
   poses_kitti.txt  12 numbers a line (row-major 3x4 camera-to-world [R|t], metres), one line per
                    frame, frame 0 = identity
-  poses_tum.txt    timestamp tx ty tz qx qy qz qw (times.txt beside the frames, else the video's
-                   frame rate, else frame index / 10 Hz)
+  poses_tum.txt    timestamp tx ty tz qx qy qz qw (a bag's header stamps, times.txt beside the
+                   frames, else the video's frame rate, else frame index / 10 Hz)
   trajectory.png   top view (x right, z forward, metres), ground truth overlaid with --gt
-  depth/           per-frame depth files (with --depth; which ones: --save [npy,color])
+  depth/           per-frame depth files (with --depth; which ones: --save [npy,color]; none:
+                   --save none, with --mcap)
+\b
+ROS 2 bags (pip install ".[ros]"): a rosbag2 folder or a .db3 / .mcap file is read as the
+images of --topic, as undemon-infer depth reads it (see its --help), stamped with the header
+stamps; --frame-step N keeps every N-th frame (of any sequence). --mcap PATH writes one ROS 2
+MCAP file (any input) with, per frame and the input's stamp and frame_id: /tf
+(tf2_msgs/msg/TFMessage, odom -> the camera frame), /undemon/odom (nav_msgs/msg/Odometry) and
+/undemon/path (nav_msgs/msg/Path, the trajectory so far, at most 1000 poses: thinned evenly);
+with --depth the depth (/undemon/depth/image, 32FC1 metres) and its camera
+(/undemon/depth/camera_info); with --points STRIDE /undemon/points (sensor_msgs/msg/PointCloud2
+in the camera frame, x y z float32, rgb packed). odom is the first frame's camera frame (x
+right, y down, z forward). It appears only when the run completes.
+\b
+Live view (pip install ".[live]"): --foxglove HOST:PORT serves Foxglove's WebSocket protocol
+while the run goes: each frame's image (/undemon/image), depth and camera, with --points a
+point cloud, and as its pose comes /tf, /undemon/pose and the path so far (/undemon/path). In
+Foxglove: Open connection, Foxglove WebSocket. It listens on loopback only unless
+--foxglove-public is given (the protocol has no authentication); --foxglove-wait SECONDS waits
+for a viewer before the first frame.
 \b
 The pose files are written as the run goes (poses_kitti.txt.partial, poses_tum.txt.partial,
 flushed every frame) and get their final names when the run completes. A run that stops early

@@ -198,3 +198,14 @@ def test_topic_without_a_bag_is_one_line(folder: Path, tmp_path: Path) -> None:
     one_line_error(run(main, "odometry", folder, "--topic", TOPIC, "--out", tmp_path / "o"), 2, "is not a ROS 2 bag")
     one_line_error(run(main, "odometry", folder, "--frame-step", 0, "--out", tmp_path / "o"), 2, "--frame-step")
     assert not (tmp_path / "o").exists()
+
+
+def test_help_documents_bags_the_mcap_and_the_live_view() -> None:
+    res = run(main, "odometry", "--help")
+    assert res.exit_code == 0
+    text = " ".join(res.output.split())
+    for needle in ("--topic", "--camera-info-topic", "--frame-step", "--mcap PATH", "--points STRIDE",
+                   "nav_msgs/msg/Odometry", "tf2_msgs/msg/TFMessage", "nav_msgs/msg/Path", "the trajectory so far",
+                   "--foxglove HOST:PORT", "--foxglove-public", "--foxglove-wait", "a bag's header stamps",
+                   'pip install ".[live]"'):
+        assert needle in text, needle
