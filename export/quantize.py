@@ -269,6 +269,21 @@ def _prepare(model: onnx.ModelProto, path: Path, options: QuantizeOptions) -> tu
     return prepared, float_nodes, changed
 
 
+def _int8_file(qmodel: onnx.ModelProto, model: onnx.ModelProto, meta: ModelMetadata, options: QuantizeOptions,
+               calibration_note: str, name: str) -> tuple[ModelMetadata, bytes]:
+    """(int8 metadata, serialised file) of the quantised graph ``qmodel`` of the fp32 ``model``: its
+    properties with precision int8, the recipe and the calibration note; past the checker (as ``name``)."""
+    int8_meta = ModelMetadata(**{**meta.__dict__, "precision": "int8"})
+    props = {**{p.key: p.value for p in model.metadata_props}, **int8_meta.to_props(),
+             "quantization": options.describe()}
+    if calibration_note:
+        props["calibration"] = calibration_note
+    set_metadata(qmodel, props, doc=f"{model.doc_string} (int8: {options.describe()})".strip())
+    qmodel.producer_name = "undemon-export"
+    check_onnx(qmodel, name)
+    return int8_meta, qmodel.SerializeToString()
+
+
 def quantize_model(fp32_path: str | os.PathLike[str], out_path: str | os.PathLike[str],
                    calib: Sequence[np.ndarray], held_out: Sequence[np.ndarray], *,
                    options: QuantizeOptions = QuantizeOptions(), calibration_note: str = "",
@@ -316,15 +331,7 @@ def quantize_model(fp32_path: str | os.PathLike[str], out_path: str | os.PathLik
         except Exception as exc:  # noqa: BLE001 - onnxruntime raises assorted exception types here
             raise ModelError(f"{src}: int8 quantisation failed: {first_line(exc)}") from None
         qmodel = onnx.load(str(q8))
-    int8_meta = ModelMetadata(**{**meta.__dict__, "precision": "int8"})
-    props = {**{p.key: p.value for p in model.metadata_props}, **int8_meta.to_props(),
-             "quantization": options.describe()}
-    if calibration_note:
-        props["calibration"] = calibration_note
-    set_metadata(qmodel, props, doc=f"{model.doc_string} (int8: {options.describe()})".strip())
-    qmodel.producer_name = "undemon-export"
-    check_onnx(qmodel, dst.name)
-    data = qmodel.SerializeToString()
+    int8_meta, data = _int8_file(qmodel, model, meta, options, calibration_note, dst.name)
     errors = compare_outputs(meta, _run_all(str(src), held_out), _run_all(data, held_out))
     atomic_write_bytes(dst, data)
     result = QuantizeResult(dst, int8_meta, errors, float_nodes, time.perf_counter() - t0)
