@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -361,13 +362,9 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
     from undemon.runtime.depth import DepthEstimator
     from undemon.runtime.motion import PoseNetSource
     from undemon.runtime.odometry_job import KITTI_NAME, TUM_NAME, MapOptions, pose_only_threads, run_odometry_job
-    from undemon.runtime.writers import check_output_dir, parse_save
+    from undemon.runtime.writers import check_output_dir
 
-    kinds = () if save.strip().lower() == "none" else parse_save(save)
-    if "ply" in kinds:
-        raise BadInputError("--save ply is for undemon-infer depth; odometry fuses point clouds with --map")
-    if not kinds and mcap is None:
-        raise BadInputError("--save none writes no depth files: give --mcap PATH for the depth (with --depth)")
+    kinds = _odometry_save(save, mcap)
     live = _live_address(foxglove, foxglove_public)
     seq = _open_sequence(seq_dir, topic, camera_info_topic, frame_step)
     sinks = _motion_sinks(seq, mcap, write_depth, points, live is not None)
@@ -396,16 +393,33 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
     map_options = MapOptions(map_path, voxel, max_voxels, max_depth_m=map_max_depth) if map_path else None
     source = PoseNetSource(bundle, mirror_average=mirror_average, centre_principal_point=centre_principal_point)
     note_if_not_centred(centre_principal_point, source)
-    view = _live_view(live, points, foxglove_wait)
-    try:
+    with _live_view(live, points, foxglove_wait) as views:
         summary = run_odometry_job(seq, out, source, depth=estimator, write_depth=write_depth,
                                    map_options=map_options, flags=flags, gt_positions=gt_positions, log=_log,
                                    wrap=progress_wrapper("odometry"), save=kinds, both_directions=both_directions,
-                                   method=method, sinks=[*sinks, *([view] if view is not None else [])])
-    finally:
-        if view is not None:
-            view.close()
+                                   method=method, sinks=[*sinks, *views])
     _log(f"timestamps: {summary.timestamps_from}")
+    extra = _odometry_extra(summary, write_depth, map_path, mcap)
+    if gt_poses is not None:
+        extra += "; " + _against_ground_truth(read_kitti_poses(out / KITTI_NAME), gt_poses, out / KITTI_NAME, gt)
+    click.echo(f"odometry: {counted(summary.frames, 'frame')}, {summary.fps:.1f} frames/s, path length "
+               f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
+
+
+def _odometry_save(save: str, mcap: Path | None) -> tuple[str, ...]:
+    """The depth files' kinds of odometry's --save (none: with --mcap only)."""
+    from undemon.runtime.writers import parse_save
+
+    kinds = () if save.strip().lower() == "none" else parse_save(save)
+    if "ply" in kinds:
+        raise BadInputError("--save ply is for undemon-infer depth; odometry fuses point clouds with --map")
+    if not kinds and mcap is None:
+        raise BadInputError("--save none writes no depth files: give --mcap PATH for the depth (with --depth)")
+    return kinds
+
+
+def _odometry_extra(summary: Any, write_depth: bool, map_path: Path | None, mcap: Path | None) -> str:
+    """The summary line's parts after the path length: the map, the invalid depth pixels, the MCAP."""
     extra = f"; map: {summary.map_voxels} voxels in {map_path}" if map_path else ""
     if write_depth or map_path is not None:
         extra += (f"; {counted(summary.invalid_pixels, 'invalid depth pixel')} (non-finite disparity)"
@@ -413,12 +427,7 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
                   else "; no invalid depth pixels")
     if summary.map_dropped:
         extra += f" ({summary.map_dropped} points dropped: outside the grid or over --max-voxels)"
-    if gt_poses is not None:
-        extra += "; " + _against_ground_truth(read_kitti_poses(out / KITTI_NAME), gt_poses, out / KITTI_NAME, gt)
-    if mcap is not None:
-        extra += f"; MCAP {mcap}"
-    click.echo(f"odometry: {counted(summary.frames, 'frame')}, {summary.fps:.1f} frames/s, path length "
-               f"{summary.path_length_m:.2f} m{extra}; poses in {out / KITTI_NAME}")
+    return extra + (f"; MCAP {mcap}" if mcap is not None else "")
 
 
 def _open_sequence(path: Path, topic: str | None, camera_info_topic: str | None, frame_step: int) -> Any:
@@ -465,21 +474,22 @@ def _live_address(foxglove: str | None, public: bool) -> tuple[str, int] | None:
     return address
 
 
-def _live_view(address: tuple[str, int] | None, points: int | None, wait_s: float) -> Any:
-    """The live view on ``address`` (None: none), waiting up to ``wait_s`` for a viewer."""
+@contextlib.contextmanager
+def _live_view(address: tuple[str, int] | None, points: int | None, wait_s: float) -> Iterator[list[Any]]:
+    """[the live view on ``address``] (none: []), waiting up to ``wait_s`` for a viewer; stopped at the end."""
     if address is None:
-        return None
+        yield []
+        return
     from undemon.runtime.live_view import LiveView
 
     view = LiveView(*address, points_stride=points or 0)
-    _log(f"live view: {view.url} (Foxglove: Open connection, Foxglove WebSocket)")
     try:
+        _log(f"live view: {view.url} (Foxglove: Open connection, Foxglove WebSocket)")
         if wait_s > 0 and not view.wait_for_viewer(wait_s):
             _log(f"live view: no viewer after {wait_s:g} s; running without one")
-    except BaseException:  # Ctrl-C while waiting: the server goes
+        yield [view]
+    finally:
         view.close()
-        raise
-    return view
 
 
 def _method_note(method: str, both_directions: bool) -> bool:

@@ -127,9 +127,6 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
     Spatial (left-right) and temporal (snippet) SSIM + L1 reconstruction under a generalised
     Charbonnier penalty, edge-aware smoothness, left-right consistency. Depth and poses are metric:
     the scale comes from the stereo baseline in the calibration files.
-
-    A stereo ROS 2 bag is converted once into a plain rig folder OUT/bag_rig/ (the pairs as PNG
-    files, calib.yaml from the two CameraInfos), which is then trained on as any plain folder.
     """
     data = _bag_data(data, out, left_topic, right_topic, pair_tolerance)
     from undemon.train.config import load_config
