@@ -15,7 +15,7 @@ import pytest
 pytest.importorskip("rosbags")
 
 from cli_checks import one_line_error, run
-from ros_bags import LEFT_TOPIC, RIGHT_TOPIC, STAMP0_NS, STEP_NS, bag_file, write_stereo_bag
+from ros_bags import LEFT_TOPIC, RIGHT_TOPIC, STAMP0_NS, STEP_NS, bag_file, write_bag, write_stereo_bag
 from undemon.atomic import is_temp_file
 from undemon.data.kitti_layout import find_snippets
 from undemon.errors import BadInputError
@@ -125,6 +125,7 @@ def _bad_bags(tmp: Path, rig: tuple) -> dict[str, tuple[Path, str]]:
     return {
         "truncated": (tmp / "truncated.mcap", "not a readable ROS 2 bag"),
         "empty": (tmp / "empty.db3", "bag file is empty"),
+        "no image topic": (write_bag(tmp / "noimage", lefts[:1], topic=None), "bag has no image topics"),
         "encoding": (write_stereo_bag(tmp / "bayer", lefts, rights, camera, BASELINE, raw_encoding="bayer_rggb8"),
                      "image encoding 'bayer_rggb8' is not supported"),
         "stamps": (write_stereo_bag(tmp / "back", lefts, rights, camera, BASELINE,
