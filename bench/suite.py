@@ -21,7 +21,7 @@ import numpy as np
 
 from undemon.bench.flops import count_flops_file
 from undemon.bench.gemm import gemm_rate
-from undemon.bench.machine import LoadMeter, import_time, machine_info
+from undemon.bench.machine import LoadMeter, MachineInfo, import_time, machine_info
 from undemon.bench.processes import depth_throughput, odometry_throughput
 from undemon.bench.profiling import profile_model
 from undemon.bench.runners import (
@@ -245,11 +245,12 @@ def _floors(config: BenchConfig, runners: Sequence[Runner], result: BenchResult,
     return rates
 
 
-def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[str], None]) -> None:
+def _setup_lines(config: BenchConfig, folder: Path, label: str, info: MachineInfo,
+                 result: BenchResult) -> tuple[list[str], dict[str, str]]:
+    """The report's head (date, machine, model, threads) and what undemon-infer loads here; returns
+    (the model kinds in ``folder``, kind -> the backend-precision that loads by default)."""
     t = config.threads
     out = result.lines
-    info = machine_info()
-    folder, label = _model_dir(config, work, log)
     for kind, name in MODEL_FILES.items():  # readable and of the right kind, before any measurement
         if (folder / name).is_file():
             _metadata(folder / name, kind)
@@ -262,16 +263,29 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
     chosen = {k: f"{loaded.get(k).backend}-{loaded.get(k).precision}" for k in kinds}
     out.append(f"undemon-infer loads: {loaded.describe()}")
     result.records.append(_record("runtime", "auto-choice", None, None, t, choice=chosen, line=loaded.describe()))
-    del loaded
+    return kinds, chosen
 
+
+def _flops_lines(folder: Path, kinds: list[str], threads: int,
+                 result: BenchResult) -> tuple[dict[str, int], dict[str, tuple[int, int]]]:
+    """(kind -> FLOPs of one inference, kind -> input (height, width)), reported and recorded."""
     flops = {k: sum(layer.flops for layer in count_flops_file(folder / MODEL_FILES[k])) for k in kinds}
     sizes = {k: (_metadata(folder / MODEL_FILES[k]).input_height, _metadata(folder / MODEL_FILES[k]).input_width)
              for k in kinds}
     for kind, f in flops.items():
         h, w = sizes[kind]
-        out.append(f"{kind}: {f / 1e9:.2f} GFLOP at {h}x{w} (Conv/Gemm MACs x 2)")
-        result.records.append(_record(kind, "flops", h, w, t, gflop=f / 1e9))
+        result.lines.append(f"{kind}: {f / 1e9:.2f} GFLOP at {h}x{w} (Conv/Gemm MACs x 2)")
+        result.records.append(_record(kind, "flops", h, w, threads, gflop=f / 1e9))
+    return flops, sizes
 
+
+def _latency_lines(config: BenchConfig, folder: Path, info: MachineInfo, flops: dict[str, int],
+                   sizes: dict[str, tuple[int, int]], chosen: dict[str, str], result: BenchResult,
+                   log: Callable[[str], None]) -> dict[str, LatencyStats]:
+    """Time every network x runtime pair (``time_blocks``) against its FLOP floor; the table and
+    its records. Returns the latency of each "model/runtime"."""
+    t = config.threads
+    out = result.lines
     runners, skipped = _runners(folder, config)
     rates = _floors(config, runners, result, log)
     log(f"timing {len(runners)} network/runtime pairs: {config.warmup} warm-up, then blocks of {config.block} "
@@ -308,17 +322,34 @@ def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[st
     for s in skipped:
         out.append(f"{s.model:6s} {s.runtime:18s} skipped: {s.reason}")
         result.records.append(_record(s.model, s.runtime, None, None, t, skipped=s.reason))
+    return stats
 
+
+def _profile_lines(config: BenchConfig, folder: Path, sizes: dict[str, tuple[int, int]], result: BenchResult,
+                   log: Callable[[str], None]) -> None:
+    """onnxruntime's per-operator profile of the depth network's int8 and fp32 files (those present)."""
+    out = result.lines
+    out.append("")
+    for kind in ("disp",):
+        for name in (INT8_FILES[kind], MODEL_FILES[kind]):
+            if (folder / name).is_file():
+                log(f"profiling {name} (onnxruntime) ...")
+                summary = profile_model(folder / name, config.threads, runs=min(config.runs, 10))
+                out += summary.lines()
+                result.records.append(_record(kind, f"profile-{name}", *sizes[kind], config.threads,
+                                              profile=summary.as_dict()))
+
+
+def _run(config: BenchConfig, work: Path, result: BenchResult, log: Callable[[str], None]) -> None:
+    t = config.threads
+    out = result.lines
+    info = machine_info()
+    folder, label = _model_dir(config, work, log)
+    kinds, chosen = _setup_lines(config, folder, label, info, result)
+    flops, sizes = _flops_lines(folder, kinds, t, result)
+    stats = _latency_lines(config, folder, info, flops, sizes, chosen, result, log)
     if config.profile:
-        out.append("")
-        for kind in ("disp",):
-            for name in (INT8_FILES[kind], MODEL_FILES[kind]):
-                if (folder / name).is_file():
-                    log(f"profiling {name} (onnxruntime) ...")
-                    summary = profile_model(folder / name, t, runs=min(config.runs, 10))
-                    out += summary.lines()
-                    result.records.append(_record(kind, f"profile-{name}", *sizes[kind], t, profile=summary.as_dict()))
-
+        _profile_lines(config, folder, sizes, result, log)
     out.append("")
     seconds = import_time(repeat=config.import_repeat)
     out.append(f"import undemon.runtime: {seconds:.3f} s (fresh interpreter, best of {config.import_repeat})")
