@@ -10,8 +10,9 @@ One drive (``sequences=1``)::
 
 Several: the same under ``OUT/NN/`` per drive (NN = %02d). The frames are the generator's KITTI
 odometry output (same seed, same pixels), rendered into ``OUT/.undemon-synth-odometry/`` and moved
-into place when every drive is done. An interrupted render leaves that folder, for ``resume``
-(a finished plain folder has none, so ``resume`` renders it again).
+into place when every drive is done (``undemon.data.synth.writer.generate`` renders them;
+``into_plain_layout`` moves them). An interrupted render leaves that folder, for ``resume`` (a
+finished plain folder has none, so ``resume`` renders it again).
 """
 
 from __future__ import annotations
@@ -19,36 +20,22 @@ from __future__ import annotations
 import json
 import os
 import shutil
-from typing import TYPE_CHECKING, Any
+from pathlib import Path
 
 from undemon.atomic import atomic_write_text
-from undemon.data.synth.resume import PLAIN_STAGING
 from undemon.formats.calib import camera_from_odometry_calib
 from undemon.formats.image import image_size
 from undemon.formats.stereo_calib import calib_yaml_text
 
-if TYPE_CHECKING:
-    from undemon.data.synth.writer import SynthSummary
-
-__all__ = ["generate_plain"]
+__all__ = ["into_plain_layout"]
 
 _MOVED = {"image_2": "left", "image_3": "right", "depth_2": "depth"}
 
 
-def generate_plain(out_dir: str | os.PathLike[str], sequences: int = 1, resume: bool = False,
-                   **kwargs: Any) -> SynthSummary:
-    """``undemon.data.synth.generate`` in the plain layout (see the module docstring); the other
-    arguments are ``generate``'s. ``resume``: keep the drives an interrupted render finished.
-    Returns its ``SynthSummary`` with ``layout="plain"``."""
-    from dataclasses import replace
-
-    from undemon.data.synth.writer import generate, prepare_out_dir
-
-    out = prepare_out_dir(out_dir)
-    staging = out / PLAIN_STAGING
-    if staging.exists() and not resume:
-        shutil.rmtree(staging)
-    summary = generate(staging, layout="odometry", sequences=sequences, resume=resume, **kwargs)
+def into_plain_layout(staging: Path, out: Path, sequences: int) -> int:
+    """Move the drives rendered in the odometry layout into ``staging`` into the plain layout in
+    ``out`` (see the module docstring), write each drive's ``calib.yaml`` and ``out/synth.json``;
+    ``staging`` is removed, however this ends. Returns the number of files in ``out``."""
     try:
         for k in range(sequences):
             seq = staging / "sequences" / f"{k:02d}"
@@ -70,5 +57,4 @@ def generate_plain(out_dir: str | os.PathLike[str], sequences: int = 1, resume: 
         atomic_write_text(out / "synth.json", json.dumps(info, indent=2) + "\n")
     finally:
         shutil.rmtree(staging, ignore_errors=True)
-    files = sum(1 for _ in out.rglob("*") if _.is_file())
-    return replace(summary, out_dir=out, layout="plain", files=files)
+    return sum(1 for _ in out.rglob("*") if _.is_file())

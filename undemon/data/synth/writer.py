@@ -31,18 +31,28 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import shutil
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
 
 from undemon.atomic import atomic_write_bytes, atomic_write_text
+from undemon.data.synth.plain_writer import into_plain_layout
 from undemon.data.synth.presets import DEFAULT_PRESET, get_preset
-from undemon.data.synth.resume import ResumeState, finished_drives, remove_record, render_settings, write_record
+from undemon.data.synth.resume import (
+    PLAIN_STAGING,
+    ResumeState,
+    finished_drives,
+    remove_record,
+    render_settings,
+    write_record,
+)
 from undemon.data.synth.rig import cam_to_cam_calib, projection_matrices
 from undemon.data.synth.sequence import SynthSequence, make_sequence
 from undemon.errors import BadInputError, OutputError
@@ -285,6 +295,19 @@ def _synth_info(settings: dict[str, object], photo_textures: tuple[str, ...], se
     return info
 
 
+def _generate_plain(out_dir: str | os.PathLike[str], sequences: int, resume: bool, **kwargs: Any) -> SynthSummary:
+    """``generate`` in the plain layout: the drives rendered in the odometry layout into a staging
+    folder inside ``out_dir`` (kept by an interrupted render, for ``resume``), then moved into the
+    plain layout (``undemon.data.synth.plain_writer``)."""
+    out = prepare_out_dir(out_dir)
+    staging = out / PLAIN_STAGING
+    if staging.exists() and not resume:
+        shutil.rmtree(staging)
+    summary = generate(staging, layout="odometry", sequences=sequences, resume=resume, **kwargs)
+    files = into_plain_layout(staging, out, sequences)
+    return replace(summary, out_dir=out, layout="plain", files=files)
+
+
 def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: int = 4, frames: int = 100,
              height: int = 256, width: int = 512, seed: int = 0,
              progress: Callable[[int, int], None] | None = None, workers: int = 1,
@@ -302,10 +325,8 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
     ``layout="plain"`` writes a plain stereo folder instead (``undemon.data.synth.plain_writer``).
     """
     if layout == "plain":
-        from undemon.data.synth.plain_writer import generate_plain
-
-        return generate_plain(out_dir, sequences=sequences, frames=frames, height=height, width=width, seed=seed,
-                              progress=progress, workers=workers, preset=preset, photos=photos, resume=resume)
+        return _generate_plain(out_dir, sequences, resume, frames=frames, height=height, width=width, seed=seed,
+                               progress=progress, workers=workers, preset=preset, photos=photos)
     _check_args(layout, sequences, frames, height, width, seed)
     cfg = get_preset(preset)
     if photos:
