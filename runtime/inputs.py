@@ -20,6 +20,13 @@ def expand_inputs(paths: Sequence[str | os.PathLike[str]]) -> list[InputItem]:
 
 def open_sequence(path: str | os.PathLike[str], topic: str | None = None,
                   camera_info_topic: str | None = None) -> FrameSequence:
-    """The sequence at ``path`` as frame arrays (``FrameSequence.open``; ``sources.open_source``; a
-    ROS 2 bag's ``topic``)."""
-    return FrameSequence.open(path, topic, camera_info_topic)
+    """The sequence at ``path`` as frame arrays (``FrameSequence.open``; ``sources.open_source``); a
+    ROS 2 bag (``undemon.runtime.bag.is_bag``) as the ``RosBag`` of ``topic``, checked here
+    (BadInputError: no such topic, listing the image topics; an unreadable bag)."""
+    from undemon.runtime.bag import RosBag, is_bag
+
+    if is_bag(path):
+        bag = RosBag(path, topic, camera_info_topic)
+        plan = bag.open()
+        return FrameSequence(bag.path, [], None, plan.count, bag.path.parent, bag)
+    return FrameSequence.open(path)

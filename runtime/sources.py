@@ -11,7 +11,7 @@ Single inputs: ``ImageFile``, ``VideoFile``. Many inputs (``undemon-infer depth 
 Sequences (odometry, ``Model.odometry``): ``FrameFolder`` (any folder of frames, natural order),
 ``KittiSequence`` (KITTI odometry ``SEQ/image_2`` or raw ``DRIVE/image_02/data``), ``PlainRig``
 (a plain stereo folder's ``left/``); ``open_source`` picks one for a path, and
-``FrameSequence.open`` also takes a ROS 2 bag (``undemon.runtime.bag.RosBag``). ``EveryNth``:
+``undemon.runtime.inputs.open_sequence`` also takes a ROS 2 bag (``undemon.runtime.bag.RosBag``). ``EveryNth``:
 every n-th frame of a source (``--frame-step``). ``FrameList``: frames a program holds (arrays or
 paths, ``Model.odometry``).
 
@@ -523,17 +523,9 @@ class FrameSequence:
         return self.files[index].stem if self.files else f"{index:06d}"
 
     @classmethod
-    def open(cls, path: str | os.PathLike[str], topic: str | None = None,
-             camera_info_topic: str | None = None) -> FrameSequence:
-        """The sequence at ``path`` (``open_source``; a video's reader opened at once); a ROS 2 bag
-        (``undemon.runtime.bag.is_bag``) is read as the ``RosBag`` of ``topic``, checked here
-        (BadInputError: no such topic, listing the image topics; an unreadable bag)."""
-        from undemon.runtime.bag import RosBag, is_bag
-
-        if is_bag(path):
-            bag = RosBag(path, topic, camera_info_topic)
-            plan = bag.open()
-            return cls(bag.path, [], None, plan.count, bag.path.parent, bag)
+    def open(cls, path: str | os.PathLike[str]) -> FrameSequence:
+        """The sequence at ``path`` (``open_source``; a video's reader opened at once). A ROS 2 bag:
+        ``undemon.runtime.inputs.open_sequence``."""
         src = open_source(path)
         if isinstance(src, VideoFile):
             video = src.open()

@@ -15,8 +15,8 @@ from undemon.data.synth.bridges import cover_gain
 from undemon.data.synth.kinds import AWNING, BRIDGE, PERSON, POLE, RAIL, SIGNAL
 from undemon.data.synth.presets import MIX_SHARES, PRESETS, drive_settings, drive_type, get_preset
 from undemon.data.synth.render import render_view
-from undemon.data.synth.scene import _Builder, footprint_distance
 from undemon.data.synth.sequence import drive_layout
+from undemon.data.synth.street_parts import _Builder, footprint_distance
 from undemon.data.synth.traffic import lead_track
 from undemon.errors import BadInputError
 from undemon.formats.depth_png import encode_png16

@@ -18,7 +18,7 @@ import numpy as np
 from undemon.data.synth import props, vehicles
 from undemon.data.synth.kinds import AWNING, BUILDING, POLE, SIGNAL
 from undemon.data.synth.presets import SynthSettings
-from undemon.data.synth.scene import RoadLayout, _facade_params, _pick_named, _poles, _trees
+from undemon.data.synth.street_parts import RoadLayout, _facade_params, _pick_named, _poles, _trees
 
 __all__ = ["city_layout", "build_city", "parked_vehicles", "traffic_light"]
 

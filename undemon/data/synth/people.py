@@ -4,7 +4,7 @@ A pedestrian (1.55-1.95 m tall): two legs in a stride (one forward, one back alo
 direction), a torso, two arms, a head. A cyclist: two thin wheels 1.0-1.15 m apart (0.66 m),
 a frame bar and a rider (legs, a torso leaning forward in two steps, a head) 1.6-1.8 m above
 the road. Every part is kind ``PERSON`` (its r, g, b slots: trousers, shirt or skin) but the
-bicycle's (``POLE``). Functions add the prisms to a scene builder (``scene._Builder``), all but
+bicycle's (``POLE``). Functions add the prisms to a scene builder (``street_parts._Builder``), all but
 the first ``joined``, and return the (length, width) of the figure's footprint, metres.
 """
 

@@ -1,6 +1,6 @@
 """Street objects built from vertical prisms: cars, trees, hedges, street lights, sign posts.
 
-Each function adds the prisms of one object to a scene builder (``scene._Builder``: its
+Each function adds the prisms of one object to a scene builder (``street_parts._Builder``: its
 ``box_world(centre_xz, heading, length, width, y_top, y_bottom, kind, params, joined)``), all
 but the first part ``joined`` to it, so the clearance rule keeps or drops the object whole.
 World y is down; ``y_ground`` is the road plane. Sizes are metres.

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from undemon.atomic import atomic_write_text
+from undemon.data.synth.raw_names import drive_folder
 from undemon.errors import BadInputError
 from undemon.wording import counted
 
@@ -99,7 +100,7 @@ def finished_drives(out: Path, settings: dict[str, object], sequences: int,
                     drive_folder: Callable[[int], str]) -> ResumeState:
     """The drives (< ``sequences``) in ``out`` that a render with ``settings`` finished.
 
-    ``drive_folder(k)``: drive k's raw folder relative to ``out`` (``writer.drive_folder``).
+    ``drive_folder(k)``: drive k's raw folder relative to ``out`` (``raw_names.drive_folder``).
     Raises BadInputError when ``out`` was rendered with other settings, holds drives but no record,
     or holds (or was asked for) more than ``sequences`` drives. An empty or new folder has none finished.
     """
@@ -130,8 +131,6 @@ def check_resumable(out_dir: str | Path, layout: str, preset: str, photos: bool,
     if layout == "plain":
         out, layout = out / PLAIN_STAGING, "odometry"
     if out.is_dir():
-        from undemon.data.synth.writer import drive_folder
-
         finished_drives(out, render_settings(preset, photos, seed, layout, frames, height, width), sequences,
                         drive_folder)
 

@@ -17,7 +17,7 @@ import numpy as np
 from undemon.data.synth import props
 from undemon.data.synth.kinds import BUILDING, CROWN, PHOTO, POLE, RAIL, ROOF
 from undemon.data.synth.presets import SynthSettings
-from undemon.data.synth.scene import RoadLayout, _facade_params
+from undemon.data.synth.street_parts import RoadLayout, _facade_params
 
 __all__ = ["rural_layout", "build_road", "guard_rail", "fence"]
 

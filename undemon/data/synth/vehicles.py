@@ -1,7 +1,7 @@
 """Large vehicles built from vertical prisms: high-roof vans, box trucks, buses and semi-trailers.
 
 Like ``undemon.data.synth.props``, each function adds the prisms of one vehicle to a scene
-builder (``scene._Builder``), all but the first ``joined`` to it, and returns its (length,
+builder (``street_parts._Builder``), all but the first ``joined`` to it, and returns its (length,
 width) in metres. World y is down; ``y_ground`` is the road plane; ``centre`` is the footprint's
 centre (x, z) and ``heading`` its long axis (the nose at the +heading end). Sizes (metres):
 

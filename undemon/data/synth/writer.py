@@ -45,6 +45,7 @@ import numpy as np
 from undemon.atomic import atomic_write_bytes, atomic_write_text
 from undemon.data.synth.plain_writer import into_plain_layout
 from undemon.data.synth.presets import DEFAULT_PRESET, get_preset
+from undemon.data.synth.raw_names import DATE, drive_folder
 from undemon.data.synth.resume import (
     PLAIN_STAGING,
     ResumeState,
@@ -63,7 +64,6 @@ from undemon.formats.splits import SplitEntry, write_split
 
 __all__ = ["generate", "SynthSummary", "DATE", "drive_folder", "split_sequences", "LAYOUTS"]
 
-DATE = "2000_01_01"
 LAYOUTS = ("raw", "odometry", "both")
 MAX_STORED_DEPTH_M = 255.0
 _CALIB_TIME = "01-Jan-2000 12:00:00"
@@ -87,11 +87,6 @@ class SynthSummary:
     splits: dict[str, Path] = field(default_factory=dict)
     kept: int = 0  # finished drives kept by ``resume`` (not rendered again)
     resumed_complete: bool = False  # ``resume`` found a complete render (nothing interrupted), not an interrupted one
-
-
-def drive_folder(index: int) -> str:
-    """Relative raw drive folder of sequence ``index``: ``DATE/DATE_drive_%04d_sync``."""
-    return f"{DATE}/{DATE}_drive_{index:04d}_sync"
 
 
 def split_sequences(sequences: int) -> dict[str, list[int]]:
