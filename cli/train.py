@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -111,17 +112,9 @@ Examples:
                    "--threads, --log-every and --compile-loss may change; other options given are ignored, "
                    "with a note).")
 @run_cli
-def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_size: int | None,
-         height: int | None, width: int | None, width_mult: float | None, decoder_norm: str | None,
-         colour_augment: str | None, sharpness_augment: bool | None, grey_augment: float | None,
-         flip_about: str | None, pose_width_mult: float | None,
-         pose_translation_scale: float | None, snippet: str | None, frame_step: int | None, lr: float | None,
-         device: str | None, precision: str | None,
-         compile_loss: bool | None, threads: int | None,
-         log_every: int | None, checkpoint_every: int | None, val_every: int | None, stereo_only: bool,
-         freeze_disp: bool | None, mirror_consistency: float | None, stereo_warmup: float | None,
-         full_res_loss: bool | None, time_budget: float | None, stop_at: int | None, init: Path | None,
-         resume: bool, left_topic: str | None, right_topic: str | None, pair_tolerance: float | None) -> None:
+def main(data: Path, out: Path, config: Path | None, snippet: str | None, stereo_only: bool, time_budget: float | None,
+         stop_at: int | None, init: Path | None, resume: bool, left_topic: str | None, right_topic: str | None,
+         pair_tolerance: float | None, **options: Any) -> None:
     """Train DispNet + PoseNet without labels from stereo video (UnDEMoN).
 
     Spatial (left-right) and temporal (snippet) SSIM + L1 reconstruction under a generalised
@@ -129,50 +122,43 @@ def main(data: Path, out: Path, config: Path | None, steps: int | None, batch_si
     the scale comes from the stereo baseline in the calibration files.
     """
     data = _bag_data(data, out, left_topic, right_topic, pair_tolerance)
+    from undemon.data.plain_layout import training_notes
     from undemon.train.config import load_config
     from undemon.train.trainer import Trainer
 
-    overrides = {"steps": steps, "batch_size": batch_size, "height": height, "width": width,
-                 "width_mult": width_mult, "decoder_norm": decoder_norm, "colour_augment": colour_augment,
-                 "sharpness_augment": sharpness_augment, "grey_augment": grey_augment, "flip_about": flip_about,
-                 "snippet": int(snippet) if snippet else None, "lr": lr,
-                 "frame_step": frame_step,
-                 "pose_width_mult": pose_width_mult, "pose_translation_scale": pose_translation_scale,
-                 "precision": precision, "compile_loss": compile_loss, "threads": threads,
-                 "log_every": log_every, "device": device, "checkpoint_every": checkpoint_every, "val_every": val_every,
-                 "use_temporal": False if stereo_only else None, "freeze_disp": freeze_disp,
-                 "mirror_consistency": mirror_consistency, "stereo_warmup": stereo_warmup,
-                 "full_res_loss": full_res_loss}
-    weights = None
-    if init is not None:
-        from undemon.train.init_weights import INIT_WITH_RESUME, load_init
-
-        if resume:
-            raise BadInputError(INIT_WITH_RESUME)
-        from undemon.train.config import config_file_values
-
-        weights = load_init(init)
-        in_file = config_file_values(config)  # a shape the file sets counts as given, as a flag does
-        asked_width = width_mult if width_mult is not None else in_file.get("width_mult")
-        if isinstance(asked_width, (int, float)) and asked_width > weights.net_config["width_mult"]:
-            from undemon.train.init_weights import widened
-
-            weights = widened(weights, float(asked_width))  # the same disparities; the new channels start silent
-        # the network's shape is the weights'; a shape given that differs: the Trainer refuses it
-        for key, value in weights.net_config.items():
-            if overrides.get(key) is None and key not in in_file:
-                overrides[key] = value
+    # every other option is the TrainConfig field of its name (tests/cli/test_train_cli.py checks it)
+    overrides = {**options, "snippet": int(snippet) if snippet else None,
+                 "use_temporal": False if stereo_only else None}
+    weights = _init_weights(init, resume, config, overrides) if init is not None else None
     cfg = load_config(config, overrides)
     defaults = load_config(None, {})
     given = {k for k, v in overrides.items() if v is not None} | {  # flags, and what --config sets
         k for k in vars(cfg) if getattr(cfg, k) != getattr(defaults, k)}
-    from undemon.data.plain_layout import training_notes
-
     for note in training_notes(data, cfg.frame_step):
         click.echo(note, err=True)
-    last = Trainer(cfg, data, out, resume=resume, resume_steps=steps, init=weights, given=given).run(
+    last = Trainer(cfg, data, out, resume=resume, resume_steps=options["steps"], init=weights, given=given).run(
         stop_at=stop_at, time_budget_s=time_budget * 60 if time_budget else None)
     click.echo(f"done: {last}", err=True)
+
+
+def _init_weights(init: Path, resume: bool, config: Path | None, overrides: dict[str, Any]) -> Any:
+    """The weights of ``--init`` (widened when a larger --width-mult is asked for); the network's
+    shape options they carry fill ``overrides`` where neither a flag nor the --config file sets them
+    (a shape given that differs: the Trainer refuses it)."""
+    from undemon.train.config import config_file_values
+    from undemon.train.init_weights import INIT_WITH_RESUME, load_init, widened
+
+    if resume:
+        raise BadInputError(INIT_WITH_RESUME)
+    weights = load_init(init)
+    in_file = config_file_values(config)  # a shape the file sets counts as given, as a flag does
+    asked_width = overrides["width_mult"] if overrides["width_mult"] is not None else in_file.get("width_mult")
+    if isinstance(asked_width, (int, float)) and asked_width > weights.net_config["width_mult"]:
+        weights = widened(weights, float(asked_width))  # the same disparities; the new channels start silent
+    for key, value in weights.net_config.items():
+        if overrides.get(key) is None and key not in in_file:
+            overrides[key] = value
+    return weights
 
 
 def _bag_data(data: Path, out: Path, left: str | None, right: str | None, tolerance_ms: float | None) -> Path:

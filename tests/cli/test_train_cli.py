@@ -69,3 +69,19 @@ def test_resume_without_checkpoint(tmp_path: Path) -> None:
     generate(data, layout="odometry", sequences=1, frames=4, height=128, width=256, seed=6)
     result = CliRunner().invoke(main, ["--data", str(data), "--out", str(tmp_path / "empty"), "--resume", *TINY])
     assert result.exit_code == 2 and "nothing to resume" in result.output
+
+
+def test_every_training_option_is_the_config_field_of_its_name() -> None:
+    """undemon-train hands its options to TrainConfig by name: each one that is not about the run
+    itself (data, output, config file, starting point, stopping, a bag's topics) is a field."""
+    import dataclasses
+
+    from undemon.cli.train import main
+    from undemon.train.config import TrainConfig
+
+    run = {"data", "out", "config", "snippet", "stereo_only", "time_budget", "stop_at", "init", "resume",
+           "left_topic", "right_topic", "pair_tolerance", "version"}
+    fields = {f.name for f in dataclasses.fields(TrainConfig)}
+    options = {p.name for p in main.params} - run
+    assert options and options <= fields, options - fields
+    assert {"snippet", "use_temporal"} <= fields  # the two the command converts (--snippet, --stereo-only)
