@@ -16,9 +16,11 @@ from undemon.cli.common import (
     both_directions_option,
     centre_option,
     mirror_option,
+    model_option,
     note_if_not_centred,
     progress_wrapper,
     run_cli,
+    threads_option,
     version_option,
 )
 from undemon.cli.common import log as _log
@@ -229,8 +231,7 @@ def main() -> None:
 @click.argument("paths", nargs=-1, required=True)
 @click.option("--out", "out", type=click.Path(path_type=Path), default=DEFAULT_OUT, show_default=True,
               help="Output folder (created).")
-@click.option("--model", type=click.Path(path_type=Path), default=None,
-              help="Model folder from undemon-export (or its disp.onnx) [the bundled model].")
+@model_option("(or its disp.onnx)")
 @camera_options
 @save_option()
 @click.option("--ply", is_flag=True, default=False, help="Also write a coloured point cloud STEM.ply per image "
@@ -238,8 +239,7 @@ def main() -> None:
 @click.option("--skip-bad", is_flag=True, default=False,
               help="Skip unreadable images / videos (each reported as 'skipped: FILE: problem', counted in the "
                    "summary) instead of stopping at the first one with exit code 2.")
-@click.option("--threads", type=click.IntRange(min=1), default=None,
-              help="Inference threads [all cores].")
+@threads_option()
 @mirror_option("depth")
 @backend_options
 @click.option("--topic", default=None, metavar="TOPIC",
@@ -297,8 +297,7 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
 @click.argument("seq_dirs", nargs=-1, required=True, type=click.Path(path_type=Path), metavar="SEQ_DIR...")
 @click.option("--out", "out", type=click.Path(path_type=Path), default=DEFAULT_OUT, show_default=True,
               help="Output folder (created).")
-@click.option("--model", type=click.Path(path_type=Path), default=None,
-              help="Model folder from undemon-export [the bundled model].")
+@model_option()
 @click.option("--gt", "gt", type=click.Path(path_type=Path), default=None,
               help="Ground-truth KITTI poses file: overlaid on trajectory.png, and its path length, the step "
                    "correlation and the ATE printed beside the estimate's.")
@@ -314,9 +313,8 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
               help="Farthest depth (m) fused into the --map.")
 @save_option()
 @camera_options
-@click.option("--threads", type=click.IntRange(min=1), default=None,
-              help="Inference threads [all cores; a frame folder without --depth or --map: the cores "
-                   "left beside the 2 decoding threads, at least 1].")
+@threads_option("all cores; a frame folder without --depth or --map: the cores left beside the 2 decoding "
+                "threads, at least 1")
 @mirror_option("odometry")
 @both_directions_option
 @centre_option
