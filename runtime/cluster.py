@@ -42,8 +42,9 @@ __all__ = ["ClusterError", "Cluster", "import_ray", "connect", "disconnect", "po
            "DepthActor", "ClusterDepthSummary", "run_depth_on_cluster", "SequenceOutcome", "run_sequences_on_cluster",
            "HeadWatch"]
 
-#: the largest batch of inputs one actor call takes (a dead actor's batch is redone)
-MAX_BATCH = 32
+#: the largest batch of inputs one actor call takes (each call fills and drains the pipeline once;
+#: a dead actor's batch is redone)
+MAX_BATCH = 64
 #: seconds between checks that the head still answers, and failed checks before it counts as gone
 HEAD_CHECK_S, HEAD_CHECKS = 1.0, 3
 
@@ -123,10 +124,12 @@ def disconnect() -> None:
 
 
 def _quiet_ray_data() -> None:
-    """No progress bars or execution banners from Ray Data: the command prints its own progress."""
+    """No progress bars or execution banners from Ray Data (the command prints its own progress),
+    no locality bookkeeping (the rows are paths)."""
     from ray.data import DataContext
 
     context = DataContext.get_current()
+    context.execution_options.actor_locality_enabled = False  # the rows are paths: no data to be near
     context.enable_progress_bars = False
     context.print_on_execution_start = False
     for name in ("ray", "ray.data"):
@@ -327,7 +330,7 @@ def _rows(pending: list[dict], task: DepthTask, actors: int, log: Callable[[str]
     from ray.data import ActorPoolStrategy
 
     seen: set[str] = set()
-    dataset = ray.data.from_items(pending).map_batches(
+    dataset = ray.data.from_items(pending, override_num_blocks=min(len(pending), 4 * actors)).map_batches(
         DepthActor, fn_constructor_kwargs={"task": task}, batch_size=batch_size(len(pending), actors),
         compute=ActorPoolStrategy(size=actors), num_cpus=task.threads, batch_format="pyarrow")
     stream = _worker_failures(dataset.iter_rows())
