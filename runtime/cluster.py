@@ -34,7 +34,7 @@ from types import ModuleType
 from typing import Any
 
 from undemon.errors import BadInputError, UndemonError, first_line
-from undemon.runtime.manifest import MANIFEST_NAME, completed_outputs, write_manifest
+from undemon.runtime.manifest import COLUMNS, MANIFEST_NAME, completed_outputs, write_manifest
 from undemon.runtime.sources import InputItem
 from undemon.wording import counted, install_hint
 
@@ -228,6 +228,10 @@ _ROW_TYPES = {"index": "int64", "input": "string", "outputs": "strings", "status
               "describe": "string"}
 
 
+#: what the driver keeps of each row (about 0.7 kB per input)
+_KEPT = (*COLUMNS, "index", "invalid_pixels")
+
+
 def _row_schema() -> Any:
     import pyarrow as pa
 
@@ -316,7 +320,7 @@ def run_depth_on_cluster(cluster: Cluster, items: Sequence[InputItem], task: Dep
         with HeadWatch(cluster, on_lost):
             for row in _rows(pending, task, summary.actors, log, wrap):
                 summary.model_seconds += float(row.get("model_ms") or 0.0) / 1000.0
-                rows.append(row)
+                rows.append({k: row[k] for k in _KEPT})  # the driver holds a row per input: only what it needs
     summary.seconds = time.perf_counter() - start
     rows.sort(key=lambda r: r["index"])
     write_manifest(summary.manifest, rows)
