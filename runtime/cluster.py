@@ -124,12 +124,10 @@ def disconnect() -> None:
 
 
 def _quiet_ray_data() -> None:
-    """No progress bars or execution banners from Ray Data (the command prints its own progress),
-    no locality bookkeeping (the rows are paths)."""
+    """No progress bars or execution banners from Ray Data: the command prints its own progress."""
     from ray.data import DataContext
 
     context = DataContext.get_current()
-    context.execution_options.actor_locality_enabled = False  # the rows are paths: no data to be near
     context.enable_progress_bars = False
     context.print_on_execution_start = False
     for name in ("ray", "ray.data"):
