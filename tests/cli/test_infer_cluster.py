@@ -332,11 +332,17 @@ def test_ray_missing_is_one_line_naming_the_extra(tmp_path: Path) -> None:
     _one_error_line(res.stderr, "--ray needs Ray Data", 'pip install ".[cluster]"')
 
 
-def test_cluster_flags_without_ray_and_a_path_as_the_address_are_one_line(tmp_path: Path) -> None:
+def test_cluster_flags_without_ray_a_path_as_the_address_and_local_only_flags_are_one_line(tmp_path: Path) -> None:
     res = _infer(None, "depth", SAMPLE, "--out", tmp_path / "out", "--resume", timeout=120)
     assert res.returncode == 2
     _one_error_line(res.stderr, "--resume goes with --ray")
     res = _infer(None, "depth", "--ray", SAMPLE, "--out", tmp_path / "out", timeout=120)
     assert res.returncode == 2
     _one_error_line(res.stderr, "is not auto, HOST:PORT or ray://HOST:PORT")
+    res = _infer(None, "depth", SAMPLE, "--out", tmp_path / "out", "--ray", "--mcap", tmp_path / "d.mcap", timeout=120)
+    assert res.returncode == 2
+    _one_error_line(res.stderr, "--mcap: not with --ray")
+    res = _infer(None, "odometry", tmp_path / "a", tmp_path / "b", "--out", tmp_path / "out", timeout=120)
+    assert res.returncode == 2
+    _one_error_line(res.stderr, "2 sequences given: one at a time, or several at once on a Ray cluster with --ray")
     assert not (tmp_path / "out").exists()
