@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import importlib
 import os
 import re
 import sys
@@ -178,12 +179,16 @@ def _sequence_folders(seq_dirs: tuple[Path, ...], out: Path) -> list[tuple[Path,
 _PROGRESS = re.compile(r"^odometry: \d+(/\d+)?( done)?$")
 
 
+#: the odometry command, found by name on a worker (undemon.cli.infer imports this module)
+_ODOMETRY = ("undemon.cli.infer", "main", "odometry")
+
+
 def run_odometry_here(params: dict[str, Any], seq: Path, out_dir: Path) -> None:
     """On a worker: what ``undemon-infer odometry SEQ --out OUT_DIR`` with the options ``params`` does
     (the command's own function, its errors raised as they are)."""
-    from undemon.cli.infer import main
-
-    command = main.commands["odometry"]
+    module, group, name = _ODOMETRY
+    main = getattr(importlib.import_module(module), group)
+    command = main.commands[name]
     run = getattr(command.callback, "__wrapped__", command.callback)  # without run_cli: errors are raised
     with click.Context(command, info_name="odometry", parent=click.Context(main, info_name="undemon-infer")):
         run(**{**params, "seq_dirs": (seq,), "out": out_dir, "ray": None})
