@@ -91,6 +91,61 @@ def test_the_contracts_catch_an_upward_and_a_sideways_import(tree: Path, tmp_pat
         assert "BROKEN" in out or "undemon.runtime.unlisted" in out, (rel, out[-2000:])
 
 
+_CYCLES = """
+import sys
+import grimp
+
+graph = grimp.build_graph("undemon")
+index, low, stack, on, found = {}, {}, [], set(), []
+sys.setrecursionlimit(20000)
+
+
+def visit(v):  # Tarjan's strongly connected components
+    index[v] = low[v] = len(index)
+    stack.append(v)
+    on.add(v)
+    for w in graph.find_modules_directly_imported_by(v):
+        if w not in index:
+            visit(w)
+            low[v] = min(low[v], low[w])
+        elif w in on:
+            low[v] = min(low[v], index[w])
+    if low[v] == index[v]:
+        component = []
+        while True:
+            w = stack.pop()
+            on.discard(w)
+            component.append(w)
+            if w == v:
+                break
+        if len(component) > 1:
+            found.append(sorted(component))
+
+
+for module in sorted(graph.modules):
+    if module not in index:
+        visit(module)
+print(found)
+"""
+
+
+def _cycles(tree: Path) -> list[list[str]]:
+    res = subprocess.run([sys.executable, "-c", _CYCLES], cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)},
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    return ast.literal_eval(res.stdout.strip())
+
+
+def test_no_module_imports_itself_round_a_circle(tree: Path, tmp_path: Path) -> None:
+    """No circle of imports (lazy ones too), found as the strongly connected components of
+    import-linter's graph (grimp); the control: a lazy import back from a module it imports is one."""
+    assert _cycles(tree) == []
+    copy = shutil.copytree(tree, tmp_path / "circle")
+    target = copy / "undemon" / "runtime" / "sinks.py"
+    target.write_text(target.read_text() + "\ndef _back():\n    from undemon.runtime import job\n")
+    assert ["undemon.runtime.job", "undemon.runtime.sinks"] in _cycles(copy)
+
+
 def test_bench_imports_point_down_and_spawn_no_cli() -> None:
     files = sorted((ROOT / "bench").glob("*.py"))
     assert len(files) > 5
