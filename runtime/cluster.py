@@ -320,9 +320,21 @@ def run_depth_on_cluster(cluster: Cluster, items: Sequence[InputItem], task: Dep
                 summary.model_seconds += float(row.get("model_ms") or 0.0) / 1000.0
                 rows.append({k: row[k] for k in _KEPT})  # the driver holds a row per input: only what it needs
     summary.seconds = time.perf_counter() - start
+    _remove_dead_writers_files(Path(task.out_dir))
     rows.sort(key=lambda r: r["index"])
     write_manifest(summary.manifest, rows)
     return summary
+
+
+def _remove_dead_writers_files(out: Path) -> None:
+    """The temporary files a worker killed while writing left in ``out`` and its records folder
+    (every actor has finished: no writer is left)."""
+    from undemon.atomic import remove_temp_files
+    from undemon.formats.prediction_source import SOURCES_DIR
+
+    remove_temp_files(out)
+    if (out / SOURCES_DIR).is_dir():
+        remove_temp_files(out / SOURCES_DIR)
 
 
 def _rows(pending: list[dict], task: DepthTask, actors: int, log: Callable[[str], None],

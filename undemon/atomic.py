@@ -20,7 +20,7 @@ from typing import IO, Any
 from undemon.errors import OutputError
 
 __all__ = ["atomic_path", "atomic_open", "atomic_write_bytes", "atomic_write_text", "atomic_save_npy",
-           "is_temp_file", "write_failure", "temp_folder"]
+           "is_temp_file", "remove_temp_files", "write_failure", "temp_folder"]
 
 _TMP_PREFIX = ".undemon-tmp-"
 # mkstemp creates files 0600; outputs get the usual 0666 & ~umask. Read once, before any thread
@@ -32,6 +32,17 @@ os.umask(_UMASK)
 def is_temp_file(path: str | os.PathLike[str]) -> bool:
     """True for the temporary files this module creates (tests use it to find leftovers)."""
     return Path(path).name.startswith(_TMP_PREFIX)
+
+
+def remove_temp_files(folder: str | os.PathLike[str]) -> int:
+    """Remove the temporary files of writes that never finished directly in ``folder`` (a process
+    killed while writing leaves its own; only for a folder no writer uses any more). Returns how many."""
+    removed = 0
+    for path in Path(folder).glob(_TMP_PREFIX + "*"):
+        if path.is_file():
+            path.unlink(missing_ok=True)
+            removed += 1
+    return removed
 
 
 #: numpy's message for a short write (``ndarray.tofile``), which carries no errno

@@ -182,6 +182,7 @@ def test_a_worker_killed_mid_run_still_gives_every_input_once(cluster: RayCluste
     assert proc.returncode == 0, stderr
     assert done_at_kill < MANY - 20, f"the run was nearly over ({done_at_kill} of {MANY}) when the worker died"
     assert _records(out) == MANY  # the run went on after the kill
+    assert not [p for p in out.rglob("*") if is_temp_file(p)]  # the killed worker's unfinished write removed
     rows = _manifest(out)
     assert len(rows) == MANY and len({r["input"] for r in rows}) == MANY
     assert {r["status"] for r in rows} == {"done"}
