@@ -48,7 +48,7 @@ from undemon.formats.image import decode_image
 from undemon.formats.image_check import JPEG_MAGIC, PNG_MAGIC, check_pixel_count
 from undemon.preprocess import to_unit_float
 from undemon.runtime.intrinsics import InputCamera
-from undemon.runtime.sources import CameraRule, Frame, FrameSource, InputItem, Inputs
+from undemon.runtime.sources import CameraRule, Frame, FrameSource, InputItem, Inputs, _Many
 from undemon.wording import install_hint
 
 __all__ = ["BAG_SUFFIXES", "IMAGE_TYPE", "COMPRESSED_TYPE", "CAMERA_INFO_TYPE", "ENCODINGS", "COMPRESSED_FORMATS",
@@ -439,29 +439,17 @@ def _deserialize(typestore: Any, raw: bytes, msgtype: str, where: str) -> Any:
         raise BadInputError(f"{where}: {msgtype} message cannot be decoded: {first_line(exc)}") from None
 
 
-class InputChain:
-    """Frame sources in turn (image files, videos and bags, in the order given)."""
+class InputChain(_Many):
+    """Frame sources in turn (image files, videos and bags, in the order given): ``undemon.runtime.sources``'
+    chain of inputs over any sources."""
 
     def __init__(self, parts: Sequence[FrameSource]) -> None:
-        self.parts = list(parts)
+        self.leaves = list(parts)
 
     @property
-    def decodes_in_order(self) -> bool:
-        """True when any part decodes in order (a video, a bag): one decoding thread."""
-        return any(part.decodes_in_order for part in self.parts)
-
-    def frames(self, rule: CameraRule, skip_bad: bool = False) -> Iterator[Frame]:
-        """Each part's frames in turn."""
-        for part in self.parts:
-            yield from part.frames(rule, skip_bad)
-
-    def count(self, skip_bad: bool = False) -> int:
-        """The parts' counts added up."""
-        return sum(part.count(skip_bad) for part in self.parts)
-
-    def items(self) -> list[InputItem]:
-        """The parts' input files, in order."""
-        return [item for part in self.parts for item in part.items()]
+    def parts(self) -> list[FrameSource]:
+        """The sources, in order."""
+        return self.leaves
 
 
 def with_bags(paths: Sequence[str | os.PathLike[str]], topic: str | None = None,

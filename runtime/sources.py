@@ -241,13 +241,13 @@ def _leaf(path: Path) -> Leaf:
 
 
 class _Many:
-    """Frames of several single inputs in turn (``leaves``)."""
+    """Frames of several sources in turn (``leaves``: single inputs, or any frame sources)."""
 
-    leaves: list[Leaf]
+    leaves: list[Leaf] | list[FrameSource]
 
     @property
     def decodes_in_order(self) -> bool:
-        """True when any input is a video (its frames decode in order on one thread)."""
+        """True when any input decodes in order (a video, a bag: one decoding thread)."""
         return any(leaf.decodes_in_order for leaf in self.leaves)
 
     def frames(self, rule: CameraRule, skip_bad: bool = False) -> Iterator[Frame]:
