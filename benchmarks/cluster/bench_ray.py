@@ -14,6 +14,10 @@ start, model load and, for --ray, the actors' start included) and, beside it, th
 summary line. The first --ray run's files are compared with the first local run's, byte for
 byte. The raw output goes to benchmarks/cluster/<YYYY-MM-DD-HHMM>.txt (never overwritten) with
 the CPU (lscpu), the command, the load before and after (uptime) and what else ran.
+
+--pause PID stops the process group of PID (a background training run of one's own) with SIGSTOP
+while the cluster starts and the commands are timed, and always resumes it (SIGCONT) afterwards,
+also when the benchmark fails or is interrupted.
 """
 
 from __future__ import annotations
@@ -148,15 +152,45 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--images", type=int, default=1000)
     parser.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "undemon-bench-ray")
+    parser.add_argument("--pause", type=int, metavar="PID",
+                        help="stop this process's group (a training run of one's own) while timing")
     opts = parser.parse_args()
     stamp = datetime.datetime.now().strftime("%Y-%m-%d-%H%M")
     log = Log(HERE / f"{stamp}.txt")
     log(f"# undemon-infer depth: local against --ray on a local Ray cluster, {opts.images} images 1242x375, {stamp}")
     log(f"command: {' '.join([Path(sys.executable).name, *sys.argv])} (cwd {os.getcwd()}, nice {os.nice(0)})")
     machine(log)
-    log(f"cores: {os.cpu_count()}; a training run (undemon-train, nice 2) and other users' work share them: "
-        "these are not idle-machine figures")
-    load(log, "before")
+    with Paused(opts.pause, log):
+        load(log, "before")
+        timed(opts, log)
+    load(log, "after")
+
+
+class Paused:
+    """While open, the process group of ``pid`` is stopped (SIGSTOP); resumed on leaving, also on
+    an error or a signal. Nothing for ``pid`` None."""
+
+    def __init__(self, pid: int | None, log: Log) -> None:
+        self.group = os.getpgid(pid) if pid else None
+        self.log = log
+
+    def __enter__(self) -> Paused:
+        if self.group is not None:
+            signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+            os.killpg(self.group, signal.SIGSTOP)
+            self.log(f"paused: process group {self.group} (SIGSTOP) at {time.strftime('%H:%M:%S')} for the timed runs")
+        else:
+            self.log(f"cores: {os.cpu_count()}; nothing paused: whatever else runs shares them (the ps lines)")
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.group is not None:
+            os.killpg(self.group, signal.SIGCONT)
+            self.log(f"resumed: process group {self.group} (SIGCONT) at {time.strftime('%H:%M:%S')}")
+
+
+def timed(opts: argparse.Namespace, log: Log) -> None:
+    """The cluster started, the runs in their order, and the ratios logged."""
     images = opts.work / "images"
     make_images(images, opts.images)
     folder = Path(tempfile.mkdtemp(prefix="urb", dir="/tmp"))
@@ -189,7 +223,6 @@ def main() -> None:
     finally:
         stop_cluster(folder)
         shutil.rmtree(folder, ignore_errors=True)
-    load(log, "after")
     mean = {k: sum(v) / len(v) for k, v in rates.items()}
     local, ray2 = mean["A local"], sum(rates["B ray 2 actors x 1 thread"][:2]) / 2
     log(f"A-B-B-A: local {local:.1f} images/s, --ray 2 actors {ray2:.1f} images/s: ratio {100 * ray2 / local:.0f}% "
