@@ -45,6 +45,8 @@ __all__ = ["ClusterError", "Cluster", "import_ray", "connect", "disconnect", "po
 #: the largest batch of inputs one actor call takes (each call fills and drains the pipeline once;
 #: a dead actor's batch is redone)
 MAX_BATCH = 64
+#: actor calls per actor that a run aims at (fewer when the inputs are few)
+CALLS_PER_ACTOR = 16
 #: seconds between checks that the head still answers, and failed checks before it counts as gone
 HEAD_CHECK_S, HEAD_CHECKS = 1.0, 3
 
@@ -146,8 +148,12 @@ def pool_size(cpus: int, threads: int, actors: int | None = None) -> int:
 
 
 def batch_size(inputs: int, actors: int) -> int:
-    """Inputs per actor call: about 4 calls per actor (so that the work evens out), at most ``MAX_BATCH``."""
-    return max(1, min(MAX_BATCH, math.ceil(inputs / (4 * max(actors, 1)))))
+    """Inputs per actor call: about ``CALLS_PER_ACTOR`` calls per actor, at most ``MAX_BATCH``.
+
+    Each actor holds up to two calls at a time (Ray Data's default), so at the end of a run one
+    actor may still have two batches to go while the others idle: small batches keep that tail
+    short (a call costs about 6 ms on top of its images)."""
+    return max(1, min(MAX_BATCH, math.ceil(inputs / (CALLS_PER_ACTOR * max(actors, 1)))))
 
 
 @dataclass(frozen=True)

@@ -166,7 +166,8 @@ def test_the_pool_fits_the_cluster_and_batches_even_out_the_work() -> None:
     assert pool_size(8, 2, actors=4) == 4
     with pytest.raises(BadInputError, match="needs 10 CPUs; the cluster has 8"):
         pool_size(8, 2, actors=5)
-    assert batch_size(20, 2) == 3 and batch_size(1000, 2) == 64 and batch_size(1, 8) == 1
+    assert batch_size(20, 2) == 1 and batch_size(1000, 2) == 32 and batch_size(1, 8) == 1
+    assert batch_size(1_000_000, 8) == 64  # the largest call
 
 
 def test_the_head_watch_reports_a_head_that_stops_answering(monkeypatch: pytest.MonkeyPatch) -> None:
