@@ -172,6 +172,11 @@ Foxglove: Open connection, Foxglove WebSocket. It listens on loopback only unles
 --foxglove-public is given (the protocol has no authentication); --foxglove-wait SECONDS waits
 for a viewer before the first frame.
 \b
+On a Ray cluster (pip install ".[cluster]"): several sequences with --ray run in parallel, one
+task each, each writing what a local run of it writes into OUT/<its name>. OUT/manifest.parquet
+lists every sequence (its files, status, error, milliseconds, frames) and is rewritten as each
+one ends; --resume skips the sequences it lists as done whose files are all still there.
+\b
 The pose files are written as the run goes (poses_kitti.txt.partial, poses_tum.txt.partial,
 flushed every frame) and get their final names when the run completes. A run that stops early
 (bad input: exit 2; Ctrl-C / SIGTERM: exit 130 / 143; a hard kill) keeps every pose computed so
@@ -342,6 +347,9 @@ def depth(paths: tuple[str, ...], out: Path, model: Path | None, fx: float | Non
 @click.option("--frame-step", type=click.IntRange(min=1), default=1, show_default=True,
               help="Keep every N-th frame (a high frame rate: a 30 Hz bag with 3 moves as KITTI's 10 Hz).")
 @ray_option
+@click.option("--resume", is_flag=True, default=False,
+              help="With --ray: skip the sequences that OUT/manifest.parquet lists as done by an earlier run, "
+                   "with every file it lists still there.")
 @run_cli
 def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path | None, gt: Path | None,
              write_depth: bool, map_path: Path | None, voxel: float, max_voxels: int, map_max_depth: float, save: str,
@@ -349,11 +357,12 @@ def odometry(seq_dirs: tuple[Path, ...], ray: str | None, out: Path, model: Path
              mirror_average: bool, both_directions: bool, centre_principal_point: bool, method: str, backend: str,
              precision: str, topic: str | None, camera_info_topic: str | None, frame_step: int,
              mcap: Path | None, points: int | None, foxglove: str | None, foxglove_public: bool,
-             foxglove_wait: float) -> None:
+             foxglove_wait: float, resume: bool) -> None:
     """6-DoF metric trajectory of an image sequence (KITTI sequence folder, frame folder, video or ROS 2 bag)."""
     if ray is not None or len(seq_dirs) > 1:  # each into OUT/<its name>, one task each
         odometry_on_cluster(seq_dirs, out, ray, click.get_current_context().params)
         return
+    check_local_flags(resume=resume)
     seq_dir = seq_dirs[0]
     from undemon.formats.poses import read_kitti_poses
     from undemon.runtime.bundle import ModelBundle

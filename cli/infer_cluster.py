@@ -191,32 +191,38 @@ def run_odometry_here(params: dict[str, Any], seq: Path, out_dir: Path) -> None:
     command = main.commands[name]
     run = getattr(command.callback, "__wrapped__", command.callback)  # without run_cli: errors are raised
     with click.Context(command, info_name="odometry", parent=click.Context(main, info_name="undemon-infer")):
-        run(**{**params, "seq_dirs": (seq,), "out": out_dir, "ray": None})
+        run(**{**params, "seq_dirs": (seq,), "out": out_dir, "ray": None, "resume": False})
 
 
 def odometry_on_cluster(seq_dirs: tuple[Path, ...], out: Path, address: str | None, params: dict[str, Any]) -> None:
     """``undemon-infer odometry SEQ... --out OUT --ray ADDRESS`` (``params``: the command's
-    parameters): each sequence as one task into ``OUT/<its name>``, as a local run of it writes."""
-    from undemon.runtime.cluster import run_sequences_on_cluster
+    parameters): each sequence as one task into ``OUT/<its name>``, as a local run of it writes;
+    ``OUT/manifest.parquet`` lists them, and ``--resume`` skips those an earlier run completed."""
+    from undemon.runtime.cluster import SequenceManifest, run_sequences_on_cluster
     from undemon.runtime.writers import check_output_dir
 
     if address is None:
         raise BadInputError(f"{counted(len(seq_dirs), 'sequence')} given: one at a time, or several at once on a "
                             "Ray cluster with --ray")
-    options = {k: v for k, v in params.items() if k not in ("seq_dirs", "out", "ray")}
+    options = {k: v for k, v in params.items() if k not in ("seq_dirs", "out", "ray", "resume")}
     if len(seq_dirs) > 1 and (options.get("gt") is not None or options.get("map_path") is not None):
         raise BadInputError("--gt and --map name one sequence's files: run such a sequence on its own")
     sequences = _sequence_folders(seq_dirs, out)
     check_output_dir(out)
+    manifest = SequenceManifest(out, sequences)
     threads = options["threads"] = options.get("threads") or 1
     with _connected(address) as cluster:
         log(f"ray: {cluster.describe()}, {counted(len(sequences), 'sequence')}, "
             f"{counted(threads, 'inference thread')} each")
         outcomes = run_sequences_on_cluster(cluster, sequences, functools.partial(run_odometry_here, options),
-                                            threads=threads, on_done=_report, on_lost=lost_cluster)
+                                            threads=threads, manifest=manifest, resume=params["resume"],
+                                            on_done=_report, on_lost=lost_cluster)
     failed = [o for o in outcomes if o.status == "failed"]
-    click.echo(f"odometry: {counted(len(outcomes), 'sequence')}: {len(outcomes) - len(failed)} done, "
-               f"{len(failed)} failed; outputs in {out}")
+    skipped = sum(o.status == "skipped" for o in outcomes)
+    if params["resume"]:
+        log(f"resume: {counted(skipped, 'sequence')} complete from an earlier run, {len(outcomes) - skipped} run")
+    click.echo(f"odometry: {counted(len(outcomes), 'sequence')}: {len(outcomes) - len(failed) - skipped} done, "
+               f"{len(failed)} failed, {skipped} skipped (complete before); outputs in {out}; manifest {manifest.path}")
     if failed:
         raise BadInputError(f"{len(failed)} of {counted(len(outcomes), 'sequence')} failed (first: "
                             f"{failed[0].sequence}: {failed[0].error})")

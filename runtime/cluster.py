@@ -10,7 +10,8 @@ The run ends with its manifest, ``OUT/manifest.parquet`` (``undemon.runtime.mani
 ``resume`` the inputs an earlier run completed are skipped.
 
 Odometry: each sequence is one task (``run_sequences_on_cluster``), writing what a local run of
-that sequence writes into ``OUT/<sequence name>``.
+that sequence writes into ``OUT/<sequence name>``; ``OUT/manifest.parquet`` (``SequenceManifest``)
+is rewritten as each ends, and with ``resume`` the sequences it lists as complete are skipped.
 
 Inputs, outputs and ``--model`` must lie where every node sees them at the same path (a shared
 file system); the bundled model is installed with the package on every node. A video is one
@@ -34,12 +35,13 @@ from types import ModuleType
 from typing import Any
 
 from undemon.errors import BadInputError, UndemonError, first_line
-from undemon.runtime.manifest import COLUMNS, MANIFEST_NAME, completed_outputs, write_manifest
+from undemon.runtime.manifest import COLUMNS, MANIFEST_NAME, completed_outputs, completed_rows, write_manifest
 from undemon.runtime.sources import InputItem
 from undemon.wording import counted, install_hint
 
 __all__ = ["ClusterError", "Cluster", "import_ray", "connect", "disconnect", "pool_size", "batch_size", "DepthTask",
-           "DepthActor", "ClusterDepthSummary", "run_depth_on_cluster", "SequenceOutcome", "run_sequences_on_cluster",
+           "DepthActor", "ClusterDepthSummary", "run_depth_on_cluster", "SequenceOutcome", "SequenceManifest",
+           "run_sequences_on_cluster",
            "HeadWatch"]
 
 #: the largest batch of inputs one actor call takes (each call fills and drains the pipeline once;
@@ -384,9 +386,9 @@ def _undemon_error(message: str, exit_code: int) -> UndemonError:
 
 @dataclass
 class SequenceOutcome:
-    """What became of one sequence: its output folder, ``done`` or ``failed`` (``error``: the
-    one-line problem and ``exit_code``), the lines its run printed (``stdout``: the summary line)
-    and logged (``log``)."""
+    """What became of one sequence: its output folder, ``done``, ``failed`` (``error``: the one-line
+    problem and ``exit_code``) or ``skipped`` (complete from an earlier run), the lines its run
+    printed (``stdout``: the summary line) and logged (``log``), its wall time (ms) and frames."""
 
     sequence: str
     out_dir: str
@@ -395,6 +397,8 @@ class SequenceOutcome:
     exit_code: int = 0
     stdout: list[str] = field(default_factory=list)
     log: list[str] = field(default_factory=list)
+    milliseconds: float = 0.0
+    frames: int = 0
 
 
 def _run_sequence(run_one: Callable[[Path, Path], None], seq: str, out_dir: str) -> SequenceOutcome:
@@ -402,8 +406,11 @@ def _run_sequence(run_one: Callable[[Path, Path], None], seq: str, out_dir: str)
     import contextlib
     import io
 
+    from undemon.runtime.odometry_job import KITTI_NAME
+
     stdout, stderr = io.StringIO(), io.StringIO()
     outcome = SequenceOutcome(seq, out_dir)
+    start = time.perf_counter()
     try:
         with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
             run_one(Path(seq), Path(out_dir))
@@ -411,29 +418,70 @@ def _run_sequence(run_one: Callable[[Path, Path], None], seq: str, out_dir: str)
         outcome.status, outcome.error, outcome.exit_code = "failed", str(exc), exc.exit_code
     except Exception as exc:  # noqa: BLE001 - one sequence's bug must not lose the other sequences' outcomes
         outcome.status, outcome.error, outcome.exit_code = "failed", f"internal error ({type(exc).__name__}: {exc})", 1
+    outcome.milliseconds = 1000.0 * (time.perf_counter() - start)
+    poses = Path(out_dir) / KITTI_NAME
+    if outcome.status == "done" and poses.is_file():
+        outcome.frames = len(poses.read_text(encoding="utf-8").splitlines())
     outcome.stdout, outcome.log = stdout.getvalue().splitlines(), stderr.getvalue().splitlines()
     return outcome
 
 
+class SequenceManifest:
+    """``OUT/manifest.parquet`` of a sequences run: one row per sequence, rewritten (atomically) as
+    each sequence ends, so that a run cut short still says which sequences it completed."""
+
+    def __init__(self, out: Path, sequences: Sequence[tuple[Path, Path]]) -> None:
+        self.path, self.out = out / MANIFEST_NAME, out
+        self.order = {str(seq): i for i, (seq, _) in enumerate(sequences)}
+        self.rows: dict[str, dict[str, Any]] = {}
+
+    def earlier(self) -> dict[str, dict[str, Any]]:
+        """The earlier run's complete sequences (``completed_rows``), by resolved path."""
+        return completed_rows(self.path)
+
+    def add(self, outcome: SequenceOutcome, outputs: list[str] | None = None) -> None:
+        """``outcome``'s row (its files listed now, or ``outputs``); the manifest rewritten."""
+        if outputs is None:
+            folder = Path(outcome.out_dir)
+            outputs = sorted(str(f.relative_to(self.out)) for f in folder.rglob("*") if f.is_file()) \
+                if outcome.status == "done" else []
+        self.rows[outcome.sequence] = {"input": outcome.sequence, "outputs": outputs, "status": outcome.status,
+                                       "error": outcome.error, "milliseconds": outcome.milliseconds,
+                                       "frames": outcome.frames}
+        write_manifest(self.path, sorted(self.rows.values(), key=lambda r: self.order[r["input"]]))
+
+
 def run_sequences_on_cluster(cluster: Cluster, sequences: Sequence[tuple[Path, Path]],
                              run_one: Callable[[Path, Path], None], *, threads: int = 1,
+                             manifest: SequenceManifest | None = None, resume: bool = False,
                              on_done: Callable[[SequenceOutcome], None] = lambda _o: None,
                              on_lost: Callable[[str], None] | None = None) -> list[SequenceOutcome]:
     """Run ``run_one(seq, out_dir)`` for every (sequence, output folder) of ``sequences`` as one Ray
     task each (``threads`` CPUs; a task whose worker died is run again), in parallel as the
-    cluster's CPUs allow; ``on_done`` gets each outcome as it comes. ``run_one`` must be picklable
-    (a module-level function, or a ``functools.partial`` of one); its UndemonError fails its
-    sequence only."""
+    cluster's CPUs allow; ``on_done`` gets each outcome as it comes, and ``manifest`` its row.
+    ``resume``: the sequences the manifest's earlier run completed are skipped. ``run_one`` must be
+    picklable (a module-level function, or a ``functools.partial`` of one); its UndemonError fails
+    its sequence only."""
     ray = import_ray()
+    earlier = manifest.earlier() if manifest is not None and resume else {}
+    outcomes: list[SequenceOutcome | None] = [None] * len(sequences)
+    pending = []
+    for i, (seq, out) in enumerate(sequences):
+        row = earlier.get(str(seq.resolve()))
+        if row is None:
+            pending.append((i, seq, out))
+            continue
+        outcomes[i] = SequenceOutcome(str(seq), str(out), "skipped", frames=int(row.get("frames") or 0))
+        manifest.add(outcomes[i], list(row["outputs"]))  # type: ignore[union-attr]
     task = ray.remote(num_cpus=threads, max_retries=3)(_run_sequence)
-    waiting = [task.remote(run_one, str(seq), str(out)) for seq, out in sequences]
-    order = {ref: i for i, ref in enumerate(waiting)}
-    outcomes: list[SequenceOutcome | None] = [None] * len(waiting)
-    with HeadWatch(cluster, on_lost, "rerun the sequences whose folders have no poses_kitti.txt"):
+    order = {task.remote(run_one, str(seq), str(out)): i for i, seq, out in pending}
+    waiting = list(order)
+    with HeadWatch(cluster, on_lost, "rerun with --resume to run the sequences it did not finish"):
         while waiting:
             ready, waiting = ray.wait(waiting, num_returns=1)
-            outcome = ray.get(ready[0])
-            outcomes[order[ready[0]]] = outcome
+            outcome = outcomes[order[ready[0]]] = ray.get(ready[0])
+            if manifest is not None:
+                manifest.add(outcome)
             on_done(outcome)
     return [o for o in outcomes if o is not None]
 

@@ -1,21 +1,25 @@
 """The manifest of a cluster run, ``OUT/manifest.parquet``, and which inputs an earlier run completed.
 
 One row per input of ``undemon-infer depth --ray``, in input order (Parquet, through pyarrow,
-which the ``cluster`` extra installs with Ray Data), written atomically when the run ends:
+which the ``cluster`` extra installs with Ray Data), written atomically when the run ends; and one
+row per sequence of ``undemon-infer odometry --ray``, rewritten (atomically) as each sequence ends:
 
-    input         the input file as given (str)
-    outputs       the names of its files in OUT (list of str; a video: every frame's)
+    input         the input file (depth) or sequence (odometry) as given (str)
+    outputs       the names of its files in OUT (list of str; a video: every frame's; a sequence:
+                  every file of its folder, as NAME/FILE)
     status        "done", "failed" (a bad input: ``error`` says why) or "skipped" (``--resume``:
                   complete from an earlier run)
     error         the one-line problem of a failed input, else null
     milliseconds  its wall time in its worker's pipeline (float64; 0 when skipped or failed)
     frames        frames written (int64)
-    backend       the depth network's backend ("onnxruntime", "openvino"; null when skipped)
-    precision     its arithmetic ("fp32", "bf16", "int8"; null when skipped)
+    backend       the depth network's backend ("onnxruntime", "openvino"; null when skipped, and
+                  for a sequence)
+    precision     its arithmetic ("fp32", "bf16", "int8"; null as backend)
 
-``completed_outputs`` is ``--resume``'s test: an input is complete when every ``--save`` file of
-it is in OUT and its record (``OUT/.undemon-sources/STEM.json``, written after its files:
-``undemon.formats.prediction_source``) names that input.
+``completed_outputs`` is depth ``--resume``'s test: an input is complete when every ``--save``
+file of it is in OUT and its record (``OUT/.undemon-sources/STEM.json``, written after its files:
+``undemon.formats.prediction_source``) names that input. ``completed_rows`` is odometry's: a
+sequence is complete when an earlier manifest lists it as done and every file it lists is there.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ from undemon.formats.prediction_source import read_source
 from undemon.runtime.sources import InputItem, VideoReader
 from undemon.runtime.writers import output_names
 
-__all__ = ["MANIFEST_NAME", "COLUMNS", "write_manifest", "read_manifest", "completed_outputs"]
+__all__ = ["MANIFEST_NAME", "COLUMNS", "write_manifest", "read_manifest", "completed_outputs", "completed_rows"]
 
 #: the manifest's file name in the output folder
 MANIFEST_NAME = "manifest.parquet"
@@ -65,6 +69,17 @@ def read_manifest(path: Path) -> list[dict[str, Any]]:
     except (OSError, ValueError) as exc:
         raise BadInputError(f"{path}: not a readable manifest ({type(exc).__name__})") from None
     return table.to_pylist()
+
+
+def completed_rows(path: Path) -> dict[str, dict[str, Any]]:
+    """The rows of the manifest ``path`` (absent: none) whose input was done (or skipped, complete
+    before) and whose every output is a file in the manifest's folder, by the input's resolved path."""
+    if not path.is_file():
+        return {}
+    root = path.parent
+    return {str(Path(row["input"]).resolve()): row for row in read_manifest(path)
+            if row.get("status") in ("done", "skipped") and row.get("outputs")
+            and all((root / name).is_file() for name in row["outputs"])}
 
 
 def _frame_stems(item: InputItem) -> list[str] | None:

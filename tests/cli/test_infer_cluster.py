@@ -11,6 +11,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import secrets
+import shutil
 import signal
 import subprocess
 import sys
@@ -254,8 +255,6 @@ def test_a_bad_input_is_a_failed_row_and_exit_2(cluster: RayCluster, tmp_path: P
 @needs_ray
 @pytest.mark.slow
 def test_odometry_sequences_in_parallel_equal_local_runs(cluster: RayCluster, tmp_path: Path) -> None:
-    import shutil
-
     sample = Path(__file__).resolve().parents[2] / "samples" / "sequence"
     seqs = [tmp_path / "seqs" / name for name in ("drive_a", "drive_b")]
     for seq in seqs:
@@ -270,9 +269,31 @@ def test_odometry_sequences_in_parallel_equal_local_runs(cluster: RayCluster, tm
         assert ref.returncode == 0, ref.stderr
         assert tree_digest(out / seq.name) == tree_digest(local)
         assert f"poses in {out / seq.name / 'poses_kitti.txt'}" in res.stdout
+    _resume_does_only_the_missing_sequence(cluster, seqs, out, tmp_path / "local")
     res = _infer(None, "odometry", *seqs, "--out", tmp_path / "x")
     assert res.returncode == 2
     _one_error_line(res.stderr, "2 sequences given", "--ray")
+
+
+def _resume_does_only_the_missing_sequence(cluster: RayCluster, seqs: list[Path], out: Path, local: Path) -> None:
+    """The manifest of a sequences run lists each with its files; --resume after one sequence's folder
+    was lost runs that one only, and it ends as a local run of it."""
+    rows = _manifest(out)
+    assert [Path(r["input"]).name for r in rows] == [s.name for s in seqs]
+    frames = len((out / seqs[0].name / "poses_kitti.txt").read_text().splitlines())
+    for row, seq in zip(rows, seqs):
+        assert row["status"] == "done" and row["error"] is None and row["frames"] == frames > 0
+        assert f"{seq.name}/poses_kitti.txt" in row["outputs"] and f"{seq.name}/trajectory.png" in row["outputs"]
+        assert all((out / name).is_file() for name in row["outputs"])
+    kept = (out / seqs[0].name / "poses_kitti.txt").stat().st_mtime_ns
+    shutil.rmtree(out / seqs[1].name)
+    res = _infer(cluster, "odometry", *seqs, "--out", out, "--depth", "--ray", cluster.address, "--resume")
+    assert res.returncode == 0, res.stderr
+    assert "odometry: 2 sequences: 1 done, 0 failed, 1 skipped (complete before)" in res.stdout, res.stdout
+    assert "resume: 1 sequence complete from an earlier run, 1 run" in res.stderr, res.stderr
+    assert (out / seqs[0].name / "poses_kitti.txt").stat().st_mtime_ns == kept
+    assert tree_digest(out / seqs[1].name) == tree_digest(local / seqs[1].name)
+    assert [r["status"] for r in _manifest(out)] == ["skipped", "done"]
 
 
 @needs_ray

@@ -20,7 +20,15 @@ from tree_digest import tree_digest
 from undemon.atomic import is_temp_file
 from undemon.errors import BadInputError
 from undemon.formats.prediction_source import SOURCES_DIR, write_source
-from undemon.runtime.cluster import Cluster, DepthTask, HeadWatch, batch_size, pool_size
+from undemon.runtime.cluster import (
+    Cluster,
+    DepthTask,
+    HeadWatch,
+    SequenceManifest,
+    SequenceOutcome,
+    batch_size,
+    pool_size,
+)
 from undemon.runtime.input_batch import run_input_batch
 from undemon.runtime.manifest import COLUMNS, completed_outputs, read_manifest, write_manifest
 from undemon.runtime.sources import InputItem
@@ -120,6 +128,26 @@ def test_resume_counts_an_input_complete_only_with_every_file_and_its_own_record
     (out / SOURCES_DIR / "frame.json").write_text("{not json")
     assert completed_outputs(item, out, ("npy", "color")) is None
     assert completed_outputs(InputItem(tmp_path / "gone.mp4", is_video=True), out, ("npy",)) is None
+
+
+@needs_arrow
+def test_a_sequence_counts_complete_only_when_done_with_every_listed_file(tmp_path: Path) -> None:
+    out = tmp_path / "runs"
+    seqs = [(tmp_path / "seqs" / n, out / n) for n in ("a", "b", "c")]
+    manifest = SequenceManifest(out, seqs)
+    assert manifest.earlier() == {}  # no manifest yet
+    for _, folder in seqs:
+        folder.mkdir(parents=True)
+        (folder / "poses_kitti.txt").write_text("1 0 0 0 0 1 0 0 0 0 1 0\n" * 3)
+    manifest.add(SequenceOutcome(str(seqs[0][0]), str(seqs[0][1]), milliseconds=5.0, frames=3))
+    manifest.add(SequenceOutcome(str(seqs[2][0]), str(seqs[2][1]), "failed", "c: no frames", 2))
+    manifest.add(SequenceOutcome(str(seqs[1][0]), str(seqs[1][1]), frames=3))
+    rows = read_manifest(out / "manifest.parquet")
+    assert [Path(r["input"]).name for r in rows] == ["a", "b", "c"]  # the sequences' order, not the finishing one
+    assert rows[0]["outputs"] == ["a/poses_kitti.txt"] and rows[2]["outputs"] == [] and rows[0]["frames"] == 3
+    assert set(manifest.earlier()) == {str(seqs[0][0].resolve()), str(seqs[1][0].resolve())}  # c failed
+    (seqs[1][1] / "poses_kitti.txt").unlink()
+    assert set(manifest.earlier()) == {str(seqs[0][0].resolve())}  # b lost a file it listed
 
 
 @needs_arrow
