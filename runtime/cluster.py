@@ -41,8 +41,7 @@ from undemon.wording import counted, install_hint
 
 __all__ = ["ClusterError", "Cluster", "import_ray", "connect", "disconnect", "pool_size", "batch_size", "DepthTask",
            "DepthActor", "ClusterDepthSummary", "run_depth_on_cluster", "SequenceOutcome", "SequenceManifest",
-           "run_sequences_on_cluster",
-           "HeadWatch"]
+           "run_sequences_on_cluster", "HeadWatch"]
 
 #: the largest batch of inputs one actor call takes (each call fills and drains the pipeline once;
 #: a dead actor's batch is redone)
@@ -468,11 +467,11 @@ def run_sequences_on_cluster(cluster: Cluster, sequences: Sequence[tuple[Path, P
     pending = []
     for i, (seq, out) in enumerate(sequences):
         row = earlier.get(str(seq.resolve()))
-        if row is None:
+        if row is None or manifest is None:
             pending.append((i, seq, out))
             continue
         outcomes[i] = SequenceOutcome(str(seq), str(out), "skipped", frames=int(row.get("frames") or 0))
-        manifest.add(outcomes[i], list(row["outputs"]))  # type: ignore[union-attr]
+        manifest.add(outcomes[i], list(row["outputs"]))
     task = ray.remote(num_cpus=threads, max_retries=3)(_run_sequence)
     order = {task.remote(run_one, str(seq), str(out)): i for i, seq, out in pending}
     waiting = list(order)
