@@ -99,6 +99,9 @@ Examples:
 @click.option("--full-res-loss/--per-scale-loss", default=None,
               help="Reconstruct every scale at the input size from the upsampled disparity (monodepth2), or "
                    "at each scale's own size (the paper) [per-scale].")
+@click.option("--loss-scales", type=int, default=None, metavar="N",
+              help="The DispNet's scales in the loss, the finest first: 4 (the paper) down to 1 (the full "
+                   "resolution alone) [4].")
 @click.option("--time-budget", type=float, default=None,
               help="Stop (with a checkpoint) after this many minutes; --resume continues.")
 @click.option("--stop-at", type=int, default=None,

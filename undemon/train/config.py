@@ -51,6 +51,7 @@ class TrainConfig:
     mirror_consistency: float = 0.0
     stereo_warmup: float = 0.0  # fraction of the steps trained on the stereo loss alone before the temporal one joins
     full_res_loss: bool = False  # every scale's reconstruction at the input size (monodepth2), not per-scale images
+    loss_scales: int = 4  # the DispNet's scales in the loss, the finest first (the paper: all 4)
     use_lr_consistency: bool = True
     appearance_weight: float = 1.0  # lambda_ap of the spatial (stereo) term
     temporal_weight: float = 1.0
@@ -110,6 +111,9 @@ class TrainConfig:
             raise BadInputError(f"--mirror-consistency must be >= 0 (0 = off), got {self.mirror_consistency}")
         if self.mirror_consistency > 0 and not self.use_temporal:
             raise BadInputError("--mirror-consistency trains the PoseNet: it cannot be combined with --stereo-only")
+        if self.loss_scales not in (1, 2, 3, 4):
+            raise BadInputError(f"--loss-scales must be 1, 2, 3 or 4 (the DispNet's scales, finest first), "
+                                f"got {self.loss_scales}")
         if not self.width_mult > 0 or not self.lr > 0:
             raise BadInputError("width_mult and lr must be positive")
         return self

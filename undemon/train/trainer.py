@@ -56,7 +56,7 @@ def loss_weights(cfg: TrainConfig) -> LossWeights:
                        smoothness=cfg.smoothness_weight, lr_consistency=cfg.lr_consistency_weight,
                        use_lr_consistency=cfg.use_lr_consistency, charbonnier_alpha=cfg.charbonnier_alpha,
                        charbonnier_eps=cfg.charbonnier_eps, ssim_alpha=cfg.ssim_alpha,
-                       full_resolution=cfg.full_res_loss)
+                       full_resolution=cfg.full_res_loss, num_scales=cfg.loss_scales)
 
 
 def format_step_line(step: int, steps: int, parts: dict[str, float], rate: float, learning_rate: float,

@@ -202,3 +202,17 @@ def test_grey_augmentation_trains_and_is_kept_on_resume(tiny_kitti_raw: Path, tm
     assert resumed.cfg.grey_augment == 1.0 and resumed.train_set.grey == 1.0
     with pytest.raises(BadInputError, match=r"--grey-augment must be a share in \[0, 1\], got 1.5"):
         tiny_config(steps=2, grey_augment=1.5)
+
+
+def test_fewer_loss_scales_leave_the_coarse_disparities_out_of_the_loss(tiny_kitti_raw: Path, tmp_path: Path) -> None:
+    trainer = Trainer(tiny_config(steps=1, loss_scales=2), tiny_kitti_raw, tmp_path / "run", log=lambda _: None)
+    assert trainer.loss_fn.weights.num_scales == 2
+    batch = next(trainer._batches())
+    disps = [torch.full((2, 2, 128 // 2**s, 256 // 2**s), 0.03, requires_grad=True) for s in range(4)]
+    total, _ = trainer.loss_fn(disps, batch, None)
+    total.backward()
+    assert all(d.grad.abs().sum() > 0 for d in disps[:2]) and all(d.grad is None for d in disps[2:])
+    trainer.run()
+    assert load_checkpoint(tmp_path / "run" / "last.pt")["config"]["loss_scales"] == 2
+    with pytest.raises(BadInputError, match="--loss-scales must be 1, 2, 3 or 4"):
+        tiny_config(steps=2, loss_scales=5)
