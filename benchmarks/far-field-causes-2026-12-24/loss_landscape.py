@@ -132,6 +132,23 @@ def _width(xs: np.ndarray, ys: np.ndarray, rise: float) -> float:
     return float(inside.max() - inside.min()) if inside.size else float("nan")
 
 
+class RawOutput:
+    """A probe's two raw files, ``PREFIX-STAMP.txt`` and ``.tsv`` in ``out`` (``stamp``: now, UTC,
+    when None), refused when either exists (raw outputs are never overwritten), and the lines said
+    so far (``say`` prints each as it comes)."""
+
+    def __init__(self, out: Path, prefix: str, stamp: str | None) -> None:
+        stamp = stamp or dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d-%H%M")
+        self.txt, self.tsv = out / f"{prefix}-{stamp}.txt", out / f"{prefix}-{stamp}.tsv"
+        if self.txt.exists() or self.tsv.exists():
+            raise SystemExit(f"{self.txt} or {self.tsv} exists: raw outputs are never overwritten")
+        self.lines: list[str] = []
+
+    def say(self, s: str = "") -> None:
+        print(s, flush=True)
+        self.lines.append(s)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--root", type=Path, default=Path("/work/data512/heldout"))
@@ -147,16 +164,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
 
-    stamp = args.stamp or dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d-%H%M")
-    txt_path = args.out / f"landscape-{stamp}.txt"
-    tsv_path = args.out / f"landscape-{stamp}.tsv"
-    if txt_path.exists() or tsv_path.exists():
-        raise SystemExit(f"{txt_path} or {tsv_path} exists: raw outputs are never overwritten")
-    lines: list[str] = []
-
-    def say(s: str = "") -> None:
-        print(s, flush=True)
-        lines.append(s)
+    raw = RawOutput(args.out, "landscape", args.stamp)
+    txt_path, tsv_path, lines, say = raw.txt, raw.tsv, raw.lines, raw.say
 
     bins = [b for b in BINS if _bin_name(*b) in args.bins.split(",")]
     if not bins:

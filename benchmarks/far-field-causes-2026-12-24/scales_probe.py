@@ -52,6 +52,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from loss_landscape import (
     BINS,
     BORDER,
+    RawOutput,
     _bin_name,
     _cpu_model,
     _curvature,
@@ -186,16 +187,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
 
-    stamp = args.stamp or dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d-%H%M")
-    txt_path = args.out / f"scales-{stamp}.txt"
-    tsv_path = args.out / f"scales-{stamp}.tsv"
-    if txt_path.exists() or tsv_path.exists():
-        raise SystemExit(f"{txt_path} or {tsv_path} exists: raw outputs are never overwritten")
-    lines: list[str] = []
-
-    def say(s: str = "") -> None:
-        print(s, flush=True)
-        lines.append(s)
+    raw = RawOutput(args.out, "scales", args.stamp)
+    txt_path, tsv_path, lines, say = raw.txt, raw.tsv, raw.lines, raw.say
 
     bins = [b for b in BINS if _bin_name(*b) in args.bins.split(",")]
     scales = [int(s) for s in args.scales.split(",")]
