@@ -102,6 +102,9 @@ Examples:
 @click.option("--loss-scales", type=int, default=None, metavar="N",
               help="The DispNet's scales in the loss, the finest first: 4 (the paper) down to 1 (the full "
                    "resolution alone) [4].")
+@click.option("--far-gradient-gain", type=float, default=None, metavar="G",
+              help="Raise the disparity gradient of far pixels (below 0.08 of the width) by up to G times, "
+                   "undoing the sigmoid head's flat slope there; the model's outputs are unchanged [1: off].")
 @click.option("--time-budget", type=float, default=None,
               help="Stop (with a checkpoint) after this many minutes; --resume continues.")
 @click.option("--stop-at", type=int, default=None,

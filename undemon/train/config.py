@@ -52,6 +52,7 @@ class TrainConfig:
     stereo_warmup: float = 0.0  # fraction of the steps trained on the stereo loss alone before the temporal one joins
     full_res_loss: bool = False  # every scale's reconstruction at the input size (monodepth2), not per-scale images
     loss_scales: int = 4  # the DispNet's scales in the loss, the finest first (the paper: all 4)
+    far_gradient_gain: float = 1.0  # largest factor on a far pixel's disparity gradient (1 = off, the paper)
     use_lr_consistency: bool = True
     appearance_weight: float = 1.0  # lambda_ap of the spatial (stereo) term
     temporal_weight: float = 1.0
@@ -114,6 +115,8 @@ class TrainConfig:
         if self.loss_scales not in (1, 2, 3, 4):
             raise BadInputError(f"--loss-scales must be 1, 2, 3 or 4 (the DispNet's scales, finest first), "
                                 f"got {self.loss_scales}")
+        if not self.far_gradient_gain >= 1.0:
+            raise BadInputError(f"--far-gradient-gain must be >= 1 (1 = off), got {self.far_gradient_gain}")
         if not self.width_mult > 0 or not self.lr > 0:
             raise BadInputError("width_mult and lr must be positive")
         return self

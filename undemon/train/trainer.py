@@ -30,6 +30,7 @@ from undemon.snippet import target_first_order, target_index
 from undemon.train.checkpoint import build_networks, load_checkpoint, save_checkpoint
 from undemon.train.config import TrainConfig
 from undemon.train.distributed import DistInfo, init_distributed, shutdown_distributed
+from undemon.train.far_gradient import raise_far_gradient
 from undemon.train.init_weights import ARCHITECTURE_KEYS, INIT_WITH_RESUME, InitWeights, at_training_size, check_shape
 from undemon.train.precision import resolve_autocast_dtype
 from undemon.train.run_log import IMAGES_PER_STEP
@@ -297,7 +298,7 @@ class Trainer:
                     poses, poses_of_mirrored = self.pose_model(torch.cat([snippet, mirrored])).chunk(2)
                 else:
                     poses = self.pose_model(snippet)
-        disps = [d.float() for d in disps]
+        disps = [raise_far_gradient(d.float(), self.cfg.far_gradient_gain) for d in disps]
         poses = poses.float() if poses is not None else None
         total, parts = self.loss_fn(disps, batch, poses)
         if poses_of_mirrored is not None:
