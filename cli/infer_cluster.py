@@ -135,6 +135,7 @@ def depth_on_cluster(paths: tuple[str, ...], out: Path, address: str, params: di
     """``undemon-infer depth PATHS --out OUT --ray ADDRESS`` (``params``: the command's parameters)."""
     from undemon.runtime.cluster import run_depth_on_cluster
     from undemon.runtime.depth_job import plan_outputs
+    from undemon.runtime.manifest import check_manifest_kind
     from undemon.runtime.sources import Inputs
     from undemon.runtime.writers import check_output_dir
 
@@ -145,6 +146,7 @@ def depth_on_cluster(paths: tuple[str, ...], out: Path, address: str, params: di
     items = Inputs(paths).items()
     plan_outputs(items, out, task.save)
     check_output_dir(out)
+    check_manifest_kind(out, "depth")
     with _connected(address) as cluster:
         log(f"ray: {cluster.describe()}, {counted(task.threads, 'inference thread')} per actor")
         summary = run_depth_on_cluster(cluster, items, task, actors=params["ray_actors"], resume=params["resume"],
@@ -199,6 +201,7 @@ def odometry_on_cluster(seq_dirs: tuple[Path, ...], out: Path, address: str | No
     parameters): each sequence as one task into ``OUT/<its name>``, as a local run of it writes;
     ``OUT/manifest.parquet`` lists them, and ``--resume`` skips those an earlier run completed."""
     from undemon.runtime.cluster import SequenceManifest, run_sequences_on_cluster
+    from undemon.runtime.manifest import check_manifest_kind
     from undemon.runtime.writers import check_output_dir
 
     if address is None:
@@ -209,6 +212,7 @@ def odometry_on_cluster(seq_dirs: tuple[Path, ...], out: Path, address: str | No
         raise BadInputError("--gt and --map name one sequence's files: run such a sequence on its own")
     sequences = _sequence_folders(seq_dirs, out)
     check_output_dir(out)
+    check_manifest_kind(out, "odometry")
     manifest = SequenceManifest(out, sequences)
     threads = options["threads"] = options.get("threads") or 1
     with _connected(address) as cluster:

@@ -329,7 +329,7 @@ def run_depth_on_cluster(cluster: Cluster, items: Sequence[InputItem], task: Dep
     summary.seconds = time.perf_counter() - start
     _remove_dead_writers_files(Path(task.out_dir))
     rows.sort(key=lambda r: r["index"])
-    write_manifest(summary.manifest, rows)
+    write_manifest(summary.manifest, rows, "depth")
     return summary
 
 
@@ -447,7 +447,7 @@ class SequenceManifest:
         self.rows[outcome.sequence] = {"input": outcome.sequence, "outputs": outputs, "status": outcome.status,
                                        "error": outcome.error, "milliseconds": outcome.milliseconds,
                                        "frames": outcome.frames}
-        write_manifest(self.path, sorted(self.rows.values(), key=lambda r: self.order[r["input"]]))
+        write_manifest(self.path, sorted(self.rows.values(), key=lambda r: self.order[r["input"]]), "odometry")
 
 
 def run_sequences_on_cluster(cluster: Cluster, sequences: Sequence[tuple[Path, Path]],

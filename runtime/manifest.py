@@ -16,6 +16,9 @@ row per sequence of ``undemon-infer odometry --ray``, rewritten (atomically) as 
                   for a sequence)
     precision     its arithmetic ("fp32", "bf16", "int8"; null as backend)
 
+The file's Parquet metadata names the kind of run that wrote it (``RUN_KINDS``), so that a run of
+the other kind into the same folder is refused (``check_manifest_kind``) instead of replacing it.
+
 ``completed_outputs`` is depth ``--resume``'s test: an input is complete when every ``--save``
 file of it is in OUT and its record (``OUT/.undemon-sources/STEM.json``, written after its files:
 ``undemon.formats.prediction_source``) names that input. ``completed_rows`` is odometry's: a
@@ -34,28 +37,33 @@ from undemon.formats.prediction_source import read_source
 from undemon.runtime.sources import InputItem, VideoReader
 from undemon.runtime.writers import output_names
 
-__all__ = ["MANIFEST_NAME", "COLUMNS", "write_manifest", "read_manifest", "completed_outputs", "completed_rows"]
+__all__ = ["MANIFEST_NAME", "COLUMNS", "RUN_KINDS", "write_manifest", "read_manifest", "manifest_kind",
+           "check_manifest_kind", "completed_outputs", "completed_rows"]
 
 #: the manifest's file name in the output folder
 MANIFEST_NAME = "manifest.parquet"
 #: its columns, in order
 COLUMNS = ("input", "outputs", "status", "error", "milliseconds", "frames", "backend", "precision")
+#: the runs that write a manifest: images' depth (``undemon-infer depth --ray``) and sequences' odometry
+RUN_KINDS = ("depth", "odometry")
+#: the Parquet metadata key that holds the kind
+_KIND_KEY = b"undemon.run"
 
 
-def _schema() -> Any:
+def _schema(kind: str) -> Any:
     import pyarrow as pa
 
     return pa.schema([("input", pa.string()), ("outputs", pa.list_(pa.string())), ("status", pa.string()),
                       ("error", pa.string()), ("milliseconds", pa.float64()), ("frames", pa.int64()),
-                      ("backend", pa.string()), ("precision", pa.string())])
+                      ("backend", pa.string()), ("precision", pa.string())], metadata={_KIND_KEY: kind.encode()})
 
 
-def write_manifest(path: Path, rows: Sequence[dict[str, Any]]) -> None:
-    """Write ``rows`` (dicts with at least ``COLUMNS``) to ``path`` as Parquet, atomically."""
+def write_manifest(path: Path, rows: Sequence[dict[str, Any]], kind: str) -> None:
+    """Write ``rows`` (dicts with at least ``COLUMNS``) of a ``kind`` run to ``path`` as Parquet, atomically."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    table = pa.Table.from_pylist([{c: row.get(c) for c in COLUMNS} for row in rows], schema=_schema())
+    table = pa.Table.from_pylist([{c: row.get(c) for c in COLUMNS} for row in rows], schema=_schema(kind))
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
 
@@ -69,6 +77,33 @@ def read_manifest(path: Path) -> list[dict[str, Any]]:
     except (OSError, ValueError) as exc:
         raise BadInputError(f"{path}: not a readable manifest ({type(exc).__name__})") from None
     return table.to_pylist()
+
+
+def manifest_kind(path: Path) -> str | None:
+    """The kind of run (``RUN_KINDS``) that wrote the manifest ``path``; None when there is none.
+
+    A manifest without the metadata is read by its rows: a depth run records each image's backend,
+    an odometry run never does."""
+    import pyarrow.parquet as pq
+
+    if not path.is_file():
+        return None
+    try:
+        kind = (pq.read_schema(path).metadata or {}).get(_KIND_KEY)
+    except (OSError, ValueError) as exc:
+        raise BadInputError(f"{path}: not a readable manifest ({type(exc).__name__})") from None
+    if kind is not None:
+        return kind.decode()
+    return "depth" if any(row.get("backend") for row in read_manifest(path)) else "odometry"
+
+
+def check_manifest_kind(out_dir: Path, kind: str) -> None:
+    """BadInputError when ``out_dir`` holds the manifest of a run of another kind than ``kind``:
+    writing there would replace it, and with it the other run's ``--resume``."""
+    path = out_dir / MANIFEST_NAME
+    found = manifest_kind(path)
+    if found is not None and found != kind:
+        raise BadInputError(f"{path} is the manifest of a {found} run: give this {kind} run another --out folder")
 
 
 def completed_rows(path: Path) -> dict[str, dict[str, Any]]:

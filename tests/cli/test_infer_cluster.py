@@ -368,3 +368,21 @@ def test_cluster_flags_without_ray_a_path_as_the_address_and_local_only_flags_ar
     assert res.returncode == 2
     _one_error_line(res.stderr, "2 sequences given: one at a time, or several at once on a Ray cluster with --ray")
     assert not (tmp_path / "out").exists()
+
+
+@needs_ray
+def test_a_run_into_a_folder_with_the_other_kinds_manifest_is_one_line_and_leaves_it(tmp_path: Path) -> None:
+    from undemon.runtime.manifest import write_manifest
+
+    out, seqs = tmp_path / "out", [tmp_path / "a", tmp_path / "b"]
+    for seq in seqs:
+        _street_crops(seq, 2, scale=0.5)
+    for kind, command in (("depth", ("odometry", *seqs)), ("odometry", ("depth", SAMPLE))):
+        write_manifest(out / "manifest.parquet", [{"input": "x", "outputs": [], "status": "done"}], kind)
+        before = (out / "manifest.parquet").read_bytes()
+        res = _infer(None, *command, "--out", out, "--ray", "127.0.0.1:9", timeout=120)
+        assert res.returncode == 2
+        other = "odometry" if kind == "depth" else "depth"
+        _one_error_line(res.stderr, f"is the manifest of a {kind} run: give this {other} run another --out folder")
+        assert (out / "manifest.parquet").read_bytes() == before and sorted(p.name for p in out.iterdir()) == [
+            "manifest.parquet"]

@@ -30,7 +30,14 @@ from undemon.runtime.cluster import (
     pool_size,
 )
 from undemon.runtime.input_batch import run_input_batch
-from undemon.runtime.manifest import COLUMNS, completed_outputs, read_manifest, write_manifest
+from undemon.runtime.manifest import (
+    COLUMNS,
+    check_manifest_kind,
+    completed_outputs,
+    manifest_kind,
+    read_manifest,
+    write_manifest,
+)
 from undemon.runtime.sources import InputItem
 
 HAS_ARROW = importlib.util.find_spec("pyarrow") is not None
@@ -148,6 +155,28 @@ def test_a_sequence_counts_complete_only_when_done_with_every_listed_file(tmp_pa
     assert set(manifest.earlier()) == {str(seqs[0][0].resolve()), str(seqs[1][0].resolve())}  # c failed
     (seqs[1][1] / "poses_kitti.txt").unlink()
     assert set(manifest.earlier()) == {str(seqs[0][0].resolve())}  # b lost a file it listed
+    assert manifest_kind(out / "manifest.parquet") == "odometry"
+
+
+@needs_arrow
+def test_a_run_of_the_other_kind_is_refused_a_folder_with_a_manifest(tmp_path: Path) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    assert manifest_kind(tmp_path / "manifest.parquet") is None
+    check_manifest_kind(tmp_path, "odometry")  # no manifest: either kind may start
+    row = {"input": "a.png", "outputs": ["a_depth.npy"], "status": "done", "milliseconds": 3.0, "frames": 1,
+           "backend": "openvino", "precision": "fp32"}
+    write_manifest(tmp_path / "manifest.parquet", [row], "depth")
+    before = (tmp_path / "manifest.parquet").read_bytes()
+    check_manifest_kind(tmp_path, "depth")
+    with pytest.raises(BadInputError, match=r"manifest.parquet is the manifest of a depth run: give this odometry "
+                                            r"run another --out folder"):
+        check_manifest_kind(tmp_path, "odometry")
+    assert (tmp_path / "manifest.parquet").read_bytes() == before
+    for rows, kind in (([row], "depth"), ([{**row, "backend": None, "precision": None}], "odometry")):
+        pq.write_table(pa.Table.from_pylist([{c: r.get(c) for c in COLUMNS} for r in rows]), tmp_path / "old.parquet")
+        assert manifest_kind(tmp_path / "old.parquet") == kind  # written without the metadata: read by its rows
 
 
 @needs_arrow
@@ -160,8 +189,8 @@ def test_the_manifest_is_parquet_with_its_columns_written_atomically(tmp_path: P
              "frames": 0, "backend": "onnxruntime", "precision": "fp32"},
             {"input": "c.png", "outputs": ["c_depth.npy"], "status": "skipped", "milliseconds": 0.0, "frames": 1}]
     path = tmp_path / "out" / "manifest.parquet"
-    write_manifest(path, rows)
-    assert tuple(pq.read_schema(path).names) == COLUMNS
+    write_manifest(path, rows, "depth")
+    assert tuple(pq.read_schema(path).names) == COLUMNS and manifest_kind(path) == "depth"
     back = read_manifest(path)
     assert back[0] == {c: rows[0][c] for c in COLUMNS}
     assert back[1]["error"] == "b.png: not an image" and back[2]["backend"] is None and back[2]["error"] is None
