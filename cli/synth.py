@@ -13,8 +13,9 @@ from undemon.wording import counted
 __all__ = ["main", "PRESET_NAMES"]
 
 # The presets of undemon.data.synth.presets.PRESETS, named here so that --help needs no numpy.
-PRESET_NAMES = ["train", "heldout", "heldout-wide", "train-close", "heldout-close", "city", "heldout-city", "road",
-                "heldout-road", "traffic", "heldout-traffic", "kitti-mix", "heldout-kitti-mix"]
+PRESET_NAMES = ["train", "heldout", "heldout-wide", "train-close", "heldout-close", "train-tall", "heldout-tall",
+                "city", "heldout-city", "road", "heldout-road", "traffic", "heldout-traffic", "kitti-mix",
+                "heldout-kitti-mix"]
 
 _HELP = """Render synthetic rectified stereo drives with exact ground truth into OUT_DIR.
 
@@ -43,6 +44,10 @@ Presets (--preset):
                 them; drive i is train's drive i (same street, cars, light) with only a close
                 street's frontage changed.
   heldout-close heldout, built as train-close.
+  train-tall    train-close whose close streets have tall hedges (1.6-3.6 m, above the
+                camera, instead of 0.7-1.9 m); drive i is train-close's drive i with only
+                those hedges raised.
+  heldout-tall  heldout-close, built as train-tall.
   city          2-3 lanes a direction, shop fronts 0-0.6 m behind the sidewalk (10-30 m high,
                 windows, awnings), traffic lights at the crossings, street lights, pedestrians
                 and cyclists, moving traffic, parked vans, box trucks, buses and trailers;

@@ -28,6 +28,13 @@ drive i of ``train-close`` is drive i of ``train`` (the same street, drive, cars
 only the frontage of a close street changed; a drive whose street is not close is the same drive,
 pixel for pixel.
 
+``train-tall`` and ``heldout-tall`` are ``train-close`` and ``heldout-close`` whose close streets
+have tall hedges: 1.6-3.6 m high instead of 0.7-1.9 m, so that they rise above the camera (1.65 m)
+into the view above the horizon, as the hedges and walls of foliage along many of KITTI's
+residential streets do. Every random number is drawn as in the close presets (a hedge's height is
+the same draw, mapped to the taller range): drive i is the close preset's drive i with only the
+hedges of a close street raised.
+
 ``city``, ``road`` and ``traffic`` add the street types of KITTI's raw drives that the presets
 above do not draw (``undemon.data.synth.city``, ``undemon.data.synth.rural``,
 ``undemon.data.synth.traffic``): ``city`` has 2-3 lanes a direction, shop fronts 0-0.6 m behind
@@ -89,6 +96,7 @@ class SynthSettings:
     residential_probability: float = 0.75        # narrow streets of houses, parking both sides, trees, hedges
     residential_lane_width: tuple[float, float] = (2.7, 3.3)
     close_frontage_probability: float = 0.0      # residential streets whose houses stand close (see scene)
+    tall_hedges: bool = False                    # the hedges of a close street 1.6-3.6 m high (else 0.7-1.9 m)
     street_type: str = "street"                  # one of STREET_TYPES
     traffic: float = 0.0                         # moving vehicles per 100 m of lane (0: a static street)
     lead_probability: float = 0.0                # drives with a car 5-40 m ahead in the camera's lane
@@ -111,6 +119,8 @@ PRESETS: dict[str, SynthSettings] = {
         residential_probability=0.0),
     "train-close": SynthSettings(name="train-close", stream=0, close_frontage_probability=0.5),
     "heldout-close": SynthSettings(name="heldout-close", stream=1, close_frontage_probability=0.5),
+    "train-tall": SynthSettings(name="train-tall", stream=0, close_frontage_probability=0.5, tall_hedges=True),
+    "heldout-tall": SynthSettings(name="heldout-tall", stream=1, close_frontage_probability=0.5, tall_hedges=True),
 }
 _TRAFFIC = dict(traffic=1.0, lead_probability=0.7, large_share=0.3, lane_change_probability=0.15)
 _CITY = dict(street_type="city", lanes_per_side=(2, 3), lane_width=(3.0, 3.5), sidewalk=(2.5, 5.0),

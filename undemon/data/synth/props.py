@@ -24,7 +24,7 @@ import numpy as np
 
 from undemon.data.synth.kinds import CABIN, CAR, CROWN, HEDGE, PHOTO, POLE, SIGN, TRUNK, WHEEL
 
-__all__ = ["car", "tree", "hedge", "street_light", "sign_post", "CAR_COLOURS"]
+__all__ = ["car", "tree", "hedge", "street_light", "sign_post", "CAR_COLOURS", "HEDGE_HEIGHT_M", "TALL_HEDGE_HEIGHT_M"]
 
 CAR_COLOURS = np.array([[0.75, 0.75, 0.76], [0.10, 0.10, 0.11], [0.55, 0.05, 0.05], [0.12, 0.20, 0.45],
                         [0.90, 0.90, 0.88], [0.35, 0.36, 0.38], [0.20, 0.35, 0.22], [0.70, 0.55, 0.15],
@@ -101,10 +101,17 @@ def tree(b, rng: np.random.Generator, centre: np.ndarray, y_ground: float, big: 
                     top - hi * crown_h, top - lo * crown_h, CROWN, leaf, joined=True)
 
 
+HEDGE_HEIGHT_M = (0.7, 1.9)
+TALL_HEDGE_HEIGHT_M = (1.6, 3.6)
+
+
 def hedge(b, rng: np.random.Generator, u0: float, u1: float, v_centre: float, y_ground: float,
-          leaf_photo: int = -1) -> None:
-    """A hedge from street u0 to u1 (pieces of at most 3 m that follow the street) at lateral v_centre."""
-    height, depth = rng.uniform(0.7, 1.9), rng.uniform(0.5, 1.1)
+          leaf_photo: int = -1, tall: bool = False) -> None:
+    """A hedge from street u0 to u1 (pieces of at most 3 m that follow the street) at lateral v_centre,
+    HEDGE_HEIGHT_M high, or ``tall``: TALL_HEDGE_HEIGHT_M (the same draw, mapped)."""
+    share, depth = rng.random(), rng.uniform(0.5, 1.1)
+    lo, hi = TALL_HEDGE_HEIGHT_M if tall else HEDGE_HEIGHT_M
+    height = lo + share * (hi - lo)
     tint = np.array([0.15, 0.24, 0.10]) * rng.uniform(0.75, 1.25, 3) * rng.uniform(0.6, 1.1)
     leaf = np.r_[np.clip(tint, 0.03, 0.8), rng.uniform(0, 1000), np.zeros(PHOTO - 4), leaf_photo,
                  rng.uniform(0.8, 2.0), rng.uniform(0, 50), 1.0]

@@ -238,16 +238,17 @@ def _parked_cars(b: _Builder, rng: np.random.Generator, side: float, curb: float
 
 
 def _gardens(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
-             y_ground: float, sidewalk: float, leaf: int = -1, close: bool = False) -> None:
+             y_ground: float, sidewalk: float, leaf: int = -1, close: bool = False, tall: bool = False) -> None:
     """Hedges along the sidewalk's outer edge and big trees in the front gardens behind them;
-    ``close``: the trees every 4-12 m, 0.8-1.4 m behind the edge (in front of the facades)."""
+    ``close``: the trees every 4-12 m, 0.8-1.4 m behind the edge (in front of the facades);
+    ``tall``: the hedges taller (``props.hedge``)."""
     edge = abs(curb) + max(sidewalk, 2.6)
     tree_v, tree_gap = ((0.8, 1.4), (4.0, 12.0)) if close else ((2.5, 5.0), (6.0, 22.0))
     u = u_lo + rng.uniform(0.0, 5.0)
     while u < u_hi:
         length = rng.uniform(4.0, 20.0)
         if rng.random() < 0.6:
-            props.hedge(b, rng, u, u + length, side * (edge + 0.6), y_ground, leaf)
+            props.hedge(b, rng, u, u + length, side * (edge + 0.6), y_ground, leaf, tall)
         u += length + rng.uniform(1.0, 8.0)
     u = u_lo + rng.uniform(0.0, 10.0)
     while u < u_hi:
@@ -473,7 +474,8 @@ def _street_sides(b: _Builder, streams: list[np.random.Generator], road: RoadLay
         _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)
         _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res, leaf=leaf)
         if res:
-            _gardens(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground, walk, leaf, road.close_frontage)
+            _gardens(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground, walk, leaf, road.close_frontage,
+                     road.close_frontage and cfg.tall_hedges)
         else:
             _boxes(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground)
             _walls(b, streams[14 + j], side, curb, u_lo, u_hi, y_ground, len(names), walk)

@@ -309,8 +309,8 @@ def generate(out_dir: str | os.PathLike[str], layout: str = "both", sequences: i
              preset: str = DEFAULT_PRESET, photos: bool = True, resume: bool = False) -> SynthSummary:
     """Render ``sequences`` drives of ``frames`` stereo frames at ``width`` x ``height`` into ``out_dir``.
 
-    ``preset``: the distribution of drives (``undemon.data.synth.presets``: train, heldout,
-    heldout-wide, train-close, heldout-close); ``photos=False``: procedural textures only (no scikit-image needed).
+    ``preset``: the distribution of drives (a name of ``undemon.data.synth.presets.PRESETS``);
+    ``photos=False``: procedural textures only (no scikit-image needed).
     ``progress(done, total)`` is called after each frame; ``workers`` > 1 renders frames in that
     many processes (same bytes as one). Deterministic in ``seed``. ``resume``: keep the drives that
     an interrupted render with the same settings finished in ``out_dir`` and render the rest
