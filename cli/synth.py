@@ -14,8 +14,8 @@ __all__ = ["main", "PRESET_NAMES"]
 
 # The presets of undemon.data.synth.presets.PRESETS, named here so that --help needs no numpy.
 PRESET_NAMES = ["train", "heldout", "heldout-wide", "train-close", "heldout-close", "train-tall", "heldout-tall",
-                "city", "heldout-city", "road", "heldout-road", "traffic", "heldout-traffic", "kitti-mix",
-                "heldout-kitti-mix"]
+                "train-leafy", "heldout-leafy", "city", "heldout-city", "road", "heldout-road", "traffic",
+                "heldout-traffic", "kitti-mix", "heldout-kitti-mix"]
 
 _HELP = """Render synthetic rectified stereo drives with exact ground truth into OUT_DIR.
 
@@ -48,6 +48,10 @@ Presets (--preset):
                 camera, instead of 0.7-1.9 m); drive i is train-close's drive i with only
                 those hedges raised.
   heldout-tall  heldout-close, built as train-tall.
+  train-leafy   train-tall with tall hedges in every residential street, close or not, half
+                of them behind a low garden wall (0.4-1.3 m) at the sidewalk's edge; drive i
+                is train-tall's drive i with only a residential street's gardens changed.
+  heldout-leafy heldout-tall, built as train-leafy.
   city          2-3 lanes a direction, shop fronts 0-0.6 m behind the sidewalk (10-30 m high,
                 windows, awnings), traffic lights at the crossings, street lights, pedestrians
                 and cyclists, moving traffic, parked vans, box trucks, buses and trailers;

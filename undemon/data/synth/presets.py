@@ -35,6 +35,13 @@ residential streets do. Every random number is drawn as in the close presets (a 
 the same draw, mapped to the taller range): drive i is the close preset's drive i with only the
 hedges of a close street raised.
 
+``train-leafy`` and ``heldout-leafy`` are ``train-tall`` and ``heldout-tall`` with gardens like
+those of many of KITTI's residential streets in every residential street, close or not: every
+hedge 1.6-3.6 m high, and half of them behind a low garden wall (0.4-1.3 m of stone, brick or
+render) at the sidewalk's outer edge. The walls draw from a stream of their own: drive i is the
+tall preset's drive i with only the hedges and walls of a residential street changed; a drive
+whose street is not residential is the same drive, pixel for pixel.
+
 ``city``, ``road`` and ``traffic`` add the street types of KITTI's raw drives that the presets
 above do not draw (``undemon.data.synth.city``, ``undemon.data.synth.rural``,
 ``undemon.data.synth.traffic``): ``city`` has 2-3 lanes a direction, shop fronts 0-0.6 m behind
@@ -97,6 +104,7 @@ class SynthSettings:
     residential_lane_width: tuple[float, float] = (2.7, 3.3)
     close_frontage_probability: float = 0.0      # residential streets whose houses stand close (see scene)
     tall_hedges: bool = False                    # the hedges of a close street 1.6-3.6 m high (else 0.7-1.9 m)
+    leafy_gardens: bool = False                  # tall hedges in every residential street, half behind low walls
     street_type: str = "street"                  # one of STREET_TYPES
     traffic: float = 0.0                         # moving vehicles per 100 m of lane (0: a static street)
     lead_probability: float = 0.0                # drives with a car 5-40 m ahead in the camera's lane
@@ -121,6 +129,10 @@ PRESETS: dict[str, SynthSettings] = {
     "heldout-close": SynthSettings(name="heldout-close", stream=1, close_frontage_probability=0.5),
     "train-tall": SynthSettings(name="train-tall", stream=0, close_frontage_probability=0.5, tall_hedges=True),
     "heldout-tall": SynthSettings(name="heldout-tall", stream=1, close_frontage_probability=0.5, tall_hedges=True),
+    "train-leafy": SynthSettings(name="train-leafy", stream=0, close_frontage_probability=0.5, tall_hedges=True,
+                                 leafy_gardens=True),
+    "heldout-leafy": SynthSettings(name="heldout-leafy", stream=1, close_frontage_probability=0.5,
+                                   tall_hedges=True, leafy_gardens=True),
 }
 _TRAFFIC = dict(traffic=1.0, lead_probability=0.7, large_share=0.3, lane_change_probability=0.15)
 _CITY = dict(street_type="city", lanes_per_side=(2, 3), lane_width=(3.0, 3.5), sidewalk=(2.5, 5.0),

@@ -238,10 +238,12 @@ def _parked_cars(b: _Builder, rng: np.random.Generator, side: float, curb: float
 
 
 def _gardens(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
-             y_ground: float, sidewalk: float, leaf: int = -1, close: bool = False, tall: bool = False) -> None:
+             y_ground: float, sidewalk: float, leaf: int = -1, close: bool = False, tall: bool = False,
+             walls: np.random.Generator | None = None, photos: int = 0) -> None:
     """Hedges along the sidewalk's outer edge and big trees in the front gardens behind them;
     ``close``: the trees every 4-12 m, 0.8-1.4 m behind the edge (in front of the facades);
-    ``tall``: the hedges taller (``props.hedge``)."""
+    ``tall``: the hedges taller (``props.hedge``); ``walls``: the stream of ``_garden_wall``,
+    which puts a low wall in front of half of the hedges (its draws leave ``rng``'s as they were)."""
     edge = abs(curb) + max(sidewalk, 2.6)
     tree_v, tree_gap = ((0.8, 1.4), (4.0, 12.0)) if close else ((2.5, 5.0), (6.0, 22.0))
     u = u_lo + rng.uniform(0.0, 5.0)
@@ -249,6 +251,8 @@ def _gardens(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_
         length = rng.uniform(4.0, 20.0)
         if rng.random() < 0.6:
             props.hedge(b, rng, u, u + length, side * (edge + 0.6), y_ground, leaf, tall)
+            if walls is not None and walls.random() < GARDEN_WALL_SHARE:
+                _garden_wall(b, walls, side, edge, u, u + length, y_ground, photos)
         u += length + rng.uniform(1.0, 8.0)
     u = u_lo + rng.uniform(0.0, 10.0)
     while u < u_hi:
@@ -282,6 +286,26 @@ def _walls(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo
                  y_ground, WALL, np.r_[np.clip(colour, 0.05, 0.95), rng.uniform(0, 1000), np.zeros(PHOTO - 4), photo,
                                        rng.uniform(1.5, 6.0)])
         u += length + rng.uniform(8.0, 40.0)
+
+
+GARDEN_WALL_SHARE = 0.5           # of the hedges of a ``leafy_gardens`` street
+GARDEN_WALL_HEIGHT_M = (0.4, 1.3)
+
+
+def _garden_wall(b: _Builder, rng: np.random.Generator, side: float, edge: float, u0: float, u1: float,
+                 y_ground: float, photos: int) -> None:
+    """A low garden wall (stone, brick or render; some with a photographic texture) from street u0 to
+    u1 at the sidewalk's outer edge ``edge`` (metres from the centre line), in front of a hedge;
+    pieces of at most 3 m follow the street."""
+    height, thick = rng.uniform(*GARDEN_WALL_HEIGHT_M), rng.uniform(0.2, 0.4)
+    photo = _pick_photo(rng, photos, 0.6)
+    colour = np.array([0.62, 0.58, 0.52]) * rng.uniform(0.5, 1.3, 3)
+    params = np.r_[np.clip(colour, 0.05, 0.95), rng.uniform(0, 1000), np.zeros(PHOTO - 4), photo,
+                   rng.uniform(1.0, 4.0)]
+    edges = np.linspace(u0, u1, max(1, int(np.ceil((u1 - u0) / 3.0))) + 1)
+    for j, (a, c) in enumerate(zip(edges[:-1], edges[1:])):
+        b.quad_street(a, c, side * (edge - thick), side * edge, y_ground - height, y_ground, WALL, params,
+                      joined=j > 0)
 
 
 def _obstacles(b: _Builder, rng: np.random.Generator, road: RoadLayout, trajectory: Trajectory | None, u_lo: float,
@@ -458,9 +482,10 @@ def _dressed_road(pick: np.random.Generator, road: RoadLayout, names: tuple[str,
 
 def _street_sides(b: _Builder, streams: list[np.random.Generator], road: RoadLayout, parking: tuple[bool, bool],
                   walks: tuple[float, float], cfg: SynthSettings, names: tuple[str, ...], u_lo: float, u_hi: float,
-                  y_ground: float, leaf: int) -> None:
+                  y_ground: float, leaf: int, garden_walls: list[np.random.Generator] | None = None) -> None:
     """The static objects along both sides of a town or residential street (streams 2-11, 14 and 15
-    of ``make_scene``): buildings, parked cars or vehicles, poles, trees, then gardens or boxes and walls."""
+    of ``make_scene``): buildings, parked cars or vehicles, poles, trees, then gardens or boxes and walls.
+    ``garden_walls``: one stream a side for ``leafy_gardens`` (None: no garden walls)."""
     res = road.residential
     for j, (side, curb, parked, walk) in enumerate(((1.0, road.curb_right, parking[0], walks[0]),
                                                    (-1.0, road.curb_left, parking[1], walks[1]))):
@@ -474,8 +499,9 @@ def _street_sides(b: _Builder, streams: list[np.random.Generator], road: RoadLay
         _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)
         _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res, leaf=leaf)
         if res:
+            tall = cfg.tall_hedges and (road.close_frontage or cfg.leafy_gardens)
             _gardens(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground, walk, leaf, road.close_frontage,
-                     road.close_frontage and cfg.tall_hedges)
+                     tall, garden_walls[j] if garden_walls else None, len(names))
         else:
             _boxes(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground)
             _walls(b, streams[14 + j], side, curb, u_lo, u_hi, y_ground, len(names), walk)
@@ -507,7 +533,9 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
     if cfg.street_type != "street":
         _other_objects(b, streams, road, parking, walks, cfg, names, u_lo, u_hi, y_ground, leaf)
     else:
-        _street_sides(b, streams, road, parking, walks, cfg, names, u_lo, u_hi, y_ground, leaf)
+        garden_walls = ([np.random.default_rng(int(x)) for x in extra[7].integers(0, 2 ** 63 - 1, size=2)]
+                        if cfg.leafy_gardens else None)
+        _street_sides(b, streams, road, parking, walks, cfg, names, u_lo, u_hi, y_ground, leaf, garden_walls)
     _obstacles(b, streams[12], road, trajectory, u_lo, u_hi, y_ground, len(names), cfg)
     covers = ()
     if cfg.bridge_probability > 0 and extra[0].random() < cfg.bridge_probability:
