@@ -499,7 +499,7 @@ def _street_sides(b: _Builder, streams: list[np.random.Generator], road: RoadLay
         _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)
         _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res, leaf=leaf)
         if res:
-            tall = cfg.tall_hedges and (road.close_frontage or cfg.leafy_gardens)
+            tall = cfg.leafy_gardens or (cfg.tall_hedges and road.close_frontage)
             _gardens(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground, walk, leaf, road.close_frontage,
                      tall, garden_walls[j] if garden_walls else None, len(names))
         else:
