@@ -7,6 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from synth_drives import assert_same_drive
 
 from undemon.cli.synth import PRESET_NAMES
 from undemon.data.synth import make_sequence
@@ -44,16 +45,8 @@ def test_half_the_residential_streets_are_close_and_only_in_the_close_presets() 
 
 def test_a_street_that_is_not_close_is_the_base_presets_drive_pixel_for_pixel() -> None:
     k = next(k for k in range(20) if not drive_layout(0, k, 3, "heldout-close").close_frontage)
-    close = make_sequence(0, k, 3, 32, 96, preset="heldout-close", photos=False)
+    close, _ = assert_same_drive("heldout-close", "heldout", k)
     assert not close.scene.road.close_frontage
-    base = make_sequence(0, k, 3, 32, 96, preset="heldout", photos=False)
-    np.testing.assert_array_equal(close.scene.corners, base.scene.corners)
-    np.testing.assert_array_equal(close.trajectory.poses, base.trajectory.poses)
-    for i in range(3):
-        a, b = close.render(i), base.render(i)
-        np.testing.assert_array_equal(a.left, b.left)
-        np.testing.assert_array_equal(a.right, b.right)
-        np.testing.assert_array_equal(a.depth, b.depth)
 
 
 def _house_fronts(seq, side: float) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from synth_drives import assert_same_drive
 
 from undemon.cli.synth import PRESET_NAMES
 from undemon.data.synth import make_sequence
@@ -67,11 +68,4 @@ def test_the_other_prisms_of_a_residential_street_stay_where_they_were(pair) -> 
 
 
 def test_a_street_that_is_not_residential_is_the_tall_presets_drive_pixel_for_pixel() -> None:
-    k = _first_drive("heldout-leafy", False)
-    leafy = make_sequence(0, k, 3, 32, 96, preset="heldout-leafy", photos=False)
-    tall = make_sequence(0, k, 3, 32, 96, preset="heldout-tall", photos=False)
-    np.testing.assert_array_equal(leafy.scene.y_top, tall.scene.y_top)
-    for i in range(3):
-        a, b = leafy.render(i), tall.render(i)
-        np.testing.assert_array_equal(a.left, b.left)
-        np.testing.assert_array_equal(a.depth, b.depth)
+    assert_same_drive("heldout-leafy", "heldout-tall", _first_drive("heldout-leafy", False))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from synth_drives import assert_same_drive
 
 from undemon.cli.synth import PRESET_NAMES
 from undemon.data.synth import make_sequence
@@ -54,11 +55,4 @@ def test_a_close_street_keeps_every_prism_but_raises_its_hedges_above_the_camera
 
 
 def test_a_street_that_is_not_close_is_the_close_presets_drive_pixel_for_pixel() -> None:
-    k = _first_drive("heldout-tall", False)
-    tall = make_sequence(0, k, 3, 32, 96, preset="heldout-tall", photos=False)
-    close = make_sequence(0, k, 3, 32, 96, preset="heldout-close", photos=False)
-    np.testing.assert_array_equal(tall.scene.y_top, close.scene.y_top)
-    for i in range(3):
-        a, b = tall.render(i), close.render(i)
-        np.testing.assert_array_equal(a.left, b.left)
-        np.testing.assert_array_equal(a.depth, b.depth)
+    assert_same_drive("heldout-tall", "heldout-close", _first_drive("heldout-tall", False))
