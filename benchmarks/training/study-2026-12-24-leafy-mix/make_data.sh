@@ -3,7 +3,8 @@
 # their split lists joined.   Usage: make_data.sh TALL LEAFY OUT   (TALL, LEAFY: raw-layout folders, seed 11)
 set -euo pipefail
 tall=$1; leafy=$2; M=$3; mkdir -p "$M/2000_01_01" "$M/splits"
-RES="0 1 3 4 5 6 7 8 12 15 16 17 18 20 21 22 23 24 25 26 29 30 32 34 35 37 38 39"  # drive_layout's residential
+RES=$(python -c "from undemon.data.synth.sequence import drive_layout as d
+print(*[k for k in range(40) if d(11, k, 100, 'train-leafy').residential])")  # the 28 residential drives
 for f in calib_cam_to_cam.txt calib_velo_to_cam.txt; do
   cmp "$tall/2000_01_01/$f" "$leafy/2000_01_01/$f"; ln -s "$tall/2000_01_01/$f" "$M/2000_01_01/$f"
 done
