@@ -14,7 +14,7 @@ __all__ = ["main", "PRESET_NAMES"]
 
 # The presets of undemon.data.synth.presets.PRESETS, named here so that --help needs no numpy.
 PRESET_NAMES = ["train", "heldout", "heldout-wide", "train-close", "heldout-close", "train-tall", "heldout-tall",
-                "train-leafy", "heldout-leafy", "city", "heldout-city", "road", "heldout-road", "traffic",
+                "train-leafy", "heldout-leafy", "train-terraced", "heldout-terraced", "city", "heldout-city", "road", "heldout-road", "traffic",
                 "heldout-traffic", "kitti-mix", "heldout-kitti-mix"]
 
 _HELP = """Render synthetic rectified stereo drives with exact ground truth into OUT_DIR.
@@ -52,6 +52,11 @@ Presets (--preset):
                 of them behind a low garden wall (0.4-1.3 m) at the sidewalk's edge; drive i
                 is train-tall's drive i with only a residential street's gardens changed.
   heldout-leafy heldout-tall, built as train-leafy.
+  train-terraced train-leafy with 60% of the sides of its residential streets built as a
+                row of houses 8-17 m high (three to five storeys) flush with the sidewalk, few
+                narrow gaps, no gardens; drive i is train-leafy's drive i with only those sides
+                changed.
+  heldout-terraced heldout-leafy, built as train-terraced.
   city          2-3 lanes a direction, shop fronts 0-0.6 m behind the sidewalk (10-30 m high,
                 windows, awnings), traffic lights at the crossings, street lights, pedestrians
                 and cyclists, moving traffic, parked vans, box trucks, buses and trailers;

@@ -75,6 +75,10 @@ __all__ = ["Scene", "RoadLayout", "Lighting", "StreetUV", "make_scene", "road_la
 
 CLEARANCE_M = 1.0  # least horizontal distance from the camera's path to any object's footprint
 _CLOSE_SETBACK = (1.8, 3.5)  # m: front gardens of a close residential street (others: 1.5-7 m)
+TERRACE_SHARE = 0.6              # of the sides of a ``terraced_rows`` preset's residential streets
+TERRACE_SETBACK_M = (0.0, 0.3)   # a terraced row's facades: behind the sidewalk's outer edge
+TERRACE_HEIGHT_M = (8.0, 17.0)   # three to five storeys
+TERRACE_GAP = (0.1, (1.0, 4.0))  # (probability, metres): gateways and alleys between the houses
 
 
 @dataclass(frozen=True)
@@ -180,11 +184,12 @@ def _pick_photo(rng: np.random.Generator, photos: int, probability: float) -> in
 
 def _buildings(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
                y_ground: float, cfg: SynthSettings | None = None, names: tuple[str, ...] = (), sidewalk: float = 3.0,
-               residential: bool = False, close: bool = False) -> None:
+               residential: bool = False, close: bool = False, terraced: bool = False) -> None:
     """Facades behind the sidewalk; on a residential street, detached houses behind front gardens
     (some with a roof step), 6-13 m high with gaps between them; ``close``: short front gardens
-    (``_CLOSE_SETBACK``) and fewer, narrower gaps. ``names``: the scene's photos
-    (``cfg.facade_photos`` of them may texture a facade)."""
+    (``_CLOSE_SETBACK``) and fewer, narrower gaps; ``terraced`` (a residential side): a row of
+    houses 8-17 m high flush with the sidewalk's edge (``TERRACE_SETBACK_M``), with few narrow gaps.
+    ``names``: the scene's photos (``cfg.facade_photos`` of them may texture a facade)."""
     cfg = cfg or get_preset("train")
     u = u_lo
     min_setback = abs(curb) + max(sidewalk, 2.6)  # leaves room for poles, trees and boxes on the sidewalk
@@ -192,10 +197,15 @@ def _buildings(b: _Builder, rng: np.random.Generator, side: float, curb: float, 
         gap_p, gap = (0.45, (2.0, 9.0)) if residential else (cfg.gap_probability, cfg.gap_length)
         if residential and close:
             gap_p, gap = 0.3, (1.5, 5.0)
+        if residential and terraced:
+            gap_p, gap = TERRACE_GAP
         if rng.random() < gap_p:  # an alley, a drive or a gap between buildings
             u += rng.uniform(*gap)
             continue
-        if residential:
+        if residential and terraced:
+            length, height = rng.uniform(6.0, 14.0), rng.uniform(*TERRACE_HEIGHT_M)
+            setback = min_setback + rng.uniform(*TERRACE_SETBACK_M)
+        elif residential:
             length, height = rng.uniform(8.0, 16.0), rng.uniform(6.0, 13.0)
             setback = min_setback + (rng.uniform(*_CLOSE_SETBACK) if close else rng.uniform(1.5, 7.0))
         else:
@@ -482,15 +492,18 @@ def _dressed_road(pick: np.random.Generator, road: RoadLayout, names: tuple[str,
 
 def _street_sides(b: _Builder, streams: list[np.random.Generator], road: RoadLayout, parking: tuple[bool, bool],
                   walks: tuple[float, float], cfg: SynthSettings, names: tuple[str, ...], u_lo: float, u_hi: float,
-                  y_ground: float, leaf: int, garden_walls: list[np.random.Generator] | None = None) -> None:
+                  y_ground: float, leaf: int, garden_walls: list[np.random.Generator] | None = None,
+                  terraced: tuple[bool, bool] = (False, False)) -> None:
     """The static objects along both sides of a town or residential street (streams 2-11, 14 and 15
     of ``make_scene``): buildings, parked cars or vehicles, poles, trees, then gardens or boxes and walls.
-    ``garden_walls``: one stream a side for ``leafy_gardens`` (None: no garden walls)."""
+    ``garden_walls``: one stream a side for ``leafy_gardens`` (None: no garden walls); ``terraced``:
+    (right, left), the residential sides built as terraced rows (no gardens in front of them)."""
     res = road.residential
     for j, (side, curb, parked, walk) in enumerate(((1.0, road.curb_right, parking[0], walks[0]),
                                                    (-1.0, road.curb_left, parking[1], walks[1]))):
+        row = res and terraced[j]
         _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, names, walk, res,
-                   road.close_frontage)
+                   road.close_frontage, row)
         if parked and cfg.large_share > 0:
             from undemon.data.synth.city import parked_vehicles
             parked_vehicles(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg.large_share)
@@ -498,7 +511,7 @@ def _street_sides(b: _Builder, streams: list[np.random.Generator], road: RoadLay
             _parked_cars(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res)
         _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)
         _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res, leaf=leaf)
-        if res:
+        if res and not row:
             tall = cfg.leafy_gardens or (cfg.tall_hedges and road.close_frontage)
             _gardens(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground, walk, leaf, road.close_frontage,
                      tall, garden_walls[j] if garden_walls else None, len(names))
@@ -535,7 +548,10 @@ def make_scene(rng: np.random.Generator, street: StreetPath, u_hi: float, textur
     else:
         garden_walls = ([np.random.default_rng(int(x)) for x in extra[7].integers(0, 2 ** 63 - 1, size=2)]
                         if cfg.leafy_gardens else None)
-        _street_sides(b, streams, road, parking, walks, cfg, names, u_lo, u_hi, y_ground, leaf, garden_walls)
+        terraced = ((bool(extra[7].random() < TERRACE_SHARE), bool(extra[7].random() < TERRACE_SHARE))
+                    if cfg.terraced_rows else (False, False))  # drawn after the walls' streams: they stay
+        _street_sides(b, streams, road, parking, walks, cfg, names, u_lo, u_hi, y_ground, leaf, garden_walls,
+                      terraced)
     _obstacles(b, streams[12], road, trajectory, u_lo, u_hi, y_ground, len(names), cfg)
     covers = ()
     if cfg.bridge_probability > 0 and extra[0].random() < cfg.bridge_probability:
