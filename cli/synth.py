@@ -14,8 +14,8 @@ __all__ = ["main", "PRESET_NAMES"]
 
 # The presets of undemon.data.synth.presets.PRESETS, named here so that --help needs no numpy.
 PRESET_NAMES = ["train", "heldout", "heldout-wide", "train-close", "heldout-close", "train-tall", "heldout-tall",
-                "train-leafy", "heldout-leafy", "train-terraced", "heldout-terraced", "city", "heldout-city", "road", "heldout-road", "traffic",
-                "heldout-traffic", "kitti-mix", "heldout-kitti-mix"]
+                "train-leafy", "heldout-leafy", "train-terraced", "heldout-terraced", "city", "heldout-city", "road",
+                "heldout-road", "traffic", "heldout-traffic", "kitti-mix", "heldout-kitti-mix"]
 
 _HELP = """Render synthetic rectified stereo drives with exact ground truth into OUT_DIR.
 
