@@ -36,8 +36,9 @@ def test_new_presets_render_and_are_deterministic(preset: str) -> None:
 
 
 def test_held_out_twins_draw_other_scenes_for_every_seed() -> None:
-    streams = [cfg.stream for name, cfg in PRESETS.items() if not name.endswith(("-close", "-tall", "-leafy"))]
-    assert len(streams) == len(set(streams))  # every preset but the -close, -tall and -leafy variants salts its own
+    variants = ("-close", "-tall", "-leafy", "-terraced")  # the only presets that share their base's streams
+    streams = [cfg.stream for name, cfg in PRESETS.items() if not name.endswith(variants)]
+    assert len(streams) == len(set(streams))  # every other preset salts its own
     for train, held in TWINS.items():
         assert dataclasses.replace(get_preset(held), name=train, stream=0) == \
             dataclasses.replace(get_preset(train), stream=0)  # the same settings
