@@ -65,7 +65,7 @@ def install(cal: dict) -> None:
     xp, fp = np.asarray(cal["predicted"]), np.asarray(cal["corrected"])
     plain = DepthEstimator.run_network
 
-    def calibrated(self, x):  # noqa: ANN001, ANN202
+    def calibrated(self: DepthEstimator, x: np.ndarray) -> np.ndarray:
         d = plain(self, x)
         return np.where(d < xp[-1], np.interp(d, xp, fp), d).astype(np.float32)
 
