@@ -14,8 +14,9 @@ __all__ = ["main", "PRESET_NAMES"]
 
 # The presets of undemon.data.synth.presets.PRESETS, named here so that --help needs no numpy.
 PRESET_NAMES = ["train", "heldout", "heldout-wide", "train-close", "heldout-close", "train-tall", "heldout-tall",
-                "train-leafy", "heldout-leafy", "train-terraced", "heldout-terraced", "city", "heldout-city", "road",
-                "heldout-road", "traffic", "heldout-traffic", "kitti-mix", "heldout-kitti-mix"]
+                "train-leafy", "heldout-leafy", "train-terraced", "heldout-terraced", "train-narrow",
+                "heldout-narrow", "city", "heldout-city", "road", "heldout-road", "traffic", "heldout-traffic",
+                "kitti-mix", "heldout-kitti-mix"]
 
 _HELP = """Render synthetic rectified stereo drives with exact ground truth into OUT_DIR.
 
@@ -57,6 +58,11 @@ Presets (--preset):
                 narrow gaps, no gardens; drive i is train-leafy's drive i with only those sides
                 changed.
   heldout-terraced heldout-leafy, built as train-terraced.
+  train-narrow  train-terraced with half of the sides of its residential streets narrow: no
+                parking, a sidewalk of 0.9-1.6 m and the frontage (rows, walls, hedges, houses)
+                right behind it, no street trees; drive i is train-terraced's drive i where
+                neither side is narrow.
+  heldout-narrow heldout-terraced, built as train-narrow.
   city          2-3 lanes a direction, shop fronts 0-0.6 m behind the sidewalk (10-30 m high,
                 windows, awnings), traffic lights at the crossings, street lights, pedestrians
                 and cyclists, moving traffic, parked vans, box trucks, buses and trailers;

@@ -106,6 +106,7 @@ class SynthSettings:
     tall_hedges: bool = False                    # the hedges of a close street 1.6-3.6 m high (else 0.7-1.9 m)
     leafy_gardens: bool = False                  # tall hedges in every residential street, half behind low walls
     terraced_rows: bool = False                  # sides of residential streets built up as rows at the sidewalk
+    narrow_sides: bool = False                   # sides of residential streets without parking, a narrow sidewalk
     street_type: str = "street"                  # one of STREET_TYPES
     traffic: float = 0.0                         # moving vehicles per 100 m of lane (0: a static street)
     lead_probability: float = 0.0                # drives with a car 5-40 m ahead in the camera's lane
@@ -138,6 +139,10 @@ PRESETS: dict[str, SynthSettings] = {
                                     tall_hedges=True, leafy_gardens=True, terraced_rows=True),
     "heldout-terraced": SynthSettings(name="heldout-terraced", stream=1, close_frontage_probability=0.5,
                                       tall_hedges=True, leafy_gardens=True, terraced_rows=True),
+    "train-narrow": SynthSettings(name="train-narrow", stream=0, close_frontage_probability=0.5, tall_hedges=True,
+                                  leafy_gardens=True, terraced_rows=True, narrow_sides=True),
+    "heldout-narrow": SynthSettings(name="heldout-narrow", stream=1, close_frontage_probability=0.5,
+                                    tall_hedges=True, leafy_gardens=True, terraced_rows=True, narrow_sides=True),
 }
 _TRAFFIC = dict(traffic=1.0, lead_probability=0.7, large_share=0.3, lane_change_probability=0.15)
 _CITY = dict(street_type="city", lanes_per_side=(2, 3), lane_width=(3.0, 3.5), sidewalk=(2.5, 5.0),

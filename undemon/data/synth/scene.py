@@ -79,6 +79,9 @@ TERRACE_SHARE = 0.6              # of the sides of a ``terraced_rows`` preset's 
 TERRACE_SETBACK_M = (0.0, 0.3)   # a terraced row's facades: behind the sidewalk's outer edge
 TERRACE_HEIGHT_M = (8.0, 17.0)   # three to five storeys
 TERRACE_GAP = (0.1, (1.0, 4.0))  # (probability, metres): gateways and alleys between the houses
+NARROW_SHARE = 0.5               # of the sides of a ``narrow_sides`` preset's residential streets
+NARROW_SIDEWALK_M = (0.9, 1.6)   # a narrow side's sidewalk; the frontage starts at its outer edge
+ROOM_M = 2.6                     # the room for poles, trees and boxes a sidewalk leaves (narrow sides: none)
 
 
 @dataclass(frozen=True)
@@ -184,15 +187,16 @@ def _pick_photo(rng: np.random.Generator, photos: int, probability: float) -> in
 
 def _buildings(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
                y_ground: float, cfg: SynthSettings | None = None, names: tuple[str, ...] = (), sidewalk: float = 3.0,
-               residential: bool = False, close: bool = False, terraced: bool = False) -> None:
+               residential: bool = False, close: bool = False, terraced: bool = False, room: float = ROOM_M) -> None:
     """Facades behind the sidewalk; on a residential street, detached houses behind front gardens
     (some with a roof step), 6-13 m high with gaps between them; ``close``: short front gardens
     (``_CLOSE_SETBACK``) and fewer, narrower gaps; ``terraced`` (a residential side): a row of
     houses 8-17 m high flush with the sidewalk's edge (``TERRACE_SETBACK_M``), with few narrow gaps.
+    ``room``: the least width the frontage leaves from the curb (``ROOM_M``; 0 on a narrow side).
     ``names``: the scene's photos (``cfg.facade_photos`` of them may texture a facade)."""
     cfg = cfg or get_preset("train")
     u = u_lo
-    min_setback = abs(curb) + max(sidewalk, 2.6)  # leaves room for poles, trees and boxes on the sidewalk
+    min_setback = abs(curb) + max(sidewalk, room)  # leaves room for poles, trees and boxes on the sidewalk
     while u < u_hi:
         gap_p, gap = (0.45, (2.0, 9.0)) if residential else (cfg.gap_probability, cfg.gap_length)
         if residential and close:
@@ -249,12 +253,13 @@ def _parked_cars(b: _Builder, rng: np.random.Generator, side: float, curb: float
 
 def _gardens(b: _Builder, rng: np.random.Generator, side: float, curb: float, u_lo: float, u_hi: float,
              y_ground: float, sidewalk: float, leaf: int = -1, close: bool = False, tall: bool = False,
-             walls: np.random.Generator | None = None, photos: int = 0) -> None:
+             walls: np.random.Generator | None = None, photos: int = 0, room: float = ROOM_M) -> None:
     """Hedges along the sidewalk's outer edge and big trees in the front gardens behind them;
     ``close``: the trees every 4-12 m, 0.8-1.4 m behind the edge (in front of the facades);
     ``tall``: the hedges taller (``props.hedge``); ``walls``: the stream of ``_garden_wall``,
-    which puts a low wall in front of half of the hedges (its draws leave ``rng``'s as they were)."""
-    edge = abs(curb) + max(sidewalk, 2.6)
+    which puts a low wall in front of half of the hedges (its draws leave ``rng``'s as they were);
+    ``room``: as ``_buildings``'."""
+    edge = abs(curb) + max(sidewalk, room)
     tree_v, tree_gap = ((0.8, 1.4), (4.0, 12.0)) if close else ((2.5, 5.0), (6.0, 22.0))
     u = u_lo + rng.uniform(0.0, 5.0)
     while u < u_hi:
@@ -408,9 +413,16 @@ def road_layout(rng: np.random.Generator, cfg: SynthSettings,
         sidewalks = float(rng.uniform(1.4, 2.6)), float(rng.uniform(1.4, 2.6))
     # Drawn last, and only by presets that build close streets: every other preset's streets stay as they were.
     close = residential and cfg.close_frontage_probability > 0 and bool(rng.random() < cfg.close_frontage_probability)
+    narrow = (False, False)
+    if residential and cfg.narrow_sides:  # drawn after everything else, as ``close``
+        narrow = bool(rng.random() < NARROW_SHARE), bool(rng.random() < NARROW_SHARE)
+        park_right, park_left = park_right and not narrow[0], park_left and not narrow[1]
+        curb_right, curb_left = lane_w / 2 + (2.3 if park_right else 0.4), far_edge - (2.3 if park_left else 0.4)
+        edges = [far_edge] + ([lane_w / 2] if park_right else [])
+        sidewalks = tuple(float(rng.uniform(*NARROW_SIDEWALK_M)) if n else w for n, w in zip(narrow, sidewalks))
     road = RoadLayout(curb_left=curb_left, curb_right=curb_right, centre_line=-(lanes - 0.5) * lane_w,
                       edge_lines=tuple(edges), crossings=tuple(crossings), lane_width=lane_w, lanes=lanes,
-                      lane_lines=lane_lines, residential=residential, close_frontage=close)
+                      lane_lines=lane_lines, residential=residential, close_frontage=close, narrow=narrow)
     return road, park_right, park_left, sidewalks[0], sidewalks[1]
 
 
@@ -501,20 +513,21 @@ def _street_sides(b: _Builder, streams: list[np.random.Generator], road: RoadLay
     res = road.residential
     for j, (side, curb, parked, walk) in enumerate(((1.0, road.curb_right, parking[0], walks[0]),
                                                    (-1.0, road.curb_left, parking[1], walks[1]))):
-        row = res and terraced[j]
+        row, room = res and terraced[j], 0.0 if road.narrow[j] else ROOM_M
         _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, names, walk, res,
-                   road.close_frontage, row)
+                   road.close_frontage, row, room)
         if parked and cfg.large_share > 0:
             from undemon.data.synth.city import parked_vehicles
             parked_vehicles(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg.large_share)
         elif parked:
             _parked_cars(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res)
         _poles(b, streams[4 + 5 * j], side, curb, u_lo, u_hi, y_ground)
-        _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res, leaf=leaf)
+        if not road.narrow[j]:  # no room for street trees on a narrow sidewalk
+            _trees(b, streams[5 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=res, leaf=leaf)
         if res and not row:
             tall = cfg.leafy_gardens or (cfg.tall_hedges and road.close_frontage)
             _gardens(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground, walk, leaf, road.close_frontage,
-                     tall, garden_walls[j] if garden_walls else None, len(names))
+                     tall, garden_walls[j] if garden_walls else None, len(names), room)
         else:
             _boxes(b, streams[6 + 5 * j], side, curb, u_lo, u_hi, y_ground)
             _walls(b, streams[14 + j], side, curb, u_lo, u_hi, y_ground, len(names), walk)

@@ -42,6 +42,7 @@ class RoadLayout:
     photo_side: int = -1               # ... and the sidewalks
     residential: bool = False          # a narrow street of houses, front gardens, hedges and trees
     close_frontage: bool = False       # residential, with the houses and garden trees close to the sidewalk
+    narrow: tuple[bool, bool] = (False, False)  # (right, left) residential sides: no parking, a narrow sidewalk
     asphalt: tuple[float, float, float] = (0.30, 0.30, 0.31)  # mean albedo of the road surface
     rural: bool = False                # a country road: grass verge and fields beyond the shoulders
 
