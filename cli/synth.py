@@ -55,8 +55,8 @@ Presets (--preset):
   heldout-leafy heldout-tall, built as train-leafy.
   train-terraced train-leafy with 60% of the sides of its residential streets built as a
                 row of houses 8-17 m high (three to five storeys) flush with the sidewalk, few
-                narrow gaps, no gardens; drive i is train-leafy's drive i with only those sides
-                changed.
+                narrow gaps, a town street's boxes and low walls instead of gardens; drive i
+                is train-leafy's drive i with only those sides changed.
   heldout-terraced heldout-leafy, built as train-terraced.
   train-narrow  train-terraced with half of the sides of its residential streets narrow: no
                 parking, a sidewalk of 0.9-1.6 m and the frontage (rows, walls, hedges, houses)

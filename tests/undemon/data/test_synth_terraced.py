@@ -10,7 +10,7 @@ from synth_drives import assert_same_drive
 from undemon.cli.synth import PRESET_NAMES
 from undemon.data.synth import make_sequence
 from undemon.data.synth.presets import PRESETS
-from undemon.data.synth.scene import BUILDING, HEDGE, TERRACE_HEIGHT_M, TERRACE_SETBACK_M
+from undemon.data.synth.scene import BOX, BUILDING, HEDGE, TERRACE_HEIGHT_M, TERRACE_SETBACK_M
 from undemon.data.synth.sequence import drive_layout
 
 FRAMES = 30
@@ -60,12 +60,13 @@ def test_a_terraced_side_stands_at_the_sidewalk_and_the_other_sides_stay(pairs) 
     assert rows >= 3 and kept >= 3  # of 12 sides, each a row with probability TERRACE_SHARE
 
 
-def test_the_rows_are_three_to_five_storeys_without_gardens(pairs) -> None:
+def test_the_rows_are_three_to_five_storeys_with_a_town_streets_boxes_instead_of_gardens(pairs) -> None:
     terraced, leafy = next((t, f) for t, f in pairs if not np.array_equal(t.scene.corners, f.scene.corners))
     ground = terraced.scene.ground_y
     heights = ground - terraced.scene.y_top[terraced.scene.kind == BUILDING]
     assert heights.max() > 13.0 and heights.max() <= TERRACE_HEIGHT_M[1] + 1e-6  # leafy houses: 6-13 m
     assert (terraced.scene.kind == HEDGE).sum() < (leafy.scene.kind == HEDGE).sum()
+    assert (terraced.scene.kind == BOX).sum() > (leafy.scene.kind == BOX).sum()  # bins and crates on its sidewalk
     assert not np.array_equal(terraced.render(5).left, leafy.render(5).left)
 
 

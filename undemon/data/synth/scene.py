@@ -509,7 +509,8 @@ def _street_sides(b: _Builder, streams: list[np.random.Generator], road: RoadLay
     """The static objects along both sides of a town or residential street (streams 2-11, 14 and 15
     of ``make_scene``): buildings, parked cars or vehicles, poles, trees, then gardens or boxes and walls.
     ``garden_walls``: one stream a side for ``leafy_gardens`` (None: no garden walls); ``terraced``:
-    (right, left), the residential sides built as terraced rows (no gardens in front of them)."""
+    (right, left), the residential sides built as terraced rows, which get a town street's boxes and
+    low walls instead of gardens (on a narrow side some boxes stand partly inside the frontage)."""
     res = road.residential
     for j, (side, curb, parked, walk) in enumerate(((1.0, road.curb_right, parking[0], walks[0]),
                                                    (-1.0, road.curb_left, parking[1], walks[1]))):
