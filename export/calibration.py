@@ -42,7 +42,8 @@ class CalibrationSet:
 
 
 def find_calibration_images(calib_dir: str | os.PathLike[str]) -> list[list[Path]]:
-    """Image files under ``calib_dir`` (recursive), one naturally sorted list per folder.
+    """Image files under ``calib_dir`` (recursive, into linked folders too, each real folder once),
+    one naturally sorted list per folder.
 
     Raises:
         BadInputError: ``calib_dir`` is not a folder or holds no images.
@@ -51,7 +52,13 @@ def find_calibration_images(calib_dir: str | os.PathLike[str]) -> list[list[Path
     if not root.is_dir():
         raise BadInputError(f"{root}: --calib must be a folder of images")
     groups: dict[Path, list[Path]] = {}
-    for dirpath, dirnames, filenames in os.walk(root):
+    seen: set[str] = set()
+    for dirpath, dirnames, filenames in os.walk(root, followlinks=True):
+        real = os.path.realpath(dirpath)
+        if real in seen:  # a folder reached twice through links (or a loop of links): walked once
+            dirnames[:] = []
+            continue
+        seen.add(real)
         dirnames[:] = sorted(d for d in dirnames if not d.startswith(".") and not _ground_truth_folder(d))
         for name in filenames:
             p = Path(dirpath) / name

@@ -234,6 +234,19 @@ def test_without_float_heads_is_less_accurate(trained_model: Path, frames: tuple
     assert good.errors.rel_mean < crude.errors.rel_mean
 
 
+def test_calibration_images_are_found_through_linked_folders(frames: tuple[Path, Path], tmp_path: Path) -> None:
+    """A folder of links to drive folders (as a training mix is made) is searched like the folders
+    themselves, each real folder once, and a loop of links ends."""
+    drive = frames[1] / "sequences" / "00" / "image_2"
+    links = tmp_path / "links"
+    links.mkdir()
+    (links / "drive_a").symlink_to(drive, target_is_directory=True)
+    (links / "drive_b").symlink_to(drive, target_is_directory=True)  # the same folder again
+    (links / "drive_a_loop").symlink_to(links, target_is_directory=True)
+    groups = find_calibration_images(links)
+    assert len(groups) == 1 and [p.name for p in groups[0]] == sorted(p.name for p in drive.iterdir())
+
+
 def test_bad_calibration_input(he_model: Path, tmp_path: Path, frames: tuple[Path, Path]) -> None:
     empty = tmp_path / "empty"
     (empty / "depth_2").mkdir(parents=True)
