@@ -14,7 +14,7 @@ from undemon.cli.synth import PRESET_NAMES
 from undemon.data.synth import make_sequence
 from undemon.data.synth.presets import PRESETS
 from undemon.data.synth.scene import BUILDING, HEDGE, NARROW_SIDEWALK_M, ROOM_M, WALL, RoadLayout
-from undemon.data.synth.sequence import drive_layout
+from undemon.data.synth.sequence import SynthSequence, drive_layout
 
 FRAMES = 30
 LOOKUP_M = 0.15  # the street grid's bilinear look-up on a curve
@@ -27,7 +27,7 @@ def _drive(preset: str, fits: Callable[[RoadLayout], bool]) -> int:
     return next(k for k in range(60) if fits(drive_layout(0, k, FRAMES, preset)))
 
 
-def _frontage_from_curb(seq, side: float) -> np.ndarray:
+def _frontage_from_curb(seq: SynthSequence, side: float) -> np.ndarray:
     """[n] metres from the curb to the nearest corner of each building, hedge or wall beyond the curb on
     ``side`` (the barrier walls standing on the road are not frontage)."""
     scene = seq.scene

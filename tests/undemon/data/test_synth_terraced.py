@@ -11,14 +11,14 @@ from undemon.cli.synth import PRESET_NAMES
 from undemon.data.synth import make_sequence
 from undemon.data.synth.presets import PRESETS
 from undemon.data.synth.scene import BOX, BUILDING, HEDGE, TERRACE_HEIGHT_M, TERRACE_SETBACK_M
-from undemon.data.synth.sequence import drive_layout
+from undemon.data.synth.sequence import SynthSequence, drive_layout
 
 FRAMES = 30
 EDGE_M = 2.6  # a residential sidewalk's outer edge behind the curb (sidewalks 1.4-2.6 m, room for 2.6)
 LOOKUP_M = 0.15  # the street grid's bilinear look-up on a curve
 
 
-def _fronts(seq, side: float) -> np.ndarray:
+def _fronts(seq: SynthSequence, side: float) -> np.ndarray:
     """[n] metres from the curb to the nearest corner of each building on ``side`` (+1 right, -1 left)."""
     scene = seq.scene
     corners = scene.corners[scene.kind == BUILDING]
