@@ -4,7 +4,8 @@
 and the error's ``exit_code``, so users never see a traceback for a bad input or an interrupted
 run. Other cases: OSError exit 1; MemoryError exit 1; a missing module of the train extra (torch,
 onnx, onnxscript: ``undemon-train`` / ``undemon-export`` without ``pip install ".[train]"``)
-names the extra to install, exit 2; any other exception ``error: internal error
+names the extra to install, exit 2; a missing runtime dependency (cv2, numpy, onnxruntime: an
+install without its dependencies) names the package, exit 2; any other exception ``error: internal error
 ...`` exit 1 (``UNDEMON_TRACEBACK=1`` shows the traceback instead). SIGINT (Ctrl-C) and SIGTERM
 both raise ``KeyboardInterrupt`` in the command, so that it stops the same clean way (``with``
 blocks and ``undemon.atomic`` remove partial files; odometry keeps the poses so far); the command
@@ -52,6 +53,8 @@ os.environ.setdefault("OPENCV_LOG_LEVEL", "SILENT")
 
 #: the modules of the ``train`` extra (``pip install ".[train]"``): training and export need them
 TRAIN_EXTRA_MODULES = ("torch", "onnx", "onnxscript")
+#: the modules every install needs (the runtime's own dependencies), with the distribution of each
+RUNTIME_MODULES = {"cv2": "opencv-python-headless", "numpy": "numpy", "onnxruntime": "onnxruntime"}
 
 T = TypeVar("T")
 F = TypeVar("F", bound=Callable[..., Any])
@@ -148,6 +151,9 @@ def run_cli(fn: F) -> F:
             fail("out of memory (try smaller images or fewer threads)", 1)
         except ImportError as exc:
             missing = (exc.name or "").split(".")[0]
+            if missing in RUNTIME_MODULES:
+                fail(f"{missing} cannot be imported, and every undemon install needs it: pip install "
+                     f"{RUNTIME_MODULES[missing]} (or install undemon again with its dependencies)", 2)
             if missing not in TRAIN_EXTRA_MODULES:
                 if os.environ.get("UNDEMON_TRACEBACK"):
                     raise

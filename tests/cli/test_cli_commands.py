@@ -56,6 +56,18 @@ def test_train_and_export_without_torch_name_the_extra(name: str, args: list[str
     assert 'pip install ".[train]" in the undemon checkout' in lines[0] and "internal error" not in lines[0]
 
 
+def test_a_missing_runtime_dependency_is_named_not_reported_as_a_bug(tmp_path: Path) -> None:
+    """Without OpenCV (a dependency of every install) the command says which package to install."""
+    code = ("import sys\nsys.modules['cv2'] = None\nfrom undemon.cli.infer import main\n"
+            "sys.argv[0] = 'undemon-infer'\nmain()\n")
+    proc = subprocess.run([sys.executable, "-c", code, "depth", "img.png"], capture_output=True, text=True,
+                          timeout=120, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: cv2 cannot be imported"), proc.stderr
+    assert "pip install opencv-python-headless" in lines[0] and "internal error" not in lines[0]
+
+
 def _images(folder: Path, n: int) -> Path:
     folder.mkdir()
     rng = np.random.default_rng(0)
