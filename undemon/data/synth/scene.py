@@ -396,17 +396,12 @@ def road_layout(rng: np.random.Generator, cfg: SynthSettings,
         lane_w = float(rng.uniform(*cfg.residential_lane_width))
         lanes = 1
         park_right, park_left = bool(rng.random() < 0.92), bool(rng.random() < 0.85)
-    curb_right = lane_w / 2 + (2.3 if park_right else 0.4)
     far_edge = -(2 * lanes - 0.5) * lane_w
-    curb_left = far_edge - (2.3 if park_left else 0.4)
     crossings = []
     u = rng.uniform(20.0, 80.0)
     while u < u_hi:
         crossings.append(float(u))
         u += rng.uniform(60.0, 160.0)
-    edges = [far_edge]
-    if park_right:
-        edges.append(lane_w / 2)
     lane_lines = tuple(-(j + 0.5) * lane_w for j in range(2 * lanes - 1) if j != lanes - 1)
     sidewalks = float(rng.uniform(*cfg.sidewalk)), float(rng.uniform(*cfg.sidewalk))
     if residential:
@@ -417,9 +412,10 @@ def road_layout(rng: np.random.Generator, cfg: SynthSettings,
     if residential and cfg.narrow_sides:  # drawn after everything else, as ``close``
         narrow = bool(rng.random() < NARROW_SHARE), bool(rng.random() < NARROW_SHARE)
         park_right, park_left = park_right and not narrow[0], park_left and not narrow[1]
-        curb_right, curb_left = lane_w / 2 + (2.3 if park_right else 0.4), far_edge - (2.3 if park_left else 0.4)
-        edges = [far_edge] + ([lane_w / 2] if park_right else [])
         sidewalks = tuple(float(rng.uniform(*NARROW_SIDEWALK_M)) if n else w for n, w in zip(narrow, sidewalks))
+    curb_right = lane_w / 2 + (2.3 if park_right else 0.4)
+    curb_left = far_edge - (2.3 if park_left else 0.4)
+    edges = [far_edge] + ([lane_w / 2] if park_right else [])
     road = RoadLayout(curb_left=curb_left, curb_right=curb_right, centre_line=-(lanes - 0.5) * lane_w,
                       edge_lines=tuple(edges), crossings=tuple(crossings), lane_width=lane_w, lanes=lanes,
                       lane_lines=lane_lines, residential=residential, close_frontage=close, narrow=narrow)
