@@ -1,12 +1,16 @@
-"""Two presets' renders of one drive compared, for presets that change only some streets."""
+"""Two presets' renders of one drive compared, for presets that change only some streets; where a
+street side's frontage stands."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from undemon.data.synth import make_sequence
+from undemon.data.synth.sequence import SynthSequence
 
-__all__ = ["assert_same_drive"]
+__all__ = ["assert_same_drive", "frontage_from_curb", "LOOKUP_M"]
+
+LOOKUP_M = 0.15  # the street grid's bilinear look-up on a curve (metres)
 
 
 def assert_same_drive(preset: str, base: str, index: int, frames: int = 3, height: int = 32,
@@ -25,3 +29,15 @@ def assert_same_drive(preset: str, base: str, index: int, frames: int = 3, heigh
         np.testing.assert_array_equal(ra.right, rb.right)
         np.testing.assert_array_equal(ra.depth, rb.depth)
     return a, b
+
+
+def frontage_from_curb(seq: SynthSequence, side: float, kinds: tuple[int, ...]) -> np.ndarray:
+    """[n] metres from the curb to the nearest corner of each prism of ``kinds`` on ``side`` (+1 right,
+    -1 left) that stands beyond the curb (a barrier wall on the road is not frontage)."""
+    scene = seq.scene
+    corners = scene.corners[np.isin(scene.kind, kinds)]
+    _, v = scene.uv.lookup(corners[..., 0], corners[..., 1])
+    on_side = np.sign(v.mean(axis=1)) == side
+    curb = scene.road.curb_right if side > 0 else -scene.road.curb_left
+    gaps = np.abs(v[on_side]).min(axis=1) - curb
+    return gaps[gaps > -LOOKUP_M]

@@ -8,16 +8,15 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
-from synth_drives import assert_same_drive
+from synth_drives import LOOKUP_M, assert_same_drive, frontage_from_curb
 
 from undemon.cli.synth import PRESET_NAMES
 from undemon.data.synth import make_sequence
 from undemon.data.synth.presets import PRESETS
 from undemon.data.synth.scene import BUILDING, HEDGE, NARROW_SIDEWALK_M, ROOM_M, WALL, RoadLayout
-from undemon.data.synth.sequence import SynthSequence, drive_layout
+from undemon.data.synth.sequence import drive_layout
 
 FRAMES = 30
-LOOKUP_M = 0.15  # the street grid's bilinear look-up on a curve
 WALL_M = 0.4     # the thickest garden wall, whose back stands at the sidewalk's outer edge
 FRONTAGE = (BUILDING, HEDGE, WALL)
 
@@ -25,18 +24,6 @@ FRONTAGE = (BUILDING, HEDGE, WALL)
 def _drive(preset: str, fits: Callable[[RoadLayout], bool]) -> int:
     """The first drive (seed 0) of ``preset`` whose road layout ``fits``."""
     return next(k for k in range(60) if fits(drive_layout(0, k, FRAMES, preset)))
-
-
-def _frontage_from_curb(seq: SynthSequence, side: float) -> np.ndarray:
-    """[n] metres from the curb to the nearest corner of each building, hedge or wall beyond the curb on
-    ``side`` (the barrier walls standing on the road are not frontage)."""
-    scene = seq.scene
-    corners = scene.corners[np.isin(scene.kind, FRONTAGE)]
-    _, v = scene.uv.lookup(corners[..., 0], corners[..., 1])
-    on_side = np.sign(v.mean(axis=1)) == side
-    curb = scene.road.curb_right if side > 0 else -scene.road.curb_left
-    gaps = np.abs(v[on_side]).min(axis=1) - curb
-    return gaps[gaps > -LOOKUP_M]
 
 
 def test_the_narrow_presets_are_the_terraced_presets_streams() -> None:
@@ -66,7 +53,7 @@ def test_the_frontage_of_a_narrow_side_stands_at_its_sidewalk() -> None:
     k = _drive("train-narrow", lambda lay: lay.residential and lay.narrow[0] != lay.narrow[1])
     seq = make_sequence(0, k, FRAMES, 48, 160, preset="train-narrow", photos=False)
     for side, narrow in zip((1.0, -1.0), seq.scene.road.narrow):
-        gaps = _frontage_from_curb(seq, side)
+        gaps = frontage_from_curb(seq, side, FRONTAGE)
         if narrow:  # nothing on the sidewalk, and the frontage right behind it
             assert NARROW_SIDEWALK_M[0] - WALL_M - LOOKUP_M <= gaps.min() <= NARROW_SIDEWALK_M[1] + LOOKUP_M
         else:

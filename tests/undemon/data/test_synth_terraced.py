@@ -5,27 +5,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from synth_drives import assert_same_drive
+from synth_drives import LOOKUP_M, assert_same_drive, frontage_from_curb
 
 from undemon.cli.synth import PRESET_NAMES
 from undemon.data.synth import make_sequence
 from undemon.data.synth.presets import PRESETS
 from undemon.data.synth.scene import BOX, BUILDING, HEDGE, TERRACE_HEIGHT_M, TERRACE_SETBACK_M
-from undemon.data.synth.sequence import SynthSequence, drive_layout
+from undemon.data.synth.sequence import drive_layout
 
 FRAMES = 30
 EDGE_M = 2.6  # a residential sidewalk's outer edge behind the curb (sidewalks 1.4-2.6 m, room for 2.6)
-LOOKUP_M = 0.15  # the street grid's bilinear look-up on a curve
-
-
-def _fronts(seq: SynthSequence, side: float) -> np.ndarray:
-    """[n] metres from the curb to the nearest corner of each building on ``side`` (+1 right, -1 left)."""
-    scene = seq.scene
-    corners = scene.corners[scene.kind == BUILDING]
-    _, v = scene.uv.lookup(corners[..., 0], corners[..., 1])
-    on_side = np.sign(v.mean(axis=1)) == side
-    curb = scene.road.curb_right if side > 0 else -scene.road.curb_left
-    return np.abs(v[on_side]).min(axis=1) - curb
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +37,7 @@ def test_a_terraced_side_stands_at_the_sidewalk_and_the_other_sides_stay(pairs) 
     rows = kept = 0
     for terraced, leafy in pairs:
         for side in (1.0, -1.0):
-            near, far = _fronts(terraced, side), _fronts(leafy, side)
+            near, far = (frontage_from_curb(seq, side, (BUILDING,)) for seq in (terraced, leafy))
             assert far.min() >= EDGE_M + 1.5 - LOOKUP_M  # front gardens of 1.5 m or more
             if near.max() <= EDGE_M + TERRACE_SETBACK_M[1] + LOOKUP_M:  # a row
                 assert near.min() >= EDGE_M + TERRACE_SETBACK_M[0] - LOOKUP_M and len(near) >= 3
