@@ -15,8 +15,8 @@ __all__ = ["main", "PRESET_NAMES"]
 # The presets of undemon.data.synth.presets.PRESETS, named here so that --help needs no numpy.
 PRESET_NAMES = ["train", "heldout", "heldout-wide", "train-close", "heldout-close", "train-tall", "heldout-tall",
                 "train-leafy", "heldout-leafy", "train-terraced", "heldout-terraced", "train-narrow",
-                "heldout-narrow", "city", "heldout-city", "road", "heldout-road", "traffic", "heldout-traffic",
-                "kitti-mix", "heldout-kitti-mix"]
+                "heldout-narrow", "train-lanes", "heldout-lanes", "city", "heldout-city", "road", "heldout-road",
+                "traffic", "heldout-traffic", "kitti-mix", "heldout-kitti-mix"]
 
 _HELP = """Render synthetic rectified stereo drives with exact ground truth into OUT_DIR.
 
@@ -63,6 +63,13 @@ Presets (--preset):
                 right behind it, no street trees; drive i is train-terraced's drive i where
                 neither side is narrow.
   heldout-narrow heldout-terraced, built as train-narrow.
+  train-lanes   train-narrow with 35% of its residential streets drawn as a one-lane lane
+                (3.2-4.4 m, no painted lines, the camera on its centre, parked cars on the
+                right of some): rows of garages with their doors, board fences 1.6-2.4 m
+                high (a house behind some), tall hedges with a tree behind, houses flush
+                with a sidewalk of 0.6-1.2 m; drive i is train-narrow's drive i where its
+                street is not a lane.
+  heldout-lanes heldout-narrow, built as train-lanes.
   city          2-3 lanes a direction, shop fronts 0-0.6 m behind the sidewalk (10-30 m high,
                 windows, awnings), traffic lights at the crossings, street lights, pedestrians
                 and cyclists, moving traffic, parked vans, box trucks, buses and trailers;

@@ -175,8 +175,10 @@ def _damped(t: np.ndarray, t0: np.ndarray, amp: np.ndarray, freq: float = 1.5, d
 
 
 def make_trajectory(rng: np.random.Generator, street: StreetPath, frames: int,
-                    settings: SynthSettings | str = "train", lane_width: float = 3.5, lanes: int = 1) -> Trajectory:
-    """Left-camera poses of ``frames`` frames at 10 Hz driving along ``street`` from u = 0."""
+                    settings: SynthSettings | str = "train", lane_width: float = 3.5, lanes: int = 1,
+                    lane_changes: bool = True) -> Trajectory:
+    """Left-camera poses of ``frames`` frames at 10 Hz driving along ``street`` from u = 0;
+    ``lane_changes=False``: the camera keeps to its lane (a one-lane road)."""
     cfg = get_preset(settings)
     dt = 1.0 / FRAME_RATE_HZ
     duration = (frames - 1) * dt
@@ -202,7 +204,8 @@ def make_trajectory(rng: np.random.Generator, street: StreetPath, frames: int,
     u = u_fine[::sub]
     speed = v_fine[::sub]
     times = np.arange(frames) * dt
-    lane_u, lane_v = _lanes(lane_rng, float(street.u[-1]), lane_width, lanes, cfg.lane_change_probability)
+    lane_u, lane_v = _lanes(lane_rng, float(street.u[-1]), lane_width, lanes,
+                            cfg.lane_change_probability if lane_changes else 0.0)
     # The path's world positions and headings, sampled along u.
     path_xz = street.to_world(lane_u, lane_v)
     d = np.gradient(path_xz, lane_u, axis=0)

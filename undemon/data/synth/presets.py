@@ -107,6 +107,7 @@ class SynthSettings:
     leafy_gardens: bool = False                  # tall hedges in every residential street, half behind low walls
     terraced_rows: bool = False                  # sides of residential streets built up as rows at the sidewalk
     narrow_sides: bool = False                   # sides of residential streets without parking, a narrow sidewalk
+    single_lanes: bool = False                   # residential streets drawn as one-lane lanes (see synth.lanes)
     street_type: str = "street"                  # one of STREET_TYPES
     traffic: float = 0.0                         # moving vehicles per 100 m of lane (0: a static street)
     lead_probability: float = 0.0                # drives with a car 5-40 m ahead in the camera's lane
@@ -143,6 +144,11 @@ PRESETS: dict[str, SynthSettings] = {
                                   leafy_gardens=True, terraced_rows=True, narrow_sides=True),
     "heldout-narrow": SynthSettings(name="heldout-narrow", stream=1, close_frontage_probability=0.5,
                                     tall_hedges=True, leafy_gardens=True, terraced_rows=True, narrow_sides=True),
+    "train-lanes": SynthSettings(name="train-lanes", stream=0, close_frontage_probability=0.5, tall_hedges=True,
+                                 leafy_gardens=True, terraced_rows=True, narrow_sides=True, single_lanes=True),
+    "heldout-lanes": SynthSettings(name="heldout-lanes", stream=1, close_frontage_probability=0.5,
+                                   tall_hedges=True, leafy_gardens=True, terraced_rows=True, narrow_sides=True,
+                                   single_lanes=True),
 }
 _TRAFFIC = dict(traffic=1.0, lead_probability=0.7, large_share=0.3, lane_change_probability=0.15)
 _CITY = dict(street_type="city", lanes_per_side=(2, 3), lane_width=(3.0, 3.5), sidewalk=(2.5, 5.0),

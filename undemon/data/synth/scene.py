@@ -53,6 +53,7 @@ from undemon.data.synth.kinds import (
     WALL,
     WHEEL,
 )
+from undemon.data.synth.lanes import LANE_PARKING, LANE_SHARE, LANE_SIDEWALK_M, LANE_WIDTH_M, lane_frontage
 from undemon.data.synth.path import StreetPath, Trajectory
 from undemon.data.synth.presets import SynthSettings, get_preset
 from undemon.data.synth.rig import CAMERA_HEIGHT_M
@@ -384,7 +385,8 @@ def road_layout(rng: np.random.Generator, cfg: SynthSettings,
 
     A residential street (``cfg.residential_probability``) has one narrow lane a direction and
     parking on both sides (mostly), like KITTI's residential drives; a share of them
-    (``cfg.close_frontage_probability``) has its houses and garden trees close to the sidewalk.
+    (``cfg.close_frontage_probability``) has its houses and garden trees close to the sidewalk; a
+    ``cfg.single_lanes`` preset draws ``LANE_SHARE`` of them as one-lane lanes (``synth.lanes``).
     """
     if cfg.street_type != "street":
         return _other_layout(rng, cfg, u_hi)
@@ -413,12 +415,19 @@ def road_layout(rng: np.random.Generator, cfg: SynthSettings,
         narrow = bool(rng.random() < NARROW_SHARE), bool(rng.random() < NARROW_SHARE)
         park_right, park_left = park_right and not narrow[0], park_left and not narrow[1]
         sidewalks = tuple(float(rng.uniform(*NARROW_SIDEWALK_M)) if n else w for n, w in zip(narrow, sidewalks))
+    single = residential and cfg.single_lanes and bool(rng.random() < LANE_SHARE)  # drawn last, as ``close``
+    if single:
+        lane_w, narrow, crossings = float(rng.uniform(*LANE_WIDTH_M)), (True, True), []
+        park_right, park_left = bool(rng.random() < LANE_PARKING), False
+        sidewalks = float(rng.uniform(*LANE_SIDEWALK_M)), float(rng.uniform(*LANE_SIDEWALK_M))
+        far_edge, lane_lines = -lane_w / 2, ()
     curb_right = lane_w / 2 + (2.3 if park_right else 0.4)
     curb_left = far_edge - (2.3 if park_left else 0.4)
-    edges = [far_edge] + ([lane_w / 2] if park_right else [])
-    road = RoadLayout(curb_left=curb_left, curb_right=curb_right, centre_line=-(lanes - 0.5) * lane_w,
-                      edge_lines=tuple(edges), crossings=tuple(crossings), lane_width=lane_w, lanes=lanes,
-                      lane_lines=lane_lines, residential=residential, close_frontage=close, narrow=narrow)
+    edges = () if single else (far_edge, *([lane_w / 2] if park_right else []))
+    road = RoadLayout(curb_left=curb_left, curb_right=curb_right,
+                      centre_line=None if single else -(lanes - 0.5) * lane_w, edge_lines=edges,
+                      crossings=tuple(crossings), lane_width=lane_w, lanes=lanes, lane_lines=lane_lines,
+                      residential=residential, close_frontage=close, narrow=narrow, single_lane=single)
     return road, park_right, park_left, sidewalks[0], sidewalks[1]
 
 
@@ -506,10 +515,16 @@ def _street_sides(b: _Builder, streams: list[np.random.Generator], road: RoadLay
     of ``make_scene``): buildings, parked cars or vehicles, poles, trees, then gardens or boxes and walls.
     ``garden_walls``: one stream a side for ``leafy_gardens`` (None: no garden walls); ``terraced``:
     (right, left), the residential sides built as terraced rows, which get a town street's boxes and
-    low walls instead of gardens (on a narrow side some boxes stand partly inside the frontage)."""
+    low walls instead of gardens (on a narrow side some boxes stand partly inside the frontage). A
+    one-lane lane's sides get ``lane_frontage`` and, on the right, parked cars only."""
     res = road.residential
     for j, (side, curb, parked, walk) in enumerate(((1.0, road.curb_right, parking[0], walks[0]),
                                                    (-1.0, road.curb_left, parking[1], walks[1]))):
+        if road.single_lane:  # a lane: its frontage (streams 2 and 7), the parked cars
+            lane_frontage(b, streams[2 + 5 * j], side, abs(curb) + walk, u_lo, u_hi, y_ground, leaf)
+            if parked:
+                _parked_cars(b, streams[3 + 5 * j], side, curb, u_lo, u_hi, y_ground, dense=True)
+            continue
         row, room = res and terraced[j], 0.0 if road.narrow[j] else ROOM_M
         _buildings(b, streams[2 + 5 * j], side, curb, u_lo, u_hi, y_ground, cfg, names, walk, res,
                    road.close_frontage, row, room)

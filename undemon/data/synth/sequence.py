@@ -143,7 +143,7 @@ def make_sequence(seed: int, index: int, frames: int, height: int, width: int, s
     street = make_street(street_rng, length_ahead=length + 10.0, max_curvature=cfg.max_curvature)
     layout = road_layout(layout_rng, cfg, length)
     trajectory = make_trajectory(path_rng, street, frames, cfg, lane_width=layout[0].lane_width,
-                                 lanes=layout[0].lanes)
+                                 lanes=layout[0].lanes, lane_changes=not layout[0].single_lane)
     scene = make_scene(scene_rng, street, u_hi=length, texture_seed=texture_seed, settings=cfg,
                        trajectory=trajectory, photos=photos, layout=layout)
     camera = synth_camera(width, height)

@@ -162,8 +162,10 @@ def _asphalt(x: np.ndarray, z: np.ndarray, u: np.ndarray, v: np.ndarray, fp_u: n
 def _paint_coverage(u: np.ndarray, v: np.ndarray, fp_u: np.ndarray, fp_v: np.ndarray,
                     road: RoadLayout) -> np.ndarray:
     """[n] coverage in [0, 1] of the road markings: centre, edge and lane lines, zebra crossings."""
-    paint = _box_coverage(v, road.centre_line - 0.06, road.centre_line + 0.06, fp_v) * pulse_coverage(
-        u, 9.0, 0.0, 3.0, fp_u)
+    paint = np.zeros(v.shape, _F32)
+    if road.centre_line is not None:
+        paint = _box_coverage(v, road.centre_line - 0.06, road.centre_line + 0.06, fp_v) * pulse_coverage(
+            u, 9.0, 0.0, 3.0, fp_u)
     for line in road.edge_lines:
         paint = np.maximum(paint, _box_coverage(v, line - 0.075, line + 0.075, fp_v))
     for line in road.lane_lines:

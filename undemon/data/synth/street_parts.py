@@ -32,7 +32,7 @@ class RoadLayout:
 
     curb_left: float
     curb_right: float
-    centre_line: float = -1.75
+    centre_line: float | None = -1.75  # None: no centre line (a one-lane lane)
     edge_lines: tuple[float, ...] = ()
     crossings: tuple[float, ...] = ()  # u of the start of each 4 m zebra crossing
     lane_width: float = 3.5
@@ -43,6 +43,7 @@ class RoadLayout:
     residential: bool = False          # a narrow street of houses, front gardens, hedges and trees
     close_frontage: bool = False       # residential, with the houses and garden trees close to the sidewalk
     narrow: tuple[bool, bool] = (False, False)  # (right, left) residential sides: no parking, a narrow sidewalk
+    single_lane: bool = False          # residential: one lane between garages, fences and hedges (``lanes``)
     asphalt: tuple[float, float, float] = (0.30, 0.30, 0.31)  # mean albedo of the road surface
     rural: bool = False                # a country road: grass verge and fields beyond the shoulders
 
