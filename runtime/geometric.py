@@ -6,8 +6,12 @@ each corner lifted to 3D with frame t's metric depth (the depth network's dispar
 by ``undemon.disparity``; points beyond ``max_depth_m`` are left out, since the far field's
 depth is the least sure); the step T_{t->t+1} from ``cv2.solvePnPRansac`` refined on its inliers
 (``cv2.solvePnPRefineLM``), then its translation solved again with that rotation, each inlier
-weighted by its disparity squared (near points trusted more). The scale is the depth's alone
-(metres), nothing is fitted. Frames wider than 1.5 x ``track_width_px`` are tracked shrunk.
+weighted by its disparity squared (near points trusted more); then the rotation refined together
+with the depths of every corner that motion reprojects within the RANSAC threshold, the far ones
+too, the network's disparity a prior of sigma ``depth_prior_sigma`` (``undemon.runtime.depth_prior_step``),
+and the translation solved again with it, as before. The scale is the depth's alone (metres),
+nothing is fitted. Frames wider than 1.5 x
+``track_width_px`` are tracked shrunk.
 
 Where the geometry cannot measure a step (too few tracked corners with a depth, or too few
 inliers: textureless or blurred frames) the pose network's step is used instead (``fallback``
@@ -31,6 +35,7 @@ from undemon.camera import Camera
 from undemon.disparity import depth_from_disparity_fraction
 from undemon.errors import BadInputError, ModelError
 from undemon.preprocess import to_rgb8
+from undemon.runtime.depth_prior_step import refine_with_depth_priors
 from undemon.runtime.odometry import PoseSource, check_frame_count, check_frame_size
 from undemon.runtime.transforms import invert_transform
 from undemon.snippet import source_indices
@@ -61,6 +66,9 @@ class GeometricSettings:
     ransac_iterations: int = 50
     min_inliers: int = 30
     disparity_weight: float = 2.0  # the translation again (R kept), each inlier weighted by its disparity ** this
+    depth_prior_sigma: float = 0.039  # > 0: the rotation refined with the corners' depths, their disparity's
+                                      # sigma (fraction of the image width; 10 px at 256 px wide)
+    depth_prior_iterations: int = 8
 
 
 @dataclass(frozen=True)
@@ -121,18 +129,13 @@ def sample_depth(disparity: np.ndarray, points: np.ndarray, camera: Camera, base
 
 
 def solve_step(p0: np.ndarray, p1: np.ndarray, z: np.ndarray, K: np.ndarray, settings: GeometricSettings,
-               ransac_px: float, baseline_m: float) -> StepResult:
+               ransac_px: float, baseline_m: float, width_px: int | None = None) -> StepResult:
     """T_{t->t+1} from corners ``p0`` [N, 2] of frame t with depths ``z`` [N] (m) seen at ``p1`` [N, 2]
-    in frame t+1 (pixels of the camera ``K`` [3, 3]); ``ransac_px``: the inlier threshold in those pixels."""
-    far = settings.max_depth_m
-    if settings.min_disparity_px > 0:  # the far field: a depth whose disparity is a pixel or two is the least sure
-        far = min(far, K[0, 0] * baseline_m / settings.min_disparity_px)
-    with np.errstate(invalid="ignore"):
-        ok = np.isfinite(z) & (z > settings.min_depth_m) & (z < far)
+    in frame t+1 (pixels of the camera ``K`` [3, 3]); ``ransac_px``: the inlier threshold in those pixels;
+    ``width_px``: the frame's width, for the rotation refined with the depths (None: PnP's step as it is)."""
+    ok, obj = _lifted(p0, z, K, settings, baseline_m)
     if ok.sum() < settings.min_inliers:
         return StepResult(None, int(ok.sum()), "corners")
-    zs = z[ok].astype(np.float64)
-    obj = np.stack([(p0[ok, 0] - K[0, 2]) / K[0, 0] * zs, (p0[ok, 1] - K[1, 2]) / K[1, 1] * zs, zs], axis=1)
     img = p1[ok].astype(np.float64)
     found, rvec, tvec, inl = cv2.solvePnPRansac(obj, img, K, None, iterationsCount=settings.ransac_iterations,
                                                 reprojectionError=ransac_px, confidence=0.999, flags=cv2.SOLVEPNP_EPNP)
@@ -147,7 +150,60 @@ def solve_step(p0: np.ndarray, p1: np.ndarray, z: np.ndarray, K: np.ndarray, set
         T[:3, 3] = translation_given_rotation(obj[idx], img[idx], K, T[:3, :3], settings.disparity_weight)
     if not np.isfinite(T).all():
         return StepResult(None, len(idx), "inliers")
-    return StepResult(T, len(idx))
+    step = StepResult(T, len(idx))
+    if width_px and settings.depth_prior_sigma > 0:
+        return _with_refined_rotation(step, p0, p1, z, K, settings, ransac_px, baseline_m, width_px)
+    return step
+
+
+def _lifted(p0: np.ndarray, z: np.ndarray, K: np.ndarray, settings: GeometricSettings,
+            baseline_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """(mask [N] of the corners PnP takes, their points [M, 3] in camera t, m): a depth in
+    ``min_depth_m``..``max_depth_m`` and a disparity of at least ``min_disparity_px``."""
+    far = settings.max_depth_m
+    if settings.min_disparity_px > 0:  # the far field: a depth whose disparity is a pixel or two is the least sure
+        far = min(far, K[0, 0] * baseline_m / settings.min_disparity_px)
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(z) & (z > settings.min_depth_m) & (z < far)
+    zs = z[ok].astype(np.float64)
+    return ok, np.stack([(p0[ok, 0] - K[0, 2]) / K[0, 0] * zs, (p0[ok, 1] - K[1, 2]) / K[1, 1] * zs, zs], axis=1)
+
+
+def _reprojection_px(T: np.ndarray, rays: np.ndarray, rho: np.ndarray, p1: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """[N] px from ``p1`` [N, 2] to where T moves the corners of normalised ``rays`` [N, 3] at inverse
+    depths ``rho`` [N] (1/m)."""
+    q = rays @ T[:3, :3].T + rho[:, None] * T[:3, 3]
+    seen = q[:, :2] / np.maximum(q[:, 2:], 1e-6) * K[[0, 1], [0, 1]] + K[[0, 1], [2, 2]]
+    return np.linalg.norm(seen - p1, axis=1)
+
+
+def _with_refined_rotation(step: StepResult, p0: np.ndarray, p1: np.ndarray, z: np.ndarray, K: np.ndarray,
+                           settings: GeometricSettings, ransac_px: float, baseline_m: float,
+                           width_px: int) -> StepResult:
+    """``step`` with the rotation of ``refine_with_depth_priors`` over every corner (the far ones too) that
+    its motion reprojects within ``ransac_px`` at its depth (Huber from ``ransac_px``), and the translation
+    solved again with that rotation from the depths of PnP's corners it reprojects within 2 x ``ransac_px``
+    (disparity-weighted). The refinement's own translation is not kept: fitted against depths
+    triangulated from one short step, its scale comes out long. ``step`` itself where too few corners
+    are left or the result is not finite."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        has_depth = np.isfinite(z) & (z > settings.min_depth_m)
+        rho0 = np.where(has_depth, 1.0 / np.where(has_depth, z, 1.0), 0.0).astype(np.float64)
+    rays = np.stack([(p0[:, 0] - K[0, 2]) / K[0, 0], (p0[:, 1] - K[1, 2]) / K[1, 1], np.ones(len(p0))], 1)
+    use = has_depth & (_reprojection_px(step.T, rays, rho0, p1, K) < ransac_px)
+    if use.sum() < settings.min_inliers:
+        return step
+    sigma_rho = settings.depth_prior_sigma * width_px / (K[0, 0] * baseline_m)  # 1/m
+    refined = refine_with_depth_priors(step.T, p0[use].astype(np.float64), p1[use].astype(np.float64), rho0[use], K,
+                                       np.full(int(use.sum()), sigma_rho), ransac_px, settings.depth_prior_iterations)
+    ok, obj = _lifted(p0, z, K, settings, baseline_m)
+    near = _reprojection_px(refined, rays[ok], rho0[ok], p1[ok], K) < 2 * ransac_px
+    if near.sum() < settings.min_inliers or not np.isfinite(refined).all():
+        return step
+    T = refined.copy()
+    T[:3, 3] = translation_given_rotation(obj[near], p1[ok][near].astype(np.float64), K, T[:3, :3],
+                                          settings.disparity_weight)
+    return StepResult(T, step.inliers) if np.isfinite(T).all() else step
 
 
 def translation_given_rotation(obj: np.ndarray, img: np.ndarray, K: np.ndarray, R: np.ndarray,
@@ -250,7 +306,8 @@ class GeometricOdometry:
             self.counts["corners"] += 1
             return None
         z = sample_depth(disparity, p0, camera, baseline)
-        step = solve_step(p0, p1, z, camera.matrix, self.settings, self.settings.ransac_px * factor, baseline)
+        step = solve_step(p0, p1, z, camera.matrix, self.settings, self.settings.ransac_px * factor, baseline,
+                          camera.width)
         self.counts[step.reason or "geometric"] += 1
         return step.T
 
