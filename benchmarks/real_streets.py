@@ -23,7 +23,8 @@ tune on it) and writes one output folder:
 
 Usage:
     python benchmarks/real_streets.py --data REAL_KITTI [--model DIR] [--out FOLDER]
-        [--precision fp32] [--backend auto] [--row-mean TRAIN.npz] [--constant-depth M] [--synth ROOT]
+        [--precision fp32] [--backend auto] [--mirror-average] [--row-mean TRAIN.npz] [--constant-depth M]
+        [--synth ROOT]
 Writes OUT/frame_NNNNNN.png (image | LiDAR | prediction | error), OUT/stereo_colour.png,
 OUT/stereo_grey.png, OUT/drive_trajectory.png, OUT/summary.md, OUT/figures.json and
 OUT/run-YYYY-MM-DD-HHMM.txt (the raw stdout with the machine and the command). OUT defaults to
@@ -590,6 +591,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--precision", choices=precision.CHOICES, default="fp32",
                     help="arithmetic [fp32: figures that compare across CPUs]")
     ap.add_argument("--backend", choices=backend_names.CHOICES, default="auto")
+    ap.add_argument("--mirror-average", action="store_true",
+                    help="the depth network also on the mirrored input, the two maps averaged (as undemon-infer)")
     ap.add_argument("--row-mean", type=Path, default=None,
                     help="row-mean baseline .npz of benchmarks/row_mean_baseline.py [fitted on a synthetic drive]")
     ap.add_argument("--constant-depth", type=float, default=None,
@@ -637,7 +640,8 @@ def measure(args: argparse.Namespace, work: Path) -> dict:
     from undemon.runtime.bundle import default_model_dir
 
     t0 = time.perf_counter()
-    model = Model.load(args.model, backend=args.backend, precision=args.precision)
+    model = Model.load(args.model, backend=args.backend, precision=args.precision,
+                       mirror_average=args.mirror_average)
     res: dict = {"seconds": {"model_load": time.perf_counter() - t0}, "backend": model.describe()}
     frames = load_object_frames(args.data / "object_training")
     preds, res["seconds"]["object_frames"] = predict_all(model, frames)
@@ -659,7 +663,8 @@ def measure(args: argparse.Namespace, work: Path) -> dict:
         folder = args.model or default_model_dir()
         pose_model = model
         if args.precision == "int8" and not (folder / INT8_FILES["pose"]).is_file():
-            pose_model = Model.load(args.model, backend=args.backend, precision="fp32")
+            pose_model = Model.load(args.model, backend=args.backend, precision="fp32",
+                                    mirror_average=args.mirror_average)
             res["pose_precision_note"] = f"no {INT8_FILES['pose']}: the drive's pose network runs fp32"
         res["drive"] = run_drive(pose_model, args.data / "odometry_grey_0x")
         res["backend"] = "\n".join(dict.fromkeys((model.describe() + "\n" + pose_model.describe()).splitlines()))
@@ -677,6 +682,7 @@ def report(args: argparse.Namespace, res: dict, command: str, stamp: str) -> lis
              f"{frames[0].name}-{frames[-1].name}, KITTI stereo 2012 pair 000070, a 51-frame KITTI odometry grey drive)",
              f"machine: {cpu_model_name()} (lscpu model name)", f"networks: {res['backend']}".replace("\n", "; "),
              f"precision asked: {args.precision}, backend asked: {args.backend}"
+             + (", the depth network's maps mirror-averaged" if args.mirror_average else "")
              + (f" ({res['pose_precision_note']})" if "pose_precision_note" in res else ""),
              "seconds: " + ", ".join(f"{k} {v:.1f}" for k, v in res["seconds"].items()),
              f"baselines: row mean = {b['row_mean']}; constant = {b['constant_m']:.2f} m ({b['constant']})"
