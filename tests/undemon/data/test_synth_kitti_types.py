@@ -36,7 +36,8 @@ def test_new_presets_render_and_are_deterministic(preset: str) -> None:
 
 
 def test_held_out_twins_draw_other_scenes_for_every_seed() -> None:
-    variants = ("-close", "-tall", "-leafy", "-terraced", "-narrow")  # the only presets that share their base's streams
+    # the only presets that share their base's streams
+    variants = ("-close", "-tall", "-leafy", "-terraced", "-narrow", "-lanes")
     streams = [cfg.stream for name, cfg in PRESETS.items() if not name.endswith(variants)]
     assert len(streams) == len(set(streams))  # every other preset salts its own
     for train, held in TWINS.items():

@@ -174,6 +174,16 @@ def _damped(t: np.ndarray, t0: np.ndarray, amp: np.ndarray, freq: float = 1.5, d
     return (np.where(on, amp[None, :] * np.exp(-decay * dt) * np.sin(2 * np.pi * freq * dt), 0.0)).sum(axis=1)
 
 
+def _bump_positions(rng: np.random.Generator, u_max: float, cfg: SynthSettings) -> np.ndarray:
+    """[B] arc lengths (m) of the road's bumps up to ``u_max``, ``cfg.bump_spacing`` apart."""
+    bumps = []
+    b = rng.uniform(*cfg.bump_spacing) * 0.5
+    while b < u_max:
+        bumps.append(b)
+        b += rng.uniform(*cfg.bump_spacing)
+    return np.array(bumps)
+
+
 def make_trajectory(rng: np.random.Generator, street: StreetPath, frames: int,
                     settings: SynthSettings | str = "train", lane_width: float = 3.5, lanes: int = 1,
                     lane_changes: bool = True) -> Trajectory:
@@ -213,12 +223,7 @@ def make_trajectory(rng: np.random.Generator, street: StreetPath, frames: int,
     xz = np.stack([np.interp(u, lane_u, path_xz[:, 0]), np.interp(u, lane_u, path_xz[:, 1])], axis=1)
     heading = np.interp(u, lane_u, path_h)
     # Bumps: damped pitch / roll / heave oscillations starting when the camera reaches them.
-    bumps = []
-    b = bump_rng.uniform(*cfg.bump_spacing) * 0.5
-    while b < float(street.u[-1]):
-        bumps.append(b)
-        b += bump_rng.uniform(*cfg.bump_spacing)
-    bumps = np.array(bumps)
+    bumps = _bump_positions(bump_rng, float(street.u[-1]), cfg)
     n_b = bumps.size
     pitch_amp = np.deg2rad(cfg.max_pitch_deg) * bump_rng.uniform(0.3, 1.0, n_b) * bump_rng.choice([-1.0, 1.0], n_b)
     roll_amp = np.deg2rad(cfg.max_roll_deg) * bump_rng.uniform(0.2, 1.0, n_b) * bump_rng.choice([-1.0, 1.0], n_b)
