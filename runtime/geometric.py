@@ -8,10 +8,10 @@ depth is the least sure); the step T_{t->t+1} from ``cv2.solvePnPRansac`` refine
 (``cv2.solvePnPRefineLM``), then its translation solved again with that rotation, each inlier
 weighted by its disparity squared (near points trusted more); then the rotation refined together
 with the depths of every corner that motion reprojects within the RANSAC threshold, the far ones
-too, the network's disparity a prior of sigma ``depth_prior_sigma`` (``undemon.runtime.depth_prior_step``),
-and the translation solved again with it, as before. The scale is the depth's alone (metres),
-nothing is fitted. Frames wider than 1.5 x
-``track_width_px`` are tracked shrunk.
+too, the network's disparity a prior of sigma ``depth_prior_sigma``
+(``undemon.runtime.depth_prior_step``), and the translation solved again with it, as before. The
+scale is the depth's alone (metres), nothing is fitted. Frames wider than 1.5 x ``track_width_px``
+are tracked shrunk.
 
 Where the geometry cannot measure a step (too few tracked corners with a depth, or too few
 inliers: textureless or blurred frames) the pose network's step is used instead (``fallback``
