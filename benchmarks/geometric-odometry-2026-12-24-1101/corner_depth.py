@@ -2,7 +2,7 @@
 depth (both sampled bilinearly at the corners) by the true depth, on every third frame of heldout drives 00
 and 01 (runtime/geometric.py's tracking and sampling; the bundled model, OpenVINO int8).
 
-    python corner_depth.py DATA_DIR > corner_depth-DATE-HHMM.txt
+    python corner_depth.py DATA_DIR [MODEL_DIR] > corner_depth-DATE-HHMM.txt   (MODEL_DIR: another model folder)
 """
 import sys
 from pathlib import Path
@@ -20,7 +20,7 @@ from undemon.runtime.geometric import GeometricSettings, grey8, sample_depth, tr
 
 def main() -> None:
     data = Path(sys.argv[1])
-    bundle = ModelBundle.load(None, need=("disp",))
+    bundle = ModelBundle.load(Path(sys.argv[2]) if len(sys.argv) > 2 else None, need=("disp",))
     depth, baseline, settings = DepthEstimator(bundle), bundle.disp.metadata.baseline_m, GeometricSettings()
     pairs = []
     for name in ("00", "01"):
