@@ -152,7 +152,7 @@ def solve_step(p0: np.ndarray, p1: np.ndarray, z: np.ndarray, K: np.ndarray, set
         return StepResult(None, len(idx), "inliers")
     step = StepResult(T, len(idx))
     if width_px and settings.depth_prior_sigma > 0:
-        return _with_refined_rotation(step, p0, p1, z, K, settings, ransac_px, baseline_m, width_px)
+        return _with_refined_rotation(step, p0, p1, z, (ok, obj), K, settings, ransac_px, baseline_m, width_px)
     return step
 
 
@@ -177,15 +177,15 @@ def _reprojection_px(T: np.ndarray, rays: np.ndarray, rho: np.ndarray, p1: np.nd
     return np.linalg.norm(seen - p1, axis=1)
 
 
-def _with_refined_rotation(step: StepResult, p0: np.ndarray, p1: np.ndarray, z: np.ndarray, K: np.ndarray,
-                           settings: GeometricSettings, ransac_px: float, baseline_m: float,
-                           width_px: int) -> StepResult:
+def _with_refined_rotation(step: StepResult, p0: np.ndarray, p1: np.ndarray, z: np.ndarray,
+                           lifted: tuple[np.ndarray, np.ndarray], K: np.ndarray, settings: GeometricSettings,
+                           ransac_px: float, baseline_m: float, width_px: int) -> StepResult:
     """``step`` with the rotation of ``refine_with_depth_priors`` over every corner (the far ones too) that
     its motion reprojects within ``ransac_px`` at its depth (Huber from ``ransac_px``), and the translation
-    solved again with that rotation from the depths of PnP's corners it reprojects within 2 x ``ransac_px``
-    (disparity-weighted). The refinement's own translation is not kept: fitted against depths
-    triangulated from one short step, its scale comes out long. ``step`` itself where too few corners
-    are left or the result is not finite."""
+    solved again with that rotation from the depths of PnP's corners (``lifted``: ``_lifted``'s mask and
+    points) it reprojects within 2 x ``ransac_px`` (disparity-weighted). The refinement's own translation
+    is not kept: fitted against depths triangulated from one short step, its scale comes out long.
+    ``step`` itself where too few corners are left or the result is not finite."""
     with np.errstate(invalid="ignore", divide="ignore"):
         has_depth = np.isfinite(z) & (z > settings.min_depth_m)
         rho0 = np.where(has_depth, 1.0 / np.where(has_depth, z, 1.0), 0.0).astype(np.float64)
@@ -196,7 +196,7 @@ def _with_refined_rotation(step: StepResult, p0: np.ndarray, p1: np.ndarray, z: 
     sigma_rho = settings.depth_prior_sigma * width_px / (K[0, 0] * baseline_m)  # 1/m
     refined = refine_with_depth_priors(step.T, p0[use].astype(np.float64), p1[use].astype(np.float64), rho0[use], K,
                                        np.full(int(use.sum()), sigma_rho), ransac_px, settings.depth_prior_iterations)
-    ok, obj = _lifted(p0, z, K, settings, baseline_m)
+    ok, obj = lifted
     near = _reprojection_px(refined, rays[ok], rho0[ok], p1[ok], K) < 2 * ransac_px
     if near.sum() < settings.min_inliers or not np.isfinite(refined).all():
         return step
