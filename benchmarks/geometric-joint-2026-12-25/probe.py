@@ -19,69 +19,38 @@ solved again from the prior depths; pnp: PnP's step alone, runtime: the package'
 from __future__ import annotations
 
 import argparse
-import sys
+import importlib.util
 from pathlib import Path
+from types import ModuleType
 
-import cv2
 import numpy as np
 
 import undemon.runtime as ud
 from undemon.eval.pose_eval import PoseSequence, evaluate_poses
 from undemon.formats import read_kitti_poses
 from undemon.runtime import geometric
+from undemon.runtime.depth_prior_step import refine_with_depth_priors
 from undemon.runtime.geometric import StepResult, translation_given_rotation
 
+
+def _probe_beside(folder: str) -> ModuleType:
+    """The probe.py of benchmarks/FOLDER, loaded as a module."""
+    spec = importlib.util.spec_from_file_location(f"{folder}.probe", Path(__file__).parents[1] / folder / "probe.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 PNP_SOLVE = geometric.solve_step
+#: the essential-matrix probe beside this one: its PnP-only step and its sweep over the held-out drives
+ROTATION_PROBE = _probe_beside("geometric-rotation-2026-12-24")
 HUBER_PX = 1.0
 ITERATIONS = 8
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    """[N, 3, 3] cross-product matrices of v [N, 3]."""
-    z = np.zeros(len(v))
-    return np.stack([np.stack([z, -v[:, 2], v[:, 1]], 1), np.stack([v[:, 2], z, -v[:, 0]], 1),
-                     np.stack([-v[:, 1], v[:, 0], z], 1)], 1)
-
-
-def refine_joint(rays: np.ndarray, obs: np.ndarray, rho0: np.ndarray, sigma_rho: np.ndarray, R: np.ndarray,
-                 t: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(R, t) refined with the inverse depths: rays [N, 3] (normalised, z = 1) in frame t, obs [N, 2]
-    normalised image points in frame t+1, rho0 [N] prior inverse depths (1/m), sigma_rho [N] their
-    sigmas (1/m), f [2] focal lengths (px) that turn normalised residuals into pixels."""
-    rho = rho0.copy()
-    for _ in range(ITERATIONS):
-        rr = rays @ R.T
-        q = rr + rho[:, None] * t
-        qz = np.maximum(q[:, 2], 1e-6)
-        res = (q[:, :2] / qz[:, None] - obs) * f                      # [N, 2] px
-        dpi = np.zeros((len(q), 2, 3))
-        dpi[:, 0, 0], dpi[:, 1, 1] = f[0] / qz, f[1] / qz
-        dpi[:, 0, 2], dpi[:, 1, 2] = -f[0] * q[:, 0] / qz ** 2, -f[1] * q[:, 1] / qz ** 2
-        j_rot = -dpi @ _skew(rr)                                      # [N, 2, 3]
-        j_t = dpi * rho[:, None, None]                                # [N, 2, 3]
-        j_x = np.concatenate([j_rot, j_t], axis=2)                    # [N, 2, 6]
-        j_rho = dpi @ t                                               # [N, 2]
-        norm = np.linalg.norm(res, axis=1)
-        w = np.where(norm < HUBER_PX, 1.0, HUBER_PX / np.maximum(norm, 1e-12))  # Huber as IRLS weights
-        prior = (rho - rho0) / sigma_rho
-        h_xx = np.einsum("n,nai,naj->ij", w, j_x, j_x)
-        h_xr = np.einsum("n,nai,na->ni", w, j_x, j_rho)               # [N, 6]
-        h_rr = w * np.einsum("na,na->n", j_rho, j_rho) + 1.0 / sigma_rho ** 2
-        g_x = np.einsum("n,nai,na->i", w, j_x, res)
-        g_r = w * np.einsum("na,na->n", j_rho, res) + prior / sigma_rho
-        reduced = h_xx - np.einsum("ni,nj->ij", h_xr / h_rr[:, None], h_xr) + 1e-6 * np.eye(6)
-        dx = np.linalg.solve(reduced, -(g_x - (h_xr / h_rr[:, None]).T @ g_r))
-        drho = -(g_r + h_xr @ dx) / h_rr
-        R = cv2.Rodrigues(dx[:3])[0] @ R
-        t = t + dx[3:]
-        rho = np.maximum(rho + drho, 0.0)
-        if np.abs(dx).max() < 1e-7:
-            break
-    return R, t
-
-
 def joint_solver(a_px: float, b_rel: float):
-    """A ``solve_step`` replacement: PnP's step, then ``refine_joint`` over PnP's inliers and the far
+    """A ``solve_step`` replacement: PnP's step, then ``refine_with_depth_priors`` (the runtime's, written
+    from this probe's first version) over PnP's inliers and the far
     corners that PnP's motion reprojects within the inlier threshold."""
 
     def solve(p0, p1, z, K, settings, ransac_px, baseline_m) -> StepResult:
@@ -101,9 +70,8 @@ def joint_solver(a_px: float, b_rel: float):
         if use.sum() < settings.min_inliers:
             return step
         sigma = (a_px + b_rel * fb * rho0[use]) / fb                  # 1/m
-        R, t = refine_joint(rays[use], obs[use], rho0[use], sigma, R, t, K[[0, 1], [0, 1]])
-        T = np.eye(4)
-        T[:3, :3], T[:3, 3] = R, t
+        T = refine_with_depth_priors(step.T, p0[use].astype(np.float64), p1[use].astype(np.float64), rho0[use], K,
+                                     sigma, HUBER_PX, ITERATIONS)
         return StepResult(T, int(use.sum())) if np.isfinite(T).all() else step
 
     return solve
@@ -137,14 +105,9 @@ def rotation_only_solver(a_px: float, b_rel: float):
     return solve
 
 
-def pnp_only(p0, p1, z, K, settings, ransac_px, baseline_m, width_px=None) -> StepResult:
-    """The runtime's PnP step without its refinement (the runtime before this probe)."""
-    return PNP_SOLVE(p0, p1, z, K, settings, ransac_px, baseline_m)
-
-
 def run(model: ud.Model, seq: Path, gt: Path, variant: str) -> dict:
     if variant == "pnp":
-        geometric.solve_step = pnp_only
+        geometric.solve_step = ROTATION_PROBE.pnp_only
     elif variant != "runtime":  # runtime: geometric.solve_step as the package has it
         kind, a, b = variant.split(":")
         solver = (joint_solver if kind == "joint" else rotation_only_solver)(float(a), float(b))
@@ -165,21 +128,7 @@ def main() -> None:
     args = ap.parse_args()
     model = ud.Model.load()
     print(f"model: {model.describe()}", flush=True)
-    print(f"{'set':14} {'drive':5} {'variant':14} {'t_err %':>8} {'r_err':>8} {'ATE snip':>9} {'length x':>9}")
-    for set_name in args.sets.split(","):
-        means: dict[str, list] = {}
-        for seq in sorted((args.data / set_name / "sequences").iterdir()):
-            gt = args.data / set_name / "poses" / f"{seq.name}.txt"
-            for variant in args.variants.split(","):
-                m = run(model, seq, gt, variant)
-                row = (m["t_err_pct"], m["r_err_deg_per_100m"], m["ate_snippet_m"], m["length_ratio"])
-                means.setdefault(variant, []).append(row)
-                print(f"{set_name:14} {seq.name:5} {variant:14} {row[0]:8.2f} {row[1]:8.2f} {row[2]:9.4f} "
-                      f"{row[3]:9.3f}", flush=True)
-        for variant, rows in means.items():
-            r = np.mean(np.array(rows), axis=0)
-            print(f"{set_name:14} {'mean':5} {variant:14} {r[0]:8.2f} {r[1]:8.2f} {r[2]:9.4f} {r[3]:9.3f}", flush=True)
-    sys.stdout.flush()
+    ROTATION_PROBE.sweep(model, args.data, args.sets, args.variants, run, name_width=14)
 
 
 if __name__ == "__main__":

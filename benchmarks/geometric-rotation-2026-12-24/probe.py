@@ -30,8 +30,14 @@ from undemon.runtime.geometric import StepResult, translation_given_rotation
 PNP_SOLVE = geometric.solve_step
 
 
+def pnp_only(p0, p1, z, K, settings, ransac_px, baseline_m, width_px=None) -> StepResult:
+    """PnP's step as the runtime had it when this probe ran, without the rotation refinement the runtime
+    has since (``width_px`` ignored)."""
+    return PNP_SOLVE(p0, p1, z, K, settings, ransac_px, baseline_m)
+
+
 def essential_solve(p0: np.ndarray, p1: np.ndarray, z: np.ndarray, K: np.ndarray, settings, ransac_px: float,
-                    baseline_m: float) -> StepResult:
+                    baseline_m: float, width_px: int | None = None) -> StepResult:
     """PnP's step, then the rotation from the essential matrix of the same corners where it has
     enough inliers, and the translation solved again with that rotation (near points weighted)."""
     step = PNP_SOLVE(p0, p1, z, K, settings, ransac_px, baseline_m)
@@ -58,13 +64,34 @@ def essential_solve(p0: np.ndarray, p1: np.ndarray, z: np.ndarray, K: np.ndarray
 
 
 def run(model: ud.Model, seq: Path, gt: Path, variant: str) -> dict:
-    geometric.solve_step = essential_solve if variant == "essential" else PNP_SOLVE
+    geometric.solve_step = essential_solve if variant == "essential" else pnp_only
     try:
         poses = model.odometry(seq, method="geometric").poses
     finally:
         geometric.solve_step = PNP_SOLVE
     G = read_kitti_poses(gt)
     return evaluate_poses([PoseSequence(seq.name, G, poses)], snippet=3).per_sequence[seq.name]
+
+
+def sweep(model: ud.Model, data: Path, sets: str, variants: str, run_one=run, name_width: int = 10) -> None:
+    """Print t_err, r_err, snippet ATE and path length of each variant (``run_one(model, seq, gt, variant)``)
+    on each drive of each set of ``data``, and the mean per set."""
+    print(f"{'set':14} {'drive':5} {'variant':{name_width}} {'t_err %':>8} {'r_err':>8} {'ATE snip':>9} {'length x':>9}")
+    for set_name in sets.split(","):
+        means: dict[str, list] = {}
+        for seq in sorted((data / set_name / "sequences").iterdir()):
+            gt = data / set_name / "poses" / f"{seq.name}.txt"
+            for variant in variants.split(","):
+                m = run_one(model, seq, gt, variant)
+                row = (m["t_err_pct"], m["r_err_deg_per_100m"], m["ate_snippet_m"], m["length_ratio"])
+                means.setdefault(variant, []).append(row)
+                print(f"{set_name:14} {seq.name:5} {variant:{name_width}} {row[0]:8.2f} {row[1]:8.2f} {row[2]:9.4f} "
+                      f"{row[3]:9.3f}", flush=True)
+        for variant, rows in means.items():
+            r = np.mean(np.array(rows), axis=0)
+            print(f"{set_name:14} {'mean':5} {variant:{name_width}} {r[0]:8.2f} {r[1]:8.2f} {r[2]:9.4f} {r[3]:9.3f}",
+                  flush=True)
+    sys.stdout.flush()
 
 
 def main() -> None:
@@ -75,21 +102,7 @@ def main() -> None:
     args = ap.parse_args()
     model = ud.Model.load()
     print(f"model: {model.describe()}", flush=True)
-    print(f"{'set':14} {'drive':5} {'variant':10} {'t_err %':>8} {'r_err':>8} {'ATE snip':>9} {'length x':>9}")
-    for set_name in args.sets.split(","):
-        means: dict[str, list] = {}
-        for seq in sorted((args.data / set_name / "sequences").iterdir()):
-            gt = args.data / set_name / "poses" / f"{seq.name}.txt"
-            for variant in args.variants.split(","):
-                m = run(model, seq, gt, variant)
-                row = (m["t_err_pct"], m["r_err_deg_per_100m"], m["ate_snippet_m"], m["length_ratio"])
-                means.setdefault(variant, []).append(row)
-                print(f"{set_name:14} {seq.name:5} {variant:10} {row[0]:8.2f} {row[1]:8.2f} {row[2]:9.4f} "
-                      f"{row[3]:9.3f}", flush=True)
-        for variant, rows in means.items():
-            r = np.mean(np.array(rows), axis=0)
-            print(f"{set_name:14} {'mean':5} {variant:10} {r[0]:8.2f} {r[1]:8.2f} {r[2]:9.4f} {r[3]:9.3f}", flush=True)
-    sys.stdout.flush()
+    sweep(model, args.data, args.sets, args.variants)
 
 
 if __name__ == "__main__":
