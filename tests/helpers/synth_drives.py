@@ -3,14 +3,23 @@ street side's frontage stands."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from undemon.data.synth import make_sequence
-from undemon.data.synth.sequence import SynthSequence
+from undemon.data.synth.scene import RoadLayout
+from undemon.data.synth.sequence import SynthSequence, drive_layout
 
-__all__ = ["assert_same_drive", "frontage_from_curb", "LOOKUP_M"]
+__all__ = ["assert_same_drive", "first_drive", "frontage_from_curb", "LOOKUP_M"]
 
 LOOKUP_M = 0.15  # the street grid's bilinear look-up on a curve (metres)
+
+
+def first_drive(preset: str, fits: Callable[[RoadLayout], bool], frames: int, drives: int = 80) -> int:
+    """The first of the first ``drives`` drives (seed 0, ``frames`` frames) of ``preset`` whose road
+    layout ``fits``."""
+    return next(k for k in range(drives) if fits(drive_layout(0, k, frames, preset)))
 
 
 def assert_same_drive(preset: str, base: str, index: int, frames: int = 3, height: int = 32,

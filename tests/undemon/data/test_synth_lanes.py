@@ -9,7 +9,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
-from synth_drives import LOOKUP_M, assert_same_drive, frontage_from_curb
+from synth_drives import LOOKUP_M, assert_same_drive, first_drive, frontage_from_curb
 
 from undemon.cli.synth import PRESET_NAMES
 from undemon.data.synth import make_sequence
@@ -27,7 +27,7 @@ FRONTAGE = (BUILDING, BOX, HEDGE, WALL)
 
 def _drive(preset: str, fits: Callable[[RoadLayout], bool]) -> int:
     """The first drive (seed 0) of ``preset`` whose road layout ``fits``."""
-    return next(k for k in range(80) if fits(drive_layout(0, k, FRAMES, preset)))
+    return first_drive(preset, fits, FRAMES, 80)
 
 
 def _lane_sequence():
