@@ -6,7 +6,9 @@ each corner lifted to 3D with frame t's metric depth (the depth network's dispar
 by ``undemon.disparity``; points beyond ``max_depth_m`` are left out, since the far field's
 depth is the least sure); the step T_{t->t+1} from ``cv2.solvePnPRansac`` refined on its inliers
 (``cv2.solvePnPRefineLM``), then its translation solved again with that rotation, each inlier
-weighted by its disparity squared (near points trusted more); then the rotation refined together
+weighted by its disparity squared (near points trusted more) and from the corners below the optical
+axis alone (``above_axis_weight``: the ground and what stands on it near the camera, which the
+depth network reads best; house fronts and tree walls rise above it); then the rotation refined together
 with the depths of every corner that motion reprojects within the RANSAC threshold, the far ones
 too, the network's disparity a prior of sigma ``depth_prior_sigma``
 (``undemon.runtime.depth_prior_step``), and the translation solved again with it, as before. The
@@ -66,6 +68,8 @@ class GeometricSettings:
     ransac_iterations: int = 50
     min_inliers: int = 30
     disparity_weight: float = 2.0  # the translation again (R kept), each inlier weighted by its disparity ** this
+    above_axis_weight: float = 0.0  # ... and a corner above the optical axis by this (0: the scale from the ground
+    min_below_axis: int = 10        # and what stands on it, read best), where at least this many lie below it
     depth_prior_sigma: float = 0.039  # > 0: the rotation refined with the corners' depths, their disparity's
                                       # sigma (fraction of the image width; 10 px at 256 px wide)
     depth_prior_iterations: int = 8
@@ -147,7 +151,7 @@ def solve_step(p0: np.ndarray, p1: np.ndarray, z: np.ndarray, K: np.ndarray, set
     T[:3, :3] = cv2.Rodrigues(rvec)[0]
     T[:3, 3] = tvec[:, 0]
     if settings.disparity_weight > 0:  # near points trusted more: the far field's depth is the least sure
-        T[:3, 3] = translation_given_rotation(obj[idx], img[idx], K, T[:3, :3], settings.disparity_weight)
+        T[:3, 3] = _scale_solve(obj[idx], img[idx], K, T[:3, :3], settings)
     if not np.isfinite(T).all():
         return StepResult(None, len(idx), "inliers")
     step = StepResult(T, len(idx))
@@ -201,20 +205,32 @@ def _with_refined_rotation(step: StepResult, p0: np.ndarray, p1: np.ndarray, z: 
     if near.sum() < settings.min_inliers or not np.isfinite(refined).all():
         return step
     T = refined.copy()
-    T[:3, 3] = translation_given_rotation(obj[near], p1[ok][near].astype(np.float64), K, T[:3, :3],
-                                          settings.disparity_weight)
+    T[:3, 3] = _scale_solve(obj[near], p1[ok][near].astype(np.float64), K, T[:3, :3], settings)
     return StepResult(T, step.inliers) if np.isfinite(T).all() else step
 
 
+def _scale_solve(obj: np.ndarray, img: np.ndarray, K: np.ndarray, R: np.ndarray,
+                 settings: GeometricSettings) -> np.ndarray:
+    """The step's translation (m) given R: ``translation_given_rotation`` with the settings' weights."""
+    return translation_given_rotation(obj, img, K, R, settings.disparity_weight, settings.above_axis_weight,
+                                      settings.min_below_axis)
+
+
 def translation_given_rotation(obj: np.ndarray, img: np.ndarray, K: np.ndarray, R: np.ndarray,
-                               power: float = 0.0) -> np.ndarray:
+                               power: float = 0.0, above_weight: float = 1.0, min_below: int = 0) -> np.ndarray:
     """t [3] (m) that best reprojects points ``obj`` [N, 3] (camera t, m) to ``img`` [N, 2] (px) with rotation
     R [3, 3]: linear least squares, each row divided by the point's depth (a reprojection error in normalised
-    units) and weighted by its disparity (1 / depth) ** ``power``."""
+    units) and weighted by its disparity (1 / depth) ** ``power``; a point above the optical axis (camera
+    y < 0) counts ``above_weight`` times (0: left out) where at least ``min_below`` points lie below it."""
+    below = obj[:, 1] > 0
+    factor = np.ones(len(obj))
+    if above_weight != 1.0 and below.sum() >= max(min_below, 1):
+        factor = np.where(below, 1.0, np.sqrt(above_weight))
+        obj, img, factor = obj[factor > 0], img[factor > 0], factor[factor > 0]
     u = (img[:, 0] - K[0, 2]) / K[0, 0]
     v = (img[:, 1] - K[1, 2]) / K[1, 1]
     X = obj @ R.T
-    w = 1.0 / np.maximum(X[:, 2], 1e-3) / np.maximum(obj[:, 2], 1e-3) ** power
+    w = factor / np.maximum(X[:, 2], 1e-3) / np.maximum(obj[:, 2], 1e-3) ** power
     ones, zeros = np.ones_like(u), np.zeros_like(u)
     A = np.concatenate([np.stack([ones, zeros, -u], 1), np.stack([zeros, ones, -v], 1)]) * np.tile(w, 2)[:, None]
     b = np.concatenate([u * X[:, 2] - X[:, 0], v * X[:, 2] - X[:, 1]]) * np.tile(w, 2)

@@ -1,0 +1,97 @@
+"""Probe: each geometric step's translation (its scale) solved with the corners above the horizon
+trusted less than those below it.
+
+On real streets the depth network reads the ground and what stands on it near the camera best and
+what rises above the horizon (house fronts, tree walls) worst. The geometric step takes its scale from
+the corners' depths, nearest first (disparity-weighted), and on a road beside woods most of its
+corners are in the foliage. Here the two translation solves of the step (after PnP and after the
+rotation's refinement, ``geometric.translation_given_rotation``) weight a corner whose point lies
+above the camera's optical axis (camera y < 0, y pointing down) by W more; W = 1 is the runtime as it
+was when the probe was written (variant "runtime" in sweep-2026-12-25-0619.txt; since then the runtime
+is W = 0, ``GeometricSettings.above_axis_weight``, and variant "runtime" is the package as it is).
+Where fewer than ``MIN_BELOW`` corners lie below it, every corner keeps its weight.
+The runs replace ``geometric.translation_given_rotation`` for their duration; nothing of the product
+is changed.
+
+Usage: python probe.py DATA_DIR [--variants runtime,above:0.3,...] [--sets heldout,...]
+(DATA_DIR holds heldout/, heldout-wide/, heldout-close/ in the odometry layout)
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+
+import undemon.runtime as ud
+from undemon.eval.pose_eval import PoseSequence, evaluate_poses
+from undemon.formats import read_kitti_poses
+from undemon.runtime import geometric
+
+MIN_BELOW = 10
+RUNTIME_SOLVE = geometric.translation_given_rotation
+
+
+def _probe_beside(folder: str) -> ModuleType:
+    """The probe.py of benchmarks/FOLDER, loaded as a module."""
+    spec = importlib.util.spec_from_file_location(f"{folder}.probe", Path(__file__).parents[1] / folder / "probe.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+#: the essential-matrix probe: its sweep over the held-out drives
+ROTATION_PROBE = _probe_beside("geometric-rotation-2026-12-24")
+
+
+def above_weighted(weight: float):
+    """A ``translation_given_rotation`` whose rows of corners above the optical axis count ``weight`` times."""
+
+    def solve(obj: np.ndarray, img: np.ndarray, K: np.ndarray, R: np.ndarray, power: float = 0.0, *_) -> np.ndarray:
+        below = obj[:, 1] > 0
+        if below.sum() < MIN_BELOW or weight == 1.0:
+            return RUNTIME_SOLVE(obj, img, K, R, power)
+        # the runtime's rows scale as 1 / depth ** power: the same with the above-horizon rows scaled by
+        # weight ** 0.5 per residual row is a least squares weight of ``weight`` (rows of weight 0 drop out)
+        keep = below | (weight > 0)
+        factor = np.where(below, 1.0, np.sqrt(weight))[keep]
+        o, i = obj[keep], img[keep]
+        u = (i[:, 0] - K[0, 2]) / K[0, 0]
+        v = (i[:, 1] - K[1, 2]) / K[1, 1]
+        X = o @ R.T
+        w = factor / np.maximum(X[:, 2], 1e-3) / np.maximum(o[:, 2], 1e-3) ** power
+        ones, zeros = np.ones_like(u), np.zeros_like(u)
+        A = np.concatenate([np.stack([ones, zeros, -u], 1), np.stack([zeros, ones, -v], 1)]) * np.tile(w, 2)[:, None]
+        b = np.concatenate([u * X[:, 2] - X[:, 0], v * X[:, 2] - X[:, 1]]) * np.tile(w, 2)
+        return np.linalg.lstsq(A, b, rcond=None)[0]
+
+    return solve
+
+
+def run(model: ud.Model, seq: Path, gt: Path, variant: str) -> dict:
+    if variant != "runtime":
+        geometric.translation_given_rotation = above_weighted(float(variant.split(":")[1]))
+    try:
+        poses = model.odometry(seq, method="geometric").poses
+    finally:
+        geometric.translation_given_rotation = RUNTIME_SOLVE
+    G = read_kitti_poses(gt)
+    return evaluate_poses([PoseSequence(seq.name, G, poses)], snippet=3).per_sequence[seq.name]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("data", type=Path)
+    ap.add_argument("--variants", default="runtime,above:0.3,above:0.1,above:0")
+    ap.add_argument("--sets", default="heldout,heldout-wide,heldout-close")
+    args = ap.parse_args()
+    model = ud.Model.load()
+    print(f"model: {model.describe()}", flush=True)
+    ROTATION_PROBE.sweep(model, args.data, args.sets, args.variants, run, name_width=12)
+
+
+if __name__ == "__main__":
+    main()
