@@ -9,7 +9,7 @@
 #  - real-streets/, real-streets-int8/: benchmarks/real_streets.py at fp32 and int8, the picture files removed;
 #  - geometric-odometry/: the geometric odometry report's eval_methods.sh (WORK) and real_and_sample.sh (the real
 #    drive), and its table.py.
-# Paths of this machine are written as WORK, REAL_KITTI, SYNTH, MODEL and OUT in the outputs, the repo's relative to it.
+# Paths of this machine are written as WORK, REAL_KITTI, SYNTH, CALIB, MODEL and OUT in the outputs, the repo's relative to it.
 # Environment: REAL (the real_kitti folder), WORK (128x256 held-out drives), CALIB (a training day folder),
 # SYNTH (the 256x512 baseline-synth folder for real_streets.py's row-mean baseline).
 set -euo pipefail
@@ -32,7 +32,7 @@ done
 MODEL=$model "$geo/eval_methods.sh" "$work" "$out/geometric-odometry/heldout" > /dev/null
 MODEL=$model "$geo/real_and_sample.sh" "$real/odometry_grey_0x" "$out/geometric-odometry/real" > /dev/null
 python "$geo/table.py" "$out/geometric-odometry/heldout" > "$out/geometric-odometry/table.txt"
-grep -rlZ -e "$real" -e "$work" -e "$synth" -e "$model" -e "$out" -e "$repo/" "$out" | xargs -0 -r sed -i \
+grep -rlZ -e "$real" -e "$work" -e "$synth" -e "$model" -e "$out" -e "$calib" -e "$repo/" "$out" | xargs -0 -r sed -i \
   -e "s#$out#OUT#g" -e "s#$model#MODEL#g" -e "s#$real#REAL_KITTI#g" -e "s#$work#WORK#g" -e "s#$synth#SYNTH#g" \
-  -e "s#$repo/##g"
+  -e "s#$calib#CALIB#g" -e "s#$repo/##g"
 echo "wrote $out"
