@@ -12,7 +12,8 @@ depth network reads best; house fronts and tree walls rise above it); then the r
 with the depths of every corner that motion reprojects within the RANSAC threshold, the far ones
 too, the network's disparity a prior of sigma ``depth_prior_sigma``
 (``undemon.runtime.depth_prior_step``), and the translation solved again with it, as before. The
-scale is the depth's alone (metres), nothing is fitted. Frames wider than 1.5 x ``track_width_px``
+scale is the depth's alone (metres), nothing is fitted; ``two_frame_scale`` (off) takes the mean
+of that translation and the one frame t+1's depths give (``with_both_frames_scale``). Frames wider than 1.5 x ``track_width_px``
 are tracked shrunk.
 
 Where the geometry cannot measure a step (too few tracked corners with a depth, or too few
@@ -70,6 +71,7 @@ class GeometricSettings:
     disparity_weight: float = 2.0  # the translation again (R kept), each inlier weighted by its disparity ** this
     above_axis_weight: float = 0.0  # ... and a corner above the optical axis by this (0: the scale from the ground
     min_below_axis: int = 10        # and what stands on it, read best), where at least this many lie below it
+    two_frame_scale: bool = False   # the translation the mean of frame t's and frame t+1's depths' (same rotation)
     depth_prior_sigma: float = 0.039  # > 0: the rotation refined with the corners' depths, their disparity's
                                       # sigma (fraction of the image width; 10 px at 256 px wide)
     depth_prior_iterations: int = 8
@@ -209,6 +211,27 @@ def _with_refined_rotation(step: StepResult, p0: np.ndarray, p1: np.ndarray, z: 
     return StepResult(T, step.inliers) if np.isfinite(T).all() else step
 
 
+def with_both_frames_scale(T: np.ndarray, p0: np.ndarray, p1: np.ndarray, z1: np.ndarray, K: np.ndarray,
+                           settings: GeometricSettings, ransac_px: float, baseline_m: float) -> np.ndarray:
+    """T_{t->t+1} [4, 4] with its translation the mean of its own (from frame t's depths) and the one
+    frame t+1's depths ``z1`` [N] (m, at ``p1``) give with the same rotation: the corners of frame t+1
+    lifted, those the inverse step reprojects within 2 x ``ransac_px`` into frame t, solved as the
+    step's own (``_scale_solve``). ``T`` itself where too few corners are left."""
+    ok, obj = _lifted(p1, z1, K, settings, baseline_m)
+    back = invert_transform(T)
+    seen = obj @ back[:3, :3].T + back[:3, 3]
+    img = p0[ok].astype(np.float64)
+    err = np.linalg.norm(seen[:, :2] / np.maximum(seen[:, 2:], 1e-6) * K[[0, 1], [0, 1]] + K[[0, 1], [2, 2]] - img,
+                         axis=1)
+    near = err < 2 * ransac_px
+    if near.sum() < settings.min_inliers:
+        return T
+    t_back = _scale_solve(obj[near], img[near], K, back[:3, :3], settings)  # T_{t+1->t}'s translation
+    out = T.copy()
+    out[:3, 3] = 0.5 * (T[:3, 3] - T[:3, :3] @ t_back)
+    return out if np.isfinite(out).all() else T
+
+
 def _scale_solve(obj: np.ndarray, img: np.ndarray, K: np.ndarray, R: np.ndarray,
                  settings: GeometricSettings) -> np.ndarray:
     """The step's translation (m) given R: ``translation_given_rotation`` with the settings' weights."""
@@ -284,7 +307,7 @@ class GeometricOdometry:
         self.frames_pushed += 1
         out: list[np.ndarray] = [np.eye(4)] if k == 0 else []
         if self._last is not None:
-            args = (self._last, tracking, factor)
+            args = (self._last, tracking, factor, disparity)
             future = self._worker.submit(self._measure, *args) if self._worker else _done(self._measure(*args))
             self._steps.append((k, future))
         self._last = (tracking, disparity, camera, float(baseline_m))
@@ -312,20 +335,23 @@ class GeometricOdometry:
         return line + (f" ({why})" if why else "")
 
     def _measure(self, last: tuple[np.ndarray, np.ndarray, Camera, float], tracking: np.ndarray,
-                 factor: int) -> np.ndarray | None:
-        """T_{k-1->k} of the geometry, or None (the reason counted)."""
-        a, disparity, camera, baseline = last
+                 factor: int, disparity: np.ndarray) -> np.ndarray | None:
+        """T_{k-1->k} of the geometry, or None (the reason counted); ``disparity``: frame k's."""
+        a, disparity0, camera, baseline = last
         p0, p1 = track_corners(a, tracking, self.settings)
         if factor > 1:  # back to the frame's pixels (pixel centres)
             p0, p1 = (p0 + 0.5) * factor - 0.5, (p1 + 0.5) * factor - 0.5
         if len(p0) < self.settings.min_inliers:
             self.counts["corners"] += 1
             return None
-        z = sample_depth(disparity, p0, camera, baseline)
-        step = solve_step(p0, p1, z, camera.matrix, self.settings, self.settings.ransac_px * factor, baseline,
-                          camera.width)
+        z = sample_depth(disparity0, p0, camera, baseline)
+        ransac_px = self.settings.ransac_px * factor
+        step = solve_step(p0, p1, z, camera.matrix, self.settings, ransac_px, baseline, camera.width)
         self.counts[step.reason or "geometric"] += 1
-        return step.T
+        if step.T is None or not self.settings.two_frame_scale:
+            return step.T
+        z1 = sample_depth(disparity, p1, camera, baseline)
+        return with_both_frames_scale(step.T, p0, p1, z1, camera.matrix, self.settings, ransac_px, baseline)
 
     def _emit(self, keep: int) -> list[np.ndarray]:
         """The poses of the pending steps but the last ``keep`` (still measured on the worker)."""

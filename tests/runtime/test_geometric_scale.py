@@ -1,12 +1,12 @@
 """The geometric step's translation given its rotation (``translation_given_rotation``): exact on exact
 points, and the scale taken from the corners below the optical axis when those above it are asked to
-count less, unless too few lie below."""
+count less, unless too few lie below; the option of the mean of both frames' readings."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from undemon.runtime.geometric import GeometricSettings, translation_given_rotation
+from undemon.runtime.geometric import GeometricSettings, translation_given_rotation, with_both_frames_scale
 from undemon.runtime.transforms import euler_to_matrix
 
 K = np.array([[700.0, 0.0, 600.0], [0.0, 700.0, 180.0], [0.0, 0.0, 1.0]])
@@ -58,3 +58,22 @@ def test_too_few_points_below_the_axis_keep_every_point() -> None:
 def test_the_default_settings_take_the_scale_from_below_the_axis() -> None:
     settings = GeometricSettings()
     assert settings.above_axis_weight == 0.0 and settings.min_below_axis > 0
+
+
+def _pixels(points: np.ndarray) -> np.ndarray:
+    return points[:, :2] / points[:, 2:] * K[[0, 1], [0, 1]] + K[[0, 1], [2, 2]]
+
+
+def test_both_frames_scale_is_the_mean_of_the_two_frames_readings() -> None:
+    """Frame t+1's depths read 1.2x too far lengthen its reading of the step by 1.2: the mean is 1.1x."""
+    obj, img1 = _scene(60, 40)
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, T_TRUE
+    p0 = _pixels(obj)
+    z1 = (obj @ R.T + T_TRUE)[:, 2]
+    settings = GeometricSettings(above_axis_weight=1.0)
+    exact = with_both_frames_scale(T, p0, img1, z1, K, settings, 1.0, 0.54)
+    np.testing.assert_allclose(exact, T, atol=1e-9)
+    far = with_both_frames_scale(T, p0, img1, 1.2 * z1, K, settings, 1.0, 0.54)
+    np.testing.assert_allclose(far[:3, :3], R)
+    assert abs(np.linalg.norm(far[:3, 3]) / np.linalg.norm(T_TRUE) - 1.1) < 0.02
