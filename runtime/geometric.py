@@ -13,8 +13,8 @@ with the depths of every corner that motion reprojects within the RANSAC thresho
 too, the network's disparity a prior of sigma ``depth_prior_sigma``
 (``undemon.runtime.depth_prior_step``), and the translation solved again with it, as before. The
 scale is the depth's alone (metres), nothing is fitted; ``two_frame_scale`` (off) takes the mean
-of that translation and the one frame t+1's depths give (``with_both_frames_scale``). Frames wider than 1.5 x ``track_width_px``
-are tracked shrunk.
+of that translation and the one frame t+1's depths give (``with_both_frames_scale``). Frames
+wider than 1.5 x ``track_width_px`` are tracked shrunk.
 
 Where the geometry cannot measure a step (too few tracked corners with a depth, or too few
 inliers: textureless or blurred frames) the pose network's step is used instead (``fallback``
