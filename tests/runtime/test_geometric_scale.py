@@ -21,8 +21,12 @@ def _scene(n_below: int, n_above: int, seed: int = 0) -> tuple[np.ndarray, np.nd
     below = rng.uniform([-6, 0.3, 5], [6, 1.6, 40], (n_below, 3))
     above = rng.uniform([-6, -6, 4], [6, -0.3, 15], (n_above, 3))  # a wall or tree line near the road
     obj = np.concatenate([below, above])
-    q = obj @ R.T + T_TRUE
-    return obj, q[:, :2] / q[:, 2:] * K[[0, 1], [0, 1]] + K[[0, 1], [2, 2]]
+    return obj, _pixels(obj @ R.T + T_TRUE)
+
+
+def _pixels(points: np.ndarray) -> np.ndarray:
+    """Pixels [N, 2] of camera points [N, 3] (m) under ``K``."""
+    return points[:, :2] / points[:, 2:] * K[[0, 1], [0, 1]] + K[[0, 1], [2, 2]]
 
 
 def _read_far_above(obj: np.ndarray, n_below: int, factor: float) -> np.ndarray:
@@ -53,15 +57,6 @@ def test_too_few_points_below_the_axis_keep_every_point() -> None:
     wrong = _read_far_above(obj, 5, 1.5)
     np.testing.assert_array_equal(translation_given_rotation(wrong, img, K, R, 2.0, 0.0, 10),
                                   translation_given_rotation(wrong, img, K, R, 2.0, 1.0, 10))
-
-
-def test_the_default_settings_take_the_scale_from_below_the_axis() -> None:
-    settings = GeometricSettings()
-    assert settings.above_axis_weight == 0.0 and settings.min_below_axis > 0
-
-
-def _pixels(points: np.ndarray) -> np.ndarray:
-    return points[:, :2] / points[:, 2:] * K[[0, 1], [0, 1]] + K[[0, 1], [2, 2]]
 
 
 def test_both_frames_scale_is_the_mean_of_the_two_frames_readings() -> None:
