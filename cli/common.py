@@ -258,8 +258,8 @@ _MIRROR_HELP = {
              "(monodepth's post-processing; twice the network time).",
     "odometry": "Also run the networks on the left-right mirrored frames and average: the pose of each "
                 "window with its mirrored window's (mirrored about the training camera's principal "
-                "point), the depth of --depth/--map as undemon-infer depth --mirror-average (twice the "
-                "network time).",
+                "point), the depth (of the geometric steps, --depth and --map) as undemon-infer depth "
+                "--mirror-average (twice the network time).",
     "pose": "Also run the pose network on the left-right mirrored windows and average (as undemon-infer "
             "odometry --mirror-average; twice the network time).",
     "serve": "Also run the networks on the left-right mirrored inputs and average, for every request (as "
