@@ -291,9 +291,16 @@ class OpenVinoSession:
 
 @lru_cache(maxsize=1)
 def _ov_core():  # noqa: ANN202 - openvino.Core, imported lazily
+    """One OpenVINO core a process, keeping its compiled networks in ``compile_cache_dir()``."""
     import openvino as ov
 
-    return ov.Core()
+    from undemon.runtime.compile_cache import compile_cache_dir
+
+    core = ov.Core()
+    folder = compile_cache_dir()
+    if folder is not None:
+        core.set_property({"CACHE_DIR": str(folder)})
+    return core
 
 
 @lru_cache(maxsize=1)
