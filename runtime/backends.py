@@ -239,8 +239,12 @@ class OpenVinoSession:
             ppp.input().tensor().set_layout(ov.Layout("NHWC"))
             ppp.input().model().set_layout(ov.Layout("NCHW"))
             model = ppp.build()
-        config = {"PERFORMANCE_HINT": "LATENCY", "NUM_STREAMS": "1",
-                  "INFERENCE_NUM_THREADS": str(int(threads) if threads else default_threads()),
+        n_threads = int(threads) if threads else default_threads()
+        # a session of fewer threads than cores shares the machine (Ray actors, runs side by side):
+        # pinned, such sessions of several processes land on the same cores and run 2-3x slower
+        # (benchmarks/openvino-pinning-2026-12-25/); one that takes every core keeps OpenVINO's pinning
+        config = {"PERFORMANCE_HINT": "LATENCY", "NUM_STREAMS": "1", "INFERENCE_NUM_THREADS": str(n_threads),
+                  "ENABLE_CPU_PINNING": n_threads >= default_threads(),
                   "INFERENCE_PRECISION_HINT": "bf16" if precision == "bf16" and native_bf16() else "f32"}
         try:
             compiled = core.compile_model(model, "CPU", config)

@@ -35,6 +35,7 @@ from undemon.runtime.backends import choose, native_bf16, openvino_available
 from undemon.runtime.bundle import ModelBundle, default_model_dir
 from undemon.runtime.depth import DepthEstimator
 from undemon.runtime.image import read_image, to_network_input
+from undemon.runtime.session import default_threads
 
 SAMPLES = Path(__file__).resolve().parents[2] / "samples"
 AMX = frozenset({"amx_bf16", "amx_int8", "avx512_bf16", "avx512_vnni"})
@@ -148,6 +149,16 @@ def test_openvino_reads_the_same_metadata_and_threads(tiny_model_dir: Path) -> N
     compiled = b.disp.session._request.get_compiled_model()
     assert int(compiled.get_property("INFERENCE_NUM_THREADS")) == 1
     assert "float32" in str(compiled.get_property("INFERENCE_PRECISION_HINT"))
+
+
+@needs_openvino
+def test_openvino_pins_threads_only_for_a_session_of_every_core(tiny_model_dir: Path) -> None:
+    """A session of fewer threads than cores shares the machine with others (Ray actors, runs side by
+    side): unpinned, so that several such processes are not put on the same cores."""
+    cores = default_threads()
+    for threads, pinned in ((cores, True), (max(1, cores - 1), cores == 1)):
+        b = ModelBundle.load(tiny_model_dir, need=("disp",), threads=threads, backend="openvino", precision="fp32")
+        assert b.disp.session._request.get_compiled_model().get_property("ENABLE_CPU_PINNING") is pinned
 
 
 @needs_openvino
