@@ -303,7 +303,10 @@ def _ov_core():  # noqa: ANN202 - openvino.Core, imported lazily
     core = ov.Core()
     folder = compile_cache_dir()
     if folder is not None:
-        core.set_property({"CACHE_DIR": str(folder)})
+        try:
+            core.set_property({"CACHE_DIR": str(folder)})
+        except Exception:  # noqa: BLE001 - a folder OpenVINO cannot use is no cache, not an error
+            pass
     return core
 
 

@@ -21,14 +21,12 @@ CACHE_ENV = "UNDEMON_CACHE_DIR"
 def compile_cache_dir() -> Path | None:
     """The cache folder (made if missing), or None for no cache."""
     value = os.environ.get(CACHE_ENV)
-    if value is not None:
-        if not value.strip():
-            return None
-        folder = Path(value).expanduser()
-    else:
-        folder = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "undemon" / "openvino"
+    if value is not None and not value.strip():
+        return None
     try:
+        folder = Path(value).expanduser() if value is not None else \
+            Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "undemon" / "openvino"
         folder.mkdir(parents=True, exist_ok=True)
-    except OSError:
+    except (OSError, RuntimeError, KeyError):  # no home folder, or a folder that cannot be made
         return None
     return folder if os.access(folder, os.W_OK) else None
