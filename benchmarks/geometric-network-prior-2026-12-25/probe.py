@@ -15,7 +15,6 @@ Usage: python probe.py DATA_DIR [--variants off,prior:1.3:10] [--sets heldout,..
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 from pathlib import Path
 from types import ModuleType
@@ -23,8 +22,6 @@ from types import ModuleType
 import numpy as np
 
 import undemon.runtime as ud
-from undemon.eval.pose_eval import PoseSequence, evaluate_poses
-from undemon.formats import read_kitti_poses
 from undemon.runtime import geometric
 
 RUNTIME_EMIT = geometric.GeometricOdometry._emit
@@ -78,19 +75,11 @@ def run(model: ud.Model, seq: Path, gt: Path, variant: str) -> dict:
         poses = model.odometry(seq, method="auto").poses
     finally:
         geometric.GeometricOdometry._emit = RUNTIME_EMIT
-    G = read_kitti_poses(gt)
-    return evaluate_poses([PoseSequence(seq.name, G, poses)], snippet=3).per_sequence[seq.name]
+    return ROTATION_PROBE.scored(seq, gt, poses)
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("data", type=Path)
-    ap.add_argument("--variants", default="off,prior:1.3:10")
-    ap.add_argument("--sets", default="heldout,heldout-wide,heldout-close")
-    args = ap.parse_args()
-    model = ud.Model.load()
-    print(f"model: {model.describe()}", flush=True)
-    ROTATION_PROBE.sweep(model, args.data, args.sets, args.variants, run, name_width=13)
+    ROTATION_PROBE.sweep_main(__doc__.splitlines()[0], "off,prior:1.3:10", run, name_width=13)
 
 
 if __name__ == "__main__":

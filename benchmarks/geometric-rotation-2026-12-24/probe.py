@@ -69,8 +69,12 @@ def run(model: ud.Model, seq: Path, gt: Path, variant: str) -> dict:
         poses = model.odometry(seq, method="geometric").poses
     finally:
         geometric.solve_step = PNP_SOLVE
-    G = read_kitti_poses(gt)
-    return evaluate_poses([PoseSequence(seq.name, G, poses)], snippet=3).per_sequence[seq.name]
+    return scored(seq, gt, poses)
+
+
+def scored(seq: Path, gt: Path, poses: np.ndarray) -> dict:
+    """The project's pose metrics of ``poses`` against the ground truth ``gt`` (3-frame snippets)."""
+    return evaluate_poses([PoseSequence(seq.name, read_kitti_poses(gt), poses)], snippet=3).per_sequence[seq.name]
 
 
 def sweep(model: ud.Model, data: Path, sets: str, variants: str, run_one=run, name_width: int = 10) -> None:
@@ -94,15 +98,20 @@ def sweep(model: ud.Model, data: Path, sets: str, variants: str, run_one=run, na
     sys.stdout.flush()
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def sweep_main(description: str, variants: str, run_one=run, name_width: int = 10) -> None:
+    """A probe's command line (DATA_DIR, --variants, --sets): ``sweep`` with the bundled model."""
+    ap = argparse.ArgumentParser(description=description)
     ap.add_argument("data", type=Path)
-    ap.add_argument("--variants", default="pnp,essential")
+    ap.add_argument("--variants", default=variants)
     ap.add_argument("--sets", default="heldout,heldout-wide,heldout-close")
     args = ap.parse_args()
     model = ud.Model.load()
     print(f"model: {model.describe()}", flush=True)
-    sweep(model, args.data, args.sets, args.variants)
+    sweep(model, args.data, args.sets, args.variants, run_one, name_width)
+
+
+def main() -> None:
+    sweep_main(__doc__.splitlines()[0], "pnp,essential")
 
 
 if __name__ == "__main__":

@@ -13,15 +13,12 @@ Usage: python probe.py DATA_DIR [--variants one,both] [--sets heldout,...]
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 from dataclasses import replace
 from pathlib import Path
 from types import ModuleType
 
 import undemon.runtime as ud
-from undemon.eval.pose_eval import PoseSequence, evaluate_poses
-from undemon.formats import read_kitti_poses
 from undemon.runtime import geometric
 
 RUNTIME_INIT = geometric.GeometricOdometry.__init__
@@ -49,19 +46,11 @@ def run(model: ud.Model, seq: Path, gt: Path, variant: str) -> dict:
         poses = model.odometry(seq, method="geometric").poses
     finally:
         geometric.GeometricOdometry.__init__ = RUNTIME_INIT
-    G = read_kitti_poses(gt)
-    return evaluate_poses([PoseSequence(seq.name, G, poses)], snippet=3).per_sequence[seq.name]
+    return ROTATION_PROBE.scored(seq, gt, poses)
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("data", type=Path)
-    ap.add_argument("--variants", default="one,both")
-    ap.add_argument("--sets", default="heldout,heldout-wide,heldout-close")
-    args = ap.parse_args()
-    model = ud.Model.load()
-    print(f"model: {model.describe()}", flush=True)
-    ROTATION_PROBE.sweep(model, args.data, args.sets, args.variants, run, name_width=10)
+    ROTATION_PROBE.sweep_main(__doc__.splitlines()[0], "one,both", run, name_width=10)
 
 
 if __name__ == "__main__":
