@@ -19,51 +19,32 @@ Usage: python probe.py DATA_DIR [--variants runtime,above:0.3,...] [--sets heldo
 
 from __future__ import annotations
 
-import importlib.util
+import sys
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 
 import undemon.runtime as ud
 from undemon.runtime import geometric
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/, for probe_modules
+from probe_modules import probe_beside
+
 MIN_BELOW = 10
 RUNTIME_SOLVE = geometric.translation_given_rotation
 
 
-def _probe_beside(folder: str) -> ModuleType:
-    """The probe.py of benchmarks/FOLDER, loaded as a module."""
-    spec = importlib.util.spec_from_file_location(f"{folder}.probe", Path(__file__).parents[1] / folder / "probe.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 #: the essential-matrix probe: its sweep over the held-out drives
-ROTATION_PROBE = _probe_beside("geometric-rotation-2026-12-24")
+ROTATION_PROBE = probe_beside("geometric-rotation-2026-12-24")
 
 
 def above_weighted(weight: float):
-    """A ``translation_given_rotation`` whose rows of corners above the optical axis count ``weight`` times."""
+    """A ``translation_given_rotation`` whose rows of corners above the optical axis count ``weight`` times
+    (the runtime's own ``above_weight``, written from this probe's first version: the same arithmetic),
+    whatever the settings pass."""
 
     def solve(obj: np.ndarray, img: np.ndarray, K: np.ndarray, R: np.ndarray, power: float = 0.0, *_) -> np.ndarray:
-        below = obj[:, 1] > 0
-        if below.sum() < MIN_BELOW or weight == 1.0:
-            return RUNTIME_SOLVE(obj, img, K, R, power)
-        # the runtime's rows scale as 1 / depth ** power: the same with the above-horizon rows scaled by
-        # weight ** 0.5 per residual row is a least squares weight of ``weight`` (rows of weight 0 drop out)
-        keep = below | (weight > 0)
-        factor = np.where(below, 1.0, np.sqrt(weight))[keep]
-        o, i = obj[keep], img[keep]
-        u = (i[:, 0] - K[0, 2]) / K[0, 0]
-        v = (i[:, 1] - K[1, 2]) / K[1, 1]
-        X = o @ R.T
-        w = factor / np.maximum(X[:, 2], 1e-3) / np.maximum(o[:, 2], 1e-3) ** power
-        ones, zeros = np.ones_like(u), np.zeros_like(u)
-        A = np.concatenate([np.stack([ones, zeros, -u], 1), np.stack([zeros, ones, -v], 1)]) * np.tile(w, 2)[:, None]
-        b = np.concatenate([u * X[:, 2] - X[:, 0], v * X[:, 2] - X[:, 1]]) * np.tile(w, 2)
-        return np.linalg.lstsq(A, b, rcond=None)[0]
+        return RUNTIME_SOLVE(obj, img, K, R, power, weight, MIN_BELOW)
 
     return solve
 

@@ -19,9 +19,8 @@ solved again from the prior depths; pnp: PnP's step alone, runtime: the package'
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import sys
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 
@@ -32,18 +31,13 @@ from undemon.runtime import geometric
 from undemon.runtime.depth_prior_step import refine_with_depth_priors
 from undemon.runtime.geometric import StepResult, translation_given_rotation
 
-
-def _probe_beside(folder: str) -> ModuleType:
-    """The probe.py of benchmarks/FOLDER, loaded as a module."""
-    spec = importlib.util.spec_from_file_location(f"{folder}.probe", Path(__file__).parents[1] / folder / "probe.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/, for probe_modules
+from probe_modules import probe_beside
 
 
 PNP_SOLVE = geometric.solve_step
 #: the essential-matrix probe beside this one: its PnP-only step and its sweep over the held-out drives
-ROTATION_PROBE = _probe_beside("geometric-rotation-2026-12-24")
+ROTATION_PROBE = probe_beside("geometric-rotation-2026-12-24")
 HUBER_PX = 1.0
 ITERATIONS = 8
 

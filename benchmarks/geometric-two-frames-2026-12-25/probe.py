@@ -13,27 +13,21 @@ Usage: python probe.py DATA_DIR [--variants one,both] [--sets heldout,...]
 
 from __future__ import annotations
 
-import importlib.util
+import sys
 from dataclasses import replace
 from pathlib import Path
-from types import ModuleType
 
 import undemon.runtime as ud
 from undemon.runtime import geometric
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/, for probe_modules
+from probe_modules import probe_beside
+
 RUNTIME_INIT = geometric.GeometricOdometry.__init__
 
 
-def _probe_beside(folder: str) -> ModuleType:
-    """The probe.py of benchmarks/FOLDER, loaded as a module."""
-    spec = importlib.util.spec_from_file_location(f"{folder}.probe", Path(__file__).parents[1] / folder / "probe.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 #: the essential-matrix probe: its sweep over the held-out drives
-ROTATION_PROBE = _probe_beside("geometric-rotation-2026-12-24")
+ROTATION_PROBE = probe_beside("geometric-rotation-2026-12-24")
 
 
 def run(model: ud.Model, seq: Path, gt: Path, variant: str) -> dict:
