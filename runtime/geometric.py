@@ -75,6 +75,8 @@ class GeometricSettings:
     depth_prior_sigma: float = 0.039  # > 0: the rotation refined with the corners' depths, their disparity's
                                       # sigma (fraction of the image width; 10 px at 256 px wide)
     depth_prior_iterations: int = 8
+    motion_prior_margin: float = 0.9  # > 0: each step solved again from the last step's motion, and kept where
+                                      # its corners agreeing exceed this times the RANSAC step's (0: off)
 
 
 @dataclass(frozen=True)
@@ -135,10 +137,12 @@ def sample_depth(disparity: np.ndarray, points: np.ndarray, camera: Camera, base
 
 
 def solve_step(p0: np.ndarray, p1: np.ndarray, z: np.ndarray, K: np.ndarray, settings: GeometricSettings,
-               ransac_px: float, baseline_m: float, width_px: int | None = None) -> StepResult:
+               ransac_px: float, baseline_m: float, width_px: int | None = None,
+               prior: np.ndarray | None = None) -> StepResult:
     """T_{t->t+1} from corners ``p0`` [N, 2] of frame t with depths ``z`` [N] (m) seen at ``p1`` [N, 2]
     in frame t+1 (pixels of the camera ``K`` [3, 3]); ``ransac_px``: the inlier threshold in those pixels;
-    ``width_px``: the frame's width, for the rotation refined with the depths (None: PnP's step as it is)."""
+    ``width_px``: the frame's width, for the rotation refined with the depths (None: PnP's step as it is);
+    ``prior``: the last step's T [4, 4], a second start (``settings.motion_prior_margin``), or None."""
     ok, obj = _lifted(p0, z, K, settings, baseline_m)
     if ok.sum() < settings.min_inliers:
         return StepResult(None, int(ok.sum()), "corners")
@@ -147,19 +151,67 @@ def solve_step(p0: np.ndarray, p1: np.ndarray, z: np.ndarray, K: np.ndarray, set
                                                 reprojectionError=ransac_px, confidence=0.999, flags=cv2.SOLVEPNP_EPNP)
     if not found or inl is None or len(inl) < settings.min_inliers:
         return StepResult(None, 0 if inl is None else len(inl), "inliers")
-    idx = inl[:, 0]
-    rvec, tvec = cv2.solvePnPRefineLM(obj[idx], img[idx], K, None, rvec, tvec)
-    T = np.eye(4)
-    T[:3, :3] = cv2.Rodrigues(rvec)[0]
-    T[:3, 3] = tvec[:, 0]
-    if settings.disparity_weight > 0:  # near points trusted more: the far field's depth is the least sure
-        T[:3, 3] = _scale_solve(obj[idx], img[idx], K, T[:3, :3], settings)
-    if not np.isfinite(T).all():
-        return StepResult(None, len(idx), "inliers")
-    step = StepResult(T, len(idx))
-    if width_px and settings.depth_prior_sigma > 0:
-        return _with_refined_rotation(step, p0, p1, z, (ok, obj), K, settings, ransac_px, baseline_m, width_px)
-    return step
+    solved = _StepSolve(p0, p1, z, K, settings, ransac_px, baseline_m, width_px, ok, obj, img)
+    step = solved.from_start(rvec, tvec, inl[:, 0])
+    if step.T is None or prior is None or settings.motion_prior_margin <= 0:
+        return step
+    return solved.better_of(step, prior)
+
+
+@dataclass(frozen=True)
+class _StepSolve:
+    """One step's corners and settings (``solve_step``'s arguments; ``ok``, ``obj``: ``_lifted``'s mask and
+    points, ``img`` [M, 2]: where those corners are seen in frame t+1), solved from a start motion."""
+
+    p0: np.ndarray
+    p1: np.ndarray
+    z: np.ndarray
+    K: np.ndarray
+    settings: GeometricSettings
+    ransac_px: float
+    baseline_m: float
+    width_px: int | None
+    ok: np.ndarray
+    obj: np.ndarray
+    img: np.ndarray
+
+    def from_start(self, rvec: np.ndarray, tvec: np.ndarray, idx: np.ndarray) -> StepResult:
+        """The step refined (LM) from ``rvec``, ``tvec`` on the corners ``idx`` [K] of ``obj``, its translation
+        solved again (near corners trusted more) and its rotation refined with the depths."""
+        obj, img, K, settings = self.obj, self.img, self.K, self.settings
+        rvec, tvec = cv2.solvePnPRefineLM(obj[idx], img[idx], K, None, rvec, tvec)
+        T = np.eye(4)
+        T[:3, :3] = cv2.Rodrigues(rvec)[0]
+        T[:3, 3] = tvec[:, 0]
+        if settings.disparity_weight > 0:  # near points trusted more: the far field's depth is the least sure
+            T[:3, 3] = _scale_solve(obj[idx], img[idx], K, T[:3, :3], settings)
+        if not np.isfinite(T).all():
+            return StepResult(None, len(idx), "inliers")
+        step = StepResult(T, len(idx))
+        if self.width_px and settings.depth_prior_sigma > 0:
+            return _with_refined_rotation(step, self.p0, self.p1, self.z, (self.ok, obj), K, settings, self.ransac_px,
+                                          self.baseline_m, self.width_px)
+        return step
+
+    def agreeing(self, T: np.ndarray) -> np.ndarray:
+        """Indices of the corners that ``T`` [4, 4] reprojects within ``ransac_px`` at their depth."""
+        q = self.obj @ T[:3, :3].T + T[:3, 3]
+        seen = q[:, :2] / np.maximum(q[:, 2:], 1e-6) * self.K[[0, 1], [0, 1]] + self.K[[0, 1], [2, 2]]
+        return np.flatnonzero((q[:, 2] > 1e-6) & (np.linalg.norm(seen - self.img, axis=1) < self.ransac_px))
+
+    def better_of(self, step: StepResult, prior: np.ndarray) -> StepResult:
+        """``step`` or the step solved from the last step's motion ``prior`` [4, 4] (its agreeing corners the
+        start), whichever more corners agree with; the latter wins ties within ``motion_prior_margin``:
+        a car's motion changes little between frames, and far corners fit a turn traded against a
+        sideways move nearly as well."""
+        seed = self.agreeing(prior)
+        if len(seed) < self.settings.min_inliers:
+            return step
+        other = self.from_start(cv2.Rodrigues(prior[:3, :3])[0], prior[:3, 3].reshape(3, 1).copy(), seed)
+        if other.T is None:
+            return step
+        keep = len(self.agreeing(other.T)) > self.settings.motion_prior_margin * len(self.agreeing(step.T))
+        return other if keep else step
 
 
 def _lifted(p0: np.ndarray, z: np.ndarray, K: np.ndarray, settings: GeometricSettings,
@@ -283,6 +335,7 @@ class GeometricOdometry:
         self.counts: Counter[str] = Counter()  # "geometric", and each fallback reason of FALLBACK_REASONS
         self.frames_pushed = 0
         self._previous = np.eye(4)  # the last step emitted (the "previous" fallback)
+        self._last_measured: np.ndarray | None = None  # the geometry's last step (None: it failed), on the worker
         self._prepared: dict[int, Any] = {}  # frame index -> the pose network's input (fallback "network")
         self._last: tuple[np.ndarray, np.ndarray, Camera, float] | None = None  # tracking image, disparity, ...
         self._steps: list[tuple[int, Future]] = []  # (frame k, T_{k-1->k} or None) not yet emitted
@@ -343,10 +396,13 @@ class GeometricOdometry:
             p0, p1 = (p0 + 0.5) * factor - 0.5, (p1 + 0.5) * factor - 0.5
         if len(p0) < self.settings.min_inliers:
             self.counts["corners"] += 1
+            self._last_measured = None
             return None
         z = sample_depth(disparity0, p0, camera, baseline)
         ransac_px = self.settings.ransac_px * factor
-        step = solve_step(p0, p1, z, camera.matrix, self.settings, ransac_px, baseline, camera.width)
+        step = solve_step(p0, p1, z, camera.matrix, self.settings, ransac_px, baseline, camera.width,
+                          prior=self._last_measured)
+        self._last_measured = step.T
         self.counts[step.reason or "geometric"] += 1
         if step.T is None or not self.settings.two_frame_scale:
             return step.T
