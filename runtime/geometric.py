@@ -13,8 +13,12 @@ with the depths of every corner that motion reprojects within the RANSAC thresho
 too, the network's disparity a prior of sigma ``depth_prior_sigma``
 (``undemon.runtime.depth_prior_step``), and the translation solved again with it, as before. The
 scale is the depth's alone (metres), nothing is fitted; ``two_frame_scale`` (off) takes the mean
-of that translation and the one frame t+1's depths give (``with_both_frames_scale``). Frames
-wider than 1.5 x ``track_width_px`` are tracked shrunk.
+of that translation and the one frame t+1's depths give (``with_both_frames_scale``). Each step
+is solved the same way a second time from the last measured step's motion (its agreeing corners
+the start, instead of RANSAC's), and that one is kept unless fewer than ``motion_prior_margin``
+times as many corners agree with it: a car's motion changes little between two frames, and far
+corners fit a turn traded against a sideways move nearly as well. Frames wider than 1.5 x
+``track_width_px`` are tracked shrunk.
 
 Where the geometry cannot measure a step (too few tracked corners with a depth, or too few
 inliers: textureless or blurred frames) the pose network's step is used instead (``fallback``
