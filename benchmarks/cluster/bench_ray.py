@@ -6,7 +6,8 @@ Makes N KITTI-size images (1242x375: samples/street.png shifted and mirrored, in
 the repository), starts a Ray cluster on this machine (ray start --head, its own folder and
 token, one CPU per core, no dashboard), and times, in one run, the same command on the same
 images: locally (A) and with --ray ADDRESS, 2 actors of 1 inference thread (B), in the order
-A B B A; then 1 actor of 1 thread (C) against B again, C B B C; then 1 actor of 2 threads (D).
+A B B A; then 1 actor of 1 thread (C) against B again, C B B C; then 1 actor of 2 threads (D)
+(--local-against-ray-only: the A B B A block alone, for long runs).
 One --ray run of 50 images comes first, not timed with the rest (the cluster's first worker
 processes import Ray Data and the runtime: its time is logged). Each run writes the default outputs
 (npy, color) into a fresh folder; images/s is the images over the command's wall time (process
@@ -152,6 +153,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--images", type=int, default=1000)
     parser.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "undemon-bench-ray")
+    parser.add_argument("--local-against-ray-only", action="store_true",
+                        help="the A-B-B-A block alone (no C-B-B-C, no D): for long runs")
     parser.add_argument("--pause", type=int, metavar="PID",
                         help="stop this process's group (a training run of one's own) while timing")
     opts = parser.parse_args()
@@ -213,6 +216,8 @@ def timed(opts: argparse.Namespace, log: Log) -> None:
         a, b = ("A local", []), ("B ray 2 actors x 1 thread", ["--ray", address])
         c = ("C ray 1 actor x 1 thread", ["--ray", address, "--ray-actors", "1"])
         plan = [a, b, b, a, c, b, b, c, ("D ray 1 actor x 2 threads", ["--ray", address, "--ray-actors", "1", "--threads", "2"])]
+        if opts.local_against_ray_only:
+            plan = plan[:4]
         outs = {"A local": opts.work / "out_local", "B ray 2 actors x 1 thread": opts.work / "out_ray"}
         for i, (label, args) in enumerate(plan):
             out = outs.get(label, opts.work / "out_other")
@@ -228,12 +233,18 @@ def timed(opts: argparse.Namespace, log: Log) -> None:
     log(f"A-B-B-A: local {local:.1f} images/s, --ray 2 actors {ray2:.1f} images/s: ratio {100 * ray2 / local:.0f}% "
         f"(target >= 85%); runs {', '.join(f'{r:.1f}' for r in rates['A local'])} (A) and "
         f"{', '.join(f'{r:.1f}' for r in rates['B ray 2 actors x 1 thread'][:2])} (B)")
-    one, two = mean["C ray 1 actor x 1 thread"], sum(rates["B ray 2 actors x 1 thread"][2:]) / 2
-    log(f"C-B-B-C: --ray 1 actor x 1 thread {one:.1f} images/s, 2 actors x 1 thread {two:.1f} images/s "
-        f"(2 actors / 1: {two / one:.2f}); 1 actor x 2 threads (once, last): {mean['D ray 1 actor x 2 threads']:.1f}")
+    if not opts.local_against_ray_only:
+        log_one_against_two(log, rates, mean)
     for name in ("out_local", "out_ray", "out_other", "out_warm", "warm"):
         shutil.rmtree(opts.work / name, ignore_errors=True)
     log(f"raw output: {log.path.relative_to(ROOT)}")
+
+
+def log_one_against_two(log: Log, rates: dict[str, list[float]], mean: dict[str, float]) -> None:
+    """The C-B-B-C line: 1 actor against 2, and 1 actor of 2 threads."""
+    one, two = mean["C ray 1 actor x 1 thread"], sum(rates["B ray 2 actors x 1 thread"][2:]) / 2
+    log(f"C-B-B-C: --ray 1 actor x 1 thread {one:.1f} images/s, 2 actors x 1 thread {two:.1f} images/s "
+        f"(2 actors / 1: {two / one:.2f}); 1 actor x 2 threads (once, last): {mean['D ray 1 actor x 2 threads']:.1f}")
 
 
 if __name__ == "__main__":
