@@ -128,6 +128,24 @@ def stop_cluster(folder: Path) -> None:
         time.sleep(3)
 
 
+def cluster_folder(prefix: str) -> tuple[Path, dict[str, str]]:
+    """A new folder for a local Ray cluster (its temp dir and auth token) and the environment its commands run in."""
+    folder = Path(tempfile.mkdtemp(prefix=prefix, dir="/tmp"))
+    (folder / "token").write_text(secrets.token_hex(32) + "\n")
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    env.update(RAY_AUTH_TOKEN_PATH=str(folder / "token"), RAY_USAGE_STATS_ENABLED="0")
+    return folder, env
+
+
+def start_cluster(folder: Path, env: dict[str, str]) -> str:
+    """``ray start --head`` in ``folder``: one CPU per core, no dashboard; its address (127.0.0.1:PORT)."""
+    port = free_port()
+    subprocess.run([RAY, "start", "--head", f"--port={port}", f"--num-cpus={os.cpu_count()}",
+                    "--include-dashboard=false", f"--temp-dir={folder}", "--disable-usage-stats",
+                    f"--object-store-memory={500 << 20}"], env=env, check=True, capture_output=True)
+    return f"127.0.0.1:{port}"
+
+
 def digest(folder: Path) -> dict[str, str]:
     return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
             for p in sorted(folder.rglob("*")) if p.is_file() and p.name != "manifest.parquet"}
@@ -196,17 +214,11 @@ def timed(opts: argparse.Namespace, log: Log) -> None:
     """The cluster started, the runs in their order, and the ratios logged."""
     images = opts.work / "images"
     make_images(images, opts.images)
-    folder = Path(tempfile.mkdtemp(prefix="urb", dir="/tmp"))
-    (folder / "token").write_text(secrets.token_hex(32) + "\n")
-    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
-    env.update(RAY_AUTH_TOKEN_PATH=str(folder / "token"), RAY_USAGE_STATS_ENABLED="0")
-    port = free_port()
+    folder, env = cluster_folder("urb")
     try:
-        subprocess.run([RAY, "start", "--head", f"--port={port}", f"--num-cpus={os.cpu_count()}",
-                        "--include-dashboard=false", f"--temp-dir={folder}", "--disable-usage-stats",
-                        f"--object-store-memory={500 << 20}"], env=env, check=True, capture_output=True)
-        address = f"127.0.0.1:{port}"
-        log(f"cluster: ray start --head --port={port} --num-cpus={os.cpu_count()} (started before the runs, not timed)")
+        address = start_cluster(folder, env)
+        log(f"cluster: ray start --head --port={address.rsplit(':', 1)[1]} --num-cpus={os.cpu_count()} "
+            f"(started before the runs, not timed)")
         rates: dict[str, list[float]] = {}
         warm = opts.work / "warm"
         warm.mkdir(exist_ok=True)

@@ -25,10 +25,8 @@ import argparse
 import datetime
 import json
 import os
-import secrets
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -143,19 +141,12 @@ def main() -> None:
     bench_ray.machine(log)
     images = opts.work / "images"
     bench_ray.make_images(images, opts.images)
-    folder = Path(tempfile.mkdtemp(prefix="urt", dir="/tmp"))
-    (folder / "token").write_text(secrets.token_hex(32) + "\n")
-    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
-    env.update(RAY_AUTH_TOKEN_PATH=str(folder / "token"), RAY_USAGE_STATS_ENABLED="0")
-    port = bench_ray.free_port()
+    folder, env = bench_ray.cluster_folder("urt")
     with bench_ray.Paused(opts.pause, log):
         bench_ray.load(log, "before")
         try:
-            subprocess.run([bench_ray.RAY, "start", "--head", f"--port={port}", f"--num-cpus={os.cpu_count()}",
-                            "--include-dashboard=false", f"--temp-dir={folder}", "--disable-usage-stats",
-                            f"--object-store-memory={500 << 20}"], env=env, check=True, capture_output=True)
-            address = f"127.0.0.1:{port}"
-            log(f"cluster: ray start --head --port={port} --num-cpus={os.cpu_count()} (not timed)")
+            address = bench_ray.start_cluster(folder, env)
+            log(f"cluster: ray start --head --port={address.rsplit(':', 1)[1]} --num-cpus={os.cpu_count()} (not timed)")
             plan = (["L", "R", "R", "L"] * opts.runs)[: 2 * opts.runs]
             plan = ["R"] + plan  # the first --ray run on a new cluster: logged, not compared
             for i, kind in enumerate(plan):
