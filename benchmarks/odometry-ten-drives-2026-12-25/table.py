@@ -6,14 +6,16 @@ every drive, and the mean t_err over the three drives of the lowest index that h
 """
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/, for probe_modules
+from probe_modules import load_module
 
-def metrics(path: Path) -> dict:
-    data = json.loads(path.read_text())
-    return next(iter(data["per_sequence"].values())) if "per_sequence" in data else data
+#: the lanes study's odometry-curve table: its reader of one drive's pose JSON
+CURVE = load_module(Path(__file__).resolve().parents[1] / "training" / "study-2026-12-25-lanes" /
+                    "odometry_curve_table.py", "odometry_curve_table")
+metrics = CURVE.metrics
 
 
 def main() -> None:

@@ -13,8 +13,8 @@ SETS = ("heldout", "heldout-wide", "heldout-close")
 
 
 def metrics(path: Path) -> dict:
-    data = json.loads(path.read_text())
-    return next(iter(data["per_sequence"].values())) if "per_sequence" in data else data
+    """The one drive's metrics in an ``undemon-eval pose --json`` file."""
+    return next(iter(json.loads(path.read_text())["sequences"].values()))
 
 
 def main() -> None:
