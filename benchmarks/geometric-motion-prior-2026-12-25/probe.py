@@ -1,9 +1,10 @@
 """Probe: the previous step's motion as a second hypothesis of each geometric step.
 
 Each step is solved as the runtime solves it (``geometric.solve_step``), and a second time from the
-previous step's motion: ``solve_step`` again with PnP's RANSAC replaced by that motion and the corners
-it reprojects within the RANSAC threshold at their depth as its inliers, so that the runtime's own LM
-refinement, scale solve and rotation refinement follow. The two final steps' inliers are counted on
+previous step's motion: the corners it reprojects within the RANSAC threshold at their depth taken as
+RANSAC's inliers and that motion as its answer, so that the runtime's own LM refinement, scale solve and
+rotation refinement follow (first written as ``solve_step`` with PnP's RANSAC replaced; since the choice,
+the runtime's ``_StepSolve.better_of`` at the variant's margin, the same arithmetic). The two final steps' inliers are counted on
 the same corners (the lifted corners reprojected within the threshold at their depth); the
 previous-motion step is kept where its count exceeds ``M`` times the runtime step's (variant
 ``prior:M``; "runtime" is the package as it is: since the choice, the package's own second start,
@@ -18,10 +19,10 @@ Usage: python probe.py DATA_DIR [--variants runtime,prior:1.0,...] [--sets heldo
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 import undemon.runtime as ud
@@ -31,21 +32,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/, for
 from probe_modules import probe_beside
 
 RUNTIME_SOLVE = geometric.solve_step
-RUNTIME_RANSAC = cv2.solvePnPRansac
 
 #: the essential-matrix probe: its sweep over the held-out drives
 ROTATION_PROBE = probe_beside("geometric-rotation-2026-12-24")
 
 
-def agreeing(T: np.ndarray, obj: np.ndarray, img: np.ndarray, K: np.ndarray, px: float) -> np.ndarray:
-    """Mask [N] of the points ``obj`` [N, 3] (camera t, m) that ``T`` [4, 4] reprojects within ``px`` of ``img``."""
-    q = obj @ T[:3, :3].T + T[:3, 3]
-    seen = q[:, :2] / np.maximum(q[:, 2:], 1e-6) * K[[0, 1], [0, 1]] + K[[0, 1], [2, 2]]
-    return (q[:, 2] > 1e-6) & (np.linalg.norm(seen - img, axis=1) < px)
-
-
 class MotionPrior:
-    """A ``solve_step`` that also tries the previous step's motion; ``kept``: how often that won."""
+    """A ``solve_step`` that also tries the previous step's motion at margin ``margin``; ``kept``: how often
+    that won. Since the choice it is the runtime's own second start (``geometric._StepSolve.better_of``, written
+    from this probe's first version: the same arithmetic) at the variant's margin, counted."""
 
     def __init__(self, margin: float) -> None:
         self.margin, self.previous, self.kept, self.steps = margin, None, 0, 0
@@ -57,34 +52,14 @@ class MotionPrior:
             return step
         self.steps += 1
         if prior is not None:
+            settings = dataclasses.replace(settings, motion_prior_margin=self.margin)
             ok, obj = geometric._lifted(p0, z, K, settings, baseline_m)
-            img = p1[ok].astype(np.float64)
-            seed = agreeing(prior, obj, img, K, ransac_px)
-            if seed.sum() >= settings.min_inliers:
-                other = self._from(prior, seed, p0, p1, z, K, settings, ransac_px, baseline_m, width_px)
-                if other.T is not None:
-                    mine = agreeing(step.T, obj, img, K, ransac_px).sum()
-                    theirs = agreeing(other.T, obj, img, K, ransac_px).sum()
-                    if theirs > self.margin * mine:
-                        step, self.kept = other, self.kept + 1
+            solver = geometric._StepSolve(p0, p1, z, K, settings, ransac_px, baseline_m, width_px, ok, obj,
+                                          p1[ok].astype(np.float64))
+            chosen = solver.better_of(step, prior)
+            step, self.kept = chosen, self.kept + (chosen is not step)
         self.previous = step.T
         return step
-
-    @staticmethod
-    def _from(prior, seed, p0, p1, z, K, settings, ransac_px, baseline_m, width_px):
-        """``solve_step`` with PnP's RANSAC answering ``prior`` and the corners of ``seed``."""
-        rvec = cv2.Rodrigues(prior[:3, :3])[0]
-        tvec = prior[:3, 3].reshape(3, 1).copy()
-        inliers = np.flatnonzero(seed).reshape(-1, 1).astype(np.int32)
-
-        def hypothesis(*_args, **_kw):
-            return True, rvec.copy(), tvec.copy(), inliers
-
-        geometric.cv2.solvePnPRansac = hypothesis
-        try:
-            return RUNTIME_SOLVE(p0, p1, z, K, settings, ransac_px, baseline_m, width_px)
-        finally:
-            geometric.cv2.solvePnPRansac = RUNTIME_RANSAC
 
 
 def run(model: ud.Model, seq: Path, gt: Path, variant: str) -> dict:
