@@ -10,9 +10,9 @@ script. The child runs the CLI's own ``main`` after recording when it started; i
 class is the runtime's ``DepthActor`` with a clock around its model load and each call (written
 to a trace file per run, one line per event). What each R run prints, seconds from the child's
 process start (the command's own start, Python's start not included; it is logged apart):
-the command's imports done, the cluster connected, each actor's model load (start, end), its
-first call's start and its last call's end, and the command's end; and the sums that say where
-the run's time against the local run went: the actors' start (until both run), their calls,
+the command's imports done, the cluster connected, each actor's worker process start (to 10 ms),
+model load (start, end), first call's start and last call's end, and the command's end; and the
+sums that say where the run's time against the local run went: the actors' start (until both run), their calls,
 their idle tail (one actor done, the other still busy); and the CPU seconds the command used
 itself, and those of the cluster's processes that outlive the run (raylet, GCS and Ray's other
 helpers; read from /proc before and after). The raw output goes to
@@ -48,7 +48,9 @@ if "--ray" in sys.argv:
     base = cluster.DepthActor
     class TracedActor(base):
         def __init__(self, task):
-            mark("actor load start")
+            ticks = int(open(f"/proc/{os.getpid()}/stat").read().rsplit(")", 1)[1].split()[19])
+            up = float(open("/proc/uptime").read().split()[0])  # seconds since boot, to 10 ms
+            mark("actor load start", process_start=time.time() - up + ticks / os.sysconf("SC_CLK_TCK"))
             super().__init__(task)
             mark("actor load end")
         def __call__(self, batch):
@@ -112,7 +114,9 @@ def summarise(rows: list[dict], launched: float) -> list[str]:
         starts.append(calls[0][0] if calls else float("nan"))
         ends.append(calls[-1][1] if calls else float("nan"))
         load = get("actor load start")[:1] + get("actor load end")[:1]
-        lines.append(f"  actor {pid}: model load {load[0] - t0:.2f}-{load[1] - t0:.2f} s, calls {len(calls)} "
+        born = next(r["process_start"] for r in mine if r["event"] == "actor load start")
+        lines.append(f"  actor {pid}: process start {born - t0:.2f} s, model load {load[0] - t0:.2f}-{load[1] - t0:.2f} s, "
+                     f"calls {len(calls)} "
                      f"({sum(r.get('n', 0) for r in mine if r['event'] == 'call end')} inputs), first call "
                      f"{starts[-1] - t0:.2f} s, last call end {ends[-1] - t0:.2f} s, in calls {sum(b - a for a, b in calls):.2f} s")
     end = [r["t"] for r in rows if r["event"] == "command end"][-1]
