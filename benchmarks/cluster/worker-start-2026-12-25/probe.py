@@ -27,7 +27,7 @@ def process_start(pid: int) -> float:
 import ray  # noqa: E402
 
 if order == "A":
-    import ray.data  # noqa: F401
+    import ray.data
 t_imports = time.time() - t0
 ray.init(address="auto", log_to_driver=False, logging_level=logging.WARNING)
 t_connected = time.time() - t0
