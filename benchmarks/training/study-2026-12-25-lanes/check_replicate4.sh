@@ -9,8 +9,9 @@ st=$(cd "$(dirname "$0")" && pwd); repo=$(cd "$st/../../.." && pwd); runs=${1:?R
 run=$runs/replicate4; mean=$runs/replicate4-mean-16000-20000.pt
 until [ -f "$run/step_0020000.pt" ]; do sleep 60; done
 [ -f "$mean" ] || python -m undemon.train.average "$mean" "$run"/step_00{16,18,20}000.pt
-"$repo/benchmarks/training/study-2026-12-24-resolution/score.sh" "$mean" "$st/track/mean-replicate4-16000-20000"
-for spec in final="$run/step_0020000.pt" mean-16000-20000="$mean"; do
+"$repo/benchmarks/training/study-2026-12-24-resolution/score.sh" "$mean" "$st/track/mean-replicate4-16000-20000" &
+for spec in final="$run/step_0020000.pt" mean-16000-20000="$mean"; do  # side by side, each mostly on one core
   name=${spec%%=*}
-  "$repo/benchmarks/ship_check.sh" "${spec#*=}" "$ship/replicate4-$name" "$st/ship-check-replicate4/$name"
+  "$repo/benchmarks/ship_check.sh" "${spec#*=}" "$ship/replicate4-$name" "$st/ship-check-replicate4/$name" &
 done
+wait
