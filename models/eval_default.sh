@@ -16,13 +16,7 @@ run() { local name=$1; shift; echo "\$ $*" > "$out/$name.txt"; "$@" >> "$out/$na
 for set in ${SETS:-heldout heldout-wide}; do
   # every frame of every drive of the set (none is inside an obstacle: clean_split drops 0)
   split="$work/$set/eval_frames.txt"
-  if [ ! -f "$split" ]; then
-    for d in $(ls "$work/$set/2000_01_01" | grep drive); do
-      frames=$(ls "$work/$set/2000_01_01/$d/image_02/data" | wc -l)
-      for i in $(seq 0 $((frames - 1))); do echo "2000_01_01/$d $i l"; done
-    done > "$work/$set/all_frames.txt"
-    python "$bench/clean_split.py" "$work/$set" "$work/$set/all_frames.txt" "$split"
-  fi
+  "$bench/eval_frames.sh" "$work/$set"
   run "depth_$set" undemon-eval depth --data "$work/$set" --split "$split" --model "$model" --gt-source png \
     --json "$out/depth_$set.json"
   if [ "$baselines" = 1 ]; then

@@ -16,11 +16,7 @@ for spec in minmax-64:64:minmax minmax-256:256:minmax percentile-64:64:percentil
 done
 for set in heldout heldout-wide; do
   split=$work/$set/eval_frames.txt
-  [ -f "$split" ] || { for d in $(ls "$work/$set/2000_01_01" | grep drive); do
-      n=$(ls "$work/$set/2000_01_01/$d/image_02/data" | wc -l)
-      for i in $(seq 0 $((n - 1))); do echo "2000_01_01/$d $i l"; done
-    done > "$work/$set/all_frames.txt"
-    python "$repo/benchmarks/clean_split.py" "$work/$set" "$work/$set/all_frames.txt" "$split"; }
+  "$repo/benchmarks/eval_frames.sh" "$work/$set"
   for spec in shipped="$repo/models/default" bf16="$fp32" minmax-64= minmax-256= percentile-64= entropy-64=; do
     name=${spec%%=*}; model=${spec#*=}; [ -n "$model" ] || model=$models/$name
     f=$out/$name/depth_$set; mkdir -p "$out/$name"; [ -f "$f.txt" ] && continue

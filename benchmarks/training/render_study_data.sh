@@ -12,11 +12,8 @@ root=${1:-/work}; here=$(cd "$(dirname "$0")" && pwd)
 synth() { local out=$1; shift; [ -f "$out/synth.json" ] || undemon-synth "$out" "$@" --workers 2; }
 synth "$root/data512/heldout" --layout both --preset heldout --sequences 3 --frames 150 --height 256 --width 512 --seed 0
 synth "$root/data512/heldout-wide" --layout both --preset heldout-wide --sequences 2 --frames 150 --height 256 --width 512 --seed 0
-# every frame of each held-out drive, less any inside an object (models/eval_default.sh's split, made the same way)
-split() { local set=$1; [ -f "$set/eval_frames.txt" ] && return; for d in $(ls "$set/2000_01_01" | grep drive); do
-    n=$(ls "$set/2000_01_01/$d/image_02/data" | wc -l); for i in $(seq 0 $((n - 1))); do echo "2000_01_01/$d $i l"; done
-  done > "$set/all_frames.txt"; python "$here/../clean_split.py" "$set" "$set/all_frames.txt" "$set/eval_frames.txt"; }
-split "$root/data512/heldout"; split "$root/data512/heldout-wide"
+# every frame of each held-out drive, less any inside an object (the split models/eval_default.sh reads)
+"$here/../eval_frames.sh" "$root/data512/heldout"; "$here/../eval_frames.sh" "$root/data512/heldout-wide"
 synth "$root/data512/baseline-synth" --layout raw --sequences 4 --frames 20 --height 128 --width 256 --seed 0 --preset train
 for set in heldout:3 heldout-wide:2 heldout-close:3; do
   synth "$root/data_geo/${set%:*}" --layout both --preset "${set%:*}" --sequences "${set#*:}" --frames 150 --height 128 --width 256 --seed 0
